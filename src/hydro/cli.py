@@ -1,0 +1,48 @@
+"""The ``hydro`` command line.
+
+Each feature module contributes its sub-commands through ``register(commands, groups)``; the modules
+import their heavy dependencies (numba-compiled code, matplotlib) only when a command runs, so
+``hydro --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+#: Modules that add sub-commands; each defines ``register(commands, groups) -> None``.
+COMMAND_MODULES: tuple[str, ...] = ()
+
+#: Command groups (``hydro bench …``, ``hydro study …``) shared by several modules.
+GROUPS: dict[str, str] = {
+    "bench": "speed benchmarks (median of several runs)",
+    "study": "rerun a thesis study and write metrics, report and figures",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="hydro", description=__doc__.splitlines()[0] if __doc__ else None)
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    groups = {
+        name: commands.add_parser(name, help=text).add_subparsers(dest="subcommand", required=True)
+        for name, text in GROUPS.items()
+    }
+    for module_name in COMMAND_MODULES:
+        importlib.import_module(module_name).register(commands, groups)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except ValueError as exc:  # validation errors carry the reason; show it without a traceback
+        print(f"hydro: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

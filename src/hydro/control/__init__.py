@@ -1,0 +1,1 @@
+"""Joint position controllers (thesis ch. 4.2)."""

@@ -1,0 +1,1 @@
+"""Environment estimators (thesis ch. 5.3, 5.4)."""

@@ -1,0 +1,1 @@
+"""The simulated Unimate MK-II 2000 (thesis ch. 3)."""

@@ -1,0 +1,1 @@
+"""In-process scenario runner: plant and controllers stepped in simulated time."""
