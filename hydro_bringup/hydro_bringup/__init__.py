@@ -1,0 +1,1 @@
+"""Graph plumbing: bag recorder, graph start-up and supervision."""

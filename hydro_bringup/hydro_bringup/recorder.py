@@ -1,0 +1,103 @@
+"""Record graph topics to a rosbag2 bag (MCAP by default) as the raw CDR bytes that crossed the middleware.
+
+Parameters: ``output`` (bag directory, must not exist), ``topics`` (names to record; empty: every
+topic the graph shows), ``storage`` (``mcap`` | ``sqlite3``), ``custom_data`` (JSON object of strings
+stored in the bag's metadata: scenario, parameters, git commit). The bag is closed, and so readable,
+on Ctrl-C / SIGTERM; other nodes dying does not affect it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+from pathlib import Path
+
+import rclpy
+from ament_index_python.packages import get_package_share_directory
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from hydro.bag import BagWriter, typestore_with
+
+IGNORED = frozenset({"/parameter_events"})
+DISCOVERY_PERIOD_S = 0.2
+
+
+class Recorder(Node):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        self.declare_parameter("output", "", ParameterDescriptor(description="bag directory to create"))
+        self.declare_parameter(
+            "topics", [""], ParameterDescriptor(description="topics to record; empty: all")
+        )
+        self.declare_parameter("storage", "mcap", ParameterDescriptor(description="mcap or sqlite3"))
+        self.declare_parameter(
+            "custom_data", "{}", ParameterDescriptor(description="JSON object stored in metadata")
+        )
+        output = self.get_parameter("output").value
+        if not output:
+            raise ValueError("parameter 'output' (the bag directory) is required")
+        custom = json.loads(self.get_parameter("custom_data").value)
+        if not isinstance(custom, dict):
+            raise ValueError("parameter 'custom_data' must be a JSON object")
+        self._wanted = {t for t in self.get_parameter("topics").value if t}
+        msg_dir = Path(get_package_share_directory("hydro_msgs")) / "msg"
+        self.writer = BagWriter(
+            Path(output),
+            typestore_with({"hydro_msgs": msg_dir}),
+            storage=self.get_parameter("storage").value,
+            custom_data={str(k): str(v) for k, v in custom.items()},
+        )
+        self._qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self._recorded: dict[str, object] = {}
+        self.create_timer(DISCOVERY_PERIOD_S, self._discover)
+        self._discover()
+        self.get_logger().info(f"recording to {output}")
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._recorded or topic in IGNORED:
+                continue
+            if self._wanted and topic not in self._wanted:
+                continue
+            msgtype = types[0]
+            try:
+                self.writer.add_topic(topic, msgtype)
+            except ValueError as exc:
+                self.get_logger().warning(f"not recording {topic}: {exc}", once=True)
+                self._recorded[topic] = None
+                continue
+            self._recorded[topic] = self.create_subscription(
+                self._message_class(msgtype), topic, self._writer_for(topic, msgtype), self._qos, raw=True
+            )
+
+    @staticmethod
+    def _message_class(msgtype: str) -> type:
+        package, _, name = msgtype.split("/")  # "pkg/msg/Name" (rosidl_runtime_py is not on PyPI)
+        return getattr(importlib.import_module(f"{package}.msg"), name)  # type: ignore[no-any-return]
+
+    def _writer_for(self, topic: str, msgtype: str):  # type: ignore[no-untyped-def]
+        def write(raw: bytes) -> None:
+            self.writer.write(topic, msgtype, self.get_clock().now().nanoseconds, raw)
+
+        return write
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = Recorder()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.writer.close()
+        node.get_logger().info(f"closed {node.writer.path} ({node.writer.count} messages)")
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

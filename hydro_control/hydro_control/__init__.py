@@ -1,0 +1,1 @@
+"""Controller nodes of the hydro graph."""

@@ -1,0 +1,1 @@
+"""Environment estimation nodes of the hydro graph."""

@@ -1,0 +1,28 @@
+"""ament_python package hydro_estimation: thin rclpy nodes over the hydro core library (src/hydro)."""
+
+from pathlib import Path
+
+from setuptools import setup
+
+PACKAGE = "hydro_estimation"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=[PACKAGE],
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="hydro developers",
+    maintainer_email="hydro@example.invalid",
+    description=Path("package.xml").read_text().split("<description>")[1].split("</description>")[0],
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+
+        ],
+    },
+)

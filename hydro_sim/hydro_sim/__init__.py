@@ -1,0 +1,1 @@
+"""Simulated Unimate MK-II 2000 driver node."""

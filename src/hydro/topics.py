@@ -1,0 +1,31 @@
+"""Topic and service names of the hydro graph (SPEC §7): the one place they are spelled.
+
+Every name is relative, so a node's namespace and ``--ros-args -r old:=new`` remaps apply to it.
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+JOINT_NAMES: Final = ("joint_1", "joint_2", "joint_3")
+
+# Driver (hydro_sim or a hardware driver) outputs
+JOINT_STATES: Final = "joint_states"  # sensor_msgs/msg/JointState
+WRENCH: Final = "force_torque_sensor_broadcaster/wrench"  # geometry_msgs/msg/WrenchStamped
+ACTUATOR_STATES: Final = "actuator_states"  # hydro_msgs/msg/ActuatorState
+DIAGNOSTICS: Final = "diagnostics"  # diagnostic_msgs/msg/DiagnosticArray
+CLOCK: Final = "/clock"  # rosgraph_msgs/msg/Clock (absolute: ROS time source)
+
+# Driver inputs
+VALVE_COMMAND: Final = "valve_command"  # hydro_msgs/msg/ValveCommand
+ESTOP: Final = "estop"  # std_msgs/msg/Bool, True latches the valves closed
+ESTOP_RESET: Final = "estop_reset"  # std_srvs/srv/Trigger
+HEARTBEAT: Final = "heartbeat"  # std_msgs/msg/Header
+
+# Controller chain (thesis Fig. 4.1)
+TASK_REFERENCE: Final = "task_reference"  # hydro_msgs/msg/CartesianReference: X_r, F_r of the task
+POSITION_REFERENCE: Final = "position_reference"  # hydro_msgs/msg/CartesianReference: modifier output
+JOINT_SETPOINT: Final = "joint_setpoint"  # hydro_msgs/msg/JointSetpoint: impedance filter output
+CONTROLLER_DIAGNOSTICS: Final = "controller_diagnostics"  # hydro_msgs/msg/ControllerDiagnostics
+ENVIRONMENT_ESTIMATE: Final = "environment_estimate"  # hydro_msgs/msg/EnvironmentEstimate
+IDENTIFY_ENVIRONMENT: Final = "identify_environment"  # hydro_msgs/srv/IdentifyEnvironment

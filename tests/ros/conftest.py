@@ -1,0 +1,69 @@
+"""Fixtures for tests that run real rclpy processes over DDS on this machine.
+
+Each test session gets its own ROS domain and localhost-only discovery, so concurrent runs on a shared
+machine cannot hear each other.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("ROS_LOG_DIR", str(Path(__file__).resolve().parents[2] / "log" / "ros"))
+
+HERE = Path(__file__).parent
+
+
+def ros_run_path(package: str, executable: str) -> Path:
+    """Where ``ros2 run PACKAGE EXECUTABLE`` finds the executable: ``<prefix>/lib/<package>/<executable>``."""
+    from ament_index_python.packages import get_package_prefix
+
+    return Path(get_package_prefix(package)) / "lib" / package / executable
+
+
+@pytest.fixture
+def processes() -> Iterator[Callable[..., subprocess.Popen[bytes]]]:
+    """Start processes; at the end each gets SIGINT, then SIGKILL after 5 s, so none outlives the test."""
+    started: list[subprocess.Popen[bytes]] = []
+
+    def start(*argv: str | Path) -> subprocess.Popen[bytes]:
+        proc = subprocess.Popen([str(a) for a in argv], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        started.append(proc)
+        return proc
+
+    yield start
+    for proc in started:
+        stop(proc)
+
+
+def stop(proc: subprocess.Popen[bytes], timeout: float = 5.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def python_script(name: str) -> list[str]:
+    return [sys.executable, str(HERE / name)]
+
+
+def wait_until(predicate: Callable[[], bool], timeout: float, spin: Callable[[], None]) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        spin()
+        if predicate():
+            return True
+    return predicate()

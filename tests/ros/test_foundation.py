@@ -1,0 +1,133 @@
+"""The foundation is real: custom messages cross processes intact, bags round-trip, packages are installed
+where ``ros2 run`` looks for them."""
+
+from __future__ import annotations
+
+import ast
+import os
+import time
+from pathlib import Path
+
+import pytest
+from conftest import python_script, ros_run_path, stop, wait_until
+from samples import CUSTOM_TYPES, as_plain, make_sample, topic_of
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[2]
+AMENT_PYTHON_PACKAGES = ("hydro_sim", "hydro_control", "hydro_estimation", "hydro_bringup")
+
+
+@pytest.fixture
+def node():  # type: ignore[no-untyped-def]
+    import rclpy
+    from rclpy.node import Node
+
+    rclpy.init()
+    n = Node("foundation_test")
+    yield n
+    n.destroy_node()
+    rclpy.shutdown()
+
+
+def _spin(node) -> None:  # type: ignore[no-untyped-def]
+    import rclpy
+
+    rclpy.spin_once(node, timeout_sec=0.05)
+
+
+def test_each_custom_message_crosses_processes_with_every_field_intact(node, processes) -> None:  # type: ignore[no-untyped-def]
+    processes(*python_script("sample_publisher.py"))
+    received: dict[str, object] = {}
+    for name in CUSTOM_TYPES:
+        node.create_subscription(
+            type(make_sample(name)), topic_of(name), lambda msg, name=name: received.setdefault(name, msg), 10
+        )
+    assert wait_until(lambda: len(received) == len(CUSTOM_TYPES), 20.0, lambda: _spin(node)), (
+        f"received only {sorted(received)}"
+    )
+    for name in CUSTOM_TYPES:
+        assert as_plain(received[name]) == as_plain(make_sample(name)), name
+
+
+def test_recorded_mcap_bag_reads_back_identically_with_the_type_hashes_ros_computes(
+    node, processes, tmp_path: Path
+) -> None:  # type: ignore[no-untyped-def]
+    from hydro.bag import read_bag_decoded
+
+    bag = tmp_path / "bag"
+    topics = [topic_of(n) for n in CUSTOM_TYPES]
+    recorder = processes(
+        ros_run_path("hydro_bringup", "recorder"),
+        "--ros-args",
+        "-p",
+        f"output:={bag}",
+        "-p",
+        f"topics:=[{','.join(topics)}]",
+    )
+    processes(*python_script("sample_publisher.py"))
+
+    def ros_hashes() -> dict[str, str]:
+        hashes = {}
+        for topic in topics:
+            infos = node.get_publishers_info_by_topic(topic)
+            if infos:
+                hashes[topic] = str(infos[0].topic_type_hash)
+        return hashes
+
+    assert wait_until(lambda: len(ros_hashes()) == len(topics), 20.0, lambda: _spin(node))
+    expected_hashes = ros_hashes()
+    time.sleep(2.0)  # the recorder discovers topics every 0.2 s; the publisher sends at 20 Hz
+    rc = stop(recorder)
+    assert rc == 0, (rc, recorder.stdout.read().decode() if recorder.stdout else "")
+
+    seen: dict[str, int] = {}
+    for topic, _stamp, msg in read_bag_decoded(bag):
+        name = topic.rsplit("/", 1)[1]
+        assert as_plain(msg) == as_plain(make_sample(name)), topic
+        seen[topic] = seen.get(topic, 0) + 1
+    assert sorted(seen) == sorted(topics)
+
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as reader:
+        assert reader.storage.__class__.__name__.lower().startswith("mcap") or any(
+            p.suffix == ".mcap" for p in bag.iterdir()
+        )
+        digests = {c.topic: c.digest for c in reader.connections}
+    assert digests == expected_hashes
+
+
+def _console_scripts(package: str) -> list[str]:
+    tree = ast.parse((ROOT / package / "setup.py").read_text())
+    for call in ast.walk(tree):
+        if isinstance(call, ast.Call) and getattr(call.func, "id", "") == "setup":
+            for kw in call.keywords:
+                if kw.arg == "entry_points":
+                    scripts = ast.literal_eval(kw.value)["console_scripts"]
+                    return [s.split("=")[0].strip() for s in scripts]
+    raise AssertionError(f"{package}/setup.py declares no entry_points")
+
+
+@pytest.mark.parametrize("package", AMENT_PYTHON_PACKAGES)
+def test_package_resolves_through_the_ament_index_with_its_executables_where_ros2_run_looks(
+    package: str,
+) -> None:
+    from ament_index_python.packages import get_package_prefix, get_package_share_directory
+
+    prefix = Path(get_package_prefix(package))
+    assert prefix == ROOT / "install" / package
+    assert (Path(get_package_share_directory(package)) / "package.xml").is_file()
+    for exe in _console_scripts(package):
+        path = ros_run_path(package, exe)
+        assert path.is_file() and os.access(path, os.X_OK), path
+
+
+def test_interface_package_installs_every_definition() -> None:
+    from ament_index_python.packages import get_package_share_directory
+
+    share = Path(get_package_share_directory("hydro_msgs"))
+    for name in CUSTOM_TYPES:
+        assert (share / "msg" / f"{name}.msg").read_text() == (
+            ROOT / "hydro_msgs" / "msg" / f"{name}.msg"
+        ).read_text()
+    assert (share / "srv" / "IdentifyEnvironment.srv").is_file()
