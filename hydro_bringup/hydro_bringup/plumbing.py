@@ -1,0 +1,156 @@
+"""What every hydro node shares: validated parameters, checked messages, staleness, diagnostics, main().
+
+Nodes stay thin: they declare their parameters as :class:`Param` specs and hand a ``configure`` callable that
+builds the core block from the values (raising ``ValueError`` with the reason on a bad value). The same callable
+validates at start and on every change; a refused change leaves the node running on the old configuration.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+WARN_THROTTLE_S = 2.0
+
+
+@dataclass(frozen=True)
+class Param:
+    """A ROS parameter with its description and (optional) range, as ``ros2 param describe`` shows it."""
+
+    name: str
+    default: Any
+    description: str
+    range: tuple[float, float] | None = None
+    read_only: bool = False
+
+    def descriptor(self) -> ParameterDescriptor:
+        d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
+        if self.range is not None:
+            lo, hi = self.range
+            if isinstance(self.default, bool) or not isinstance(self.default, int | float):
+                raise TypeError(f"range given for non-numeric parameter {self.name}")
+            if isinstance(self.default, int):
+                d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+            else:
+                d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+        return d
+
+
+class Parameters:
+    """Declares ``specs`` on ``node``; ``configure(values)`` validates and applies, at start and on change."""
+
+    def __init__(self, node: Node, specs: Sequence[Param], configure: Callable[[dict[str, Any]], None]) -> None:
+        self._node = node
+        self._configure = configure
+        for spec in specs:
+            node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        self.values: dict[str, Any] = {s.name: node.get_parameter(s.name).value for s in specs}
+        configure(dict(self.values))  # a bad start-up value raises: the node refuses to start, with the reason
+        node.add_on_set_parameters_callback(self._on_set)
+
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        candidate = dict(self.values)
+        candidate.update({p.name: p.value for p in params if p.name in candidate})
+        try:
+            self._configure(candidate)
+        except (ValueError, TypeError) as exc:
+            self._node.get_logger().warning(f"refused parameter change: {exc}")
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.values = candidate
+        return SetParametersResult(successful=True)
+
+
+def checked_array(
+    node: Node, values: Iterable[float], size: int, what: str, *, topic: str
+) -> np.ndarray | None:
+    """``values`` as a float64 array if it has ``size`` finite entries; otherwise None and a throttled warning."""
+    array = np.asarray(list(values), dtype=float)
+    if array.shape != (size,):
+        node.get_logger().warning(
+            f"dropped {topic}: {what} has {array.size} entries, expected {size}",
+            throttle_duration_sec=WARN_THROTTLE_S,
+        )
+        return None
+    if not np.all(np.isfinite(array)):
+        node.get_logger().warning(
+            f"dropped {topic}: {what} is not finite ({array.tolist()})", throttle_duration_sec=WARN_THROTTLE_S
+        )
+        return None
+    return array
+
+
+def checked_scalars(node: Node, values: Mapping[str, float], *, topic: str) -> bool:
+    """True when every value is finite; otherwise a throttled warning naming the field."""
+    for name, value in values.items():
+        if not math.isfinite(value):
+            node.get_logger().warning(
+                f"dropped {topic}: {name} is not finite ({value})", throttle_duration_sec=WARN_THROTTLE_S
+            )
+            return False
+    return True
+
+
+def stamp_ns(header: Any) -> int:
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def set_stamp(header: Any, t_ns: int, frame_id: str = "") -> None:
+    header.stamp.sec, header.stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
+    header.frame_id = frame_id
+
+
+def diagnostic(
+    name: str, level: bytes, message: str, values: Mapping[str, object] | None = None, hardware_id: str = ""
+) -> DiagnosticStatus:
+    status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id)
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()]
+    return status
+
+
+def diagnostic_array(statuses: Sequence[DiagnosticStatus], t_ns: int) -> DiagnosticArray:
+    array = DiagnosticArray()
+    set_stamp(array.header, t_ns)
+    array.status = list(statuses)
+    return array
+
+
+# DiagnosticStatus levels are `byte` constants (b"\x00" …) in rclpy.
+OK, WARN, ERROR, STALE = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR, DiagnosticStatus.STALE)
+
+
+def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
+    """``main()`` of every hydro node: init, spin on the EventsExecutor, clean shutdown on Ctrl-C/SIGTERM.
+
+    A configuration error (``ValueError`` from start-up validation) ends the process with status 2 and the reason.
+    """
+    from rclpy.experimental import EventsExecutor
+
+    rclpy.init(args=args)
+    try:
+        node = factory()
+    except ValueError as exc:
+        rclpy.logging.get_logger("hydro").error(f"refusing to start: {exc}")
+        rclpy.try_shutdown()
+        raise SystemExit(2) from exc
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        close = getattr(node, "close", None)
+        if callable(close):
+            close()
+        node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,252 @@
+"""The simulated Unimate MK-II 2000 driver: the topic contract a hardware driver would speak (SPEC §7).
+
+Publishes ``joint_states``, ``force_torque_sensor_broadcaster/wrench``, ``actuator_states``, ``diagnostics`` (and
+``/clock`` in lockstep); subscribes to ``valve_command`` and ``estop``; serves ``estop_reset``.
+
+Clock modes:
+
+- ``realtime``: a wall-clock timer steps the plant one control period at a time, applying the latest command
+  (like hardware: late commands are simply late).
+- ``lockstep``: the driver publishes sample t_k (and ``/clock`` = t_k), then advances one period only when the
+  ``valve_command`` stamped t_k has arrived. Until it does, sample t_k is re-sent every ``resend_period`` wall
+  seconds (a late-joining node still gets it), and after ``stall_timeout`` the stall is reported on
+  ``diagnostics``. Runs are deterministic and as fast as the graph allows.
+
+All physics is ``hydro.plant``; the valve-side safety rules are ``hydro.safety``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from hydro_msgs.msg import ActuatorState, ValveCommand
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from hydro import topics
+from hydro.plant import Measurement, Plant, load_params
+from hydro.safety import Safety, SafetyConfig
+from hydro_bringup.plumbing import (
+    ERROR,
+    OK,
+    WARN,
+    Param,
+    Parameters,
+    checked_array,
+    diagnostic,
+    diagnostic_array,
+    set_stamp,
+    spin_node,
+    stamp_ns,
+)
+from diagnostic_msgs.msg import DiagnosticArray
+
+SENSOR_FRAME = "force_sensor"  # z axis = the gauge's sensing axis, pointing from the tool into the environment
+DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
+
+
+class Driver(Node):
+    def __init__(self) -> None:
+        super().__init__("hydro_sim")
+        self._plant: Plant | None = None
+        plant_params = load_params(None)
+        specs = [
+            Param("mode", "lockstep", "clock mode: lockstep (simulated time on /clock) or realtime (wall clock)",
+                  read_only=True),
+            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("plant_params", "", "plant parameter YAML ('' = the packaged unimate.yaml)", read_only=True),
+            Param("initial_position", [0.0, 0.17, 1.3], "joint positions at t = 0 [rad, rad, m]", read_only=True),
+            Param("seed", 0, "seed of the force-sensor noise", (0, 2**31 - 1), read_only=True),
+            Param("plate_location", plant_params.x_e, "plate surface x_e along the force axis [m]", (-3.0, 3.0)),
+            Param("plate_stiffness", plant_params.k_e, "plate stiffness k_e [N/m]", (0.0, 1e8)),
+            Param("plate_damping", plant_params.c_e, "plate damping c_e [N s/m]", (0.0, 1e6)),
+            Param("watchdog_timeout", 0.05, "missing-command time before the valves close [s]", (1e-3, 10.0)),
+            Param("force_limit", 2500.0, "contact force that latches a safe stop [N]", (1.0, 1e5)),
+            Param("resend_period", 0.2, "lockstep: wall time between re-sends of a waiting sample [s]",
+                  (1e-3, 10.0)),
+            Param("stall_timeout", 5.0, "lockstep: wall time without a command before a stall is reported [s]",
+                  (0.01, 600.0)),
+        ]
+        self.params = Parameters(self, specs, self._configure)
+        p = self.params.values
+        self.mode = p["mode"]
+        self.period = float(p["control_period"])
+        self._plant = Plant(load_params(p["plant_params"] or None), seed=int(p["seed"]))
+        self._plant.reset(np.asarray(p["initial_position"], dtype=float))
+        self._apply_environment(p)
+        self._step = 0  # sample index k; t_k = k * period
+        self._measurement = self._plant.measure()
+        self._pending_command: np.ndarray | None = None
+        self._last_publish_wall = 0.0
+        self._waiting_since = time.monotonic()
+        self._stalled = False
+        self._dropped = 0
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
+        self._pub_wrench = self.create_publisher(WrenchStamped, topics.WRENCH, qos)
+        self._pub_actuator = self.create_publisher(ActuatorState, topics.ACTUATOR_STATES, qos)
+        self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos)
+        self._pub_clock = self.create_publisher(Clock, topics.CLOCK, qos) if self.mode == "lockstep" else None
+        self.create_subscription(ValveCommand, topics.VALVE_COMMAND, self._on_command, qos)
+        self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos)
+        self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
+        if self.mode == "lockstep":
+            self.create_timer(min(0.01, p["resend_period"]), self._lockstep_poll)
+        else:
+            self.create_timer(self.period, self._realtime_tick)
+        self._publish()
+        self.get_logger().info(f"{self.mode} driver, T = {self.period} s")
+
+    # -- parameters ----------------------------------------------------------------------------------
+    def _configure(self, values: dict[str, Any]) -> None:
+        if values["mode"] not in ("lockstep", "realtime"):
+            raise ValueError(f"mode must be 'lockstep' or 'realtime', got {values['mode']!r}")
+        if len(values["initial_position"]) != 3:
+            raise ValueError("initial_position must have 3 entries [theta1, theta2, d3]")
+        config = SafetyConfig(watchdog_timeout=values["watchdog_timeout"], force_limit=values["force_limit"])
+        if self._plant is not None:
+            self._apply_environment(values)  # validates and applies atomically
+        if hasattr(self, "safety"):
+            self.safety.config = config  # keeps latched stops and the last command
+        else:
+            self.safety = Safety(config)
+
+    def _apply_environment(self, values: dict[str, Any]) -> None:
+        assert self._plant is not None
+        self._plant.set_environment(
+            x_e=values["plate_location"], k_e=values["plate_stiffness"], c_e=values["plate_damping"]
+        )
+
+    # -- inputs ----------------------------------------------------------------------------------------
+    def _on_command(self, msg: ValveCommand) -> None:
+        u = checked_array(self, msg.voltage, 3, "voltage", topic=topics.VALVE_COMMAND)
+        if u is None:
+            self._dropped += 1
+            return
+        if self.mode == "lockstep":
+            if stamp_ns(msg.header) == self._t_ns():
+                self._pending_command = u
+                self._lockstep_poll()
+            return
+        self.safety.command(u, self._plant_time())
+
+    def _on_estop(self, msg: Bool) -> None:
+        if msg.data:
+            self.safety.estop("e-stop input")
+            self.get_logger().error("e-stop: valves closed until estop_reset")
+
+    def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        reason = self.safety.reset()
+        response.success = True
+        response.message = f"cleared: {reason}" if reason else "nothing was latched"
+        self.get_logger().info(response.message)
+        return response
+
+    # -- stepping -------------------------------------------------------------------------------------
+    def _lockstep_poll(self) -> None:
+        if self._pending_command is not None:
+            u, self._pending_command = self._pending_command, None
+            self.safety.command(u, self._plant_time())
+            self._advance()
+            self._waiting_since = time.monotonic()
+            self._stalled = False
+            return
+        now = time.monotonic()
+        if now - self._last_publish_wall >= self.params.values["resend_period"]:
+            self._publish()
+        if not self._stalled and now - self._waiting_since > self.params.values["stall_timeout"]:
+            self._stalled = True
+            self.get_logger().error(f"lockstep stalled: no valve_command stamped t = {self._plant_time():.4f} s")
+            self._publish_diagnostics()
+
+    def _realtime_tick(self) -> None:
+        self._advance()
+
+    def _advance(self) -> None:
+        assert self._plant is not None
+        u = self.safety.applied(self._plant_time(), self._measurement.force)
+        self._plant.advance(u, self.period)
+        self._step += 1
+        self._measurement = self._plant.measure()
+        self._publish()
+
+    def _plant_time(self) -> float:
+        return self._step * self.period
+
+    def _t_ns(self) -> int:
+        return round(self._step * self.period * 1e9)
+
+    # -- outputs --------------------------------------------------------------------------------------
+    def _publish(self) -> None:
+        m, t_ns = self._measurement, self._t_ns()
+        self._last_publish_wall = time.monotonic()
+        if self._pub_clock is not None:
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = divmod(t_ns, 1_000_000_000)
+            self._pub_clock.publish(clock)
+        self._pub_wrench.publish(_wrench(m, t_ns))
+        self._pub_actuator.publish(_actuator_state(m, t_ns, self.safety.state.saturated))
+        self._pub_joint.publish(_joint_state(m, t_ns))  # last: the controllers' trigger for sample t_k
+        if self._step % max(1, round(DIAGNOSTICS_PERIOD_S / self.period)) == 0:
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self) -> None:
+        s, m = self.safety.state, self._measurement
+        assert self._plant is not None
+        sensor_range = self._plant.params.sensor_range
+        statuses = [
+            diagnostic("hydro_sim: driver", ERROR if self._stalled else OK,
+                       "lockstep stalled" if self._stalled else f"{self.mode} running",
+                       {"t": f"{self._plant_time():.4f}", "dropped_commands": self._dropped}),
+            diagnostic("hydro_sim: safety", ERROR if s.latched else OK, s.latched or "not latched"),
+            diagnostic("hydro_sim: watchdog", WARN if s.watchdog_tripped else OK,
+                       "no fresh valve command: valves closed" if s.watchdog_tripped else "commands fresh"),
+            diagnostic("hydro_sim: saturation", WARN if s.saturated.any() else OK,
+                       "saturated: " + ",".join(n for n, sat in zip(topics.JOINT_NAMES, s.saturated, strict=True)
+                                                if sat) if s.saturated.any() else "within ±3 V"),
+            diagnostic("hydro_sim: force sensor", WARN if m.force >= sensor_range else OK,
+                       "over range" if m.force >= sensor_range else "in range",
+                       {"force_n": f"{m.force:.2f}", "range_n": sensor_range}),
+        ]
+        self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
+
+
+def _joint_state(m: Measurement, t_ns: int) -> JointState:
+    msg = JointState()
+    set_stamp(msg.header, t_ns)
+    msg.name = list(topics.JOINT_NAMES)
+    msg.position, msg.velocity, msg.effort = m.q.tolist(), m.qd.tolist(), m.effort.tolist()
+    return msg
+
+
+def _wrench(m: Measurement, t_ns: int) -> WrenchStamped:
+    msg = WrenchStamped()
+    set_stamp(msg.header, t_ns, SENSOR_FRAME)
+    msg.wrench.force.z = float(m.force)
+    return msg
+
+
+def _actuator_state(m: Measurement, t_ns: int, saturated: np.ndarray) -> ActuatorState:
+    msg = ActuatorState()
+    set_stamp(msg.header, t_ns)
+    msg.name = list(topics.JOINT_NAMES)
+    msg.chamber_a_pressure, msg.chamber_b_pressure = m.p_a.tolist(), m.p_b.tolist()
+    msg.supply_pressure = float(m.p_s)
+    msg.spool_position, msg.applied_voltage = m.x_sp.tolist(), m.u_applied.tolist()
+    return msg
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(Driver, args)
+
+
+if __name__ == "__main__":
+    main()
