@@ -1,0 +1,272 @@
+"""The fixed-step integrator of the whole plant: one numba call advances every joint (thesis §3.6).
+
+State, parameters and inputs are packed into float64 arrays (indices below) so the step loop
+:func:`advance_steps` is a single ``njit`` function of (state, inputs, parameters).
+
+Integrator (per step dt, default 0.1 ms): the chamber pressures are advanced first with a
+linearly implicit (Rosenbrock–Euler) step in their own orifice conductance — stable however stiff
+the laminar orifice region or small the chamber volume — using the current piston velocity; the
+joint accelerations then use the new pressures (with the stick-slip friction solve) and the
+velocities and positions follow by semi-implicit (symplectic) Euler. The hydraulic spring–inertia
+modes (20–60 Hz) are then integrated without numerical damping or energy growth for ω·dt < 2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hydro.plant._rigid import forward_kinematics, gravity_terms, jacobian, mass_matrix, velocity_terms
+from hydro.plant.friction import joint_accelerations_with_friction
+from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
+from hydro.plant.params import PlantParams
+
+# --- state vector layout -------------------------------------------------------------------------
+S_Q, S_QD, S_PA, S_PB, S_XSP, S_STUCK, S_DIR, S_VF = 0, 3, 6, 9, 12, 15, 18, 21
+S_W, S_WD, S_STEP, S_UA = 24, 25, 26, 27  # plate deflection, its rate, step count, applied volts (3)
+N_STATE = 30
+
+# --- global parameter vector ---------------------------------------------------------------------
+(
+    G_DT,
+    G_G,
+    G_A2,
+    G_D2,
+    G_PS,
+    G_PR,
+    G_RIPA,
+    G_RIPF,
+    G_RHO,
+    G_BETA,
+    G_LAM,
+    G_R1,
+    G_R2,
+    G_KSP,
+    G_OV,
+    G_UMAX,
+    G_TAU,
+    G_CD,
+    G_KS,
+    G_CS,
+    G_VTAU,
+    G_XE,
+    G_KE,
+    G_CE,
+    G_ME,
+    G_NX,
+    G_NY,
+    G_NZ,
+) = range(28)
+N_GLOBAL = 28
+
+# --- per-joint parameter matrix columns ----------------------------------------------------------
+(J_ARM, J_AA, J_AB, J_QMIN, J_QMAX, J_VA, J_VB, J_FS, J_FC, J_B, J_VS, J_LEAK, J_ENC, J_IA) = range(14)
+N_JOINT = 14
+
+
+def pack_globals(p: PlantParams) -> np.ndarray:
+    g = np.zeros(N_GLOBAL)
+    g[G_DT], g[G_G], g[G_A2], g[G_D2] = p.dt, p.g, p.a2, p.d2
+    g[G_PS], g[G_PR], g[G_RIPA], g[G_RIPF] = p.p_s, p.p_r, p.ripple_amplitude, p.ripple_frequency
+    g[G_RHO], g[G_BETA], g[G_LAM] = p.rho, p.beta, p.laminar_dp
+    g[G_R1], g[G_R2], g[G_KSP], g[G_OV], g[G_UMAX], g[G_TAU], g[G_CD] = (
+        p.r1,
+        p.r2,
+        p.k_sp,
+        p.overlap,
+        p.u_max,
+        p.valve_tau,
+        p.C_d,
+    )
+    g[G_KS], g[G_CS], g[G_VTAU] = p.k_s, p.c_s, p.velocity_filter_tau
+    g[G_XE], g[G_KE], g[G_CE], g[G_ME] = p.x_e, p.k_e, p.c_e, p.m_e
+    g[G_NX : G_NZ + 1] = p.plate_normal
+    return g
+
+
+def pack_joints(p: PlantParams) -> np.ndarray:
+    j = np.zeros((3, N_JOINT))
+    j[:, J_ARM], j[:, J_AA], j[:, J_AB] = p.moment_arm, p.area_a, p.area_b
+    j[:, J_QMIN], j[:, J_QMAX] = p.q_min, p.q_max
+    j[:, J_VA], j[:, J_VB] = p.dead_volume_a, p.dead_volume_b
+    j[:, J_FS], j[:, J_FC], j[:, J_B], j[:, J_VS] = (
+        p.static_friction,
+        p.coulomb_friction,
+        p.viscous_friction,
+        p.stribeck_velocity,
+    )
+    j[:, J_LEAK], j[:, J_ENC], j[:, J_IA] = p.leakage, p.encoder_resolution, p.actuator_inertia
+    return j
+
+
+@njit(cache=True)  # type: ignore[misc]
+def quantise(value: float, resolution: float) -> float:
+    """Incremental-encoder reading: the nearest whole count (counts referenced to q = 0)."""
+    return math.floor(value / resolution + 0.5) * resolution
+
+
+@njit(cache=True)  # type: ignore[misc]
+def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """a·x for a 3×3 matrix (numba's ``@`` needs SciPy's BLAS, which this project does not use)."""
+    out = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            out[i] += a[i, j] * x[j]
+    return out
+
+
+@njit(cache=True)  # type: ignore[misc]
+def contact(
+    state: np.ndarray, g: np.ndarray, position: np.ndarray, velocity: np.ndarray
+) -> tuple[float, float, float]:
+    """(force on the arm along the plate normal, sensor reading, penetration) for the current state.
+
+    Penetration x - x_e with x = -n·p (x = -z for the default normal): contact only when > 0 (5.1).
+    Rigid sensor (k_s = 0): f = k_e·pen + c_e·ṗen, never pulling. Compliant sensor: the plate is
+    deflected by ``state[S_W]`` and the sensor reads its spring k_s·(pen - w) (3.16).
+    """
+    n0, n1, n2 = g[G_NX], g[G_NY], g[G_NZ]
+    pen = -(n0 * position[0] + n1 * position[1] + n2 * position[2]) - g[G_XE]
+    pen_rate = -(n0 * velocity[0] + n1 * velocity[1] + n2 * velocity[2])
+    if g[G_KS] == 0.0:
+        if pen <= 0.0:
+            return 0.0, 0.0, pen
+        force = max(g[G_KE] * pen + g[G_CE] * pen_rate, 0.0)
+        return force, force, pen
+    squeeze = pen - state[S_W]
+    if squeeze <= 0.0:
+        return 0.0, 0.0, pen
+    force = max(g[G_KS] * squeeze + g[G_CS] * (pen_rate - state[S_WD]), 0.0)
+    return force, g[G_KS] * squeeze, pen
+
+
+@njit(cache=True)  # type: ignore[misc]
+def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, force: float) -> None:
+    """Advance the plate deflection w (3.14b) when the sensor is compliant."""
+    dt = g[G_DT]
+    if g[G_KS] == 0.0:
+        return
+    w, wd = state[S_W], state[S_WD]
+    if g[G_ME] > 0.0:
+        wd += dt * (force - g[G_KE] * w - g[G_CE] * wd) / g[G_ME]
+        state[S_WD] = wd
+        state[S_W] = w + dt * wd
+        return
+    # massless plate: implicit Euler of k_s(pen - w) + c_s(ṗen - ẇ) = k_e w + c_e ẇ
+    damping = (g[G_CS] + g[G_CE]) / dt
+    w_new = (g[G_KS] * pen + g[G_CS] * pen_rate + damping * w) / (g[G_KS] + g[G_KE] + damping)
+    if w_new >= pen:  # separated: the plate relaxes on its own support
+        w_new = (g[G_CE] / dt) * w / (g[G_KE] + g[G_CE] / dt)
+    state[S_WD] = (w_new - w) / dt
+    state[S_W] = w_new
+
+
+@njit(cache=True)  # type: ignore[misc]
+def advance_steps(
+    state: np.ndarray, u: np.ndarray, n_steps: int, g: np.ndarray, jp: np.ndarray, links: np.ndarray
+) -> None:
+    """Advance ``state`` in place by ``n_steps`` integrator steps holding valve voltages ``u``."""
+    dt = g[G_DT]
+    u_sat = np.empty(3)
+    for i in range(3):
+        u_sat[i] = min(max(u[i], -g[G_UMAX]), g[G_UMAX])
+        state[S_UA + i] = u_sat[i]
+    lag = 1.0 - math.exp(-dt / g[G_TAU]) if g[G_TAU] > 0.0 else 1.0
+    filt = 1.0 - math.exp(-dt / g[G_VTAU]) if g[G_VTAU] > 0.0 else 1.0
+    q = state[S_Q : S_Q + 3]
+    qd = state[S_QD : S_QD + 3]
+    stuck = state[S_STUCK : S_STUCK + 3]
+    direction = state[S_DIR : S_DIR + 3]
+    tau = np.empty(3)
+    accel = np.empty(3)
+    friction = np.empty(3)
+    scratch = np.zeros((5, 4))
+    velocity = np.empty(3)
+    ia = jp[:, J_IA].copy()
+    f_static = jp[:, J_FS].copy()
+    f_coulomb = jp[:, J_FC].copy()
+    viscous = jp[:, J_B].copy()
+    v_stribeck = jp[:, J_VS].copy()
+    two_pi_f = 2.0 * math.pi * g[G_RIPF]
+    for _ in range(n_steps):
+        t = state[S_STEP] * dt
+        p_s = g[G_PS] + g[G_RIPA] * math.sin(two_pi_f * t)
+        position = forward_kinematics(q, g[G_A2])
+        jac = jacobian(q, g[G_A2])
+        for i in range(3):
+            velocity[i] = jac[i, 0] * qd[0] + jac[i, 1] * qd[1] + jac[i, 2] * qd[2]
+        f_n, _, pen = contact(state, g, position, velocity)
+        pen_rate = -(g[G_NX] * velocity[0] + g[G_NY] * velocity[1] + g[G_NZ] * velocity[2])
+        for i in range(3):
+            x_sp = state[S_XSP + i]
+            state[S_XSP + i] = x_sp + lag * (g[G_KSP] * u_sat[i] - x_sp)
+            arm = jp[i, J_ARM]
+            stroke = arm * (jp[i, J_QMAX] - jp[i, J_QMIN])
+            x_dot = arm * qd[i]
+            v_a, v_b = chamber_volumes(
+                arm * (q[i] - jp[i, J_QMIN]), stroke, jp[i, J_AA], jp[i, J_AB], jp[i, J_VA], jp[i, J_VB]
+            )
+            area = port_area(state[S_XSP + i], g[G_OV], g[G_R1], g[G_R2])
+            p_a, p_b = state[S_PA + i], state[S_PB + i]
+            q_a, q_b, s_a, s_b = valve_flows(area, p_a, p_b, p_s, g[G_PR], g[G_CD], g[G_RHO], g[G_LAM])
+            leak = jp[i, J_LEAK] * (p_a - p_b)
+            p_a = pressure_step(
+                p_a, dt, g[G_BETA] / v_a, q_a - jp[i, J_AA] * x_dot - leak, s_a - jp[i, J_LEAK], g[G_PR], p_s
+            )
+            p_b = pressure_step(
+                p_b, dt, g[G_BETA] / v_b, q_b + jp[i, J_AB] * x_dot + leak, s_b - jp[i, J_LEAK], g[G_PR], p_s
+            )
+            state[S_PA + i], state[S_PB + i] = p_a, p_b
+            tau[i] = arm * (p_a * jp[i, J_AA] - p_b * jp[i, J_AB])
+        M = mass_matrix(q, g[G_A2], g[G_D2], links, ia)
+        h = velocity_terms(q, qd, g[G_A2], g[G_D2], links)
+        grav = gravity_terms(q, g[G_A2], g[G_D2], links, g[G_G])
+        for i in range(3):
+            # M q̈ = τ - h - D - Jᵀ F with F = -f·n the force the tool exerts on the plate (3.11)
+            tau[i] += (
+                -h[i] - grav[i] + f_n * (jac[0, i] * g[G_NX] + jac[1, i] * g[G_NY] + jac[2, i] * g[G_NZ])
+            )
+        joint_accelerations_with_friction(
+            M, tau, qd, stuck, direction, f_static, f_coulomb, viscous, v_stribeck, accel, friction, scratch
+        )
+        for i in range(3):
+            if stuck[i] != 0.0:
+                qd[i] = 0.0
+                continue
+            old = qd[i]
+            new = old + dt * accel[i]
+            reference = old if old != 0.0 else direction[i]
+            if reference * new <= 0.0:  # velocity crossed zero within the step: stick
+                stuck[i] = 1.0
+                new = 0.0
+            qd[i] = new
+            q[i] += dt * new
+            if q[i] < jp[i, J_QMIN] or q[i] > jp[i, J_QMAX]:  # inelastic end stop of the actuator
+                q[i] = min(max(q[i], jp[i, J_QMIN]), jp[i, J_QMAX])
+                qd[i] = 0.0
+                stuck[i] = 1.0
+        _plate_step(state, g, pen, pen_rate, f_n)
+        for i in range(3):
+            state[S_VF + i] += filt * (quantise(q[i], jp[i, J_ENC]) - state[S_VF + i])
+        state[S_STEP] += 1.0
+
+
+@njit(cache=True)  # type: ignore[misc]
+def outputs(state: np.ndarray, g: np.ndarray, jp: np.ndarray) -> np.ndarray:
+    """[sensor force, effort ×3, filtered encoder velocity ×3, tool position ×3] of ``state``."""
+    out = np.zeros(10)
+    q = state[S_Q : S_Q + 3]
+    position = forward_kinematics(q, g[G_A2])
+    velocity = _matvec(jacobian(q, g[G_A2]), state[S_QD : S_QD + 3])
+    _, reading, _ = contact(state, g, position, velocity)
+    out[0] = reading
+    for i in range(3):
+        out[1 + i] = jp[i, J_ARM] * (state[S_PA + i] * jp[i, J_AA] - state[S_PB + i] * jp[i, J_AB])
+        if g[G_VTAU] > 0.0:
+            out[4 + i] = (quantise(q[i], jp[i, J_ENC]) - state[S_VF + i]) / g[G_VTAU]
+        else:
+            out[4 + i] = state[S_QD + i]
+        out[7 + i] = position[i]
+    return out

@@ -1,0 +1,200 @@
+"""The simulated Unimate MK-II 2000: a thin validated wrapper around the jitted step loop.
+
+>>> plant = Plant(load_params(), seed=0)
+>>> plant.reset(np.array([0.0, 0.2, 1.28]))
+>>> plant.advance(np.array([0.0, 1.5, 0.0]), 0.002)
+>>> m = plant.measure()
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hydro.plant import simulator as sim
+from hydro.plant._rigid import forward_kinematics, gravity_terms, jacobian
+from hydro.plant.params import PlantParams
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the driver publishes at one sample (SI units).
+
+    ``q`` is encoder-quantised; ``qd`` is the derivative of the encoder counts through a first-order
+    filter of time constant ``sensor.velocity_filter_tau`` (the true velocity when that is 0);
+    ``force`` is the single-axis sensor reading (>= 0 in compression, clipped to the sensor range,
+    with seeded uniform noise of amplitude ``sensor.noise``); ``effort`` the actuator torque/force
+    r·(p_a·A_a - p_b·A_b) per joint (3.15).
+    """
+
+    t: float
+    q: np.ndarray
+    qd: np.ndarray
+    force: float
+    effort: np.ndarray
+    p_a: np.ndarray
+    p_b: np.ndarray
+    p_s: float
+    x_sp: np.ndarray
+    u_applied: np.ndarray
+
+
+class Plant:
+    """Unimate MK-II 2000 with hydraulics, stick-slip friction, sensors and the plate (thesis ch. 3)."""
+
+    def __init__(self, params: PlantParams, seed: int = 0) -> None:
+        self.params = params
+        self._globals = sim.pack_globals(params)
+        self._joints = sim.pack_joints(params)
+        self._links = np.ascontiguousarray(params.links, dtype=float)
+        self._rng = np.random.default_rng(seed)
+        self._state = np.zeros(sim.N_STATE)
+        q0 = 0.5 * (params.q_min + params.q_max)
+        self.reset(q0)
+
+    # ---------------------------------------------------------------------------------------------
+    def reset(self, q0: np.ndarray, qd0: np.ndarray | None = None) -> None:
+        """Start at rest at ``q0`` with chamber pressures that hold gravity and any contact force.
+
+        The pressures satisfy p_a·A_a - p_b·A_b = τ/r with p_a + p_b = p_s + p_r (a symmetric valve
+        null), so nothing jumps at t = 0. Joints with zero initial velocity start stuck.
+        """
+        p = self.params
+        q = _vector3(q0, "q0")
+        qd = np.zeros(3) if qd0 is None else _vector3(qd0, "qd0")
+        for i in range(3):
+            if not p.q_min[i] <= q[i] <= p.q_max[i]:
+                raise ValueError(f"q0[{i}] must be within [{p.q_min[i]}, {p.q_max[i]}], got {q[i]}")
+        s = np.zeros(sim.N_STATE)
+        s[sim.S_Q : sim.S_Q + 3] = q
+        s[sim.S_QD : sim.S_QD + 3] = qd
+        s[sim.S_STUCK : sim.S_STUCK + 3] = (qd == 0.0).astype(float)
+        s[sim.S_DIR : sim.S_DIR + 3] = np.sign(qd)
+        for i in range(3):
+            s[sim.S_VF + i] = sim.quantise(q[i], p.encoder_resolution[i])
+        self._state = s
+        self._settle_plate()
+        hold = self._holding_torque()
+        for i in range(3):
+            force = hold[i] / p.moment_arm[i]
+            a_a, a_b = p.area_a[i], p.area_b[i]
+            p_a = (force + a_b * (p.p_s + p.p_r)) / (a_a + a_b)
+            p_b = p.p_s + p.p_r - p_a
+            if not (p.p_r <= p_a <= p.p_s and p.p_r <= p_b <= p.p_s):
+                raise ValueError(f"q0: joint_{i + 1} load {hold[i]:.1f} exceeds what the supply can hold")
+            s[sim.S_PA + i], s[sim.S_PB + i] = p_a, p_b
+
+    def _settle_plate(self) -> None:
+        g, s = self._globals, self._state
+        s[sim.S_W] = s[sim.S_WD] = 0.0
+        if g[sim.G_KS] > 0.0:
+            position = forward_kinematics(s[sim.S_Q : sim.S_Q + 3].copy(), g[sim.G_A2])
+            pen = -float(g[sim.G_NX : sim.G_NZ + 1] @ position) - g[sim.G_XE]
+            if pen > 0.0:
+                s[sim.S_W] = g[sim.G_KS] * pen / (g[sim.G_KS] + g[sim.G_KE])
+
+    def _holding_torque(self) -> np.ndarray:
+        """Actuator torques that balance gravity and the contact force at rest."""
+        g, s, p = self._globals, self._state, self.params
+        q = s[sim.S_Q : sim.S_Q + 3].copy()
+        position = forward_kinematics(q, p.a2)
+        jac = jacobian(q, p.a2)
+        f_n, _, _ = sim.contact(s, g, position, np.zeros(3))
+        grav = gravity_terms(q, p.a2, p.d2, self._links, p.g)
+        result: np.ndarray = grav - f_n * (jac.T @ p.plate_normal)
+        return result
+
+    # ---------------------------------------------------------------------------------------------
+    def advance(self, u: np.ndarray, duration: float) -> None:
+        """Hold valve voltages ``u`` (saturated at ±u_max inside) for ``duration`` seconds."""
+        volts = _vector3(u, "u")
+        steps = duration / self.params.dt
+        n = round(steps)
+        if n < 1 or abs(steps - n) > 1e-6:
+            raise ValueError(
+                f"duration must be a positive whole number of integrator steps "
+                f"(dt = {self.params.dt} s), got {duration}"
+            )
+        sim.advance_steps(self._state, volts, n, self._globals, self._joints, self._links)
+
+    def measure(self) -> Measurement:
+        """Sample the sensors (encoders, force sensor, pressures) at the current time."""
+        p, s = self.params, self._state
+        out = sim.outputs(s, self._globals, self._joints)
+        q = np.array([sim.quantise(s[sim.S_Q + i], p.encoder_resolution[i]) for i in range(3)])
+        force = float(out[0])
+        if p.sensor_noise > 0.0:
+            force += float(self._rng.uniform(-p.sensor_noise, p.sensor_noise))
+        force = min(max(force, 0.0), p.sensor_range)
+        return Measurement(
+            t=self.time,
+            q=q,
+            qd=out[4:7].copy(),
+            force=force,
+            effort=out[1:4].copy(),
+            p_a=s[sim.S_PA : sim.S_PA + 3].copy(),
+            p_b=s[sim.S_PB : sim.S_PB + 3].copy(),
+            p_s=self.supply_pressure,
+            x_sp=s[sim.S_XSP : sim.S_XSP + 3].copy(),
+            u_applied=s[sim.S_UA : sim.S_UA + 3].copy(),
+        )
+
+    def set_environment(
+        self,
+        x_e: float | None = None,
+        k_e: float | None = None,
+        c_e: float | None = None,
+        m_e: float | None = None,
+        normal: np.ndarray | None = None,
+    ) -> None:
+        """Change the plate between steps (location x_e, stiffness, damping, mass, unit normal)."""
+        g = self._globals.copy()
+        for name, value, index, positive in (
+            ("x_e", x_e, sim.G_XE, False),
+            ("k_e", k_e, sim.G_KE, True),
+            ("c_e", c_e, sim.G_CE, True),
+            ("m_e", m_e, sim.G_ME, True),
+        ):
+            if value is None:
+                continue
+            number = float(value)
+            if not math.isfinite(number) or (positive and number < 0.0):
+                raise ValueError(f"{name} must be {'>= 0' if positive else 'finite'}, got {value}")
+            g[index] = number
+        if normal is not None:
+            n = _vector3(normal, "normal")
+            if abs(float(np.linalg.norm(n)) - 1.0) > 1e-9:
+                raise ValueError(f"normal must be a unit vector, got {n.tolist()}")
+            g[sim.G_NX : sim.G_NZ + 1] = n
+        if g[sim.G_ME] > 0.0 and g[sim.G_KS] == 0.0:
+            raise ValueError("m_e > 0 needs a compliant sensor (sensor.k_s > 0)")
+        self._globals = g
+
+    # ---------------------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return float(self._state[sim.S_STEP]) * self.params.dt
+
+    @property
+    def true_state(self) -> np.ndarray:
+        """Copy of the full state vector (layout ``hydro.plant.simulator.S_*``: q, q̇, p_a, p_b, x_sp, …)."""
+        return self._state.copy()
+
+    @property
+    def supply_pressure(self) -> float:
+        p = self.params
+        return p.p_s + p.ripple_amplitude * math.sin(2.0 * math.pi * p.ripple_frequency * self.time)
+
+    def tool_position(self) -> np.ndarray:
+        """True (unquantised) tool position [x, y, z] in the base frame, forward kinematics (3.8)."""
+        result: np.ndarray = forward_kinematics(self._state[sim.S_Q : sim.S_Q + 3].copy(), self.params.a2)
+        return result
+
+
+def _vector3(value: np.ndarray, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (3,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
+    return array.copy()
