@@ -31,47 +31,32 @@ def slip_friction(
 
 
 @njit(cache=True)  # type: ignore[misc]
-def _solve_free(M: np.ndarray, rhs: np.ndarray, stuck: np.ndarray, accel: np.ndarray, a: np.ndarray) -> None:
-    """accel[free] = M[free, free]⁻¹ rhs[free], accel[stuck] = 0 (Gaussian elimination, n <= 3).
+def _solve_free(M: np.ndarray, rhs: np.ndarray, stuck: np.ndarray, accel: np.ndarray) -> None:
+    """accel[free] = M[free, free]⁻¹ rhs[free], accel[stuck] = 0.
 
-    ``a`` is 4×4 scratch (the reduced matrix and, in column 3, the right-hand side).
+    The stuck joints' rows and columns are replaced by the identity (right-hand side 0), and the
+    3×3 system is solved by Cramer's rule on scalars (no allocation, no loops).
     """
-    idx0, idx1, idx2 = 0, 0, 0
-    n = 0
-    for i in range(3):
-        accel[i] = 0.0
-        if stuck[i] == 0.0:
-            if n == 0:
-                idx0 = i
-            elif n == 1:
-                idx1 = i
-            else:
-                idx2 = i
-            n += 1
-    if n == 0:
-        return
-    idx = (idx0, idx1, idx2)
-    b = a[3]
-    for r in range(n):
-        b[r] = rhs[idx[r]]
-        for c in range(n):
-            a[r, c] = M[idx[r], idx[c]]
-    for k in range(n):  # M is symmetric positive definite: no pivoting needed
-        for r in range(k + 1, n):
-            factor = a[r, k] / a[k, k]
-            for c in range(k, n):
-                a[r, c] -= factor * a[k, c]
-            b[r] -= factor * b[k]
-    for r in range(n - 1, -1, -1):
-        s = b[r]
-        for c in range(r + 1, n):
-            s -= a[r, c] * b[c]
-        b[r] = s / a[r, r]
-    for r in range(n):
-        accel[idx[r]] = b[r]
+    f0, f1, f2 = stuck[0] == 0.0, stuck[1] == 0.0, stuck[2] == 0.0
+    m00 = M[0, 0] if f0 else 1.0
+    m11 = M[1, 1] if f1 else 1.0
+    m22 = M[2, 2] if f2 else 1.0
+    m01 = M[0, 1] if (f0 and f1) else 0.0
+    m02 = M[0, 2] if (f0 and f2) else 0.0
+    m12 = M[1, 2] if (f1 and f2) else 0.0
+    b0 = rhs[0] if f0 else 0.0
+    b1 = rhs[1] if f1 else 0.0
+    b2 = rhs[2] if f2 else 0.0
+    c00 = m11 * m22 - m12 * m12
+    c01 = m02 * m12 - m01 * m22
+    c02 = m01 * m12 - m02 * m11
+    det = m00 * c00 + m01 * c01 + m02 * c02
+    accel[0] = (c00 * b0 + c01 * b1 + c02 * b2) / det
+    accel[1] = (c01 * b0 + (m00 * m22 - m02 * m02) * b1 + (m01 * m02 - m00 * m12) * b2) / det
+    accel[2] = (c02 * b0 + (m01 * m02 - m00 * m12) * b1 + (m00 * m11 - m01 * m01) * b2) / det
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, inline="always")  # type: ignore[misc]
 def joint_accelerations_with_friction(
     M: np.ndarray,
     tau: np.ndarray,
@@ -90,33 +75,34 @@ def joint_accelerations_with_friction(
 
     ``tau`` holds every other generalised force (actuator, gravity, velocity terms, contact).
     ``direction`` is the sign of motion a joint broke away in (used while its velocity is still 0).
-    On return ``friction`` holds the friction force/torque of every joint. ``scratch`` is a 5×4
-    work array (no allocation per step).
+    On return ``friction`` holds the friction force/torque of every joint. ``scratch`` is a
+    length-3 work array (no allocation per step).
     """
-    rhs = scratch[4, 0:3]
-    for _ in range(4):
-        for i in range(3):
-            if stuck[i] != 0.0:
-                friction[i] = 0.0
-            elif qd[i] != 0.0:
-                friction[i] = slip_friction(qd[i], f_static[i], f_coulomb[i], viscous[i], v_stribeck[i])
-            else:
-                friction[i] = -direction[i] * f_static[i]
-            rhs[i] = tau[i] + friction[i]
-        _solve_free(M, rhs, stuck, accel, scratch)
+    rhs = scratch
+    for i in range(3):
+        if stuck[i] != 0.0:
+            friction[i] = 0.0
+        elif qd[i] != 0.0:
+            friction[i] = slip_friction(qd[i], f_static[i], f_coulomb[i], viscous[i], v_stribeck[i])
+        else:
+            friction[i] = -direction[i] * f_static[i]
+        rhs[i] = tau[i] + friction[i]
+    for _ in range(3):
+        _solve_free(M, rhs, stuck, accel)
         worst = -1
-        worst_ratio = 1.0
+        worst_excess = 0.0
         for i in range(3):
             if stuck[i] != 0.0:
-                hold = -tau[i]
-                for j in range(3):
-                    hold += M[i, j] * accel[j]
+                hold = M[i, 0] * accel[0] + M[i, 1] * accel[1] + M[i, 2] * accel[2] - tau[i]
                 friction[i] = hold
-                ratio = abs(hold) / f_static[i] if f_static[i] > 0.0 else math.inf
-                if hold != 0.0 and ratio > worst_ratio:
-                    worst_ratio = ratio
+                excess = abs(hold) - f_static[i]
+                if excess > worst_excess:
+                    worst_excess = excess
                     worst = i
         if worst < 0:
             return
         stuck[worst] = 0.0
-        direction[worst] = -math.copysign(1.0, friction[worst])
+        direction[worst] = -1.0 if friction[worst] > 0.0 else 1.0
+        friction[worst] = -direction[worst] * f_static[worst]
+        rhs[worst] = tau[worst] + friction[worst]
+    _solve_free(M, rhs, stuck, accel)

@@ -182,7 +182,7 @@ def advance_steps(
     tau = np.empty(3)
     accel = np.empty(3)
     friction = np.empty(3)
-    scratch = np.zeros((5, 4))
+    scratch = np.zeros(3)
     velocity = np.empty(3)
     ia = jp[:, J_IA].copy()
     f_static = jp[:, J_FS].copy()
@@ -190,6 +190,8 @@ def advance_steps(
     viscous = jp[:, J_B].copy()
     v_stribeck = jp[:, J_VS].copy()
     two_pi_f = 2.0 * math.pi * g[G_RIPF]
+    areas = np.zeros(3)
+    have_area = False
     for _ in range(n_steps):
         t = state[S_STEP] * dt
         p_s = g[G_PS] + g[G_RIPA] * math.sin(two_pi_f * t)
@@ -208,7 +210,9 @@ def advance_steps(
             v_a, v_b = chamber_volumes(
                 arm * (q[i] - jp[i, J_QMIN]), stroke, jp[i, J_AA], jp[i, J_AB], jp[i, J_VA], jp[i, J_VB]
             )
-            area = port_area(state[S_XSP + i], g[G_OV], g[G_R1], g[G_R2])
+            if lag != 1.0 or not have_area:  # without the valve lag x_sp, hence the area, is constant
+                areas[i] = port_area(state[S_XSP + i], g[G_OV], g[G_R1], g[G_R2])
+            area = areas[i]
             p_a, p_b = state[S_PA + i], state[S_PB + i]
             q_a, q_b, s_a, s_b = valve_flows(area, p_a, p_b, p_s, g[G_PR], g[G_CD], g[G_RHO], g[G_LAM])
             leak = jp[i, J_LEAK] * (p_a - p_b)
@@ -247,6 +251,7 @@ def advance_steps(
                 q[i] = min(max(q[i], jp[i, J_QMIN]), jp[i, J_QMAX])
                 qd[i] = 0.0
                 stuck[i] = 1.0
+        have_area = True
         _plate_step(state, g, pen, pen_rate, f_n)
         for i in range(3):
             state[S_VF + i] += filt * (quantise(q[i], jp[i, J_ENC]) - state[S_VF + i])

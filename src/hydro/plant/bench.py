@@ -1,0 +1,87 @@
+"""Speed and step-size accuracy of the plant (``hydro bench plant``)."""
+
+from __future__ import annotations
+
+import math
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from hydro.plant import simulator as sim
+from hydro.plant.calibrate import CALIBRATION_POSE
+from hydro.plant.params import PlantParams
+from hydro.plant.unimate import Plant
+
+#: The controller's sample period the plant is advanced by (COMMON.md: T = 0.002 s).
+CONTROL_PERIOD = 0.002
+
+
+def _drive(t: float) -> np.ndarray:
+    """Valve voltages exercising all three joints: saturation, deadband, reversals, stick-slip."""
+    return np.array(
+        [
+            2.5 * math.sin(2.0 * math.pi * 0.5 * t),
+            3.5 * math.sin(2.0 * math.pi * 0.7 * t + 1.0),
+            1.8 * math.sin(2.0 * math.pi * 0.3 * t + 2.0),
+        ]
+    )
+
+
+def run(params: PlantParams, duration: float, period: float = CONTROL_PERIOD) -> np.ndarray:
+    """Joint positions after every control period of a ``duration``-second run of :func:`_drive`."""
+    plant = Plant(params)
+    plant.set_environment(x_e=100.0)
+    plant.reset(CALIBRATION_POSE)
+    samples = round(duration / period)
+    out = np.empty((samples, 3))
+    for k in range(samples):
+        plant.advance(_drive(k * period), period)
+        out[k] = plant.true_state[sim.S_Q : sim.S_Q + 3]
+    return out
+
+
+def real_time_factor(params: PlantParams, duration: float = 5.0, repeats: int = 5) -> tuple[float, float]:
+    """(median simulated seconds per wall second, median wall seconds) over ``repeats`` runs."""
+    run(params, 0.02)  # compile / load the numba cache outside the timing
+    walls = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run(params, duration)
+        walls.append(time.perf_counter() - start)
+    wall = statistics.median(walls)
+    return duration / wall, wall
+
+
+def step_accuracy(params: PlantParams, duration: float = 4.0) -> dict[str, float]:
+    """Largest joint-position difference against the same run at a 10× smaller integrator step."""
+    coarse = run(params, duration)
+    fine = run(params.replace(dt=params.dt / 10.0), duration)
+    error = np.max(np.abs(coarse - fine), axis=0)
+    counts = error / params.encoder_resolution
+    return {
+        "reference_step_s": params.dt / 10.0,
+        "duration_s": duration,
+        "max_error_joint_1_deg": float(np.degrees(error[0])),
+        "max_error_joint_2_deg": float(np.degrees(error[1])),
+        "max_error_joint_3_m": float(error[2]),
+        "max_error_encoder_counts": float(np.max(counts)),
+    }
+
+
+def bench(params: PlantParams, repeats: int = 5) -> dict[str, object]:
+    """The ``hydro bench plant --json`` report."""
+    factor, wall = real_time_factor(params, repeats=repeats)
+    return {
+        "real_time_factor": round(factor, 1),
+        "step_s": params.dt,
+        "control_period_s": CONTROL_PERIOD,
+        "simulated_s_per_run": 5.0,
+        "runs": repeats,
+        "median_wall_s": round(wall, 4),
+        "joints": 3,
+        "accuracy": step_accuracy(params),
+        "machine": f"{platform.machine()} {platform.processor() or platform.system()}, "
+        f"{__import__('os').cpu_count()} cores, Python {platform.python_version()}",
+    }
