@@ -39,8 +39,14 @@ AXIS_TOLERANCE = 1e-9
 
 
 def njit_cached(function: _F) -> _F:
-    """Compile ``function`` with ``numba.njit(cache=True)``, keeping its signature for the type checker."""
-    return cast(_F, numba.njit(cache=True)(function))
+    """Compile ``function`` with ``numba.njit(cache=True)``, keeping its signature for the type checker.
+
+    ``error_model="numpy"`` lets a float division by zero give inf/NaN instead of raising (numba's
+    default checks every division, which costs more than the 3×3 solve itself); ``inline="always"``
+    inlines the body into jitted callers, which removes the call's array reference counting — together
+    they make one dynamics evaluation about 2–3× cheaper from a jitted integrator.
+    """
+    return cast(_F, numba.njit(cache=True, error_model="numpy", inline="always")(function))
 
 
 @njit_cached
