@@ -22,7 +22,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-        "recorder = hydro_bringup.recorder:main",
+            "recorder = hydro_bringup.recorder:main",
         ],
     },
 )

@@ -1,8 +1,9 @@
 """What every hydro node shares: validated parameters, checked messages, staleness, diagnostics, main().
 
-Nodes stay thin: they declare their parameters as :class:`Param` specs and hand a ``configure`` callable that
-builds the core block from the values (raising ``ValueError`` with the reason on a bad value). The same callable
-validates at start and on every change; a refused change leaves the node running on the old configuration.
+Nodes stay thin: they declare their parameters as :class:`Param` specs and hand a ``configure`` callable
+that builds the core block from the values (raising ``ValueError`` with the reason on a bad value). The same
+callable validates at start and on every change; a refused change leaves the node running on the old
+configuration.
 """
 
 from __future__ import annotations
@@ -42,20 +43,26 @@ class Param:
             if isinstance(self.default, int):
                 d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
             else:
-                d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+                d.floating_point_range = [
+                    FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
+                ]
         return d
 
 
 class Parameters:
     """Declares ``specs`` on ``node``; ``configure(values)`` validates and applies, at start and on change."""
 
-    def __init__(self, node: Node, specs: Sequence[Param], configure: Callable[[dict[str, Any]], None]) -> None:
+    def __init__(
+        self, node: Node, specs: Sequence[Param], configure: Callable[[dict[str, Any]], None]
+    ) -> None:
         self._node = node
         self._configure = configure
         for spec in specs:
             node.declare_parameter(spec.name, spec.default, spec.descriptor())
         self.values: dict[str, Any] = {s.name: node.get_parameter(s.name).value for s in specs}
-        configure(dict(self.values))  # a bad start-up value raises: the node refuses to start, with the reason
+        configure(
+            dict(self.values)
+        )  # a bad start-up value raises: the node refuses to start, with the reason
         node.add_on_set_parameters_callback(self._on_set)
 
     def _on_set(self, params: list[Parameter]) -> SetParametersResult:
@@ -73,7 +80,7 @@ class Parameters:
 def checked_array(
     node: Node, values: Iterable[float], size: int, what: str, *, topic: str
 ) -> np.ndarray | None:
-    """``values`` as a float64 array if it has ``size`` finite entries; otherwise None and a throttled warning."""
+    """``values`` as a float64 array if it has ``size`` finite entries, else None and a throttled warning."""
     array = np.asarray(list(values), dtype=float)
     if array.shape != (size,):
         node.get_logger().warning(
@@ -125,13 +132,19 @@ def diagnostic_array(statuses: Sequence[DiagnosticStatus], t_ns: int) -> Diagnos
 
 
 # DiagnosticStatus levels are `byte` constants (b"\x00" …) in rclpy.
-OK, WARN, ERROR, STALE = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR, DiagnosticStatus.STALE)
+OK, WARN, ERROR, STALE = (
+    DiagnosticStatus.OK,
+    DiagnosticStatus.WARN,
+    DiagnosticStatus.ERROR,
+    DiagnosticStatus.STALE,
+)
 
 
 def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
     """``main()`` of every hydro node: init, spin on the EventsExecutor, clean shutdown on Ctrl-C/SIGTERM.
 
-    A configuration error (``ValueError`` from start-up validation) ends the process with status 2 and the reason.
+    A configuration error (``ValueError`` from start-up validation) ends the process with status 2 and the
+    reason.
     """
     from rclpy.experimental import EventsExecutor
 
@@ -145,7 +158,14 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> Non
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        executor.spin()
+        # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
+        while rclpy.ok():
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:
+                if rclpy.ok():
+                    raise
+                break  # a callback in flight when the signal shut the context down
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

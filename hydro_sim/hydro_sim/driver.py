@@ -1,7 +1,8 @@
 """The simulated Unimate MK-II 2000 driver: the topic contract a hardware driver would speak (SPEC §7).
 
-Publishes ``joint_states``, ``force_torque_sensor_broadcaster/wrench``, ``actuator_states``, ``diagnostics`` (and
-``/clock`` in lockstep); subscribes to ``valve_command`` and ``estop``; serves ``estop_reset``.
+Publishes ``joint_states``, ``force_torque_sensor_broadcaster/wrench``, ``actuator_states``,
+``diagnostics`` (and ``/clock`` in lockstep); subscribes to ``valve_command`` and ``estop``; serves
+``estop_reset``.
 
 Clock modes:
 
@@ -21,18 +22,8 @@ import time
 from typing import Any
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from hydro_msgs.msg import ActuatorState, ValveCommand
-from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
-from std_srvs.srv import Trigger
-
-from hydro import topics
-from hydro.plant import Measurement, Plant, load_params
-from hydro.safety import Safety, SafetyConfig
 from hydro_bringup.plumbing import (
     ERROR,
     OK,
@@ -46,9 +37,21 @@ from hydro_bringup.plumbing import (
     spin_node,
     stamp_ns,
 )
-from diagnostic_msgs.msg import DiagnosticArray
+from hydro_msgs.msg import ActuatorState, ValveCommand
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
 
-SENSOR_FRAME = "force_sensor"  # z axis = the gauge's sensing axis, pointing from the tool into the environment
+from hydro import topics
+from hydro.plant import Measurement, Plant, load_params
+from hydro.safety import Safety, SafetyConfig
+
+SENSOR_FRAME = (
+    "force_sensor"  # z axis = the gauge's sensing axis, pointing from the tool into the environment
+)
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 
 
@@ -58,21 +61,39 @@ class Driver(Node):
         self._plant: Plant | None = None
         plant_params = load_params(None)
         specs = [
-            Param("mode", "lockstep", "clock mode: lockstep (simulated time on /clock) or realtime (wall clock)",
-                  read_only=True),
+            Param(
+                "mode",
+                "lockstep",
+                "clock mode: lockstep (simulated time on /clock) or realtime (wall clock)",
+                read_only=True,
+            ),
             Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
-            Param("plant_params", "", "plant parameter YAML ('' = the packaged unimate.yaml)", read_only=True),
-            Param("initial_position", [0.0, 0.17, 1.3], "joint positions at t = 0 [rad, rad, m]", read_only=True),
+            Param(
+                "plant_params", "", "plant parameter YAML ('' = the packaged unimate.yaml)", read_only=True
+            ),
+            Param(
+                "initial_position", [0.0, 0.17, 1.3], "joint positions at t = 0 [rad, rad, m]", read_only=True
+            ),
             Param("seed", 0, "seed of the force-sensor noise", (0, 2**31 - 1), read_only=True),
-            Param("plate_location", plant_params.x_e, "plate surface x_e along the force axis [m]", (-3.0, 3.0)),
+            Param(
+                "plate_location", plant_params.x_e, "plate surface x_e along the force axis [m]", (-3.0, 3.0)
+            ),
             Param("plate_stiffness", plant_params.k_e, "plate stiffness k_e [N/m]", (0.0, 1e8)),
             Param("plate_damping", plant_params.c_e, "plate damping c_e [N s/m]", (0.0, 1e6)),
             Param("watchdog_timeout", 0.05, "missing-command time before the valves close [s]", (1e-3, 10.0)),
             Param("force_limit", 2500.0, "contact force that latches a safe stop [N]", (1.0, 1e5)),
-            Param("resend_period", 0.2, "lockstep: wall time between re-sends of a waiting sample [s]",
-                  (1e-3, 10.0)),
-            Param("stall_timeout", 5.0, "lockstep: wall time without a command before a stall is reported [s]",
-                  (0.01, 600.0)),
+            Param(
+                "resend_period",
+                0.2,
+                "lockstep: wall time between re-sends of a waiting sample [s]",
+                (1e-3, 10.0),
+            ),
+            Param(
+                "stall_timeout",
+                5.0,
+                "lockstep: wall time without a command before a stall is reported [s]",
+                (0.01, 600.0),
+            ),
         ]
         self.params = Parameters(self, specs, self._configure)
         p = self.params.values
@@ -164,7 +185,9 @@ class Driver(Node):
             self._publish()
         if not self._stalled and now - self._waiting_since > self.params.values["stall_timeout"]:
             self._stalled = True
-            self.get_logger().error(f"lockstep stalled: no valve_command stamped t = {self._plant_time():.4f} s")
+            self.get_logger().error(
+                f"lockstep stalled: no valve_command stamped t = {self._plant_time():.4f} s"
+            )
             self._publish_diagnostics()
 
     def _realtime_tick(self) -> None:
@@ -203,18 +226,32 @@ class Driver(Node):
         assert self._plant is not None
         sensor_range = self._plant.params.sensor_range
         statuses = [
-            diagnostic("hydro_sim: driver", ERROR if self._stalled else OK,
-                       "lockstep stalled" if self._stalled else f"{self.mode} running",
-                       {"t": f"{self._plant_time():.4f}", "dropped_commands": self._dropped}),
+            diagnostic(
+                "hydro_sim: driver",
+                ERROR if self._stalled else OK,
+                "lockstep stalled" if self._stalled else f"{self.mode} running",
+                {"t": f"{self._plant_time():.4f}", "dropped_commands": self._dropped},
+            ),
             diagnostic("hydro_sim: safety", ERROR if s.latched else OK, s.latched or "not latched"),
-            diagnostic("hydro_sim: watchdog", WARN if s.watchdog_tripped else OK,
-                       "no fresh valve command: valves closed" if s.watchdog_tripped else "commands fresh"),
-            diagnostic("hydro_sim: saturation", WARN if s.saturated.any() else OK,
-                       "saturated: " + ",".join(n for n, sat in zip(topics.JOINT_NAMES, s.saturated, strict=True)
-                                                if sat) if s.saturated.any() else "within ±3 V"),
-            diagnostic("hydro_sim: force sensor", WARN if m.force >= sensor_range else OK,
-                       "over range" if m.force >= sensor_range else "in range",
-                       {"force_n": f"{m.force:.2f}", "range_n": sensor_range}),
+            diagnostic(
+                "hydro_sim: watchdog",
+                WARN if s.watchdog_tripped else OK,
+                "no fresh valve command: valves closed" if s.watchdog_tripped else "commands fresh",
+            ),
+            diagnostic(
+                "hydro_sim: saturation",
+                WARN if s.saturated.any() else OK,
+                "saturated: "
+                + ",".join(n for n, sat in zip(topics.JOINT_NAMES, s.saturated, strict=True) if sat)
+                if s.saturated.any()
+                else "within ±3 V",
+            ),
+            diagnostic(
+                "hydro_sim: force sensor",
+                WARN if m.force >= sensor_range else OK,
+                "over range" if m.force >= sensor_range else "in range",
+                {"force_n": f"{m.force:.2f}", "range_n": sensor_range},
+            ),
         ]
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
 

@@ -6,7 +6,8 @@ Rules, in priority order, evaluated every control period:
 2. A command older than ``watchdog_timeout`` (or none yet) closes the valves; a fresh command reopens them.
 3. Otherwise the command, saturated at ±``u_max`` (the thesis's 3 V).
 
-Closed valves are the hydraulic arm's safe state: a closed-centre valve at 0 V holds the actuator (thesis ch. 3.3).
+Closed valves are the hydraulic arm's safe state: a closed-centre valve at 0 V holds the actuator
+(thesis ch. 3.3).
 The same block runs in the driver node and in the in-process runner.
 """
 

@@ -1,0 +1,1 @@
+"""Starting and supervising the hydro node graph as separate processes (no ROS import: plain subprocesses)."""

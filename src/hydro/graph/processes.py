@@ -1,0 +1,170 @@
+"""Start ROS 2 executables the way ``ros2 run PKG EXE --ros-args …`` would, and stop every one of them.
+
+The executable is looked up in the ament index (``<prefix>/lib/<pkg>/<exe>`` for the first prefix in
+``AMENT_PREFIX_PATH`` that registers the package), parameters go in through a ``--params-file`` and remaps
+as ``-r from:=to``. Each process runs in its own session, so a terminal's Ctrl-C reaches only the
+supervisor, which then stops the graph in order: SIGINT, then SIGTERM, then SIGKILL; nothing outlives it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import tempfile
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
+
+import yaml
+
+
+class NotInstalledError(LookupError):
+    """A package or executable is not where ``ros2 run`` would look."""
+
+
+def package_prefix(package: str) -> Path:
+    """The install prefix that registers ``package`` in the ament index (what ``ros2 run`` searches)."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix and (Path(prefix) / "share/ament_index/resource_index/packages" / package).is_file():
+            return Path(prefix)
+    raise NotInstalledError(
+        f"package {package!r} is not in the ament index (AMENT_PREFIX_PATH); build and source the workspace"
+    )
+
+
+def executable_path(package: str, executable: str) -> Path:
+    path = package_prefix(package) / "lib" / package / executable
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        raise NotInstalledError(f"no executable {executable!r} in package {package!r} (looked at {path})")
+    return path
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node process: ``ros2 run package executable --ros-args -r __node:=name -p … -r …``."""
+
+    package: str
+    executable: str
+    name: str
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    remaps: Mapping[str, str] = field(default_factory=dict)
+    use_sim_time: bool = False
+
+    def argv(self, params_dir: Path) -> list[str]:
+        argv = [
+            str(executable_path(self.package, self.executable)),
+            "--ros-args",
+            "-r",
+            f"__node:={self.name}",
+        ]
+        parameters = dict(self.parameters)
+        if self.use_sim_time:
+            parameters["use_sim_time"] = True
+        if parameters:
+            path = params_dir / f"{self.name}.yaml"
+            path.write_text(yaml.safe_dump({self.name: {"ros__parameters": _plain(parameters)}}))
+            argv += ["--params-file", str(path)]
+        for source, target in self.remaps.items():
+            argv += ["-r", f"{source}:={target}"]
+        return argv
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if hasattr(value, "item"):  # numpy scalar
+        return value.item()
+    return value
+
+
+class Graph:
+    """A set of node processes started together and always stopped together (a context manager)."""
+
+    def __init__(
+        self, nodes: Sequence[NodeSpec], log_dir: Path, env: Mapping[str, str] | None = None
+    ) -> None:
+        self.nodes = list(nodes)
+        self.log_dir = log_dir
+        self.env = {**os.environ, **(env or {})}
+        self.processes: dict[str, subprocess.Popen[bytes]] = {}
+        self._logs: list[IO[bytes]] = []
+        self._params_dir = Path(tempfile.mkdtemp(prefix="hydro-params-"))
+
+    def __enter__(self) -> Graph:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: type[BaseException] | BaseException | TracebackType | None) -> None:
+        self.stop()
+
+    def start(self) -> None:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        for spec in self.nodes:
+            if spec.name in self.processes:
+                raise ValueError(f"two nodes named {spec.name!r}")
+            log = open(self.log_dir / f"{spec.name}.log", "wb")  # noqa: SIM115 (closed in stop())
+            self._logs.append(log)
+            self.processes[spec.name] = subprocess.Popen(
+                spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+                start_new_session=True,
+            )  # fmt: skip
+
+    def start_node(self, spec: NodeSpec) -> subprocess.Popen[bytes]:
+        """Add one more node to a running graph (e.g. a swapped-in modifier)."""
+        self.nodes.append(spec)
+        log = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115
+        self._logs.append(log)
+        proc = subprocess.Popen(
+            spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+            start_new_session=True,
+        )  # fmt: skip
+        self.processes[spec.name] = proc
+        return proc
+
+    def failed(self) -> dict[str, int]:
+        """Nodes that have exited, with their exit codes."""
+        return {name: p.returncode for name, p in self.processes.items() if p.poll() is not None}
+
+    def stop_node(self, name: str, timeout: float = 5.0) -> int:
+        return _stop(self.processes[name], timeout)
+
+    def stop(self, timeout: float = 5.0) -> dict[str, int]:
+        """SIGINT every node, wait, escalate; returns the exit codes."""
+        for proc in self.processes.values():
+            if proc.poll() is None:
+                _signal(proc, signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        codes = {}
+        for name, proc in self.processes.items():
+            codes[name] = _stop(proc, max(0.1, deadline - time.monotonic()))
+        for log in self._logs:
+            log.close()
+        self._logs.clear()
+        return codes
+
+    def log_text(self, name: str) -> str:
+        path = self.log_dir / f"{name}.log"
+        return path.read_text(errors="replace") if path.exists() else ""
+
+
+def _signal(proc: subprocess.Popen[bytes], sig: int) -> None:
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, sig)
+
+
+def _stop(proc: subprocess.Popen[bytes], timeout: float) -> int:
+    if proc.poll() is None:
+        _signal(proc, signal.SIGINT)
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            return proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            _signal(proc, sig)
+    return proc.wait()
