@@ -1,0 +1,141 @@
+"""Controller gains: the packaged ``gains.yaml`` read, validated and converted to SI.
+
+The thesis prints its gains without units; the header of ``gains.yaml`` says in which units they are read
+and why. Here every value becomes SI (angles in rad, velocities in rad/s, α in (rad/s)², k_a in s²).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+#: Names of the control laws, in the order of thesis ch. 4.2; the index is the law id of the kernels.
+LAWS: tuple[str, ...] = (
+    "p",
+    "pi",
+    "pi_antiwindup",
+    "rate_varying",
+    "modified_rate_varying",
+    "modified_rate_varying_alpha",
+    "deadband_comp",
+    "deadband_hysteresis",
+    "npi",
+)
+
+GAINS_FILE = Path(__file__).with_name("gains.yaml")
+
+_DEG = math.pi / 180.0
+#: Factor from the unit written in ``gains.yaml`` to SI.
+UNIT_TO_SI: dict[str, float] = {
+    "V/rad": 1.0,
+    "V/(rad*s)": 1.0,
+    "1/s": 1.0,
+    "(deg/s)^2": _DEG**2,
+    "deg/s": _DEG,
+    "ms^2": 1e-6,
+    "V": 1.0,
+    "s": 1.0,
+    "1": 1.0,
+}
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Gains of every law of ch. 4.2, in SI. One set serves all laws; each law reads the ones it uses."""
+
+    k_p: float  #: proportional gain, V/rad
+    k_i: float  #: integral gain of the nonlinear laws (4.6)-(4.12), V/(rad·s)
+    k_i_pi: float  #: integral gain of the linear PI law (Figs 4.9-4.12), V/(rad·s)
+    k_t: float  #: tracking anti-wind-up gain of (4.5), 1/s
+    alpha_morse: float  #: α of Morse's rate-varying factor (4.7), (rad/s)²
+    alpha: float  #: fixed α of the modified factor (4.8), (rad/s)²
+    alpha_max: float  #: α_max of (4.9), (rad/s)²
+    theta_dot_max: float  #: tuning velocity θ̇_max of (4.9), rad/s
+    gamma: float  #: γ of (4.9): α at rest = γ·α_max
+    beta: float  #: selectivity β of the stiction-induced velocity-error estimate (4.10)
+    e_dot_min: float  #: detection threshold ė_min of (4.11), rad/s
+    u_lower: float  #: U_lower of (4.11), V
+    u_upper: float  #: U_upper of (4.11), V
+    k_a: float  #: braking-acceleration gain of (4.12), s²
+    u_min: float  #: U_min of the deadband augmentation (Fig. 4.30), V
+    u_0: float  #: U_0 of the deadband augmentation (Figs 4.30, 4.32), V
+    u_sat: float  #: output saturation, V
+
+    def __post_init__(self) -> None:
+        for name in ("k_p", "u_sat", "alpha_morse", "alpha", "alpha_max", "theta_dot_max", "gamma"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be > 0, got {value}")
+        for name in ("k_i", "k_i_pi", "k_t", "beta", "e_dot_min", "k_a", "u_min", "u_0"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be >= 0, got {value}")
+        for name in ("u_lower", "u_upper", "u_0"):
+            value = getattr(self, name)
+            if value > self.u_sat:
+                raise ValueError(f"{name} must be <= u_sat = {self.u_sat} V, got {value}")
+        if self.u_min > self.u_0:
+            raise ValueError(f"u_min must be <= u_0 = {self.u_0} V, got {self.u_min}")
+
+    def with_(self, **changes: float) -> Gains:
+        """A copy with some gains changed (validated again)."""
+        return replace(self, **changes)
+
+
+GAIN_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Gains))
+
+
+def _entries(path: Path | None) -> dict[str, Any]:
+    with open(path or GAINS_FILE, encoding="utf-8") as stream:
+        data = yaml.safe_load(stream)
+    if not isinstance(data, dict):
+        raise ValueError(f"{path or GAINS_FILE}: expected a mapping of gain sets")
+    return data
+
+
+def _si(key: str, entry: Any) -> float:
+    if not isinstance(entry, dict) or not {"value", "unit", "source"} <= set(entry):
+        raise ValueError(f"{key} must have value, unit and source, got {entry!r}")
+    unit = str(entry["unit"])
+    if unit not in UNIT_TO_SI:
+        raise ValueError(f"{key}: unknown unit {unit!r} (known: {', '.join(UNIT_TO_SI)})")
+    return float(entry["value"]) * UNIT_TO_SI[unit]
+
+
+def load_gains(gain_set: str = "simulation", path: str | Path | None = None) -> Gains:
+    """Gains of ``gain_set`` ("simulation" or "experiment") from ``path`` (default: packaged gains.yaml)."""
+    data = _entries(Path(path) if path is not None else None)
+    if gain_set not in data or gain_set == "velocity_estimate":
+        sets = [k for k in data if k != "velocity_estimate"]
+        raise ValueError(f"gain_set must be one of {sets}, got {gain_set!r}")
+    entries = data[gain_set]
+    missing = [name for name in GAIN_NAMES if name not in entries]
+    if missing:
+        raise ValueError(f"{gain_set}: missing gains {missing}")
+    return Gains(**{name: _si(f"{gain_set}.{name}", entries[name]) for name in GAIN_NAMES})
+
+
+def load_velocity_window(path: str | Path | None = None) -> float:
+    """Window (s) of the encoder-edge velocity estimate."""
+    data = _entries(Path(path) if path is not None else None)
+    window = _si("velocity_estimate.window", data["velocity_estimate"]["window"])
+    if not window > 0.0:
+        raise ValueError(f"velocity_estimate.window must be > 0, got {window}")
+    return window
+
+
+def law_id(law: str) -> int:
+    """Index of ``law`` in :data:`LAWS`; ``ValueError`` for an unknown name."""
+    if law not in LAWS:
+        raise ValueError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    return LAWS.index(law)
+
+
+def gains_vector(gains: Gains) -> np.ndarray:
+    """The gains as the float64 vector the kernels read (order of :data:`GAIN_NAMES`)."""
+    return np.array([getattr(gains, name) for name in GAIN_NAMES], dtype=np.float64)

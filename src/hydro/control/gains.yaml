@@ -1,0 +1,61 @@
+# Joint position-control gains (thesis ch. 4.2). Every entry: value, unit, source.
+#
+# Units in which the thesis's numbers are read (the thesis prints no units for the gains):
+#  - k_p in V/rad: with V/deg, one encoder count (0.028 deg) would ask for 26 V, far past the 3 V
+#    saturation, and P control would be a relay; in V/rad the output saturates at e = 3/950 rad = 0.18 deg
+#    and the deadband (~0.9 V) is overcome at e = 0.9/950 rad = 0.054 deg = 2 encoder counts, which is the
+#    regulation limit the thesis reports for the P law and the 0.05 deg target of the NPI.
+#  - k_i in V/(rad*s): the same angle unit as k_p; 0.05 deg of error then raises u by 33 V/s (reaches the
+#    0.9 V breakaway level in ~30 ms), fast but not a relay.
+#  - the velocities inside the rate-varying factors (4.6)-(4.10), hence alpha, in deg/s: theta_dot_max and
+#    e_dot_min are printed in deg/s; and with alpha = 15 000 (rad/s)^2 the factor of (4.8) would be 1 to
+#    within 1e-5 at any reachable speed (the integral could never reset and the modified law would wind up
+#    like PI with k_i = 38 000), whereas in (deg/s)^2 a 14 deg/s velocity error leaks the integral at
+#    196/(15000*T) = 6.5 /s (T = 2 ms): the "fast step response with almost no overshoot" of Fig. 4.22.
+#  - k_a (4.12) in ms^2 (= 1e-6 s^2; angle in rad): integrating k_a*theta_dd_d is a velocity feedback of
+#    gain k_i*k_a on the set-point velocity, which should be about the valve's inverse velocity gain
+#    ((3 - 0.9) V / 14 deg/s = 8.6 V*s/rad). k_a = 150 ms^2 gives k_i*k_a = 5.7 V*s/rad; 150 s^2 would
+#    give 5.7e6 V*s/rad (the output would jump to the rail on any braking).
+# Every value is converted to SI (rad, rad/s, s) when loaded (hydro.control.gains).
+
+simulation:
+  k_p: {value: 950.0, unit: V/rad, source: "thesis Figs. 4.5-4.44 captions"}
+  k_i: {value: 38000.0, unit: V/(rad*s), source: "thesis Figs. 4.14-4.44 captions"}
+  k_i_pi: {value: 6000.0, unit: V/(rad*s), source: "thesis Figs. 4.9-4.12 captions (best linear PI)"}
+  k_t: {value: 650.0, unit: 1/s, source: "thesis Figs. 4.14-4.17 captions (tracking anti-wind-up gain)"}
+  alpha_morse: {value: 0.01, unit: (deg/s)^2, source: "thesis Figs. 4.18-4.21 captions"}
+  alpha: {value: 15000.0, unit: (deg/s)^2, source: "thesis Figs. 4.22-4.25 captions (fixed alpha of 4.8)"}
+  alpha_max: {value: 15000.0, unit: (deg/s)^2, source: "thesis Figs. 4.26-4.44 captions"}
+  theta_dot_max: {value: 14.0, unit: deg/s, source: "thesis Figs. 4.26-4.44 captions"}
+  gamma: {value: 0.02, unit: "1", source: "assumed: thesis (4.9) says only 'a small constant'; alpha_min = 300 (deg/s)^2"}
+  beta: {value: 50.0, unit: "1", source: "thesis text after (4.10), Fig. 4.36"}
+  e_dot_min: {value: 0.15, unit: deg/s, source: "assumed: simulation value not printed; experiment value of thesis 4.2.8"}
+  u_lower: {value: 0.9, unit: V, source: "thesis Figs. 4.37-4.44 captions (U_lower = U_upper)"}
+  u_upper: {value: 0.9, unit: V, source: "thesis Figs. 4.37-4.44 captions"}
+  k_a: {value: 150.0, unit: ms^2, source: "thesis Figs. 4.41-4.44 captions; unit read as ms^2 (see header)"}
+  u_min: {value: 0.09, unit: V, source: "thesis text before Fig. 4.31 (deadband compensation)"}
+  u_0: {value: 0.9, unit: V, source: "thesis text before Fig. 4.31 (deadband compensation)"}
+  u_sat: {value: 3.0, unit: V, source: "thesis ch. 3: control signals saturate at 3 V"}
+
+experiment:
+  k_p: {value: 1200.0, unit: V/rad, source: "thesis 4.2.8"}
+  k_i: {value: 11000.0, unit: V/(rad*s), source: "thesis 4.2.8"}
+  k_i_pi: {value: 6000.0, unit: V/(rad*s), source: "assumed: not given for the experiments; simulation value"}
+  k_t: {value: 650.0, unit: 1/s, source: "assumed: not given for the experiments; simulation value"}
+  alpha_morse: {value: 0.01, unit: (deg/s)^2, source: "assumed: not given for the experiments; simulation value"}
+  alpha: {value: 8000.0, unit: (deg/s)^2, source: "assumed: alpha_max of thesis 4.2.8"}
+  alpha_max: {value: 8000.0, unit: (deg/s)^2, source: "thesis 4.2.8"}
+  theta_dot_max: {value: 10.0, unit: deg/s, source: "thesis 4.2.8"}
+  gamma: {value: 0.02, unit: "1", source: "assumed: as in the simulation set"}
+  beta: {value: 50.0, unit: "1", source: "thesis text after (4.10)"}
+  e_dot_min: {value: 0.15, unit: deg/s, source: "thesis 4.2.8"}
+  u_lower: {value: 1.1, unit: V, source: "thesis 4.2.8"}
+  u_upper: {value: 1.1, unit: V, source: "thesis 4.2.8"}
+  k_a: {value: 150.0, unit: ms^2, source: "thesis 4.2.8; unit read as ms^2 (see header)"}
+  u_min: {value: 0.09, unit: V, source: "assumed: simulation value"}
+  u_0: {value: 1.1, unit: V, source: "assumed: U_lower of thesis 4.2.8"}
+  u_sat: {value: 3.0, unit: V, source: "thesis ch. 3"}
+
+# Velocity estimate from encoder edges (hydro.control.velocity); the thesis does not say how it got theta_dot.
+velocity_estimate:
+  window: {value: 0.02, unit: s, source: "assumed: 10 control periods; at 14 deg/s spans 10 counts (10 % resolution), lag 10 ms"}
