@@ -34,6 +34,10 @@ _DEG = math.pi / 180.0
 UNIT_TO_SI: dict[str, float] = {
     "V/rad": 1.0,
     "V/(rad*s)": 1.0,
+    "V/m": 1.0,
+    "V/(m*s)": 1.0,
+    "(m/s)^2": 1.0,
+    "m/s": 1.0,
     "1/s": 1.0,
     "(deg/s)^2": _DEG**2,
     "deg/s": _DEG,
@@ -46,7 +50,10 @@ UNIT_TO_SI: dict[str, float] = {
 
 @dataclass(frozen=True)
 class Gains:
-    """Gains of every law of ch. 4.2, in SI. One set serves all laws; each law reads the ones it uses."""
+    """Gains of every law of ch. 4.2, in SI. One set serves all laws; each law reads the ones it uses.
+
+    Angles are rad for the revolute joints; for the prismatic joint 3 read m wherever rad is written.
+    """
 
     k_p: float  #: proportional gain, V/rad
     k_i: float  #: integral gain of the nonlinear laws (4.6)-(4.12), V/(rad·s)
@@ -108,7 +115,10 @@ def _si(key: str, entry: Any) -> float:
 
 
 def load_gains(gain_set: str = "simulation", path: str | Path | None = None) -> Gains:
-    """Gains of ``gain_set`` ("simulation" or "experiment") from ``path`` (default: packaged gains.yaml)."""
+    """Gains of ``gain_set`` ("simulation", "experiment"; "extension" for joint 3) from ``path``.
+
+    ``path`` defaults to the packaged gains.yaml.
+    """
     data = _entries(Path(path) if path is not None else None)
     if gain_set not in data or gain_set == "velocity_estimate":
         sets = [k for k in data if k != "velocity_estimate"]

@@ -59,3 +59,25 @@ experiment:
 # Velocity estimate from encoder edges (hydro.control.velocity); the thesis does not say how it got theta_dot.
 velocity_estimate:
   window: {value: 0.02, unit: s, source: "assumed: 10 control periods; at 14 deg/s spans 10 counts (10 % resolution), lag 10 ms"}
+
+# Joint 3 (extension, prismatic; metres). The thesis gives no gains for it (ch. 4 tests joint 2 alone); these
+# hold it in the studies and move it in the benchmark. Scaled from the simulation set: the same ratios
+# k_i/k_p, alpha/theta_dot_max^2, e_dot_min/theta_dot_max, at a tuning speed of 0.1 m/s.
+extension:
+  k_p: {value: 2000.0, unit: V/m, source: "assumed: 0.9 V breakaway at 0.45 mm (4 encoder counts), 3 V at 1.5 mm"}
+  k_i: {value: 80000.0, unit: V/(m*s), source: "assumed: k_i/k_p = 40 /s as 38000/950 of the simulation set"}
+  k_i_pi: {value: 12600.0, unit: V/(m*s), source: "assumed: k_i_pi/k_p as 6000/950"}
+  k_t: {value: 650.0, unit: 1/s, source: "assumed: as the simulation set"}
+  alpha_morse: {value: 5.1e-7, unit: (m/s)^2, source: "assumed: alpha_morse/theta_dot_max^2 as 0.01/14^2"}
+  alpha: {value: 0.765, unit: (m/s)^2, source: "assumed: alpha/theta_dot_max^2 as 15000/14^2"}
+  alpha_max: {value: 0.765, unit: (m/s)^2, source: "assumed: as alpha"}
+  theta_dot_max: {value: 0.1, unit: m/s, source: "assumed: tuning speed of the extension"}
+  gamma: {value: 0.02, unit: "1", source: "assumed: as the simulation set"}
+  beta: {value: 50.0, unit: "1", source: "thesis text after (4.10)"}
+  e_dot_min: {value: 0.001, unit: m/s, source: "assumed: e_dot_min/theta_dot_max as 0.15/14"}
+  u_lower: {value: 0.9, unit: V, source: "assumed: as joint 2 (same valve type)"}
+  u_upper: {value: 0.9, unit: V, source: "assumed: as joint 2"}
+  k_a: {value: 150.0, unit: ms^2, source: "assumed: as joint 2"}
+  u_min: {value: 0.09, unit: V, source: "assumed: as joint 2"}
+  u_0: {value: 0.9, unit: V, source: "assumed: as joint 2"}
+  u_sat: {value: 3.0, unit: V, source: "thesis ch. 3"}

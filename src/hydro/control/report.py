@@ -1,0 +1,94 @@
+"""``report.md`` of the ch. 4 study: metric definitions, the results table, the ranking checks."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from hydro.control import metrics as metric_module
+from hydro.control.metrics import METRICS
+from hydro.control.setpoints import Benchmark
+
+
+def _cell(value: float | None) -> str:
+    if value is None or not math.isfinite(value):
+        return "—"
+    return f"{value:.3f}"
+
+
+def _definitions() -> str:
+    doc = metric_module.__doc__ or ""
+    lines = [line for line in doc.splitlines() if line.startswith(("* ``", "  "))]
+    return "\n".join(line.replace("* ``", "- ``") for line in lines)
+
+
+def report_markdown(
+    metrics: dict[str, dict[str, dict[str, float | None]]],
+    claims: list[Any],
+    benches: dict[str, Benchmark],
+    simulated_s: float,
+    elapsed_s: float,
+    extra: str = "",
+) -> str:
+    """The report text."""
+    out = ["# Joint position control, thesis ch. 4.2 — simulation study (joint 2)", ""]
+    out.append(
+        f"Every law on every benchmark input: {simulated_s:.0f} s simulated in {elapsed_s:.1f} s wall clock "
+        f"({simulated_s / max(elapsed_s, 1e-9):.0f}× real time, figures and files included). "
+        "Control period T = 2 ms; gains: the thesis's simulation set (`src/hydro/control/gains.yaml`, units "
+        "and reasons in its header). Joints 1 and 3 hold their start positions under the NPI law."
+    )
+    out += ["", "## Inputs", ""]
+    for name, b in benches.items():
+        tracking = ", ".join(f"{a:.2f}–{c:.2f} s" for a, c in b.tracking) or "none"
+        regulation = ", ".join(f"{a:.2f}–{c:.2f} s" for a, c in b.regulation)
+        out.append(
+            f"- `{name}`: {b.duration:.1f} s; tracking windows {tracking}; regulation windows {regulation}."
+        )
+    out += [
+        "",
+        "Amplitudes and durations: `src/hydro/control/benchmarks.yaml` (what the thesis omits is marked "
+        "'assumed' there with the reason).",
+        "",
+        "## Metric definitions",
+        "",
+        "All on joint 2, the response being the encoder reading (what the thesis's figures plot), "
+        "relative to the start angle.",
+        "",
+        _definitions(),
+        "",
+    ]
+    for name in next(iter(metrics.values()), {}):
+        out += [f"## Results: `{name}`", ""]
+        out.append("| law | " + " | ".join(METRICS) + " |")
+        out.append("|---|" + "---|" * len(METRICS))
+        for law, by in metrics.items():
+            row = by.get(name, {})
+            out.append(f"| `{law}` | " + " | ".join(_cell(row.get(m)) for m in METRICS) + " |")
+        out.append("")
+    out += ["## The qualitative ranking of ch. 4", ""]
+    for claim in claims:
+        out.append(
+            f"- {'**holds**' if claim.holds else '**does not hold**'} — {claim.text}: {claim.evidence}"
+        )
+    out += ["", "## Thesis targets for the NPI (simulation, joint 2)", ""]
+    npi = metrics.get("npi", {})
+    for name in ("large_step_ramp", "small_step_ramp"):
+        if name in npi:
+            value = npi[name].get("steady_state_error_deg")
+            ok = value is not None and value <= 0.05
+            out.append(
+                f"- steady-state error after the steps, `{name}`: {_cell(value)}° (target ≤ 0.05°: "
+                f"{'met' if ok else 'NOT met'})"
+            )
+    for name in npi:
+        value = npi[name].get("max_tracking_error_deg")
+        if value is not None:
+            ok = value <= 0.2
+            out.append(
+                f"- tracking error, `{name}`: max {_cell(value)}° "
+                f"(target ≤ 0.2°: {'met' if ok else 'NOT met'})"
+            )
+    if extra:
+        out += ["", extra]
+    return "\n".join(out) + "\n"

@@ -1,0 +1,263 @@
+"""The ch. 4 study: every position-control law on every benchmark input of joint 2, on the simulated plant.
+
+:func:`run_study` runs the grid and returns ``{law: {input: metrics}}``; :func:`write_study` also writes
+``metrics.json``, ``report.md``, the time series (``runs/<law>__<input>.npz``) and the figures
+(:mod:`hydro.control.figures`). Joints 1 and 3 hold their start positions under the NPI law while joint 2
+runs the law under test, as the thesis tested the up/down link alone.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hydro.control.controller import JointControllers
+from hydro.control.gains import LAWS, Gains, load_gains
+from hydro.control.metrics import METRICS, SETTLING_BAND_DEG, all_metrics
+from hydro.control.setpoints import INPUTS, Benchmark, benchmark, shortened
+from hydro.scenario.runner import DEFAULT_DT, PlantLike, RunResult, Trajectory, run
+
+JOINT = 1  #: joint 2 (shoulder, up/down link) — index in q
+Metrics = dict[str, float | None]
+
+
+@dataclass(frozen=True)
+class PlantSetup:
+    """How the study builds a plant: a fresh reset plant per run, encoder resolutions, start posture."""
+
+    make: Callable[[], PlantLike]  #: returns a plant reset at ``q0``
+    q0: np.ndarray  #: start joint vector (rad, rad, m)
+    resolution: np.ndarray  #: encoder resolution per joint
+    joint_gains: tuple[
+        Gains, Gains, Gains
+    ]  #: gains of the holding law of joints 1 and 3 (joint 2: the study's)
+
+
+def default_plant_setup(seed: int = 0) -> PlantSetup:
+    """The simulated Unimate of ``hydro.plant`` with its packaged parameters, at the study's start posture."""
+    from hydro.plant import Plant, load_params  # heavy: numba-compiled plant
+
+    params = load_params()
+    q0 = start_posture()
+    resolution = np.asarray(params.encoder_resolution, dtype=np.float64)
+
+    def make() -> PlantLike:
+        plant = Plant(params, seed=seed)
+        plant.reset(q0)
+        return plant
+
+    sim = load_gains("simulation")
+    return PlantSetup(make, q0, resolution, (sim, sim, load_gains("extension")))
+
+
+def start_posture() -> np.ndarray:
+    """Start joint vector of the study (rad, rad, m): waist 0, shoulder 0 (horizontal), extension 1.3 m.
+
+    The thesis does not give it; d3 = 1.3 m is the extension of its force tests (0.2° ≈ 4.5 mm at the tool).
+    """
+    return np.array([0.0, 0.0, 1.3])
+
+
+def run_one(setup: PlantSetup, law: str, bench: Benchmark, gains: Gains, dt: float = DEFAULT_DT) -> RunResult:
+    """One closed-loop run: joint 2 under ``law`` following ``bench``, the others held by the NPI law."""
+    plant = setup.make()
+    laws = ["npi", law, "npi"]
+    joint_gains = list(setup.joint_gains)
+    joint_gains[JOINT] = gains
+    controllers = JointControllers(laws, dt, joint_gains, resolution=setup.resolution)
+    source = Trajectory.hold_except(setup.q0, JOINT, bench.q_d, bench.qd_d, bench.qdd_d)
+    return run(plant, controllers, source, len(source), dt)
+
+
+def joint_metrics(result: RunResult, bench: Benchmark) -> Metrics:
+    """The metrics of joint 2 in ``result`` (response = encoder reading, relative to the start angle).
+
+    Times are the benchmark's exact k·T (the set-point was sampled on them), not the plant's summed clock.
+    """
+    q0 = result.q_d[0, JOINT] - bench.q_d[0]
+    return all_metrics(bench.t, result.q_d[:, JOINT] - q0, result.q[:, JOINT] - q0, bench)
+
+
+def run_study(
+    setup: PlantSetup,
+    laws: Sequence[str] = LAWS,
+    inputs: Sequence[str] = INPUTS,
+    gains: Gains | None = None,
+    dt: float = DEFAULT_DT,
+    until: float | None = None,
+    progress: Callable[[int, int, str, str, float], None] | None = None,
+    keep: Callable[[str, str, RunResult, Benchmark], None] | None = None,
+) -> dict[str, dict[str, Metrics]]:
+    """Metrics of every (law, input); ``until`` (s) shortens every input (for tests)."""
+    gains = gains or load_gains("simulation")
+    benches = {name: benchmark(name, dt) for name in inputs}
+    if until is not None:
+        benches = {name: shortened(b, until) for name, b in benches.items()}
+    results: dict[str, dict[str, Metrics]] = {}
+    total = len(laws) * len(inputs)
+    done = 0
+    for law in laws:
+        results[law] = {}
+        for name, bench in benches.items():
+            started = time.perf_counter()
+            result = run_one(setup, law, bench, gains, dt)
+            results[law][name] = joint_metrics(result, bench)
+            done += 1
+            if keep is not None:
+                keep(law, name, result, bench)
+            if progress is not None:
+                progress(done, total, law, name, time.perf_counter() - started)
+    return results
+
+
+# --- the qualitative ranking of ch. 4.2 ---------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One statement of the thesis's ranking, checked on the metrics."""
+
+    text: str
+    holds: bool
+    evidence: str
+
+
+def _get(m: dict[str, dict[str, Metrics]], law: str, name: str, metric: str) -> float:
+    value = m.get(law, {}).get(name, {}).get(metric)
+    return math.inf if value is None else float(value)
+
+
+def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, float]) -> list[Claim]:
+    """The ch. 4 ranking (issue 4) as checks; ``sine_rms_deg``: RMS of each sine set-point in its window."""
+    claims: list[Claim] = []
+
+    def add(text: str, holds: bool, evidence: str) -> None:
+        claims.append(Claim(text, bool(holds), evidence))
+
+    if {"p", "npi"} <= m.keys():
+        p_ramp, npi_ramp = (_get(m, law, "large_step_ramp", "rms_tracking_error_deg") for law in ("p", "npi"))
+        add(
+            "P lags the ramp (RMS ramp error well above the NPI's)",
+            p_ramp > 2.0 * npi_ramp,
+            f"RMS ramp error P {p_ramp:.3f}°, NPI {npi_ramp:.3f}°",
+        )
+        if "small_sine" in sine_rms_deg:
+            p_sine = _get(m, "p", "small_sine", "rms_tracking_error_deg")
+            ref = sine_rms_deg["small_sine"]
+            add(
+                "P fails the small sine (RMS error ≥ half the set-point's RMS)",
+                p_sine >= 0.5 * ref,
+                f"RMS error {p_sine:.3f}° vs set-point RMS {ref:.3f}°",
+            )
+    if {"pi", "pi_antiwindup"} <= m.keys():
+        pi_os, aw_os = (_get(m, law, "large_step_ramp", "overshoot_deg") for law in ("pi", "pi_antiwindup"))
+        add("PI overshoots the large step (wind-up; > 0.2°)", pi_os > 0.2, f"PI overshoot {pi_os:.3f}°")
+        add(
+            "anti-wind-up removes that overshoot (< half of PI's)",
+            aw_os < 0.5 * pi_os,
+            f"overshoot PI {pi_os:.3f}°, anti-wind-up {aw_os:.3f}°",
+        )
+    if {"p", "rate_varying"} <= m.keys():
+        for name in ("large_step_ramp", "small_step_ramp"):
+            rv_ss, p_ss = (_get(m, law, name, "steady_state_error_deg") for law in ("rate_varying", "p"))
+            add(
+                f"Morse's rate-varying integral regulates well ({name}: steady-state error ≤ 0.05°, ≤ P's)",
+                rv_ss <= SETTLING_BAND_DEG and rv_ss <= p_ss,
+                f"steady-state error rate-varying {rv_ss:.3f}°, P {p_ss:.3f}°",
+            )
+            rv_tr, p_tr = (_get(m, law, name, "rms_tracking_error_deg") for law in ("rate_varying", "p"))
+            add(
+                f"… but tracks the ramp no better than P ({name}: RMS error ≥ 0.8 × P's)",
+                rv_tr >= 0.8 * p_tr,
+                f"RMS ramp error rate-varying {rv_tr:.3f}°, P {p_tr:.3f}°",
+            )
+    if {"rate_varying", "modified_rate_varying"} <= m.keys():
+        for name in ("large_step_ramp", "small_step_ramp"):
+            mod, rv = (
+                _get(m, law, name, "rms_tracking_error_deg")
+                for law in ("modified_rate_varying", "rate_varying")
+            )
+            add(
+                f"the modified law tracks the ramp ({name}: RMS error < half of Morse's)",
+                mod < 0.5 * rv,
+                f"RMS ramp error modified {mod:.3f}°, Morse {rv:.3f}°",
+            )
+    if "npi" in m and "small_sine" in sine_rms_deg:
+        rms = {law: _get(m, law, "small_sine", "rms_tracking_error_deg") for law in m}
+        best = min(rms, key=lambda law: rms[law])
+        add(
+            "NPI follows the small sine best (lowest RMS error)",
+            best == "npi",
+            "RMS error: "
+            + ", ".join(f"{law} {value:.3f}°" for law, value in sorted(rms.items(), key=lambda x: x[1])),
+        )
+    return claims
+
+
+def setpoint_rms_deg(bench: Benchmark) -> float:
+    """RMS of the set-point over its tracking windows (what a response stuck at rest would score)."""
+    mask = np.zeros(bench.t.shape, dtype=bool)
+    for a, b in bench.tracking:
+        mask |= (bench.t >= a) & (bench.t < b)
+    return math.degrees(float(np.sqrt(np.mean(bench.q_d[mask] ** 2)))) if mask.any() else math.nan
+
+
+def to_json(metrics: dict[str, dict[str, Metrics]]) -> str:
+    """``metrics.json`` text: ``{law: {input: {metric: value or null}}}``."""
+    clean = {
+        law: {
+            name: {k: (None if v is None or not math.isfinite(v) else v) for k, v in row.items()}
+            for name, row in by.items()
+        }
+        for law, by in metrics.items()
+    }
+    return json.dumps(clean, indent=2) + "\n"
+
+
+def write_study(
+    out: Path,
+    setup: PlantSetup | None = None,
+    laws: Sequence[str] = LAWS,
+    inputs: Sequence[str] = INPUTS,
+    until: float | None = None,
+    figures: bool = True,
+    progress: Callable[[int, int, str, str, float], None] | None = None,
+    extra_report: str = "",
+) -> dict[str, Any]:
+    """Run the study and write ``metrics.json``, ``report.md``, ``runs/*.npz`` and the PNGs into ``out``."""
+    from hydro.control import figures as fig  # matplotlib only when figures are drawn
+    from hydro.control.report import report_markdown
+
+    setup = setup or default_plant_setup()
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "runs").mkdir(exist_ok=True)
+    benches: dict[str, Benchmark] = {}
+
+    def keep(law: str, name: str, result: RunResult, bench: Benchmark) -> None:
+        benches[name] = bench
+        result.save_npz(out / "runs" / f"{law}__{name}.npz")
+        if figures:
+            fig.run_figure(result, bench, law, name, JOINT, out / f"{law}__{name}.png")
+
+    started = time.perf_counter()
+    metrics = run_study(setup, laws, inputs, until=until, progress=progress, keep=keep)
+    elapsed = time.perf_counter() - started
+    (out / "metrics.json").write_text(to_json(metrics), encoding="utf-8")
+    sine_rms = {name: setpoint_rms_deg(b) for name, b in benches.items() if name.endswith("sine")}
+    claims = ranking_claims(metrics, sine_rms)
+    if figures:
+        fig.summary_figure(metrics, out / "summary.png")
+    simulated = sum(b.duration for b in benches.values()) * len(laws)
+    text = report_markdown(metrics, claims, benches, simulated, elapsed, extra_report)
+    (out / "report.md").write_text(text, encoding="utf-8")
+    return {"metrics": metrics, "claims": claims, "elapsed_s": elapsed, "simulated_s": simulated}
+
+
+__all__ = ["METRICS", "PlantSetup", "default_plant_setup", "run_one", "run_study", "write_study"]
