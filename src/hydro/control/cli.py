@@ -18,6 +18,10 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     study.add_argument("--inputs", nargs="+", default=None, help="subset of inputs (default: all four)")
     study.add_argument("--until", type=float, default=None, help="cut every input at this time (s)")
     study.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+    study.add_argument(
+        "--set", action="append", default=[], metavar="GAIN=VALUE",
+        help="override a joint-2 gain of the simulation set, in SI (e.g. k_p=500); repeatable",
+    )  # fmt: skip
     study.set_defaults(run=study_position)
     bench = groups["bench"].add_parser("closed-loop", help="real-time factor of plant + NPI on three joints")
     bench.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -35,7 +39,7 @@ def _progress(done: int, total: int, law: str, name: str, seconds: float) -> Non
 
 
 def study_position(args: argparse.Namespace) -> int:
-    from hydro.control.gains import LAWS, law_id
+    from hydro.control.gains import GAIN_NAMES, LAWS, law_id, load_gains
     from hydro.control.setpoints import INPUTS
     from hydro.control.study import write_study
 
@@ -46,10 +50,19 @@ def study_position(args: argparse.Namespace) -> int:
     for name in inputs:
         if name not in INPUTS:
             raise ValueError(f"input must be one of {', '.join(INPUTS)}, got {name!r}")
+    changes = {}
+    for item in args.set:
+        name, _, value = item.partition("=")
+        if name not in GAIN_NAMES or not value:
+            raise ValueError(f"--set must be GAIN=VALUE, GAIN one of {', '.join(GAIN_NAMES)}; got {item!r}")
+        changes[name] = float(value)
+    gains = load_gains("simulation").with_(**changes)
+    note = f"Gains changed from the thesis's set for this run (SI): {changes}." if changes else ""
     sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")
     summary = write_study(
-        args.out, laws=laws, inputs=inputs, until=args.until, figures=not args.no_figures, progress=_progress
-    )
+        args.out, laws=laws, inputs=inputs, until=args.until, figures=not args.no_figures,
+        progress=_progress, gains=gains, extra_report=note,
+    )  # fmt: skip
     held = sum(c.holds for c in summary["claims"])
     print(
         f"wrote {args.out / 'metrics.json'} and {args.out / 'report.md'}; "

@@ -13,38 +13,53 @@ import numpy as np
 from numba import njit
 
 from hydro.control.gains import LAWS, Gains, gains_vector, law_id, load_gains, load_velocity_window
-from hydro.control.laws import N_LAW_STATE, law_step
-from hydro.control.velocity import estimate_velocity, new_estimator_state
+from hydro.control.laws import N_GAINS, N_LAW_STATE, law_step
+from hydro.control.velocity import N_EDGES, N_ESTIMATOR_STATE, estimate_velocity
 
 #: Encoder resolutions of the Unimate (thesis ch. 3): 0.028°, 0.028°, 0.105 mm. The plant's parameter file
 #: is the source of truth when a plant is present; this default serves plant-free use and tests.
 DEFAULT_RESOLUTION = np.array([np.deg2rad(0.028), np.deg2rad(0.028), 0.105e-3])
 
 
+#: Columns of the per-joint configuration array: the gains, then the encoder resolution and velocity window.
+C_RESOLUTION = N_GAINS
+C_WINDOW = N_GAINS + 1
+N_CONFIG = N_GAINS + 2
+#: Columns of the per-joint state array: law state, estimator state, edge times, edge positions.
+X_ESTIMATOR = N_LAW_STATE
+X_EDGE_T = X_ESTIMATOR + N_ESTIMATOR_STATE
+X_EDGE_Q = X_EDGE_T + N_EDGES
+N_STATE = X_EDGE_Q + N_EDGES
+
+
 @njit(cache=True)
 def controller_tick(
     laws: np.ndarray,
-    gains: np.ndarray,
-    law_state: np.ndarray,
-    est_state: np.ndarray,
-    edge_t: np.ndarray,
-    edge_q: np.ndarray,
-    resolution: np.ndarray,
-    window: float,
-    dt: float,
+    config: np.ndarray,
+    state: np.ndarray,
     t: float,
+    dt: float,
     q: np.ndarray,
     q_d: np.ndarray,
     qd_d: np.ndarray,
     qdd_d: np.ndarray,
-    u_out: np.ndarray,
-    qd_est_out: np.ndarray,
+    out: np.ndarray,
 ) -> None:
-    """One control period for every joint: velocity estimate from ``q`` (encoder), then the law's output."""
+    """One control period for every joint: velocity estimate from ``q`` (encoder), then the law's output.
+
+    ``config`` (joints, N_CONFIG) and ``state`` (joints, N_STATE) hold one row per joint (column layout:
+    ``C_*`` and ``X_*``); ``out`` (2, joints) receives u (V) and the velocity estimate.
+    """
     for j in range(laws.shape[0]):
-        qd_est = estimate_velocity(est_state[j], edge_t[j], edge_q[j], t, q[j], resolution[j], window)
-        qd_est_out[j] = qd_est
-        u_out[j] = law_step(laws[j], gains[j], law_state[j], q_d[j] - q[j], qd_est, qd_d[j], qdd_d[j], dt)
+        row = state[j]
+        qd_est = estimate_velocity(
+            row[X_ESTIMATOR:X_EDGE_T], row[X_EDGE_T:X_EDGE_Q], row[X_EDGE_Q:N_STATE], t, q[j],
+            config[j, C_RESOLUTION], config[j, C_WINDOW],
+        )  # fmt: skip
+        out[1, j] = qd_est
+        out[0, j] = law_step(
+            laws[j], config[j, :N_GAINS], row[:N_LAW_STATE], q_d[j] - q[j], qd_est, qd_d[j], qdd_d[j], dt
+        )
 
 
 class JointControllers:
@@ -82,7 +97,6 @@ class JointControllers:
         if len(gain_list) != n_joints:
             raise ValueError(f"gains must be given for {n_joints} joints, got {len(gain_list)}")
         self.gains: tuple[Gains, ...] = tuple(gain_list)
-        self._gains = np.array([gains_vector(g) for g in gain_list])
         res = DEFAULT_RESOLUTION[:n_joints] if resolution is None else np.asarray(resolution, float)
         if res.shape != (n_joints,) or not np.all(res > 0.0):
             raise ValueError(f"resolution must be {n_joints} positive values, got {res}")
@@ -92,14 +106,17 @@ class JointControllers:
             raise ValueError(f"window must be > 0, got {self.window}")
         self.dt = float(dt)
         self.n_joints = n_joints
-        self._u = np.zeros(n_joints)
-        self._qd_est = np.zeros(n_joints)
+        self._config = np.zeros((n_joints, N_CONFIG))
+        for j, g in enumerate(gain_list):
+            self._config[j, :N_GAINS] = gains_vector(g)
+        self._config[:, C_RESOLUTION] = self.resolution
+        self._config[:, C_WINDOW] = self.window
+        self._out = np.zeros((2, n_joints))
         self.reset()
 
     def reset(self) -> None:
         """Zero integrals, augmentation and velocity history."""
-        self.law_state = np.zeros((self.n_joints, N_LAW_STATE))
-        self.est_state, self.edge_t, self.edge_q = new_estimator_state(self.n_joints)
+        self.state = np.zeros((self.n_joints, N_STATE))
 
     def step(
         self,
@@ -113,18 +130,22 @@ class JointControllers:
 
         ``q_d``, ``qd_d``, ``qdd_d``: joint set-point, its velocity and acceleration (SI). Returns a copy.
         """
+        f = np.float64
         controller_tick(
-            self._law_ids, self._gains, self.law_state, self.est_state, self.edge_t, self.edge_q,
-            self.resolution, self.window, self.dt, float(t), np.ascontiguousarray(q, dtype=np.float64),
-            np.ascontiguousarray(q_d, dtype=np.float64), np.ascontiguousarray(qd_d, dtype=np.float64),
-            np.ascontiguousarray(qdd_d, dtype=np.float64), self._u, self._qd_est,
+            self._law_ids, self._config, self.state, float(t), self.dt,
+            np.asarray(q, f), np.asarray(q_d, f), np.asarray(qd_d, f), np.asarray(qdd_d, f), self._out,
         )  # fmt: skip
-        return self._u.copy()
+        return self._out[0].copy()
+
+    @property
+    def law_state(self) -> np.ndarray:
+        """View of the laws' state, (joints, N_LAW_STATE), columns ``hydro.control.laws.S_*``."""
+        return self.state[:, :N_LAW_STATE]
 
     @property
     def velocity_estimate(self) -> np.ndarray:
         """The joint velocities estimated at the last ``step`` (rad/s or m/s)."""
-        return self._qd_est.copy()
+        return self._out[1].copy()
 
 
 __all__ = ["LAWS", "JointControllers", "controller_tick"]

@@ -229,6 +229,7 @@ def write_study(
     until: float | None = None,
     figures: bool = True,
     progress: Callable[[int, int, str, str, float], None] | None = None,
+    gains: Gains | None = None,
     extra_report: str = "",
 ) -> dict[str, Any]:
     """Run the study and write ``metrics.json``, ``report.md``, ``runs/*.npz`` and the PNGs into ``out``."""
@@ -247,7 +248,7 @@ def write_study(
             fig.run_figure(result, bench, law, name, JOINT, out / f"{law}__{name}.png")
 
     started = time.perf_counter()
-    metrics = run_study(setup, laws, inputs, until=until, progress=progress, keep=keep)
+    metrics = run_study(setup, laws, inputs, gains=gains, until=until, progress=progress, keep=keep)
     elapsed = time.perf_counter() - started
     (out / "metrics.json").write_text(to_json(metrics), encoding="utf-8")
     sine_rms = {name: setpoint_rms_deg(b) for name, b in benches.items() if name.endswith("sine")}
