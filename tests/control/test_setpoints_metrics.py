@@ -46,8 +46,8 @@ def test_large_step_happens_at_8_s_as_in_the_thesis() -> None:
 
 
 def test_sine_tracking_window_ends_where_peak_to_peak_falls_to_0_2_deg() -> None:
-    b = benchmark("small_sine", DT)  # A0 = 0.2 deg, linear fall over 10 s: 2A = 0.2 deg at t = 1 + 5 s
-    assert b.tracking[0][1] == pytest.approx(6.0)
+    b = benchmark("small_sine", DT)  # A0 = 0.15 deg, linear fall over 10 s: 2A = 0.2 deg at t = 1 + 10/3 s
+    assert b.tracking[0][1] == pytest.approx(1.0 + 10.0 / 3.0)
 
 
 def test_metrics_of_a_hand_made_response() -> None:

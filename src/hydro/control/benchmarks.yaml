@@ -12,7 +12,7 @@ step_ramp:
 sine:
   rest: {value: 1.0, unit: s, source: "assumed"}
   frequency: {value: 1.0, unit: Hz, source: "thesis 4.2 (1 Hz sine of diminishing amplitude)"}
-  amplitude_large: {value: 2.0, unit: deg, source: "assumed: peak set-point speed 12.6 deg/s, just inside the saturated speed"}
+  amplitude_large: {value: 1.5, unit: deg, source: "assumed: peak set-point speed 2*pi*1.5 = 9.4 deg/s, inside the saturated speed (plant: 10.1 deg/s down, 11.8 up; thesis tuning speed 14)"}
   cycles: {value: 10.0, unit: "1", source: "assumed: amplitude falls linearly to 0 over 10 cycles"}
   settle: {value: 2.0, unit: s, source: "assumed: rest after the sine"}
 small_scale: {value: 0.1, unit: "1", source: "thesis 4.2: the small tests are tenfold smaller"}

@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from hydro.control.gains import LAWS, Gains, gains_vector, law_id, load_gains, load_velocity_window
-from hydro.control.laws import N_GAINS, N_LAW_STATE, law_step
+from hydro.control.laws import N_GAINS, N_LAW_STATE, S_INTEGRAL, S_N_FIRED, law_step
 from hydro.control.velocity import N_EDGES, N_ESTIMATOR_STATE, estimate_velocity
 
 #: Encoder resolutions of the Unimate (thesis ch. 3): 0.028°, 0.028°, 0.105 mm. The plant's parameter file
@@ -60,6 +60,38 @@ def controller_tick(
         out[0, j] = law_step(
             laws[j], config[j, :N_GAINS], row[:N_LAW_STATE], q_d[j] - q[j], qd_est, qd_d[j], qdd_d[j], dt
         )
+
+
+#: Columns of a log row written by :func:`controller_tick_logged`, each a block of ``joints`` values.
+LOG_FIELDS: tuple[str, ...] = ("q_d", "qd_d", "q", "u", "qd_est", "integral", "n_fired")
+
+
+@njit(cache=True)
+def controller_tick_logged(
+    laws: np.ndarray,
+    config: np.ndarray,
+    state: np.ndarray,
+    t: float,
+    dt: float,
+    q: np.ndarray,
+    q_d: np.ndarray,
+    qd_d: np.ndarray,
+    qdd_d: np.ndarray,
+    out: np.ndarray,
+    log_row: np.ndarray,
+) -> None:
+    """:func:`controller_tick`, then the period's inputs, outputs and law state into ``log_row``
+    (blocks of :data:`LOG_FIELDS`)."""
+    controller_tick(laws, config, state, t, dt, q, q_d, qd_d, qdd_d, out)
+    n = laws.shape[0]
+    for j in range(n):
+        log_row[j] = q_d[j]
+        log_row[n + j] = qd_d[j]
+        log_row[2 * n + j] = q[j]
+        log_row[3 * n + j] = out[0, j]
+        log_row[4 * n + j] = out[1, j]
+        log_row[5 * n + j] = state[j, S_INTEGRAL]
+        log_row[6 * n + j] = state[j, S_N_FIRED]
 
 
 class JointControllers:
@@ -135,17 +167,40 @@ class JointControllers:
             self._law_ids, self._config, self.state, float(t), self.dt,
             np.asarray(q, f), np.asarray(q_d, f), np.asarray(qd_d, f), np.asarray(qdd_d, f), self._out,
         )  # fmt: skip
-        return self._out[0].copy()
+        u: np.ndarray = self._out[0].copy()
+        return u
+
+    def step_logged(
+        self,
+        t: float,
+        q: np.ndarray,
+        q_d: np.ndarray,
+        qd_d: np.ndarray,
+        qdd_d: np.ndarray,
+        log_row: np.ndarray,
+    ) -> np.ndarray:
+        """:meth:`step` that also fills ``log_row`` (blocks of :data:`LOG_FIELDS`) and returns u as a view
+        of the internal output (valid until the next step) — the runner's fast path."""
+        f = np.float64
+        controller_tick_logged(
+            self._law_ids, self._config, self.state, float(t), self.dt,
+            np.asarray(q, f), np.asarray(q_d, f), np.asarray(qd_d, f), np.asarray(qdd_d, f),
+            self._out, log_row,
+        )  # fmt: skip
+        u: np.ndarray = self._out[0]
+        return u
 
     @property
     def law_state(self) -> np.ndarray:
         """View of the laws' state, (joints, N_LAW_STATE), columns ``hydro.control.laws.S_*``."""
-        return self.state[:, :N_LAW_STATE]
+        view: np.ndarray = self.state[:, :N_LAW_STATE]
+        return view
 
     @property
     def velocity_estimate(self) -> np.ndarray:
         """The joint velocities estimated at the last ``step`` (rad/s or m/s)."""
-        return self._out[1].copy()
+        velocity: np.ndarray = self._out[1].copy()
+        return velocity
 
 
 __all__ = ["LAWS", "JointControllers", "controller_tick"]

@@ -49,7 +49,7 @@ def default_plant_setup(seed: int = 0) -> PlantSetup:
     resolution = np.asarray(params.encoder_resolution, dtype=np.float64)
 
     def make() -> PlantLike:
-        plant = Plant(params, seed=seed)
+        plant: PlantLike = Plant(params, seed=seed)
         plant.reset(q0)
         return plant
 

@@ -22,8 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from hydro.control.controller import JointControllers
-from hydro.control.laws import S_INTEGRAL, S_N_FIRED
+from hydro.control.controller import LOG_FIELDS, JointControllers
 
 #: Control period (s): the thesis gives none; 500 Hz (COMMON.md).
 DEFAULT_DT = 0.002
@@ -144,28 +143,16 @@ def run(
         raise ValueError(f"controllers.dt must equal dt = {dt}, got {controllers.dt}")
     J = controllers.n_joints
     t = np.empty(n_steps)
-    q_d = np.empty((n_steps, J))
-    qd_d = np.empty((n_steps, J))
-    q = np.empty((n_steps, J))
     q_true = np.empty((n_steps, J))
-    qd_est = np.empty((n_steps, J))
-    u = np.empty((n_steps, J))
-    integral = np.empty((n_steps, J))
-    n_fired = np.empty((n_steps, J))
+    log = np.empty((n_steps, len(LOG_FIELDS) * J))
     true_of = joints_true or (lambda state: state[:J])
     for k in range(n_steps):
         m = plant.measure()
         t_k = float(m.t)
         target, velocity, acceleration = setpoints(k, t_k, m)
-        u_k = controllers.step(t_k, m.q, target, velocity, acceleration)
+        u_k = controllers.step_logged(t_k, m.q, target, velocity, acceleration, log[k])
         t[k] = t_k
-        q_d[k] = target
-        qd_d[k] = velocity
-        q[k] = m.q
         q_true[k] = true_of(plant.true_state)
-        qd_est[k] = controllers.velocity_estimate
-        u[k] = u_k
-        integral[k] = controllers.law_state[:, S_INTEGRAL]
-        n_fired[k] = controllers.law_state[:, S_N_FIRED]
         plant.advance(u_k, dt)
-    return RunResult(t, q_d, qd_d, q, q_true, qd_est, u, integral, n_fired)
+    blocks = {name: log[:, i * J : (i + 1) * J].copy() for i, name in enumerate(LOG_FIELDS)}
+    return RunResult(t=t, q_true=q_true, **blocks)
