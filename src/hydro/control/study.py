@@ -49,9 +49,10 @@ def default_plant_setup(seed: int = 0) -> PlantSetup:
     resolution = np.asarray(params.encoder_resolution, dtype=np.float64)
 
     def make() -> PlantLike:
-        plant: PlantLike = Plant(params, seed=seed)
+        plant = Plant(params, seed=seed)
         plant.reset(q0)
-        return plant
+        made: PlantLike = plant
+        return made
 
     sim = load_gains("simulation")
     return PlantSetup(make, q0, resolution, (sim, sim, load_gains("extension")))
