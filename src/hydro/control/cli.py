@@ -19,12 +19,18 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     study.add_argument("--until", type=float, default=None, help="cut every input at this time (s)")
     study.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     study.add_argument(
+        "--params", type=Path, default=None, help="plant parameter file (default: unimate.yaml)"
+    )
+    study.add_argument(
         "--set", action="append", default=[], metavar="GAIN=VALUE",
         help="override a joint-2 gain of the simulation set, in SI (e.g. k_p=500); repeatable",
     )  # fmt: skip
     study.set_defaults(run=study_position)
     bench = groups["bench"].add_parser("closed-loop", help="real-time factor of plant + NPI on three joints")
     bench.add_argument("--json", action="store_true", help="print the result as JSON")
+    bench.add_argument(
+        "--params", type=Path, default=None, help="plant parameter file (default: unimate.yaml)"
+    )
     bench.add_argument("--runs", type=int, default=5, help="runs (the median is reported)")
     bench.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
     bench.set_defaults(run=bench_closed_loop)
@@ -41,7 +47,7 @@ def _progress(done: int, total: int, law: str, name: str, seconds: float) -> Non
 def study_position(args: argparse.Namespace) -> int:
     from hydro.control.gains import GAIN_NAMES, LAWS, law_id, load_gains
     from hydro.control.setpoints import INPUTS
-    from hydro.control.study import write_study
+    from hydro.control.study import default_plant_setup, write_study
 
     laws = args.laws or list(LAWS)
     for law in laws:
@@ -58,10 +64,12 @@ def study_position(args: argparse.Namespace) -> int:
         changes[name] = float(value)
     gains = load_gains("simulation").with_(**changes)
     note = f"Gains changed from the thesis's set for this run (SI): {changes}." if changes else ""
+    if args.params is not None:
+        note += f"\n\nPlant parameters from `{args.params}` (not the packaged unimate.yaml)."
     sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")
     summary = write_study(
         args.out, laws=laws, inputs=inputs, until=args.until, figures=not args.no_figures,
-        progress=_progress, gains=gains, extra_report=note,
+        progress=_progress, gains=gains, extra_report=note, setup=default_plant_setup(params_path=args.params),
     )  # fmt: skip
     held = sum(c.holds for c in summary["claims"])
     print(
@@ -82,7 +90,7 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
     if args.runs < 1 or not args.duration > 0:
         raise ValueError(f"runs must be >= 1 and duration > 0, got {args.runs}, {args.duration}")
     dt = DEFAULT_DT
-    setup = default_plant_setup()
+    setup = default_plant_setup(params_path=args.params)
     bench = shortened(benchmark("large_sine", dt), args.duration)
     source = Trajectory.hold_except(setup.q0, JOINT, bench.q_d, bench.qd_d, bench.qdd_d)
     # joints 1 and 3 move too (small sines), so all three NPI controllers and actuators work

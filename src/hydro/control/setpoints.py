@@ -107,11 +107,11 @@ def diminishing_sine(
     tau_visible = t_sine * max(0.0, 1.0 - peak_to_peak_min / (2.0 * a0))
     tracking = ((rest + allowance, rest + tau_visible),) if tau_visible > allowance else ()
     # extremes of the set-point (θ̇_d = 0) inside the tracking window: overshoot is judged half a period on
-    extremes = t[1:][(np.sign(qd_d[1:]) != np.sign(qd_d[:-1])) & on[1:] & on[:-1]]
+    turns = np.flatnonzero((np.sign(qd_d[1:]) != np.sign(qd_d[:-1])) & on[1:] & on[:-1])
     events = tuple(
-        Event(float(te), 1.0 if np.interp(te - 0.5 * dt, t, qd_d) > 0 else -1.0, float(te) + 0.5 / freq)
-        for te in extremes
-        if tracking and tracking[0][0] <= te <= tracking[0][1]
+        Event(float(t[k + 1]), 1.0 if qd_d[k] > 0 else -1.0, float(t[k + 1]) + 0.5 / freq)
+        for k in turns
+        if tracking and tracking[0][0] <= t[k + 1] <= tracking[0][1]
     )
     return Benchmark(
         name=name, t=t, q_d=q_d, qd_d=qd_d, qdd_d=qdd_d, tracking=tracking,

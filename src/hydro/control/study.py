@@ -40,11 +40,12 @@ class PlantSetup:
     ]  #: gains of the holding law of joints 1 and 3 (joint 2: the study's)
 
 
-def default_plant_setup(seed: int = 0) -> PlantSetup:
-    """The simulated Unimate of ``hydro.plant`` with its packaged parameters, at the study's start posture."""
+def default_plant_setup(seed: int = 0, params_path: str | Path | None = None) -> PlantSetup:
+    """The simulated Unimate of ``hydro.plant`` (packaged parameters unless ``params_path``), at the start
+    posture of the study."""
     from hydro.plant import Plant, load_params  # heavy: numba-compiled plant
 
-    params = load_params()
+    params = load_params(params_path)
     q0 = start_posture()
     resolution = np.asarray(params.encoder_resolution, dtype=np.float64)
 
