@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import platform
 import statistics
 import time
@@ -30,7 +31,10 @@ def _drive(t: float) -> np.ndarray:
 
 
 def run(params: PlantParams, duration: float, period: float = CONTROL_PERIOD) -> np.ndarray:
-    """Joint positions after every control period of a ``duration``-second run of :func:`_drive`."""
+    """True joint positions after every control period of a ``duration``-second run of :func:`_drive`.
+
+    Each period is one ``advance`` and one ``measure``, as a driver or the in-process runner does.
+    """
     plant = Plant(params)
     plant.set_environment(x_e=100.0)
     plant.reset(CALIBRATION_POSE)
@@ -38,20 +42,28 @@ def run(params: PlantParams, duration: float, period: float = CONTROL_PERIOD) ->
     out = np.empty((samples, 3))
     for k in range(samples):
         plant.advance(_drive(k * period), period)
+        plant.measure()
         out[k] = plant.true_state[sim.S_Q : sim.S_Q + 3]
     return out
 
 
-def real_time_factor(params: PlantParams, duration: float = 5.0, repeats: int = 5) -> tuple[float, float]:
-    """(median simulated seconds per wall second, median wall seconds) over ``repeats`` runs."""
+def real_time_factor(
+    params: PlantParams, duration: float = 5.0, repeats: int = 5
+) -> tuple[float, float, float]:
+    """Median over ``repeats`` runs of (simulated s per wall s, wall s, simulated s per CPU s).
+
+    The CPU-time figure is the one to compare across runs on a shared machine (it excludes the time
+    other processes hold the cores); the wall-clock figure is what a user sees.
+    """
     run(params, 0.02)  # compile / load the numba cache outside the timing
-    walls = []
+    walls, cpus = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         run(params, duration)
         walls.append(time.perf_counter() - start)
+        cpus.append(time.process_time() - start_cpu)
     wall = statistics.median(walls)
-    return duration / wall, wall
+    return duration / wall, wall, duration / statistics.median(cpus)
 
 
 def step_accuracy(params: PlantParams, duration: float = 4.0) -> dict[str, float]:
@@ -72,9 +84,10 @@ def step_accuracy(params: PlantParams, duration: float = 4.0) -> dict[str, float
 
 def bench(params: PlantParams, repeats: int = 5) -> dict[str, object]:
     """The ``hydro bench plant --json`` report."""
-    factor, wall = real_time_factor(params, repeats=repeats)
+    factor, wall, factor_cpu = real_time_factor(params, repeats=repeats)
     return {
         "real_time_factor": round(factor, 1),
+        "real_time_factor_cpu": round(factor_cpu, 1),
         "step_s": params.dt,
         "control_period_s": CONTROL_PERIOD,
         "simulated_s_per_run": 5.0,
@@ -82,6 +95,6 @@ def bench(params: PlantParams, repeats: int = 5) -> dict[str, object]:
         "median_wall_s": round(wall, 4),
         "joints": 3,
         "accuracy": step_accuracy(params),
-        "machine": f"{platform.machine()} {platform.processor() or platform.system()}, "
-        f"{__import__('os').cpu_count()} cores, Python {platform.python_version()}",
+        "machine": f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, "
+        f"load average {os.getloadavg()[0]:.2f}, Python {platform.python_version()}",
     }

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from hydro.plant._rigid import LINK_FIELDS
+from hydro.plant.dynamics import LINK_FIELDS
 
 DEFAULT_PATH = Path(__file__).with_name("unimate.yaml")
 

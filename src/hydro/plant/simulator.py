@@ -18,15 +18,17 @@ import math
 import numpy as np
 from numba import njit
 
-from hydro.plant._rigid import forward_kinematics, gravity_terms, jacobian, mass_matrix, velocity_terms
+from hydro.plant.dynamics import gravity_terms_into, mass_matrix_into, velocity_terms_into
 from hydro.plant.friction import joint_accelerations_with_friction
 from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
+from hydro.plant.kinematics import forward_kinematics, forward_kinematics_into, jacobian, jacobian_into
 from hydro.plant.params import PlantParams
 
 # --- state vector layout -------------------------------------------------------------------------
 S_Q, S_QD, S_PA, S_PB, S_XSP, S_STUCK, S_DIR, S_VF = 0, 3, 6, 9, 12, 15, 18, 21
 S_W, S_WD, S_STEP, S_UA = 24, 25, 26, 27  # plate deflection, its rate, step count, applied volts (3)
 N_STATE = 30
+N_WORK = 16  # rows of the scratch array of advance_steps
 
 # --- global parameter vector ---------------------------------------------------------------------
 (
@@ -165,11 +167,27 @@ def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, f
 
 @njit(cache=True)  # type: ignore[misc]
 def advance_steps(
-    state: np.ndarray, u: np.ndarray, n_steps: int, g: np.ndarray, jp: np.ndarray, links: np.ndarray
-) -> None:
-    """Advance ``state`` in place by ``n_steps`` integrator steps holding valve voltages ``u``."""
+    state: np.ndarray,
+    u: np.ndarray,
+    n_steps: int,
+    g: np.ndarray,
+    jp: np.ndarray,
+    links: np.ndarray,
+    work: np.ndarray,
+) -> bool:
+    """Advance ``state`` in place by ``n_steps`` integrator steps holding valve voltages ``u``.
+
+    ``work`` is a (N_WORK, 3) scratch array, so the call allocates nothing.
+
+    Returns False (and leaves ``state`` untouched) when ``u`` is not finite.
+    """
+    for i in range(3):
+        if not math.isfinite(u[i]):
+            return False
     dt = g[G_DT]
-    u_sat = np.empty(3)
+    u_sat, tau, accel, friction, scratch = work[6], work[7], work[8], work[9], work[10]
+    velocity, position, h, grav, areas = work[11], work[12], work[13], work[14], work[15]
+    M, jac = work[0:3], work[3:6]
     for i in range(3):
         u_sat[i] = min(max(u[i], -g[G_UMAX]), g[G_UMAX])
         state[S_UA + i] = u_sat[i]
@@ -179,24 +197,18 @@ def advance_steps(
     qd = state[S_QD : S_QD + 3]
     stuck = state[S_STUCK : S_STUCK + 3]
     direction = state[S_DIR : S_DIR + 3]
-    tau = np.empty(3)
-    accel = np.empty(3)
-    friction = np.empty(3)
-    scratch = np.zeros(3)
-    velocity = np.empty(3)
-    ia = jp[:, J_IA].copy()
-    f_static = jp[:, J_FS].copy()
-    f_coulomb = jp[:, J_FC].copy()
-    viscous = jp[:, J_B].copy()
-    v_stribeck = jp[:, J_VS].copy()
+    ia = jp[:, J_IA]
+    f_static = jp[:, J_FS]
+    f_coulomb = jp[:, J_FC]
+    viscous = jp[:, J_B]
+    v_stribeck = jp[:, J_VS]
     two_pi_f = 2.0 * math.pi * g[G_RIPF]
-    areas = np.zeros(3)
     have_area = False
     for _ in range(n_steps):
         t = state[S_STEP] * dt
         p_s = g[G_PS] + g[G_RIPA] * math.sin(two_pi_f * t)
-        position = forward_kinematics(q, g[G_A2])
-        jac = jacobian(q, g[G_A2])
+        forward_kinematics_into(q, g[G_A2], position)
+        jacobian_into(q, g[G_A2], jac)
         for i in range(3):
             velocity[i] = jac[i, 0] * qd[0] + jac[i, 1] * qd[1] + jac[i, 2] * qd[2]
         f_n, _, pen = contact(state, g, position, velocity)
@@ -224,9 +236,9 @@ def advance_steps(
             )
             state[S_PA + i], state[S_PB + i] = p_a, p_b
             tau[i] = arm * (p_a * jp[i, J_AA] - p_b * jp[i, J_AB])
-        M = mass_matrix(q, g[G_A2], g[G_D2], links, ia)
-        h = velocity_terms(q, qd, g[G_A2], g[G_D2], links)
-        grav = gravity_terms(q, g[G_A2], g[G_D2], links, g[G_G])
+        mass_matrix_into(q, g[G_A2], g[G_D2], links, ia, M)
+        velocity_terms_into(q, qd, g[G_A2], g[G_D2], links, h)
+        gravity_terms_into(q, g[G_A2], g[G_D2], links, g[G_G], grav)
         for i in range(3):
             # M q̈ = τ - h - D - Jᵀ F with F = -f·n the force the tool exerts on the plate (3.11)
             tau[i] += (
@@ -256,22 +268,37 @@ def advance_steps(
         for i in range(3):
             state[S_VF + i] += filt * (quantise(q[i], jp[i, J_ENC]) - state[S_VF + i])
         state[S_STEP] += 1.0
+    return True
+
+
+#: Layout of :func:`outputs`: t, q (encoder), qd (published), force (sensor), effort, p_a, p_b, p_s, x_sp, u.
+O_T, O_Q, O_QD, O_F, O_EFF, O_PA, O_PB, O_PS, O_XSP, O_U = 0, 1, 4, 7, 8, 11, 14, 17, 18, 21
+N_OUT = 24
 
 
 @njit(cache=True)  # type: ignore[misc]
 def outputs(state: np.ndarray, g: np.ndarray, jp: np.ndarray) -> np.ndarray:
-    """[sensor force, effort ×3, filtered encoder velocity ×3, tool position ×3] of ``state``."""
-    out = np.zeros(10)
+    """Everything the driver publishes at the current state, laid out as ``O_*`` (noise-free)."""
+    out = np.empty(N_OUT)
     q = state[S_Q : S_Q + 3]
     position = forward_kinematics(q, g[G_A2])
-    velocity = _matvec(jacobian(q, g[G_A2]), state[S_QD : S_QD + 3])
-    _, reading, _ = contact(state, g, position, velocity)
-    out[0] = reading
+    jac = jacobian(q, g[G_A2])
+    qd = state[S_QD : S_QD + 3]
+    velocity = np.zeros(3)
     for i in range(3):
-        out[1 + i] = jp[i, J_ARM] * (state[S_PA + i] * jp[i, J_AA] - state[S_PB + i] * jp[i, J_AB])
-        if g[G_VTAU] > 0.0:
-            out[4 + i] = (quantise(q[i], jp[i, J_ENC]) - state[S_VF + i]) / g[G_VTAU]
-        else:
-            out[4 + i] = state[S_QD + i]
-        out[7 + i] = position[i]
+        velocity[i] = jac[i, 0] * qd[0] + jac[i, 1] * qd[1] + jac[i, 2] * qd[2]
+    _, reading, _ = contact(state, g, position, velocity)
+    t = state[S_STEP] * g[G_DT]
+    out[O_T] = t
+    out[O_F] = reading
+    out[O_PS] = g[G_PS] + g[G_RIPA] * math.sin(2.0 * math.pi * g[G_RIPF] * t)
+    for i in range(3):
+        q_enc = quantise(q[i], jp[i, J_ENC])
+        out[O_Q + i] = q_enc
+        out[O_QD + i] = (q_enc - state[S_VF + i]) / g[G_VTAU] if g[G_VTAU] > 0.0 else qd[i]
+        out[O_EFF + i] = jp[i, J_ARM] * (state[S_PA + i] * jp[i, J_AA] - state[S_PB + i] * jp[i, J_AB])
+        out[O_PA + i] = state[S_PA + i]
+        out[O_PB + i] = state[S_PB + i]
+        out[O_XSP + i] = state[S_XSP + i]
+        out[O_U + i] = state[S_UA + i]
     return out

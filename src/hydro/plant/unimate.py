@@ -9,17 +9,17 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from hydro.plant import simulator as sim
-from hydro.plant._rigid import forward_kinematics, gravity_terms, jacobian
+from hydro.plant.dynamics import gravity_terms
+from hydro.plant.kinematics import forward_kinematics, jacobian
 from hydro.plant.params import PlantParams
 
 
-@dataclass(frozen=True)
-class Measurement:
+class Measurement(NamedTuple):
     """What the driver publishes at one sample (SI units).
 
     ``q`` is encoder-quantised; ``qd`` is the derivative of the encoder counts through a first-order
@@ -50,6 +50,8 @@ class Plant:
         self._joints = sim.pack_joints(params)
         self._links = np.ascontiguousarray(params.links, dtype=float)
         self._rng = np.random.default_rng(seed)
+        self._steps: dict[float, int] = {}
+        self._work = np.zeros((sim.N_WORK, 3))
         self._state = np.zeros(sim.N_STATE)
         q0 = 0.5 * (params.q_min + params.q_max)
         self.reset(q0)
@@ -108,37 +110,43 @@ class Plant:
 
     # ---------------------------------------------------------------------------------------------
     def advance(self, u: np.ndarray, duration: float) -> None:
-        """Hold valve voltages ``u`` (saturated at ±u_max inside) for ``duration`` seconds."""
-        volts = _vector3(u, "u")
-        steps = duration / self.params.dt
-        n = round(steps)
-        if n < 1 or abs(steps - n) > 1e-6:
-            raise ValueError(
-                f"duration must be a positive whole number of integrator steps "
-                f"(dt = {self.params.dt} s), got {duration}"
-            )
-        sim.advance_steps(self._state, volts, n, self._globals, self._joints, self._links)
+        """Hold valve voltages ``u`` (saturated at ±u_max inside) for ``duration`` seconds.
+
+        ``duration`` must be a whole number of integrator steps ``params.dt``.
+        """
+        n = self._steps.get(duration)
+        if n is None:
+            steps = float(duration) / self.params.dt
+            n = round(steps)
+            if not math.isfinite(steps) or n < 1 or abs(steps - n) > 1e-6:
+                raise ValueError(
+                    f"duration must be a positive whole number of integrator steps "
+                    f"(dt = {self.params.dt} s), got {duration}"
+                )
+            self._steps[duration] = n
+        volts = u if type(u) is np.ndarray and u.dtype == np.float64 and u.shape == (3,) else _vector3(u, "u")
+        if not sim.advance_steps(self._state, volts, n, self._globals, self._joints, self._links, self._work):
+            raise ValueError(f"u must be 3 finite numbers, got {u!r}")
 
     def measure(self) -> Measurement:
         """Sample the sensors (encoders, force sensor, pressures) at the current time."""
-        p, s = self.params, self._state
-        out = sim.outputs(s, self._globals, self._joints)
-        q = np.array([sim.quantise(s[sim.S_Q + i], p.encoder_resolution[i]) for i in range(3)])
-        force = float(out[0])
+        p = self.params
+        out = sim.outputs(self._state, self._globals, self._joints)
+        force = float(out[sim.O_F])
         if p.sensor_noise > 0.0:
             force += float(self._rng.uniform(-p.sensor_noise, p.sensor_noise))
         force = min(max(force, 0.0), p.sensor_range)
         return Measurement(
-            t=self.time,
-            q=q,
-            qd=out[4:7].copy(),
+            t=float(out[sim.O_T]),
+            q=out[sim.O_Q : sim.O_Q + 3],
+            qd=out[sim.O_QD : sim.O_QD + 3],
             force=force,
-            effort=out[1:4].copy(),
-            p_a=s[sim.S_PA : sim.S_PA + 3].copy(),
-            p_b=s[sim.S_PB : sim.S_PB + 3].copy(),
-            p_s=self.supply_pressure,
-            x_sp=s[sim.S_XSP : sim.S_XSP + 3].copy(),
-            u_applied=s[sim.S_UA : sim.S_UA + 3].copy(),
+            effort=out[sim.O_EFF : sim.O_EFF + 3],
+            p_a=out[sim.O_PA : sim.O_PA + 3],
+            p_b=out[sim.O_PB : sim.O_PB + 3],
+            p_s=float(out[sim.O_PS]),
+            x_sp=out[sim.O_XSP : sim.O_XSP + 3],
+            u_applied=out[sim.O_U : sim.O_U + 3],
         )
 
     def set_environment(
