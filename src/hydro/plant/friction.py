@@ -20,17 +20,19 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, error_model="numpy")  # type: ignore[misc]
 def slip_friction(
     velocity: float, f_static: float, f_coulomb: float, viscous: float, v_stribeck: float
 ) -> float:
     """Friction force/torque on a slipping joint (opposes ``velocity``)."""
     ratio = velocity / v_stribeck
-    level = f_coulomb + (f_static - f_coulomb) * math.exp(-ratio * ratio)
+    level = f_coulomb
+    if ratio * ratio < 40.0:  # beyond, exp(-ratio²) < 5e-18: below the rounding of the level
+        level += (f_static - f_coulomb) * math.exp(-ratio * ratio)
     return -math.copysign(level, velocity) - viscous * velocity
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, error_model="numpy")  # type: ignore[misc]
 def _solve_free(M: np.ndarray, rhs: np.ndarray, stuck: np.ndarray, accel: np.ndarray) -> None:
     """accel[free] = M[free, free]⁻¹ rhs[free], accel[stuck] = 0.
 
@@ -56,7 +58,7 @@ def _solve_free(M: np.ndarray, rhs: np.ndarray, stuck: np.ndarray, accel: np.nda
     accel[2] = (c02 * b0 + (m01 * m02 - m00 * m12) * b1 + (m00 * m11 - m01 * m01) * b2) / det
 
 
-@njit(cache=True, inline="always")  # type: ignore[misc]
+@njit(cache=True, error_model="numpy", inline="always")  # type: ignore[misc]
 def joint_accelerations_with_friction(
     M: np.ndarray,
     tau: np.ndarray,

@@ -21,7 +21,7 @@ from numba import njit
 from hydro.plant.dynamics import gravity_terms_into, mass_matrix_into, velocity_terms_into
 from hydro.plant.friction import joint_accelerations_with_friction
 from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
-from hydro.plant.kinematics import forward_kinematics, forward_kinematics_into, jacobian, jacobian_into
+from hydro.plant.kinematics import forward_kinematics_into, jacobian, jacobian_into
 from hydro.plant.params import PlantParams
 
 # --- state vector layout -------------------------------------------------------------------------
@@ -103,13 +103,13 @@ def pack_joints(p: PlantParams) -> np.ndarray:
     return j
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, error_model="numpy")  # type: ignore[misc]
 def quantise(value: float, resolution: float) -> float:
     """Incremental-encoder reading: the nearest whole count (counts referenced to q = 0)."""
     return math.floor(value / resolution + 0.5) * resolution
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, error_model="numpy")  # type: ignore[misc]
 def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     """a·x for a 3×3 matrix (numba's ``@`` needs SciPy's BLAS, which this project does not use)."""
     out = np.zeros(3)
@@ -119,7 +119,7 @@ def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, error_model="numpy")  # type: ignore[misc]
 def contact(
     state: np.ndarray, g: np.ndarray, position: np.ndarray, velocity: np.ndarray
 ) -> tuple[float, float, float]:
@@ -144,7 +144,7 @@ def contact(
     return force, g[G_KS] * squeeze, pen
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, error_model="numpy")  # type: ignore[misc]
 def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, force: float) -> None:
     """Advance the plate deflection w (3.14b) when the sensor is compliant."""
     dt = g[G_DT]
@@ -165,7 +165,7 @@ def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, f
     state[S_W] = w_new
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, error_model="numpy")  # type: ignore[misc]
 def advance_steps(
     state: np.ndarray,
     u: np.ndarray,
@@ -271,34 +271,34 @@ def advance_steps(
     return True
 
 
-#: Layout of :func:`outputs`: t, q (encoder), qd (published), force (sensor), effort, p_a, p_b, p_s, x_sp, u.
-O_T, O_Q, O_QD, O_F, O_EFF, O_PA, O_PB, O_PS, O_XSP, O_U = 0, 1, 4, 7, 8, 11, 14, 17, 18, 21
-N_OUT = 24
+#: Rows of :func:`outputs`: q (encoder), qd (published), effort, p_a, p_b, x_sp, u, and [t, force, p_s].
+N_OUT_ROWS = 8
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True, error_model="numpy")  # type: ignore[misc]
 def outputs(state: np.ndarray, g: np.ndarray, jp: np.ndarray) -> np.ndarray:
-    """Everything the driver publishes at the current state, laid out as ``O_*`` (noise-free)."""
-    out = np.empty(N_OUT)
+    """Everything the driver publishes at the current state, as (N_OUT_ROWS, 3) rows (noise-free)."""
+    out = np.empty((N_OUT_ROWS, 3))
     q = state[S_Q : S_Q + 3]
-    position = forward_kinematics(q, g[G_A2])
-    jac = jacobian(q, g[G_A2])
     qd = state[S_QD : S_QD + 3]
-    velocity = np.zeros(3)
+    position = out[7]  # scratch until the last row is written
+    forward_kinematics_into(q, g[G_A2], position)
+    jac = jacobian(q, g[G_A2])
+    velocity = out[6]  # scratch
     for i in range(3):
         velocity[i] = jac[i, 0] * qd[0] + jac[i, 1] * qd[1] + jac[i, 2] * qd[2]
     _, reading, _ = contact(state, g, position, velocity)
-    t = state[S_STEP] * g[G_DT]
-    out[O_T] = t
-    out[O_F] = reading
-    out[O_PS] = g[G_PS] + g[G_RIPA] * math.sin(2.0 * math.pi * g[G_RIPF] * t)
     for i in range(3):
         q_enc = quantise(q[i], jp[i, J_ENC])
-        out[O_Q + i] = q_enc
-        out[O_QD + i] = (q_enc - state[S_VF + i]) / g[G_VTAU] if g[G_VTAU] > 0.0 else qd[i]
-        out[O_EFF + i] = jp[i, J_ARM] * (state[S_PA + i] * jp[i, J_AA] - state[S_PB + i] * jp[i, J_AB])
-        out[O_PA + i] = state[S_PA + i]
-        out[O_PB + i] = state[S_PB + i]
-        out[O_XSP + i] = state[S_XSP + i]
-        out[O_U + i] = state[S_UA + i]
+        out[0, i] = q_enc
+        out[1, i] = (q_enc - state[S_VF + i]) / g[G_VTAU] if g[G_VTAU] > 0.0 else qd[i]
+        out[2, i] = jp[i, J_ARM] * (state[S_PA + i] * jp[i, J_AA] - state[S_PB + i] * jp[i, J_AB])
+        out[3, i] = state[S_PA + i]
+        out[4, i] = state[S_PB + i]
+        out[5, i] = state[S_XSP + i]
+        out[6, i] = state[S_UA + i]
+    t = state[S_STEP] * g[G_DT]
+    out[7, 0] = t
+    out[7, 1] = reading
+    out[7, 2] = g[G_PS] + g[G_RIPA] * math.sin(2.0 * math.pi * g[G_RIPF] * t)
     return out

@@ -9,7 +9,6 @@
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -19,7 +18,7 @@ from hydro.plant.kinematics import forward_kinematics, jacobian
 from hydro.plant.params import PlantParams
 
 
-class Measurement(NamedTuple):
+class Measurement:
     """What the driver publishes at one sample (SI units).
 
     ``q`` is encoder-quantised; ``qd`` is the derivative of the encoder counts through a first-order
@@ -29,16 +28,48 @@ class Measurement(NamedTuple):
     r·(p_a·A_a - p_b·A_b) per joint (3.15).
     """
 
-    t: float
-    q: np.ndarray
-    qd: np.ndarray
-    force: float
-    effort: np.ndarray
-    p_a: np.ndarray
-    p_b: np.ndarray
-    p_s: float
-    x_sp: np.ndarray
-    u_applied: np.ndarray
+    __slots__ = ("_rows", "force", "p_s", "t")
+
+    def __init__(self, rows: np.ndarray, t: float, force: float, p_s: float) -> None:
+        self._rows = rows  # (8, 3) from simulator.outputs; the fields are views of its rows
+        self.t = t
+        self.force = force
+        self.p_s = p_s
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._rows[0]  # type: ignore[no-any-return]
+
+    @property
+    def qd(self) -> np.ndarray:
+        return self._rows[1]  # type: ignore[no-any-return]
+
+    @property
+    def effort(self) -> np.ndarray:
+        return self._rows[2]  # type: ignore[no-any-return]
+
+    @property
+    def p_a(self) -> np.ndarray:
+        return self._rows[3]  # type: ignore[no-any-return]
+
+    @property
+    def p_b(self) -> np.ndarray:
+        return self._rows[4]  # type: ignore[no-any-return]
+
+    @property
+    def x_sp(self) -> np.ndarray:
+        return self._rows[5]  # type: ignore[no-any-return]
+
+    @property
+    def u_applied(self) -> np.ndarray:
+        return self._rows[6]  # type: ignore[no-any-return]
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{name}={getattr(self, name)!r}" for name in _MEASUREMENT_FIELDS)
+        return f"Measurement({fields})"
+
+
+_MEASUREMENT_FIELDS = ("t", "q", "qd", "force", "effort", "p_a", "p_b", "p_s", "x_sp", "u_applied")
 
 
 class Plant:
@@ -130,24 +161,12 @@ class Plant:
 
     def measure(self) -> Measurement:
         """Sample the sensors (encoders, force sensor, pressures) at the current time."""
+        rows = sim.outputs(self._state, self._globals, self._joints)
+        t, force, p_s = rows[7].tolist()
         p = self.params
-        out = sim.outputs(self._state, self._globals, self._joints)
-        force = float(out[sim.O_F])
         if p.sensor_noise > 0.0:
             force += float(self._rng.uniform(-p.sensor_noise, p.sensor_noise))
-        force = min(max(force, 0.0), p.sensor_range)
-        return Measurement(
-            t=float(out[sim.O_T]),
-            q=out[sim.O_Q : sim.O_Q + 3],
-            qd=out[sim.O_QD : sim.O_QD + 3],
-            force=force,
-            effort=out[sim.O_EFF : sim.O_EFF + 3],
-            p_a=out[sim.O_PA : sim.O_PA + 3],
-            p_b=out[sim.O_PB : sim.O_PB + 3],
-            p_s=float(out[sim.O_PS]),
-            x_sp=out[sim.O_XSP : sim.O_XSP + 3],
-            u_applied=out[sim.O_U : sim.O_U + 3],
-        )
+        return Measurement(rows, t, min(max(force, 0.0), p.sensor_range), p_s)
 
     def set_environment(
         self,
