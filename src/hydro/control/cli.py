@@ -69,7 +69,8 @@ def study_position(args: argparse.Namespace) -> int:
     sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")
     summary = write_study(
         args.out, laws=laws, inputs=inputs, until=args.until, figures=not args.no_figures,
-        progress=_progress, gains=gains, extra_report=note, setup=default_plant_setup(params_path=args.params),
+        progress=_progress, gains=gains, extra_report=note,
+        setup=default_plant_setup(params_path=args.params),
     )  # fmt: skip
     held = sum(c.holds for c in summary["claims"])
     print(
