@@ -1,0 +1,118 @@
+"""The impedance filter of position-based impedance control, X_d = M_X·X_r + M_F·(F_r − F) (thesis eq. 4.1).
+
+One block per arm: three independent per-axis second-order filters (diagonal M, C, K in the base frame)
+discretised exactly as described in :mod:`hydro.impedance.target`. Each tick takes the position reference
+X_r and the force error E_f = F_r − F of sample t_k, held over [t_k, t_k+1), and returns the desired
+position X_d(t_k+1) with its velocity and acceleration (the continuous target's state at the end of the
+period, left-hand derivatives) — the set-point the positioner should reach by the next sample.
+
+Bumpless start: :meth:`ImpedanceFilter.reset` puts the target at the arm's current position and velocity;
+the first reference after a reset is taken as the one already in force (no jump of x_r is applied), so
+switching the filter on at rest does not move the set-point until the inputs ask for it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from hydro.impedance.target import FORM_CODE, TargetImpedance, discretise
+
+Vector = NDArray[np.float64]
+
+
+@njit(cache=True)  # type: ignore[misc]
+def impedance_step(
+    state: Vector,
+    phi: Vector,
+    gamma: Vector,
+    M: Vector,
+    C: Vector,
+    K: Vector,
+    form: int,
+    x_r: Vector,
+    e_f: Vector,
+) -> Vector:
+    """Advance the filter one control period in place; return [[x_d], [ẋ_d], [ẍ_d]] (3×3, one column per axis).
+
+    ``state`` is (3, 3): rows x_d, ẋ_d and the x_r held over the previous period (NaN right after a reset:
+    no jump is applied then). ``form`` is 0, 1, 2 for (2.4a), (2.4b), (2.4c).
+    """
+    out = np.empty((3, 3))
+    for i in range(3):
+        x = state[0, i]
+        v = state[1, i]
+        previous = state[2, i]
+        delta = 0.0 if math.isnan(previous) else x_r[i] - previous
+        if form == 1:
+            v += C[i] / M[i] * delta
+        elif form == 2:
+            x += delta
+        y = x - x_r[i]
+        y_next = phi[i, 0, 0] * y + phi[i, 0, 1] * v + gamma[i, 0] * e_f[i]
+        v_next = phi[i, 1, 0] * y + phi[i, 1, 1] * v + gamma[i, 1] * e_f[i]
+        state[0, i] = x_r[i] + y_next
+        state[1, i] = v_next
+        state[2, i] = x_r[i]
+        out[0, i] = state[0, i]
+        out[1, i] = v_next
+        out[2, i] = (e_f[i] - C[i] * v_next - K[i] * y_next) / M[i]
+    return out
+
+
+def _vector(name: str, value: ArrayLike) -> Vector:
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape != (3,):
+        raise ValueError(f"{name} must have 3 components [x, y, z], got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {array.tolist()}")
+    return array
+
+
+class ImpedanceFilter:
+    """Per-axis target impedance (4.1)–(4.4) at control period ``period`` (default T = 0.002 s).
+
+    Call :meth:`reset` with the arm's current Cartesian position before the first :meth:`step`.
+    """
+
+    def __init__(self, target: TargetImpedance, period: float = 0.002) -> None:
+        self.target = target
+        self.period = float(period)
+        self._phi, self._gamma = discretise(target, self.period)
+        self._form = FORM_CODE[target.form]
+        self._state = np.full((3, 3), np.nan)
+
+    def reset(self, position: ArrayLike, velocity: ArrayLike | None = None, x_r: ArrayLike | None = None) -> None:
+        """Start the target at ``position`` [m] (and ``velocity`` [m/s], default rest).
+
+        ``x_r``: the reference already in force (e.g. when re-initialising mid-run); by default the first
+        reference passed to :meth:`step` is taken as that one, so no x_r jump is applied at switch-on.
+        """
+        self._state[0] = _vector("position", position)
+        self._state[1] = 0.0 if velocity is None else _vector("velocity", velocity)
+        self._state[2] = np.nan if x_r is None else _vector("x_r", x_r)
+
+    def step(self, x_r: ArrayLike, e_f: ArrayLike) -> tuple[Vector, Vector, Vector]:
+        """One tick: reference X_r [m] and force error E_f = F_r − F [N] of sample k → (X_d, Ẋ_d, Ẍ_d) at k+1."""
+        if math.isnan(self._state[0, 0]):
+            raise RuntimeError("ImpedanceFilter.step called before reset(position)")
+        out = impedance_step(
+            self._state,
+            self._phi,
+            self._gamma,
+            self.target.M,
+            self.target.C,
+            self.target.K,
+            self._form,
+            np.asarray(x_r, dtype=np.float64),
+            np.asarray(e_f, dtype=np.float64),
+        )
+        return out[0], out[1], out[2]
+
+    @property
+    def state(self) -> Vector:
+        """Copy of the state: rows x_d, ẋ_d, previous x_r (3×3)."""
+        return self._state.copy()

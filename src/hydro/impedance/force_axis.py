@@ -1,0 +1,36 @@
+"""The 1-D force-control coordinate of thesis ch. 5 inside the base frame (COMMON.md convention).
+
+The plate is horizontal and the arm pushes down on it, so the constrained coordinate of (5.1) is
+x = −z [m], positive downward into the plate, and the contact force f ≥ 0 [N] is positive in compression.
+A push of f newtons on the plate is the vector [0, 0, −f] in the base frame; a force error e = f_r − f
+along x is the base-frame error [0, 0, −e], which makes the target impedance (2.4) along z the mirror
+image of (5.2) along x.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+#: Index of the base-frame axis the force coordinate lies on, and its sign (x = SIGN·p[AXIS]).
+AXIS = 2
+SIGN = -1.0
+
+
+def force_coordinate(position: ArrayLike) -> float:
+    """x = −z of a base-frame position or velocity [m or m/s]."""
+    return SIGN * float(np.asarray(position, dtype=np.float64)[AXIS])
+
+
+def base_reference(x_r: float, free_axes: ArrayLike) -> NDArray[np.float64]:
+    """Base-frame reference X_r from the force-axis reference x_r and the references of the two free axes."""
+    reference = np.array(free_axes, dtype=np.float64, copy=True)
+    reference[AXIS] = SIGN * x_r
+    return reference
+
+
+def base_force_error(f_r: float, f: float) -> NDArray[np.float64]:
+    """Base-frame force error E_f = F_r − F for a set-point f_r and measured compression f [N] along x."""
+    error = np.zeros(3)
+    error[AXIS] = SIGN * (f_r - f)
+    return error
