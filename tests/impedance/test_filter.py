@@ -80,7 +80,7 @@ def test_free_space_step_overshoot_and_period_match_target() -> None:
 
 
 def test_position_reference_step_follows_each_form() -> None:
-    """x_r step: (4.2) gives the plain second-order step, (4.3) adds (C/K)·ṡ, (4.4) is the identity M_X = 1."""
+    """x_r step: (4.2) gives the plain second-order step, (4.3) adds (C/K)·ṡ, (4.4) is M_X = 1."""
     steps = 2000
     t = T * np.arange(1, steps + 1)
     omega = math.sqrt(K / M)
@@ -99,7 +99,7 @@ def test_velocity_and_acceleration_are_the_target_derivatives() -> None:
     omega = math.sqrt(K / M)
     for k in range(1, 400):
         x_d, xd_dot, xd_ddot = filter_.step(np.zeros(3), np.array([0.0, 0.0, f_r]))
-        s, ds = second_order_step(np.array([k * T]), ZETA, omega)
+        _, ds = second_order_step(np.array([k * T]), ZETA, omega)
         assert xd_dot[2] == pytest.approx(f_r / K * ds[0], abs=ROUND_OFF * f_r / K * omega)
         assert M * xd_ddot[2] + 2 * ZETA * math.sqrt(M * K) * xd_dot[2] + K * x_d[2] == pytest.approx(f_r)
 

@@ -24,7 +24,7 @@ from hydro.impedance.target import FORM_CODE, TargetImpedance, discretise
 Vector = NDArray[np.float64]
 
 
-@njit(cache=True)  # type: ignore[misc]
+@njit(cache=True)
 def impedance_step(
     state: Vector,
     phi: Vector,
@@ -36,7 +36,7 @@ def impedance_step(
     x_r: Vector,
     e_f: Vector,
 ) -> Vector:
-    """Advance the filter one control period in place; return [[x_d], [ẋ_d], [ẍ_d]] (3×3, one column per axis).
+    """Advance the filter one period in place; return [[x_d], [ẋ_d], [ẍ_d]] (3×3, a column per axis).
 
     ``state`` is (3, 3): rows x_d, ẋ_d and the x_r held over the previous period (NaN right after a reset:
     no jump is applied then). ``form`` is 0, 1, 2 for (2.4a), (2.4b), (2.4c).
@@ -85,7 +85,9 @@ class ImpedanceFilter:
         self._form = FORM_CODE[target.form]
         self._state = np.full((3, 3), np.nan)
 
-    def reset(self, position: ArrayLike, velocity: ArrayLike | None = None, x_r: ArrayLike | None = None) -> None:
+    def reset(
+        self, position: ArrayLike, velocity: ArrayLike | None = None, x_r: ArrayLike | None = None
+    ) -> None:
         """Start the target at ``position`` [m] (and ``velocity`` [m/s], default rest).
 
         ``x_r``: the reference already in force (e.g. when re-initialising mid-run); by default the first
@@ -96,7 +98,7 @@ class ImpedanceFilter:
         self._state[2] = np.nan if x_r is None else _vector("x_r", x_r)
 
     def step(self, x_r: ArrayLike, e_f: ArrayLike) -> tuple[Vector, Vector, Vector]:
-        """One tick: reference X_r [m] and force error E_f = F_r − F [N] of sample k → (X_d, Ẋ_d, Ẍ_d) at k+1."""
+        """One tick: reference X_r [m], force error E_f = F_r − F [N] of sample k → (X_d, Ẋ_d, Ẍ_d) at k+1."""
         if math.isnan(self._state[0, 0]):
             raise RuntimeError("ImpedanceFilter.step called before reset(position)")
         out = impedance_step(

@@ -58,7 +58,7 @@ def _positive_triplet(name: str, value: Any, *, allow_zero: bool) -> NDArray[np.
 
 @dataclass(frozen=True)
 class TargetImpedance:
-    """Diagonal per-axis target impedance (2.4): mass ``M`` [kg], damping ``C`` [N·s/m], stiffness ``K`` [N/m].
+    """Diagonal per-axis target impedance (2.4): mass ``M`` [kg], damping ``C`` [N·s/m], ``K`` [N/m].
 
     Axes are the base-frame Cartesian axes [x, y, z]. Build with :meth:`from_mck` or :meth:`from_zeta`
     (C = 2ζ√(MK), thesis 5.12); both validate.
@@ -136,7 +136,7 @@ def expm(a: NDArray[np.float64]) -> NDArray[np.float64]:
 def discretise(target: TargetImpedance, period: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact ZOH transition of ``M ÿ + C ẏ + K y = e_f`` per axis over ``period`` seconds.
 
-    Returns ``(phi, gamma)`` with shapes (3, 2, 2) and (3, 2): ``[y, ẏ](k+1) = phi @ [y, ẏ](k) + gamma·e_f(k)``.
+    Returns ``(phi, gamma)``, shapes (3, 2, 2) and (3, 2): ``[y, ẏ](k+1) = phi @ [y, ẏ](k) + gamma·e_f(k)``.
     """
     if not (math.isfinite(period) and period > 0.0):
         raise ValueError(f"period must be > 0 s, got {period}")
