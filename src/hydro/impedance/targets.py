@@ -1,0 +1,42 @@
+"""The thesis's target impedances by study name, from ``impedance.yaml`` (value, unit, source per entry)."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from hydro.impedance.target import FORMS, TargetImpedance
+
+DEFAULTS_PATH = Path(__file__).with_name("impedance.yaml")
+
+
+@cache
+def _defaults_file() -> dict[str, dict[str, Any]]:
+    with DEFAULTS_PATH.open(encoding="utf-8") as stream:
+        loaded: dict[str, dict[str, Any]] = yaml.safe_load(stream)
+    return loaded
+
+
+def study_target(name: str, form: str | None = None) -> TargetImpedance:
+    """Target impedance of study ``name`` (``free_space``, ``force_tracking``, ``interrupted_circle``,
+    ``force_regulation``), optionally with another ``form``."""
+    targets = _defaults_file()["targets"]
+    if name not in targets:
+        raise ValueError(f"unknown target impedance {name!r}; known: {sorted(targets)}")
+    values = {key: entry["value"] for key, entry in targets[name].items()}
+    if form is not None:
+        values["form"] = form
+    return TargetImpedance.from_mapping(values)
+
+
+def regulation_form(modifier: str) -> str:
+    """The target impedance form the thesis pairs with force-reference modifier ``modifier`` in ch. 5."""
+    forms = _defaults_file()["regulation_forms"]
+    if modifier not in forms:
+        raise ValueError(f"unknown modifier {modifier!r}; known: {sorted(forms)}")
+    form = str(forms[modifier]["value"])
+    assert form in FORMS
+    return form

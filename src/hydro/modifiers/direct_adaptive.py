@@ -1,0 +1,107 @@
+"""Direct adaptive force control (Seraji & Colbaugh 1997; thesis 5.5, final law 5.61).
+
+    x_r = g + k_p·e − k_v·ẋ
+    g   = g(0)   + α1 ∫q dt  + α2·q
+    k_p = k_p(0) + β1 ∫q·e dt + β2·q·e
+    k_v = k_v(0) − λ1 ∫q·ẋ dt − λ2·q·ẋ
+    q   = ω_p·e − ω_v·ẋ,          e = f_r − f
+
+The thesis derives (5.58) with the force-error rate ė and then, to avoid differentiating a noisy force
+signal, substitutes ė = −k_e·ẋ (5.60, valid for a constant f_r on a spring). The unknown k_e is not needed
+at run time: it is absorbed into the gains, k_v = k_e·k_d, ω_v = k_e·ω_d, and λ1, λ2 (the thesis writes
+λ = γ·k_e; carrying the substitution through the k_d law gives γ·k_e², which only rescales a gain that is
+tuned directly anyway). So the law uses only the measured force and the measured velocity along the force
+axis — ẋ in place of ė is the whole point of (5.61).
+
+Discretisation: the integrals are rectangular sums that include the current sample, I_k = I_{k−1} + q_k·T
+(as the thesis's own discrete form 5.69 does for the integral scheme).
+
+g(0): the thesis lists g(0) = 0 but its sensitivity figures call the nominal start 0.13 m (= the
+touching position) and vary it as 0.13 ± 0.07. Read here as an offset from the end-effector position at
+reset: g(0) = x(0) + ``g_0``, so x_r(0) = x(0) when starting at rest with k_p(0)·e(0) = 0.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from hydro.modifiers.base import Modifier, require_finite, require_nonnegative, require_positive
+
+
+class DirectAdaptive(Modifier):
+    """(5.61). Gains and their units (q taken dimensionless):
+
+    ``omega_p`` [1/N] > 0, ``omega_v`` [s/m] ≥ 0, ``alpha_1`` [m/s] > 0, ``alpha_2`` [m] ≥ 0,
+    ``beta_1`` [m/(N²·s)] > 0, ``beta_2`` [m/N²] ≥ 0, ``lambda_1`` [s/m] > 0, ``lambda_2`` [s²/m] ≥ 0,
+    initial values ``g_0`` [m] (offset from the reset position), ``k_p_0`` [m/N], ``k_v_0`` [s].
+    """
+
+    name = "direct_adaptive"
+
+    def __init__(
+        self,
+        *,
+        omega_p: float = 5.0e-5,
+        omega_v: float = 1.0e-7,
+        g_0: float = 0.0,
+        alpha_1: float = 2.0,
+        alpha_2: float = 1.0e-3,
+        k_p_0: float = 0.0,
+        beta_1: float = 1.0e-5,
+        beta_2: float = 1.0e-5,
+        k_v_0: float = 5.5e-5,
+        lambda_1: float = 2.0e-6,
+        lambda_2: float = 1.2e-8,
+        period: float = 0.002,
+    ) -> None:
+        super().__init__(period)
+        self.omega_p = require_positive("omega_p", omega_p)
+        self.omega_v = require_nonnegative("omega_v", omega_v)
+        self.g_0 = require_finite("g_0", g_0)
+        self.alpha_1 = require_positive("alpha_1", alpha_1)
+        self.alpha_2 = require_nonnegative("alpha_2", alpha_2)
+        self.k_p_0 = require_finite("k_p_0", k_p_0)
+        self.beta_1 = require_positive("beta_1", beta_1)
+        self.beta_2 = require_nonnegative("beta_2", beta_2)
+        self.k_v_0 = require_finite("k_v_0", k_v_0)
+        self.lambda_1 = require_positive("lambda_1", lambda_1)
+        self.lambda_2 = require_nonnegative("lambda_2", lambda_2)
+        self._g_start = float("nan")
+        self._int_q = 0.0
+        self._int_qe = 0.0
+        self._int_qx = 0.0
+        self.g = self.k_p = self.k_v = float("nan")
+
+    def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
+        """g(0) = x + g_0; with ``x_r`` given, g(0) is chosen so that the first output equals x_r."""
+        self._int_q = self._int_qe = self._int_qx = 0.0
+        if x_r is None:
+            self._g_start = float(x) + self.g_0
+        else:
+            e = f_r - f
+            q = self.omega_p * e - self.omega_v * xdot
+            k_p = self.k_p_0 + self.beta_1 * q * e * self.period + self.beta_2 * q * e
+            k_v = self.k_v_0 - self.lambda_1 * q * xdot * self.period - self.lambda_2 * q * xdot
+            self._g_start = (
+                float(x_r) - (self.alpha_1 * q * self.period + self.alpha_2 * q) - k_p * e + k_v * xdot
+            )
+
+    def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
+        e = f_r - f
+        q = self.omega_p * e - self.omega_v * xdot
+        self._int_q += q * self.period
+        self._int_qe += q * e * self.period
+        self._int_qx += q * xdot * self.period
+        self.g = self._g_start + self.alpha_1 * self._int_q + self.alpha_2 * q
+        self.k_p = self.k_p_0 + self.beta_1 * self._int_qe + self.beta_2 * q * e
+        self.k_v = self.k_v_0 - self.lambda_1 * self._int_qx - self.lambda_2 * q * xdot
+        return self.g + self.k_p * e - self.k_v * xdot, f_r
+
+    @property
+    def state(self) -> Mapping[str, float]:
+        return {
+            "g_start": self._g_start,
+            "int_q": self._int_q,
+            "int_qe": self._int_qe,
+            "int_qx": self._int_qx,
+        }

@@ -1,0 +1,94 @@
+"""Indirect adaptive force control: on-line estimates in (5.23) (Seraji & Colbaugh 1997; thesis 5.4, 5.36).
+
+Each tick the estimates are updated from the sample's (x, f) by :func:`seraji_colbaugh_update` (5.35,
+projected onto the bounds), then x_r = x̂_e + f_r/k̂_e (5.23) with the updated estimates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from hydro.estimation.online_estimation import seraji_colbaugh_update
+from hydro.modifiers.base import (
+    Modifier,
+    require_bounds,
+    require_finite,
+    require_nonnegative,
+    require_positive,
+)
+
+
+class IndirectAdaptive(Modifier):
+    """(5.36) with projection.
+
+    Parameters
+    ----------
+    gamma_1:
+        Adaptation gain γ1 [1/(m²·s)], > 0.
+    gamma_2:
+        Adaptation gain γ2 [1/s], ≥ 0 (the thesis runs γ2 = 0, Fig. 5.22).
+    k_e_hat_0, x_e_hat_0:
+        Initial estimates k̂_e(0) [N/m] and x̂_e(0) [m]; must lie inside the bounds.
+    k_e_bounds, x_e_bounds:
+        [lower, upper] of the projection [N/m], [m]; k̂⁻ > 0 keeps (5.28) away from k̂_e = −K.
+    """
+
+    name = "indirect_adaptive"
+
+    def __init__(
+        self,
+        *,
+        gamma_1: float = 2.0,
+        gamma_2: float = 1.0,
+        k_e_hat_0: float = 35_000.0,
+        x_e_hat_0: float = 0.11,
+        k_e_bounds: tuple[float, float] | list[float] = (1_000.0, 1.0e6),
+        x_e_bounds: tuple[float, float] | list[float] = (-0.5, 0.5),
+        period: float = 0.002,
+    ) -> None:
+        super().__init__(period)
+        self.gamma_1 = require_positive("gamma_1", gamma_1)
+        self.gamma_2 = require_nonnegative("gamma_2", gamma_2)
+        self.k_e_bounds = require_bounds("k_e_bounds", k_e_bounds, positive=True)
+        self.x_e_bounds = require_bounds("x_e_bounds", x_e_bounds)
+        self.k_e_hat_0 = require_positive("k_e_hat_0", k_e_hat_0)
+        self.x_e_hat_0 = require_finite("x_e_hat_0", x_e_hat_0)
+        if not self.k_e_bounds[0] <= self.k_e_hat_0 <= self.k_e_bounds[1]:
+            raise ValueError(f"k_e_hat_0 must lie in k_e_bounds {list(self.k_e_bounds)}, got {k_e_hat_0}")
+        if not self.x_e_bounds[0] <= self.x_e_hat_0 <= self.x_e_bounds[1]:
+            raise ValueError(f"x_e_hat_0 must lie in x_e_bounds {list(self.x_e_bounds)}, got {x_e_hat_0}")
+        self.k_e_hat = self.k_e_hat_0
+        self.x_e_hat = self.x_e_hat_0
+
+    def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
+        """Fresh start from the initial estimates; with ``x_r``, x̂_e(0) is chosen so that (5.23) gives x_r.
+
+        (The taken-over x̂_e is projected onto its bounds, so a reference outside them still jumps.)
+        """
+        self.k_e_hat = self.k_e_hat_0
+        if x_r is None:
+            self.x_e_hat = self.x_e_hat_0
+        else:
+            lower, upper = self.x_e_bounds
+            self.x_e_hat = min(max(float(x_r) - f_r / self.k_e_hat, lower), upper)
+
+    def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
+        self.k_e_hat, self.x_e_hat = seraji_colbaugh_update(
+            self.k_e_hat,
+            self.x_e_hat,
+            x,
+            f,
+            self.gamma_1,
+            self.gamma_2,
+            self.period,
+            self.k_e_bounds,
+            self.x_e_bounds,
+        )
+        return self.x_e_hat + f_r / self.k_e_hat, f_r
+
+    @property
+    def state(self) -> Mapping[str, float]:
+        return {"k_e_hat": self.k_e_hat, "x_e_hat": self.x_e_hat}
+
+    def estimates(self) -> Mapping[str, float]:
+        return {"x_e_hat": self.x_e_hat, "k_e_hat": self.k_e_hat}

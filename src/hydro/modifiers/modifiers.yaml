@@ -1,0 +1,44 @@
+# Defaults of the force-reference modifiers (thesis ch. 5 simulation gains unless marked "assumed").
+# Coordinates (COMMON.md): x along the force axis, x = -z of the base frame, positive DOWN into the plate;
+# the benchmark plate is at x_e = 0.13 m. The thesis plots x positive UPWARD (its 5.5.2 remark), so its
+# location values are mirrored about the plate here: "2 cm above the plate" is 0.15 m in the thesis and
+# 0.11 m here.
+none:
+  pre_amplify: {value: false, unit: "-", source: "thesis 4.3.2: plain PBIC; pre-amplification (K + k_e)/k_e is the option"}
+  k_e_hat: {value: 70000.0, unit: N/m, source: "thesis 5.3.2 benchmark stiffness (used only when pre_amplify)"}
+  target_stiffness: {value: 10000.0, unit: N/m, source: "assumed: SPEC §3, K implied by f_2 = 173 N at 2 cm (5.20); the runner passes the filter's K"}
+  x_ref: {value: null, unit: m, source: "assumed: null holds the position at switch-on"}
+known_environment:
+  x_e: {value: 0.13, unit: m, source: "thesis 5.3.2 benchmark plate location"}
+  k_e: {value: 70000.0, unit: N/m, source: "thesis 5.3.2 benchmark stiffness"}
+offline_identification:
+  target_stiffness: {value: 10000.0, unit: N/m, source: "assumed: SPEC §3; (5.21) with K = 10 000 N/m reproduces 69 365 N/m from 1047 - 173 N"}
+  probe_depth: {value: 0.02, unit: m, source: "thesis 5.3.2: commanded 2 cm into the environment from touching"}
+  x_ei: {value: null, unit: m, source: "assumed: null = reset position + probe_depth"}
+  phase_duration: {value: 10.0, unit: s, source: "thesis 5.3.2 / Fig. 5.2: the set-point changed after 10 s"}
+  average_window: {value: 1.0, unit: s, source: "assumed: mean over the last second of each step, robust to ±10 N noise"}
+  identification_force: {value: null, unit: N, source: "assumed: null = the running f_r (thesis used f_r = 1000 N)"}
+indirect_adaptive:
+  gamma_1: {value: 2.0, unit: 1/(m^2 s), source: "thesis 5.4.3"}
+  gamma_2: {value: 1.0, unit: 1/s, source: "thesis 5.4.3"}
+  k_e_hat_0: {value: 35000.0, unit: N/m, source: "thesis 5.4.3"}
+  x_e_hat_0: {value: 0.11, unit: m, source: "thesis 5.4.3: 0.15 m in its upward coordinate, 2 cm above the plate at 0.13 m"}
+  k_e_bounds: {value: [1000.0, 1000000.0], unit: N/m, source: "assumed: very conservative (thesis 5.4.2 point 2); > 0 per (5.28)"}
+  x_e_bounds: {value: [-0.5, 0.5], unit: m, source: "assumed: very conservative, covers the arm's reach below the base"}
+direct_adaptive:
+  omega_p: {value: 5.0e-5, unit: 1/N, source: "thesis 5.5.2"}
+  omega_v: {value: 1.0e-7, unit: s/m, source: "thesis 5.5.2"}
+  g_0: {value: 0.0, unit: m, source: "thesis 5.5.2 g(0) = 0, read as an offset from the start position (Figs 5.38/5.39 call the nominal 0.13 m)"}
+  alpha_1: {value: 2.0, unit: m/s, source: "thesis 5.5.2"}
+  alpha_2: {value: 1.0e-3, unit: m, source: "thesis 5.5.2"}
+  k_p_0: {value: 0.0, unit: m/N, source: "thesis 5.5.2"}
+  beta_1: {value: 1.0e-5, unit: m/(N^2 s), source: "thesis 5.5.2"}
+  beta_2: {value: 1.0e-5, unit: m/N^2, source: "thesis 5.5.2"}
+  k_v_0: {value: 5.5e-5, unit: s, source: "thesis 5.5.2"}
+  lambda_1: {value: 2.0e-6, unit: s/m, source: "thesis 5.5.2"}
+  lambda_2: {value: 1.2e-8, unit: s^2/m, source: "thesis 5.5.2"}
+integral:
+  gamma: {value: 7.0e-5, unit: m/(N s), source: "thesis 5.6.2"}
+rate_varying_integral:
+  alpha: {value: 0.08, unit: m^2/s^2, source: "thesis 5.6.4"}
+  gamma: {value: 7.0e-4, unit: m/(N s), source: "thesis 5.6.4"}

@@ -1,0 +1,75 @@
+"""Modifiers by name, with their defaults from ``modifiers.yaml`` (value, unit, source per entry)."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from hydro.modifiers.base import Modifier
+from hydro.modifiers.direct_adaptive import DirectAdaptive
+from hydro.modifiers.indirect_adaptive import IndirectAdaptive
+from hydro.modifiers.integral import Integral, RateVaryingIntegral
+from hydro.modifiers.offline_identification import OfflineIdentification
+from hydro.modifiers.static import KnownEnvironment, PlainPbic
+
+DEFAULTS_PATH = Path(__file__).with_name("modifiers.yaml")
+
+MODIFIERS: dict[str, type[Modifier]] = {
+    cls.name: cls
+    for cls in (
+        PlainPbic,
+        KnownEnvironment,
+        OfflineIdentification,
+        IndirectAdaptive,
+        DirectAdaptive,
+        Integral,
+        RateVaryingIntegral,
+    )
+}
+
+
+@cache
+def _defaults_file() -> dict[str, dict[str, dict[str, Any]]]:
+    with DEFAULTS_PATH.open(encoding="utf-8") as stream:
+        loaded: dict[str, dict[str, dict[str, Any]]] = yaml.safe_load(stream)
+    return loaded
+
+
+def default_parameters(name: str) -> dict[str, Any]:
+    """The YAML defaults of modifier ``name`` as plain values (units and sources stripped)."""
+    if name not in MODIFIERS:
+        raise ValueError(f"unknown modifier {name!r}; known: {sorted(MODIFIERS)}")
+    return {key: entry["value"] for key, entry in _defaults_file().get(name, {}).items()}
+
+
+def make_modifier(
+    name: str,
+    overrides: dict[str, Any] | None = None,
+    *,
+    period: float = 0.002,
+    target_stiffness: float | None = None,
+) -> Modifier:
+    """Build modifier ``name`` from its defaults updated with ``overrides``.
+
+    ``target_stiffness``: the filter's K along the force axis [N/m]; it replaces the YAML value for the
+    modifiers that need it unless ``overrides`` names it. Unknown names or keys, and values that break a
+    rule, raise ``ValueError`` with the reason.
+    """
+    parameters = default_parameters(name)
+    overrides = dict(overrides or {})
+    unknown = set(overrides) - set(parameters)
+    if unknown:
+        raise ValueError(
+            f"unknown parameters {sorted(unknown)} for modifier {name!r}; known: {sorted(parameters)}"
+        )
+    needs_stiffness = "target_stiffness" in parameters and "target_stiffness" not in overrides
+    if target_stiffness is not None and needs_stiffness:
+        parameters["target_stiffness"] = target_stiffness
+    parameters.update(overrides)
+    try:
+        return MODIFIERS[name](period=period, **parameters)
+    except TypeError as error:  # a wrong type deep in a rule, reported as a parameter problem
+        raise ValueError(f"bad parameters for modifier {name!r}: {error}") from error
