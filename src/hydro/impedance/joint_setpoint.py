@@ -1,0 +1,173 @@
+"""Cartesian desired motion X_d, Ẋ_d, Ẍ_d → joint set-points Θ_d, Θ̇_d, Θ̈_d (thesis Fig. 4.1).
+
+    θ_d = IK(x_d) (3.9),      θ̇_d = J⁻¹ ẋ_d,      θ̈_d = J⁻¹ (ẍ_d − J̇ θ̇_d)      (J from 3.10)
+
+J̇θ̇ is the directional derivative of the contract's Jacobian along θ̇, by a central difference over a
+time step ε = 10⁻⁴ s: J̇θ̇ ≈ [J(θ + εθ̇) − J(θ − εθ̇)] θ̇ / 2ε, truncation O(ε²|θ̇|³) ≈ 10⁻¹⁰ m/s² at the arm's
+speeds, round-off ≈ 10⁻¹² m/s² — far below anything the positioner acts on.
+
+Workspace: an unreachable X_d (inside the sphere r < a2, or on the waist axis) is replaced by the nearest
+reachable point (the IK contract's answer); with ``joint_limits`` the set-point is also clamped into the
+joint ranges. A clamped or singular (det J = −d3·ρ ≈ 0) set-point has zero velocity and acceleration on
+the affected joints, and the returned status says what happened.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from hydro.plant.kinematics import inverse_kinematics, jacobian
+
+Vector = NDArray[np.float64]
+
+#: Status bits of :func:`joint_setpoint_kernel`.
+UNREACHABLE = 1
+JOINT_LIMIT = 2
+SINGULAR = 4
+
+#: Time step of the J̇θ̇ central difference [s].
+JDOT_STEP = 1e-4
+#: |det J| [m²] below which the Jacobian is treated as singular (d3·ρ: 0.1 mm × 0.1 mm).
+SINGULAR_DETERMINANT = 1e-8
+
+
+@njit(cache=True)
+def _adjugate3(a: Vector) -> Vector:
+    """Adjugate of a 3×3 matrix (numba's linalg needs SciPy, absent here)."""
+    adj = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            r0, r1 = (j + 1) % 3, (j + 2) % 3
+            c0, c1 = (i + 1) % 3, (i + 2) % 3
+            adj[i, j] = a[r0, c0] * a[r1, c1] - a[r0, c1] * a[r1, c0]
+    return adj
+
+
+@njit(cache=True)
+def _matvec3(a: Vector, v: Vector) -> Vector:
+    """a @ v without BLAS (numba's ``@`` on arrays needs SciPy)."""
+    out = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            out[i] += a[i, j] * v[j]
+    return out
+
+
+@njit(cache=True)
+def joint_setpoint_kernel(
+    x_d: Vector,
+    xd_dot: Vector,
+    xd_ddot: Vector,
+    a2: float,
+    theta1_axis: float,
+    joint_limits: Vector,
+) -> tuple[Vector, int]:
+    """Return ([θ_d, θ̇_d, θ̈_d] as rows of a 3×3 array, status bits); ``joint_limits``: (3, 2)."""
+    out = np.zeros((3, 3))
+    q, reachable = inverse_kinematics(x_d, a2, theta1_axis)
+    status = 0 if reachable else UNREACHABLE
+    clamped = np.zeros(3, dtype=np.bool_)
+    for i in range(3):
+        if q[i] < joint_limits[i, 0]:
+            q[i] = joint_limits[i, 0]
+            clamped[i] = True
+        elif q[i] > joint_limits[i, 1]:
+            q[i] = joint_limits[i, 1]
+            clamped[i] = True
+    if np.any(clamped):
+        status |= JOINT_LIMIT
+    out[0] = q
+    if status & UNREACHABLE:
+        return out, status
+    J = jacobian(q, a2)
+    adjugate = _adjugate3(J)
+    determinant = J[0, 0] * adjugate[0, 0] + J[0, 1] * adjugate[1, 0] + J[0, 2] * adjugate[2, 0]
+    if abs(determinant) < SINGULAR_DETERMINANT:
+        return out, status | SINGULAR
+    qd = _matvec3(adjugate, xd_dot) / determinant
+    jacobian_change = jacobian(q + JDOT_STEP * qd, a2) - jacobian(q - JDOT_STEP * qd, a2)
+    jdot_qd = _matvec3(jacobian_change, qd) / (2.0 * JDOT_STEP)
+    qdd = _matvec3(adjugate, xd_ddot - jdot_qd) / determinant
+    for i in range(3):
+        if not clamped[i]:
+            out[1, i] = qd[i]
+            out[2, i] = qdd[i]
+    return out, status
+
+
+@dataclass(frozen=True)
+class JointSetpoint:
+    """Joint set-points ``theta`` [rad, rad, m], ``theta_dot``, ``theta_ddot`` and what was done to them."""
+
+    theta: Vector
+    theta_dot: Vector
+    theta_ddot: Vector
+    status: int
+
+    @property
+    def clamped(self) -> bool:
+        return bool(self.status & (UNREACHABLE | JOINT_LIMIT))
+
+    def describe(self) -> str:
+        """Human-readable status, "" when the set-point is exactly the requested one."""
+        reasons = []
+        if self.status & UNREACHABLE:
+            reasons.append("Cartesian set-point outside the workspace: nearest reachable point used")
+        if self.status & JOINT_LIMIT:
+            reasons.append("joint set-point clamped to the joint limits")
+        if self.status & SINGULAR:
+            reasons.append("Jacobian singular: joint velocity and acceleration set to zero")
+        return "; ".join(reasons)
+
+
+class JointSetpoints:
+    """The inverse-kinematics stage between the impedance filter and the joint positioners.
+
+    Parameters
+    ----------
+    a2:
+        Shoulder offset [m] (the plant's ``a2``).
+    joint_limits:
+        Optional (3, 2) [lower, upper] per joint [rad, rad, m]; None: unlimited.
+
+    :attr:`clamp_count` counts the ticks whose set-point was clamped (for the report / diagnostics).
+    """
+
+    def __init__(self, a2: float, joint_limits: ArrayLike | None = None) -> None:
+        if not (np.isfinite(a2) and a2 >= 0.0):
+            raise ValueError(f"a2 must be >= 0 m, got {a2}")
+        self.a2 = float(a2)
+        if joint_limits is None:
+            self.joint_limits = np.array([[-np.inf, np.inf]] * 3)
+        else:
+            limits = np.asarray(joint_limits, dtype=np.float64)
+            if limits.shape != (3, 2):
+                raise ValueError(
+                    f"joint_limits must be (3, 2) [lower, upper] per joint, got shape {limits.shape}"
+                )
+            if not np.all(limits[:, 0] < limits[:, 1]):
+                raise ValueError(
+                    f"joint_limits must have lower < upper on every joint, got {limits.tolist()}"
+                )
+            self.joint_limits = limits
+        self.theta1 = 0.0
+        self.clamp_count = 0
+
+    def convert(self, x_d: ArrayLike, xd_dot: ArrayLike, xd_ddot: ArrayLike) -> JointSetpoint:
+        out, status = joint_setpoint_kernel(
+            np.asarray(x_d, dtype=np.float64),
+            np.asarray(xd_dot, dtype=np.float64),
+            np.asarray(xd_ddot, dtype=np.float64),
+            self.a2,
+            self.theta1,
+            self.joint_limits,
+        )
+        self.theta1 = float(out[0, 0])  # kept for the waist axis, where θ1 is undefined
+        setpoint = JointSetpoint(out[0], out[1], out[2], int(status))
+        if setpoint.clamped:
+            self.clamp_count += 1
+        return setpoint
