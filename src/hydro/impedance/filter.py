@@ -25,42 +25,40 @@ Vector = NDArray[np.float64]
 
 
 @njit(cache=True)
-def impedance_step(
-    state: Vector,
-    phi: Vector,
-    gamma: Vector,
-    M: Vector,
-    C: Vector,
-    K: Vector,
-    form: int,
-    x_r: Vector,
-    e_f: Vector,
-) -> Vector:
+def impedance_step(state: Vector, coefficients: Vector, form: int, x_r: Vector, e_f: Vector) -> Vector:
     """Advance the filter one period in place; return [[x_d], [ẋ_d], [ẍ_d]] (3×3, a column per axis).
 
     ``state`` is (3, 3): rows x_d, ẋ_d and the x_r held over the previous period (NaN right after a reset:
-    no jump is applied then). ``form`` is 0, 1, 2 for (2.4a), (2.4b), (2.4c).
+    no jump is applied then). ``coefficients`` is (3, 9), per axis [Φ00, Φ01, Φ10, Φ11, Γ0, Γ1, M, C, K]
+    (:func:`filter_coefficients`). ``form`` is 0, 1, 2 for (2.4a), (2.4b), (2.4c).
     """
     out = np.empty((3, 3))
     for i in range(3):
+        p00, p01, p10, p11, g0, g1, m, c, k = coefficients[i]
         x = state[0, i]
         v = state[1, i]
         previous = state[2, i]
         delta = 0.0 if math.isnan(previous) else x_r[i] - previous
         if form == 1:
-            v += C[i] / M[i] * delta
+            v += c / m * delta
         elif form == 2:
             x += delta
         y = x - x_r[i]
-        y_next = phi[i, 0, 0] * y + phi[i, 0, 1] * v + gamma[i, 0] * e_f[i]
-        v_next = phi[i, 1, 0] * y + phi[i, 1, 1] * v + gamma[i, 1] * e_f[i]
+        y_next = p00 * y + p01 * v + g0 * e_f[i]
+        v_next = p10 * y + p11 * v + g1 * e_f[i]
         state[0, i] = x_r[i] + y_next
         state[1, i] = v_next
         state[2, i] = x_r[i]
         out[0, i] = state[0, i]
         out[1, i] = v_next
-        out[2, i] = (e_f[i] - C[i] * v_next - K[i] * y_next) / M[i]
+        out[2, i] = (e_f[i] - c * v_next - k * y_next) / m
     return out
+
+
+def filter_coefficients(target: TargetImpedance, period: float) -> Vector:
+    """The (3, 9) coefficient array :func:`impedance_step` reads: exact ZOH transition, then M, C, K."""
+    phi, gamma = discretise(target, period)
+    return np.column_stack((phi.reshape(3, 4), gamma, target.M, target.C, target.K))
 
 
 def _vector(name: str, value: ArrayLike) -> Vector:
@@ -81,7 +79,7 @@ class ImpedanceFilter:
     def __init__(self, target: TargetImpedance, period: float = 0.002) -> None:
         self.target = target
         self.period = float(period)
-        self._phi, self._gamma = discretise(target, self.period)
+        self.coefficients = filter_coefficients(target, self.period)
         self._form = FORM_CODE[target.form]
         self._state = np.full((3, 3), np.nan)
 
@@ -103,14 +101,10 @@ class ImpedanceFilter:
             raise RuntimeError("ImpedanceFilter.step called before reset(position)")
         out = impedance_step(
             self._state,
-            self._phi,
-            self._gamma,
-            self.target.M,
-            self.target.C,
-            self.target.K,
+            self.coefficients,
             self._form,
-            np.asarray(x_r, dtype=np.float64),
-            np.asarray(e_f, dtype=np.float64),
+            x_r if type(x_r) is np.ndarray else np.asarray(x_r, dtype=np.float64),
+            e_f if type(e_f) is np.ndarray else np.asarray(e_f, dtype=np.float64),
         )
         return out[0], out[1], out[2]
 

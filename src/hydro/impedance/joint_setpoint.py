@@ -14,7 +14,7 @@ the affected joints, and the returned status says what happened.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -99,8 +99,13 @@ def joint_setpoint_kernel(
     return out, status
 
 
-@dataclass(frozen=True)
-class JointSetpoint:
+def _float_array(value: ArrayLike) -> Vector:
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        return value  # the filter's outputs: skip the conversion on the per-tick path
+    return np.asarray(value, dtype=np.float64)
+
+
+class JointSetpoint(NamedTuple):
     """Joint set-points ``theta`` [rad, rad, m], ``theta_dot``, ``theta_ddot`` and what was done to them."""
 
     theta: Vector
@@ -158,16 +163,16 @@ class JointSetpoints:
         self.clamp_count = 0
 
     def convert(self, x_d: ArrayLike, xd_dot: ArrayLike, xd_ddot: ArrayLike) -> JointSetpoint:
+        """One tick: the filter's (X_d, Ẋ_d, Ẍ_d) [m, m/s, m/s²] → the joint set-points."""
         out, status = joint_setpoint_kernel(
-            np.asarray(x_d, dtype=np.float64),
-            np.asarray(xd_dot, dtype=np.float64),
-            np.asarray(xd_ddot, dtype=np.float64),
+            _float_array(x_d),
+            _float_array(xd_dot),
+            _float_array(xd_ddot),
             self.a2,
             self.theta1,
             self.joint_limits,
         )
-        self.theta1 = float(out[0, 0])  # kept for the waist axis, where θ1 is undefined
-        setpoint = JointSetpoint(out[0], out[1], out[2], int(status))
-        if setpoint.clamped:
+        self.theta1 = out[0, 0]  # kept for the waist axis, where θ1 is undefined
+        if status & (UNREACHABLE | JOINT_LIMIT):
             self.clamp_count += 1
-        return setpoint
+        return JointSetpoint(out[0], out[1], out[2], status)
