@@ -1,0 +1,114 @@
+"""The outer loop of position-based impedance control (thesis Fig. 4.1) as one block per control tick.
+
+    (q, q̇, f, f_r) of sample k ─► force-reference modifier ─► x_r, f_ref (force axis, ch. 5)
+                                ─► impedance filter (4.1)  ─► X_d, Ẋ_d, Ẍ_d (base frame, at k+1)
+                                ─► IK + Jacobian           ─► Θ_d, Θ̇_d, Θ̈_d  → joint positioners
+
+It owns the sign conventions (COMMON.md): the tool position p = FK(q) (3.8), the force coordinate
+x = −p_z, f ≥ 0 in compression, so the three blocks can be used without re-deriving them. The two axes
+without force control follow ``reference`` (base frame; by default the tool position at reset). With no
+modifier, all three axes follow ``reference`` and the force error still acts along z (the interrupted
+trajectory test, thesis 4.3.3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hydro.impedance.filter import ImpedanceFilter
+from hydro.impedance.force_axis import AXIS, SIGN, base_force_error
+from hydro.impedance.joint_setpoint import JointSetpoint, JointSetpoints
+from hydro.impedance.target import TargetImpedance
+from hydro.modifiers.base import Modifier
+from hydro.plant.kinematics import forward_kinematics, jacobian
+
+Vector = NDArray[np.float64]
+
+
+class ImpedanceController:
+    """Modifier + impedance filter + joint set-points at control period ``period`` [s].
+
+    Parameters
+    ----------
+    target:
+        Target impedance (per-axis M, C, K and form).
+    modifier:
+        Force-reference modifier for the force axis, or None (position reference on all axes).
+    a2:
+        Shoulder offset of the arm [m] (plant parameter).
+    joint_limits:
+        Optional (3, 2) joint ranges for clamping the set-points.
+    """
+
+    def __init__(
+        self,
+        target: TargetImpedance,
+        modifier: Modifier | None,
+        a2: float,
+        period: float = 0.002,
+        joint_limits: ArrayLike | None = None,
+    ) -> None:
+        if modifier is not None and abs(modifier.period - period) > 1e-15:
+            raise ValueError(
+                f"modifier period {modifier.period} s differs from the control period {period} s"
+            )
+        self.filter = ImpedanceFilter(target, period)
+        self.modifier = modifier
+        self.a2 = float(a2)
+        self.joint_setpoints = JointSetpoints(a2, joint_limits)
+        self.reference: Vector = np.zeros(3)
+        self.x_r = float("nan")
+        self.f_ref = float("nan")
+        self.x_d: Vector = np.full(3, np.nan)
+
+    def tool_state(self, q: ArrayLike, qd: ArrayLike) -> tuple[Vector, Vector]:
+        """Tool position p = FK(q) [m] and velocity ṗ = J q̇ [m/s] in the base frame."""
+        joints = np.asarray(q, dtype=np.float64)
+        return forward_kinematics(joints, self.a2), jacobian(joints, self.a2) @ np.asarray(
+            qd, dtype=np.float64
+        )
+
+    def reset(
+        self, q: ArrayLike, qd: ArrayLike, f: float, f_r: float, reference: ArrayLike | None = None
+    ) -> None:
+        """Switch on at joint state (q, q̇) with force f and set-point f_r; bumpless (nothing jumps)."""
+        p, p_dot = self.tool_state(q, qd)
+        self.reference = p.copy() if reference is None else np.array(reference, dtype=np.float64)
+        x_r = None
+        if self.modifier is not None:
+            self.modifier.reset(SIGN * p[AXIS], SIGN * p_dot[AXIS], f, f_r)
+        else:
+            x_r = self.reference
+        self.filter.reset(p, p_dot, x_r)
+        self.joint_setpoints.theta1 = float(np.asarray(q, dtype=np.float64)[0])
+
+    def swap_modifier(self, modifier: Modifier, q: ArrayLike, qd: ArrayLike, f: float, f_r: float) -> None:
+        """Replace the modifier mid-run, handing it the reference in force (bumpless swap)."""
+        p, p_dot = self.tool_state(q, qd)
+        in_force = None if np.isnan(self.x_r) else self.x_r
+        modifier.reset(SIGN * p[AXIS], SIGN * p_dot[AXIS], f, f_r, x_r=in_force)
+        self.modifier = modifier
+
+    def step(
+        self, q: ArrayLike, qd: ArrayLike, f: float, f_r: float, reference: ArrayLike | None = None
+    ) -> JointSetpoint:
+        """One tick on sample k → the joint set-points for sample k+1.
+
+        ``reference``: base-frame position reference of the free axes (all axes without a modifier) for
+        this tick; None keeps the previous one.
+        """
+        if reference is not None:
+            self.reference = np.array(reference, dtype=np.float64)
+        x_r = self.reference.copy()
+        f_ref = f_r
+        if self.modifier is not None:
+            p, p_dot = self.tool_state(q, qd)
+            self.x_r, f_ref = self.modifier.step(f_r, f, SIGN * p[AXIS], SIGN * p_dot[AXIS])
+            x_r[AXIS] = SIGN * self.x_r
+        else:
+            self.x_r = SIGN * x_r[AXIS]
+        self.f_ref = f_ref
+        x_d, xd_dot, xd_ddot = self.filter.step(x_r, base_force_error(f_ref, f))
+        self.x_d = x_d
+        return self.joint_setpoints.convert(x_d, xd_dot, xd_ddot)
