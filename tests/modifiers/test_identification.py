@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from hydro.estimation import identify_environment
@@ -91,3 +92,25 @@ def test_probe_without_contact_reports_failure_and_holds_the_probe() -> None:
     assert "f_2 must be > 0" in modifier.failure
     assert modifier.step(1000.0, 0.0, 0.06, 0.0) == (pytest.approx(0.08), 1000.0)
     assert modifier.estimates() == {}
+
+
+def test_window_average_makes_identification_robust_to_sensor_noise() -> None:
+    """±10 N uniform sensor noise (SPEC §3): σ = 10/√3 N per sample, σ/√n on a 1 s window of n = 500.
+
+    Propagated through (5.21)/(5.22) to first order, the estimates stay within 4σ of the truth.
+    """
+    rng = np.random.default_rng(11)
+    f_1 = K_E / (K + K_E) * 1000.0
+    f_2 = K * K_E / (K + K_E) * (X_EI - X_E)
+    modifier = make_modifier("offline_identification", target_stiffness=K)  # thesis 10 s steps, 1 s window
+    modifier.reset(X_E, 0.0, 0.0, 1000.0)
+    for k in range(10_000):
+        steady = f_2 if k < 5_000 else f_1 + f_2
+        modifier.step(1000.0, steady + rng.uniform(-10.0, 10.0), X_E, 0.0)
+    sigma_mean = 10.0 / np.sqrt(3.0) / np.sqrt(500)
+    sigma_f1 = np.sqrt(2.0) * sigma_mean  # f_1 = (f_1 + f_2) − f_2, independent windows
+    sigma_k = K * 1000.0 / (1000.0 - f_1) ** 2 * sigma_f1  # ∂k̂/∂f_1 of (5.21)
+    sigma_x = (1.0 / K_E + 1.0 / K) * sigma_mean + f_2 / K_E**2 * sigma_k  # (5.22) through f_2 and k̂
+    estimates = modifier.estimates()
+    assert abs(estimates["k_e_hat"] - K_E) < 4.0 * sigma_k
+    assert abs(estimates["x_e_hat"] - X_E) < 4.0 * sigma_x
