@@ -106,3 +106,27 @@ def test_free_axes_do_not_move() -> None:
         filter_, modifier, np.full(500, 100.0), x_0=0.0, x_e=0.1, k_e=1e4, free_axes=(0.8, -0.3, 0.0)
     )
     np.testing.assert_array_equal(filter_.state[0, :2], [0.8, -0.3])
+
+
+@pytest.mark.parametrize("pre_amplify", [False, True])
+def test_sine_tracking_gain_and_phase_follow_equation_4_14(pre_amplify: bool) -> None:
+    """Thesis 4.3.2 tracking: 100 N, 0.1 Hz sine on k_e = 7 200 N/m. At steady state the force is the sine
+    through (4.14) (times (K + k_e)/k_e when pre-amplified); the sampled loop's one-period delay changes
+    gain and phase by O(ω_cl·T), the bound used (relative gain, and radians)."""
+    target = study_target("force_tracking")
+    m, c, k = float(target.M[2]), float(target.C[2]), float(target.K[2])
+    overrides = {"x_ref": X_E, "pre_amplify": pre_amplify, "k_e_hat": K_E}
+    modifier = make_modifier("none", overrides, target_stiffness=k)
+    omega = 2.0 * math.pi * 0.1
+    t = T * np.arange(round(40.0 / T))
+    f_r = 200.0 + 100.0 * np.sin(omega * t)  # offset keeps the contact closed
+    trace = simulate_perfect_positioner(tracking_filter(), modifier, f_r, x_0=X_E, x_e=X_E, k_e=K_E)
+    last = t >= 20.0  # two periods of transient (slowest pole ≈ 1/s) long gone
+    basis = np.column_stack((np.sin(omega * t[last]), np.cos(omega * t[last]), np.ones(last.sum())))
+    (a, b, _), *_ = np.linalg.lstsq(basis, trace.f[last], rcond=None)
+    response = K_E / complex(k + K_E - m * omega**2, c * omega)
+    if pre_amplify:
+        response *= (k + K_E) / K_E
+    omega_cl = math.sqrt((k + K_E) / m)
+    assert math.hypot(a, b) / 100.0 == pytest.approx(abs(response), rel=omega_cl * T)
+    assert math.atan2(b, a) == pytest.approx(np.angle(response), abs=omega_cl * T)
