@@ -91,3 +91,31 @@ def test_without_modifier_all_axes_follow_the_reference() -> None:
 def test_mismatched_periods_are_refused() -> None:
     with pytest.raises(ValueError, match="period"):
         ImpedanceController(study_target("force_regulation"), make_modifier("integral", period=0.001), A2, T)
+
+
+def test_setpoint_source_drives_the_runner_loop_and_records_estimates() -> None:
+    """The runner's call signature (k, t_k, measurement) with a perfect joint positioner standing in."""
+    from types import SimpleNamespace
+
+    from hydro.impedance.pbic import ImpedanceSetpointSource
+
+    target = study_target("force_regulation", "c")
+    steps = 2000
+    source = ImpedanceSetpointSource(
+        ImpedanceController(target, make_modifier("indirect_adaptive"), A2, T), np.full(steps, 1000.0)
+    )
+    reference = simulate_perfect_positioner(
+        ImpedanceFilter(target, T),
+        make_modifier("indirect_adaptive"),
+        np.full(steps, 1000.0),
+        x_0=X_E,
+        x_e=X_E,
+        k_e=K_E,
+    )
+    q, qd = touching_pose(), np.zeros(3)
+    for k in range(len(source)):
+        force = spring_force(-forward_kinematics(q, A2)[2], X_E, K_E)
+        q, qd, _ = source(k, k * T, SimpleNamespace(q=q, qd=qd, force=force))
+    np.testing.assert_allclose(source.x_r, reference.x_r, rtol=0, atol=1e-12)
+    assert np.all(np.isfinite(source.k_e_hat)) and np.all(source.status == 0)
+    assert source.k_e_hat[-1] < 35_000.0  # the estimate moved

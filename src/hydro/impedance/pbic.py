@@ -13,6 +13,8 @@ trajectory test, thesis 4.3.3).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -112,3 +114,47 @@ class ImpedanceController:
         x_d, xd_dot, xd_ddot = self.filter.step(x_r, base_force_error(f_ref, f))
         self.x_d = x_d
         return self.joint_setpoints.convert(x_d, xd_dot, xd_ddot)
+
+
+class ImpedanceSetpointSource:
+    """:class:`ImpedanceController` as the in-process runner's set-point source.
+
+    ``source(k, t_k, measurement) -> (θ_d, θ̇_d, θ̈_d)`` reads ``measurement.q``, ``.qd`` and ``.force`` (the
+    plant contract's ``Measurement``), with the force set-point ``f_r[k]`` [N]. The controller is reset
+    on the first call (k = 0), so switching on is bumpless. Per tick it records x_r [m], f_ref [N], the
+    force-axis x_d [m], the estimates (NaN where the scheme has none) and the set-point status, in arrays
+    of length ``len(f_r)``.
+    """
+
+    def __init__(self, controller: ImpedanceController, f_r: ArrayLike, reference: ArrayLike | None = None):
+        self.controller = controller
+        self.f_r = np.asarray(f_r, dtype=np.float64)
+        self.initial_reference = None if reference is None else np.asarray(reference, dtype=np.float64)
+        steps = self.f_r.size
+        self.x_r = np.full(steps, np.nan)
+        self.f_ref = np.full(steps, np.nan)
+        self.x_d = np.full(steps, np.nan)
+        self.x_e_hat = np.full(steps, np.nan)
+        self.k_e_hat = np.full(steps, np.nan)
+        self.status = np.zeros(steps, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return int(self.f_r.size)
+
+    def __call__(self, k: int, t: float, measurement: Any) -> tuple[Vector, Vector, Vector]:
+        f = float(measurement.force)
+        if k == 0:
+            self.controller.reset(
+                measurement.q, measurement.qd, f, float(self.f_r[0]), self.initial_reference
+            )
+        setpoint = self.controller.step(measurement.q, measurement.qd, f, float(self.f_r[k]))
+        self.x_r[k] = self.controller.x_r
+        self.f_ref[k] = self.controller.f_ref
+        self.x_d[k] = SIGN * self.controller.x_d[AXIS]
+        modifier = self.controller.modifier
+        if modifier is not None:
+            estimates = modifier.estimates()
+            self.x_e_hat[k] = estimates.get("x_e_hat", np.nan)
+            self.k_e_hat[k] = estimates.get("k_e_hat", np.nan)
+        self.status[k] = setpoint.status
+        return setpoint.theta, setpoint.theta_dot, setpoint.theta_ddot
