@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 
 #: Modules that add sub-commands; each defines ``register(commands, groups) -> None``.
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("hydro.impedance.cli",)
 
 #: Command groups (``hydro bench …``, ``hydro study …``) shared by several modules.
 GROUPS: dict[str, str] = {

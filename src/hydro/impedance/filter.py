@@ -80,7 +80,7 @@ class ImpedanceFilter:
         self.target = target
         self.period = float(period)
         self.coefficients = filter_coefficients(target, self.period)
-        self._form = FORM_CODE[target.form]
+        self.form_code = FORM_CODE[target.form]
         self._state = np.full((3, 3), np.nan)
 
     def reset(
@@ -102,11 +102,18 @@ class ImpedanceFilter:
         out = impedance_step(
             self._state,
             self.coefficients,
-            self._form,
+            self.form_code,
             x_r if type(x_r) is np.ndarray else np.asarray(x_r, dtype=np.float64),
             e_f if type(e_f) is np.ndarray else np.asarray(e_f, dtype=np.float64),
         )
         return out[0], out[1], out[2]
+
+    @property
+    def live_state(self) -> Vector:
+        """The state array itself, for a jitted caller of :func:`impedance_step` (mutated in place)."""
+        if math.isnan(self._state[0, 0]):
+            raise RuntimeError("ImpedanceFilter used before reset(position)")
+        return self._state
 
     @property
     def state(self) -> Vector:

@@ -16,16 +16,59 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from hydro.impedance.filter import ImpedanceFilter
-from hydro.impedance.force_axis import AXIS, SIGN, base_force_error
-from hydro.impedance.joint_setpoint import JointSetpoint, JointSetpoints
+from hydro.impedance.filter import ImpedanceFilter, impedance_step
+from hydro.impedance.force_axis import AXIS, SIGN
+from hydro.impedance.joint_setpoint import (
+    JOINT_LIMIT,
+    UNREACHABLE,
+    JointSetpoint,
+    JointSetpoints,
+    joint_setpoint_kernel,
+)
 from hydro.impedance.target import TargetImpedance
 from hydro.modifiers.base import Modifier
 from hydro.plant.kinematics import forward_kinematics, jacobian
 
 Vector = NDArray[np.float64]
+
+
+@njit(cache=True)
+def force_axis_state(q: Vector, qd: Vector, a2: float) -> tuple[float, float]:
+    """Tool position x = −p_z [m] and velocity ẋ = −ṗ_z [m/s] along the force axis, p = FK(q), ṗ = J q̇."""
+    p = forward_kinematics(q, a2)
+    J = jacobian(q, a2)
+    p_dot = J[AXIS, 0] * qd[0] + J[AXIS, 1] * qd[1] + J[AXIS, 2] * qd[2]
+    return SIGN * p[AXIS], SIGN * p_dot
+
+
+@njit(cache=True)
+def outer_loop_kernel(
+    filter_state: Vector,
+    coefficients: Vector,
+    form: int,
+    x_r: Vector,
+    f_ref: float,
+    f: float,
+    a2: float,
+    theta1: float,
+    joint_limits: Vector,
+) -> tuple[Vector, int, Vector]:
+    """Filter step on base-frame reference ``x_r`` and force error f_ref − f along the force axis, then the
+    joint set-points: returns ([θ_d, θ̇_d, θ̈_d] rows, status, [X_d, Ẋ_d, Ẍ_d] rows)."""
+    e_f = np.zeros(3)
+    e_f[AXIS] = SIGN * (f_ref - f)
+    desired = impedance_step(filter_state, coefficients, form, x_r, e_f)
+    joints, status = joint_setpoint_kernel(desired[0], desired[1], desired[2], a2, theta1, joint_limits)
+    return joints, status, desired
+
+
+def _float_array(value: ArrayLike) -> Vector:
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        return value
+    return np.asarray(value, dtype=np.float64)
 
 
 class ImpedanceController:
@@ -102,18 +145,33 @@ class ImpedanceController:
         """
         if reference is not None:
             self.reference = np.array(reference, dtype=np.float64)
+        joints_q = _float_array(q)
         x_r = self.reference.copy()
         f_ref = f_r
         if self.modifier is not None:
-            p, p_dot = self.tool_state(q, qd)
-            self.x_r, f_ref = self.modifier.step(f_r, f, SIGN * p[AXIS], SIGN * p_dot[AXIS])
+            x, xdot = force_axis_state(joints_q, _float_array(qd), self.a2)
+            self.x_r, f_ref = self.modifier.step(f_r, f, x, xdot)
             x_r[AXIS] = SIGN * self.x_r
         else:
             self.x_r = SIGN * x_r[AXIS]
         self.f_ref = f_ref
-        x_d, xd_dot, xd_ddot = self.filter.step(x_r, base_force_error(f_ref, f))
-        self.x_d = x_d
-        return self.joint_setpoints.convert(x_d, xd_dot, xd_ddot)
+        converter = self.joint_setpoints
+        joints, status, desired = outer_loop_kernel(
+            self.filter.live_state,
+            self.filter.coefficients,
+            self.filter.form_code,
+            x_r,
+            f_ref,
+            f,
+            self.a2,
+            converter.theta1,
+            converter.joint_limits,
+        )
+        self.x_d = desired[0]
+        converter.theta1 = joints[0, 0]
+        if status & (UNREACHABLE | JOINT_LIMIT):
+            converter.clamp_count += 1
+        return JointSetpoint(joints[0], joints[1], joints[2], status)
 
 
 class ImpedanceSetpointSource:
