@@ -168,3 +168,16 @@ def test_bad_target_parameters_are_refused_with_reason(kwargs: dict[str, object]
 def test_bad_period_is_refused() -> None:
     with pytest.raises(ValueError, match="period"):
         discretise(TargetImpedance.from_zeta("a", M, ZETA, K), 0.0)
+
+
+def test_form_c_velocity_includes_the_reference_rate() -> None:
+    """(2.4c), M_X = 1: with a reference ramp and no force error the set-point moves with the ramp."""
+    filter_ = ImpedanceFilter(TargetImpedance.from_zeta("c", M, 1.0, K), T)
+    filter_.reset(np.zeros(3), x_r=np.zeros(3))
+    rate = 0.07  # m/s, the integral scheme's 7e-5 m/(N·s) × 1000 N
+    previous = np.zeros(3)
+    for k in range(1, 200):
+        x_d, xd_dot, _ = filter_.step(np.array([0.0, 0.0, rate * k * T]), np.zeros(3))
+        np.testing.assert_array_equal(x_d, [0.0, 0.0, rate * k * T])
+        assert xd_dot[2] == pytest.approx((x_d[2] - previous[2]) / T, rel=1e-9)
+        previous = x_d

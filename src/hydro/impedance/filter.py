@@ -4,7 +4,9 @@ One block per arm: three independent per-axis second-order filters (diagonal M, 
 discretised exactly as described in :mod:`hydro.impedance.target`. Each tick takes the position reference
 X_r and the force error E_f = F_r − F of sample t_k, held over [t_k, t_k+1), and returns the desired
 position X_d(t_k+1) with its velocity and acceleration (the continuous target's state at the end of the
-period, left-hand derivatives) — the set-point the positioner should reach by the next sample.
+period, left-hand derivatives) — the set-point the positioner should reach by the next sample. With form
+(2.4c) x_r reaches X_d directly, as a staircase; its mean rate Δx_r/T is added to the reported velocity
+(not to the acceleration, where a second difference of x_r would only add noise).
 
 Bumpless start: :meth:`ImpedanceFilter.reset` puts the target at the arm's current position and velocity;
 the first reference after a reset is taken as the one already in force (no jump of x_r is applied), so
@@ -29,12 +31,12 @@ def impedance_step(state: Vector, coefficients: Vector, form: int, x_r: Vector, 
     """Advance the filter one period in place; return [[x_d], [ẋ_d], [ẍ_d]] (3×3, a column per axis).
 
     ``state`` is (3, 3): rows x_d, ẋ_d and the x_r held over the previous period (NaN right after a reset:
-    no jump is applied then). ``coefficients`` is (3, 9), per axis [Φ00, Φ01, Φ10, Φ11, Γ0, Γ1, M, C, K]
+    no jump is applied then). ``coefficients`` is (3, 10), per axis [Φ00, Φ01, Φ10, Φ11, Γ0, Γ1, M, C, K, 1/T]
     (:func:`filter_coefficients`). ``form`` is 0, 1, 2 for (2.4a), (2.4b), (2.4c).
     """
     out = np.empty((3, 3))
     for i in range(3):
-        p00, p01, p10, p11, g0, g1, m, c, k = coefficients[i]
+        p00, p01, p10, p11, g0, g1, m, c, k, rate = coefficients[i]
         x = state[0, i]
         v = state[1, i]
         previous = state[2, i]
@@ -50,15 +52,17 @@ def impedance_step(state: Vector, coefficients: Vector, form: int, x_r: Vector, 
         state[1, i] = v_next
         state[2, i] = x_r[i]
         out[0, i] = state[0, i]
-        out[1, i] = v_next
+        # (2.4c) passes x_r straight through (M_X = 1): the held staircase moves x_d by Δ at each sample,
+        # so the set-point velocity includes its mean rate Δ/T (the state's ẏ alone would omit it).
+        out[1, i] = v_next + delta * rate if form == 2 else v_next
         out[2, i] = (e_f[i] - c * v_next - k * y_next) / m
     return out
 
 
 def filter_coefficients(target: TargetImpedance, period: float) -> Vector:
-    """The (3, 9) coefficient array :func:`impedance_step` reads: exact ZOH transition, then M, C, K."""
+    """The (3, 10) coefficients :func:`impedance_step` reads: exact ZOH transition, M, C, K, 1/period."""
     phi, gamma = discretise(target, period)
-    return np.column_stack((phi.reshape(3, 4), gamma, target.M, target.C, target.K))
+    return np.column_stack((phi.reshape(3, 4), gamma, target.M, target.C, target.K, np.full(3, 1.0 / period)))
 
 
 def _vector(name: str, value: ArrayLike) -> Vector:
