@@ -9,6 +9,16 @@ x = −p_z, f ≥ 0 in compression, so the three blocks can be used without re-d
 without force control follow ``reference`` (base frame; by default the tool position at reset). With no
 modifier, all three axes follow ``reference`` and the force error still acts along z (the interrupted
 trajectory test, thesis 4.3.3).
+
+Per tick, in the runner (T = 0.002 s)::
+
+    controller = ImpedanceController(study_target("force_regulation", regulation_form(name)),
+                                     make_modifier(name, target_stiffness=10_000.0), a2=params.a2)
+    controller.reset(m.q, m.qd, m.force, f_r)              # once, at switch-on (bumpless)
+    sp = controller.step(m.q, m.qd, m.force, f_r)          # every tick, sample k
+    u = positioners.step(t, m.q, sp.theta, sp.theta_dot, sp.theta_ddot)
+
+or hand :class:`ImpedanceSetpointSource` to the runner as its set-point source.
 """
 
 from __future__ import annotations
