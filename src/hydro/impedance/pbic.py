@@ -81,6 +81,76 @@ def _float_array(value: ArrayLike) -> Vector:
     return np.asarray(value, dtype=np.float64)
 
 
+# The two halves of one tick, as free functions so that the in-process controller and the graph's modifier
+# and impedance-filter nodes make the same block calls on the same inputs (bit-identical floats).
+
+
+def tool_state(q: ArrayLike, qd: ArrayLike, a2: float) -> tuple[Vector, Vector]:
+    """Tool position p = FK(q) [m] and velocity ṗ = J q̇ [m/s] in the base frame."""
+    joints = np.asarray(q, dtype=np.float64)
+    return forward_kinematics(joints, a2), jacobian(joints, a2) @ np.asarray(qd, dtype=np.float64)
+
+
+def reset_modifier(
+    modifier: Modifier, q: ArrayLike, qd: ArrayLike, f: float, f_r: float, a2: float, x_r: float | None = None
+) -> None:
+    """Start ``modifier`` from the tool state of (q, q̇) along the force axis, force f, set-point f_r
+    (``x_r``: the force-axis reference in force when taking over)."""
+    p, p_dot = tool_state(q, qd, a2)
+    modifier.reset(SIGN * p[AXIS], SIGN * p_dot[AXIS], f, f_r, x_r=x_r)
+
+
+def modifier_step(
+    modifier: Modifier | None, reference: Vector, q: ArrayLike, qd: ArrayLike, f: float, f_r: float, a2: float
+) -> tuple[Vector, float, float]:
+    """Modifier half of a tick → (base-frame X_r, force-axis x_r [m], f_ref [N]).
+
+    X_r is ``reference`` (base frame) with the force axis replaced by the modifier's x_r; without a
+    modifier it is ``reference`` itself and f_ref = f_r.
+    """
+    x_r = reference.copy()
+    if modifier is None:
+        return x_r, SIGN * x_r[AXIS], f_r
+    x, xdot = force_axis_state(_float_array(q), _float_array(qd), a2)
+    x_r_axis, f_ref = modifier.step(f_r, f, x, xdot)
+    x_r[AXIS] = SIGN * x_r_axis
+    return x_r, x_r_axis, f_ref
+
+
+def reset_filter(
+    impedance_filter: ImpedanceFilter,
+    joint_setpoints: JointSetpoints,
+    q: ArrayLike,
+    qd: ArrayLike,
+    x_r: ArrayLike | None = None,
+) -> None:
+    """Start the filter at the tool state of (q, q̇) (``x_r``: base-frame reference already in force)."""
+    p, p_dot = tool_state(q, qd, joint_setpoints.a2)
+    impedance_filter.reset(p, p_dot, x_r)
+    joint_setpoints.theta1 = float(np.asarray(q, dtype=np.float64)[0])
+
+
+def filter_step(
+    impedance_filter: ImpedanceFilter, joint_setpoints: JointSetpoints, x_r: Vector, f_ref: float, f: float
+) -> tuple[JointSetpoint, Vector]:
+    """Filter half of a tick: base-frame X_r, f_ref and measured f → (joint set-points, X_d)."""
+    joints, status, desired = outer_loop_kernel(
+        impedance_filter.live_state,
+        impedance_filter.coefficients,
+        impedance_filter.form_code,
+        x_r,
+        f_ref,
+        f,
+        joint_setpoints.a2,
+        joint_setpoints.theta1,
+        joint_setpoints.joint_limits,
+    )
+    joint_setpoints.theta1 = joints[0, 0]
+    if status & (UNREACHABLE | JOINT_LIMIT):
+        joint_setpoints.clamp_count += 1
+    return JointSetpoint(joints[0], joints[1], joints[2], status), desired[0]
+
+
 class ImpedanceController:
     """Modifier + impedance filter + joint set-points at control period ``period`` [s].
 
@@ -119,30 +189,25 @@ class ImpedanceController:
 
     def tool_state(self, q: ArrayLike, qd: ArrayLike) -> tuple[Vector, Vector]:
         """Tool position p = FK(q) [m] and velocity ṗ = J q̇ [m/s] in the base frame."""
-        joints = np.asarray(q, dtype=np.float64)
-        return forward_kinematics(joints, self.a2), jacobian(joints, self.a2) @ np.asarray(
-            qd, dtype=np.float64
-        )
+        return tool_state(q, qd, self.a2)
 
     def reset(
         self, q: ArrayLike, qd: ArrayLike, f: float, f_r: float, reference: ArrayLike | None = None
     ) -> None:
         """Switch on at joint state (q, q̇) with force f and set-point f_r; bumpless (nothing jumps)."""
-        p, p_dot = self.tool_state(q, qd)
+        p, _ = self.tool_state(q, qd)
         self.reference = p.copy() if reference is None else np.array(reference, dtype=np.float64)
         x_r = None
         if self.modifier is not None:
-            self.modifier.reset(SIGN * p[AXIS], SIGN * p_dot[AXIS], f, f_r)
+            reset_modifier(self.modifier, q, qd, f, f_r, self.a2)
         else:
             x_r = self.reference
-        self.filter.reset(p, p_dot, x_r)
-        self.joint_setpoints.theta1 = float(np.asarray(q, dtype=np.float64)[0])
+        reset_filter(self.filter, self.joint_setpoints, q, qd, x_r)
 
     def swap_modifier(self, modifier: Modifier, q: ArrayLike, qd: ArrayLike, f: float, f_r: float) -> None:
         """Replace the modifier mid-run, handing it the reference in force (bumpless swap)."""
-        p, p_dot = self.tool_state(q, qd)
         in_force = None if np.isnan(self.x_r) else self.x_r
-        modifier.reset(SIGN * p[AXIS], SIGN * p_dot[AXIS], f, f_r, x_r=in_force)
+        reset_modifier(modifier, q, qd, f, f_r, self.a2, x_r=in_force)
         self.modifier = modifier
 
     def step(
@@ -155,33 +220,9 @@ class ImpedanceController:
         """
         if reference is not None:
             self.reference = np.array(reference, dtype=np.float64)
-        joints_q = _float_array(q)
-        x_r = self.reference.copy()
-        f_ref = f_r
-        if self.modifier is not None:
-            x, xdot = force_axis_state(joints_q, _float_array(qd), self.a2)
-            self.x_r, f_ref = self.modifier.step(f_r, f, x, xdot)
-            x_r[AXIS] = SIGN * self.x_r
-        else:
-            self.x_r = SIGN * x_r[AXIS]
-        self.f_ref = f_ref
-        converter = self.joint_setpoints
-        joints, status, desired = outer_loop_kernel(
-            self.filter.live_state,
-            self.filter.coefficients,
-            self.filter.form_code,
-            x_r,
-            f_ref,
-            f,
-            self.a2,
-            converter.theta1,
-            converter.joint_limits,
-        )
-        self.x_d = desired[0]
-        converter.theta1 = joints[0, 0]
-        if status & (UNREACHABLE | JOINT_LIMIT):
-            converter.clamp_count += 1
-        return JointSetpoint(joints[0], joints[1], joints[2], status)
+        x_r, self.x_r, self.f_ref = modifier_step(self.modifier, self.reference, q, qd, f, f_r, self.a2)
+        setpoint, self.x_d = filter_step(self.filter, self.joint_setpoints, x_r, self.f_ref, f)
+        return setpoint
 
 
 class ImpedanceSetpointSource:
