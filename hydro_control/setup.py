@@ -22,7 +22,10 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-
+            "npi_controller = hydro_control.npi_controller:main",
+            "impedance_filter = hydro_control.impedance_filter:main",
+            "modifier = hydro_control.modifier:main",
+            "task = hydro_control.task:main",
         ],
     },
 )

@@ -22,7 +22,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-
+            "indirect_adaptive = hydro_estimation.indirect_adaptive:main",
+            "offline_identification = hydro_estimation.offline_identification:main",
         ],
     },
 )

@@ -1,4 +1,5 @@
-"""What every hydro node shares: validated parameters, checked messages, staleness, diagnostics, main().
+"""What every hydro node shares: validated parameters, checked messages, one sample per stamp, staleness,
+diagnostics, main().
 
 Nodes stay thin: they declare their parameters as :class:`Param` specs and hand a ``configure`` callable
 that builds the core block from the values (raising ``ValueError`` with the reason on a bad value). The same
@@ -9,6 +10,7 @@ configuration.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -20,8 +22,14 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 WARN_THROTTLE_S = 2.0
+
+#: QoS of every topic of the chain (GRAPH.md): reliable, depth 10, volatile.
+CHAIN_QOS = QoSProfile(
+    depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+)
 
 
 @dataclass(frozen=True)
@@ -138,6 +146,118 @@ OK, WARN, ERROR, STALE = (
     DiagnosticStatus.ERROR,
     DiagnosticStatus.STALE,
 )
+
+
+#: What a node publishes for one sample: (publisher, message) pairs, in publication order.
+Outputs = Sequence[tuple[Any, Any]]
+
+
+class StampSync:
+    """One sample per control period (GRAPH.md): fire ``compute`` once per stamp, when every input has it.
+
+    :meth:`offer` buffers the latest value per input; an input older than the one held, or older than the
+    last computed sample, is discarded, a newer one replaces it. When all inputs hold the same stamp t_k,
+    ``compute(t_k, values)`` runs (values by input name) and its outputs are published and cached. A
+    complete set of inputs again at the stamp already computed (the lockstep driver's re-send) re-publishes
+    the cached outputs instead, so state steps exactly once per stamp. ``compute`` may return None to
+    publish nothing (and leave the stamp uncomputed).
+    """
+
+    def __init__(
+        self, inputs: Sequence[str], compute: Callable[[int, dict[str, Any]], Outputs | None]
+    ) -> None:
+        self.inputs = tuple(inputs)
+        self._compute = compute
+        self._held: dict[str, tuple[int, Any]] = {}
+        self.newest: dict[str, int] = {}  #: newest stamp seen per input [ns]
+        self.fresh_wall: dict[str, float] = {}  #: monotonic time the newest stamp arrived, per input
+        self.done_ns = -1  #: stamp of the last computed sample [ns]
+        self.cached: Outputs = ()
+        self.computed = 0  #: number of samples computed
+        self.republished = 0  #: number of cached re-publications
+
+    def offer(self, name: str, t_ns: int, value: Any) -> None:
+        if t_ns > self.newest.get(name, -1):
+            self.newest[name] = t_ns
+            self.fresh_wall[name] = time.monotonic()
+        held = self._held.get(name)
+        if t_ns < self.done_ns or (held is not None and t_ns < held[0]):
+            return
+        self._held[name] = (t_ns, value)
+        if len(self._held) < len(self.inputs) or any(s != t_ns for s, _ in self._held.values()):
+            return
+        values = {n: v for n, (_, v) in self._held.items()}
+        self._held.clear()
+        if t_ns == self.done_ns:
+            self.republished += 1
+            _publish(self.cached)
+            return
+        outputs = self._compute(t_ns, values)
+        if outputs is None:
+            return
+        self.done_ns, self.cached = t_ns, outputs
+        self.computed += 1
+        _publish(outputs)
+
+
+def _publish(outputs: Outputs) -> None:
+    for publisher, message in outputs:
+        publisher.publish(message)
+
+
+class Staleness:
+    """Watches the inputs of a :class:`StampSync`: an input that has delivered no new stamp for
+    ``timeout()`` wall seconds is stale. Reports on ``diagnostics`` (WARN naming the inputs, OK when fresh
+    again, also once a second while nothing changes) and calls ``on_stale(names)`` at every check while any
+    input is stale, so the node can hold its safe output. Inputs never heard yet are reported as awaited,
+    not stale (a node that has not started has no output to make safe).
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        sync: StampSync,
+        timeout: Callable[[], float],
+        diagnostics: Any,
+        on_stale: Callable[[list[str]], None] | None = None,
+        check_period: float = 0.05,
+    ) -> None:
+        self._node, self._sync, self._timeout = node, sync, timeout
+        self._diagnostics, self._on_stale = diagnostics, on_stale
+        self.stale: list[str] = []
+        self._last_report = -math.inf
+        self._reported: tuple[str, ...] | None = None
+        node.create_timer(check_period, self.check)
+
+    def check(self) -> None:
+        now = time.monotonic()
+        timeout = self._timeout()
+        heard = self._sync.fresh_wall
+        self.stale = [n for n in self._sync.inputs if n in heard and now - heard[n] > timeout]
+        awaited = [n for n in self._sync.inputs if n not in heard]
+        if self.stale and self._on_stale is not None:
+            self._on_stale(self.stale)
+        state = (*self.stale, "|", *awaited)
+        if state != self._reported or now - self._last_report >= 1.0:
+            self._reported, self._last_report = state, now
+            self._diagnostics.publish(diagnostic_array([self.status(awaited, timeout)], self._sync.done_ns))
+
+    def status(self, awaited: Sequence[str], timeout: float) -> DiagnosticStatus:
+        name = f"{self._node.get_name()}: inputs"
+        values = {"last_sample_ns": self._sync.done_ns, "computed": self._sync.computed}
+        if self.stale:
+            return diagnostic(
+                name, WARN, f"stale (no new sample for {timeout} s): {', '.join(self.stale)}", values
+            )
+        if awaited:
+            return diagnostic(name, OK, f"waiting for {', '.join(awaited)}", values)
+        return diagnostic(name, OK, "inputs fresh", values)
+
+
+def stale_timeout_param() -> Param:
+    return Param(
+        "stale_timeout", 0.5, "wall time without a new input sample before the input is stale [s]", (0.01, 60.0)
+    )
 
 
 def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:

@@ -1,0 +1,132 @@
+"""The impedance filter (thesis eq. 4.1) and inverse kinematics to joint set-points, as a node.
+
+``position_reference`` (X_r and the F_r the filter regulates against) + ``joint_states`` + the wrench, all
+stamped t_k → ``joint_setpoint`` stamped t_k (θ_d, θ̇_d, θ̈_d). The math is the filter half of the
+in-process controller's tick (``hydro.impedance.pbic.filter_step``); the first sample starts the target at
+the arm's tool state (bumpless). A parameter change keeps the filter state (the target at x_d, ẋ_d).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from hydro_bringup.messages import force_from, joint_sample_from, reference_from, setpoint_msg
+from hydro_bringup.plumbing import (
+    CHAIN_QOS,
+    Outputs,
+    Param,
+    Parameters,
+    Staleness,
+    StampSync,
+    spin_node,
+    stale_timeout_param,
+    stamp_ns,
+)
+from hydro_msgs.msg import CartesianReference, JointSetpoint
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from hydro import topics
+from hydro.impedance.filter import ImpedanceFilter
+from hydro.impedance.force_axis import AXIS, SIGN
+from hydro.impedance.joint_setpoint import JOINT_LIMIT, UNREACHABLE, JointSetpoints
+from hydro.impedance.pbic import filter_step, reset_filter
+from hydro.impedance.target import FORMS, TargetImpedance
+from hydro.impedance.targets import study_target
+from hydro.plant import load_params
+
+
+class ImpedanceFilterNode(Node):
+    def __init__(self) -> None:
+        super().__init__("impedance_filter")
+        base = study_target("force_regulation")
+        self.filter: ImpedanceFilter | None = None
+        self.joint_setpoints: JointSetpoints | None = None
+        plant = load_params(None)
+        specs = [
+            Param("form", base.form, f"target impedance form, one of {FORMS} (thesis 2.4a/b/c)"),
+            Param("M", base.M.tolist(), "target mass per base-frame axis [kg], > 0"),
+            Param("damping", "C", "which of C and zeta sets the damping: 'C' or 'zeta'"),
+            Param("C", base.C.tolist(), "target damping per axis [N s/m], > 0 (used when damping = 'C')"),
+            Param("zeta", base.zeta.tolist(), "damping ratio per axis, C = 2 zeta sqrt(M K), > 0"),
+            Param("K", base.K.tolist(), "target stiffness per axis [N/m], >= 0 (> 0 with zeta)"),
+            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("a2", plant.a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)),
+            Param("clamp_to_joint_limits", False, "clamp set-points into the plant's joint ranges"),
+            stale_timeout_param(),
+        ]
+        self._joint_limits = np.column_stack((plant.q_min, plant.q_max))
+        self.params = Parameters(self, specs, self._configure)
+        self._pub = self.create_publisher(JointSetpoint, topics.JOINT_SETPOINT, CHAIN_QOS)
+        diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
+        self.sync = StampSync(("position_reference", "joint_states", "wrench"), self._compute)
+        self.create_subscription(
+            CartesianReference, topics.POSITION_REFERENCE, self._on_reference, CHAIN_QOS
+        )
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
+        self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, CHAIN_QOS)
+        self.staleness = Staleness(
+            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
+        )
+        target = self.filter.target if self.filter is not None else None
+        self.get_logger().info(f"impedance filter form {target.form if target else '?'}")
+
+    def _configure(self, values: dict[str, Any]) -> None:
+        damping = values["damping"]
+        if damping not in ("C", "zeta"):
+            raise ValueError(f"damping must be 'C' or 'zeta', got {damping!r}")
+        mapping = {"form": values["form"], "M": values["M"], "K": values["K"], damping: values[damping]}
+        target = TargetImpedance.from_mapping(mapping)
+        limits = self._joint_limits if values["clamp_to_joint_limits"] else None
+        impedance_filter = ImpedanceFilter(target, float(values["control_period"]))
+        joint_setpoints = JointSetpoints(float(values["a2"]), limits)
+        old, old_js = self.filter, self.joint_setpoints
+        if old is not None and old_js is not None and not np.isnan(old.state[0, 0]):
+            state = old.state  # the running target continues under the new impedance
+            impedance_filter.reset(state[0], state[1], None if np.isnan(state[2, 0]) else state[2])
+            joint_setpoints.theta1, joint_setpoints.clamp_count = old_js.theta1, old_js.clamp_count
+        self.filter, self.joint_setpoints = impedance_filter, joint_setpoints
+
+    def _on_reference(self, msg: CartesianReference) -> None:
+        reference = reference_from(self, msg, topics.POSITION_REFERENCE)
+        if reference is not None:
+            self.sync.offer("position_reference", stamp_ns(msg.header), reference)
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        sample = joint_sample_from(self, msg)
+        if sample is not None:
+            self.sync.offer("joint_states", stamp_ns(msg.header), sample)
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        force = force_from(self, msg)
+        if force is not None:
+            self.sync.offer("wrench", stamp_ns(msg.header), force)
+
+    def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
+        impedance_filter, joint_setpoints = self.filter, self.joint_setpoints
+        assert impedance_filter is not None and joint_setpoints is not None
+        reference, joints = inputs["position_reference"], inputs["joint_states"]
+        if np.isnan(impedance_filter.state[0, 0]):
+            reset_filter(impedance_filter, joint_setpoints, joints.q, joints.qd)
+        f_ref = SIGN * float(reference.force[AXIS])
+        setpoint, _ = filter_step(
+            impedance_filter, joint_setpoints, reference.position, f_ref, inputs["wrench"]
+        )
+        if setpoint.status & (UNREACHABLE | JOINT_LIMIT):
+            self.get_logger().warning(
+                f"set-point clamped (status {setpoint.status}, {joint_setpoints.clamp_count} ticks so far)",
+                throttle_duration_sec=2.0,
+            )
+        msg = setpoint_msg(t_ns, setpoint.theta, setpoint.theta_dot, setpoint.theta_ddot)
+        return ((self._pub, msg),)
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(ImpedanceFilterNode, args)
+
+
+if __name__ == "__main__":
+    main()

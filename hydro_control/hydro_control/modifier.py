@@ -1,0 +1,242 @@
+"""A force-reference modifier (thesis ch. 5) as a node: ``task_reference`` → ``position_reference``.
+
+One executable for every modifier of ``hydro.modifiers.MODIFIERS``, chosen by the read-only ``modifier``
+parameter: they share one tick contract (``hydro.modifiers.base.Modifier``), so one node class serves them
+all, and swapping schemes is stopping this process and starting it again with another name. The
+modifier's own parameters (``modifiers.yaml``: value, unit, source) become ROS parameters of the same
+names; a YAML ``null`` is a NaN parameter.
+
+Sample t_k of ``task_reference`` (X_r nominal, F_r), ``joint_states`` and the wrench → the modifier half
+of the in-process controller's tick (``hydro.impedance.pbic.modifier_step``) → ``position_reference``
+stamped t_k (X_r with the force axis replaced, F_r = the f_ref the filter must use).
+
+Bumpless start (GRAPH.md): the first sample resets the modifier from the tool state and force of that
+sample and from the last ``position_reference`` heard on the topic before it (another modifier's output),
+so the first output equals the reference in force where the law has a free initial condition. A
+parameter change rebuilds the modifier and resets it the same way from the last sample and output.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from hydro_bringup.messages import (
+    JointSample,
+    estimate_msg,
+    force_from,
+    joint_sample_from,
+    reference_from,
+    reference_msg,
+)
+from hydro_bringup.plumbing import (
+    CHAIN_QOS,
+    Outputs,
+    Param,
+    Parameters,
+    Staleness,
+    StampSync,
+    spin_node,
+    stale_timeout_param,
+    stamp_ns,
+)
+from hydro_msgs.msg import CartesianReference, EnvironmentEstimate
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from hydro import topics
+from hydro.impedance.force_axis import AXIS, SIGN
+from hydro.impedance.pbic import modifier_step, reset_modifier
+from hydro.modifiers import MODIFIERS, make_modifier
+from hydro.modifiers.base import Modifier
+from hydro.modifiers.registry import DEFAULTS_PATH
+from hydro.plant import load_params
+
+#: Modifier parameters that must be positive (the core's rule; the range shows it to ``ros2 param``).
+_POSITIVE = {
+    "gamma", "gamma_1", "gamma_2", "k_e", "k_e_hat", "k_e_hat_0", "target_stiffness", "phase_duration",
+    "average_window", "omega_p", "omega_v", "alpha", "alpha_1", "alpha_2", "beta_1", "beta_2",
+    "lambda_1", "lambda_2", "identification_force",
+}  # fmt: skip
+
+
+def modifier_specs(name: str) -> tuple[list[Param], set[str]]:
+    """ROS parameter specs of modifier ``name`` from ``modifiers.yaml``, and the names whose null is NaN."""
+    import yaml
+
+    entries = yaml.safe_load(DEFAULTS_PATH.read_text(encoding="utf-8")).get(name, {})
+    specs, nullable = [], set()
+    for key, entry in entries.items():
+        value, text = entry["value"], f"[{entry['unit']}] {entry['source']}"
+        if value is None:
+            nullable.add(key)
+            specs.append(Param(key, math.nan, f"{text} (NaN = null)"))
+        elif isinstance(value, bool):
+            specs.append(Param(key, value, text))
+        elif isinstance(value, list):
+            specs.append(Param(key, [float(v) for v in value], text))
+        else:
+            limit = (0.0, 1e12) if key in _POSITIVE else (-1e3, 1e3)
+            specs.append(Param(key, float(value), text, limit))
+    return specs, nullable
+
+
+class Sample(NamedTuple):
+    """What a reset needs of the last sample: joints, force, set-point and the force-axis x_r output."""
+
+    joints: JointSample
+    f: float
+    f_r: float
+    x_r: float | None
+
+
+class ModifierNode(Node):
+    """Modifier ``fixed`` (or the ``modifier`` parameter's); ``publish_estimate`` adds environment_estimate."""
+
+    def __init__(
+        self, fixed: str | None = None, node_name: str = "modifier", publish_estimate: bool = False
+    ) -> None:
+        super().__init__(node_name)
+        if fixed is None:
+            self.declare_parameter(
+                "modifier",
+                "none",
+                ParameterDescriptor(
+                    description=f"force-reference modifier, one of {', '.join(MODIFIERS)}", read_only=True
+                ),
+            )
+            fixed = str(self.get_parameter("modifier").value)
+        if fixed not in MODIFIERS:
+            raise ValueError(f"modifier must be one of {', '.join(MODIFIERS)}, got {fixed!r}")
+        self.modifier_name = fixed
+        self.modifier: Modifier | None = None
+        self.last: Sample | None = None
+        self._heard_x_r: float | None = None
+        self._a2 = 0.0
+        own_specs, self._nullable = modifier_specs(fixed)
+        self._own = [s.name for s in own_specs]
+        specs = [
+            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)),
+            stale_timeout_param(),
+            *self.extra_params(),
+            *own_specs,
+        ]
+        self.params = Parameters(self, specs, self._configure)
+        self._pub = self.create_publisher(CartesianReference, topics.POSITION_REFERENCE, CHAIN_QOS)
+        self._pub_estimate = (
+            self.create_publisher(EnvironmentEstimate, topics.ENVIRONMENT_ESTIMATE, CHAIN_QOS)
+            if publish_estimate
+            else None
+        )
+        diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
+        self.sync = StampSync(("task_reference", "joint_states", "wrench"), self._compute)
+        self.create_subscription(CartesianReference, topics.TASK_REFERENCE, self._on_task, CHAIN_QOS)
+        self.create_subscription(
+            CartesianReference, topics.POSITION_REFERENCE, self._on_reference_in_force, CHAIN_QOS
+        )
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
+        self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, CHAIN_QOS)
+        self.staleness = Staleness(
+            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
+        )
+        self.get_logger().info(f"modifier {fixed}")
+
+    def extra_params(self) -> list[Param]:
+        """Parameters a subclass adds (declared before the modifier's own)."""
+        return []
+
+    # -- parameters --------------------------------------------------------------------------------------
+    def build(self, values: dict[str, Any], overrides: dict[str, Any] | None = None) -> Modifier:
+        """The modifier from parameter ``values`` (NaN → null), ``overrides`` on top; ValueError if bad."""
+        chosen = {}
+        for key in self._own:
+            value = values[key]
+            if key in self._nullable and isinstance(value, float) and math.isnan(value):
+                value = None
+            chosen[key] = list(value) if isinstance(value, list | tuple) else value
+        chosen.update(overrides or {})
+        return make_modifier(self.modifier_name, chosen, period=float(values["control_period"]))
+
+    def _configure(self, values: dict[str, Any]) -> None:
+        self._a2 = float(values["a2"])
+        self.install(self.build(values))
+
+    def install(self, modifier: Modifier, sample: Sample | None = None) -> None:
+        """Run ``modifier`` from now on; mid-run it takes over bumplessly from ``sample`` (default: the last
+        sample and output)."""
+        sample = sample or self.last
+        if sample is not None:
+            j = sample.joints
+            reset_modifier(modifier, j.q, j.qd, sample.f, sample.f_r, self._a2, x_r=sample.x_r)
+        self.modifier = modifier
+
+    def in_force(self) -> float | None:
+        """The force-axis x_r in force: our last output, or the one heard before our first sample."""
+        return self.last.x_r if self.last is not None else self._heard_x_r
+
+    # -- inputs ------------------------------------------------------------------------------------------
+    def _on_task(self, msg: CartesianReference) -> None:
+        reference = reference_from(self, msg, topics.TASK_REFERENCE)
+        if reference is not None:
+            self.sync.offer("task_reference", stamp_ns(msg.header), reference)
+
+    def _on_reference_in_force(self, msg: CartesianReference) -> None:
+        if self.last is not None:
+            return  # our own output from now on
+        reference = reference_from(self, msg, topics.POSITION_REFERENCE)
+        if reference is not None:
+            self._heard_x_r = SIGN * float(reference.position[AXIS])
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        sample = joint_sample_from(self, msg)
+        if sample is not None:
+            self.sync.offer("joint_states", stamp_ns(msg.header), sample)
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        force = force_from(self, msg)
+        if force is not None:
+            self.sync.offer("wrench", stamp_ns(msg.header), force)
+
+    # -- one sample --------------------------------------------------------------------------------------
+    def set_point(self, t_ns: int, joints: JointSample, f: float, f_r: float) -> float:
+        """Hook for subclasses, before the step of sample t_k: the f_r the modifier is to see (default: the
+        task's)."""
+        return f_r
+
+    def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
+        task, joints, f = inputs["task_reference"], inputs["joint_states"], inputs["wrench"]
+        f_r = SIGN * float(task.force[AXIS])
+        modifier = self.modifier
+        assert modifier is not None
+        if self.last is None:
+            reset_modifier(modifier, joints.q, joints.qd, f, f_r, self._a2, x_r=self._heard_x_r)
+        f_r = self.set_point(t_ns, joints, f, f_r)
+        modifier = self.modifier  # the hook may have installed another one
+        assert modifier is not None
+        x_r, x_r_axis, f_ref = modifier_step(modifier, task.position, joints.q, joints.qd, f, f_r, self._a2)
+        self.last = Sample(joints, f, f_r, x_r_axis)
+        force = np.zeros(3)
+        force[AXIS] = SIGN * f_ref
+        outputs: list[tuple[Any, Any]] = [(self._pub, reference_msg(t_ns, x_r, force))]
+        if self._pub_estimate is not None:
+            outputs.append((self._pub_estimate, self.estimate(t_ns, modifier)))
+        return outputs
+
+    def estimate(self, t_ns: int, modifier: Modifier) -> EnvironmentEstimate:
+        estimates = modifier.estimates()
+        if not estimates:
+            return estimate_msg(t_ns, modifier.name, 0.0, 0.0, False)
+        return estimate_msg(t_ns, modifier.name, estimates["x_e_hat"], estimates["k_e_hat"], True)
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(ModifierNode, args)
+
+
+if __name__ == "__main__":
+    main()

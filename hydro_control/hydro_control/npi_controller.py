@@ -1,0 +1,170 @@
+"""Joint position controllers (thesis ch. 4.2, the NPI law by default) as a node.
+
+Sample t_k of ``joint_states`` + the ``joint_setpoint`` stamped t_k → ``valve_command`` and
+``controller_diagnostics`` stamped t_k (``hydro.control.controller.JointControllers``). While the set-point
+or the joint states are stale it publishes 0 V (valves closed), stamped with the newest joint-state stamp.
+
+Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hydro.control.gains.Gains``
+(SI; defaults: the thesis simulation set on joints 1-2, the extension set on joint 3), the encoder
+``velocity_window``; a gain change keeps the controllers' state (integrals), a law change resets it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from hydro_bringup.messages import (
+    controller_diagnostics_msg,
+    joint_sample_from,
+    setpoint_from,
+    valve_command_msg,
+)
+from hydro_bringup.plumbing import (
+    CHAIN_QOS,
+    Outputs,
+    Param,
+    Parameters,
+    Staleness,
+    StampSync,
+    spin_node,
+    stale_timeout_param,
+    stamp_ns,
+)
+from hydro_msgs.msg import ControllerDiagnostics, JointSetpoint, ValveCommand
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from hydro import topics
+from hydro.control.controller import JointControllers
+from hydro.control.gains import GAIN_NAMES, LAWS, Gains, load_gains, load_velocity_window
+from hydro.control.laws import S_INTEGRAL, S_N_FIRED
+from hydro.plant import load_params
+
+#: Gain set each joint's defaults come from (as the ch. 4 study holds joints 1 and 3).
+DEFAULT_GAIN_SETS = ("simulation", "simulation", "extension")
+_VOLT_GAINS = {"u_lower", "u_upper", "u_min", "u_0", "u_sat"}
+_GAIN_TEXT = {
+    "k_p": "proportional gain [V/rad or V/m]",
+    "k_i": "integral gain of the nonlinear laws (4.6)-(4.12) [V/(rad s)]",
+    "k_i_pi": "integral gain of the linear PI law [V/(rad s)]",
+    "k_t": "tracking anti-wind-up gain of (4.5) [1/s]",
+    "alpha_morse": "alpha of Morse's rate-varying factor (4.7) [(rad/s)^2]",
+    "alpha": "fixed alpha of the modified factor (4.8) [(rad/s)^2]",
+    "alpha_max": "alpha_max of (4.9) [(rad/s)^2]",
+    "theta_dot_max": "tuning velocity of (4.9) [rad/s]",
+    "gamma": "gamma of (4.9): alpha at rest = gamma alpha_max [-]",
+    "beta": "selectivity of the stiction-induced velocity-error estimate (4.10) [-]",
+    "e_dot_min": "detection threshold of (4.11) [rad/s]",
+    "u_lower": "U_lower of (4.11) [V]",
+    "u_upper": "U_upper of (4.11) [V]",
+    "k_a": "braking-acceleration gain of (4.12) [s^2]",
+    "u_min": "U_min of the deadband augmentation [V]",
+    "u_0": "U_0 of the deadband augmentation [V]",
+    "u_sat": "output saturation [V]",
+}
+
+
+def _gain_specs() -> list[Param]:
+    specs = []
+    for j, (joint, gain_set) in enumerate(zip(topics.JOINT_NAMES, DEFAULT_GAIN_SETS, strict=True)):
+        gains = load_gains(gain_set)
+        unit = "m" if j == 2 else "rad"
+        for name in GAIN_NAMES:
+            text = _GAIN_TEXT[name].replace("rad", unit) if j == 2 else _GAIN_TEXT[name]
+            limit = (0.0, 3.0) if name in _VOLT_GAINS else (0.0, 1e12)
+            specs.append(
+                Param(f"{joint}.{name}", float(getattr(gains, name)), f"{joint} {text}, SI", limit)
+            )
+    return specs
+
+
+class NpiController(Node):
+    def __init__(self) -> None:
+        super().__init__("npi_controller")
+        self.controllers: JointControllers | None = None
+        specs = [
+            Param("laws", list(("npi",) * 3), f"control law per joint, one of {', '.join(LAWS)}"),
+            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param(
+                "plant_params", "", "plant parameter YAML for the encoder resolutions ('' = packaged)",
+                read_only=True,
+            ),  # fmt: skip
+            Param("velocity_window", load_velocity_window(), "encoder-edge velocity window [s]", (1e-4, 1.0)),
+            stale_timeout_param(),
+            *_gain_specs(),
+        ]
+        self._resolution: np.ndarray | None = None
+        self.params = Parameters(self, specs, self._configure)
+        self._pub_command = self.create_publisher(ValveCommand, topics.VALVE_COMMAND, CHAIN_QOS)
+        self._pub_diag = self.create_publisher(ControllerDiagnostics, topics.CONTROLLER_DIAGNOSTICS, CHAIN_QOS)
+        diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
+        self.sync = StampSync(("joint_states", "joint_setpoint"), self._compute)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
+        self.create_subscription(JointSetpoint, topics.JOINT_SETPOINT, self._on_setpoint, CHAIN_QOS)
+        self.staleness = Staleness(
+            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics, self._hold_safe
+        )
+        self.get_logger().info(f"joint controllers {self.params.values['laws']}")
+
+    def _configure(self, values: dict[str, Any]) -> None:
+        laws = [str(law) for law in values["laws"]]
+        gains = [
+            Gains(**{name: float(values[f"{joint}.{name}"]) for name in GAIN_NAMES})
+            for joint in topics.JOINT_NAMES
+        ]
+        if self._resolution is None:
+            self._resolution = np.asarray(
+                load_params(values["plant_params"] or None).encoder_resolution, dtype=np.float64
+            )
+        controllers = JointControllers(
+            laws, float(values["control_period"]), gains, self._resolution, float(values["velocity_window"])
+        )
+        old = self.controllers
+        if old is not None and old.laws == controllers.laws:
+            controllers.state[:] = old.state  # a retuned law continues from its integrals
+        self.controllers = controllers
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        sample = joint_sample_from(self, msg)
+        if sample is not None:
+            self.sync.offer("joint_states", stamp_ns(msg.header), sample)
+
+    def _on_setpoint(self, msg: JointSetpoint) -> None:
+        setpoint = setpoint_from(self, msg)
+        if setpoint is not None:
+            self.sync.offer("joint_setpoint", stamp_ns(msg.header), setpoint)
+
+    def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
+        controllers = self.controllers
+        assert controllers is not None
+        q = inputs["joint_states"].q
+        sp = inputs["joint_setpoint"]
+        period = controllers.dt
+        t_k = round(t_ns / (period * 1e9)) * period  # t_k = k·T, as hydro.scenario.profiles.sample_time
+        u = controllers.step(t_k, q, sp.theta, sp.theta_dot, sp.theta_ddot)
+        state = controllers.law_state
+        diagnostics = controller_diagnostics_msg(
+            t_ns,
+            ",".join(controllers.laws),
+            sp.theta - q,
+            controllers.velocity_estimate,
+            state[:, S_INTEGRAL],
+            u,
+            np.array([g.u_sat for g in controllers.gains]),
+            state[:, S_N_FIRED],
+        )
+        return ((self._pub_command, valve_command_msg(t_ns, u)), (self._pub_diag, diagnostics))
+
+    def _hold_safe(self, stale: list[str]) -> None:
+        """Valves closed while an input is stale, stamped for the newest joint-state sample."""
+        self._pub_command.publish(valve_command_msg(self.sync.newest.get("joint_states", 0), np.zeros(3)))
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(NpiController, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,196 @@
+"""The set-point / task node: the scenario's references as a function of the sample time t_k only.
+
+Triggered by ``joint_states`` stamped t_k (GRAPH.md), it publishes for the same stamp
+
+- ``mode = cartesian``: ``task_reference`` — the nominal tool position X_r(t_k) of the position profile
+  and the force set-point F_r = f_r(t_k) pressing down along the force axis (x = −z), both from the
+  scenario's profile functions (``hydro.scenario.profiles``), evaluated at t_k = k·T with k = round(t/T),
+  as the in-process runner evaluates them. ``position.profile = hold`` holds ``position.origin`` (the
+  runner's: FK of the true start joints, which ``hydro.graph.compose`` passes), or, when that is NaN, the
+  tool position of the first sample;
+- ``mode = joint``: ``joint_setpoint`` — the joint vector of the first sample, with joint ``joint``
+  following the ch. 4.2 benchmark ``benchmark`` (``hydro.control.setpoints``) relative to its start, as the
+  in-process position study drives it (held at its last value after the end).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from hydro_bringup.messages import JointSample, joint_sample_from, reference_msg, setpoint_msg
+from hydro_bringup.plumbing import (
+    CHAIN_QOS,
+    Outputs,
+    Param,
+    Parameters,
+    Staleness,
+    StampSync,
+    spin_node,
+    stale_timeout_param,
+    stamp_ns,
+)
+from hydro_msgs.msg import CartesianReference, JointSetpoint
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from hydro import topics
+from hydro.control.setpoints import INPUTS, Benchmark, benchmark
+from hydro.impedance.force_axis import AXIS, SIGN
+from hydro.impedance.pbic import tool_state
+from hydro.plant import load_params
+from hydro.scenario.profiles import (
+    FORCE_PROFILES,
+    POSITION_PROFILES,
+    ForceProfile,
+    PositionProfile,
+    force_setpoint,
+    position_reference,
+    sample_time,
+)
+
+
+def profile_params() -> list[Param]:
+    """The scenario task's profiles (``hydro.scenario.profiles``) as ROS parameters ``force.*``, ``position.*``."""
+    f, p, nan3 = ForceProfile(), PositionProfile(), [math.nan] * 3
+    return [
+        Param("force.profile", f.kind, f"force set-point profile, one of {', '.join(FORCE_PROFILES)}"),
+        Param("force.value", f.value, "f_r before/without the change [N] (> 0 presses down)", (-1e5, 1e5)),
+        Param("force.amplitude", f.amplitude, "step height or sine amplitude [N]", (-1e5, 1e5)),
+        Param("force.frequency", f.frequency, "sine frequency [Hz]", (0.0, 1e3)),
+        Param("force.start_time", f.start_time, "time of the step / sine start [s]", (0.0, 1e6)),
+        Param("position.profile", p.kind, f"free-axes reference, one of {', '.join(POSITION_PROFILES)}"),
+        Param("position.origin", nan3, "hold: the start tool position [m] (NaN: the first sample's)"),
+        Param("position.xyz", nan3, "fixed: the reference position, base frame [m]"),
+        Param("position.center", nan3, "circle: centre in the vertical XZ plane, base frame [m]"),
+        Param("position.radius", p.radius, "circle: radius [m]", (0.0, 10.0)),
+        Param("position.period", p.period, "circle: time per revolution [s]", (1e-3, 1e6)),
+        Param("position.phase", p.phase, "circle: start angle [rad] (0 = +x, pi/2 = top)", (-10.0, 10.0)),
+        Param("position.start_time", p.start_time, "circle: start time [s]", (0.0, 1e6)),
+    ]
+
+
+def _triple(values: dict[str, Any], key: str) -> tuple[float, float, float] | None:
+    v = [float(x) for x in values[key]]
+    if len(v) != 3:
+        raise ValueError(f"{key} must be [x, y, z], got {v}")
+    if any(math.isnan(x) for x in v):
+        return None
+    if not all(math.isfinite(x) for x in v):
+        raise ValueError(f"{key} must be finite, got {v}")
+    return (v[0], v[1], v[2])
+
+
+def profiles_from(values: dict[str, Any]) -> tuple[ForceProfile, PositionProfile]:
+    """The profiles of the parameter ``values``; ValueError naming the parameter when one is unusable."""
+    force = ForceProfile(
+        kind=str(values["force.profile"]), value=float(values["force.value"]),
+        amplitude=float(values["force.amplitude"]), frequency=float(values["force.frequency"]),
+        start_time=float(values["force.start_time"]),
+    )  # fmt: skip
+    if force.kind not in FORCE_PROFILES:
+        raise ValueError(f"force.profile must be one of {FORCE_PROFILES}, got {force.kind!r}")
+    kind = str(values["position.profile"])
+    if kind not in POSITION_PROFILES:
+        raise ValueError(f"position.profile must be one of {POSITION_PROFILES}, got {kind!r}")
+    xyz, center = _triple(values, "position.xyz"), _triple(values, "position.center")
+    if kind == "fixed" and xyz is None:
+        raise ValueError("position.xyz must be given (finite) for position.profile = fixed")
+    if kind == "circle" and center is None:
+        raise ValueError("position.center must be given (finite) for position.profile = circle")
+    position = PositionProfile(
+        kind=kind, xyz=xyz, center=center, radius=float(values["position.radius"]),
+        period=float(values["position.period"]), phase=float(values["position.phase"]),
+        start_time=float(values["position.start_time"]),
+    )  # fmt: skip
+    return force, position
+
+
+class Task(Node):
+    def __init__(self) -> None:
+        super().__init__("task")
+        self._force: ForceProfile | None = None
+        self._position: PositionProfile | None = None
+        self._origin: tuple[float, float, float] | None = None
+        self._first_position = (0.0, 0.0, 0.0)
+        self._bench: Benchmark | None = None
+        specs = [
+            Param("mode", "cartesian", "cartesian (task_reference) or joint (joint_setpoint)", read_only=True),
+            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)),
+            *profile_params(),
+            Param("benchmark", "large_step_ramp", f"joint: ch. 4.2 benchmark, one of {', '.join(INPUTS)}"),
+            Param("joint", 1, "joint: index of the joint that follows the benchmark (0-2)", (0, 2)),
+            stale_timeout_param(),
+        ]
+        self.params = Parameters(self, specs, self._configure)
+        self.mode = self.params.values["mode"]
+        self._start: JointSample | None = None
+        if self.mode == "cartesian":
+            self._pub: Any = self.create_publisher(CartesianReference, topics.TASK_REFERENCE, CHAIN_QOS)
+        else:
+            self._pub = self.create_publisher(JointSetpoint, topics.JOINT_SETPOINT, CHAIN_QOS)
+        diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
+        self.sync = StampSync(("joint_states",), self._compute)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
+        self.staleness = Staleness(
+            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
+        )
+
+    def _configure(self, values: dict[str, Any]) -> None:
+        if values["mode"] not in ("cartesian", "joint"):
+            raise ValueError(f"mode must be 'cartesian' or 'joint', got {values['mode']!r}")
+        force, position = profiles_from(values)
+        bench = None
+        if values["mode"] == "joint":
+            bench = benchmark(values["benchmark"], float(values["control_period"]))
+        origin = np.asarray(values["position.origin"], dtype=np.float64)
+        if origin.shape != (3,):
+            raise ValueError(f"position.origin must be [x, y, z] m (NaN: first sample), got {origin.tolist()}")
+        self._force, self._position, self._bench = force, position, bench
+        self._origin = None if np.any(np.isnan(origin)) else (float(origin[0]), float(origin[1]), float(origin[2]))
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        sample = joint_sample_from(self, msg)
+        if sample is not None:
+            self.sync.offer("joint_states", stamp_ns(msg.header), sample)
+
+    def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
+        joints: JointSample = inputs["joint_states"]
+        if self._start is None:
+            self._start = joints
+            p = tool_state(joints.q, joints.qd, float(self.params.values["a2"]))[0]
+            self._first_position = (float(p[0]), float(p[1]), float(p[2]))
+        if self.mode == "joint":
+            return ((self._pub, self._joint_setpoint(t_ns)),)
+        assert self._force is not None and self._position is not None
+        t_k = sample_time(self._k(t_ns), float(self.params.values["control_period"]))
+        origin = self._origin if self._origin is not None else self._first_position
+        position = np.array(position_reference(t_k, self._position, origin))
+        force = np.zeros(3)
+        force[AXIS] = SIGN * force_setpoint(t_k, self._force)
+        return ((self._pub, reference_msg(t_ns, position, force)),)
+
+    def _k(self, t_ns: int) -> int:
+        return round(t_ns / (float(self.params.values["control_period"]) * 1e9))
+
+    def _joint_setpoint(self, t_ns: int) -> JointSetpoint:
+        assert self._bench is not None and self._start is not None
+        bench, joint = self._bench, int(self.params.values["joint"])
+        k = min(self._k(t_ns), len(bench.t) - 1)
+        theta = self._start.q.copy()
+        theta_dot, theta_ddot = np.zeros(3), np.zeros(3)
+        theta[joint] += bench.q_d[k]
+        if k < len(bench.t) - 1:
+            theta_dot[joint], theta_ddot[joint] = bench.qd_d[k], bench.qdd_d[k]
+        return setpoint_msg(t_ns, theta, theta_dot, theta_ddot)
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(Task, args)
+
+
+if __name__ == "__main__":
+    main()
