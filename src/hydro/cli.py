@@ -17,6 +17,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "hydro.plant.cli",
     "hydro.control.cli",
     "hydro.impedance.cli",
+    "hydro.scenario.cli",
 )
 
 #: Command groups (``hydro bench …``, ``hydro study …``) shared by several modules.
