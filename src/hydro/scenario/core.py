@@ -50,7 +50,8 @@ class ScenarioResult:
     def save_npz(self, path: str | Path) -> Path:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, **{f.name: np.asarray(getattr(self, f.name)) for f in fields(self)})
+        arrays: dict[str, Any] = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
+        np.savez_compressed(path, **arrays)
         return path
 
     @classmethod
@@ -178,20 +179,47 @@ def build(scenario: Scenario) -> tuple[Any, Any, _Source]:
     return plant, controllers, source
 
 
-def run_scenario(scenario: Scenario) -> ScenarioResult:
-    """Run ``scenario`` for its duration and return the time series."""
+def run_scenario(scenario: Scenario, engine: str = "fused") -> ScenarioResult:
+    """Run ``scenario`` for its duration and return the time series.
+
+    ``engine``: ``"fused"`` (:func:`hydro.scenario.force_loop.run_force_loop`, two compiled calls per
+    period) or ``"runner"`` (:func:`hydro.scenario.runner.run` with the impedance controller as the
+    set-point source); both compute the same numbers.
+    """
+    import math
+
     from hydro.plant.kinematics import forward_kinematics
+    from hydro.scenario.force_loop import run_force_loop
     from hydro.scenario.runner import run
 
     plant, controllers, source = build(scenario)
     a2 = plant.params.a2
-    result = run(plant, controllers, source, scenario.n_steps, scenario.control_period)
-    p = np.array([forward_kinematics(np.ascontiguousarray(row), a2) for row in result.q_true])
+    if engine == "runner":
+        result = run(plant, controllers, source, scenario.n_steps, scenario.control_period)
+        t, q_true, q, q_d, u = result.t, result.q_true, result.q, result.q_d, result.u
+        f, f_ref, x_r, x_d = source.f, source.f_ref, source.x_r, source.x_d
+        x_e_hat, k_e_hat, status = source.x_e_hat, source.k_e_hat, source.status
+    elif engine == "fused":
+        events = []
+        for event in scenario.events:
+            k = math.ceil(event.t / scenario.control_period - 1e-9)
+            changes = {name: getattr(event, name) for name in ("x_e", "k_e", "c_e")}
+            events.append((k, {name: value for name, value in changes.items() if value is not None}))
+            source.plate.update({n: v for n, v in changes.items() if v is not None and n != "c_e"})
+        rec = run_force_loop(
+            plant, controllers, source.controller, source.f_r, source.reference, source.moving, events,
+            scenario.control_period, source.has_estimates,
+        )  # fmt: skip
+        t, q_true, q, q_d, u = rec.t, rec.q_true, rec.block("q"), rec.block("q_d"), rec.block("u")
+        f, f_ref, x_r, x_d = rec.f, rec.f_ref, rec.x_r, rec.x_d
+        x_e_hat, k_e_hat, status = rec.x_e_hat, rec.k_e_hat, rec.status
+    else:
+        raise ValueError(f"engine must be 'fused' or 'runner', got {engine!r}")
+    p = np.array([forward_kinematics(np.ascontiguousarray(row), a2) for row in q_true])
     force = scenario.task.force
     return ScenarioResult(
-        t=result.t, f=source.f, f_r=source.f_r, f_ref=source.f_ref, x=-p[:, _Z], x_r=source.x_r,
-        x_d=source.x_d, p=p, reference=source.reference, q=result.q, q_d=result.q_d, u=result.u,
-        x_e_hat=source.x_e_hat, k_e_hat=source.k_e_hat, status=source.status,
+        t=t, f=f, f_r=source.f_r, f_ref=f_ref, x=-p[:, _Z], x_r=x_r, x_d=x_d, p=p,
+        reference=source.reference, q=q, q_d=q_d, u=u, x_e_hat=x_e_hat, k_e_hat=k_e_hat, status=status,
         x_e=source.plate["x_e"], k_e=source.plate["k_e"], sensor_noise=float(plant.params.sensor_noise),
         settle_from=force.start_time if force.kind != "constant" else 0.0,
     )  # fmt: skip

@@ -90,8 +90,8 @@ class ModifierSpec:
 class TaskSpec:
     """Force set-point profile and position reference of the free axes."""
 
-    force: ForceProfile = ForceProfile()
-    position: PositionProfile = PositionProfile()
+    force: ForceProfile = field(default_factory=ForceProfile)
+    position: PositionProfile = field(default_factory=PositionProfile)
 
 
 @dataclass(frozen=True)
@@ -205,7 +205,8 @@ def _check_scenario(s: Scenario) -> None:
     steps = s.duration / s.control_period
     if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
         raise ValueError(
-            f"duration must be a whole number (>= 1) of control periods ({s.control_period} s), got {s.duration}"
+            f"duration must be a whole number (>= 1) of control periods ({s.control_period} s), "
+            f"got {s.duration}"
         )
     for i, event in enumerate(s.events):
         if event.t > s.duration:
@@ -231,16 +232,22 @@ def _plant(node: object, base: Path | None) -> PlantSpec:
             raise ValueError(f"plant.params must name an existing file, got {str(params)!r}")
     noise = None if d.get("sensor_noise") is None else _nonnegative(d["sensor_noise"], "plant.sensor_noise")
     start = d.get("start", "touching")
-    spec = PlantSpec(params=params, sensor_noise=noise, reach=_positive(d.get("reach", DEFAULT_REACH), "plant.reach"))
+    common: dict[str, Any] = {
+        "params": params,
+        "sensor_noise": noise,
+        "reach": _positive(d.get("reach", DEFAULT_REACH), "plant.reach"),
+    }
     if isinstance(start, str):
         if start not in STARTS:
-            raise ValueError(f"plant.start must be one of {sorted(STARTS)} or {{q: [..]}} / {{xyz: [..]}}, got {start!r}")
-        return PlantSpec(spec.params, spec.sensor_noise, start, reach=spec.reach)
+            raise ValueError(
+                f"plant.start must be one of {sorted(STARTS)} or {{q: [..]}} / {{xyz: [..]}}, got {start!r}"
+            )
+        return PlantSpec(start=start, **common)
     s = _mapping(start, "plant.start")
     if set(s) == {"q"}:
-        return PlantSpec(spec.params, spec.sensor_noise, "q", start_q=_triple(s["q"], "plant.start.q"), reach=spec.reach)
+        return PlantSpec(start="q", start_q=_triple(s["q"], "plant.start.q"), **common)
     if set(s) == {"xyz"}:
-        return PlantSpec(spec.params, spec.sensor_noise, "xyz", start_xyz=_triple(s["xyz"], "plant.start.xyz"), reach=spec.reach)
+        return PlantSpec(start="xyz", start_xyz=_triple(s["xyz"], "plant.start.xyz"), **common)
     raise ValueError(f"plant.start must be a named start or exactly one of q, xyz, got keys {sorted(s)}")
 
 

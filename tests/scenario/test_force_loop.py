@@ -1,0 +1,42 @@
+"""The in-process force loop: the fused loop computes what the runner + impedance controller compute,
+and a scenario run is deterministic (same file → bit-identical time series)."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+
+from hydro.scenario.core import ScenarioResult, run_scenario
+from hydro.scenario.spec import EventSpec, load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _equal(a: ScenarioResult, b: ScenarioResult) -> list[str]:
+    return [
+        f.name
+        for f in fields(ScenarioResult)
+        if not np.array_equal(np.asarray(getattr(a, f.name)), np.asarray(getattr(b, f.name)), equal_nan=True)
+    ]
+
+
+def test_fused_loop_equals_runner_with_impedance_source() -> None:
+    scenario = load_scenario(SCENARIOS / "benchmark.yaml").with_(
+        duration=0.4, events=(EventSpec(t=0.2, k_e=140_000.0),)
+    )
+    assert _equal(run_scenario(scenario, "fused"), run_scenario(scenario, "runner")) == []
+
+
+def test_fused_loop_equals_runner_on_a_moving_reference() -> None:
+    scenario = load_scenario(SCENARIOS / "interrupted_circle.yaml").with_(duration=1.2)
+    assert _equal(run_scenario(scenario, "fused"), run_scenario(scenario, "runner")) == []
+
+
+def test_two_runs_with_sensor_noise_are_identical(tmp_path: Path) -> None:
+    scenario = load_scenario(SCENARIOS / "experiment_42k.yaml").with_(duration=0.3)
+    first = run_scenario(scenario)
+    again = ScenarioResult.load_npz(run_scenario(scenario).save_npz(tmp_path / "run.npz"))
+    assert _equal(first, again) == []
+    assert np.ptp(first.f[first.f > 0]) > 0.0  # the noise is on, so identity is not trivial

@@ -1,0 +1,106 @@
+"""The scenario file format: the shipped files load, bad input is refused naming the key and the rule."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from hydro.scenario.profiles import ForceProfile, PositionProfile, force_setpoint, position_reference
+from hydro.scenario.spec import load_scenario, scenario_from_mapping
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _benchmark() -> dict:
+    with (SCENARIOS / "benchmark.yaml").open(encoding="utf-8") as stream:
+        loaded: dict = yaml.safe_load(stream)
+    return loaded
+
+
+@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_scenario_loads(path: Path) -> None:
+    scenario = load_scenario(path)
+    assert scenario.name == path.stem
+    assert scenario.n_steps * scenario.control_period == pytest.approx(scenario.duration)
+
+
+def test_benchmark_is_the_thesis_benchmark() -> None:
+    s = load_scenario(SCENARIOS / "benchmark.yaml")
+    assert (s.plate.x_e, s.plate.k_e, s.plant.start, s.modifier.name) == (
+        0.13,
+        70_000.0,
+        "touching",
+        "indirect_adaptive",
+    )
+    assert s.task.force == ForceProfile("constant", 1000.0)
+    assert s.target_impedance().form == "c"
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "message"),
+    [
+        (("plate", "k_e"), -5.0, "plate.k_e must be >= 0"),
+        (("duration",), 0.0, "duration must be > 0"),
+        (("duration",), 1.0005, "duration must be a whole number"),
+        (("control_period",), "fast", "control_period must be a number"),
+        (("plant", "start"), "hovering", "plant.start must be one of"),
+        (("plant", "sensor_noise"), -1.0, "plant.sensor_noise must be >= 0"),
+        (("controller", "law"), "pid", "controller.law must be one of"),
+        (("controller", "gains"), "lab", "controller.gains must be one of"),
+        (("controller", "overrides"), {"k_q": 1.0}, "controller.overrides.k_q is not a known key"),
+        (("controller", "overrides"), {"k_p": -1.0}, "k_p must be > 0"),
+        (("impedance", "form"), "d", "impedance.form must be one of"),
+        (("impedance", "target"), "nothing", "impedance.target must be one of"),
+        (("impedance", "zeta"), -0.1, "zeta must be > 0"),
+        (("modifier", "name"), "magic", "modifier.name must be one of"),
+        (("modifier", "parameters"), {"gamma_1": -2.0}, "gamma_1 must be > 0"),
+        (("modifier", "parameters"), {"k_e_bounds": [2e5, 1e3]}, "inverted bounds"),
+        (("modifier", "parameters"), {"gamma_9": 1.0}, "unknown parameters"),
+        (("task", "force", "profile"), "ramp", "task.force.profile must be one of"),
+        (("task", "force", "value"), float("nan"), "task.force.value must be finite"),
+        (("task", "position", "profile"), "square", "task.position.profile must be one of"),
+        (("events",), [{"t": 1.0}], "events[0] needs t and at least one of"),
+        (("events",), [{"t": 99.0, "k_e": 1.0}], "events[0].t must be <= duration"),
+        (("colour",), "blue", "colour is not a known key"),
+    ],
+)
+def test_loader_refuses_bad_values_naming_the_key(path: tuple[str, ...], value: object, message: str) -> None:
+    raw = _benchmark()
+    node = raw
+    for key in path[:-1]:
+        node = node.setdefault(key, {})
+    node[path[-1]] = value
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace(".", r"\.")):
+        scenario_from_mapping(raw)
+
+
+def test_loader_requires_name_and_duration() -> None:
+    raw = _benchmark()
+    del raw["duration"]
+    with pytest.raises(ValueError, match="duration is required"):
+        scenario_from_mapping(raw)
+    raw = _benchmark()
+    raw["name"] = ""
+    with pytest.raises(ValueError, match="name must be a non-empty string"):
+        scenario_from_mapping(raw)
+
+
+def test_force_profiles_follow_their_definitions() -> None:
+    step = ForceProfile("step", value=10.0, amplitude=150.0, start_time=0.5)
+    assert (force_setpoint(0.498, step), force_setpoint(0.5, step)) == (10.0, 160.0)
+    sine = ForceProfile("sine", value=150.0, amplitude=100.0, frequency=0.1, start_time=2.0)
+    assert force_setpoint(1.0, sine) == 150.0
+    assert force_setpoint(4.5, sine) == 150.0 + 100.0 * math.sin(2.0 * math.pi * 0.1 * 2.5)
+
+
+def test_circle_starts_at_its_phase_and_returns_after_one_period() -> None:
+    circle = PositionProfile("circle", center=(1.25, 0.0, -0.13), radius=0.05, period=10.0,
+                             phase=0.5 * math.pi, start_time=1.0)  # fmt: skip
+    start = position_reference(0.0, circle, (0.0, 0.0, 0.0))
+    assert start == pytest.approx((1.25, 0.0, -0.08), abs=1e-15)
+    assert position_reference(11.0, circle, (0.0, 0.0, 0.0)) == pytest.approx(start, abs=1e-12)
+    bottom = position_reference(6.0, circle, (0.0, 0.0, 0.0))
+    assert bottom == pytest.approx((1.25, 0.0, -0.18), abs=1e-12)
