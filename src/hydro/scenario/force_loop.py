@@ -145,7 +145,7 @@ def run_force_loop(
                 rec.k_e_hat[k] = estimates.get("k_e_hat", np.nan)
         else:
             x_r, f_ref = SIGN * x_r_row[AXIS], f_set
-        t_k = float(measurement.t)
+        t_k = k * dt  # t_k = k·T, as the runner and the graph nodes form it
         rec.status[k] = outer_and_joint_tick(
             state_filter, coefficients, form, x_r_row, f_ref, f, a2, aux, limits,
             laws, config, joint_state, t_k, dt, q, out, rec.log[k],

@@ -148,7 +148,7 @@ def run(
     true_of = joints_true or (lambda state: state[:J])
     for k in range(n_steps):
         m = plant.measure()
-        t_k = float(m.t)
+        t_k = k * dt  # t_k = k·T (COMMON.md), what a node forms from the stamp; not the plant clock
         target, velocity, acceleration = setpoints(k, t_k, m)
         u_k = controllers.step_logged(t_k, m.q, target, velocity, acceleration, log[k])
         t[k] = t_k
