@@ -2,7 +2,8 @@
 
 Sample t_k of ``joint_states`` + the ``joint_setpoint`` stamped t_k → ``valve_command`` and
 ``controller_diagnostics`` stamped t_k (``hydro.control.controller.JointControllers``). While the set-point
-or the joint states are stale it publishes 0 V (valves closed), stamped with the newest joint-state stamp.
+or the joint states are stale it publishes 0 V (valves closed), stamped with the last sample it answered
+(see :meth:`NpiController._hold_safe`).
 
 Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hydro.control.gains.Gains``
 (SI; defaults: the thesis simulation set on joints 1-2, the extension set on joint 3), the encoder
@@ -158,8 +159,15 @@ class NpiController(Node):
         return ((self._pub_command, valve_command_msg(t_ns, u)), (self._pub_diag, diagnostics))
 
     def _hold_safe(self, stale: list[str]) -> None:
-        """Valves closed while an input is stale, stamped for the newest joint-state sample."""
-        self._pub_command.publish(valve_command_msg(self.sync.newest.get("joint_states", 0), np.zeros(3)))
+        """Valves closed while an input is stale, stamped with the last sample answered.
+
+        A realtime driver applies whatever command arrived last, so the valves close; a lockstep driver
+        waits for a newer stamp and ignores it (it reports the stall itself), so a slow graph in lockstep
+        is never advanced with commands the in-process run would not have computed. Before the first
+        command there is nothing to make safe (the driver's watchdog holds the valves closed).
+        """
+        if self.sync.done_ns >= 0:
+            self._pub_command.publish(valve_command_msg(self.sync.done_ns, np.zeros(3)))
 
 
 def main(args: list[str] | None = None) -> None:

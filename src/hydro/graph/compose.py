@@ -1,0 +1,114 @@
+"""A scenario (``hydro.scenario.spec.Scenario``) as the node processes of the graph (GRAPH.md).
+
+:func:`graph_for` maps each part of the scenario onto the parameters of the node that owns it, so that the
+graph computes what the in-process runner (``hydro.scenario.core``) computes:
+
+| scenario            | node (package/executable)                                      |
+|---------------------|----------------------------------------------------------------|
+| plant, plate, seed  | ``hydro_sim/driver`` (start joints as the runner's ``start_joints``) |
+| task                | ``hydro_control/task`` (profiles; ``hold`` origin = FK of the start joints) |
+| modifier            | ``hydro_control/modifier`` (``modifier`` = name), or ``hydro_estimation/indirect_adaptive`` / ``offline_identification`` |
+| impedance           | ``hydro_control/impedance_filter`` (M, C, K, form of ``Scenario.target_impedance``; joint limits on) |
+| controller          | ``hydro_control/npi_controller`` (law on every joint, gains of joints 1-2 with the overrides, joint 3 the extension set) |
+
+Plain PBIC that follows a moving (non-``hold``) position reference has no modifier in the runner
+(``ImpedanceController(modifier=None)``): then there is no modifier node and the filter reads
+``task_reference`` directly (a remap).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+from hydro.graph.processes import NodeSpec
+
+if TYPE_CHECKING:
+    from hydro.scenario.spec import Scenario
+
+MODES: tuple[str, ...] = ("lockstep", "realtime")
+
+#: Modifiers with their own executable (they publish environment_estimate).
+ESTIMATION_NODES: dict[str, str] = {
+    "indirect_adaptive": "indirect_adaptive",
+    "offline_identification": "offline_identification",
+}
+
+
+def _plain(value: Any) -> Any:
+    """Parameter value as a ROS parameter holds it (None → NaN, tuples → lists of float)."""
+    if value is None:
+        return math.nan
+    if isinstance(value, bool | str):
+        return value
+    if isinstance(value, int | float):
+        return float(value)
+    return [float(v) for v in value]
+
+
+def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
+    """The node processes (with parameters and remaps) that run ``scenario`` in clock ``mode``."""
+    from hydro.control.gains import GAIN_NAMES, load_gains
+    from hydro.modifiers.registry import default_parameters
+    from hydro.plant import load_params
+    from hydro.plant.kinematics import forward_kinematics
+    from hydro.scenario.core import start_joints
+
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    period = scenario.control_period
+    params = load_params(scenario.plant.params)
+    plant_file = "" if scenario.plant.params is None else str(scenario.plant.params)
+    q0 = start_joints(scenario, params.a2)
+    common = {"control_period": period}
+
+    driver = NodeSpec("hydro_sim", "driver", "hydro_sim", {
+        **common, "mode": mode, "plant_params": plant_file, "seed": scenario.seed,
+        "initial_position": [float(v) for v in q0],
+        "plate_location": scenario.plate.x_e, "plate_stiffness": scenario.plate.k_e,
+        "plate_damping": scenario.plate.c_e,
+    })  # fmt: skip
+
+    force, position = scenario.task.force, scenario.task.position
+    origin = forward_kinematics(q0, params.a2)
+    task = NodeSpec("hydro_control", "task", "task", {
+        **common, "mode": "cartesian", "a2": params.a2,
+        "force.profile": force.kind, "force.value": force.value, "force.amplitude": force.amplitude,
+        "force.frequency": force.frequency, "force.start_time": force.start_time,
+        "position.profile": position.kind, "position.origin": [float(v) for v in origin],
+        "position.xyz": _plain(position.xyz or [math.nan] * 3),
+        "position.center": _plain(position.center or [math.nan] * 3),
+        "position.radius": position.radius, "position.period": position.period,
+        "position.phase": position.phase, "position.start_time": position.start_time,
+    })  # fmt: skip
+
+    target = scenario.target_impedance()
+    filter_remaps: dict[str, str] = {}
+    nodes = [driver, task]
+    name = scenario.modifier.name
+    if name == "none" and position.kind != "hold":
+        filter_remaps = {"position_reference": "task_reference"}
+    else:
+        overrides = {k: _plain(v) for k, v in scenario.modifier.parameters.items()}
+        if "target_stiffness" in default_parameters(name) and "target_stiffness" not in overrides:
+            overrides["target_stiffness"] = float(target.K[2])
+        modifier_params = {**common, "a2": params.a2, **overrides}
+        if name in ESTIMATION_NODES:
+            nodes.append(NodeSpec("hydro_estimation", ESTIMATION_NODES[name], name, modifier_params))
+        else:
+            nodes.append(NodeSpec("hydro_control", "modifier", "modifier", {**modifier_params, "modifier": name}))
+
+    nodes.append(NodeSpec("hydro_control", "impedance_filter", "impedance_filter", {
+        **common, "a2": params.a2, "form": target.form, "damping": "C",
+        "M": _plain(target.M), "C": _plain(target.C), "K": _plain(target.K),
+        "clamp_to_joint_limits": True,
+    }, filter_remaps))  # fmt: skip
+
+    spec = scenario.controller
+    gains = load_gains(spec.gains).with_(**spec.overrides)
+    joint_gains = (gains, gains, load_gains("extension"))
+    controller_params: dict[str, Any] = {**common, "plant_params": plant_file, "laws": [spec.law] * 3}
+    for joint, g in zip(("joint_1", "joint_2", "joint_3"), joint_gains, strict=True):
+        controller_params.update({f"{joint}.{n}": float(getattr(g, n)) for n in GAIN_NAMES})
+    nodes.append(NodeSpec("hydro_control", "npi_controller", "npi_controller", controller_params))
+    return nodes
