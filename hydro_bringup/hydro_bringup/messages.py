@@ -170,7 +170,9 @@ def controller_diagnostics_msg(
     return msg
 
 
-def estimate_msg(t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, valid: bool) -> EnvironmentEstimate:
+def estimate_msg(
+    t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, valid: bool
+) -> EnvironmentEstimate:
     msg = EnvironmentEstimate()
     set_stamp(msg.header, t_ns)
     msg.estimator = estimator

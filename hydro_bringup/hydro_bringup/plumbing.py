@@ -27,9 +27,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 WARN_THROTTLE_S = 2.0
 
 #: QoS of every topic of the chain (GRAPH.md): reliable, depth 10, volatile.
-CHAIN_QOS = QoSProfile(
-    depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
-)
+CHAIN_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
 @dataclass(frozen=True)
@@ -256,7 +254,10 @@ class Staleness:
 
 def stale_timeout_param() -> Param:
     return Param(
-        "stale_timeout", 0.5, "wall time without a new input sample before the input is stale [s]", (0.01, 60.0)
+        "stale_timeout",
+        0.5,
+        "wall time without a new input sample before the input is stale [s]",
+        (0.01, 60.0),
     )
 
 

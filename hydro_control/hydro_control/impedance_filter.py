@@ -63,9 +63,7 @@ class ImpedanceFilterNode(Node):
         self._pub = self.create_publisher(JointSetpoint, topics.JOINT_SETPOINT, CHAIN_QOS)
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("position_reference", "joint_states", "wrench"), self._compute)
-        self.create_subscription(
-            CartesianReference, topics.POSITION_REFERENCE, self._on_reference, CHAIN_QOS
-        )
+        self.create_subscription(CartesianReference, topics.POSITION_REFERENCE, self._on_reference, CHAIN_QOS)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
         self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, CHAIN_QOS)
         self.staleness = Staleness(

@@ -95,7 +95,7 @@ class Sample(NamedTuple):
 
 
 class ModifierNode(Node):
-    """Modifier ``fixed`` (or the ``modifier`` parameter's); ``publish_estimate`` adds environment_estimate."""
+    """Modifier ``fixed`` (else the ``modifier`` parameter's); ``publish_estimate``: environment_estimate."""
 
     def __init__(
         self, fixed: str | None = None, node_name: str = "modifier", publish_estimate: bool = False
@@ -121,7 +121,9 @@ class ModifierNode(Node):
         self._own = [s.name for s in own_specs]
         specs = [
             Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
-            Param("a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)),
+            Param(
+                "a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)
+            ),
             stale_timeout_param(),
             *self.extra_params(),
             *own_specs,

@@ -75,9 +75,7 @@ def _gain_specs() -> list[Param]:
         for name in GAIN_NAMES:
             text = _GAIN_TEXT[name].replace("rad", unit) if j == 2 else _GAIN_TEXT[name]
             limit = (0.0, 3.0) if name in _VOLT_GAINS else (0.0, 1e12)
-            specs.append(
-                Param(f"{joint}.{name}", float(getattr(gains, name)), f"{joint} {text}, SI", limit)
-            )
+            specs.append(Param(f"{joint}.{name}", float(getattr(gains, name)), f"{joint} {text}, SI", limit))
     return specs
 
 
@@ -89,9 +87,11 @@ class NpiController(Node):
             Param("laws", list(("npi",) * 3), f"control law per joint, one of {', '.join(LAWS)}"),
             Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
             Param(
-                "plant_params", "", "plant parameter YAML for the encoder resolutions ('' = packaged)",
+                "plant_params",
+                "",
+                "plant parameter YAML for the encoder resolutions ('' = packaged)",
                 read_only=True,
-            ),  # fmt: skip
+            ),
             Param("velocity_window", load_velocity_window(), "encoder-edge velocity window [s]", (1e-4, 1.0)),
             stale_timeout_param(),
             *_gain_specs(),
@@ -99,7 +99,9 @@ class NpiController(Node):
         self._resolution: np.ndarray | None = None
         self.params = Parameters(self, specs, self._configure)
         self._pub_command = self.create_publisher(ValveCommand, topics.VALVE_COMMAND, CHAIN_QOS)
-        self._pub_diag = self.create_publisher(ControllerDiagnostics, topics.CONTROLLER_DIAGNOSTICS, CHAIN_QOS)
+        self._pub_diag = self.create_publisher(
+            ControllerDiagnostics, topics.CONTROLLER_DIAGNOSTICS, CHAIN_QOS
+        )
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("joint_states", "joint_setpoint"), self._compute)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)

@@ -53,7 +53,7 @@ from hydro.scenario.profiles import (
 
 
 def profile_params() -> list[Param]:
-    """The scenario task's profiles (``hydro.scenario.profiles``) as ROS parameters ``force.*``, ``position.*``."""
+    """The task's profiles (``hydro.scenario.profiles``) as ROS parameters ``force.*``, ``position.*``."""
     f, p, nan3 = ForceProfile(), PositionProfile(), [math.nan] * 3
     return [
         Param("force.profile", f.kind, f"force set-point profile, one of {', '.join(FORCE_PROFILES)}"),
@@ -117,9 +117,13 @@ class Task(Node):
         self._first_position = (0.0, 0.0, 0.0)
         self._bench: Benchmark | None = None
         specs = [
-            Param("mode", "cartesian", "cartesian (task_reference) or joint (joint_setpoint)", read_only=True),
+            Param(
+                "mode", "cartesian", "cartesian (task_reference) or joint (joint_setpoint)", read_only=True
+            ),
             Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
-            Param("a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)),
+            Param(
+                "a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)
+            ),
             *profile_params(),
             Param("benchmark", "large_step_ramp", f"joint: ch. 4.2 benchmark, one of {', '.join(INPUTS)}"),
             Param("joint", 1, "joint: index of the joint that follows the benchmark (0-2)", (0, 2)),
@@ -148,9 +152,13 @@ class Task(Node):
             bench = benchmark(values["benchmark"], float(values["control_period"]))
         origin = np.asarray(values["position.origin"], dtype=np.float64)
         if origin.shape != (3,):
-            raise ValueError(f"position.origin must be [x, y, z] m (NaN: first sample), got {origin.tolist()}")
+            raise ValueError(
+                f"position.origin must be [x, y, z] m (NaN: first sample), got {origin.tolist()}"
+            )
         self._force, self._position, self._bench = force, position, bench
-        self._origin = None if np.any(np.isnan(origin)) else (float(origin[0]), float(origin[1]), float(origin[2]))
+        self._origin = (
+            None if np.any(np.isnan(origin)) else (float(origin[0]), float(origin[1]), float(origin[2]))
+        )
 
     def _on_joint_states(self, msg: JointState) -> None:
         sample = joint_sample_from(self, msg)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+from hydro_bringup.messages import JointSample
 from hydro_bringup.plumbing import Param, spin_node
 from hydro_control.modifier import ModifierNode, Sample
 from hydro_msgs.srv import IdentifyEnvironment
@@ -25,7 +26,6 @@ from hydro import topics
 from hydro.modifiers import make_modifier
 from hydro.modifiers.base import Modifier
 from hydro.modifiers.offline_identification import OfflineIdentification
-from hydro_bringup.messages import JointSample
 
 
 class OfflineIdentificationNode(ModifierNode):

@@ -1,15 +1,16 @@
 """A scenario (``hydro.scenario.spec.Scenario``) as the node processes of the graph (GRAPH.md).
 
 :func:`graph_for` maps each part of the scenario onto the parameters of the node that owns it, so that the
-graph computes what the in-process runner (``hydro.scenario.core``) computes:
+graph computes what the in-process runner (``hydro.scenario.core``) computes (bit for bit in lockstep):
 
-| scenario            | node (package/executable)                                      |
-|---------------------|----------------------------------------------------------------|
-| plant, plate, seed  | ``hydro_sim/driver`` (start joints as the runner's ``start_joints``) |
-| task                | ``hydro_control/task`` (profiles; ``hold`` origin = FK of the start joints) |
-| modifier            | ``hydro_control/modifier`` (``modifier`` = name), or ``hydro_estimation/indirect_adaptive`` / ``offline_identification`` |
-| impedance           | ``hydro_control/impedance_filter`` (M, C, K, form of ``Scenario.target_impedance``; joint limits on) |
-| controller          | ``hydro_control/npi_controller`` (law on every joint, gains of joints 1-2 with the overrides, joint 3 the extension set) |
+- plant, plate, seed → ``hydro_sim/driver`` (start joints: the runner's ``start_joints``);
+- task → ``hydro_control/task`` (the profiles; the ``hold`` origin = FK of the start joints);
+- modifier → ``hydro_control/modifier`` (``modifier`` = the name), or ``hydro_estimation/indirect_adaptive``
+  / ``offline_identification`` (they also publish ``environment_estimate``);
+- impedance → ``hydro_control/impedance_filter`` (M, C, K, form of ``Scenario.target_impedance``, joint
+  limits on, as the runner's controller);
+- controller → ``hydro_control/npi_controller`` (the law on every joint, gains of joints 1-2 with the
+  overrides, joint 3 the extension set).
 
 Plain PBIC that follows a moving (non-``hold``) position reference has no modifier in the runner
 (``ImpedanceController(modifier=None)``): then there is no modifier node and the filter reads
@@ -96,7 +97,9 @@ def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
         if name in ESTIMATION_NODES:
             nodes.append(NodeSpec("hydro_estimation", ESTIMATION_NODES[name], name, modifier_params))
         else:
-            nodes.append(NodeSpec("hydro_control", "modifier", "modifier", {**modifier_params, "modifier": name}))
+            nodes.append(
+                NodeSpec("hydro_control", "modifier", "modifier", {**modifier_params, "modifier": name})
+            )
 
     nodes.append(NodeSpec("hydro_control", "impedance_filter", "impedance_filter", {
         **common, "a2": params.a2, "form": target.form, "damping": "C",

@@ -1,0 +1,285 @@
+"""Each node against hand-made inputs: bad messages are dropped, stale inputs are reported and made safe,
+duplicate stamps re-publish without stepping, bad parameters are refused, the estimators publish.
+
+The nodes run as real processes started through the ament index, each on its own remapped topics (so one
+module-wide graph serves every test and the nodes cannot feed each other).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from conftest import wait_until
+
+pytestmark = pytest.mark.ros
+STARTUP_S = 90.0
+T_NS = 2_000_000
+Q = [0.0, 0.1, 1.3]
+STALE_S = 0.3
+
+
+def _remaps(prefix: str, names: tuple[str, ...]) -> dict[str, str]:
+    return {name: f"{prefix}/{name.split('/')[-1]}" for name in names}
+
+
+def _specs() -> list[Any]:
+    from hydro import topics as t
+    from hydro.graph.processes import NodeSpec
+
+    return [
+        NodeSpec("hydro_control", "npi_controller", "npi_controller", {"stale_timeout": STALE_S},
+                 _remaps("npi", (t.JOINT_STATES, t.JOINT_SETPOINT, t.VALVE_COMMAND, t.DIAGNOSTICS))),
+        NodeSpec("hydro_control", "impedance_filter", "impedance_filter", {},
+                 _remaps("flt", (t.POSITION_REFERENCE, t.JOINT_STATES, t.WRENCH, t.JOINT_SETPOINT))),
+        NodeSpec("hydro_estimation", "indirect_adaptive", "indirect_adaptive", {},
+                 _remaps("ind", (t.TASK_REFERENCE, t.JOINT_STATES, t.WRENCH, t.POSITION_REFERENCE,
+                                 t.ENVIRONMENT_ESTIMATE))),
+        NodeSpec("hydro_estimation", "offline_identification", "offline_identification",
+                 {"identify_on_start": False},
+                 _remaps("off", (t.TASK_REFERENCE, t.JOINT_STATES, t.WRENCH, t.POSITION_REFERENCE,
+                                 t.ENVIRONMENT_ESTIMATE))),
+    ]  # fmt: skip
+
+
+class Bench:
+    """The test's node: publishers of hand-made samples and recorders of every output, by topic."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from hydro_bringup.plumbing import CHAIN_QOS
+        from hydro_msgs.msg import CartesianReference, EnvironmentEstimate, JointSetpoint, ValveCommand
+        from rclpy.node import Node
+
+        rclpy.init()
+        self.node = Node("input_bench")
+        self.received: dict[str, list[Any]] = {}
+        self._pubs: dict[str, Any] = {}
+        for topic, kind in (
+            ("npi/valve_command", ValveCommand), ("npi/diagnostics", DiagnosticArray),
+            ("flt/joint_setpoint", JointSetpoint), ("ind/position_reference", CartesianReference),
+            ("ind/environment_estimate", EnvironmentEstimate),
+        ):  # fmt: skip
+            self.received[topic] = []
+            self.node.create_subscription(
+                kind, topic, lambda m, t=topic: self.received[t].append(m), CHAIN_QOS
+            )
+
+    def publish(self, topic: str, msg: Any) -> None:
+        from hydro_bringup.plumbing import CHAIN_QOS
+
+        if topic not in self._pubs:
+            self._pubs[topic] = self.node.create_publisher(type(msg), topic, CHAIN_QOS)
+        self._pubs[topic].publish(msg)
+
+    def spin(self) -> None:
+        import rclpy
+
+        rclpy.spin_once(self.node, timeout_sec=0.02)
+
+    def stamps(self, topic: str) -> list[int]:
+        from hydro_bringup.plumbing import stamp_ns
+
+        return [stamp_ns(m.header) for m in self.received[topic]]
+
+    def wait_for_stamp(self, topic: str, t_ns: int, timeout: float = 10.0) -> bool:
+        return wait_until(lambda: t_ns in self.stamps(topic), timeout, self.spin)
+
+    def subscribers_ready(self, topics: list[str]) -> bool:
+        return all(self.node.count_subscribers(t) > 0 for t in topics)
+
+    def call(self, service_type: Any, name: str, request: Any, timeout: float = 20.0) -> Any:
+        import rclpy
+
+        client = self.node.create_client(service_type, name)
+        assert client.wait_for_service(timeout_sec=timeout), f"no service {name}"
+        future = client.call_async(request)
+        rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
+        assert future.done(), f"{name} did not answer"
+        return future.result()
+
+    def close(self) -> None:
+        import rclpy
+
+        self.node.destroy_node()
+        rclpy.shutdown()
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Bench]:
+    from hydro.graph.processes import Graph
+
+    b = Bench()
+    graph = Graph(_specs(), tmp_path_factory.mktemp("nodes"))
+    inputs = ["npi/joint_setpoint", "flt/wrench", "ind/wrench", "off/wrench"]
+    try:
+        graph.start()
+        assert wait_until(lambda: b.subscribers_ready(inputs), STARTUP_S, b.spin), graph.failed()
+        b.graph = graph  # type: ignore[attr-defined]
+        yield b
+        assert graph.failed() == {}, {n: graph.log_text(n)[-2000:] for n in graph.failed()}
+    finally:
+        graph.stop()
+        b.close()
+
+
+# -- message builders ---------------------------------------------------------------------------------------
+def joint_state(k: int, q: list[float] = Q) -> Any:
+    from hydro_bringup.plumbing import set_stamp
+    from sensor_msgs.msg import JointState
+
+    msg = JointState(
+        name=["joint_1", "joint_2", "joint_3"], position=list(q), velocity=[0.0] * 3, effort=[0.0] * 3
+    )
+    set_stamp(msg.header, k * T_NS)
+    return msg
+
+
+def wrench(k: int, force: float) -> Any:
+    from geometry_msgs.msg import WrenchStamped
+    from hydro_bringup.plumbing import set_stamp
+
+    msg = WrenchStamped()
+    set_stamp(msg.header, k * T_NS, "force_sensor")
+    msg.wrench.force.z = force
+    return msg
+
+
+def reference(k: int, position: list[float], f_r: float) -> Any:
+    from hydro_bringup.messages import reference_msg
+
+    return reference_msg(k * T_NS, np.array(position), np.array([0.0, 0.0, -f_r]))
+
+
+def setpoint(k: int, theta: list[float]) -> Any:
+    from hydro_bringup.messages import setpoint_msg
+
+    return setpoint_msg(k * T_NS, np.array(theta), np.zeros(3), np.zeros(3))
+
+
+def tool(q: list[float]) -> list[float]:
+    from hydro.plant.kinematics import forward_kinematics
+
+    return [float(v) for v in forward_kinematics(np.array(q), 0.15)]
+
+
+# -- NPI controller --------------------------------------------------------------------------------------
+def test_npi_drops_a_non_finite_joint_state_and_answers_the_next_sample(bench: Bench) -> None:
+    target = [Q[0], Q[1] + 0.01, Q[2]]  # 0.57° ahead on joint 2: k_p·e = 9.5 V, saturated at 3 V
+    for k in (1, 2):
+        bench.publish("npi/joint_setpoint", setpoint(k, target))
+        bench.publish("npi/joint_states", joint_state(k))
+        assert bench.wait_for_stamp("npi/valve_command", k * T_NS)
+    bench.publish("npi/joint_setpoint", setpoint(3, target))
+    bench.publish("npi/joint_states", joint_state(3, [0.0, math.nan, 1.3]))
+    bench.publish("npi/joint_setpoint", setpoint(4, target))
+    bench.publish("npi/joint_states", joint_state(4))
+    assert bench.wait_for_stamp("npi/valve_command", 4 * T_NS)
+    assert 3 * T_NS not in bench.stamps("npi/valve_command")
+    assert bench.received["npi/valve_command"][-1].voltage[1] == pytest.approx(3.0)
+
+
+def test_npi_reports_a_stale_set_point_and_closes_the_valves(bench: Bench) -> None:
+    from hydro_bringup.plumbing import WARN
+
+    first_stale = len(bench.received["npi/valve_command"])
+    for k in range(5, 5 + 40):  # joint states keep coming, the set-point has stopped
+        bench.publish("npi/joint_states", joint_state(k))
+        for _ in range(3):
+            bench.spin()
+
+    def warned() -> bool:
+        statuses = [s for a in bench.received["npi/diagnostics"] for s in a.status]
+        return any(s.level == WARN and "joint_setpoint" in s.message for s in statuses)
+
+    assert wait_until(warned, 5.0, bench.spin)
+    closed = [m for m in bench.received["npi/valve_command"][first_stale:] if list(m.voltage) == [0.0] * 3]
+    assert closed, "no 0 V command while the set-point was stale"
+
+
+# -- impedance filter ----------------------------------------------------------------------------------------
+def _filter_sample(bench: Bench, k: int, force: float) -> None:
+    bench.publish("flt/position_reference", reference(k, tool(Q), 0.0))
+    bench.publish("flt/wrench", wrench(k, force))
+    bench.publish("flt/joint_states", joint_state(k))
+
+
+def test_filter_drops_a_non_finite_wrench(bench: Bench) -> None:
+    _filter_sample(bench, 1, 0.0)
+    assert bench.wait_for_stamp("flt/joint_setpoint", T_NS)
+    _filter_sample(bench, 2, math.nan)
+    _filter_sample(bench, 3, 0.0)
+    assert bench.wait_for_stamp("flt/joint_setpoint", 3 * T_NS)
+    assert 2 * T_NS not in bench.stamps("flt/joint_setpoint")
+
+
+def test_filter_answers_a_repeated_sample_from_its_cache_without_stepping(bench: Bench) -> None:
+    _filter_sample(
+        bench, 4, 50.0
+    )  # a force error: the target moves, so a second step would change the output
+    assert bench.wait_for_stamp("flt/joint_setpoint", 4 * T_NS)
+    _filter_sample(bench, 4, 50.0)
+    assert wait_until(lambda: bench.stamps("flt/joint_setpoint").count(4 * T_NS) == 2, 10.0, bench.spin)
+    first, again = (m for m in bench.received["flt/joint_setpoint"] if m.header.stamp.nanosec == 4 * T_NS)
+    assert list(first.position) == list(again.position) and list(first.velocity) == list(again.velocity)
+    _filter_sample(bench, 5, 50.0)
+    assert bench.wait_for_stamp("flt/joint_setpoint", 5 * T_NS)
+    assert list(bench.received["flt/joint_setpoint"][-1].position) != list(first.position)
+
+
+def test_filter_refuses_a_non_positive_damping_ratio_and_keeps_running(bench: Bench) -> None:
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParametersAtomically
+
+    zeta = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[1.0, 1.0, 0.0])
+    damping = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="zeta")
+    request = SetParametersAtomically.Request(
+        parameters=[Parameter(name="zeta", value=zeta), Parameter(name="damping", value=damping)]
+    )
+    result = bench.call(
+        SetParametersAtomically, "/impedance_filter/set_parameters_atomically", request
+    ).result
+    assert not result.successful and "zeta must be > 0" in result.reason
+    names = GetParameters.Request(names=["damping", "zeta"])
+    values = bench.call(GetParameters, "/impedance_filter/get_parameters", names).values
+    assert values[0].string_value == "C" and 0.0 not in list(values[1].double_array_value)
+    _filter_sample(bench, 6, 0.0)
+    assert bench.wait_for_stamp("flt/joint_setpoint", 6 * T_NS)
+
+
+# -- estimators ---------------------------------------------------------------------------------------------
+def test_indirect_adaptive_publishes_reference_and_estimate_per_sample(bench: Bench) -> None:
+    q = [0.0, 0.2233, 1.2478]  # the benchmark's start, touching the plate at x_e = 0.13 m
+    p = tool(q)
+    for k, f in ((1, 0.0), (2, 10.0)):
+        bench.publish("ind/task_reference", reference(k, p, 1000.0))
+        bench.publish("ind/wrench", wrench(k, f))
+        bench.publish("ind/joint_states", joint_state(k, q))
+        assert bench.wait_for_stamp("ind/position_reference", k * T_NS)
+        assert bench.wait_for_stamp("ind/environment_estimate", k * T_NS)
+    estimate = bench.received["ind/environment_estimate"][-1]
+    assert estimate.valid and estimate.estimator == "indirect_adaptive"
+    assert 1_000.0 <= estimate.stiffness <= 1.0e6 and -0.5 <= estimate.location <= 0.5  # inside the bounds
+    ref = bench.received["ind/position_reference"][-1]
+    # (5.23): x_r = x̂_e + f_r / k̂_e along x = −z, with the estimates of the same sample
+    assert -ref.position.z == pytest.approx(estimate.location + 1000.0 / estimate.stiffness, rel=1e-12)
+    assert -ref.force.z == 1000.0
+
+
+def test_offline_identification_accepts_a_request_and_refuses_a_bad_one(bench: Bench) -> None:
+    from hydro_msgs.srv import IdentifyEnvironment
+
+    bad = bench.call(
+        IdentifyEnvironment, "/identify_environment",
+        IdentifyEnvironment.Request(initial_location=0.15, force_setpoint=-5.0),
+    )  # fmt: skip
+    assert not bad.success and "identification_force must be > 0" in bad.message
+    good = bench.call(
+        IdentifyEnvironment, "/identify_environment",
+        IdentifyEnvironment.Request(initial_location=0.15, force_setpoint=1000.0),
+    )  # fmt: skip
+    assert good.success and math.isnan(good.stiffness)  # accepted; no earlier identification to report
