@@ -12,13 +12,18 @@ stamped t_k (X_r with the force axis replaced, F_r = the f_ref the filter must u
 
 Bumpless start (GRAPH.md): the first sample resets the modifier from the tool state and force of that
 sample and from the last ``position_reference`` heard on the topic before it (another modifier's output),
-so the first output equals the reference in force where the law has a free initial condition. A
-parameter change rebuilds the modifier and resets it the same way from the last sample and output.
+so the first output equals the reference in force where the law has a free initial condition. Swapping
+is make-before-break: a modifier started while another one still publishes ``position_reference`` only
+listens (for ``takeover_wait`` after its start, and while the other's publisher is known or it spoke
+within ``stale_timeout``); when the other one is stopped, it takes over at the next sample (in lockstep
+the driver re-sends the sample the stopped one left unanswered). A parameter change rebuilds the
+modifier and resets it the same way from the last sample and output.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -117,6 +122,8 @@ class ModifierNode(Node):
         self.last: Sample | None = None
         self._heard_x_r: float | None = None
         self._a2 = 0.0
+        self._heard_wall = -math.inf
+        self._started_wall = time.monotonic()
         own_specs, self._nullable = modifier_specs(fixed)
         self._own = [s.name for s in own_specs]
         specs = [
@@ -125,6 +132,12 @@ class ModifierNode(Node):
                 "a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)
             ),
             stale_timeout_param(),
+            Param(
+                "takeover_wait",
+                1.0,
+                "wall time a starting modifier listens for another one on position_reference first [s]",
+                (0.0, 60.0),
+            ),
             *self.extra_params(),
             *own_specs,
         ]
@@ -192,7 +205,10 @@ class ModifierNode(Node):
             return  # our own output from now on
         reference = reference_from(self, msg, topics.POSITION_REFERENCE)
         if reference is not None:
+            if self._heard_x_r is None:
+                self.get_logger().info("hearing another modifier's position_reference: waiting to take over")
             self._heard_x_r = SIGN * float(reference.position[AXIS])
+            self._heard_wall = time.monotonic()
 
     def _on_joint_states(self, msg: JointState) -> None:
         sample = joint_sample_from(self, msg)
@@ -205,6 +221,14 @@ class ModifierNode(Node):
             self.sync.offer("wrench", stamp_ns(msg.header), force)
 
     # -- one sample --------------------------------------------------------------------------------------
+    def _other_modifier_active(self) -> bool:
+        """Still discovering (``takeover_wait``), or another publisher of position_reference is known or
+        spoke within ``stale_timeout``."""
+        now, values = time.monotonic(), self.params.values
+        discovering = now - self._started_wall < float(values["takeover_wait"])
+        recent = now - self._heard_wall < float(values["stale_timeout"])
+        return discovering or recent or self.count_publishers(topics.POSITION_REFERENCE) > 1
+
     def set_point(self, t_ns: int, joints: JointSample, f: float, f_r: float) -> float:
         """Hook for subclasses, before the step of sample t_k: the f_r the modifier is to see (default: the
         task's)."""
@@ -215,7 +239,11 @@ class ModifierNode(Node):
         f_r = SIGN * float(task.force[AXIS])
         modifier = self.modifier
         assert modifier is not None
+        if self.last is None and self._other_modifier_active():
+            return None  # make-before-break swap: listen to the reference in force until it stops
         if self.last is None:
+            heard = "none heard" if self._heard_x_r is None else f"{self._heard_x_r!r} m"
+            self.get_logger().info(f"first sample t = {t_ns / 1e9:.3f} s; reference in force: {heard}")
             reset_modifier(modifier, joints.q, joints.qd, f, f_r, self._a2, x_r=self._heard_x_r)
         f_r = self.set_point(t_ns, joints, f, f_r)
         modifier = self.modifier  # the hook may have installed another one

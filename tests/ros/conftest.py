@@ -67,3 +67,11 @@ def wait_until(predicate: Callable[[], bool], timeout: float, spin: Callable[[],
         if predicate():
             return True
     return predicate()
+
+
+def probe_qos():  # type: ignore[no-untyped-def]
+    """QoS of a test's recording subscriptions: reliable with a deep reader cache, so a test process that
+    spins slower than the graph publishes loses nothing (the chain's depth 10 would drop the oldest)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=100_000, reliability=ReliabilityPolicy.RELIABLE)

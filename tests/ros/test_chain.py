@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import wait_until
+from conftest import probe_qos, wait_until
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -26,7 +26,7 @@ class Probe:
     def __init__(self) -> None:
         import rclpy
         from geometry_msgs.msg import WrenchStamped
-        from hydro_bringup.plumbing import CHAIN_QOS, stamp_ns
+        from hydro_bringup.plumbing import stamp_ns
         from hydro_msgs.msg import ValveCommand
         from rclpy.node import Node
 
@@ -38,11 +38,11 @@ class Probe:
         self.commands: dict[int, list[float]] = {}
         self.node.create_subscription(
             WrenchStamped, topics.WRENCH,
-            lambda m: self.force.setdefault(stamp_ns(m.header), m.wrench.force.z), CHAIN_QOS,
+            lambda m: self.force.setdefault(stamp_ns(m.header), m.wrench.force.z), probe_qos(),
         )  # fmt: skip
         self.node.create_subscription(
             ValveCommand, topics.VALVE_COMMAND,
-            lambda m: self.commands.setdefault(stamp_ns(m.header), list(m.voltage)), CHAIN_QOS,
+            lambda m: self.commands.setdefault(stamp_ns(m.header), list(m.voltage)), probe_qos(),
         )  # fmt: skip
 
     def spin(self) -> None:

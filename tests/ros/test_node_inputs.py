@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import wait_until
+from conftest import probe_qos, wait_until
 
 pytestmark = pytest.mark.ros
 STARTUP_S = 90.0
@@ -51,7 +51,6 @@ class Bench:
     def __init__(self) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
-        from hydro_bringup.plumbing import CHAIN_QOS
         from hydro_msgs.msg import CartesianReference, EnvironmentEstimate, JointSetpoint, ValveCommand
         from rclpy.node import Node
 
@@ -66,7 +65,7 @@ class Bench:
         ):  # fmt: skip
             self.received[topic] = []
             self.node.create_subscription(
-                kind, topic, lambda m, t=topic: self.received[t].append(m), CHAIN_QOS
+                kind, topic, lambda m, t=topic: self.received[t].append(m), probe_qos()
             )
 
     def publish(self, topic: str, msg: Any) -> None:

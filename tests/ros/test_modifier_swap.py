@@ -1,0 +1,90 @@
+"""Swapping force-reference modifiers in contact does not jump the reference (issue 6, GRAPH.md).
+
+The lockstep benchmark graph (indirect adaptive, 1000 N on 70 000 N/m) runs into contact; then plain PBIC
+(``modifier = none``) is started next to it — it only listens while the adaptive modifier publishes — and
+the adaptive node is stopped. The new modifier takes over at the sample the stopped one left unanswered,
+from the reference in force.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import probe_qos, wait_until
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[2]
+T_NS = 2_000_000
+SWAP_AFTER = 1000  #: periods (2 s) of the adaptive scheme before the swap: the arm is pressing on the plate
+AFTER = 250  #: periods recorded after the swap
+
+
+def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_path: Path) -> None:
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from hydro_bringup.plumbing import stamp_ns
+    from hydro_msgs.msg import CartesianReference
+    from rclpy.node import Node
+
+    from hydro import topics
+    from hydro.graph.compose import graph_for
+    from hydro.graph.processes import Graph, NodeSpec
+    from hydro.scenario.spec import load_scenario
+
+    scenario = load_scenario(ROOT / "scenarios" / "benchmark.yaml")
+    rclpy.init()
+    probe = Node("swap_probe")
+    x_r: dict[int, float] = {}
+    force: dict[int, float] = {}
+    probe.create_subscription(
+        CartesianReference, topics.POSITION_REFERENCE,
+        lambda m: x_r.setdefault(stamp_ns(m.header) // T_NS, -m.position.z), probe_qos(),
+    )  # fmt: skip
+    probe.create_subscription(
+        WrenchStamped, topics.WRENCH,
+        lambda m: force.setdefault(stamp_ns(m.header) // T_NS, m.wrench.force.z), probe_qos(),
+    )  # fmt: skip
+
+    def spin() -> None:
+        rclpy.spin_once(probe, timeout_sec=0.05)
+
+    graph = Graph(graph_for(scenario, "lockstep"), tmp_path)
+    try:
+        graph.start()
+        assert wait_until(lambda: len(x_r) >= SWAP_AFTER, 120.0, spin), graph.failed()
+        graph.start_node(
+            NodeSpec("hydro_control", "modifier", "modifier_b", {"modifier": "none", "a2": 0.15})
+        )
+        listening = "hearing another modifier's position_reference"
+        assert wait_until(lambda: listening in graph.log_text("modifier_b"), 60.0, spin)
+        listened = max(x_r)
+        assert wait_until(lambda: max(x_r) >= listened + 100, 60.0, spin)  # the adaptive one still runs
+        assert graph.stop_node("indirect_adaptive") == 0
+        swap = max(x_r)  # about where the adaptive modifier stopped (a few more may still be in flight)
+        took_over = wait_until(lambda: max(x_r) >= swap + AFTER, 60.0, spin)
+        assert took_over, (swap, max(x_r), {n: graph.log_text(n)[-1500:] for n in graph.processes})
+        assert "indirect_adaptive" in graph.failed() and "modifier_b" not in graph.failed()
+    finally:
+        graph.stop()
+        probe.destroy_node()
+        rclpy.shutdown()
+
+    ks = np.arange(SWAP_AFTER // 2, max(x_r) + 1)
+    assert all(k in x_r and k in force for k in ks)  # every period answered, across the swap too
+    reference, f = np.array([x_r[k] for k in ks]), np.array([force[k] for k in ks])
+    # plain PBIC holds the reference it took over: the trailing constant run of the reference
+    i = len(reference) - 1
+    while i > 0 and reference[i - 1] == reference[-1]:
+        i -= 1
+    assert len(reference) - i >= AFTER, "the reference moved after the swap"
+    adaptive_steps = np.abs(np.diff(reference[:i]))
+    assert adaptive_steps.max() > 0.0  # the adaptive scheme was moving x_r every period before
+    assert abs(reference[i] - reference[i - 1]) <= adaptive_steps.max()  # no jump at the takeover
+    k_swap = ks[i]
+    assert k_swap >= swap - 5 and f[i:].min() > 500.0  # the swap happened in contact, pressing on the plate
+    # the force changes across the swap no faster than under the adaptive scheme before it
+    rate_before = np.max(np.abs(np.diff(f[:i])))
+    rate_across = np.max(np.abs(np.diff(f[np.abs(ks - k_swap) <= 20])))
+    assert rate_across <= rate_before
