@@ -134,7 +134,7 @@ class ModifierNode(Node):
             stale_timeout_param(),
             Param(
                 "takeover_wait",
-                1.0,
+                3.0,  # discovery of the other modifier's publisher takes seconds on a loaded machine
                 "wall time a starting modifier listens for another one on position_reference first [s]",
                 (0.0, 60.0),
             ),
