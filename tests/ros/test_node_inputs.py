@@ -35,11 +35,11 @@ def _specs() -> list[Any]:
                  _remaps("npi", (t.JOINT_STATES, t.JOINT_SETPOINT, t.VALVE_COMMAND, t.DIAGNOSTICS))),
         NodeSpec("hydro_control", "impedance_filter", "impedance_filter", {},
                  _remaps("flt", (t.POSITION_REFERENCE, t.JOINT_STATES, t.WRENCH, t.JOINT_SETPOINT))),
-        NodeSpec("hydro_estimation", "indirect_adaptive", "indirect_adaptive", {},
+        NodeSpec("hydro_estimation", "indirect_adaptive", "indirect_adaptive", {"takeover_wait": 0.0},
                  _remaps("ind", (t.TASK_REFERENCE, t.JOINT_STATES, t.WRENCH, t.POSITION_REFERENCE,
                                  t.ENVIRONMENT_ESTIMATE))),
         NodeSpec("hydro_estimation", "offline_identification", "offline_identification",
-                 {"identify_on_start": False},
+                 {"identify_on_start": False, "takeover_wait": 0.0},
                  _remaps("off", (t.TASK_REFERENCE, t.JOINT_STATES, t.WRENCH, t.POSITION_REFERENCE,
                                  t.ENVIRONMENT_ESTIMATE))),
     ]  # fmt: skip
