@@ -1,0 +1,50 @@
+"""A scenario maps onto the graph's node processes with the parameters the in-process runner uses."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from hydro.graph.compose import graph_for
+from hydro.scenario.spec import load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_benchmark_runs_the_indirect_adaptive_estimator_node_between_task_and_filter() -> None:
+    nodes = graph_for(load_scenario(ROOT / "scenarios" / "benchmark.yaml"))
+    assert [(n.package, n.executable) for n in nodes] == [
+        ("hydro_sim", "driver"),
+        ("hydro_control", "task"),
+        ("hydro_estimation", "indirect_adaptive"),
+        ("hydro_control", "impedance_filter"),
+        ("hydro_control", "npi_controller"),
+    ]
+    by_name = {n.name: n for n in nodes}
+    assert by_name["indirect_adaptive"].parameters["k_e_hat_0"] == 35_000.0
+    assert by_name["hydro_sim"].parameters["mode"] == "lockstep"
+    task = by_name["task"].parameters
+    assert task["force.value"] == 1000.0 and all(math.isfinite(v) for v in task["position.origin"])
+    assert all(not n.remaps for n in nodes)
+
+
+def test_controller_gains_of_the_scenario_reach_every_joint() -> None:
+    nodes = graph_for(load_scenario(ROOT / "scenarios" / "benchmark.yaml"))
+    npi = next(n for n in nodes if n.executable == "npi_controller").parameters
+    assert npi["joint_2.k_p"] == 950.0 and npi["joint_3.k_p"] == 2000.0  # simulation set, extension set
+    assert npi["laws"] == ["npi", "npi", "npi"]
+
+
+def test_plain_pbic_on_a_moving_reference_has_no_modifier_and_the_filter_reads_the_task() -> None:
+    nodes = graph_for(load_scenario(ROOT / "scenarios" / "interrupted_circle.yaml"), "realtime")
+    assert "modifier" not in {n.executable for n in nodes}
+    impedance = next(n for n in nodes if n.executable == "impedance_filter")
+    assert impedance.remaps == {"position_reference": "task_reference"}
+    assert impedance.parameters["M"] == [50.0, 50.0, 50.0]  # the interrupted_circle target (thesis 4.3.3)
+
+
+def test_unknown_clock_mode_is_refused() -> None:
+    with pytest.raises(ValueError, match="mode must be one of"):
+        graph_for(load_scenario(ROOT / "scenarios" / "benchmark.yaml"), "fast")
