@@ -42,6 +42,8 @@ def _specs() -> list[Any]:
                  {"identify_on_start": False, "takeover_wait": 0.0},
                  _remaps("off", (t.TASK_REFERENCE, t.JOINT_STATES, t.WRENCH, t.POSITION_REFERENCE,
                                  t.ENVIRONMENT_ESTIMATE))),
+        NodeSpec("hydro_control", "task", "task", {"mode": "joint", "benchmark": "large_step_ramp"},
+                 _remaps("tsk", (t.JOINT_STATES, t.JOINT_SETPOINT))),
     ]  # fmt: skip
 
 
@@ -61,6 +63,7 @@ class Bench:
         for topic, kind in (
             ("npi/valve_command", ValveCommand), ("npi/diagnostics", DiagnosticArray),
             ("flt/joint_setpoint", JointSetpoint), ("ind/position_reference", CartesianReference),
+            ("tsk/joint_setpoint", JointSetpoint),
             ("ind/environment_estimate", EnvironmentEstimate),
         ):  # fmt: skip
             self.received[topic] = []
@@ -114,7 +117,7 @@ def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Bench]:
 
     b = Bench()
     graph = Graph(_specs(), tmp_path_factory.mktemp("nodes"))
-    inputs = ["npi/joint_setpoint", "flt/wrench", "ind/wrench", "off/wrench"]
+    inputs = ["npi/joint_setpoint", "flt/wrench", "ind/wrench", "off/wrench", "tsk/joint_states"]
     try:
         graph.start()
         assert wait_until(lambda: b.subscribers_ready(inputs), STARTUP_S, b.spin), graph.failed()
@@ -282,3 +285,18 @@ def test_offline_identification_accepts_a_request_and_refuses_a_bad_one(bench: B
         IdentifyEnvironment.Request(initial_location=0.15, force_setpoint=1000.0),
     )  # fmt: skip
     assert good.success and math.isnan(good.stiffness)  # accepted; no earlier identification to report
+
+
+# -- task ---------------------------------------------------------------------------------------------------
+def test_task_in_joint_mode_drives_joint_2_through_the_benchmark_from_the_start_posture(bench: Bench) -> None:
+    from hydro.control.setpoints import benchmark
+
+    bench_2 = benchmark("large_step_ramp", 0.002)
+    k = int(np.argmax(bench_2.q_d != 0.0)) + 5  # a sample where the set-point has left the start
+    for stamp in (0, k):
+        bench.publish("tsk/joint_states", joint_state(stamp, Q if stamp == 0 else [0.3, -0.2, 1.0]))
+        assert bench.wait_for_stamp("tsk/joint_setpoint", stamp * T_NS)
+    sp = bench.received["tsk/joint_setpoint"][-1]
+    # the start posture (the first sample), joint 2 offset by the benchmark's sample k (t_k = k·T)
+    assert list(sp.position) == [Q[0], Q[1] + bench_2.q_d[k], Q[2]]
+    assert sp.velocity[1] == bench_2.qd_d[k] and sp.velocity[0] == sp.velocity[2] == 0.0
