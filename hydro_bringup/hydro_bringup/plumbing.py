@@ -153,20 +153,26 @@ Outputs = Sequence[tuple[Any, Any]]
 class StampSync:
     """One sample per control period (GRAPH.md): fire ``compute`` once per stamp, when every input has it.
 
-    :meth:`offer` buffers the latest value per input; an input older than the one held, or older than the
-    last computed sample, is discarded, a newer one replaces it. When all inputs hold the same stamp t_k,
-    ``compute(t_k, values)`` runs (values by input name) and its outputs are published and cached. A
-    complete set of inputs again at the stamp already computed (the lockstep driver's re-send) re-publishes
-    the cached outputs instead, so state steps exactly once per stamp. ``compute`` may return None to
-    publish nothing (and leave the stamp uncomputed).
+    :meth:`offer` keeps the last :attr:`HISTORY` stamps per input. When a message completes a stamp t_k
+    (every input holds it), ``compute(t_k, values)`` runs (values by input name), its outputs are published
+    and cached, and every stamp up to t_k is dropped: samples older than the last computed one are
+    discarded. A complete set of inputs again at the stamp already computed (the lockstep driver's
+    re-send) re-publishes the cached outputs instead, so state steps exactly once per stamp. ``compute``
+    may return None to publish nothing (and leave the stamp open).
+
+    In lockstep only one stamp is ever in flight, so this is GRAPH.md's "latest message per input" rule;
+    the short history matters in realtime, where a downstream input (a reference) arrives a chain latency
+    after the driver's newer samples: holding only the latest joint state there would never match it.
     """
+
+    HISTORY = 64  #: stamps kept per input (0.13 s at T = 2 ms)
 
     def __init__(
         self, inputs: Sequence[str], compute: Callable[[int, dict[str, Any]], Outputs | None]
     ) -> None:
         self.inputs = tuple(inputs)
         self._compute = compute
-        self._held: dict[str, tuple[int, Any]] = {}
+        self._held: dict[str, dict[int, Any]] = {name: {} for name in self.inputs}
         self.newest: dict[str, int] = {}  #: newest stamp seen per input [ns]
         self.fresh_wall: dict[str, float] = {}  #: monotonic time the newest stamp arrived, per input
         self.done_ns = -1  #: stamp of the last computed sample [ns]
@@ -178,24 +184,35 @@ class StampSync:
         if t_ns > self.newest.get(name, -1):
             self.newest[name] = t_ns
             self.fresh_wall[name] = time.monotonic()
-        held = self._held.get(name)
-        if t_ns < self.done_ns or (held is not None and t_ns < held[0]):
+        if t_ns < self.done_ns:
             return
-        self._held[name] = (t_ns, value)
-        if len(self._held) < len(self.inputs) or any(s != t_ns for s, _ in self._held.values()):
+        held = self._held[name]
+        held[t_ns] = value
+        if len(held) > self.HISTORY:
+            del held[min(held)]
+        if not all(t_ns in self._held[n] for n in self.inputs):
             return
-        values = {n: v for n, (_, v) in self._held.items()}
-        self._held.clear()
+        values = {n: self._held[n][t_ns] for n in self.inputs}
         if t_ns == self.done_ns:
+            self._drop_through(t_ns)
             self.republished += 1
             _publish(self.cached)
             return
         outputs = self._compute(t_ns, values)
         if outputs is None:
+            for n in self.inputs:
+                del self._held[n][t_ns]
             return
+        self._drop_through(t_ns)
         self.done_ns, self.cached = t_ns, outputs
         self.computed += 1
         _publish(outputs)
+
+    def _drop_through(self, t_ns: int) -> None:
+        for n in self.inputs:
+            held = self._held[n]
+            for stamp in [s for s in held if s <= t_ns]:
+                del held[stamp]
 
 
 def _publish(outputs: Outputs) -> None:

@@ -36,19 +36,28 @@ def test_fires_once_when_every_input_holds_the_same_stamp() -> None:
     assert steps == [1] and out.sent == [(1, "a1", "b1")]
 
 
-def test_older_stamps_are_discarded_and_a_newer_one_replaces_the_awaited_one() -> None:
+def test_samples_older_than_the_last_computed_one_are_discarded() -> None:
     out, steps = Recorder(), []
     sync = _sync(out, steps)
     sync.offer("a", 5, "a5")
-    sync.offer("a", 4, "a4")  # older than the one held: discarded
-    sync.offer("b", 4, "b4")
-    assert steps == []
+    sync.offer("a", 6, "a6")
     sync.offer("b", 6, "b6")
-    sync.offer("a", 6, "a6")  # replaces a5
     assert steps == [6] and out.sent == [(6, "a6", "b6")]
+    sync.offer("b", 5, "late")  # completes 5, but 6 is already computed
     sync.offer("a", 5, "late")
-    sync.offer("b", 5, "late")  # older than the last computed sample
     assert steps == [6]
+
+
+def test_a_lagging_input_still_meets_the_sample_it_belongs_to() -> None:
+    """Realtime: the driver's samples run ahead of a reference that comes a chain latency later."""
+    out, steps = Recorder(), []
+    sync = _sync(out, steps)
+    for k in range(1, 6):
+        sync.offer("a", k, f"a{k}")  # the joint states, arriving first
+    sync.offer("b", 2, "b2")  # the reference for sample 2
+    assert steps == [2] and out.sent == [(2, "a2", "b2")]
+    sync.offer("b", 4, "b4")
+    assert steps == [2, 4]
 
 
 def test_a_repeated_sample_republishes_the_cached_output_without_stepping() -> None:
