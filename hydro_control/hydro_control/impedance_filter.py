@@ -55,7 +55,9 @@ class ImpedanceFilterNode(Node):
             Param("K", base.K.tolist(), "target stiffness per axis [N/m], >= 0 (> 0 with zeta)"),
             Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
             Param("a2", plant.a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)),
-            Param("clamp_to_joint_limits", False, "clamp set-points into the plant's joint ranges"),
+            Param(
+                "clamp_to_joint_limits", True, "clamp set-points into the plant joint ranges (as the runner)"
+            ),
             stale_timeout_param(),
         ]
         self._joint_limits = np.column_stack((plant.q_min, plant.q_max))
