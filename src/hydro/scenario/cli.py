@@ -15,6 +15,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     parser.add_argument("--json", action="store_true", help="print the metrics and duration_s as JSON")
     parser.add_argument("--out", type=Path, default=None, help="also write the time series (.npz)")
     parser.set_defaults(run=run_command)
+    register_studies(commands, groups)
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -34,4 +35,159 @@ def run_command(args: argparse.Namespace) -> int:
     print(f"  simulated {scenario.duration:g} s at T = {scenario.control_period * 1e3:g} ms")
     for key, value in metrics.items():
         print(f"  {key:24s} {'—' if value is None else f'{value:.6g}'}")
+    return 0
+
+
+def register_studies(commands: Any, groups: dict[str, Any]) -> None:
+    for name, helptext in (
+        ("impedance", "ch. 4.3: free-space step, 150 N regulation, 0.1 Hz tracking, interrupted circle"),
+        ("force", "ch. 5: every modifier x 3 stiffnesses x 3 starts, experiment-like runs, gain sweeps"),
+    ):
+        study = groups["study"].add_parser(name, help=helptext)
+        study.add_argument("--out", type=Path, required=True, help="output directory")
+        study.add_argument("--quick", action="store_true", help="reduced set, shortened runs")
+        study.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+        study.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+        study.set_defaults(run=study_impedance if name == "impedance" else study_force)
+    identify = commands.add_parser("identify", help="off-line identification (5.16-5.22) on the benchmark")
+    identify.add_argument("--json", action="store_true", help="print the result as JSON")
+    identify.add_argument("--scenario", type=Path, default=None, help="plate/plant from this scenario file")
+    identify.set_defaults(run=identify_command)
+    bench = groups["bench"].add_parser("force", help="real-time factor of plant + NPI + impedance + modifier")
+    bench.add_argument("--json", action="store_true", help="print the result as JSON")
+    bench.add_argument("--runs", type=int, default=5, help="runs (the median is reported)")
+    bench.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
+    bench.add_argument("--scenario", type=Path, default=None, help="scenario (default: the benchmark)")
+    bench.set_defaults(run=bench_force)
+
+
+def study_impedance(args: argparse.Namespace) -> int:
+    from hydro.scenario.impedance_study import run_impedance_study
+
+    metrics = run_impedance_study(args.out, args.quick, args.workers, not args.no_figures)
+    failed = [name for name, m in metrics.items() if "error" in m]
+    print(
+        f"wrote {args.out / 'metrics.json'}, {args.out / 'report.md'}"
+        + (f"; failed: {failed}" if failed else "")
+    )
+    return 0
+
+
+def study_force(args: argparse.Namespace) -> int:
+    from hydro.scenario.force_study import run_force_study
+
+    run_force_study(args.out, args.quick, args.workers, not args.no_figures)
+    print(f"wrote {args.out / 'metrics.json'}, {args.out / 'sweeps.json'}, {args.out / 'report.md'}")
+    return 0
+
+
+def _default_scenario() -> Path:
+    from hydro.scenario.force_study import SCENARIOS
+
+    return SCENARIOS / "benchmark.yaml"
+
+
+def identify_command(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from hydro.scenario.core import build
+    from hydro.scenario.force_loop import run_force_loop
+    from hydro.scenario.spec import ModifierSpec, load_scenario
+
+    base = load_scenario(args.scenario or _default_scenario())
+    probe = dataclasses.replace(base, modifier=ModifierSpec("offline_identification", {"probe_depth": 0.02}))
+    probe = probe.with_(duration=20.0 + 0.5)  # two 10 s steps (Fig. 5.2), then a little regulation
+    plant, controllers, source = build(probe)
+    run_force_loop(plant, controllers, source.controller, source.f_r, source.reference, False, [],
+                   probe.control_period, True)  # fmt: skip
+    modifier: Any = source.controller.modifier
+    state = modifier.state
+    estimate = modifier.estimate
+    result = {
+        "f2_n": state["f_2"],
+        "f1_plus_f2_n": state["f_total"],
+        "xe_hat_m": None if estimate is None else estimate.x_e_hat,
+        "ke_hat_n_per_m": None if estimate is None else estimate.k_e_hat,
+        "xe_true_m": base.plate.x_e,
+        "ke_true_n_per_m": base.plate.k_e,
+        "x_ei_m": state["x_ei"],
+    }
+    if modifier.failure:
+        result["failure"] = modifier.failure
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        for key, value in result.items():
+            print(f"{key:16s} {value}")
+    return 0 if estimate is not None else 1
+
+
+def machine() -> dict[str, Any]:
+    import os
+    import platform
+
+    model = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as stream:
+            for line in stream:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
+            "load_average_1min": load[0]}  # fmt: skip
+
+
+def bench_force(args: argparse.Namespace) -> int:
+    import statistics
+    import time
+
+    from hydro.scenario.core import build
+    from hydro.scenario.force_loop import run_force_loop
+    from hydro.scenario.spec import load_scenario
+
+    if args.runs < 1 or args.duration <= 0:
+        raise ValueError("--runs must be >= 1 and --duration > 0")
+    scenario = load_scenario(args.scenario or _default_scenario())
+    warm = scenario.with_(duration=0.1)
+    plant, controllers, source = build(warm)  # compile / load the numba caches outside the timing
+    run_force_loop(plant, controllers, source.controller, source.f_r, source.reference, source.moving, [],
+                   warm.control_period, source.has_estimates)  # fmt: skip
+    scenario = scenario.with_(
+        duration=round(args.duration / scenario.control_period) * scenario.control_period
+    )
+    loop_s, cpu_s, build_s = [], [], []
+    for _ in range(args.runs):
+        start = time.perf_counter()
+        plant, controllers, source = build(scenario)
+        built, cpu = time.perf_counter(), time.process_time()
+        run_force_loop(plant, controllers, source.controller, source.f_r, source.reference, source.moving,
+                       [], scenario.control_period, source.has_estimates)  # fmt: skip
+        loop_s.append(time.perf_counter() - built)
+        cpu_s.append(time.process_time() - cpu)
+        build_s.append(built - start)
+    median = statistics.median(loop_s)
+    result = {
+        "scenario": scenario.name,
+        "modifier": scenario.modifier.name,
+        "simulated_s": scenario.duration,
+        "runs": args.runs,
+        "loop_wall_s_median": median,
+        "real_time_factor": scenario.duration / median,
+        "real_time_factor_min": scenario.duration / max(loop_s),
+        "real_time_factor_max": scenario.duration / min(loop_s),
+        "us_per_period": 1e6 * median / scenario.n_steps,
+        "cpu_time_factor": scenario.duration / statistics.median(cpu_s),
+        "setup_wall_s_median": statistics.median(build_s),
+        "machine": machine(),
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"{scenario.name} ({scenario.modifier.name}): {result['real_time_factor']:.1f}x real time "
+              f"(median of {args.runs}, {result['us_per_period']:.1f} us per period; "
+              f"{result['cpu_time_factor']:.1f}x on CPU time; setup "
+              f"{result['setup_wall_s_median']:.2f} s) on {result['machine']['cpu']}")  # fmt: skip
     return 0
