@@ -4,8 +4,9 @@ Cases (each a variant of ``scenarios/benchmark.yaml``: plant + NPI + impedance f
 
 - the grid: every modifier × k_e ∈ {7 000, 70 000, 140 000} N/m × start ∈ {touching, gap_7cm,
   penetrated_3cm}, f_r = 1000 N, the thesis's simulation gains (SPEC §6);
-- experiment-like: every modifier at 500 N on 10 000 / 42 000 N/m, touching, ±10 N sensor noise,
-  experiment gains;
+- experiment-like: every modifier at 500 N on 10 000 / 42 000 N/m, touching, ±10 N sensor noise
+  (positioner: the simulation gains as everywhere; the sweep ``positioner_gains_10k_noise`` compares the
+  experiment set, which limit-cycles on the simulated plant in contact);
 - the gain-sensitivity sweeps on the benchmark (70 000 N/m, touching): Figs 5.16–5.25 (indirect adaptive:
   initial estimates, γ1, γ2), 5.34–5.55 (direct adaptive: each gain ×/÷), 5.64–5.65 (integral gain).
 
@@ -92,6 +93,10 @@ SWEEPS: dict[str, tuple[str, list[tuple[str, dict[str, Any]]]]] = {
         ("lambda_2 x 10 (Fig 5.54)", {"lambda_2": 1.2e-7}),
         ("lambda_2 x 0.1 (Fig 5.55)", {"lambda_2": 1.2e-9}),
     ]),
+    "positioner_gains_10k_noise": ("indirect_adaptive", [
+        ("simulation gains, 500 N, 10 000 N/m, ±10 N", {}),
+        ("experiment gains, 500 N, 10 000 N/m, ±10 N", {}),
+    ]),
     "integral_gain": ("integral", [
         ("Gamma = 7e-5", {}),
         ("Gamma x 10 (Fig 5.64)", {"gamma": 7e-4}),
@@ -164,15 +169,19 @@ def study_cases(quick: bool = False) -> tuple[list[Case], list[Case]]:
                 grid.append(Case(key, variant(base, modifier, k_e, start, quick=quick), title))
         for k_e in EXPERIMENT_STIFFNESSES if not quick else EXPERIMENT_STIFFNESSES[:1]:
             key = (modifier, stiffness_key(k_e), "touching")
-            title = f"{modifier}, k_e = {k_e:.0f} N/m, touching, 500 N, ±10 N noise, experiment gains"
-            scenario = variant(base, modifier, k_e, "touching", f_r=500.0, quick=quick, noise=10.0,
-                               gains="experiment")  # fmt: skip
+            title = f"{modifier}, k_e = {k_e:.0f} N/m, touching, 500 N, ±10 N noise"
+            scenario = variant(base, modifier, k_e, "touching", f_r=500.0, quick=quick, noise=10.0)
             grid.append(Case(key, scenario, title))
     sweeps = []
     for sweep, (modifier, values) in SWEEPS.items():
         chosen = values if not quick else values[:2]
         for label, overrides in chosen:
-            scenario = variant(base, modifier, K_E, "touching", parameters=overrides, quick=quick)
+            if sweep == "positioner_gains_10k_noise":
+                gains = label.split()[0]
+                scenario = variant(base, modifier, 10_000.0, "touching", f_r=500.0, noise=10.0, gains=gains,
+                                   quick=quick)  # fmt: skip
+            else:
+                scenario = variant(base, modifier, K_E, "touching", parameters=overrides, quick=quick)
             sweeps.append(Case((sweep, label), scenario, f"{modifier}: {label}", figure="none"))
     return grid, sweeps
 
@@ -196,28 +205,45 @@ def run_force_study(out: Path, quick: bool = False, workers: int = 2, figures: b
                     if result is not None:
                         runs.append((case.key[1], result))
             if runs:
-                overlay_figure(runs, f"{sweep} ({modifier}, 70 000 N/m, touching)",
-                               out / "figures" / f"sweep__{sweep}.png", 1000.0)  # fmt: skip
+                path = out / "figures" / f"sweep__{sweep}.png"
+                overlay_figure(runs, f"{sweep} ({modifier}, touching)", path, float(runs[0][1].f_r[-1]))
     (out / "report.md").write_text(report(grid, sweeps, flat, quick))
     return grid_metrics
 
 
 def passes(metrics: Metrics) -> bool:
+    """The issue-5 target: |steady-state error| (mean over the final window) < 2 % of f_r."""
     if "error" in metrics:
         return False
     return abs(float(metrics["steady_state_error_n"])) < TARGET_FRACTION * float(metrics["f_r_n"])
 
 
-def diagnosis(key: Key, metrics: Metrics) -> str:
-    """Plain statement of why a case misses the < 2 % target, from its measured metrics."""
-    modifier, stiffness, start = key
+def steady(metrics: Metrics) -> bool:
+    """No limit cycle beyond the band: hunting amplitude < 2 % of f_r."""
     if "error" in metrics:
-        return f"cannot start: {metrics['error']}"
+        return False
+    return float(metrics["hunting_amplitude_n"]) < TARGET_FRACTION * float(metrics["f_r_n"])
+
+
+#: One joint-2 encoder count (0.028°) at the tool, d ≈ 1.29 m from the shoulder [m].
+COUNT_AT_TOOL = 0.63e-3
+
+
+def diagnosis(key: Key, metrics: Metrics) -> str:
+    """Plain statement of why a case misses a target, from its measured metrics."""
+    modifier, stiffness, start = key
+    k_e = float(stiffness)
+    if "error" in metrics:
+        reason = f"cannot start: {metrics['error']}"
+        if start == "penetrated_3cm":
+            reason += (f" (3 cm into {k_e:.0f} N/m is {0.03 * k_e:.0f} N; the shoulder actuator cannot "
+                       "hold that at rest with the supply pressure)")  # fmt: skip
+        return reason
     f_r = float(metrics["f_r_n"])
     error = float(metrics["steady_state_error_n"])
     reasons = []
     if modifier == "none":
-        reasons.append("plain PBIC has the (4.15) steady-state error k_e/(K + k_e) by design")
+        reasons.append("plain PBIC has the (4.15) steady-state error K/(K + k_e)·f_r by design")
         if start == "gap_7cm":
             reasons.append("x_r is held 7 cm above the plate, so it never touches")
     if metrics.get("time_to_contact_s") is None:
@@ -225,13 +251,27 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
     if modifier == "offline_identification" and metrics.get("ke_hat_n_per_m") is None:
         reasons.append("identification failed: the probe x̂_ei = start + 2 cm does not reach the plate "
                        "from 7 cm away (the procedure assumes x̂_ei inside the environment)")  # fmt: skip
-    if float(metrics["hunting_amplitude_n"]) > TARGET_FRACTION * f_r:
-        reasons.append(
-            f"limit cycle (hunting ±{metrics['hunting_amplitude_n']:.0f} N): one joint-2 encoder count is "
-            f"≈ 0.63 mm at the tool, {0.63e-3 * float(stiffness):.0f} N on this plate"
-        )
+    hunting = float(metrics["hunting_amplitude_n"])
+    if hunting >= TARGET_FRACTION * f_r:
+        count = COUNT_AT_TOOL * k_e
+        if float(metrics["peak_force_n"]) >= 2400.0 and hunting > 0.25 * f_r:
+            reasons.append(f"the tool bounces on the plate (±{hunting:.0f} N, force up to the 2500 N sensor "
+                           "range)")  # fmt: skip
+        elif count >= hunting / 3.0:
+            reasons.append(
+                f"limit cycle ±{hunting:.0f} N: one joint-2 encoder count (0.028° ≈ 0.63 mm at the tool) "
+                f"is {count:.0f} N on this plate (thesis: hunting on stiff environments)"
+            )
+        else:
+            reasons.append(
+                f"oscillation ±{hunting:.0f} N, much larger than one encoder count ({count:.0f} N)"
+            )
     if metrics.get("settling_time_s") is None and modifier in ("integral", "rate_varying_integral"):
         reasons.append("slow integral response: not settled within the run")
+    if modifier == "rate_varying_integral" and abs(error) >= TARGET_FRACTION * f_r:
+        reasons.append("(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick, and ẋ "
+                       "comes from encoder differences: each count step is a velocity spike that leaks the "
+                       "correction, so x_r stalls short of the set-point")  # fmt: skip
     if not reasons:
         reasons.append(f"mean force {metrics['final_force_n']:.1f} N, error {error:+.1f} N")
     return "; ".join(reasons)
@@ -260,24 +300,24 @@ def report(grid: list[Case], sweeps: list[Case], flat: dict[Key, Metrics], quick
         "- `time_to_contact_s`: first f > 1 N (+ noise amplitude). `xe_hat_m`, "
         "`ke_hat_n_per_m`: final estimates.",
         "",
-        "## Results (f_r = 1000 N; 10 000 / 42 000 N/m rows: 500 N, ±10 N noise, experiment gains)",
+        "## Results (f_r = 1000 N; 10 000 / 42 000 N/m rows: 500 N, ±10 N noise)",
         "",
         "| modifier | k_e (N/m) | start | e_ss (N) | overshoot (N) | peak (N) | t_s (s) | hunting (N) | "
-        "contact (s) | x̂_e (m) | k̂_e (N/m) | < 2 % |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "contact (s) | x̂_e (m) | k̂_e (N/m) | e_ss < 2 % | hunting < 2 % |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     failing = []
     for case in grid:
         m = flat[case.key]
         if "error" in m:
-            lines.append(f"| {' | '.join(case.key)} | cannot start | | | | | | | | no |")
+            lines.append(f"| {' | '.join(case.key)} | cannot start | | | | | | | | no | no |")
         else:
             cells = [m[k] for k in GRID_COLUMNS]
             row = " | ".join(fmt(v) for v in cells)
-            lines.append(f"| {' | '.join(case.key)} | {row} | {fmt(passes(m))} |")
-        if not passes(m):
+            lines.append(f"| {' | '.join(case.key)} | {row} | {fmt(passes(m))} | {fmt(steady(m))} |")
+        if not (passes(m) and steady(m)):
             failing.append((case.key, m))
-    lines += ["", "## Cases that miss the < 2 % steady-state target, and why (as measured)", ""]
+    lines += ["", "## Cases that miss the 2 % targets (mean error or hunting), and why (as measured)", ""]
     for key, m in failing:
         lines.append(f"- **{' / '.join(key)}**: {diagnosis(key, m)}.")
     if not failing:
@@ -289,7 +329,8 @@ def report(grid: list[Case], sweeps: list[Case], flat: dict[Key, Metrics], quick
         "regressor is not persistently "
         "exciting, so only the combination k̂_e·(x − x̂_e) = f is identified, not each parameter.",
         "",
-        "## Gain-sensitivity sweeps (70 000 N/m, touching, 1000 N; `sweeps.json`, `figures/sweep__*.png`)",
+        "## Gain-sensitivity sweeps (70 000 N/m, touching, 1000 N unless the case says otherwise; "
+        "`sweeps.json`, `figures/sweep__*.png`)",
         "",
         "| sweep | case | e_ss (N) | overshoot (N) | peak (N) | t_s (s) | hunting (N) | "
         "x̂_e (m) | k̂_e (N/m) |",
