@@ -15,6 +15,12 @@ return degrees (or seconds), ``None`` where the input has no window the metric a
   within :data:`SETTLING_BAND_DEG` to the window's end; ``None`` if it never does.
 * ``hunting_amplitude_deg`` — largest half peak-to-peak of the response over the second half of every
   regulation window (a stuck joint with a constant error has none; a stick-slip limit cycle does).
+
+One more, on the control voltage u rather than the angle (:func:`control_jumps_per_s`):
+
+* ``control_jumps_per_s`` — control periods per second, inside the tracking windows, in which u changes by
+  more than :data:`JUMP_V` (the "rapid bang-bang action" of thesis Fig. 4.31; one encoder count changes
+  k_p·e by 0.46 V, so proportional action alone stays below it).
 """
 
 from __future__ import annotations
@@ -38,6 +44,8 @@ METRICS: tuple[str, ...] = (
 SETTLING_BAND_DEG = 0.05
 #: Longest final span of a regulation window taken as "steady state".
 STEADY_SPAN_S = 1.0
+#: A change of u within one control period larger than this counts as a jump (V).
+JUMP_V = 1.0
 
 
 def _mask(t: np.ndarray, windows: tuple[tuple[float, float], ...]) -> np.ndarray:
@@ -102,6 +110,15 @@ def hunting_amplitude_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: 
         if window.any():
             values.append(0.5 * float(np.ptp(q[window])))
     return math.degrees(max(values)) if values else None
+
+
+def control_jumps_per_s(t: np.ndarray, u: np.ndarray, bench: Benchmark) -> float | None:
+    mask = _mask(t, bench.tracking)
+    if not mask.any():
+        return None
+    jumps = (np.abs(np.diff(u)) > JUMP_V) & mask[1:]
+    span = sum(b - a for a, b in bench.tracking)
+    return float(np.count_nonzero(jumps)) / span
 
 
 def all_metrics(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmark) -> dict[str, float | None]:

@@ -9,6 +9,8 @@ from hydro.control import metrics as metric_module
 from hydro.control.metrics import METRICS
 from hydro.control.setpoints import Benchmark
 
+COLUMNS = (*METRICS, "control_jumps_per_s")
+
 
 def _cell(value: float | None) -> str:
     if value is None or not math.isfinite(value):
@@ -60,11 +62,11 @@ def report_markdown(
     ]
     for name in next(iter(metrics.values()), {}):
         out += [f"## Results: `{name}`", ""]
-        out.append("| law | " + " | ".join(METRICS) + " |")
-        out.append("|---|" + "---|" * len(METRICS))
+        out.append("| law | " + " | ".join(COLUMNS) + " |")
+        out.append("|---|" + "---|" * len(COLUMNS))
         for law, by in metrics.items():
             row = by.get(name, {})
-            out.append(f"| `{law}` | " + " | ".join(_cell(row.get(m)) for m in METRICS) + " |")
+            out.append(f"| `{law}` | " + " | ".join(_cell(row.get(m)) for m in COLUMNS) + " |")
         out.append("")
     out += ["## The qualitative ranking of ch. 4", ""]
     for claim in claims:

@@ -20,7 +20,7 @@ import numpy as np
 
 from hydro.control.controller import JointControllers
 from hydro.control.gains import LAWS, Gains, load_gains
-from hydro.control.metrics import METRICS, SETTLING_BAND_DEG, all_metrics
+from hydro.control.metrics import METRICS, SETTLING_BAND_DEG, all_metrics, control_jumps_per_s
 from hydro.control.setpoints import INPUTS, Benchmark, benchmark, shortened
 from hydro.scenario.runner import DEFAULT_DT, PlantLike, RunResult, Trajectory, run
 
@@ -78,13 +78,34 @@ def run_one(setup: PlantSetup, law: str, bench: Benchmark, gains: Gains, dt: flo
     return run(plant, controllers, source, len(source), dt)
 
 
+def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = DEFAULT_DT) -> float:
+    """Peak-to-peak error (true angle, deg) of joint 2 under P control with ``k_p`` on a 2 °/s ramp, over
+    1.5–3 s: a few encoder counts when the loop is stable, a limit cycle's amplitude when it is not.
+
+    SPEC §3 requires the loop with the thesis's k_p = 950 V/rad to be stable and well damped.
+    """
+    n = round(3.0 / dt)
+    t = np.arange(n) * dt
+    rate = math.radians(2.0)
+    ramp = np.where(t > 0.5, rate * (t - 0.5), 0.0)
+    source = Trajectory.hold_except(setup.q0, JOINT, ramp, np.where(t > 0.5, rate, 0.0), np.zeros(n))
+    gains = list(setup.joint_gains)
+    gains[JOINT] = load_gains("simulation").with_(k_p=k_p)
+    controllers = JointControllers(["npi", "p", "npi"], dt, gains, resolution=setup.resolution)
+    result = run(setup.make(), controllers, source, n, dt)
+    late = t >= 1.5
+    return math.degrees(float(np.ptp(result.q_d[late, JOINT] - result.q_true[late, JOINT])))
+
+
 def joint_metrics(result: RunResult, bench: Benchmark) -> Metrics:
     """The metrics of joint 2 in ``result`` (response = encoder reading, relative to the start angle).
 
     Times are the benchmark's exact k·T (the set-point was sampled on them), not the plant's summed clock.
     """
     q0 = result.q_d[0, JOINT] - bench.q_d[0]
-    return all_metrics(bench.t, result.q_d[:, JOINT] - q0, result.q[:, JOINT] - q0, bench)
+    values = all_metrics(bench.t, result.q_d[:, JOINT] - q0, result.q[:, JOINT] - q0, bench)
+    values["control_jumps_per_s"] = control_jumps_per_s(bench.t, result.u[:, JOINT], bench)
+    return values
 
 
 def run_study(
@@ -191,6 +212,13 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
                 mod < 0.5 * rv,
                 f"RMS ramp error modified {mod:.3f}°, Morse {rv:.3f}°",
             )
+    if {"npi", "deadband_comp", "deadband_hysteresis"} <= m.keys():
+        jumps = {law: _get(m, law, "small_sine", "control_jumps_per_s") for law in ("deadband_comp", "npi")}
+        add(
+            "conventional deadband compensation switches bang-bang on the small sine (≥ 2× NPI jumps)",
+            jumps["deadband_comp"] >= 2.0 * jumps["npi"],
+            f"jumps of u > 1 V per second: deadband_comp {jumps['deadband_comp']:.1f}, NPI {jumps['npi']:.1f}",
+        )
     if "npi" in m and "small_sine" in sine_rms_deg:
         rms = {law: _get(m, law, "small_sine", "rms_tracking_error_deg") for law in m}
         best = min(rms, key=lambda law: rms[law])
