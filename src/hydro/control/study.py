@@ -217,7 +217,8 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
         add(
             "conventional deadband compensation switches bang-bang on the small sine (≥ 2× NPI jumps)",
             jumps["deadband_comp"] >= 2.0 * jumps["npi"],
-            f"jumps of u > 1 V per second: deadband_comp {jumps['deadband_comp']:.1f}, NPI {jumps['npi']:.1f}",
+            f"jumps of u > 1 V per second: deadband_comp {jumps['deadband_comp']:.1f}, "
+            f"NPI {jumps['npi']:.1f}",
         )
     if "npi" in m and "small_sine" in sine_rms_deg:
         rms = {law: _get(m, law, "small_sine", "rms_tracking_error_deg") for law in m}
