@@ -73,3 +73,19 @@ def test_hunting_is_half_the_peak_to_peak_and_unsettled_gives_none() -> None:
     assert m["hunting_amplitude_deg"] == pytest.approx(0.04)
     assert m["steady_state_error_deg"] == pytest.approx(0.14)
     assert m["settling_time_s"] is None
+
+
+def test_control_jumps_count_only_changes_above_one_volt_inside_tracking_windows() -> None:
+    b = benchmark("small_sine", DT)
+    u = np.zeros_like(b.t)
+    inside = (b.t > 2.0) & (b.t < 3.0)
+    u[inside & (np.arange(len(b.t)) % 2 == 0)] = 0.9  # a 0.9 V step every period: below the threshold
+    assert metrics.control_jumps_per_s(b.t, u, b) == 0.0
+    u[inside & (np.arange(len(b.t)) % 50 == 0)] = 2.0  # 10 × per second, two jumps each (up and down)
+    span = b.tracking[0][1] - b.tracking[0][0]
+    n = np.count_nonzero(inside & (np.arange(len(b.t)) % 50 == 0))
+    assert metrics.control_jumps_per_s(b.t, u, b) == pytest.approx(2 * n / span)
+    u_late = np.where(
+        b.t > b.tracking[0][1] + 0.5, 3.0 * np.sign(np.sin(100 * b.t)), 0.0
+    )  # outside the window
+    assert metrics.control_jumps_per_s(b.t, u_late, b) == 0.0
