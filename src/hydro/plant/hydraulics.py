@@ -106,7 +106,7 @@ def pressure_step(
 ) -> float:
     """One linearly implicit (Rosenbrock–Euler) step of ṗ = (β/V)·(Q(p) + …), kept in [p_lo, p_hi].
 
-    ``stiffness`` is β/V, ``flow`` the net flow into the chamber (orifice, piston, leakage) and
+    ``stiffness`` is β/V, ``flow`` the net flow into the chamber (orifice and leakage) and
     ``slope`` its derivative with respect to this chamber's pressure (<= 0). Treating the orifice
     conductance implicitly makes the step stable however small the chamber volume; the bounds model
     the anti-cavitation check (return pressure) and port relief (supply pressure) valves.

@@ -3,12 +3,15 @@
 State, parameters and inputs are packed into float64 arrays (indices below) so the step loop
 :func:`advance_steps` is a single ``njit`` function of (state, inputs, parameters).
 
-Integrator (per step dt, default 0.1 ms): the chamber pressures are advanced first with a
-linearly implicit (Rosenbrock–Euler) step in their own orifice conductance — stable however stiff
-the laminar orifice region or small the chamber volume — using the current piston velocity; the
-joint accelerations then use the new pressures (with the stick-slip friction solve) and the
-velocities and positions follow by semi-implicit (symplectic) Euler. The hydraulic spring–inertia
-modes (20–60 Hz) are then integrated without numerical damping or energy growth for ω·dt < 2.
+Integrator (per step dt, default 0.2 ms): the chamber pressures are advanced first — the piston's
+volume change of the last position step on the exact adiabat of the trapped oil, then the valve and
+leakage flows with a linearly implicit (Rosenbrock–Euler) step in the chamber's own orifice
+conductance, stable however stiff the laminar orifice region or small the chamber volume; the joint
+accelerations then use the new pressures (with the stick-slip friction solve) and the velocities and
+positions follow by semi-implicit (symplectic) Euler. With closed valves this is symplectic Euler
+on a conservative system, so the hydraulic spring–inertia modes (17–60 Hz) neither damp numerically
+nor gain energy (ω·dt <= 0.08 here; stable for ω·dt < 2). Hydraulic natural frequency and the
+justification of dt: see ``unimate.yaml`` (integrator.dt) and ``hydro bench plant``.
 """
 
 from __future__ import annotations
@@ -27,7 +30,8 @@ from hydro.plant.params import PlantParams
 # --- state vector layout -------------------------------------------------------------------------
 S_Q, S_QD, S_PA, S_PB, S_XSP, S_STUCK, S_DIR, S_VF = 0, 3, 6, 9, 12, 15, 18, 21
 S_W, S_WD, S_STEP, S_UA = 24, 25, 26, 27  # plate deflection, its rate, step count, applied volts (3)
-N_STATE = 30
+S_DQ = 30  # joint displacement of the last step (3): the piston volume change the pressures still owe
+N_STATE = 33
 N_WORK = 16  # rows of the scratch array of advance_steps
 
 # --- global parameter vector ---------------------------------------------------------------------
@@ -218,22 +222,24 @@ def advance_steps(
             state[S_XSP + i] = x_sp + lag * (g[G_KSP] * u_sat[i] - x_sp)
             arm = jp[i, J_ARM]
             stroke = arm * (jp[i, J_QMAX] - jp[i, J_QMIN])
-            x_dot = arm * qd[i]
-            v_a, v_b = chamber_volumes(
-                arm * (q[i] - jp[i, J_QMIN]), stroke, jp[i, J_AA], jp[i, J_AB], jp[i, J_VA], jp[i, J_VB]
-            )
+            x_now = arm * (q[i] - jp[i, J_QMIN])
+            v_a, v_b = chamber_volumes(x_now, stroke, jp[i, J_AA], jp[i, J_AB], jp[i, J_VA], jp[i, J_VB])
+            p_a, p_b = state[S_PA + i], state[S_PB + i]
+            if state[S_DQ + i] != 0.0:
+                # piston term of (3.21) on the exact adiabat of the trapped oil over the last position
+                # step: p + β·ln V is invariant, so the compression energy is a function of x alone and
+                # the oil columns store and return energy without drift (a β/V·A·ẋ Euler term gains energy)
+                v_a0, v_b0 = chamber_volumes(
+                    x_now - arm * state[S_DQ + i], stroke, jp[i, J_AA], jp[i, J_AB], jp[i, J_VA], jp[i, J_VB]
+                )
+                p_a += g[G_BETA] * math.log(v_a0 / v_a)
+                p_b += g[G_BETA] * math.log(v_b0 / v_b)
             if lag != 1.0 or not have_area:  # without the valve lag x_sp, hence the area, is constant
                 areas[i] = port_area(state[S_XSP + i], g[G_OV], g[G_R1], g[G_R2])
-            area = areas[i]
-            p_a, p_b = state[S_PA + i], state[S_PB + i]
-            q_a, q_b, s_a, s_b = valve_flows(area, p_a, p_b, p_s, g[G_PR], g[G_CD], g[G_RHO], g[G_LAM])
+            q_a, q_b, s_a, s_b = valve_flows(areas[i], p_a, p_b, p_s, g[G_PR], g[G_CD], g[G_RHO], g[G_LAM])
             leak = jp[i, J_LEAK] * (p_a - p_b)
-            p_a = pressure_step(
-                p_a, dt, g[G_BETA] / v_a, q_a - jp[i, J_AA] * x_dot - leak, s_a - jp[i, J_LEAK], g[G_PR], p_s
-            )
-            p_b = pressure_step(
-                p_b, dt, g[G_BETA] / v_b, q_b + jp[i, J_AB] * x_dot + leak, s_b - jp[i, J_LEAK], g[G_PR], p_s
-            )
+            p_a = pressure_step(p_a, dt, g[G_BETA] / v_a, q_a - leak, s_a - jp[i, J_LEAK], g[G_PR], p_s)
+            p_b = pressure_step(p_b, dt, g[G_BETA] / v_b, q_b + leak, s_b - jp[i, J_LEAK], g[G_PR], p_s)
             state[S_PA + i], state[S_PB + i] = p_a, p_b
             tau[i] = arm * (p_a * jp[i, J_AA] - p_b * jp[i, J_AB])
         mass_matrix_into(q, g[G_A2], g[G_D2], links, ia, M)
@@ -248,21 +254,30 @@ def advance_steps(
             M, tau, qd, stuck, direction, f_static, f_coulomb, viscous, v_stribeck, accel, friction, scratch
         )
         for i in range(3):
+            before = q[i]
             if stuck[i] != 0.0:
                 qd[i] = 0.0
-                continue
-            old = qd[i]
-            new = old + dt * accel[i]
-            reference = old if old != 0.0 else direction[i]
-            if reference * new <= 0.0:  # velocity crossed zero within the step: stick
-                stuck[i] = 1.0
-                new = 0.0
-            qd[i] = new
-            q[i] += dt * new
-            if q[i] < jp[i, J_QMIN] or q[i] > jp[i, J_QMAX]:  # inelastic end stop of the actuator
-                q[i] = min(max(q[i], jp[i, J_QMIN]), jp[i, J_QMAX])
-                qd[i] = 0.0
-                stuck[i] = 1.0
+            else:
+                old = qd[i]
+                new = old + dt * accel[i]
+                reference = old if old != 0.0 else direction[i]
+                hold = -tau[i]  # friction that would keep this joint still, the others accelerating
+                for j in range(3):
+                    if j != i:
+                        hold += M[i, j] * accel[j]
+                if reference * new <= 0.0 and abs(hold) <= f_static[i]:
+                    # the velocity reaches zero within the step and static friction can hold the
+                    # joint there: stick (Karnopp). Otherwise the joint reverses without sticking.
+                    stuck[i] = 1.0
+                    qd[i] = 0.0
+                else:
+                    qd[i] = new
+                    q[i] += dt * new
+                if q[i] < jp[i, J_QMIN] or q[i] > jp[i, J_QMAX]:  # inelastic end stop of the actuator
+                    q[i] = min(max(q[i], jp[i, J_QMIN]), jp[i, J_QMAX])
+                    qd[i] = 0.0
+                    stuck[i] = 1.0
+            state[S_DQ + i] = q[i] - before
         have_area = True
         _plate_step(state, g, pen, pen_rate, f_n)
         for i in range(3):

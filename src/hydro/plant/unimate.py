@@ -105,6 +105,7 @@ class Plant:
         s[sim.S_QD : sim.S_QD + 3] = qd
         s[sim.S_STUCK : sim.S_STUCK + 3] = (qd == 0.0).astype(float)
         s[sim.S_DIR : sim.S_DIR + 3] = np.sign(qd)
+        s[sim.S_DQ : sim.S_DQ + 3] = qd * self.params.dt  # as if arriving at q0 with qd0
         for i in range(3):
             s[sim.S_VF + i] = sim.quantise(q[i], p.encoder_resolution[i])
         self._state = s
