@@ -84,7 +84,10 @@ def summary_figure(metrics: dict[str, dict[str, dict[str, float | None]]], path:
             ax.set_yscale("log")
             ax.axhline(0.2 if "tracking" in metric else 0.05, color="r", lw=0.6, ls=":")
     axes.flat[0].legend(fontsize=7, frameon=False)
-    fig.suptitle("ch. 4 position-control study, joint 2 (simulation); dotted: thesis targets", fontsize=10)
+    fig.suptitle(
+        "ch. 4 position-control study, joint 2 (simulation); dotted: thesis targets; zeros drawn at 1e-4",
+        fontsize=10,
+    )
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path

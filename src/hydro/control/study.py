@@ -287,7 +287,17 @@ def write_study(
     if figures:
         fig.summary_figure(metrics, out / "summary.png")
     simulated = sum(b.duration for b in benches.values()) * len(laws)
-    text = report_markdown(metrics, claims, benches, simulated, elapsed, extra_report)
+    k_p = (gains or load_gains("simulation")).k_p
+    probe = {value: p_loop_oscillation_deg(setup, value) for value in (k_p, 0.6 * k_p)}
+    plant_check = (
+        "## Plant check: the proportional loop\n\n"
+        "Peak-to-peak error of joint 2 under P control on a 2 °/s ramp (true angle, 1.5–3 s); a stable loop "
+        "shows one or two encoder counts (0.028° each), a limit cycle much more. SPEC §3 requires the "
+        "thesis's k_p = 950 V/rad to give a stable, well-damped loop.\n\n"
+        + "\n".join(f"- k_p = {value:.0f} V/rad: {p2p:.3f}° peak-to-peak" for value, p2p in probe.items())
+    )
+    extra = "\n\n".join(part for part in (plant_check, extra_report) if part)
+    text = report_markdown(metrics, claims, benches, simulated, elapsed, extra)
     (out / "report.md").write_text(text, encoding="utf-8")
     return {"metrics": metrics, "claims": claims, "elapsed_s": elapsed, "simulated_s": simulated}
 
