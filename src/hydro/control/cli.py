@@ -19,6 +19,9 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     study.add_argument("--until", type=float, default=None, help="cut every input at this time (s)")
     study.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     study.add_argument(
+        "--gain-set", default="simulation", help="gain set of gains.yaml for joint 2 (simulation, experiment)"
+    )
+    study.add_argument(
         "--params", type=Path, default=None, help="plant parameter file (default: unimate.yaml)"
     )
     study.add_argument(
@@ -62,8 +65,10 @@ def study_position(args: argparse.Namespace) -> int:
         if name not in GAIN_NAMES or not value:
             raise ValueError(f"--set must be GAIN=VALUE, GAIN one of {', '.join(GAIN_NAMES)}; got {item!r}")
         changes[name] = float(value)
-    gains = load_gains("simulation").with_(**changes)
+    gains = load_gains(args.gain_set).with_(**changes)
     note = f"Gains changed from the thesis's set for this run (SI): {changes}." if changes else ""
+    if args.gain_set != "simulation":
+        note += f"\n\nJoint-2 gains: the `{args.gain_set}` set of gains.yaml."
     if args.params is not None:
         note += f"\n\nPlant parameters from `{args.params}` (not the packaged unimate.yaml)."
     sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")

@@ -18,6 +18,18 @@ def _cell(value: float | None) -> str:
     return f"{value:.3f}"
 
 
+def _gain_units() -> str:
+    """The header of gains.yaml: in which units the thesis's gains are read, and why."""
+    from hydro.control.gains import GAINS_FILE
+
+    lines = []
+    for line in GAINS_FILE.read_text(encoding="utf-8").splitlines():
+        if not line.startswith("#"):
+            break
+        lines.append(line[2:] if line.startswith("# ") else line[1:])
+    return "\n".join(lines)
+
+
 def _definitions() -> str:
     doc = metric_module.__doc__ or ""
     lines = [line for line in doc.splitlines() if line.startswith(("* ``", "  "))]
@@ -68,6 +80,8 @@ def report_markdown(
             row = by.get(name, {})
             out.append(f"| `{law}` | " + " | ".join(_cell(row.get(m)) for m in COLUMNS) + " |")
         out.append("")
+    out += ["## Units of the thesis's gains", "", "From the header of `src/hydro/control/gains.yaml`:", "",
+            "```", _gain_units(), "```", ""]  # fmt: skip
     out += ["## The qualitative ranking of ch. 4", ""]
     for claim in claims:
         out.append(
