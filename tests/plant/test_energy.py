@@ -32,7 +32,7 @@ def stored_energy(params: PlantParams, state: np.ndarray) -> float:
 
 
 def energy_history(params: PlantParams, duration: float) -> tuple[np.ndarray, float, Plant]:
-    """Stored energy every step of a ``duration`` run from a moving start, the initial kinetic energy, the plant."""
+    """(stored energy every 1 ms of a ``duration`` run from a moving start, initial kinetic energy, plant)."""
     plant = Plant(params)
     plant.set_environment(x_e=100.0)  # no contact
     plant.reset(CALIBRATION_POSE, np.array([0.05, -0.05, 0.02]))

@@ -1,0 +1,99 @@
+"""The plate (5.1): contact only when penetrating, and at rest the force is k_e × penetration."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hydro.plant.kinematics import forward_kinematics
+from hydro.plant.params import load_params
+from hydro.plant.unimate import Plant
+
+P = load_params()
+T = 0.002
+POSE = np.array([0.0, 0.2, 1.28])
+SURFACE = -float(forward_kinematics(POSE, P.a2)[2])  # x = -z of the tool at POSE
+
+
+def press(plant: Plant, depth: float, seconds: float = 3.0) -> None:
+    """P-control joint 2 (k_p = 950 V/rad) towards a pose ``depth`` below the plate, others held."""
+    target = POSE.copy()
+    target[1] += depth / np.hypot(P.a2, POSE[2])  # small rotation ≈ depth / lever arm
+    for _ in range(round(seconds / T)):
+        m = plant.measure()
+        u = np.clip(np.array([950.0, 950.0, 20000.0]) * (target - m.q), -3.0, 3.0)
+        plant.advance(u, T)
+
+
+def penetration(plant: Plant, x_e: float) -> float:
+    return -float(plant.tool_position()[2]) - x_e
+
+
+@pytest.mark.parametrize("k_e", [7000.0, 70000.0, 140000.0])
+def test_at_equilibrium_contact_force_is_k_e_times_penetration(k_e: float) -> None:
+    plant = Plant(P)
+    x_e = SURFACE + 0.002  # surface 2 mm below the tool at rest
+    plant.set_environment(x_e=x_e, k_e=k_e)
+    plant.reset(POSE)
+    press(plant, 0.008)
+    force = plant.measure().force
+    assert penetration(plant, x_e) > 0.001  # really pressing
+    assert force == pytest.approx(k_e * penetration(plant, x_e), rel=1e-9)
+
+
+def test_no_force_without_penetration() -> None:
+    plant = Plant(P)
+    plant.set_environment(x_e=SURFACE + 0.05)
+    plant.reset(POSE)
+    press(plant, 0.01, seconds=1.0)
+    assert penetration(plant, SURFACE + 0.05) < 0.0
+    assert plant.measure().force == 0.0
+
+
+def test_reset_in_contact_holds_the_contact_force_without_a_jump() -> None:
+    plant = Plant(P)
+    x_e = SURFACE - 0.005  # the tool starts 5 mm into the plate
+    plant.set_environment(x_e=x_e)
+    plant.reset(POSE)
+    first = plant.measure().force
+    plant.advance(np.zeros(3), 0.5)
+    assert first == pytest.approx(P.k_e * 0.005, rel=1e-9)
+    assert plant.measure().force == pytest.approx(first, rel=1e-6)
+
+
+def test_compliant_sensor_reads_the_series_spring_force() -> None:
+    # (3.14)/(3.16) at rest: the sensor spring k_s and the plate k_e carry the same force
+    k_s = 2.0e6
+    params = P.replace(k_s=k_s)
+    plant = Plant(params)
+    x_e = SURFACE + 0.002
+    plant.set_environment(x_e=x_e, k_e=70000.0)
+    plant.reset(POSE)
+    press(plant, 0.008)
+    series = k_s * 70000.0 / (k_s + 70000.0)
+    assert plant.measure().force == pytest.approx(series * penetration(plant, x_e), rel=1e-6)
+
+
+def test_plate_can_be_moved_and_stiffened_between_steps() -> None:
+    plant = Plant(P)
+    x_e = SURFACE - 0.004
+    plant.set_environment(x_e=x_e, k_e=10000.0)
+    plant.reset(POSE)
+    plant.advance(np.zeros(3), 0.1)
+    soft, soft_depth = plant.measure().force, penetration(plant, x_e)
+    plant.set_environment(k_e=42000.0)
+    plant.advance(np.zeros(3), T)
+    stiff, stiff_depth = plant.measure().force, penetration(plant, x_e)
+    plant.set_environment(x_e=SURFACE + 0.1)
+    plant.advance(np.zeros(3), T)
+    assert soft == pytest.approx(10000.0 * soft_depth, rel=1e-9)
+    assert stiff == pytest.approx(42000.0 * stiff_depth, rel=1e-9)
+    assert plant.measure().force == 0.0
+
+
+def test_bad_environment_values_are_refused() -> None:
+    plant = Plant(P)
+    with pytest.raises(ValueError, match="k_e must be >= 0"):
+        plant.set_environment(k_e=-1.0)
+    with pytest.raises(ValueError, match="normal must be a unit vector"):
+        plant.set_environment(normal=np.array([0.0, 0.0, 2.0]))
