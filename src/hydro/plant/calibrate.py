@@ -76,12 +76,9 @@ def _bisect(test: Callable[[float], bool], low: float, high: float, tol: float) 
 
 def breakaway_voltages(params: PlantParams, joint: int) -> tuple[float, float]:
     """(positive, negative) breakaway voltage magnitudes of ``joint``."""
-    result = []
-    for sign in (1.0, -1.0):
-        result.append(
-            _bisect(lambda v, s=sign: moves_from_rest(params, joint, s * v), 0.0, params.u_max, 0.005)
-        )
-    return result[0], result[1]
+    positive = _bisect(lambda v: moves_from_rest(params, joint, v), 0.0, params.u_max, 0.005)
+    negative = _bisect(lambda v: moves_from_rest(params, joint, -v), 0.0, params.u_max, 0.005)
+    return positive, negative
 
 
 def deadband_voltages(params: PlantParams, joint: int) -> tuple[float, float]:
@@ -95,10 +92,9 @@ def deadband_voltages(params: PlantParams, joint: int) -> tuple[float, float]:
         a, b = sim.S_PA + joint, sim.S_PB + joint
         return bool(after[a] != before[a] or after[b] != before[b])
 
-    result = []
-    for sign in (1.0, -1.0):
-        result.append(_bisect(lambda v, s=sign: flows(s * v), 0.0, params.u_max, 1e-4))
-    return result[0], result[1]
+    positive = _bisect(lambda v: flows(v), 0.0, params.u_max, 1e-4)
+    negative = _bisect(lambda v: flows(-v), 0.0, params.u_max, 1e-4)
+    return positive, negative
 
 
 def hydraulic_natural_frequency(params: PlantParams, joint: int) -> float:

@@ -17,10 +17,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from hydro.plant._jit import kernel
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def slip_friction(
     velocity: float, f_static: float, f_coulomb: float, viscous: float, v_stribeck: float
 ) -> float:
@@ -32,7 +33,7 @@ def slip_friction(
     return -math.copysign(level, velocity) - viscous * velocity
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def _solve_free(M: np.ndarray, rhs: np.ndarray, stuck: np.ndarray, accel: np.ndarray) -> None:
     """accel[free] = M[free, free]⁻¹ rhs[free], accel[stuck] = 0.
 
@@ -58,7 +59,7 @@ def _solve_free(M: np.ndarray, rhs: np.ndarray, stuck: np.ndarray, accel: np.nda
     accel[2] = (c02 * b0 + (m01 * m02 - m00 * m12) * b1 + (m00 * m11 - m01 * m01) * b2) / det
 
 
-@njit(cache=True, error_model="numpy", inline="always")  # type: ignore[misc]
+@kernel
 def joint_accelerations_with_friction(
     M: np.ndarray,
     tau: np.ndarray,

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from hydro.plant._jit import kernel
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def circle_segment_area(radius: float, depth: float) -> float:
     """Area of a hole of ``radius`` uncovered to ``depth`` (clamped to [0, 2·radius])."""
     h = min(max(depth, 0.0), 2.0 * radius)
@@ -22,7 +22,7 @@ def circle_segment_area(radius: float, depth: float) -> float:
     )
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def port_area_opening(opening: float, r1: float, r2: float) -> float:
     """Moog port-area law (3.19) for a spool uncovering the ports by ``opening`` >= 0.
 
@@ -35,7 +35,7 @@ def port_area_opening(opening: float, r1: float, r2: float) -> float:
     return area
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def port_area(x_sp: float, overlap: float, r1: float, r2: float) -> float:
     """Signed port area for spool position ``x_sp``: (3.19) behind the overlap deadband.
 
@@ -49,7 +49,7 @@ def port_area(x_sp: float, overlap: float, r1: float, r2: float) -> float:
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def orifice_flow(area: float, dp: float, C_d: float, rho: float, laminar_dp: float) -> tuple[float, float]:
     """Orifice flow Q = C_d·A·√(2Δp/ρ) (3.17)/(3.18) and its slope dQ/dΔp.
 
@@ -73,7 +73,7 @@ def orifice_flow(area: float, dp: float, C_d: float, rho: float, laminar_dp: flo
     return flow, slope
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def valve_flows(
     area: float, p_a: float, p_b: float, p_s: float, p_r: float, C_d: float, rho: float, laminar_dp: float
 ) -> tuple[float, float, float, float]:
@@ -91,7 +91,7 @@ def valve_flows(
     return -q_ao, q_b, -s_a, -s_b
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def chamber_volumes(
     x: float, stroke: float, area_a: float, area_b: float, dead_a: float, dead_b: float
 ) -> tuple[float, float]:
@@ -100,7 +100,7 @@ def chamber_volumes(
     return dead_a + area_a * xc, dead_b + area_b * (stroke - xc)
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def pressure_step(
     p: float, dt: float, stiffness: float, flow: float, slope: float, p_lo: float, p_hi: float
 ) -> float:
@@ -115,7 +115,7 @@ def pressure_step(
     return min(max(new, p_lo), p_hi)
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def fluid_energy(p: float, volume: float, beta: float) -> float:
     """Energy stored by compressing the fluid in ``volume`` from 0 to gauge pressure ``p``.
 

@@ -19,8 +19,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from hydro.plant._jit import kernel
 from hydro.plant.dynamics import gravity_terms_into, mass_matrix_into, velocity_terms_into
 from hydro.plant.friction import joint_accelerations_with_friction
 from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
@@ -107,13 +107,13 @@ def pack_joints(p: PlantParams) -> np.ndarray:
     return j
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def quantise(value: float, resolution: float) -> float:
     """Incremental-encoder reading: the nearest whole count (counts referenced to q = 0)."""
     return math.floor(value / resolution + 0.5) * resolution
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     """a·x for a 3×3 matrix (numba's ``@`` needs SciPy's BLAS, which this project does not use)."""
     out = np.zeros(3)
@@ -123,7 +123,7 @@ def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def contact(
     state: np.ndarray, g: np.ndarray, position: np.ndarray, velocity: np.ndarray
 ) -> tuple[float, float, float]:
@@ -148,7 +148,7 @@ def contact(
     return force, g[G_KS] * squeeze, pen
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, force: float) -> None:
     """Advance the plate deflection w (3.14b) when the sensor is compliant."""
     dt = g[G_DT]
@@ -169,7 +169,7 @@ def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, f
     state[S_W] = w_new
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def advance_steps(
     state: np.ndarray,
     u: np.ndarray,
@@ -290,7 +290,7 @@ def advance_steps(
 N_OUT_ROWS = 8
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def outputs(state: np.ndarray, g: np.ndarray, jp: np.ndarray) -> np.ndarray:
     """Everything the driver publishes at the current state, as (N_OUT_ROWS, 3) rows (noise-free)."""
     out = np.empty((N_OUT_ROWS, 3))
