@@ -108,28 +108,30 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
     source.qd_d[:, 2] += scale * bench.qd_d
     source.qdd_d[:, 2] += scale * bench.qdd_d
 
-    def once(n: int) -> float:
+    def once(n: int) -> tuple[float, float]:
         plant = setup.make()
         controllers = JointControllers("npi", dt, setup.joint_gains, resolution=setup.resolution)
-        started = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         run(plant, controllers, source, n, dt)
-        return time.perf_counter() - started
+        return time.perf_counter() - wall, time.process_time() - cpu
 
     once(50)  # compile / warm caches
     n = len(source)
-    walls = [once(n) for _ in range(args.runs)]
+    times = [once(n) for _ in range(args.runs)]
     simulated = n * dt
-    factors = [simulated / w for w in walls]
+    factors = [simulated / wall for wall, _ in times]
     result = {
         "real_time_factor": statistics.median(factors),
+        "cpu_time_factor": statistics.median(simulated / max(cpu, 1e-9) for _, cpu in times),
         "runs": args.runs,
         "simulated_s_per_run": simulated,
-        "wall_s_median": statistics.median(walls),
+        "wall_s_median": statistics.median(wall for wall, _ in times),
         "factors": factors,
         "control_period_s": dt,
         "joints": 3,
         "law": "npi",
         "target": 50.0,
+        "note": "wall-clock factor; cpu_time_factor excludes time the process waited for a core",
     }
     if args.json:
         print(json.dumps(result, indent=2))
