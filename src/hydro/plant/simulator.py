@@ -16,7 +16,10 @@ justification of dt: see ``unimate.yaml`` (integrator.dt) and ``hydro bench plan
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 
@@ -26,6 +29,34 @@ from hydro.plant.friction import joint_accelerations_with_friction
 from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
 from hydro.plant.kinematics import forward_kinematics_into, jacobian, jacobian_into
 from hydro.plant.params import PlantParams
+
+
+def _drop_stale_kernel_cache() -> None:
+    """Delete this module's numba cache when a module its kernels call into has changed.
+
+    numba invalidates a cached function only when its own source file changes, not when a jitted
+    callee in another file (dynamics, kinematics, friction, hydraulics) does; a stale cache would
+    silently run old physics. The stamp is a hash of every file the step loop compiles in.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):  # numba's own layout there; not handled
+        return
+    here = Path(__file__).parent
+    names = ("simulator.py", "friction.py", "hydraulics.py", "kinematics.py", "dynamics.py", "_jit.py")
+    try:
+        digest = hashlib.sha256(b"".join((here / name).read_bytes() for name in names)).hexdigest()
+        cache = here / "__pycache__"
+        stamp = cache / "simulator.kernels.sha256"
+        if stamp.is_file() and stamp.read_text(encoding="ascii") == digest:
+            return
+        for stale in cache.glob("simulator.*.nb[ic]"):
+            stale.unlink(missing_ok=True)
+        cache.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest, encoding="ascii")
+    except OSError:  # read-only install: numba then caches elsewhere or not at all
+        return
+
+
+_drop_stale_kernel_cache()
 
 # --- state vector layout -------------------------------------------------------------------------
 S_Q, S_QD, S_PA, S_PB, S_XSP, S_STUCK, S_DIR, S_VF = 0, 3, 6, 9, 12, 15, 18, 21
@@ -211,6 +242,7 @@ def advance_steps(
     for _ in range(n_steps):
         t = state[S_STEP] * dt
         p_s = g[G_PS] + g[G_RIPA] * math.sin(two_pi_f * t)
+        p_relief = g[G_PS] + g[G_RIPA]  # port relief valves: at the highest supply pressure
         forward_kinematics_into(q, g[G_A2], position)
         jacobian_into(q, g[G_A2], jac)
         for i in range(3):
@@ -238,8 +270,8 @@ def advance_steps(
                 areas[i] = port_area(state[S_XSP + i], g[G_OV], g[G_R1], g[G_R2])
             q_a, q_b, s_a, s_b = valve_flows(areas[i], p_a, p_b, p_s, g[G_PR], g[G_CD], g[G_RHO], g[G_LAM])
             leak = jp[i, J_LEAK] * (p_a - p_b)
-            p_a = pressure_step(p_a, dt, g[G_BETA] / v_a, q_a - leak, s_a - jp[i, J_LEAK], g[G_PR], p_s)
-            p_b = pressure_step(p_b, dt, g[G_BETA] / v_b, q_b + leak, s_b - jp[i, J_LEAK], g[G_PR], p_s)
+            p_a = pressure_step(p_a, dt, g[G_BETA] / v_a, q_a - leak, s_a - jp[i, J_LEAK], g[G_PR], p_relief)
+            p_b = pressure_step(p_b, dt, g[G_BETA] / v_b, q_b + leak, s_b - jp[i, J_LEAK], g[G_PR], p_relief)
             state[S_PA + i], state[S_PB + i] = p_a, p_b
             tau[i] = arm * (p_a * jp[i, J_AA] - p_b * jp[i, J_AB])
         mass_matrix_into(q, g[G_A2], g[G_D2], links, ia, M)

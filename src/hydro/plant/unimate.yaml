@@ -70,7 +70,7 @@ valve:
   r1: {value: 3.175e-3, unit: m, source: "thesis eq. 3.19: two holes r1 = 0.125 in"}
   r2: {value: 2.794e-3, unit: m, source: "thesis eq. 3.19: four holes r2 = 0.11 in"}
   k_sp: {value: 2.19e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (SPEC §3 calibration fact)"}
-  overlap: {value: 1.971e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; = 0.9 V of command, which with joint stiction puts breakaway at ≈ 0.9–1.1 V (thesis U_0 = U_upper = 0.9 V)"}
+  overlap: {value: 1.971e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; sized to 0.9 V of command (thesis deadband compensation U_0 = 0.9 V, U_upper = 0.9 V), joint stiction adds the rest of the 0.9–1.1 V breakaway"}
   max_stroke: {value: 3.285e-3, unit: m, source: "assumed: mechanical spool stroke = overlap / 0.06 (thesis §3.1); the ±3 V command saturation uses only k_sp·u_max = 0.66 mm of it"}
   u_max: {value: 3.0, unit: V, source: "thesis §3.1: the control signals saturate at 3 V"}
   tau: {value: 0.0, unit: s, source: "thesis eq. 3.24: Moog valves are fast, lag (3.23) reduced to x_sp = k_sp·u; set > 0 to enable (3.23)"}
@@ -103,7 +103,7 @@ joints:
     dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side"}
     dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side"}
     actuator_inertia: {value: 0.5, unit: kg*m^2, source: "assumed: piston and rod reflected to the shoulder axis"}
-    static_friction: {value: 120.0, unit: N*m, source: "assumed: chosen with k_sp so breakaway ≈ 0.9–1.1 V (SPEC §3, thesis U_lower = U_upper = 0.9 V)"}
+    static_friction: {value: 120.0, unit: N*m, source: "assumed: seal and bearing stiction, ~2.5 % of the 4.9 kN·m stall torque; with the 0.9 V overlap it puts breakaway (1 s hold) at ≈ 0.95 V (SPEC §3: 0.9–1.1 V) and makes high-gain PI hunt (thesis §4.2.3)"}
     coulomb_friction: {value: 80.0, unit: N*m, source: "assumed: 2/3 of static friction (stick-slip, hunting of thesis §4.2.3)"}
     viscous_friction: {value: 400.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction"}
     stribeck_velocity: {value: 0.005, unit: rad/s, source: "assumed: Stribeck velocity (≈ 0.3 °/s)"}
