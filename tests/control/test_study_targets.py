@@ -20,6 +20,7 @@ import pytest
 from hydro.control.gains import LAWS, load_gains
 from hydro.control.setpoints import benchmark, shortened
 from hydro.control.study import (
+    Claim,
     Metrics,
     PlantSetup,
     default_plant_setup,
@@ -63,7 +64,7 @@ def npi_metrics(setup: PlantSetup, name: str) -> Metrics:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="plant (branch plant @61d54774): 30 Hz limit cycle at k_p = 950 V/rad, stable only for k_p <= 600",
+    reason="plant (branch plant up to 7688195d): 30 Hz limit cycle at k_p = 950 V/rad, stable for k_p <= 600",
 )
 def test_thesis_proportional_gain_gives_a_stable_loop(p_loop_p2p: float) -> None:
     assert p_loop_p2p <= STABLE_P2P_DEG
@@ -99,7 +100,8 @@ def test_closed_loop_runs_are_bit_identical(setup: PlantSetup) -> None:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
-def test_the_qualitative_ranking_of_chapter_4_holds(setup: PlantSetup, p_loop_p2p: float) -> None:
+@pytest.fixture(scope="module")
+def claims(setup: PlantSetup) -> dict[str, Claim]:
     metrics: dict[str, dict[str, Metrics]] = {law: {} for law in LAWS}
     sine_rms = {}
     for name, until in UNTIL.items():
@@ -110,8 +112,25 @@ def test_the_qualitative_ranking_of_chapter_4_holds(setup: PlantSetup, p_loop_p2
             metrics[law][name] = joint_metrics(
                 run_one(setup, law, bench, load_gains("simulation"), DT), bench
             )
-    failed = [f"{c.text}: {c.evidence}" for c in ranking_claims(metrics, sine_rms) if not c.holds]
+    assert all(math.isfinite(v) for v in sine_rms.values())
+    return {c.text: c for c in ranking_claims(metrics, sine_rms)}
+
+
+NPI_BEST = "NPI follows the small sine best (lowest RMS error)"
+
+
+def test_the_qualitative_ranking_of_chapter_4_holds(claims: dict[str, Claim], p_loop_p2p: float) -> None:
+    failed = [f"{c.text}: {c.evidence}" for c in claims.values() if not c.holds and c.text != NPI_BEST]
     if failed:
         require_stable_loop(p_loop_p2p)
     assert not failed, failed
-    assert math.isfinite(sine_rms["small_sine"])
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: deadband compensation tracks the small sine to 0.010° RMS, the NPI to 0.015° "
+    "(both within one encoder count); the plant's valve has no spool lag, so the bang-bang switching "
+    "the thesis blames (Fig. 4.31) costs no accuracy here",
+)
+def test_npi_follows_the_small_sine_best(claims: dict[str, Claim]) -> None:
+    assert claims[NPI_BEST].holds, claims[NPI_BEST].evidence
