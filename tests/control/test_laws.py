@@ -218,3 +218,13 @@ def test_gains_are_loaded_in_si() -> None:
     assert (experiment.k_p, experiment.u_upper) == (1200.0, 1.1)
     with pytest.raises(ValueError, match="gain_set must be one of"):
         load_gains("lab")
+
+
+def test_modified_law_with_alpha_of_the_setpoint_velocity_hand_computed() -> None:
+    s, e, qd, qd_d = fresh(), 3e-4, 1.0 * DEG, 4.0 * DEG
+    s[laws.S_INTEGRAL] = 2e-5
+    u = step("modified_rate_varying_alpha", s, e, qd=qd, qd_d=qd_d)
+    alpha = G.alpha_max * (G.gamma + qd_d / G.theta_dot_max)
+    integral = (2e-5 + e * DT) * alpha / (alpha + (qd_d - qd) ** 2)
+    assert s[laws.S_INTEGRAL] == pytest.approx(integral, rel=1e-12)
+    assert u == pytest.approx(G.k_p * e + G.k_i * integral, rel=1e-12)
