@@ -99,11 +99,11 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
     setup = default_plant_setup(params_path=args.params)
     bench = shortened(benchmark("large_sine", dt), args.duration)
     source = Trajectory.hold_except(setup.q0, JOINT, bench.q_d, bench.qd_d, bench.qdd_d)
-    # joints 1 and 3 move too (small sines), so all three NPI controllers and actuators work
+    # joints 1 and 3 move too (smaller sines), so all three NPI controllers and actuators work
     source.q_d[:, 0] += 0.5 * bench.q_d
     source.qd_d[:, 0] += 0.5 * bench.qd_d
     source.qdd_d[:, 0] += 0.5 * bench.qdd_d
-    scale = 0.02 / np.radians(2.0)  # 2° ↔ 2 cm of extension
+    scale = 0.005 / np.radians(1.5)  # 1.5° ↔ 5 mm of extension (peak 3 cm/s, inside its 7 cm/s)
     source.q_d[:, 2] += scale * bench.q_d
     source.qd_d[:, 2] += scale * bench.qd_d
     source.qdd_d[:, 2] += scale * bench.qdd_d

@@ -115,7 +115,7 @@ def _si(key: str, entry: Any) -> float:
 
 
 def load_gains(gain_set: str = "simulation", path: str | Path | None = None) -> Gains:
-    """Gains of ``gain_set`` ("simulation", "experiment"; "extension" for joint 3) from ``path``.
+    """Gains of ``gain_set`` ("simulation", "experiment"; "waist" and "extension" for joints 1 and 3) from ``path``.
 
     ``path`` defaults to the packaged gains.yaml.
     """

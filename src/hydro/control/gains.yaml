@@ -81,3 +81,26 @@ extension:
   u_min: {value: 0.09, unit: V, source: "assumed: as joint 2"}
   u_0: {value: 0.9, unit: V, source: "assumed: as joint 2"}
   u_sat: {value: 3.0, unit: V, source: "thesis ch. 3"}
+
+# Joint 1 (waist). The thesis gives no gains for it (ch. 4 tests joint 2 alone). With the joint-2 set the
+# simulated waist (slower hydraulic mode, ~18 Hz) falls into a limit cycle under P control at 950 and 600 V/rad
+# and under NPI at 400 V/rad; 250 V/rad is the best of 400/250/150 under NPI on a 0.75 deg 1 Hz sine (still not
+# clean: the plant's waist is as lightly damped as its shoulder). Same ratios as the simulation set otherwise.
+waist:
+  k_p: {value: 250.0, unit: V/rad, source: "assumed: see the comment above (measured on the plant branch at 7688195d)"}
+  k_i: {value: 10000.0, unit: V/(rad*s), source: "assumed: k_i/k_p = 40 /s as 38000/950 of the simulation set"}
+  k_i_pi: {value: 1580.0, unit: V/(rad*s), source: "assumed: k_i_pi/k_p as 6000/950"}
+  k_t: {value: 650.0, unit: 1/s, source: "as the simulation set: thesis Figs. 4.14-4.17 captions (tracking anti-wind-up gain)"}
+  alpha_morse: {value: 0.01, unit: (deg/s)^2, source: "as the simulation set: thesis Figs. 4.18-4.21 captions"}
+  alpha: {value: 15000.0, unit: (deg/s)^2, source: "as the simulation set: thesis Figs. 4.22-4.25 captions (fixed alpha of 4.8)"}
+  alpha_max: {value: 15000.0, unit: (deg/s)^2, source: "as the simulation set: thesis Figs. 4.26-4.44 captions"}
+  theta_dot_max: {value: 14.0, unit: deg/s, source: "as the simulation set: thesis Figs. 4.26-4.44 captions"}
+  gamma: {value: 0.02, unit: "1", source: "as the simulation set; assumed: thesis (4.9) says only 'a small constant'; alpha_min = 300 (deg/s)^2"}
+  beta: {value: 50.0, unit: "1", source: "as the simulation set: thesis text after (4.10), Fig. 4.36"}
+  e_dot_min: {value: 0.15, unit: deg/s, source: "as the simulation set; assumed: simulation value not printed; experiment value of thesis 4.2.8"}
+  u_lower: {value: 0.9, unit: V, source: "as the simulation set: thesis Figs. 4.37-4.44 captions (U_lower = U_upper)"}
+  u_upper: {value: 0.9, unit: V, source: "as the simulation set: thesis Figs. 4.37-4.44 captions"}
+  k_a: {value: 150.0, unit: ms^2, source: "as the simulation set: thesis Figs. 4.41-4.44 captions; unit read as ms^2 (see header)"}
+  u_min: {value: 0.09, unit: V, source: "as the simulation set: thesis text before Fig. 4.31 (deadband compensation)"}
+  u_0: {value: 0.9, unit: V, source: "as the simulation set: thesis text before Fig. 4.31 (deadband compensation)"}
+  u_sat: {value: 3.0, unit: V, source: "as the simulation set: thesis ch. 3: control signals saturate at 3 V"}

@@ -56,7 +56,7 @@ def default_plant_setup(seed: int = 0, params_path: str | Path | None = None) ->
         return made
 
     sim = load_gains("simulation")
-    return PlantSetup(make, q0, resolution, (sim, sim, load_gains("extension")))
+    return PlantSetup(make, q0, resolution, (load_gains("waist"), sim, load_gains("extension")))
 
 
 def start_posture() -> np.ndarray:
