@@ -115,7 +115,8 @@ def _si(key: str, entry: Any) -> float:
 
 
 def load_gains(gain_set: str = "simulation", path: str | Path | None = None) -> Gains:
-    """Gains of ``gain_set`` ("simulation", "experiment"; "waist" and "extension" for joints 1 and 3) from ``path``.
+    """Gains of ``gain_set`` from ``path``: "simulation", "experiment" (joint 2, thesis), "waist" and
+    "extension" (joints 1 and 3, assumed).
 
     ``path`` defaults to the packaged gains.yaml.
     """
