@@ -16,12 +16,12 @@ SURFACE = -float(forward_kinematics(POSE, P.a2)[2])  # x = -z of the tool at POS
 
 
 def press(plant: Plant, depth: float, seconds: float = 3.0) -> None:
-    """P-control joint 2 (k_p = 950 V/rad) towards a pose ``depth`` below the plate, others held."""
+    """P-control joint 2 (k_p = 950 V/rad) towards a pose ``depth`` below the plate, others at 0 V."""
     target = POSE.copy()
     target[1] += depth / np.hypot(P.a2, POSE[2])  # small rotation ≈ depth / lever arm
     for _ in range(round(seconds / T)):
         m = plant.measure()
-        u = np.clip(np.array([950.0, 950.0, 20000.0]) * (target - m.q), -3.0, 3.0)
+        u = np.array([0.0, np.clip(950.0 * (target[1] - m.q[1]), -3.0, 3.0), 0.0])
         plant.advance(u, T)
 
 

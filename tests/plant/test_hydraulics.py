@@ -32,11 +32,12 @@ def area_3_19(x: float) -> float:
     )
 
 
-@pytest.mark.parametrize("opening", [1e-6, 5e-5, 2e-4, 3.8e-4, 3.82e-4, 5e-4, 1e-3, 2.5e-3, 5.5e-3])
+@pytest.mark.parametrize("opening", [1e-7, 1e-6, 5e-5, 2e-4, 3.8e-4, 3.82e-4, 5e-4, 1e-3, 2.5e-3, 5.5e-3])
 def test_port_area_matches_3_19_at_sample_points(opening: float) -> None:
     for sign in (1.0, -1.0):
         expected = area_3_19(sign * opening)
         got = port_area(sign * (opening + OVERLAP), OVERLAP, R1, R2)
+        # abs: the literal (3.19) cancels for small openings (error ≈ 3e-19 m², i.e. 1e-16 m³/s of flow)
         assert got == pytest.approx(expected, rel=1e-12, abs=1e-18)
 
 

@@ -84,7 +84,7 @@ def test_loader_refuses_supply_not_above_return(raw: dict[str, Any]) -> None:
 
 
 def test_loader_refuses_coulomb_above_static_friction(raw: dict[str, Any]) -> None:
-    tree = _set(raw, "joints.joint_3.coulomb_friction.value", 400.0)
+    tree = _set(raw, "joints.joint_3.coulomb_friction.value", 500.0)
     with pytest.raises(ValueError, match=r"joints\.joint_3\.coulomb_friction must be <= static_friction"):
         params_from_mapping(tree)
 

@@ -15,11 +15,18 @@ from hydro.plant._jit import kernel
 
 @kernel
 def circle_segment_area(radius: float, depth: float) -> float:
-    """Area of a hole of ``radius`` uncovered to ``depth`` (clamped to [0, 2·radius])."""
+    """Area of a hole of ``radius`` uncovered to ``depth`` (clamped to [0, 2·radius]).
+
+    r²·acos((r-h)/r) - (r-h)·√(2rh - h²) of (3.19), evaluated as r²·(θ - sin θ·cos θ) with the half
+    angle θ = 2·asin(√(h/2r)) and a series for small θ: the literal form cancels catastrophically for
+    small h (it even turns negative), which would break the monotonicity of the port area.
+    """
     h = min(max(depth, 0.0), 2.0 * radius)
-    return radius * radius * math.acos((radius - h) / radius) - (radius - h) * math.sqrt(
-        max(2.0 * radius * h - h * h, 0.0)
-    )
+    theta = 2.0 * math.asin(math.sqrt(h / (2.0 * radius)))
+    if theta < 1e-2:  # θ - sin θ cos θ = (2/3)θ³ - (2/15)θ⁵ + (4/315)θ⁷ - …
+        t2 = theta * theta
+        return radius * radius * theta * t2 * (2.0 / 3.0 - t2 * (2.0 / 15.0 - t2 * (4.0 / 315.0)))
+    return radius * radius * (theta - math.sin(theta) * math.cos(theta))
 
 
 @kernel

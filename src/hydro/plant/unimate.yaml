@@ -69,9 +69,9 @@ fluid:
 valve:
   r1: {value: 3.175e-3, unit: m, source: "thesis eq. 3.19: two holes r1 = 0.125 in"}
   r2: {value: 2.794e-3, unit: m, source: "thesis eq. 3.19: four holes r2 = 0.11 in"}
-  k_sp: {value: 2.19e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (SPEC §3 calibration fact)"}
-  overlap: {value: 1.971e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; sized to 0.9 V of command (thesis deadband compensation U_0 = 0.9 V, U_upper = 0.9 V), joint stiction adds the rest of the 0.9–1.1 V breakaway"}
-  max_stroke: {value: 3.285e-3, unit: m, source: "assumed: mechanical spool stroke = overlap / 0.06 (thesis §3.1); the ±3 V command saturation uses only k_sp·u_max = 0.66 mm of it"}
+  k_sp: {value: 2.45e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (SPEC §3 calibration fact)"}
+  overlap: {value: 2.205e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; sized to 0.9 V of command (thesis deadband compensation U_0 = 0.9 V, U_upper = 0.9 V), joint stiction adds the rest of the 0.9–1.1 V breakaway"}
+  max_stroke: {value: 3.675e-3, unit: m, source: "assumed: mechanical spool stroke = overlap / 0.06 (thesis §3.1); the ±3 V command saturation uses only k_sp·u_max = 0.74 mm of it"}
   u_max: {value: 3.0, unit: V, source: "thesis §3.1: the control signals saturate at 3 V"}
   tau: {value: 0.0, unit: s, source: "thesis eq. 3.24: Moog valves are fast, lag (3.23) reduced to x_sp = k_sp·u; set > 0 to enable (3.23)"}
   C_d: {value: 0.61, unit: "1", source: "assumed: sharp-edged orifice discharge coefficient (Merritt 1967)"}
@@ -81,30 +81,30 @@ valve:
 joints:
   joint_1:
     moment_arm: {value: 0.11, unit: m, source: "assumed: effective moment arm of the waist actuator (rack-and-pinion pitch radius)"}
-    area_a: {value: 6.362e-3, unit: m^2, source: "assumed: 90 mm bore (cap side), same actuator as joint 2"}
-    area_b: {value: 5.400e-3, unit: m^2, source: "assumed: 90 mm bore with 35 mm rod (rod side)"}
+    area_a: {value: 7.854e-3, unit: m^2, source: "assumed: 100 mm bore (cap side), same actuator as joint 2"}
+    area_b: {value: 6.597e-3, unit: m^2, source: "assumed: 100 mm bore with 40 mm rod (rod side)"}
     q_min: {value: -1.745, unit: rad, source: "assumed: waist range ± 100°"}
     q_max: {value: 1.745, unit: rad, source: "assumed: waist range ± 100°"}
     dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side (V̄_i of 3.22 at x = 0)"}
     dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side (V̄_o of 3.22 is this plus A_o·stroke)"}
     actuator_inertia: {value: 0.5, unit: kg*m^2, source: "assumed: piston, rod and pinion reflected to the waist axis (I_a of 3.11)"}
-    static_friction: {value: 120.0, unit: N*m, source: "assumed: seal and bearing stiction, ~2.5 % of the 4.9 kN·m stall torque"}
-    coulomb_friction: {value: 80.0, unit: N*m, source: "assumed: 2/3 of static friction (stick-slip)"}
+    static_friction: {value: 200.0, unit: N*m, source: "assumed: seal and bearing stiction, ~3 % of the 6.0 kN·m stall torque (as joint 2)"}
+    coulomb_friction: {value: 100.0, unit: N*m, source: "assumed: half the static friction (stick-slip, as joint 2)"}
     viscous_friction: {value: 400.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction"}
     stribeck_velocity: {value: 0.005, unit: rad/s, source: "assumed: Stribeck velocity (≈ 0.3 °/s) where friction falls from static to Coulomb"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage; cross-piston laminar leakage coefficient, kept for studies"}
     encoder_resolution: {value: 4.886922e-4, unit: rad, source: "thesis §3.1: 0.028°"}
   joint_2:
-    moment_arm: {value: 0.11, unit: m, source: "assumed: effective moment arm of the shoulder cylinder; stall torque 7 MPa × A_a × r = 4.9 kN·m covers gravity (≈ 0.35 kN·m) plus 2000 N at 1.29 m"}
-    area_a: {value: 6.362e-3, unit: m^2, source: "assumed: 90 mm bore (cap side)"}
-    area_b: {value: 5.400e-3, unit: m^2, source: "assumed: 90 mm bore with 35 mm rod (rod side)"}
+    moment_arm: {value: 0.11, unit: m, source: "assumed: effective moment arm of the shoulder cylinder; stall torque 7 MPa × A_a × r = 6.0 kN·m holds gravity (≈ 0.33 kN·m) plus 4200 N at 1.29 m (3 cm into the 140 kN/m plate, thesis ch. 5)"}
+    area_a: {value: 7.854e-3, unit: m^2, source: "assumed: 100 mm bore (cap side)"}
+    area_b: {value: 6.597e-3, unit: m^2, source: "assumed: 100 mm bore with 40 mm rod (rod side)"}
     q_min: {value: -0.6, unit: rad, source: "assumed: shoulder range ± 34°"}
     q_max: {value: 0.6, unit: rad, source: "assumed: shoulder range ± 34°"}
     dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side"}
     dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side"}
     actuator_inertia: {value: 0.5, unit: kg*m^2, source: "assumed: piston and rod reflected to the shoulder axis"}
-    static_friction: {value: 120.0, unit: N*m, source: "assumed: seal and bearing stiction, ~2.5 % of the 4.9 kN·m stall torque; with the 0.9 V overlap it puts breakaway (1 s hold) at ≈ 0.95 V (SPEC §3: 0.9–1.1 V) and makes high-gain PI hunt (thesis §4.2.3)"}
-    coulomb_friction: {value: 80.0, unit: N*m, source: "assumed: 2/3 of static friction (stick-slip, hunting of thesis §4.2.3)"}
+    static_friction: {value: 200.0, unit: N*m, source: "assumed: seal and bearing stiction, ~3 % of the 6.0 kN·m stall torque; with the 0.9 V overlap it puts breakaway (1 s hold) at ≈ 0.95 V (SPEC §3: 0.9–1.1 V)"}
+    coulomb_friction: {value: 100.0, unit: N*m, source: "assumed: half the static friction: the drop at breakaway makes the k_i = 38000 anti-wind-up PI hunt by about one encoder count (thesis §4.2.3)"}
     viscous_friction: {value: 400.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction"}
     stribeck_velocity: {value: 0.005, unit: rad/s, source: "assumed: Stribeck velocity (≈ 0.3 °/s)"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage"}
@@ -118,15 +118,15 @@ joints:
     dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side"}
     dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side"}
     actuator_inertia: {value: 3.0, unit: kg, source: "assumed: piston and rod mass moving with d3"}
-    static_friction: {value: 300.0, unit: N, source: "assumed: boom guide and seal stiction"}
-    coulomb_friction: {value: 200.0, unit: N, source: "assumed: 2/3 of static friction"}
+    static_friction: {value: 400.0, unit: N, source: "assumed: boom guide and seal stiction"}
+    coulomb_friction: {value: 200.0, unit: N, source: "assumed: half the static friction (as joints 1 and 2)"}
     viscous_friction: {value: 1500.0, unit: N*s/m, source: "assumed: guide and seal viscous friction"}
     stribeck_velocity: {value: 5.0e-4, unit: m/s, source: "assumed: Stribeck velocity (0.5 mm/s)"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage"}
     encoder_resolution: {value: 1.05e-4, unit: m, source: "thesis §3.1: 0.105 mm"}
 
 sensor:
-  range: {value: 2500.0, unit: N, source: "thesis §3.1: 0–700 N on the real sensor; raised for simulation because the ch. 5 simulations reach 2000 N (SPEC §3)"}
+  range: {value: 5000.0, unit: N, source: "thesis §3.1: 0–700 N on the real sensor; raised for simulation: the ch. 5 runs start 3 cm into the plate, 2100 N at 70 kN/m and 4200 N at 140 kN/m (SPEC §3, §6)"}
   noise: {value: 0.0, unit: N, source: "thesis §3.1: ± 10 N on the real robot (uniform amplitude); off for reproduction runs"}
   k_s: {value: 0.0, unit: N/m, source: "thesis eq. 3.14: sensor stiffness; 0 means a rigid sensor (f = contact force)"}
   c_s: {value: 0.0, unit: N*s/m, source: "thesis eq. 3.14: sensor damping; only used with k_s > 0"}
