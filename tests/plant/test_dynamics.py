@@ -87,6 +87,28 @@ def rounding_bound_mass(q: np.ndarray, a2: float, d2: float, links: np.ndarray) 
     return 64 * EPS * scale
 
 
+def rounding_bound_velocity(q: np.ndarray, a2: float, d2: float, links: np.ndarray) -> np.ndarray:
+    """Bound on the rounding of D_ijk recovered by polarisation (three evaluations, each γ_64 as for D_ij)."""
+    scale = np.zeros((3, 3, 3))
+    for p in range(1, 4):
+        for i in range(3):
+            u_i = abs_derivative(q, a2, d2, p, (i,))
+            for j in range(3):
+                for k in range(3):
+                    u_jk = abs_derivative(q, a2, d2, p, (j, k))
+                    scale[i, j, k] += np.trace(u_jk @ magnitude_matrix(links, p) @ u_i.T)
+    return 3 * 64 * EPS * scale
+
+
+def rounding_bound_gravity(q: np.ndarray, a2: float, d2: float, links: np.ndarray) -> np.ndarray:
+    """Bound on the rounding of D_i: γ_16 times the magnitudes Σ_p m_p g |∂T_p/∂q_i|_(3,:) |r̄_p|."""
+    scale = np.zeros(3)
+    for p in range(1, 4):
+        centre = np.abs(np.append(links[p - 1, 1:4], 1.0))
+        scale += [links[p - 1, 0] * G * (abs_derivative(q, a2, d2, p, (i,)) @ centre)[2] for i in range(3)]
+    return 16 * EPS * scale
+
+
 def christoffel_tensor(q: np.ndarray, a2: float, d2: float, links: np.ndarray, terms) -> np.ndarray:  # type: ignore[no-untyped-def]
     """D_ijk recovered from a velocity-term function by polarisation of the quadratic form in q̇."""
     basis = np.eye(3)
@@ -147,16 +169,7 @@ def test_velocity_terms_equal_the_pseudo_inertia_definition() -> None:
         q, a2, d2, links = random_case(rng)
         reference = christoffel_tensor(q, a2, d2, links, velocity_terms_reference)
         closed_form = christoffel_tensor(q, a2, d2, links, velocity_terms)
-        scale = np.zeros((3, 3, 3))
-        for p in range(1, 4):
-            for i in range(3):
-                u_i = abs_derivative(q, a2, d2, p, (i,))
-                for j in range(3):
-                    for k in range(3):
-                        u_jk = abs_derivative(q, a2, d2, p, (j, k))
-                        scale[i, j, k] += np.trace(u_jk @ magnitude_matrix(links, p) @ u_i.T)
-        # Polarisation adds three evaluations of each: 3 × the γ_64 bound of a single one.
-        assert np.all(np.abs(closed_form - reference) <= 3 * 64 * EPS * scale)
+        assert np.all(np.abs(closed_form - reference) <= rounding_bound_velocity(q, a2, d2, links))
 
 
 def test_velocity_terms_are_the_christoffel_symbols_of_the_mass_matrix() -> None:
@@ -185,14 +198,8 @@ def test_gravity_terms_equal_the_pseudo_inertia_definition() -> None:
     rng = np.random.default_rng(14)
     for _ in range(300):
         q, a2, d2, links = random_case(rng)
-        scale = np.zeros(3)
-        for p in range(1, 4):
-            centre = np.abs(np.append(links[p - 1, 1:4], 1.0))
-            scale += [
-                links[p - 1, 0] * G * (abs_derivative(q, a2, d2, p, (i,)) @ centre)[2] for i in range(3)
-            ]
         difference = gravity_terms(q, a2, d2, links, G) - gravity_terms_reference(q, a2, d2, links, G)
-        assert np.all(np.abs(difference) <= 16 * EPS * scale)
+        assert np.all(np.abs(difference) <= rounding_bound_gravity(q, a2, d2, links))
 
 
 def test_gravity_terms_are_the_gradient_of_the_potential_energy() -> None:
@@ -266,3 +273,132 @@ def test_unactuated_arm_conserves_energy_and_waist_momentum(g: float) -> None:
         drifts.append(np.abs(invariants(q, qd) - start))
     assert np.all(drifts[0] > 1e3 * EPS * np.abs(start))  # the coarse run's drift is above rounding …
     assert np.all(drifts[1] <= drifts[0] / 8)  # … and shrinks at the integrator's order
+
+
+CORRECTIONS = ("actuator_once", "d11_sin_product", "d112_cos_product", "d112_sin_link3", "d3_gravity")
+
+
+def appendix_terms(  # type: ignore[no-untyped-def]
+    q, a2, d2, links, actuators, g, corrections=CORRECTIONS
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The Appendix's D_ij, D_ijk and D_i transcribed as printed, with the listed corrections applied.
+
+    Returns (the matrix that multiplies q̈ in (3.11), D_ijk as a (3, 3, 3) array, D_i).
+    """
+    ixx1, iyy1 = links[0, 4], links[0, 5]
+    m2, x2, y2, z2, ixx2, iyy2, izz2, ixy2, ixz2, iyz2 = links[1]
+    m3, x3, y3, z3, ixx3, iyy3, izz3, ixy3, ixz3, iyz3 = links[2]
+    s, c, d3 = np.sin(q[1]), np.cos(q[1]), q[2]
+    s2t, c2t = np.sin(2 * q[1]), np.cos(2 * q[1])
+    ia1, ia2, ia3 = actuators
+    d11_sin = (ixz2 + ixz3) if "d11_sin_product" in corrections else (ixx2 + ixx3)
+    d11 = (
+        ia1 + (ixx2 + ixx3) / 2 + iyy1 + (izz2 + izz3) / 2
+        - x2 * a2 * m2 - x3 * a2 * m3 + a2**2 * (m2 + m3) / 2 + z3 * d3 * m3 + d3**2 * m3 / 2
+        + d2**2 * (m2 + m3) + 2 * d2 * (y2 * m2 + y3 * m3)
+        + (ixx2 + ixx3 - izz2 - izz3) * c2t / 2
+        - (a2**2 * m2 + a2**2 * m3 - d3**2 * m3) * c2t / 2
+        + (x2 * a2 * m2 + x3 * a2 * m3 + z3 * d3 * m3) * c2t
+        - (d11_sin - z2 * a2 * m2 - z3 * a2 * m3 + x3 * d3 * m3 - a2 * d3 * m3) * s2t
+    )  # fmt: skip
+    d12 = (
+        (ixy2 + ixy3 - y2 * a2 * m2 - y3 * a2 * m3) * c
+        + (iyz2 + iyz3 + y3 * d3 * m3) * s
+        + (x2 * d2 * m2 - a2 * d2 * m2 + x3 * d2 * m3 - a2 * d2 * m3) * c
+        + (z2 * d2 * m2 + z3 * d2 * m3 + d2 * d3 * m3) * s
+    )
+    d13 = -(y3 + d2) * m3 * c
+    d22 = ia2 + iyy2 + iyy3 + a2**2 * m2 + a2**2 * m3 + d3**2 * m3 - 2 * x2 * a2 * m2 - 2 * x3 * a2 * m3
+    d22 += 2 * z3 * d3 * m3
+    d23 = (a2 - x3) * m3
+    d33 = ia3 + m3
+    inertia = np.array([[d11, d12, d13], [d12, d22, d23], [d13, d23, d33]])
+    if "actuator_once" not in corrections:  # (3.11) adds I_a θ̈_i to D_ii θ̈_i that already holds I_ai
+        inertia += np.diag(actuators)
+    cos_bracket = (ixz2 + ixz3) if "d112_cos_product" in corrections else (ixx2 + ixx1)
+    sin_bracket = (ixx2 + ixx3) if "d112_sin_link3" in corrections else (ixx2 + ixx1)
+    d112 = (
+        -(cos_bracket - z2 * a2 * m2 - z3 * a2 * m3 + x3 * d3 * m3 - a2 * d3 * m3) * c2t
+        - (sin_bracket - izz2 - izz3 - a2**2 * m2 - a2**2 * m3 + d3**2 * m3) * s2t / 2
+        - (x2 * a2 * m2 + x3 * a2 * m3 + z3 * d3 * m3) * s2t
+    )
+    d113 = m3 * ((d3 + z3) * c + (a2 - x3) * s) * c
+    d122 = (
+        (iyz2 + iyz3 + y3 * d3 * m3) * c
+        - (ixy2 + ixy3 - y2 * a2 * m2 - y3 * a2 * m3) * s
+        + d2 * (z2 * m2 + z3 * m3 + d3 * m3) * c
+        - d2 * (x2 * m2 - a2 * m2 + x3 * m3 - a2 * m3) * s
+    )
+    d123 = (y3 + d2) * m3 * s
+    tensor = np.zeros((3, 3, 3))
+    tensor[0, 0, 1] = tensor[0, 1, 0] = d112
+    tensor[0, 0, 2] = tensor[0, 2, 0] = d113
+    tensor[0, 1, 1] = d122
+    tensor[0, 1, 2] = tensor[0, 2, 1] = d123
+    tensor[1, 0, 0] = -d112  # D_211 is printed as D_112 with every sign flipped
+    tensor[1, 1, 2] = tensor[1, 2, 1] = m3 * (d3 + z3)
+    tensor[2, 0, 0] = -d113
+    tensor[2, 1, 1] = -m3 * (d3 + z3)
+    gravity = np.array(
+        [
+            0.0,
+            -g * m2 * (z2 * c - x2 * s + a2 * s) - g * m3 * (z3 * c + d3 * c - x3 * s + a2 * s),
+            -g * m3 * s if "d3_gravity" in corrections else 0.0,  # D_3 is not printed
+        ]
+    )
+    return inertia, tensor, gravity
+
+
+def reference_and_bounds(q, a2, d2, links, actuators):  # type: ignore[no-untyped-def]
+    """(3.12)'s D + diag(I_a), D_ijk and D_i, each with the rounding bound used in the tests above."""
+    return (
+        (
+            mass_matrix_reference(q, a2, d2, links, actuators),
+            rounding_bound_mass(q, a2, d2, links) + 4 * EPS * 5,
+        ),
+        (
+            christoffel_tensor(q, a2, d2, links, velocity_terms_reference),
+            rounding_bound_velocity(q, a2, d2, links),
+        ),
+        (gravity_terms_reference(q, a2, d2, links, G), rounding_bound_gravity(q, a2, d2, links)),
+    )
+
+
+def test_corrected_appendix_equals_the_pseudo_inertia_definition() -> None:
+    rng = np.random.default_rng(18)
+    for _ in range(50):
+        q, a2, d2, links = random_case(rng)
+        actuators = rng.uniform(0.0, 5.0, 3)  # ≤ 5, as reference_and_bounds assumes
+        printed = appendix_terms(q, a2, d2, links, actuators, G)
+        for value, (reference, bound) in zip(
+            printed, reference_and_bounds(q, a2, d2, links, actuators), strict=True
+        ):
+            assert np.all(np.abs(value - reference) <= bound)
+
+
+@pytest.mark.parametrize("omitted", CORRECTIONS)
+def test_appendix_as_printed_disagrees_exactly_where_corrected(omitted: str) -> None:
+    # Leaving out any one correction listed in hydro.plant.dynamics breaks the agreement with (3.12) —
+    # in the term it concerns and nowhere else.
+    affected = {
+        "actuator_once": "inertia",
+        "d11_sin_product": "inertia",
+        "d112_cos_product": "tensor",
+        "d112_sin_link3": "tensor",
+        "d3_gravity": "gravity",
+    }[omitted]
+    corrections = tuple(name for name in CORRECTIONS if name != omitted)
+    rng = np.random.default_rng(19)
+    worst = dict.fromkeys(("inertia", "tensor", "gravity"), 0.0)
+    for _ in range(20):
+        q, a2, d2, links = random_case(rng)
+        actuators = rng.uniform(0.5, 5.0, 3)  # ≤ 5, as reference_and_bounds assumes
+        printed = appendix_terms(q, a2, d2, links, actuators, G, corrections)
+        for name, value, (reference, bound) in zip(
+            worst, printed, reference_and_bounds(q, a2, d2, links, actuators), strict=True
+        ):
+            worst[name] = max(
+                worst[name], float(np.max(np.abs(value - reference) / (bound + np.finfo(float).tiny)))
+            )
+    assert worst[affected] > 1e6  # far outside rounding
+    assert all(ratio <= 1.0 for name, ratio in worst.items() if name != affected)
