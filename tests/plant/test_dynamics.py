@@ -7,6 +7,7 @@ import pytest
 
 from hydro.plant.dynamics import (
     LINK_FIELDS,
+    check_link_parameters,
     gravity_terms,
     gravity_terms_reference,
     joint_accelerations,
@@ -136,6 +137,30 @@ def test_reference_transforms_are_the_thesis_t2_and_t3() -> None:
     a_1, a_2, a_3 = link_transforms(q, a2, 0.0)
     np.testing.assert_allclose(a_1 @ a_2, t2, rtol=0, atol=8 * EPS * (1 + a2))
     np.testing.assert_allclose(a_1 @ a_2 @ a_3, t3, rtol=0, atol=8 * EPS * (1 + a2 + d3))
+
+
+def test_random_links_are_physical() -> None:
+    rng = np.random.default_rng(9)
+    for _ in range(50):
+        check_link_parameters(random_links(rng))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "rule"),
+    [
+        ("m", -1.0, "m must be > 0"),
+        ("Ixx", 1e3, "positive definite"),  # Ixx > Iyy + Izz: the triangle inequality broken
+        ("x_bar", 50.0, "positive definite"),  # a CoG 50 m out, inertia about the origin far too small
+        ("Ixy", np.nan, "finite"),
+    ],
+)
+def test_nonphysical_link_parameters_are_refused(field: str, value: float, rule: str) -> None:
+    links = random_links(np.random.default_rng(8))
+    links[2, LINK_FIELDS.index(field)] = value
+    with pytest.raises(ValueError, match=f"link 3: .*{rule}"):
+        check_link_parameters(links)
+    with pytest.raises(ValueError, match="shape"):
+        check_link_parameters(links[:2])
 
 
 def test_mass_matrix_equals_the_pseudo_inertia_definition() -> None:

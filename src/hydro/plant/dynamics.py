@@ -38,7 +38,8 @@ D_311, D_322, all equal to the Appendix's after corrections 5 and 6.
 
 Per-step functions are numba-compiled; :func:`joint_accelerations_into` allocates nothing and solves the
 3×3 system by an LDLᵀ factorisation written out by hand. The numpy references of (3.12)/(3.13)
-(``*_reference``, :func:`kinetic_energy`, :func:`potential_energy`) are re-exported from
+(``*_reference``, :func:`kinetic_energy`, :func:`potential_energy`) and the parameter check
+:func:`check_link_parameters` are re-exported from
 :mod:`hydro.plant.pseudo_inertia`.
 """
 
@@ -50,6 +51,7 @@ from numpy.typing import NDArray
 from hydro.plant.kinematics import njit_cached
 from hydro.plant.pseudo_inertia import (
     LINK_FIELDS,
+    check_link_parameters,
     gravity_terms_reference,
     kinetic_energy,
     mass_matrix_reference,
@@ -60,6 +62,7 @@ from hydro.plant.pseudo_inertia import (
 
 __all__ = [
     "LINK_FIELDS",
+    "check_link_parameters",
     "gravity_terms",
     "gravity_terms_into",
     "gravity_terms_reference",

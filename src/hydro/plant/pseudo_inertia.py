@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "LINK_FIELDS",
+    "check_link_parameters",
     "gravity_terms_reference",
     "kinetic_energy",
     "link_transforms",
@@ -87,6 +88,38 @@ def pseudo_inertia_matrix(link: FloatArray) -> FloatArray:
             [m * xb, m * yb, m * zb, m],
         ]
     )
+
+
+def check_link_parameters(links: FloatArray) -> None:
+    """Refuse link parameters no rigid body can have; for validating a parameter file.
+
+    A body's inertial parameters are physically consistent exactly when its pseudo-inertia matrix (3.13),
+    ``∫[r; 1][r; 1]ᵀ dm``, is positive semidefinite (Wensing, Kim & Slotine, 2017); this asks for positive
+    definite (a body with volume), which also makes the mass matrix positive definite.
+
+    Raises
+    ------
+    ValueError
+        Naming the link and the rule: shape (3, 10), finite values, ``m > 0``, J_p positive definite.
+    """
+    links = np.asarray(links, dtype=float)
+    if links.shape != (3, len(LINK_FIELDS)):
+        raise ValueError(
+            f"links must have shape (3, {len(LINK_FIELDS)}) (rows {LINK_FIELDS}), got {links.shape}"
+        )
+    for p in range(1, 4):
+        row = links[p - 1]
+        if not np.all(np.isfinite(row)):
+            raise ValueError(f"link {p}: inertial parameters must be finite, got {row.tolist()}")
+        if row[0] <= 0.0:
+            raise ValueError(f"link {p}: m must be > 0, got {row[0]}")
+        smallest = float(np.linalg.eigvalsh(pseudo_inertia_matrix(row))[0])
+        if smallest <= 0.0:
+            raise ValueError(
+                f"link {p}: the pseudo-inertia matrix (3.13) must be positive definite (inertias about the "
+                f"link-frame origin consistent with m and the centre of gravity), smallest eigenvalue "
+                f"{smallest:.3g}"
+            )
 
 
 def mass_matrix_reference(
