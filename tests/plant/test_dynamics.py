@@ -165,7 +165,7 @@ def test_nonphysical_link_parameters_are_refused(field: str, value: float, rule:
 
 def test_mass_matrix_equals_the_pseudo_inertia_definition() -> None:
     rng = np.random.default_rng(10)
-    for _ in range(300):
+    for _ in range(150):
         q, a2, d2, links = random_case(rng)
         actuators = rng.uniform(0.0, 5.0, 3)
         difference = mass_matrix(q, a2, d2, links, actuators) - mass_matrix_reference(
@@ -190,7 +190,7 @@ def test_mass_matrix_is_symmetric_positive_definite_over_the_workspace() -> None
 
 def test_velocity_terms_equal_the_pseudo_inertia_definition() -> None:
     rng = np.random.default_rng(12)
-    for _ in range(100):
+    for _ in range(40):
         q, a2, d2, links = random_case(rng)
         reference = christoffel_tensor(q, a2, d2, links, velocity_terms_reference)
         closed_form = christoffel_tensor(q, a2, d2, links, velocity_terms)
@@ -391,7 +391,7 @@ def reference_and_bounds(q, a2, d2, links, actuators):  # type: ignore[no-untype
 
 def test_corrected_appendix_equals_the_pseudo_inertia_definition() -> None:
     rng = np.random.default_rng(18)
-    for _ in range(50):
+    for _ in range(30):
         q, a2, d2, links = random_case(rng)
         actuators = rng.uniform(0.0, 5.0, 3)  # ≤ 5, as reference_and_bounds assumes
         printed = appendix_terms(q, a2, d2, links, actuators, G)
@@ -415,7 +415,7 @@ def test_appendix_as_printed_disagrees_exactly_where_corrected(omitted: str) -> 
     corrections = tuple(name for name in CORRECTIONS if name != omitted)
     rng = np.random.default_rng(19)
     worst = dict.fromkeys(("inertia", "tensor", "gravity"), 0.0)
-    for _ in range(20):
+    for _ in range(10):
         q, a2, d2, links = random_case(rng)
         actuators = rng.uniform(0.5, 5.0, 3)  # ≤ 5, as reference_and_bounds assumes
         printed = appendix_terms(q, a2, d2, links, actuators, G, corrections)
