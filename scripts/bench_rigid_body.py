@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from hydro.plant.dynamics import joint_accelerations, joint_accelerations_into
-from hydro.plant.kinematics import forward_kinematics_into, jacobian_into
+from hydro.plant.kinematics import forward_kinematics_and_jacobian_into
 
 
 @numba.njit(cache=False)
@@ -45,8 +45,7 @@ def _loop_kinematics(n, q, a2):  # type: ignore[no-untyped-def]
     total = 0.0
     for k in range(n):
         q[1] = 0.3 + 1e-7 * k
-        forward_kinematics_into(q, a2, p)
-        jacobian_into(q, a2, jac)
+        forward_kinematics_and_jacobian_into(q, a2, p, jac)
         total += p[2] + jac[2, 1]
     return total
 
@@ -69,7 +68,7 @@ def main() -> None:
     print(f"joint_accelerations_into: {_ns_per_call(_loop_into, *dyn):.1f} ns/call")
     print(f"joint_accelerations (allocating): {_ns_per_call(_loop_alloc, *dyn):.1f} ns/call")
     kinematics = _ns_per_call(_loop_kinematics, args[0], 0.15)
-    print(f"forward_kinematics_into + jacobian_into: {kinematics:.1f} ns/call")
+    print(f"forward_kinematics_and_jacobian_into: {kinematics:.1f} ns/call")
 
 
 if __name__ == "__main__":

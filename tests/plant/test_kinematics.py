@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hydro.plant.kinematics import AXIS_TOLERANCE, forward_kinematics, inverse_kinematics, jacobian
+from hydro.plant.kinematics import (
+    AXIS_TOLERANCE,
+    forward_kinematics,
+    forward_kinematics_and_jacobian_into,
+    inverse_kinematics,
+    jacobian,
+)
 
 EPS = np.finfo(float).eps
 A2_VALUES = (0.0, 0.15, 0.35)  # m: no offset, and offsets bracketing a plausible shoulder offset
@@ -78,6 +84,15 @@ def test_jacobian_matches_central_differences_of_forward_kinematics(a2: float) -
         # evaluations (≤ 4ε|p| each) divided by 2h.
         bound = h**2 / 6 * radius + 4.0 * EPS * (radius + h) / h
         assert np.max(np.abs(jacobian(q, a2) - numeric)) <= bound
+
+
+def test_fused_kinematics_equals_the_separate_functions() -> None:
+    rng = np.random.default_rng(6)
+    p, jac = np.empty(3), np.empty((3, 3))
+    for q in rng.uniform([-np.pi, -1.5, 0.0], [np.pi, 1.5, 2.0], size=(50, 3)):
+        forward_kinematics_and_jacobian_into(q, 0.15, p, jac)
+        np.testing.assert_array_equal(p, forward_kinematics(q, 0.15))  # same operations, same bits
+        np.testing.assert_array_equal(jac, jacobian(q, 0.15))
 
 
 def test_jacobian_determinant_vanishes_only_at_the_singularities() -> None:

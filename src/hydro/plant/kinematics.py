@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 __all__ = [
     "AXIS_TOLERANCE",
     "forward_kinematics",
+    "forward_kinematics_and_jacobian_into",
     "forward_kinematics_into",
     "inverse_kinematics",
     "inverse_kinematics_nb",
@@ -120,6 +121,32 @@ def jacobian(q: FloatArray, a2: float) -> FloatArray:
     out = np.empty((3, 3))
     jacobian_into(q, a2, out)
     return out
+
+
+@njit_cached
+def forward_kinematics_and_jacobian_into(
+    q: FloatArray, a2: float, p_out: FloatArray, j_out: FloatArray
+) -> None:
+    """Tool position (3.8) into ``p_out`` and Jacobian (3.10) into ``j_out``, sharing one set of sines.
+
+    For an integrator that needs both at every step (contact penetration and ``Jᵀ F``).
+    """
+    s1, c1 = np.sin(q[0]), np.cos(q[0])
+    s2, c2 = np.sin(q[1]), np.cos(q[1])
+    rho = a2 * s2 + q[2] * c2
+    z = a2 * c2 - q[2] * s2
+    p_out[0] = c1 * rho
+    p_out[1] = s1 * rho
+    p_out[2] = z
+    j_out[0, 0] = -s1 * rho
+    j_out[1, 0] = c1 * rho
+    j_out[2, 0] = 0.0
+    j_out[0, 1] = c1 * z
+    j_out[1, 1] = s1 * z
+    j_out[2, 1] = -rho
+    j_out[0, 2] = c1 * c2
+    j_out[1, 2] = s1 * c2
+    j_out[2, 2] = -s2
 
 
 @njit_cached
