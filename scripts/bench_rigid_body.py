@@ -13,7 +13,14 @@ import time
 import numba
 import numpy as np
 
-from hydro.plant.dynamics import joint_accelerations, joint_accelerations_into
+from hydro.plant.dynamics import (
+    gravity_terms_into,
+    joint_accelerations,
+    joint_accelerations_into,
+    mass_matrix_into,
+    rigid_body_terms_into,
+    velocity_terms_into,
+)
 from hydro.plant.kinematics import forward_kinematics_and_jacobian_into
 
 
@@ -35,6 +42,32 @@ def _loop_alloc(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-un
         q[1] = 0.3 + 1e-7 * k
         out = joint_accelerations(q, qd, tau, a2, d2, links, inertia, g)
         total += out[0] + out[1] + out[2]
+    return total
+
+
+@numba.njit(cache=False)
+def _loop_fused_terms(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-untyped-def]
+    mass, h, grav = np.empty((3, 3)), np.empty(3), np.empty(3)
+    total = 0.0
+    for k in range(n):
+        q[1] = 0.3 + 1e-7 * k
+        rigid_body_terms_into(q, qd, a2, d2, links, inertia, g, mass, h, grav)
+        total += mass[0, 0] + mass[0, 1] + mass[0, 2] + mass[1, 1] + mass[1, 2] + mass[2, 2]
+        total += h[0] + h[1] + h[2] + grav[1] + grav[2]
+    return total
+
+
+@numba.njit(cache=False)
+def _loop_separate_terms(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-untyped-def]
+    mass, h, grav = np.empty((3, 3)), np.empty(3), np.empty(3)
+    total = 0.0
+    for k in range(n):
+        q[1] = 0.3 + 1e-7 * k
+        mass_matrix_into(q, a2, d2, links, inertia, mass)
+        velocity_terms_into(q, qd, a2, d2, links, h)
+        gravity_terms_into(q, a2, d2, links, g, grav)
+        total += mass[0, 0] + mass[0, 1] + mass[0, 2] + mass[1, 1] + mass[1, 2] + mass[2, 2]
+        total += h[0] + h[1] + h[2] + grav[1] + grav[2]
     return total
 
 
@@ -67,6 +100,9 @@ def main() -> None:
     dyn = (*args, links, np.array([0.5, 0.5, 1.0]), 9.81)
     print(f"joint_accelerations_into: {_ns_per_call(_loop_into, *dyn):.1f} ns/call")
     print(f"joint_accelerations (allocating): {_ns_per_call(_loop_alloc, *dyn):.1f} ns/call")
+    print(f"rigid_body_terms_into (D, h, D_i): {_ns_per_call(_loop_fused_terms, *dyn):.1f} ns/call")
+    separate = _ns_per_call(_loop_separate_terms, *dyn)
+    print(f"mass_matrix_into + velocity_terms_into + gravity_terms_into: {separate:.1f} ns/call")
     kinematics = _ns_per_call(_loop_kinematics, args[0], 0.15)
     print(f"forward_kinematics_and_jacobian_into: {kinematics:.1f} ns/call")
 

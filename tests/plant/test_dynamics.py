@@ -15,6 +15,7 @@ from hydro.plant.dynamics import (
     mass_matrix,
     mass_matrix_reference,
     potential_energy,
+    rigid_body_terms_into,
     velocity_terms,
     velocity_terms_reference,
 )
@@ -258,6 +259,18 @@ def test_joint_accelerations_solve_the_equations_of_motion() -> None:
         # LDLᵀ of an SPD matrix is backward stable: |D q̈ − b| ≤ c n ε (|D||q̈| + |b|), c n = 16 generously.
         residual = mass @ qdd - rhs
         assert np.all(np.abs(residual) <= 16 * EPS * (np.abs(mass) @ np.abs(qdd) + np.abs(rhs)))
+
+
+def test_fused_terms_equal_the_separate_functions() -> None:
+    rng = np.random.default_rng(20)
+    mass, velocity, gravity = np.empty((3, 3)), np.empty(3), np.empty(3)
+    for _ in range(50):
+        q, a2, d2, links = random_case(rng)
+        qd, actuators = rng.normal(size=3), rng.uniform(0.0, 5.0, 3)
+        rigid_body_terms_into(q, qd, a2, d2, links, actuators, G, mass, velocity, gravity)
+        np.testing.assert_array_equal(mass, mass_matrix(q, a2, d2, links, actuators))  # same bits
+        np.testing.assert_array_equal(velocity, velocity_terms(q, qd, a2, d2, links))
+        np.testing.assert_array_equal(gravity, gravity_terms(q, a2, d2, links, G))
 
 
 def _rk4_run(q0, qd0, a2, d2, links, actuators, g, step, duration):  # type: ignore[no-untyped-def]

@@ -74,6 +74,7 @@ __all__ = [
     "mass_matrix_reference",
     "potential_energy",
     "pseudo_inertia_matrix",
+    "rigid_body_terms_into",
     "velocity_terms",
     "velocity_terms_into",
     "velocity_terms_reference",
@@ -247,6 +248,35 @@ def gravity_terms(q: FloatArray, a2: float, d2: float, links: FloatArray, g: flo
     out = np.empty(3)
     gravity_terms_into(q, a2, d2, links, g, out)
     return out
+
+
+@njit_cached
+def rigid_body_terms_into(
+    q: FloatArray,
+    qd: FloatArray,
+    a2: float,
+    d2: float,
+    links: FloatArray,
+    actuator_inertia: FloatArray,
+    g: float,
+    mass_out: FloatArray,
+    velocity_out: FloatArray,
+    gravity_out: FloatArray,
+) -> None:
+    """:func:`mass_matrix`, :func:`velocity_terms` and :func:`gravity_terms` in one pass, into arrays.
+
+    For an integrator that solves (3.11) itself (e.g. together with stick-slip friction): one evaluation
+    of the shared sines and link moments instead of three.
+    """
+    d11, d12, d13, d22, d23, d33, h1, h2, h3, g1, g2, g3 = _rigid_body_terms(q, qd, a2, d2, links, g)
+    mass_out[0, 0] = d11 + actuator_inertia[0]
+    mass_out[1, 1] = d22 + actuator_inertia[1]
+    mass_out[2, 2] = d33 + actuator_inertia[2]
+    mass_out[0, 1] = mass_out[1, 0] = d12
+    mass_out[0, 2] = mass_out[2, 0] = d13
+    mass_out[1, 2] = mass_out[2, 1] = d23
+    velocity_out[0], velocity_out[1], velocity_out[2] = h1, h2, h3
+    gravity_out[0], gravity_out[1], gravity_out[2] = g1, g2, g3
 
 
 @njit_cached
