@@ -25,7 +25,7 @@ from hydro.plant.kinematics import forward_kinematics_and_jacobian_into
 
 
 @numba.njit(cache=False)
-def _loop_into(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-untyped-def]
+def _loop_into(n, q, qd, tau, a2, d2, links, inertia, g):
     out = np.empty(3)
     total = 0.0
     for k in range(n):
@@ -36,7 +36,7 @@ def _loop_into(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-unt
 
 
 @numba.njit(cache=False)
-def _loop_alloc(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-untyped-def]
+def _loop_alloc(n, q, qd, tau, a2, d2, links, inertia, g):
     total = 0.0
     for k in range(n):
         q[1] = 0.3 + 1e-7 * k
@@ -46,7 +46,7 @@ def _loop_alloc(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-un
 
 
 @numba.njit(cache=False)
-def _loop_fused_terms(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-untyped-def]
+def _loop_fused_terms(n, q, qd, tau, a2, d2, links, inertia, g):
     mass, h, grav = np.empty((3, 3)), np.empty(3), np.empty(3)
     total = 0.0
     for k in range(n):
@@ -58,7 +58,7 @@ def _loop_fused_terms(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore
 
 
 @numba.njit(cache=False)
-def _loop_separate_terms(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ignore[no-untyped-def]
+def _loop_separate_terms(n, q, qd, tau, a2, d2, links, inertia, g):
     mass, h, grav = np.empty((3, 3)), np.empty(3), np.empty(3)
     total = 0.0
     for k in range(n):
@@ -72,7 +72,7 @@ def _loop_separate_terms(n, q, qd, tau, a2, d2, links, inertia, g):  # type: ign
 
 
 @numba.njit(cache=False)
-def _loop_kinematics(n, q, a2):  # type: ignore[no-untyped-def]
+def _loop_kinematics(n, q, a2):
     p = np.empty(3)
     jac = np.empty((3, 3))
     total = 0.0
@@ -83,7 +83,7 @@ def _loop_kinematics(n, q, a2):  # type: ignore[no-untyped-def]
     return total
 
 
-def _ns_per_call(loop, *args, n: int = 1_000_000, repeats: int = 7) -> float:  # type: ignore[no-untyped-def]
+def _ns_per_call(loop, *args, n: int = 1_000_000, repeats: int = 7) -> float:
     loop(10, *args)  # compile
     times = []
     for _ in range(repeats):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -111,7 +113,9 @@ def rounding_bound_gravity(q: np.ndarray, a2: float, d2: float, links: np.ndarra
     return 16 * EPS * scale
 
 
-def christoffel_tensor(q: np.ndarray, a2: float, d2: float, links: np.ndarray, terms) -> np.ndarray:  # type: ignore[no-untyped-def]
+def christoffel_tensor(
+    q: np.ndarray, a2: float, d2: float, links: np.ndarray, terms: Callable[..., np.ndarray]
+) -> np.ndarray:
     """D_ijk recovered from a velocity-term function by polarisation of the quadratic form in q̇."""
     basis = np.eye(3)
     diag = [terms(q, basis[j], a2, d2, links) for j in range(3)]
@@ -273,7 +277,17 @@ def test_fused_terms_equal_the_separate_functions() -> None:
         np.testing.assert_array_equal(gravity, gravity_terms(q, a2, d2, links, G))
 
 
-def _rk4_run(q0, qd0, a2, d2, links, actuators, g, step, duration):  # type: ignore[no-untyped-def]
+def _rk4_run(
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    a2: float,
+    d2: float,
+    links: np.ndarray,
+    actuators: np.ndarray,
+    g: float,
+    step: float,
+    duration: float,
+) -> tuple[np.ndarray, np.ndarray]:
     tau = np.zeros(3)
 
     def rate(state: np.ndarray) -> np.ndarray:
@@ -316,8 +330,14 @@ def test_unactuated_arm_conserves_energy_and_waist_momentum(g: float) -> None:
 CORRECTIONS = ("actuator_once", "d11_sin_product", "d112_cos_product", "d112_sin_link3", "d3_gravity")
 
 
-def appendix_terms(  # type: ignore[no-untyped-def]
-    q, a2, d2, links, actuators, g, corrections=CORRECTIONS
+def appendix_terms(
+    q: np.ndarray,
+    a2: float,
+    d2: float,
+    links: np.ndarray,
+    actuators: np.ndarray,
+    g: float,
+    corrections: tuple[str, ...] = CORRECTIONS,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The Appendix's D_ij, D_ijk and D_i transcribed as printed, with the listed corrections applied.
 
@@ -387,7 +407,9 @@ def appendix_terms(  # type: ignore[no-untyped-def]
     return inertia, tensor, gravity
 
 
-def reference_and_bounds(q, a2, d2, links, actuators):  # type: ignore[no-untyped-def]
+def reference_and_bounds(
+    q: np.ndarray, a2: float, d2: float, links: np.ndarray, actuators: np.ndarray
+) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
     """(3.12)'s D + diag(I_a), D_ijk and D_i, each with the rounding bound used in the tests above."""
     return (
         (
