@@ -87,7 +87,7 @@ extension:
 # and under NPI at 400 V/rad; 250 V/rad is the best of 400/250/150 under NPI on a 0.75 deg 1 Hz sine (still not
 # clean: the plant's waist is as lightly damped as its shoulder). Same ratios as the simulation set otherwise.
 waist:
-  k_p: {value: 250.0, unit: V/rad, source: "assumed: see the comment above (measured on the plant branch at 7688195d)"}
+  k_p: {value: 250.0, unit: V/rad, source: "assumed: see the comment above (measured on the plant branch at 7688195d; at 354312c1 P is stable at 600 V/rad)"}
   k_i: {value: 10000.0, unit: V/(rad*s), source: "assumed: k_i/k_p = 40 /s as 38000/950 of the simulation set"}
   k_i_pi: {value: 1580.0, unit: V/(rad*s), source: "assumed: k_i_pi/k_p as 6000/950"}
   k_t: {value: 650.0, unit: 1/s, source: "as the simulation set: thesis Figs. 4.14-4.17 captions (tracking anti-wind-up gain)"}
