@@ -24,10 +24,10 @@ from pathlib import Path
 import numpy as np
 
 from hydro.plant._jit import kernel
-from hydro.plant.dynamics import gravity_terms_into, mass_matrix_into, velocity_terms_into
+from hydro.plant.dynamics import rigid_body_terms_into
 from hydro.plant.friction import joint_accelerations_with_friction
 from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
-from hydro.plant.kinematics import forward_kinematics_into, jacobian, jacobian_into
+from hydro.plant.kinematics import forward_kinematics_and_jacobian_into, forward_kinematics_into, jacobian
 from hydro.plant.params import PlantParams
 
 
@@ -243,8 +243,7 @@ def advance_steps(
         t = state[S_STEP] * dt
         p_s = g[G_PS] + g[G_RIPA] * math.sin(two_pi_f * t)
         p_relief = g[G_PS] + g[G_RIPA]  # port relief valves: at the highest supply pressure
-        forward_kinematics_into(q, g[G_A2], position)
-        jacobian_into(q, g[G_A2], jac)
+        forward_kinematics_and_jacobian_into(q, g[G_A2], position, jac)
         for i in range(3):
             velocity[i] = jac[i, 0] * qd[0] + jac[i, 1] * qd[1] + jac[i, 2] * qd[2]
         f_n, _, pen = contact(state, g, position, velocity)
@@ -274,9 +273,7 @@ def advance_steps(
             p_b = pressure_step(p_b, dt, g[G_BETA] / v_b, q_b + leak, s_b - jp[i, J_LEAK], g[G_PR], p_relief)
             state[S_PA + i], state[S_PB + i] = p_a, p_b
             tau[i] = arm * (p_a * jp[i, J_AA] - p_b * jp[i, J_AB])
-        mass_matrix_into(q, g[G_A2], g[G_D2], links, ia, M)
-        velocity_terms_into(q, qd, g[G_A2], g[G_D2], links, h)
-        gravity_terms_into(q, g[G_A2], g[G_D2], links, g[G_G], grav)
+        rigid_body_terms_into(q, qd, g[G_A2], g[G_D2], links, ia, g[G_G], M, h, grav)
         for i in range(3):
             # M q̈ = τ - h - D - Jᵀ F with F = -f·n the force the tool exerts on the plate (3.11)
             tau[i] += (
