@@ -74,6 +74,19 @@ def test_compliant_sensor_reads_the_series_spring_force() -> None:
     assert plant.measure().force == pytest.approx(series * penetration(plant, x_e), rel=1e-6)
 
 
+def test_plate_with_mass_settles_to_the_series_spring_force() -> None:
+    # (3.14b) with m_e > 0: the plate mass rings on k_s and k_e and settles where both carry the force
+    k_s = 2.0e6
+    plant = Plant(P.replace(k_s=k_s, c_s=200.0))
+    x_e = SURFACE + 0.002
+    plant.set_environment(x_e=x_e, k_e=70000.0, m_e=5.0, c_e=100.0)
+    plant.reset(POSE)
+    press(plant, 0.008)
+    plant.advance(np.zeros(3), 1.0)
+    series = k_s * 70000.0 / (k_s + 70000.0)
+    assert plant.measure().force == pytest.approx(series * penetration(plant, x_e), rel=1e-6)
+
+
 def test_plate_can_be_moved_and_stiffened_between_steps() -> None:
     plant = Plant(P)
     x_e = SURFACE - 0.004
@@ -95,5 +108,9 @@ def test_bad_environment_values_are_refused() -> None:
     plant = Plant(P)
     with pytest.raises(ValueError, match="k_e must be >= 0"):
         plant.set_environment(k_e=-1.0)
+    with pytest.raises(ValueError, match="m_e > 0 needs a compliant sensor"):
+        plant.set_environment(m_e=5.0)
+    with pytest.raises(ValueError, match="m_e is too small for the step"):
+        Plant(P.replace(k_s=2.0e6)).set_environment(m_e=0.01)
     with pytest.raises(ValueError, match="normal must be a unit vector"):
         plant.set_environment(normal=np.array([0.0, 0.0, 2.0]))

@@ -274,6 +274,8 @@ def _check_relations(p: PlantParams) -> None:
             f"must be <= static_friction ({p.static_friction[i]}), got {p.coulomb_friction[i]}",
         )
     _require(p.m_e == 0.0 or p.k_s > 0.0, "plate.m_e", "> 0 needs a compliant sensor (sensor.k_s > 0)")
+    plate_ok, rule = plate_mass_resolvable(p.m_e, p.k_s, p.k_e, p.dt)
+    _require(plate_ok, "plate.m_e", rule)
     _require(
         abs(float(np.linalg.norm(p.plate_normal)) - 1.0) < 1e-9,
         "plate.normal",
@@ -281,6 +283,17 @@ def _check_relations(p: PlantParams) -> None:
     )
     for name in ("dt", "g", "p_s", "beta", "k_e", "x_e"):
         _require(math.isfinite(getattr(p, name)), name, "must be finite")
+
+
+def plate_mass_resolvable(m_e: float, k_s: float, k_e: float, dt: float) -> tuple[bool, str]:
+    """Whether the fixed step resolves the plate-mass mode: ω·dt = √((k_s + k_e)/m_e)·dt <= 0.5."""
+    if m_e <= 0.0:
+        return True, ""
+    omega_dt = math.sqrt((k_s + k_e) / m_e) * dt
+    return (
+        omega_dt <= 0.5,
+        f"is too small for the step: sqrt((k_s + k_e)/m_e)·dt must be <= 0.5, got {omega_dt:.3g}",
+    )
 
 
 def _require(ok: bool, key: str, rule: str) -> None:

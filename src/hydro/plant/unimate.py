@@ -15,7 +15,7 @@ import numpy as np
 from hydro.plant import simulator as sim
 from hydro.plant.dynamics import gravity_terms
 from hydro.plant.kinematics import forward_kinematics, jacobian
-from hydro.plant.params import PlantParams
+from hydro.plant.params import PlantParams, plate_mass_resolvable
 
 
 class Measurement:
@@ -198,6 +198,9 @@ class Plant:
             g[sim.G_NX : sim.G_NZ + 1] = n
         if g[sim.G_ME] > 0.0 and g[sim.G_KS] == 0.0:
             raise ValueError("m_e > 0 needs a compliant sensor (sensor.k_s > 0)")
+        resolvable, rule = plate_mass_resolvable(g[sim.G_ME], g[sim.G_KS], g[sim.G_KE], self.params.dt)
+        if not resolvable:
+            raise ValueError(f"m_e {rule}")
         self._globals = g
 
     # ---------------------------------------------------------------------------------------------
