@@ -145,16 +145,6 @@ def quantise(value: float, resolution: float) -> float:
 
 
 @kernel
-def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """a·x for a 3×3 matrix (numba's ``@`` needs SciPy's BLAS, which this project does not use)."""
-    out = np.zeros(3)
-    for i in range(3):
-        for j in range(3):
-            out[i] += a[i, j] * x[j]
-    return out
-
-
-@kernel
 def contact(
     state: np.ndarray, g: np.ndarray, position: np.ndarray, velocity: np.ndarray
 ) -> tuple[float, float, float]:
