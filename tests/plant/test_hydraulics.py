@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from hydro.plant.hydraulics import orifice_flow, port_area, port_area_opening
+from hydro.plant.calibrate import CALIBRATION_POSE, hydraulic_natural_frequency
+from hydro.plant.dynamics import mass_matrix
+from hydro.plant.hydraulics import chamber_volumes, orifice_flow, port_area, port_area_opening
 from hydro.plant.params import load_params
 
 P = load_params()
@@ -92,3 +94,26 @@ def test_orifice_flow_is_the_turbulent_law_above_the_transition() -> None:
     area, dp = 2e-6, 3.5e6
     flow, _ = orifice_flow(area, dp, P.C_d, P.rho, P.laminar_dp)
     assert flow == pytest.approx(P.C_d * area * math.sqrt(2 * dp / P.rho), rel=1e-14)
+
+
+def test_hydraulic_natural_frequencies_match_the_linearised_oil_springs() -> None:
+    """The free oscillation ``hydro calibrate`` measures (valves closed, no friction) is a mode of the
+    oil-column stiffness k_j = β r²(A_a²/V_a + A_b²/V_b) (3.21)/(3.22) on the arm's inertia (3.11)."""
+    stiffness = []
+    for j in range(3):
+        arm = P.moment_arm[j]
+        v_a, v_b = chamber_volumes(
+            arm * (CALIBRATION_POSE[j] - P.q_min[j]),
+            arm * (P.q_max[j] - P.q_min[j]),
+            P.area_a[j],
+            P.area_b[j],
+            P.dead_volume_a[j],
+            P.dead_volume_b[j],
+        )
+        stiffness.append(P.beta * arm**2 * (P.area_a[j] ** 2 / v_a + P.area_b[j] ** 2 / v_b))
+    M = mass_matrix(CALIBRATION_POSE, P.a2, P.d2, P.links, P.actuator_inertia)
+    modes = np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(M, np.diag(stiffness))).real)) / (2 * np.pi)
+    measured = np.sort([hydraulic_natural_frequency(P, j) for j in range(3)])
+    # 1 %: zero crossings are resolved to one step over ~8–25 half periods, and the start excites the
+    # neighbouring modes a little
+    assert measured == pytest.approx(modes, rel=0.01)

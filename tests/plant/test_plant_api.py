@@ -70,6 +70,19 @@ def test_measurement_is_encoder_quantised() -> None:
     assert m.t == pytest.approx(0.3)
 
 
+def test_published_velocity_is_the_filtered_encoder_derivative() -> None:
+    plant = Plant(P)
+    plant.set_environment(x_e=100.0)
+    plant.reset(CALIBRATION_POSE)
+    plant.advance(np.array([3.0, 3.0, 3.0]), 0.6)  # steady saturated speed after ≈ 0.1 s
+    published, true = plant.measure().qd, plant.true_state[sim.S_QD : sim.S_QD + 3]
+    # a first-order filter of the counts lags a ramp by τ (no speed error) and carries at most one
+    # count of quantisation per τ
+    assert np.all(np.abs(published - true) <= P.encoder_resolution / P.velocity_filter_tau)
+    plant.advance(np.zeros(3), 0.5)  # stopped (stuck) for 50 τ
+    assert np.all(np.abs(plant.measure().qd) < 1e-12)
+
+
 def test_advance_refuses_bad_durations_and_voltages() -> None:
     plant = Plant(P)
     with pytest.raises(ValueError, match="whole number of integrator steps"):
