@@ -322,11 +322,7 @@ def _entry(node: object, key: str, unit: str, sources: dict[str, str]) -> object
     if str(entry["unit"]) != unit:
         raise ValueError(f"{key} must be given in {unit}, got unit {entry['unit']!r}")
     source = entry["source"]
-    if not isinstance(source, str) or not (
-        source.startswith("thesis")
-        or source.startswith("assumed:")
-        or source.startswith(("SPEC", "COMMON", "prismatic"))
-    ):
+    if not isinstance(source, str) or not source.startswith(("thesis", "assumed: ")):
         raise ValueError(f"{key}.source must cite the thesis or say 'assumed: why', got {source!r}")
     sources[key] = source
     return entry["value"]

@@ -12,7 +12,7 @@ integrator:
   dt: {value: 2.0e-4, unit: s, source: "assumed: fixed step for the stiff pressure dynamics; 10 steps per 2 ms control period; ω·dt <= 0.08 for the fastest hydraulic mode (joint 3, ≈ 58 Hz) and the stiffest plate (140 kN/m), the orifice conductance is integrated implicitly; `hydro bench plant` reports the error against dt/10 (< 0.2 encoder count)"}
 
 gravity:
-  g: {value: 9.81, unit: m/s^2, source: "COMMON.md: gravity g = [0, 0, -9.81] m/s² along -z0"}
+  g: {value: 9.81, unit: m/s^2, source: "assumed: standard gravity along -z0 (COMMON.md: g = [0, 0, -9.81] m/s²)"}
 
 geometry:
   a2: {value: 0.15, unit: m, source: "assumed: shoulder-to-boom offset (DH a_2); with d3 = 1.28 m it gives sqrt(a2² + d3²) = 1.289 m, i.e. 0.2° at joint 2 ≈ 4.5 mm at the tool (thesis force tests, SPEC §3)"}
@@ -57,7 +57,7 @@ links:
 
 supply:
   p_s: {value: 7.0e+6, unit: Pa, source: "thesis §3.1: constant-pressure source ≈ 7000 kPa"}
-  p_r: {value: 0.0, unit: Pa, source: "SPEC §3: return ≈ 0 (gauge)"}
+  p_r: {value: 0.0, unit: Pa, source: "thesis eq. 3.17/3.18 return (tank) pressure p_r; assumed ≈ 0 gauge (SPEC §3)"}
   ripple_amplitude: {value: 0.0, unit: Pa, source: "thesis §3.1 gives ± 500 kPa; off by default so reproduction runs see the nominal supply"}
   ripple_frequency: {value: 20.0, unit: Hz, source: "assumed: pump ripple well below the valve bandwidth, only used when ripple_amplitude > 0"}
 
@@ -110,7 +110,7 @@ joints:
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage"}
     encoder_resolution: {value: 4.886922e-4, unit: rad, source: "thesis §3.1: 0.028°"}
   joint_3:
-    moment_arm: {value: 1.0, unit: m/m, source: "prismatic joint: the actuator drives d3 directly"}
+    moment_arm: {value: 1.0, unit: m/m, source: "assumed: prismatic joint, the cylinder drives d3 directly (unit transmission)"}
     area_a: {value: 1.963e-3, unit: m^2, source: "assumed: 50 mm bore (cap side)"}
     area_b: {value: 1.649e-3, unit: m^2, source: "assumed: 50 mm bore with 20 mm rod (rod side)"}
     q_min: {value: 0.90, unit: m, source: "assumed: boom extension range 0.90–1.66 m (0.76 m stroke), mid ≈ 1.28 m used in the force tests"}
@@ -137,4 +137,4 @@ plate:
   k_e: {value: 70000.0, unit: N/m, source: "thesis ch. 5 benchmark stiffness"}
   c_e: {value: 0.0, unit: N*s/m, source: "thesis §3.5: pure stiffness environment"}
   m_e: {value: 0.0, unit: kg, source: "thesis §3.5: pure stiffness environment (m_e of 3.14b; needs k_s > 0 when used)"}
-  normal: {value: [0.0, 0.0, 1.0], unit: "1", source: "COMMON.md: horizontal plate, outward normal +z0, the arm pushes down"}
+  normal: {value: [0.0, 0.0, 1.0], unit: "1", source: "thesis ch. 5 (eq. 5.1) horizontal plate; COMMON.md convention: outward normal +z0, the arm pushes down"}
