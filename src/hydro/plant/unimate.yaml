@@ -9,7 +9,7 @@
 # Joint numbering: joint_1 waist θ1, joint_2 shoulder θ2, joint_3 extension d3.
 
 integrator:
-  dt: {value: 2.0e-4, unit: s, source: "assumed: fixed step for the stiff pressure dynamics; 10 steps per 2 ms control period; ω·dt <= 0.08 for the fastest hydraulic mode (joint 3, ≈ 58 Hz) and the stiffest plate (140 kN/m), the orifice conductance is integrated implicitly; `hydro bench plant` reports the error against dt/10 (< 0.2 encoder count)"}
+  dt: {value: 2.0e-4, unit: s, source: "assumed: fixed step for the stiff pressure dynamics; 10 steps per 2 ms control period; ω·dt <= 0.08 for the fastest hydraulic mode (joint 3, ≈ 58 Hz) and the stiffest plate (140 kN/m), the orifice conductance is integrated implicitly; `hydro bench plant` reports the error against dt/10 (< 0.5 encoder count)"}
 
 gravity:
   g: {value: 9.81, unit: m/s^2, source: "assumed: standard gravity along -z0 (COMMON.md: g = [0, 0, -9.81] m/s²)"}
