@@ -128,3 +128,14 @@ def test_calibrate_json_has_the_issue_shape_and_the_thesis_figures(
     assert -14.0 <= joint_2["saturated_speed_neg"] <= -10.0
     assert 0.9 <= joint_2["breakaway_v"] <= 1.1
     assert joint_2["deadband_v"] == pytest.approx(P.deadband_v, abs=2e-4)
+
+
+def test_bench_reports_the_step_and_an_error_below_one_encoder_count(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["bench", "plant", "--json", "--repeats", "1"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["step_s"] == P.dt
+    assert report["real_time_factor"] > 0.0  # speed itself is the command's output, not a test
+    # the 0.2 ms step keeps the trajectory within one encoder count of a run at 20 µs
+    assert report["accuracy"]["max_error_encoder_counts"] < 1.0

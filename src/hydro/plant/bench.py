@@ -30,20 +30,28 @@ def _drive(t: float) -> np.ndarray:
     )
 
 
-def run(params: PlantParams, duration: float, period: float = CONTROL_PERIOD) -> np.ndarray:
-    """True joint positions after every control period of a ``duration``-second run of :func:`_drive`.
+def drive_sequence(duration: float, period: float = CONTROL_PERIOD) -> np.ndarray:
+    """The valve voltages of :func:`_drive` for every control period of a ``duration``-second run."""
+    return np.array([_drive(k * period) for k in range(round(duration / period))])
 
-    Each period is one ``advance`` and one ``measure``, as a driver or the in-process runner does.
+
+def run(
+    params: PlantParams, volts: np.ndarray, period: float = CONTROL_PERIOD, record: bool = True
+) -> np.ndarray:
+    """True joint positions after every control period of a run through the voltages ``volts``.
+
+    Each period is one ``advance`` and one ``measure``, as a driver or the in-process runner does;
+    with ``record=False`` nothing else happens (the timed runs).
     """
     plant = Plant(params)
     plant.set_environment(x_e=100.0)
     plant.reset(CALIBRATION_POSE)
-    samples = round(duration / period)
-    out = np.empty((samples, 3))
-    for k in range(samples):
-        plant.advance(_drive(k * period), period)
+    out = np.empty((len(volts), 3))
+    for k in range(len(volts)):
+        plant.advance(volts[k], period)
         plant.measure()
-        out[k] = plant.true_state[sim.S_Q : sim.S_Q + 3]
+        if record:
+            out[k] = plant.true_state[sim.S_Q : sim.S_Q + 3]
     return out
 
 
@@ -55,11 +63,12 @@ def real_time_factor(
     The CPU-time figure is the one to compare across runs on a shared machine (it excludes the time
     other processes hold the cores); the wall-clock figure is what a user sees.
     """
-    run(params, 0.02)  # compile / load the numba cache outside the timing
+    run(params, drive_sequence(0.02))  # compile / load the numba cache outside the timing
+    volts = drive_sequence(duration)
     walls, cpus = [], []
     for _ in range(repeats):
         start, start_cpu = time.perf_counter(), time.process_time()
-        run(params, duration)
+        run(params, volts, record=False)
         walls.append(time.perf_counter() - start)
         cpus.append(time.process_time() - start_cpu)
     wall = statistics.median(walls)
@@ -68,8 +77,9 @@ def real_time_factor(
 
 def step_accuracy(params: PlantParams, duration: float = 4.0) -> dict[str, float]:
     """Largest joint-position difference against the same run at a 10× smaller integrator step."""
-    coarse = run(params, duration)
-    fine = run(params.replace(dt=params.dt / 10.0), duration)
+    volts = drive_sequence(duration)
+    coarse = run(params, volts)
+    fine = run(params.replace(dt=params.dt / 10.0), volts)
     error = np.max(np.abs(coarse - fine), axis=0)
     counts = error / params.encoder_resolution
     return {
