@@ -1,5 +1,6 @@
 """The simulated Unimate MK-II 2000: a thin validated wrapper around the jitted step loop.
 
+>>> from hydro.plant import Plant, load_params
 >>> plant = Plant(load_params(), seed=0)
 >>> plant.reset(np.array([0.0, 0.2, 1.28]))
 >>> plant.advance(np.array([0.0, 1.5, 0.0]), 0.002)
@@ -137,7 +138,7 @@ class Plant:
         jac = jacobian(q, p.a2)
         f_n, _, _ = sim.contact(s, g, position, np.zeros(3))
         grav = gravity_terms(q, p.a2, p.d2, self._links, p.g)
-        result: np.ndarray = grav - f_n * (jac.T @ p.plate_normal)
+        result: np.ndarray = grav - f_n * (jac.T @ g[sim.G_NX : sim.G_NZ + 1])
         return result
 
     # ---------------------------------------------------------------------------------------------
