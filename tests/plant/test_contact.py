@@ -50,10 +50,12 @@ def test_no_force_without_penetration() -> None:
     assert plant.measure().force == 0.0
 
 
-def test_reset_in_contact_holds_the_contact_force_without_a_jump() -> None:
+@pytest.mark.parametrize("normal", [(0.0, 0.0, 1.0), (0.28, 0.0, 0.96)])
+def test_reset_in_contact_holds_the_contact_force_without_a_jump(normal: tuple[float, float, float]) -> None:
     plant = Plant(P)
-    x_e = SURFACE - 0.005  # the tool starts 5 mm into the plate
-    plant.set_environment(x_e=x_e)
+    n = np.array(normal)
+    x_e = -float(n @ forward_kinematics(POSE, P.a2)) - 0.005  # the tool starts 5 mm into the plate
+    plant.set_environment(x_e=x_e, normal=n)
     plant.reset(POSE)
     first = plant.measure().force
     plant.advance(np.zeros(3), 0.5)
