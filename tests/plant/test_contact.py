@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hydro.plant.kinematics import forward_kinematics
+from hydro.plant.dynamics import gravity_terms
+from hydro.plant.kinematics import forward_kinematics, jacobian
 from hydro.plant.params import load_params
 from hydro.plant.unimate import Plant
 
@@ -58,6 +59,9 @@ def test_reset_in_contact_holds_the_contact_force_without_a_jump(normal: tuple[f
     plant.set_environment(x_e=x_e, normal=n)
     plant.reset(POSE)
     first = plant.measure().force
+    # the actuators alone (no friction needed) balance gravity and the contact force: τ = D - Jᵀ(f n)
+    holding = gravity_terms(POSE, P.a2, P.d2, P.links, P.g) - first * (jacobian(POSE, P.a2).T @ n)
+    assert plant.measure().effort == pytest.approx(holding, rel=1e-9, abs=1e-6)
     plant.advance(np.zeros(3), 0.5)
     assert first == pytest.approx(P.k_e * 0.005, rel=1e-9)
     assert plant.measure().force == pytest.approx(first, rel=1e-6)
