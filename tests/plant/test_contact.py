@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hydro.plant.kinematics import forward_kinematics
+from hydro.plant.dynamics import gravity_terms
+from hydro.plant.kinematics import forward_kinematics, jacobian
 from hydro.plant.params import load_params
 from hydro.plant.unimate import Plant
 
@@ -50,12 +51,17 @@ def test_no_force_without_penetration() -> None:
     assert plant.measure().force == 0.0
 
 
-def test_reset_in_contact_holds_the_contact_force_without_a_jump() -> None:
+@pytest.mark.parametrize("normal", [(0.0, 0.0, 1.0), (0.28, 0.0, 0.96)])
+def test_reset_in_contact_holds_the_contact_force_without_a_jump(normal: tuple[float, float, float]) -> None:
     plant = Plant(P)
-    x_e = SURFACE - 0.005  # the tool starts 5 mm into the plate
-    plant.set_environment(x_e=x_e)
+    n = np.array(normal)
+    x_e = -float(n @ forward_kinematics(POSE, P.a2)) - 0.005  # the tool starts 5 mm into the plate
+    plant.set_environment(x_e=x_e, normal=n)
     plant.reset(POSE)
     first = plant.measure().force
+    # the actuators alone (no friction needed) balance gravity and the contact force: τ = D - Jᵀ(f n)
+    holding = gravity_terms(POSE, P.a2, P.d2, P.links, P.g) - first * (jacobian(POSE, P.a2).T @ n)
+    assert plant.measure().effort == pytest.approx(holding, rel=1e-9, abs=1e-6)
     plant.advance(np.zeros(3), 0.5)
     assert first == pytest.approx(P.k_e * 0.005, rel=1e-9)
     assert plant.measure().force == pytest.approx(first, rel=1e-6)
@@ -70,6 +76,19 @@ def test_compliant_sensor_reads_the_series_spring_force() -> None:
     plant.set_environment(x_e=x_e, k_e=70000.0)
     plant.reset(POSE)
     press(plant, 0.008)
+    series = k_s * 70000.0 / (k_s + 70000.0)
+    assert plant.measure().force == pytest.approx(series * penetration(plant, x_e), rel=1e-6)
+
+
+def test_plate_with_mass_settles_to_the_series_spring_force() -> None:
+    # (3.14b) with m_e > 0: the plate mass rings on k_s and k_e and settles where both carry the force
+    k_s = 2.0e6
+    plant = Plant(P.replace(k_s=k_s, c_s=200.0))
+    x_e = SURFACE + 0.002
+    plant.set_environment(x_e=x_e, k_e=70000.0, m_e=5.0, c_e=100.0)
+    plant.reset(POSE)
+    press(plant, 0.008)
+    plant.advance(np.zeros(3), 1.0)
     series = k_s * 70000.0 / (k_s + 70000.0)
     assert plant.measure().force == pytest.approx(series * penetration(plant, x_e), rel=1e-6)
 
@@ -95,5 +114,9 @@ def test_bad_environment_values_are_refused() -> None:
     plant = Plant(P)
     with pytest.raises(ValueError, match="k_e must be >= 0"):
         plant.set_environment(k_e=-1.0)
+    with pytest.raises(ValueError, match="m_e > 0 needs a compliant sensor"):
+        plant.set_environment(m_e=5.0)
+    with pytest.raises(ValueError, match="m_e is too small for the step"):
+        Plant(P.replace(k_s=2.0e6)).set_environment(m_e=0.01)
     with pytest.raises(ValueError, match="normal must be a unit vector"):
         plant.set_environment(normal=np.array([0.0, 0.0, 2.0]))

@@ -70,6 +70,19 @@ def test_measurement_is_encoder_quantised() -> None:
     assert m.t == pytest.approx(0.3)
 
 
+def test_published_velocity_is_the_filtered_encoder_derivative() -> None:
+    plant = Plant(P)
+    plant.set_environment(x_e=100.0)
+    plant.reset(CALIBRATION_POSE)
+    plant.advance(np.array([3.0, 3.0, 3.0]), 0.6)  # steady saturated speed after ≈ 0.1 s
+    published, true = plant.measure().qd, plant.true_state[sim.S_QD : sim.S_QD + 3]
+    # a first-order filter of the counts lags a ramp by τ (no speed error) and carries at most one
+    # count of quantisation per τ
+    assert np.all(np.abs(published - true) <= P.encoder_resolution / P.velocity_filter_tau)
+    plant.advance(np.zeros(3), 0.5)  # stopped (stuck) for 50 τ
+    assert np.all(np.abs(plant.measure().qd) < 1e-12)
+
+
 def test_advance_refuses_bad_durations_and_voltages() -> None:
     plant = Plant(P)
     with pytest.raises(ValueError, match="whole number of integrator steps"):
@@ -115,3 +128,14 @@ def test_calibrate_json_has_the_issue_shape_and_the_thesis_figures(
     assert -14.0 <= joint_2["saturated_speed_neg"] <= -10.0
     assert 0.9 <= joint_2["breakaway_v"] <= 1.1
     assert joint_2["deadband_v"] == pytest.approx(P.deadband_v, abs=2e-4)
+
+
+def test_bench_reports_the_step_and_an_error_below_one_encoder_count(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["bench", "plant", "--json", "--repeats", "1"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["step_s"] == P.dt
+    assert report["real_time_factor"] > 0.0  # speed itself is the command's output, not a test
+    # the 0.2 ms step keeps the trajectory within one encoder count of a run at 20 µs
+    assert report["accuracy"]["max_error_encoder_counts"] < 1.0
