@@ -19,6 +19,9 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     study.add_argument("--until", type=float, default=None, help="cut every input at this time (s)")
     study.add_argument("--no-figures", action="store_true", help="skip the PNGs")
     study.add_argument(
+        "--gain-set", default="simulation", help="gain set of gains.yaml for joint 2 (simulation, experiment)"
+    )
+    study.add_argument(
         "--params", type=Path, default=None, help="plant parameter file (default: unimate.yaml)"
     )
     study.add_argument(
@@ -62,8 +65,10 @@ def study_position(args: argparse.Namespace) -> int:
         if name not in GAIN_NAMES or not value:
             raise ValueError(f"--set must be GAIN=VALUE, GAIN one of {', '.join(GAIN_NAMES)}; got {item!r}")
         changes[name] = float(value)
-    gains = load_gains("simulation").with_(**changes)
+    gains = load_gains(args.gain_set).with_(**changes)
     note = f"Gains changed from the thesis's set for this run (SI): {changes}." if changes else ""
+    if args.gain_set != "simulation":
+        note += f"\n\nJoint-2 gains: the `{args.gain_set}` set of gains.yaml."
     if args.params is not None:
         note += f"\n\nPlant parameters from `{args.params}` (not the packaged unimate.yaml)."
     sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")
@@ -94,37 +99,39 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
     setup = default_plant_setup(params_path=args.params)
     bench = shortened(benchmark("large_sine", dt), args.duration)
     source = Trajectory.hold_except(setup.q0, JOINT, bench.q_d, bench.qd_d, bench.qdd_d)
-    # joints 1 and 3 move too (small sines), so all three NPI controllers and actuators work
+    # joints 1 and 3 move too (smaller sines), so all three NPI controllers and actuators work
     source.q_d[:, 0] += 0.5 * bench.q_d
     source.qd_d[:, 0] += 0.5 * bench.qd_d
     source.qdd_d[:, 0] += 0.5 * bench.qdd_d
-    scale = 0.02 / np.radians(2.0)  # 2° ↔ 2 cm of extension
+    scale = 0.005 / np.radians(1.5)  # 1.5° ↔ 5 mm of extension (peak 3 cm/s, inside its 7 cm/s)
     source.q_d[:, 2] += scale * bench.q_d
     source.qd_d[:, 2] += scale * bench.qd_d
     source.qdd_d[:, 2] += scale * bench.qdd_d
 
-    def once(n: int) -> float:
+    def once(n: int) -> tuple[float, float]:
         plant = setup.make()
         controllers = JointControllers("npi", dt, setup.joint_gains, resolution=setup.resolution)
-        started = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         run(plant, controllers, source, n, dt)
-        return time.perf_counter() - started
+        return time.perf_counter() - wall, time.process_time() - cpu
 
     once(50)  # compile / warm caches
     n = len(source)
-    walls = [once(n) for _ in range(args.runs)]
+    times = [once(n) for _ in range(args.runs)]
     simulated = n * dt
-    factors = [simulated / w for w in walls]
+    factors = [simulated / wall for wall, _ in times]
     result = {
         "real_time_factor": statistics.median(factors),
+        "cpu_time_factor": statistics.median(simulated / max(cpu, 1e-9) for _, cpu in times),
         "runs": args.runs,
         "simulated_s_per_run": simulated,
-        "wall_s_median": statistics.median(walls),
+        "wall_s_median": statistics.median(wall for wall, _ in times),
         "factors": factors,
         "control_period_s": dt,
         "joints": 3,
         "law": "npi",
         "target": 50.0,
+        "note": "wall-clock factor; cpu_time_factor excludes time the process waited for a core",
     }
     if args.json:
         print(json.dumps(result, indent=2))

@@ -10,19 +10,26 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from hydro.plant._jit import kernel
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def circle_segment_area(radius: float, depth: float) -> float:
-    """Area of a hole of ``radius`` uncovered to ``depth`` (clamped to [0, 2·radius])."""
+    """Area of a hole of ``radius`` uncovered to ``depth`` (clamped to [0, 2·radius]).
+
+    r²·acos((r-h)/r) - (r-h)·√(2rh - h²) of (3.19), evaluated as r²·(θ - sin θ·cos θ) with the half
+    angle θ = 2·asin(√(h/2r)) and a series for small θ: the literal form cancels catastrophically for
+    small h (it even turns negative), which would break the monotonicity of the port area.
+    """
     h = min(max(depth, 0.0), 2.0 * radius)
-    return radius * radius * math.acos((radius - h) / radius) - (radius - h) * math.sqrt(
-        max(2.0 * radius * h - h * h, 0.0)
-    )
+    theta = 2.0 * math.asin(math.sqrt(h / (2.0 * radius)))
+    if theta < 1e-2:  # θ - sin θ cos θ = (2/3)θ³ - (2/15)θ⁵ + (4/315)θ⁷ - …
+        t2 = theta * theta
+        return radius * radius * theta * t2 * (2.0 / 3.0 - t2 * (2.0 / 15.0 - t2 * (4.0 / 315.0)))
+    return radius * radius * (theta - math.sin(theta) * math.cos(theta))
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def port_area_opening(opening: float, r1: float, r2: float) -> float:
     """Moog port-area law (3.19) for a spool uncovering the ports by ``opening`` >= 0.
 
@@ -35,7 +42,7 @@ def port_area_opening(opening: float, r1: float, r2: float) -> float:
     return area
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def port_area(x_sp: float, overlap: float, r1: float, r2: float) -> float:
     """Signed port area for spool position ``x_sp``: (3.19) behind the overlap deadband.
 
@@ -49,7 +56,7 @@ def port_area(x_sp: float, overlap: float, r1: float, r2: float) -> float:
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def orifice_flow(area: float, dp: float, C_d: float, rho: float, laminar_dp: float) -> tuple[float, float]:
     """Orifice flow Q = C_d·A·√(2Δp/ρ) (3.17)/(3.18) and its slope dQ/dΔp.
 
@@ -73,7 +80,7 @@ def orifice_flow(area: float, dp: float, C_d: float, rho: float, laminar_dp: flo
     return flow, slope
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def valve_flows(
     area: float, p_a: float, p_b: float, p_s: float, p_r: float, C_d: float, rho: float, laminar_dp: float
 ) -> tuple[float, float, float, float]:
@@ -91,7 +98,7 @@ def valve_flows(
     return -q_ao, q_b, -s_a, -s_b
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def chamber_volumes(
     x: float, stroke: float, area_a: float, area_b: float, dead_a: float, dead_b: float
 ) -> tuple[float, float]:
@@ -100,13 +107,13 @@ def chamber_volumes(
     return dead_a + area_a * xc, dead_b + area_b * (stroke - xc)
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def pressure_step(
     p: float, dt: float, stiffness: float, flow: float, slope: float, p_lo: float, p_hi: float
 ) -> float:
     """One linearly implicit (Rosenbrock–Euler) step of ṗ = (β/V)·(Q(p) + …), kept in [p_lo, p_hi].
 
-    ``stiffness`` is β/V, ``flow`` the net flow into the chamber (orifice, piston, leakage) and
+    ``stiffness`` is β/V, ``flow`` the net flow into the chamber (orifice and leakage) and
     ``slope`` its derivative with respect to this chamber's pressure (<= 0). Treating the orifice
     conductance implicitly makes the step stable however small the chamber volume; the bounds model
     the anti-cavitation check (return pressure) and port relief (supply pressure) valves.
@@ -115,7 +122,7 @@ def pressure_step(
     return min(max(new, p_lo), p_hi)
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def fluid_energy(p: float, volume: float, beta: float) -> float:
     """Energy stored by compressing the fluid in ``volume`` from 0 to gauge pressure ``p``.
 

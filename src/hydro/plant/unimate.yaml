@@ -9,10 +9,10 @@
 # Joint numbering: joint_1 waist θ1, joint_2 shoulder θ2, joint_3 extension d3.
 
 integrator:
-  dt: {value: 2.0e-4, unit: s, source: "assumed: fixed step for the stiff pressure dynamics; 10 steps per 2 ms control period; ω·dt <= 0.08 for the fastest hydraulic mode (joint 3, ≈ 58 Hz) and the stiffest plate (140 kN/m), the orifice conductance is integrated implicitly; `hydro bench plant` reports the error against dt/10 (< 0.2 encoder count)"}
+  dt: {value: 2.0e-4, unit: s, source: "assumed: fixed step for the stiff pressure dynamics; 10 steps per 2 ms control period; ω·dt <= 0.08 for the fastest hydraulic mode (joint 3, ≈ 58 Hz) and the stiffest plate (140 kN/m), the orifice conductance is integrated implicitly; `hydro bench plant` reports the error against dt/10 (< 0.5 encoder count)"}
 
 gravity:
-  g: {value: 9.81, unit: m/s^2, source: "COMMON.md: gravity g = [0, 0, -9.81] m/s² along -z0"}
+  g: {value: 9.81, unit: m/s^2, source: "assumed: standard gravity along -z0 (COMMON.md: g = [0, 0, -9.81] m/s²)"}
 
 geometry:
   a2: {value: 0.15, unit: m, source: "assumed: shoulder-to-boom offset (DH a_2); with d3 = 1.28 m it gives sqrt(a2² + d3²) = 1.289 m, i.e. 0.2° at joint 2 ≈ 4.5 mm at the tool (thesis force tests, SPEC §3)"}
@@ -57,7 +57,7 @@ links:
 
 supply:
   p_s: {value: 7.0e+6, unit: Pa, source: "thesis §3.1: constant-pressure source ≈ 7000 kPa"}
-  p_r: {value: 0.0, unit: Pa, source: "SPEC §3: return ≈ 0 (gauge)"}
+  p_r: {value: 0.0, unit: Pa, source: "thesis eq. 3.17/3.18 return (tank) pressure p_r; assumed ≈ 0 gauge (SPEC §3)"}
   ripple_amplitude: {value: 0.0, unit: Pa, source: "thesis §3.1 gives ± 500 kPa; off by default so reproduction runs see the nominal supply"}
   ripple_frequency: {value: 20.0, unit: Hz, source: "assumed: pump ripple well below the valve bandwidth, only used when ripple_amplitude > 0"}
 
@@ -69,9 +69,9 @@ fluid:
 valve:
   r1: {value: 3.175e-3, unit: m, source: "thesis eq. 3.19: two holes r1 = 0.125 in"}
   r2: {value: 2.794e-3, unit: m, source: "thesis eq. 3.19: four holes r2 = 0.11 in"}
-  k_sp: {value: 2.19e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (SPEC §3 calibration fact)"}
-  overlap: {value: 1.971e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; = 0.9 V of command, which with joint stiction puts breakaway at ≈ 0.9–1.1 V (thesis U_0 = U_upper = 0.9 V)"}
-  max_stroke: {value: 3.285e-3, unit: m, source: "assumed: mechanical spool stroke = overlap / 0.06 (thesis §3.1); the ±3 V command saturation uses only k_sp·u_max = 0.66 mm of it"}
+  k_sp: {value: 2.45e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (SPEC §3 calibration fact)"}
+  overlap: {value: 2.205e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; sized to 0.9 V of command (thesis deadband compensation U_0 = 0.9 V, U_upper = 0.9 V), joint stiction adds the rest of the 0.9–1.1 V breakaway"}
+  max_stroke: {value: 3.675e-3, unit: m, source: "assumed: mechanical spool stroke = overlap / 0.06 (thesis §3.1); the ±3 V command saturation uses only k_sp·u_max = 0.74 mm of it"}
   u_max: {value: 3.0, unit: V, source: "thesis §3.1: the control signals saturate at 3 V"}
   tau: {value: 0.0, unit: s, source: "thesis eq. 3.24: Moog valves are fast, lag (3.23) reduced to x_sp = k_sp·u; set > 0 to enable (3.23)"}
   C_d: {value: 0.61, unit: "1", source: "assumed: sharp-edged orifice discharge coefficient (Merritt 1967)"}
@@ -81,36 +81,36 @@ valve:
 joints:
   joint_1:
     moment_arm: {value: 0.11, unit: m, source: "assumed: effective moment arm of the waist actuator (rack-and-pinion pitch radius)"}
-    area_a: {value: 6.362e-3, unit: m^2, source: "assumed: 90 mm bore (cap side), same actuator as joint 2"}
-    area_b: {value: 5.400e-3, unit: m^2, source: "assumed: 90 mm bore with 35 mm rod (rod side)"}
+    area_a: {value: 7.854e-3, unit: m^2, source: "assumed: 100 mm bore (cap side), same actuator as joint 2"}
+    area_b: {value: 6.597e-3, unit: m^2, source: "assumed: 100 mm bore with 40 mm rod (rod side)"}
     q_min: {value: -1.745, unit: rad, source: "assumed: waist range ± 100°"}
     q_max: {value: 1.745, unit: rad, source: "assumed: waist range ± 100°"}
     dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side (V̄_i of 3.22 at x = 0)"}
     dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side (V̄_o of 3.22 is this plus A_o·stroke)"}
     actuator_inertia: {value: 0.5, unit: kg*m^2, source: "assumed: piston, rod and pinion reflected to the waist axis (I_a of 3.11)"}
-    static_friction: {value: 120.0, unit: N*m, source: "assumed: seal and bearing stiction, ~2.5 % of the 4.9 kN·m stall torque"}
-    coulomb_friction: {value: 80.0, unit: N*m, source: "assumed: 2/3 of static friction (stick-slip)"}
+    static_friction: {value: 200.0, unit: N*m, source: "assumed: seal and bearing stiction, ~3 % of the 6.0 kN·m stall torque (as joint 2)"}
+    coulomb_friction: {value: 100.0, unit: N*m, source: "assumed: half the static friction (stick-slip, as joint 2)"}
     viscous_friction: {value: 400.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction"}
     stribeck_velocity: {value: 0.005, unit: rad/s, source: "assumed: Stribeck velocity (≈ 0.3 °/s) where friction falls from static to Coulomb"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage; cross-piston laminar leakage coefficient, kept for studies"}
     encoder_resolution: {value: 4.886922e-4, unit: rad, source: "thesis §3.1: 0.028°"}
   joint_2:
-    moment_arm: {value: 0.11, unit: m, source: "assumed: effective moment arm of the shoulder cylinder; stall torque 7 MPa × A_a × r = 4.9 kN·m covers gravity (≈ 0.35 kN·m) plus 2000 N at 1.29 m"}
-    area_a: {value: 6.362e-3, unit: m^2, source: "assumed: 90 mm bore (cap side)"}
-    area_b: {value: 5.400e-3, unit: m^2, source: "assumed: 90 mm bore with 35 mm rod (rod side)"}
+    moment_arm: {value: 0.11, unit: m, source: "assumed: effective moment arm of the shoulder cylinder; stall torque 7 MPa × A_a × r = 6.0 kN·m holds gravity (≈ 0.33 kN·m) plus 4200 N at 1.29 m (3 cm into the 140 kN/m plate, thesis ch. 5)"}
+    area_a: {value: 7.854e-3, unit: m^2, source: "assumed: 100 mm bore (cap side)"}
+    area_b: {value: 6.597e-3, unit: m^2, source: "assumed: 100 mm bore with 40 mm rod (rod side)"}
     q_min: {value: -0.6, unit: rad, source: "assumed: shoulder range ± 34°"}
     q_max: {value: 0.6, unit: rad, source: "assumed: shoulder range ± 34°"}
     dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side"}
     dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side"}
     actuator_inertia: {value: 0.5, unit: kg*m^2, source: "assumed: piston and rod reflected to the shoulder axis"}
-    static_friction: {value: 120.0, unit: N*m, source: "assumed: chosen with k_sp so breakaway ≈ 0.9–1.1 V (SPEC §3, thesis U_lower = U_upper = 0.9 V)"}
-    coulomb_friction: {value: 80.0, unit: N*m, source: "assumed: 2/3 of static friction (stick-slip, hunting of thesis §4.2.3)"}
+    static_friction: {value: 200.0, unit: N*m, source: "assumed: seal and bearing stiction, ~3 % of the 6.0 kN·m stall torque; with the 0.9 V overlap it puts breakaway (1 s hold) at ≈ 0.95 V (SPEC §3: 0.9–1.1 V)"}
+    coulomb_friction: {value: 100.0, unit: N*m, source: "assumed: half the static friction: the drop at breakaway makes the k_i = 38000 anti-wind-up PI hunt by about one encoder count (thesis §4.2.3)"}
     viscous_friction: {value: 400.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction"}
     stribeck_velocity: {value: 0.005, unit: rad/s, source: "assumed: Stribeck velocity (≈ 0.3 °/s)"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage"}
     encoder_resolution: {value: 4.886922e-4, unit: rad, source: "thesis §3.1: 0.028°"}
   joint_3:
-    moment_arm: {value: 1.0, unit: m/m, source: "prismatic joint: the actuator drives d3 directly"}
+    moment_arm: {value: 1.0, unit: m/m, source: "assumed: prismatic joint, the cylinder drives d3 directly (unit transmission)"}
     area_a: {value: 1.963e-3, unit: m^2, source: "assumed: 50 mm bore (cap side)"}
     area_b: {value: 1.649e-3, unit: m^2, source: "assumed: 50 mm bore with 20 mm rod (rod side)"}
     q_min: {value: 0.90, unit: m, source: "assumed: boom extension range 0.90–1.66 m (0.76 m stroke), mid ≈ 1.28 m used in the force tests"}
@@ -118,15 +118,15 @@ joints:
     dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side"}
     dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side"}
     actuator_inertia: {value: 3.0, unit: kg, source: "assumed: piston and rod mass moving with d3"}
-    static_friction: {value: 300.0, unit: N, source: "assumed: boom guide and seal stiction"}
-    coulomb_friction: {value: 200.0, unit: N, source: "assumed: 2/3 of static friction"}
+    static_friction: {value: 400.0, unit: N, source: "assumed: boom guide and seal stiction"}
+    coulomb_friction: {value: 200.0, unit: N, source: "assumed: half the static friction (as joints 1 and 2)"}
     viscous_friction: {value: 1500.0, unit: N*s/m, source: "assumed: guide and seal viscous friction"}
     stribeck_velocity: {value: 5.0e-4, unit: m/s, source: "assumed: Stribeck velocity (0.5 mm/s)"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage"}
     encoder_resolution: {value: 1.05e-4, unit: m, source: "thesis §3.1: 0.105 mm"}
 
 sensor:
-  range: {value: 2500.0, unit: N, source: "thesis §3.1: 0–700 N on the real sensor; raised for simulation because the ch. 5 simulations reach 2000 N (SPEC §3)"}
+  range: {value: 5000.0, unit: N, source: "thesis §3.1: 0–700 N on the real sensor; raised for simulation: the ch. 5 runs start 3 cm into the plate, 2100 N at 70 kN/m and 4200 N at 140 kN/m (SPEC §3, §6)"}
   noise: {value: 0.0, unit: N, source: "thesis §3.1: ± 10 N on the real robot (uniform amplitude); off for reproduction runs"}
   k_s: {value: 0.0, unit: N/m, source: "thesis eq. 3.14: sensor stiffness; 0 means a rigid sensor (f = contact force)"}
   c_s: {value: 0.0, unit: N*s/m, source: "thesis eq. 3.14: sensor damping; only used with k_s > 0"}
@@ -137,4 +137,4 @@ plate:
   k_e: {value: 70000.0, unit: N/m, source: "thesis ch. 5 benchmark stiffness"}
   c_e: {value: 0.0, unit: N*s/m, source: "thesis §3.5: pure stiffness environment"}
   m_e: {value: 0.0, unit: kg, source: "thesis §3.5: pure stiffness environment (m_e of 3.14b; needs k_s > 0 when used)"}
-  normal: {value: [0.0, 0.0, 1.0], unit: "1", source: "COMMON.md: horizontal plate, outward normal +z0, the arm pushes down"}
+  normal: {value: [0.0, 0.0, 1.0], unit: "1", source: "thesis ch. 5 (eq. 5.1) horizontal plate; COMMON.md convention: outward normal +z0, the arm pushes down"}
