@@ -8,7 +8,8 @@ With f the measured force, f_r the task's final set-point, n samples over the ru
   crosses f_r (0 if it never crosses; from above for the penetrated start, i.e. an undershoot);
 - ``peak_force_n``: max f;
 - ``settling_time_s``: time from the set-point change (``settle_from``: step/sine start, else 0) after
-  which f stays within ±2 % of f_r to the end; None if the last sample is outside the band;
+  which f stays within ±2 % of f_r to the end; None if f still leaves the band in the final window
+  (not settled, e.g. a limit cycle);
 - ``hunting_amplitude_n``: half the peak-to-peak of f over the final window (limit cycle; with sensor
   noise it includes the noise amplitude);
 - ``time_to_contact_s``: first time f exceeds the contact threshold (1 N plus the noise amplitude),
@@ -59,7 +60,7 @@ def force_metrics(result: Any) -> Metrics:
         "steady_state_error_n": f_r - final,
         "overshoot_n": overshoot(f, f_r),
         "peak_force_n": float(np.max(f)),
-        "settling_time_s": settling_time(t, f, f_r, float(result.settle_from)),
+        "settling_time_s": settling_time(t, f, f_r, float(result.settle_from), window),
         "hunting_amplitude_n": 0.5 * float(np.ptp(f[window])),
         "time_to_contact_s": float(t[contact[0]] - t[0]) if contact.size else None,
         "final_force_n": final,
@@ -87,12 +88,12 @@ def overshoot(f: np.ndarray, f_r: float) -> float:
     return float(max(0.0, (f_r - np.min(after)) if above else (np.max(after) - f_r)))
 
 
-def settling_time(t: np.ndarray, f: np.ndarray, f_r: float, start: float) -> float | None:
+def settling_time(t: np.ndarray, f: np.ndarray, f_r: float, start: float, window: np.ndarray) -> float | None:
     band = SETTLING_BAND * abs(f_r)
     outside = np.nonzero(np.abs(f - f_r) > band)[0]
     if outside.size == 0:
         return 0.0
     last = int(outside[-1])
-    if last == f.size - 1:
+    if window[last]:
         return None
     return max(0.0, float(t[last + 1] - t[0]) - start)
