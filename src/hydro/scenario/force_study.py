@@ -219,10 +219,11 @@ def passes(metrics: Metrics) -> bool:
 
 
 def steady(metrics: Metrics) -> bool:
-    """No limit cycle beyond the band: hunting amplitude < 2 % of f_r."""
+    """No limit cycle beyond the band: hunting amplitude less the sensor-noise amplitude < 2 % of f_r."""
     if "error" in metrics:
         return False
-    return float(metrics["hunting_amplitude_n"]) < TARGET_FRACTION * float(metrics["f_r_n"])
+    hunting = float(metrics["hunting_amplitude_n"]) - float(metrics["sensor_noise_n"])
+    return hunting < TARGET_FRACTION * float(metrics["f_r_n"])
 
 
 #: One joint-2 encoder count (0.028°) at the tool, d ≈ 1.29 m from the shoulder [m].
@@ -252,11 +253,18 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
         reasons.append("identification failed: the probe x̂_ei = start + 2 cm does not reach the plate "
                        "from 7 cm away (the procedure assumes x̂_ei inside the environment)")  # fmt: skip
     hunting = float(metrics["hunting_amplitude_n"])
-    if hunting >= TARGET_FRACTION * f_r:
+    if not steady(metrics):
         count = COUNT_AT_TOOL * k_e
-        if float(metrics["peak_force_n"]) >= 2400.0 and hunting > 0.25 * f_r:
-            reasons.append(f"the tool bounces on the plate (±{hunting:.0f} N, force up to the 2500 N sensor "
-                           "range)")  # fmt: skip
+        if hunting > 0.5 * f_r:
+            reasons.append(f"the tool bounces on the plate (±{hunting:.0f} N, peaks of "
+                           f"{float(metrics['peak_force_n']):.0f} N)")  # fmt: skip
+            if modifier == "direct_adaptive":
+                reasons.append(
+                    "with e = f_r − f = 1000 N before contact, k_p = β2·q·e alone is 5e-4 m/N, so "
+                    "x_r = g + k_p·e leaps ≈ 0.5 m past the tool and keeps growing; the arm meets "
+                    "the plate at its saturated speed (≈ 0.3 m/s) and the loop limit-cycles between "
+                    "free flight and impacts (the thesis, Fig. 5.32, reports a stable contact)"
+                )
         elif count >= hunting / 3.0:
             reasons.append(
                 f"limit cycle ±{hunting:.0f} N: one joint-2 encoder count (0.028° ≈ 0.63 mm at the tool) "
@@ -271,7 +279,7 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
     if modifier == "rate_varying_integral" and abs(error) >= TARGET_FRACTION * f_r:
         reasons.append("(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick, and ẋ "
                        "comes from encoder differences: each count step is a velocity spike that leaks the "
-                       "correction, so x_r stalls short of the set-point")  # fmt: skip
+                       "correction, so x_r stalls before the force reaches the set-point")  # fmt: skip
     if not reasons:
         reasons.append(f"mean force {metrics['final_force_n']:.1f} N, error {error:+.1f} N")
     return "; ".join(reasons)

@@ -1,0 +1,55 @@
+"""Issue-5 target on the real closed loop: every modifier except ``none`` on 7 000 / 70 000 / 140 000 N/m
+from the three starts at f_r = 1000 N (thesis ch. 5 gains, 20 s; 30 s for the off-line identification).
+
+Each case is pinned to what the study measures (``hydro study force``, report.md states why):
+
+- ``regulates``: |mean error| < 2 % of f_r and hunting < 2 % of f_r;
+- ``hunts``: |mean error| < 2 % but a limit cycle larger than the band (stiff plates: one joint-2 encoder
+  count is ≈ 0.63 mm at the tool, 88 N on 140 000 N/m — the thesis expects hunting there);
+- ``misses``: |mean error| ≥ 2 % (identification from 7 cm away never touches; direct adaptive bouncing from
+  7 cm away; the rate-varying integral leaking its correction).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from hydro.scenario.core import run_scenario
+from hydro.scenario.force_study import passes, steady, variant
+from hydro.scenario.spec import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+R, H, X = "regulates", "hunts", "misses"
+STARTS = ("touching", "gap_7cm", "penetrated_3cm")
+#: modifier → {stiffness: (touching, gap_7cm, penetrated_3cm)}
+EXPECTED: dict[str, dict[float, tuple[str, str, str]]] = {
+    "known_environment": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
+    "offline_identification": {7_000: (R, X, R), 70_000: (R, X, R), 140_000: (H, X, H)},
+    "indirect_adaptive": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
+    "direct_adaptive": {7_000: (R, R, R), 70_000: (R, X, R), 140_000: (H, X, X)},
+    "integral": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
+    "rate_varying_integral": {7_000: (X, X, X), 70_000: (R, X, H), 140_000: (H, X, X)},
+}
+CASES = [
+    (modifier, k_e, start, outcomes[i])
+    for modifier, table in EXPECTED.items()
+    for k_e, outcomes in table.items()
+    for i, start in enumerate(STARTS)
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("modifier", "k_e", "start", "expected"), CASES,
+                         ids=[f"{m}-{k:.0f}-{s}" for m, k, s, _ in CASES])  # fmt: skip
+def test_modifier_regulates_or_fails_as_documented(
+    modifier: str, k_e: float, start: str, expected: str
+) -> None:
+    base = load_scenario(SCENARIOS / "benchmark.yaml")
+    result = run_scenario(variant(base, modifier, float(k_e), start))
+    metrics = {**result.metrics(), "f_r_n": 1000.0, "sensor_noise_n": 0.0}
+    outcome = R if passes(metrics) and steady(metrics) else H if passes(metrics) else X
+    assert outcome == expected, metrics
+    if modifier == "offline_identification" and start == "gap_7cm":
+        assert metrics["ke_hat_n_per_m"] is None  # the probe never reached the plate
