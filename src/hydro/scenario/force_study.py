@@ -5,8 +5,8 @@ Cases (each a variant of ``scenarios/benchmark.yaml``: plant + NPI + impedance f
 - the grid: every modifier × k_e ∈ {7 000, 70 000, 140 000} N/m × start ∈ {touching, gap_7cm,
   penetrated_3cm}, f_r = 1000 N, the thesis's simulation gains (SPEC §6);
 - experiment-like: every modifier at 500 N on 10 000 / 42 000 N/m, touching, ±10 N sensor noise
-  (positioner: the simulation gains as everywhere; the sweep ``positioner_gains_10k_noise`` compares the
-  experiment set, which limit-cycles on the simulated plant in contact);
+  (positioner: the simulation gains as everywhere, so that only plate, set-point and noise change; the
+  sweep ``positioner_gains_10k_noise`` compares the experiment gain set);
 - the gain-sensitivity sweeps on the benchmark (70 000 N/m, touching): Figs 5.16–5.25 (indirect adaptive:
   initial estimates, γ1, γ2), 5.34–5.55 (direct adaptive: each gain ×/÷), 5.64–5.65 (integral gain).
 
