@@ -285,6 +285,20 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
     return "; ".join(reasons)
 
 
+def benchmark_estimates(flat: dict[Key, Metrics]) -> list[str]:
+    """The benchmark's final estimates against the thesis's (its location coordinate points up)."""
+    m = flat.get(("indirect_adaptive", "70000", "touching"), {})
+    if "error" in m or m.get("xe_hat_m") is None:
+        return []
+    mirrored = 2.0 * X_E - float(m["xe_hat_m"])
+    return [
+        f"Benchmark (indirect adaptive, 70 000 N/m, touching): x̂_e = {m['xe_hat_m']:.4f} m, i.e. "
+        f"{mirrored:.4f} m in the thesis's upward coordinate (thesis: 0.1446 m); k̂_e = "
+        f"{m['ke_hat_n_per_m']:.0f} N/m (thesis: 34 956 N/m); "
+        f"mean force error {m['steady_state_error_n']:+.2f} N."
+    ]
+
+
 def report(grid: list[Case], sweeps: list[Case], flat: dict[Key, Metrics], quick: bool) -> str:
     lines = [
         "# Force-regulation study (thesis ch. 5) on the simulated Unimate",
@@ -336,6 +350,8 @@ def report(grid: list[Case], sweeps: list[Case], flat: dict[Key, Metrics], quick
         "from the truth — expected (thesis 5.4.3): with a constant set-point the "
         "regressor is not persistently "
         "exciting, so only the combination k̂_e·(x − x̂_e) = f is identified, not each parameter.",
+        "",
+        *benchmark_estimates(flat),
         "",
         "## Gain-sensitivity sweeps (70 000 N/m, touching, 1000 N unless the case says otherwise; "
         "`sweeps.json`, `figures/sweep__*.png`)",
