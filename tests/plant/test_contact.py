@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hydro.plant import simulator as sim
 from hydro.plant.dynamics import gravity_terms
 from hydro.plant.kinematics import forward_kinematics, jacobian
 from hydro.plant.params import load_params
@@ -17,13 +18,15 @@ SURFACE = -float(forward_kinematics(POSE, P.a2)[2])  # x = -z of the tool at POS
 
 
 def press(plant: Plant, depth: float, seconds: float = 3.0) -> None:
-    """P-control joint 2 (k_p = 950 V/rad) towards a pose ``depth`` below the plate, others at 0 V."""
+    """P-control joint 2 (k_p = 950 V/rad) towards a pose ``depth`` below the plate (others at 0 V),
+    then close the valves and let it settle."""
     target = POSE.copy()
     target[1] += depth / np.hypot(P.a2, POSE[2])  # small rotation ≈ depth / lever arm
     for _ in range(round(seconds / T)):
         m = plant.measure()
         u = np.array([0.0, np.clip(950.0 * (target[1] - m.q[1]), -3.0, 3.0), 0.0])
         plant.advance(u, T)
+    plant.advance(np.zeros(3), 0.5)  # valves closed: the arm comes to rest against the plate
 
 
 def penetration(plant: Plant, x_e: float) -> float:
@@ -34,10 +37,11 @@ def penetration(plant: Plant, x_e: float) -> float:
 def test_at_equilibrium_contact_force_is_k_e_times_penetration(k_e: float) -> None:
     plant = Plant(P)
     x_e = SURFACE + 0.002  # surface 2 mm below the tool at rest
-    plant.set_environment(x_e=x_e, k_e=k_e)
+    plant.set_environment(x_e=x_e, k_e=k_e, c_e=2000.0)  # damping acts only while the tool moves
     plant.reset(POSE)
     press(plant, 0.008)
     force = plant.measure().force
+    assert np.all(plant.true_state[sim.S_QD : sim.S_QD + 3] == 0.0)  # at rest: equilibrium
     assert penetration(plant, x_e) > 0.001  # really pressing
     assert force == pytest.approx(k_e * penetration(plant, x_e), rel=1e-9)
 

@@ -63,21 +63,23 @@ def test_static_friction_holds_a_joint_the_pressure_cannot_break_free() -> None:
 
 def test_integral_control_hunts_about_the_set_point() -> None:
     """Thesis §4.2.3: PI with a high integral gain (k_p = 950 V/rad, k_i = 38000 V/(rad·s), tracking
-    anti-wind-up k_t = 650 1/s) breaks free, overshoots, sticks on the other side, again and again."""
+    anti-wind-up k_t = 650 1/s) builds up until the joint breaks free, overshoots, sticks on the other
+    side of the set-point, and again: a stick-slip limit cycle instead of a settled error."""
     plant = rest_plant()
     target = CALIBRATION_POSE[1] + np.radians(0.5)
     integral = 0.0
-    errors, volts = [], []
-    for _ in range(round(6.0 / T)):
+    readings, stuck = [], []
+    for _ in range(round(8.0 / T)):
         error = target - plant.measure().q[1]
         wanted = 950.0 * error + integral
         applied = float(np.clip(wanted, -P.u_max, P.u_max))
         integral += (38000.0 * error - 650.0 * (wanted - applied)) * T
         plant.advance(np.array([0.0, applied, 0.0]), T)
-        errors.append(target - plant.true_state[sim.S_Q + 1])
-        volts.append(applied)
-    late_error = np.array(errors[len(errors) // 2 :])
-    late_volts = np.array(volts[len(volts) // 2 :])
-    reversals = np.count_nonzero(np.diff(np.sign(late_error)) != 0)
-    assert reversals >= 4  # a limit cycle, not a settled error
-    assert late_volts.max() > P.deadband_v and late_volts.min() < -P.deadband_v  # breaks free both ways
+        readings.append(plant.measure().q[1] - target)
+        stuck.append(plant.true_state[sim.S_STUCK + 1])
+    late = slice(len(stuck) // 2, None)
+    breakaways = np.count_nonzero(np.diff(np.array(stuck[late])) < 0)
+    seen = np.array(readings[late])
+    assert breakaways >= 4  # keeps breaking free in the second half of the run
+    assert seen.min() < 0.0 < seen.max()  # the encoder sees it on both sides of the set-point
+    assert np.ptp(seen) <= 2.5 * P.encoder_resolution[1]  # slight: about one count, as in the thesis

@@ -9,7 +9,7 @@
 # Joint numbering: joint_1 waist θ1, joint_2 shoulder θ2, joint_3 extension d3.
 
 integrator:
-  dt: {value: 2.0e-4, unit: s, source: "assumed: fixed step for the stiff pressure dynamics; 10 steps per 2 ms control period; ω·dt <= 0.08 for the fastest hydraulic mode (joint 3, ≈ 58 Hz) and the stiffest plate (140 kN/m), the orifice conductance is integrated implicitly; `hydro bench plant` reports the error against dt/10 (< 0.5 encoder count)"}
+  dt: {value: 2.0e-4, unit: s, source: "assumed: fixed step for the stiff pressure dynamics; 10 steps per 2 ms control period; ω·dt <= 0.11 for the fastest hydraulic mode (joint 3, ≈ 85 Hz) and the stiffest plate (140 kN/m), the orifice conductance is integrated implicitly; `hydro bench plant` reports the error against dt/10 (< 0.5 encoder count)"}
 
 gravity:
   g: {value: 9.81, unit: m/s^2, source: "assumed: standard gravity along -z0 (COMMON.md: g = [0, 0, -9.81] m/s²)"}
@@ -63,15 +63,15 @@ supply:
 
 fluid:
   rho: {value: 870.0, unit: kg/m^3, source: "assumed: mineral hydraulic oil (ISO VG 32)"}
-  beta: {value: 7.0e+8, unit: Pa, source: "assumed: effective bulk modulus of oil with hoses and entrained air (0.7 GPa, typical 0.5–1.4 GPa)"}
+  beta: {value: 1.4e+9, unit: Pa, source: "assumed: effective bulk modulus of oil in rigid steel lines with manifold-mounted valves (typical 1.0–1.6 GPa); with 0.7 GPa the k_p = 950 V/rad loop limit-cycles on ramps"}
   laminar_dp: {value: 2.0e+5, unit: Pa, source: "assumed: orifice pressure drop below which flow is laminar (linear in Δp); removes the √Δp singularity of (3.17)/(3.18)"}
 
 valve:
   r1: {value: 3.175e-3, unit: m, source: "thesis eq. 3.19: two holes r1 = 0.125 in"}
   r2: {value: 2.794e-3, unit: m, source: "thesis eq. 3.19: four holes r2 = 0.11 in"}
-  k_sp: {value: 2.45e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (SPEC §3 calibration fact)"}
-  overlap: {value: 2.205e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; sized to 0.9 V of command (thesis deadband compensation U_0 = 0.9 V, U_upper = 0.9 V), joint stiction adds the rest of the 0.9–1.1 V breakaway"}
-  max_stroke: {value: 3.675e-3, unit: m, source: "assumed: mechanical spool stroke = overlap / 0.06 (thesis §3.1); the ±3 V command saturation uses only k_sp·u_max = 0.74 mm of it"}
+  k_sp: {value: 2.52e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (SPEC §3 calibration fact)"}
+  overlap: {value: 2.268e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; sized to 0.9 V of command (thesis deadband compensation U_0 = 0.9 V, U_upper = 0.9 V), joint stiction adds the rest of the 0.9–1.1 V breakaway"}
+  max_stroke: {value: 3.780e-3, unit: m, source: "assumed: mechanical spool stroke = overlap / 0.06 (thesis §3.1); the ±3 V command saturation uses only k_sp·u_max = 0.76 mm of it"}
   u_max: {value: 3.0, unit: V, source: "thesis §3.1: the control signals saturate at 3 V"}
   tau: {value: 0.0, unit: s, source: "thesis eq. 3.24: Moog valves are fast, lag (3.23) reduced to x_sp = k_sp·u; set > 0 to enable (3.23)"}
   C_d: {value: 0.61, unit: "1", source: "assumed: sharp-edged orifice discharge coefficient (Merritt 1967)"}
@@ -85,12 +85,12 @@ joints:
     area_b: {value: 6.597e-3, unit: m^2, source: "assumed: 100 mm bore with 40 mm rod (rod side)"}
     q_min: {value: -1.745, unit: rad, source: "assumed: waist range ± 100°"}
     q_max: {value: 1.745, unit: rad, source: "assumed: waist range ± 100°"}
-    dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side (V̄_i of 3.22 at x = 0)"}
-    dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side (V̄_o of 3.22 is this plus A_o·stroke)"}
+    dead_volume_a: {value: 2.0e-5, unit: m^3, source: "assumed: volume between the manifold-mounted valve and the piston, cap side (V̄_i of 3.22 at x = 0)"}
+    dead_volume_b: {value: 2.0e-5, unit: m^3, source: "assumed: volume between the manifold-mounted valve and the piston, rod side (V̄_o of 3.22 is this plus A_o·stroke)"}
     actuator_inertia: {value: 0.5, unit: kg*m^2, source: "assumed: piston, rod and pinion reflected to the waist axis (I_a of 3.11)"}
     static_friction: {value: 200.0, unit: N*m, source: "assumed: seal and bearing stiction, ~3 % of the 6.0 kN·m stall torque (as joint 2)"}
     coulomb_friction: {value: 100.0, unit: N*m, source: "assumed: half the static friction (stick-slip, as joint 2)"}
-    viscous_friction: {value: 400.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction"}
+    viscous_friction: {value: 3500.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction (0.7 kN·m at 12 °/s, 12 % of stall) as joint 2"}
     stribeck_velocity: {value: 0.005, unit: rad/s, source: "assumed: Stribeck velocity (≈ 0.3 °/s) where friction falls from static to Coulomb"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage; cross-piston laminar leakage coefficient, kept for studies"}
     encoder_resolution: {value: 4.886922e-4, unit: rad, source: "thesis §3.1: 0.028°"}
@@ -100,12 +100,12 @@ joints:
     area_b: {value: 6.597e-3, unit: m^2, source: "assumed: 100 mm bore with 40 mm rod (rod side)"}
     q_min: {value: -0.6, unit: rad, source: "assumed: shoulder range ± 34°"}
     q_max: {value: 0.6, unit: rad, source: "assumed: shoulder range ± 34°"}
-    dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side"}
-    dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side"}
+    dead_volume_a: {value: 2.0e-5, unit: m^3, source: "assumed: volume between the manifold-mounted valve and the piston, cap side"}
+    dead_volume_b: {value: 2.0e-5, unit: m^3, source: "assumed: volume between the manifold-mounted valve and the piston, rod side"}
     actuator_inertia: {value: 0.5, unit: kg*m^2, source: "assumed: piston and rod reflected to the shoulder axis"}
     static_friction: {value: 200.0, unit: N*m, source: "assumed: seal and bearing stiction, ~3 % of the 6.0 kN·m stall torque; with the 0.9 V overlap it puts breakaway (1 s hold) at ≈ 0.95 V (SPEC §3: 0.9–1.1 V)"}
     coulomb_friction: {value: 100.0, unit: N*m, source: "assumed: half the static friction: the drop at breakaway makes the k_i = 38000 anti-wind-up PI hunt by about one encoder count (thesis §4.2.3)"}
-    viscous_friction: {value: 400.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction"}
+    viscous_friction: {value: 3500.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction (0.7 kN·m at 12 °/s, 12 % of stall); with the oil columns (≈ 52 Hz) it damps the hydraulic mode to ζ ≈ 0.14, which keeps the k_p = 950 V/rad P loop free of limit cycles on 2–10 °/s ramps (SPEC §3: stable and well damped)"}
     stribeck_velocity: {value: 0.005, unit: rad/s, source: "assumed: Stribeck velocity (≈ 0.3 °/s)"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage"}
     encoder_resolution: {value: 4.886922e-4, unit: rad, source: "thesis §3.1: 0.028°"}
@@ -115,12 +115,12 @@ joints:
     area_b: {value: 1.649e-3, unit: m^2, source: "assumed: 50 mm bore with 20 mm rod (rod side)"}
     q_min: {value: 0.90, unit: m, source: "assumed: boom extension range 0.90–1.66 m (0.76 m stroke), mid ≈ 1.28 m used in the force tests"}
     q_max: {value: 1.66, unit: m, source: "assumed: boom extension range 0.90–1.66 m"}
-    dead_volume_a: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, cap side"}
-    dead_volume_b: {value: 5.0e-5, unit: m^3, source: "assumed: valve manifold and line volume, rod side"}
+    dead_volume_a: {value: 2.0e-5, unit: m^3, source: "assumed: volume between the manifold-mounted valve and the piston, cap side"}
+    dead_volume_b: {value: 2.0e-5, unit: m^3, source: "assumed: volume between the manifold-mounted valve and the piston, rod side"}
     actuator_inertia: {value: 3.0, unit: kg, source: "assumed: piston and rod mass moving with d3"}
     static_friction: {value: 400.0, unit: N, source: "assumed: boom guide and seal stiction"}
     coulomb_friction: {value: 200.0, unit: N, source: "assumed: half the static friction (as joints 1 and 2)"}
-    viscous_friction: {value: 1500.0, unit: N*s/m, source: "assumed: guide and seal viscous friction"}
+    viscous_friction: {value: 4000.0, unit: N*s/m, source: "assumed: guide and seal viscous friction (0.37 kN at 0.09 m/s), damping the ≈ 85 Hz oil-column mode of the boom"}
     stribeck_velocity: {value: 5.0e-4, unit: m/s, source: "assumed: Stribeck velocity (0.5 mm/s)"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage"}
     encoder_resolution: {value: 1.05e-4, unit: m, source: "thesis §3.1: 0.105 mm"}
