@@ -64,7 +64,7 @@ def npi_metrics(setup: PlantSetup, name: str) -> Metrics:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="plant (branch plant up to 354312c1): ~30 Hz limit cycle at k_p = 950 V/rad, stable for k_p <= 600",
+    reason="plant (branch plant up to b5ced3e1): ~30 Hz limit cycle at k_p = 950 V/rad, stable at 600",
 )
 def test_thesis_proportional_gain_gives_a_stable_loop(p_loop_p2p: float) -> None:
     assert p_loop_p2p <= STABLE_P2P_DEG
