@@ -48,7 +48,7 @@ def test_limit_cycle_shows_as_hunting_and_mean_error() -> None:
     assert m["hunting_amplitude_n"] == pytest.approx(50.0, rel=1e-3)
     assert m["steady_state_error_n"] == pytest.approx(10.0, abs=0.1)
     assert m["settling_time_s"] is None  # still leaving the ±20 N band at the end
-    metrics = {**m, "f_r_n": 1000.0}
+    metrics = {**m, "f_r_n": 1000.0, "sensor_noise_n": 0.0}
     assert passes(metrics) and not steady(metrics)
 
 
