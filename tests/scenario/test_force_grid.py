@@ -1,11 +1,13 @@
 """Issue-5 target on the real closed loop: every modifier except ``none`` on 7 000 / 70 000 / 140 000 N/m
 from the three starts at f_r = 1000 N (thesis ch. 5 gains, 20 s; 30 s for the off-line identification).
 
-Each case is pinned to what the study measures (``hydro study force``, report.md states why):
+Each case is pinned to what the study measures (``hydro study force``, report.md states why) on the plant
+of commit c47a208f (damped oil-column modes); a plant retune moves cases between the classes:
 
 - ``regulates``: |mean error| < 2 % of f_r and hunting < 2 % of f_r;
-- ``hunts``: |mean error| < 2 % but a limit cycle larger than the band (stiff plates: one joint-2 encoder
-  count is ≈ 0.63 mm at the tool, 88 N on 140 000 N/m — the thesis expects hunting there);
+- ``hunts``: |mean error| < 2 % but a stick-slip limit cycle larger than the ±20 N band (stiff plates: one
+  joint-2 encoder count is ≈ 0.63 mm at the tool, 44 N on 70 000 and 88 N on 140 000 N/m — the thesis
+  expects hunting there);
 - ``misses``: |mean error| ≥ 2 % (identification from 7 cm away never touches; direct adaptive bouncing from
   7 cm away; the rate-varying integral leaking its correction).
 """
@@ -26,10 +28,10 @@ STARTS = ("touching", "gap_7cm", "penetrated_3cm")
 #: modifier → {stiffness: (touching, gap_7cm, penetrated_3cm)}
 EXPECTED: dict[str, dict[float, tuple[str, str, str]]] = {
     "known_environment": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
-    "offline_identification": {7_000: (R, X, R), 70_000: (R, X, R), 140_000: (H, X, H)},
-    "indirect_adaptive": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
-    "direct_adaptive": {7_000: (R, R, R), 70_000: (R, X, R), 140_000: (H, X, X)},
-    "integral": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
+    "offline_identification": {7_000: (R, X, R), 70_000: (H, X, R), 140_000: (H, X, H)},
+    "indirect_adaptive": {7_000: (R, R, R), 70_000: (H, H, H), 140_000: (H, H, H)},
+    "direct_adaptive": {7_000: (R, R, R), 70_000: (H, X, H), 140_000: (H, X, X)},
+    "integral": {7_000: (R, R, R), 70_000: (H, R, H), 140_000: (H, H, H)},
     "rate_varying_integral": {7_000: (X, X, X), 70_000: (R, X, H), 140_000: (H, X, X)},
 }
 CASES = [
