@@ -31,10 +31,11 @@ def test_free_space_step_shows_the_target_overshoot_and_period() -> None:
 
 def test_offline_identification_finds_the_benchmark_plate() -> None:
     base = load_scenario(SCENARIOS / "benchmark.yaml")
-    # each step 3 s instead of the thesis's 10 s: the (2.4c) target with ζ = 1 settles within 1 s
-    parameters = {"probe_depth": 0.02, "phase_duration": 3.0, "average_window": 1.0}
+    # each step 4 s instead of the thesis's 10 s: the (2.4c) target with ζ = 1 settles within 1 s, and a
+    # 2.5 s window still spans a few periods of the ≈ 1 Hz stick-slip hunting
+    parameters = {"probe_depth": 0.02, "phase_duration": 4.0, "average_window": 2.5}
     scenario = dataclasses.replace(base, modifier=ModifierSpec("offline_identification", parameters))
-    scenario = scenario.with_(duration=6.2)
+    scenario = scenario.with_(duration=8.2)
     plant, controllers, source = build(scenario)
     run_force_loop(plant, controllers, source.controller, source.f_r, source.reference, False, [],
                    scenario.control_period, True)  # fmt: skip

@@ -16,7 +16,7 @@ offline_identification:
   probe_depth: {value: 0.02, unit: m, source: "thesis 5.3.2: commanded 2 cm into the environment from touching"}
   x_ei: {value: null, unit: m, source: "assumed: null = reset position + probe_depth"}
   phase_duration: {value: 10.0, unit: s, source: "thesis 5.3.2 / Fig. 5.2: the set-point changed after 10 s"}
-  average_window: {value: 1.0, unit: s, source: "assumed: mean over the last second of each step, robust to ±10 N noise"}
+  average_window: {value: 5.0, unit: s, source: "assumed: mean over the last 5 s of each 10 s step, robust to ±10 N noise and spanning several periods of the ≈ 1 Hz stick-slip hunting on the benchmark plate (measured with hydro identify: a 1 s window biased k_hat_e by -2.5 %, 0.5 s by +7 %, 2 s and 5 s gave -0.5 %)"}
   identification_force: {value: null, unit: N, source: "assumed: null = the running f_r (thesis used f_r = 1000 N)"}
 indirect_adaptive:
   gamma_1: {value: 2.0, unit: 1/(m^2 s), source: "thesis 5.4.3"}

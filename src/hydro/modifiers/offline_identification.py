@@ -12,7 +12,8 @@ If the forces cannot come from a spring in contact (e.g. the probe never touched
 ``failed``: it keeps the probe reference with the running f_r (plain PBIC) and :attr:`failure` says why.
 
 The thesis waited 10 s per step (Fig. 5.2) and measured "the steady-state force"; averaging over a
-window (assumed 1 s) is what makes that measurement robust to the ±10 N sensor noise.
+trailing window (assumed 5 s) is what makes that measurement robust to the ±10 N sensor noise and to the
+≈ 1 Hz stick-slip hunting of the real loop on a stiff plate (a 1 s window catches a phase of it).
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ class OfflineIdentification(Modifier):
         probe_depth: float = 0.02,
         x_ei: float | None = None,
         phase_duration: float = 10.0,
-        average_window: float = 1.0,
+        average_window: float = 5.0,
         identification_force: float | None = None,
         period: float = 0.002,
     ) -> None:

@@ -141,7 +141,7 @@ def variant(
     if modifier == "offline_identification":
         duration = 30.0  # two 10 s identification steps (Fig. 5.2), then 10 s of regulation
         if quick:
-            params = {"phase_duration": 3.0, "average_window": 0.5, **params}
+            params = {"phase_duration": 3.0, "average_window": 2.0, **params}
     if quick:
         duration = 9.0 if modifier == "offline_identification" else 8.0
     return dataclasses.replace(
