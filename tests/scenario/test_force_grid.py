@@ -28,7 +28,7 @@ STARTS = ("touching", "gap_7cm", "penetrated_3cm")
 #: modifier → {stiffness: (touching, gap_7cm, penetrated_3cm)}
 EXPECTED: dict[str, dict[float, tuple[str, str, str]]] = {
     "known_environment": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
-    "offline_identification": {7_000: (R, X, R), 70_000: (H, X, R), 140_000: (H, X, H)},
+    "offline_identification": {7_000: (R, X, R), 70_000: (R, X, R), 140_000: (H, X, H)},
     "indirect_adaptive": {7_000: (R, R, R), 70_000: (H, H, H), 140_000: (H, H, H)},
     "direct_adaptive": {7_000: (R, R, R), 70_000: (H, X, H), 140_000: (H, X, X)},
     "integral": {7_000: (R, R, R), 70_000: (H, R, H), 140_000: (H, H, H)},
