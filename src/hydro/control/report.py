@@ -9,11 +9,25 @@ from hydro.control import metrics as metric_module
 from hydro.control.metrics import METRICS
 from hydro.control.setpoints import Benchmark
 
+COLUMNS = (*METRICS, "control_jumps_per_s")
+
 
 def _cell(value: float | None) -> str:
     if value is None or not math.isfinite(value):
         return "—"
     return f"{value:.3f}"
+
+
+def _gain_units() -> str:
+    """The header of gains.yaml: in which units the thesis's gains are read, and why."""
+    from hydro.control.gains import GAINS_FILE
+
+    lines = []
+    for line in GAINS_FILE.read_text(encoding="utf-8").splitlines():
+        if not line.startswith("#"):
+            break
+        lines.append(line[2:] if line.startswith("# ") else line[1:])
+    return "\n".join(lines)
 
 
 def _definitions() -> str:
@@ -60,12 +74,14 @@ def report_markdown(
     ]
     for name in next(iter(metrics.values()), {}):
         out += [f"## Results: `{name}`", ""]
-        out.append("| law | " + " | ".join(METRICS) + " |")
-        out.append("|---|" + "---|" * len(METRICS))
+        out.append("| law | " + " | ".join(COLUMNS) + " |")
+        out.append("|---|" + "---|" * len(COLUMNS))
         for law, by in metrics.items():
             row = by.get(name, {})
-            out.append(f"| `{law}` | " + " | ".join(_cell(row.get(m)) for m in METRICS) + " |")
+            out.append(f"| `{law}` | " + " | ".join(_cell(row.get(m)) for m in COLUMNS) + " |")
         out.append("")
+    out += ["## Units of the thesis's gains", "", "From the header of `src/hydro/control/gains.yaml`:", "",
+            "```", _gain_units(), "```", ""]  # fmt: skip
     out += ["## The qualitative ranking of ch. 4", ""]
     for claim in claims:
         out.append(

@@ -3,31 +3,66 @@
 State, parameters and inputs are packed into float64 arrays (indices below) so the step loop
 :func:`advance_steps` is a single ``njit`` function of (state, inputs, parameters).
 
-Integrator (per step dt, default 0.1 ms): the chamber pressures are advanced first with a
-linearly implicit (Rosenbrock–Euler) step in their own orifice conductance — stable however stiff
-the laminar orifice region or small the chamber volume — using the current piston velocity; the
-joint accelerations then use the new pressures (with the stick-slip friction solve) and the
-velocities and positions follow by semi-implicit (symplectic) Euler. The hydraulic spring–inertia
-modes (20–60 Hz) are then integrated without numerical damping or energy growth for ω·dt < 2.
+Integrator (per step dt, default 0.2 ms): the chamber pressures are advanced first — the piston's
+volume change of the last position step on the exact adiabat of the trapped oil, then the valve and
+leakage flows with a linearly implicit (Rosenbrock–Euler) step in the chamber's own orifice
+conductance, stable however stiff the laminar orifice region or small the chamber volume; the joint
+accelerations then use the new pressures (with the stick-slip friction solve) and the velocities and
+positions follow by semi-implicit (symplectic) Euler. With closed valves this is symplectic Euler
+on a conservative system, so the hydraulic spring–inertia modes (17–60 Hz) neither damp numerically
+nor gain energy (ω·dt <= 0.08 here; stable for ω·dt < 2). Hydraulic natural frequency and the
+justification of dt: see ``unimate.yaml`` (integrator.dt) and ``hydro bench plant``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+from pathlib import Path
 
 import numpy as np
-from numba import njit
 
-from hydro.plant.dynamics import gravity_terms_into, mass_matrix_into, velocity_terms_into
+from hydro.plant._jit import kernel
+from hydro.plant.dynamics import rigid_body_terms_into
 from hydro.plant.friction import joint_accelerations_with_friction
 from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
-from hydro.plant.kinematics import forward_kinematics_into, jacobian, jacobian_into
+from hydro.plant.kinematics import forward_kinematics_and_jacobian_into, forward_kinematics_into, jacobian
 from hydro.plant.params import PlantParams
+
+
+def _drop_stale_kernel_cache() -> None:
+    """Delete this module's numba cache when a module its kernels call into has changed.
+
+    numba invalidates a cached function only when its own source file changes, not when a jitted
+    callee in another file (dynamics, kinematics, friction, hydraulics) does; a stale cache would
+    silently run old physics. The stamp is a hash of every file the step loop compiles in.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):  # numba's own layout there; not handled
+        return
+    here = Path(__file__).parent
+    names = ("simulator.py", "friction.py", "hydraulics.py", "kinematics.py", "dynamics.py", "_jit.py")
+    try:
+        digest = hashlib.sha256(b"".join((here / name).read_bytes() for name in names)).hexdigest()
+        cache = here / "__pycache__"
+        stamp = cache / "simulator.kernels.sha256"
+        if stamp.is_file() and stamp.read_text(encoding="ascii") == digest:
+            return
+        for stale in cache.glob("simulator.*.nb[ic]"):
+            stale.unlink(missing_ok=True)
+        cache.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest, encoding="ascii")
+    except OSError:  # read-only install: numba then caches elsewhere or not at all
+        return
+
+
+_drop_stale_kernel_cache()
 
 # --- state vector layout -------------------------------------------------------------------------
 S_Q, S_QD, S_PA, S_PB, S_XSP, S_STUCK, S_DIR, S_VF = 0, 3, 6, 9, 12, 15, 18, 21
 S_W, S_WD, S_STEP, S_UA = 24, 25, 26, 27  # plate deflection, its rate, step count, applied volts (3)
-N_STATE = 30
+S_DQ = 30  # joint displacement of the last step (3): the piston volume change the pressures still owe
+N_STATE = 33
 N_WORK = 16  # rows of the scratch array of advance_steps
 
 # --- global parameter vector ---------------------------------------------------------------------
@@ -103,23 +138,13 @@ def pack_joints(p: PlantParams) -> np.ndarray:
     return j
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def quantise(value: float, resolution: float) -> float:
     """Incremental-encoder reading: the nearest whole count (counts referenced to q = 0)."""
     return math.floor(value / resolution + 0.5) * resolution
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
-def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """a·x for a 3×3 matrix (numba's ``@`` needs SciPy's BLAS, which this project does not use)."""
-    out = np.zeros(3)
-    for i in range(3):
-        for j in range(3):
-            out[i] += a[i, j] * x[j]
-    return out
-
-
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def contact(
     state: np.ndarray, g: np.ndarray, position: np.ndarray, velocity: np.ndarray
 ) -> tuple[float, float, float]:
@@ -144,7 +169,7 @@ def contact(
     return force, g[G_KS] * squeeze, pen
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, force: float) -> None:
     """Advance the plate deflection w (3.14b) when the sensor is compliant."""
     dt = g[G_DT]
@@ -165,7 +190,7 @@ def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, f
     state[S_W] = w_new
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def advance_steps(
     state: np.ndarray,
     u: np.ndarray,
@@ -207,8 +232,8 @@ def advance_steps(
     for _ in range(n_steps):
         t = state[S_STEP] * dt
         p_s = g[G_PS] + g[G_RIPA] * math.sin(two_pi_f * t)
-        forward_kinematics_into(q, g[G_A2], position)
-        jacobian_into(q, g[G_A2], jac)
+        p_relief = g[G_PS] + g[G_RIPA]  # port relief valves: at the highest supply pressure
+        forward_kinematics_and_jacobian_into(q, g[G_A2], position, jac)
         for i in range(3):
             velocity[i] = jac[i, 0] * qd[0] + jac[i, 1] * qd[1] + jac[i, 2] * qd[2]
         f_n, _, pen = contact(state, g, position, velocity)
@@ -218,27 +243,27 @@ def advance_steps(
             state[S_XSP + i] = x_sp + lag * (g[G_KSP] * u_sat[i] - x_sp)
             arm = jp[i, J_ARM]
             stroke = arm * (jp[i, J_QMAX] - jp[i, J_QMIN])
-            x_dot = arm * qd[i]
-            v_a, v_b = chamber_volumes(
-                arm * (q[i] - jp[i, J_QMIN]), stroke, jp[i, J_AA], jp[i, J_AB], jp[i, J_VA], jp[i, J_VB]
-            )
+            x_now = arm * (q[i] - jp[i, J_QMIN])
+            v_a, v_b = chamber_volumes(x_now, stroke, jp[i, J_AA], jp[i, J_AB], jp[i, J_VA], jp[i, J_VB])
+            p_a, p_b = state[S_PA + i], state[S_PB + i]
+            if state[S_DQ + i] != 0.0:
+                # piston term of (3.21) on the exact adiabat of the trapped oil over the last position
+                # step: p + β·ln V is invariant, so the compression energy is a function of x alone and
+                # the oil columns store and return energy without drift (a β/V·A·ẋ Euler term gains energy)
+                v_a0, v_b0 = chamber_volumes(
+                    x_now - arm * state[S_DQ + i], stroke, jp[i, J_AA], jp[i, J_AB], jp[i, J_VA], jp[i, J_VB]
+                )
+                p_a += g[G_BETA] * math.log(v_a0 / v_a)
+                p_b += g[G_BETA] * math.log(v_b0 / v_b)
             if lag != 1.0 or not have_area:  # without the valve lag x_sp, hence the area, is constant
                 areas[i] = port_area(state[S_XSP + i], g[G_OV], g[G_R1], g[G_R2])
-            area = areas[i]
-            p_a, p_b = state[S_PA + i], state[S_PB + i]
-            q_a, q_b, s_a, s_b = valve_flows(area, p_a, p_b, p_s, g[G_PR], g[G_CD], g[G_RHO], g[G_LAM])
+            q_a, q_b, s_a, s_b = valve_flows(areas[i], p_a, p_b, p_s, g[G_PR], g[G_CD], g[G_RHO], g[G_LAM])
             leak = jp[i, J_LEAK] * (p_a - p_b)
-            p_a = pressure_step(
-                p_a, dt, g[G_BETA] / v_a, q_a - jp[i, J_AA] * x_dot - leak, s_a - jp[i, J_LEAK], g[G_PR], p_s
-            )
-            p_b = pressure_step(
-                p_b, dt, g[G_BETA] / v_b, q_b + jp[i, J_AB] * x_dot + leak, s_b - jp[i, J_LEAK], g[G_PR], p_s
-            )
+            p_a = pressure_step(p_a, dt, g[G_BETA] / v_a, q_a - leak, s_a - jp[i, J_LEAK], g[G_PR], p_relief)
+            p_b = pressure_step(p_b, dt, g[G_BETA] / v_b, q_b + leak, s_b - jp[i, J_LEAK], g[G_PR], p_relief)
             state[S_PA + i], state[S_PB + i] = p_a, p_b
             tau[i] = arm * (p_a * jp[i, J_AA] - p_b * jp[i, J_AB])
-        mass_matrix_into(q, g[G_A2], g[G_D2], links, ia, M)
-        velocity_terms_into(q, qd, g[G_A2], g[G_D2], links, h)
-        gravity_terms_into(q, g[G_A2], g[G_D2], links, g[G_G], grav)
+        rigid_body_terms_into(q, qd, g[G_A2], g[G_D2], links, ia, g[G_G], M, h, grav)
         for i in range(3):
             # M q̈ = τ - h - D - Jᵀ F with F = -f·n the force the tool exerts on the plate (3.11)
             tau[i] += (
@@ -248,21 +273,30 @@ def advance_steps(
             M, tau, qd, stuck, direction, f_static, f_coulomb, viscous, v_stribeck, accel, friction, scratch
         )
         for i in range(3):
+            before = q[i]
             if stuck[i] != 0.0:
                 qd[i] = 0.0
-                continue
-            old = qd[i]
-            new = old + dt * accel[i]
-            reference = old if old != 0.0 else direction[i]
-            if reference * new <= 0.0:  # velocity crossed zero within the step: stick
-                stuck[i] = 1.0
-                new = 0.0
-            qd[i] = new
-            q[i] += dt * new
-            if q[i] < jp[i, J_QMIN] or q[i] > jp[i, J_QMAX]:  # inelastic end stop of the actuator
-                q[i] = min(max(q[i], jp[i, J_QMIN]), jp[i, J_QMAX])
-                qd[i] = 0.0
-                stuck[i] = 1.0
+            else:
+                old = qd[i]
+                new = old + dt * accel[i]
+                reference = old if old != 0.0 else direction[i]
+                hold = -tau[i]  # friction that would keep this joint still, the others accelerating
+                for j in range(3):
+                    if j != i:
+                        hold += M[i, j] * accel[j]
+                if reference * new <= 0.0 and abs(hold) <= f_static[i]:
+                    # the velocity reaches zero within the step and static friction can hold the
+                    # joint there: stick (Karnopp). Otherwise the joint reverses without sticking.
+                    stuck[i] = 1.0
+                    qd[i] = 0.0
+                else:
+                    qd[i] = new
+                    q[i] += dt * new
+                if q[i] < jp[i, J_QMIN] or q[i] > jp[i, J_QMAX]:  # inelastic end stop of the actuator
+                    q[i] = min(max(q[i], jp[i, J_QMIN]), jp[i, J_QMAX])
+                    qd[i] = 0.0
+                    stuck[i] = 1.0
+            state[S_DQ + i] = q[i] - before
         have_area = True
         _plate_step(state, g, pen, pen_rate, f_n)
         for i in range(3):
@@ -275,7 +309,7 @@ def advance_steps(
 N_OUT_ROWS = 8
 
 
-@njit(cache=True, error_model="numpy")  # type: ignore[misc]
+@kernel
 def outputs(state: np.ndarray, g: np.ndarray, jp: np.ndarray) -> np.ndarray:
     """Everything the driver publishes at the current state, as (N_OUT_ROWS, 3) rows (noise-free)."""
     out = np.empty((N_OUT_ROWS, 3))

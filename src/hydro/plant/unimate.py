@@ -1,5 +1,6 @@
 """The simulated Unimate MK-II 2000: a thin validated wrapper around the jitted step loop.
 
+>>> from hydro.plant import Plant, load_params
 >>> plant = Plant(load_params(), seed=0)
 >>> plant.reset(np.array([0.0, 0.2, 1.28]))
 >>> plant.advance(np.array([0.0, 1.5, 0.0]), 0.002)
@@ -15,7 +16,7 @@ import numpy as np
 from hydro.plant import simulator as sim
 from hydro.plant.dynamics import gravity_terms
 from hydro.plant.kinematics import forward_kinematics, jacobian
-from hydro.plant.params import PlantParams
+from hydro.plant.params import PlantParams, plate_mass_resolvable
 
 
 class Measurement:
@@ -105,6 +106,7 @@ class Plant:
         s[sim.S_QD : sim.S_QD + 3] = qd
         s[sim.S_STUCK : sim.S_STUCK + 3] = (qd == 0.0).astype(float)
         s[sim.S_DIR : sim.S_DIR + 3] = np.sign(qd)
+        s[sim.S_DQ : sim.S_DQ + 3] = qd * self.params.dt  # as if arriving at q0 with qd0
         for i in range(3):
             s[sim.S_VF + i] = sim.quantise(q[i], p.encoder_resolution[i])
         self._state = s
@@ -136,7 +138,7 @@ class Plant:
         jac = jacobian(q, p.a2)
         f_n, _, _ = sim.contact(s, g, position, np.zeros(3))
         grav = gravity_terms(q, p.a2, p.d2, self._links, p.g)
-        result: np.ndarray = grav - f_n * (jac.T @ p.plate_normal)
+        result: np.ndarray = grav - f_n * (jac.T @ g[sim.G_NX : sim.G_NZ + 1])
         return result
 
     # ---------------------------------------------------------------------------------------------
@@ -197,6 +199,9 @@ class Plant:
             g[sim.G_NX : sim.G_NZ + 1] = n
         if g[sim.G_ME] > 0.0 and g[sim.G_KS] == 0.0:
             raise ValueError("m_e > 0 needs a compliant sensor (sensor.k_s > 0)")
+        resolvable, rule = plate_mass_resolvable(g[sim.G_ME], g[sim.G_KS], g[sim.G_KE], self.params.dt)
+        if not resolvable:
+            raise ValueError(f"m_e {rule}")
         self._globals = g
 
     # ---------------------------------------------------------------------------------------------
