@@ -93,7 +93,8 @@ def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
         overrides = {k: _plain(v) for k, v in scenario.modifier.parameters.items()}
         if "target_stiffness" in default_parameters(name) and "target_stiffness" not in overrides:
             overrides["target_stiffness"] = float(target.K[2])
-        modifier_params = {**common, "a2": params.a2, **overrides}
+        # a fresh graph has no other modifier to listen to before taking over (no discovery wait)
+        modifier_params = {**common, "a2": params.a2, "takeover_wait": 0.0, **overrides}
         if name in ESTIMATION_NODES:
             nodes.append(NodeSpec("hydro_estimation", ESTIMATION_NODES[name], name, modifier_params))
         else:
