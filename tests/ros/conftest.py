@@ -67,3 +67,29 @@ def wait_until(predicate: Callable[[], bool], timeout: float, spin: Callable[[],
         if predicate():
             return True
     return predicate()
+
+
+@pytest.fixture(scope="session")
+def rclpy_session() -> Iterator[None]:
+    import rclpy
+
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def node(rclpy_session: None) -> Iterator[object]:
+    from rclpy.node import Node
+
+    n = Node(f"test_probe_{os.getpid()}")
+    yield n
+    n.destroy_node()
+
+
+def spin_for(node: object, seconds: float) -> None:
+    import rclpy
+
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.02)  # type: ignore[arg-type]

@@ -17,18 +17,6 @@ ROOT = Path(__file__).resolve().parents[2]
 AMENT_PYTHON_PACKAGES = ("hydro_sim", "hydro_control", "hydro_estimation", "hydro_bringup")
 
 
-@pytest.fixture
-def node():  # type: ignore[no-untyped-def]
-    import rclpy
-    from rclpy.node import Node
-
-    rclpy.init()
-    n = Node("foundation_test")
-    yield n
-    n.destroy_node()
-    rclpy.shutdown()
-
-
 def _spin(node) -> None:  # type: ignore[no-untyped-def]
     import rclpy
 

@@ -1,0 +1,90 @@
+"""A test-side rclpy node that talks to a driver the way the controllers do (SPEC §7 topic contract)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from hydro_msgs.msg import ActuatorState, ValveCommand
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from hydro import topics
+
+QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def stamp_ns(msg: Any) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+class DriverProbe:
+    """Latest and recent messages of every driver output; publishers for its inputs."""
+
+    def __init__(self, node: Node) -> None:
+        self.node = node
+        self.joint: list[JointState] = []
+        self.wrench: list[WrenchStamped] = []
+        self.actuator: list[ActuatorState] = []
+        self.diagnostics: list[DiagnosticArray] = []
+        self.clock: list[Clock] = []
+        for msg_type, topic, store in (
+            (JointState, topics.JOINT_STATES, self.joint),
+            (WrenchStamped, topics.WRENCH, self.wrench),
+            (ActuatorState, topics.ACTUATOR_STATES, self.actuator),
+            (DiagnosticArray, topics.DIAGNOSTICS, self.diagnostics),
+            (Clock, topics.CLOCK, self.clock),
+        ):
+            node.create_subscription(msg_type, topic, lambda m, s=store: _keep(s, m), QOS)
+        self.command_pub = node.create_publisher(ValveCommand, topics.VALVE_COMMAND, QOS)
+        self.estop_pub = node.create_publisher(Bool, topics.ESTOP, QOS)
+        self.reset_client = node.create_client(Trigger, topics.ESTOP_RESET)
+
+    def spin(self, seconds: float = 0.05) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+
+    def wait_for(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+            if predicate():
+                return
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+    def command(self, volts: list[float], t_ns: int = 0, names: list[str] | None = None) -> None:
+        msg = ValveCommand()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+        msg.name = list(topics.JOINT_NAMES) if names is None else names
+        msg.voltage = [float(v) for v in volts]
+        self.command_pub.publish(msg)
+
+    def status(self, name_part: str) -> Any:
+        for array in reversed(self.diagnostics):
+            for status in array.status:
+                if name_part in status.name:
+                    return status
+        return None
+
+    def reset_estop(self) -> str:
+        assert self.reset_client.wait_for_service(timeout_sec=10.0), "estop_reset service not offered"
+        future = self.reset_client.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(self.node, future, timeout_sec=10.0)
+        result = future.result()
+        assert result is not None and result.success
+        return str(result.message)
+
+
+def _keep(store: list[Any], msg: Any, keep: int = 400) -> None:
+    store.append(msg)
+    if len(store) > keep:
+        del store[: len(store) - keep]

@@ -1,0 +1,192 @@
+"""Driver conformance: the topic contract any Unimate driver must keep (SPEC §7), checked on real processes.
+
+Runs against ``hydro_sim driver`` by default; point ``HYDRO_DRIVER=package/executable`` at a hardware driver
+(``HYDRO_DRIVER_LOCKSTEP=0`` skips the simulated-time tests a hardware driver cannot offer).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from driver_probe import DriverProbe, stamp_ns
+
+from hydro import topics
+from hydro.graph.processes import Graph, NodeSpec
+
+pytestmark = pytest.mark.ros
+
+DRIVER = os.environ.get("HYDRO_DRIVER", "hydro_sim/driver")
+LOCKSTEP = os.environ.get("HYDRO_DRIVER_LOCKSTEP", "1") != "0"
+T = 0.002  # control period the driver is started with [s]
+WATCHDOG = 0.05  # [s]
+STARTUP_TIMEOUT = 90.0  # wall seconds: the numba kernels may compile on a cold cache
+U_MAX = 3.0  # V, thesis ch. 3.1
+SUPPLY = 7.0e6  # Pa, thesis ch. 3.1 (7000 ± 500 kPa)
+
+
+def _driver(mode: str, log_dir: Path) -> Graph:
+    package, executable = DRIVER.split("/")
+    params = (
+        {"mode": mode, "control_period": T, "watchdog_timeout": WATCHDOG}
+        if DRIVER == "hydro_sim/driver"
+        else {}
+    )
+    return Graph([NodeSpec(package, executable, "driver_under_test", params)], log_dir)
+
+
+@pytest.fixture(scope="module")
+def realtime(rclpy_session: None, tmp_path_factory: pytest.TempPathFactory) -> Iterator[DriverProbe]:
+    from rclpy.node import Node
+
+    with _driver("realtime", tmp_path_factory.mktemp("realtime")) as graph:
+        node = Node("conformance_realtime")
+        probe = DriverProbe(node)
+        try:
+            probe.wait_for(lambda: len(probe.joint) > 5, STARTUP_TIMEOUT, "joint_states from the driver")
+            yield probe
+        finally:
+            node.destroy_node()
+            assert not graph.failed(), graph.log_text("driver_under_test")
+
+
+def _latest_applied(probe: DriverProbe) -> np.ndarray:
+    return np.array(probe.actuator[-1].applied_voltage)
+
+
+def _hold_command(probe: DriverProbe, volts: list[float], seconds: float) -> None:
+    """Send ``volts`` every 10 ms for ``seconds`` (fresher than the watchdog), spinning in between."""
+    steps = max(1, round(seconds / 0.01))
+    for _ in range(steps):
+        probe.command(volts)
+        probe.spin(0.01)
+
+
+def test_driver_offers_every_topic_of_the_contract_with_its_type(realtime: DriverProbe) -> None:
+    node = realtime.node
+    expected_pub = {
+        topics.JOINT_STATES: "sensor_msgs/msg/JointState",
+        topics.WRENCH: "geometry_msgs/msg/WrenchStamped",
+        topics.ACTUATOR_STATES: "hydro_msgs/msg/ActuatorState",
+        topics.DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    }
+    expected_sub = {topics.VALVE_COMMAND: "hydro_msgs/msg/ValveCommand", topics.ESTOP: "std_msgs/msg/Bool"}
+
+    def offered() -> dict[str, list[str]]:
+        seen = {}
+        for topic in expected_pub:
+            infos = node.get_publishers_info_by_topic(topic)
+            seen[topic] = [i.topic_type for i in infos if i.node_name == "driver_under_test"]
+        for topic in expected_sub:
+            infos = node.get_subscriptions_info_by_topic(topic)
+            seen[topic] = [i.topic_type for i in infos if i.node_name == "driver_under_test"]
+        seen[topics.ESTOP_RESET] = dict(node.get_service_names_and_types()).get("/" + topics.ESTOP_RESET, [])
+        return seen
+
+    expected = {t: [m] for t, m in {**expected_pub, **expected_sub}.items()}
+    expected[topics.ESTOP_RESET] = ["std_srvs/srv/Trigger"]
+    # graph information propagates by discovery: wait for it, then compare exactly
+    try:
+        realtime.wait_for(lambda: offered() == expected, 10.0, "the driver's endpoints")
+    except AssertionError:
+        assert offered() == expected
+
+
+def test_joint_states_are_encoder_quantised_and_stamped_once_per_control_period(
+    realtime: DriverProbe,
+) -> None:
+    from hydro.plant import load_params
+
+    resolution = load_params().encoder_resolution
+    realtime.spin(0.3)
+    recent = realtime.joint[-50:]
+    for msg in recent:
+        assert list(msg.name) == list(topics.JOINT_NAMES)
+        counts = np.array(msg.position) / resolution
+        # an integer number of encoder counts, up to float64 rounding of count × resolution
+        assert np.allclose(counts, np.round(counts), rtol=0, atol=1e-6), counts
+        assert len(msg.velocity) == 3 and len(msg.effort) == 3
+    stamps = np.array([stamp_ns(m) for m in recent])
+    steps = np.diff(stamps) / (T * 1e9)
+    assert np.allclose(steps, np.round(steps), atol=1e-6) and np.all(steps >= 1), steps
+
+
+def test_wrench_is_single_axis_compression_in_the_sensor_frame(realtime: DriverProbe) -> None:
+    realtime.spin(0.2)
+    for msg in realtime.wrench[-20:]:
+        w = msg.wrench
+        assert msg.header.frame_id, "the sensor frame must be named"
+        assert (w.force.x, w.force.y, w.torque.x, w.torque.y, w.torque.z) == (0.0, 0.0, 0.0, 0.0, 0.0)
+        assert w.force.z >= 0.0 and math.isfinite(w.force.z)
+
+
+def test_actuator_pressures_are_physical_pascals(realtime: DriverProbe) -> None:
+    realtime.spin(0.2)
+    for msg in realtime.actuator[-20:]:
+        assert list(msg.name) == list(topics.JOINT_NAMES)
+        # between return (≈ 0) and supply (7 MPa ± 0.5 MPa ripple) in Pa, not kPa or bar
+        for p in (*msg.chamber_a_pressure, *msg.chamber_b_pressure):
+            assert 0.0 <= p <= SUPPLY + 0.5e6
+        assert abs(msg.supply_pressure - SUPPLY) <= 0.5e6
+        assert len(msg.spool_position) == 3 and len(msg.applied_voltage) == 3
+
+
+def test_watchdog_closes_the_valves_when_commands_stop(realtime: DriverProbe) -> None:
+    _hold_command(realtime, [0.0, 0.5, 0.0], 0.3)
+    assert _latest_applied(realtime).tolist() == [0.0, 0.5, 0.0]
+    realtime.wait_for(
+        lambda: not _latest_applied(realtime).any(), 2.0, "valves closed after commands stopped"
+    )
+    realtime.wait_for(
+        lambda: (s := realtime.status("watchdog")) is not None and s.level != b"\x00",
+        2.0,
+        "a watchdog diagnostic",
+    )
+
+
+def test_commands_are_saturated_at_three_volts_and_reported(realtime: DriverProbe) -> None:
+    _hold_command(realtime, [5.0, -7.0, 0.25], 0.3)
+    assert _latest_applied(realtime).tolist() == [U_MAX, -U_MAX, 0.25]
+    realtime.wait_for(
+        lambda: (s := realtime.status("saturation")) is not None and s.level != b"\x00",
+        2.0,
+        "saturation diagnostic",
+    )
+    _hold_command(realtime, [0.0, 0.0, 0.0], 0.1)
+
+
+def test_non_finite_or_wrong_sized_commands_are_dropped(realtime: DriverProbe) -> None:
+    _hold_command(realtime, [0.0, 0.3, 0.0], 0.2)
+    for bad in ([math.nan, 1.0, 0.0], [0.0, math.inf, 0.0], [1.0, 2.0]):
+        for _ in range(10):
+            realtime.command([0.0, 0.3, 0.0])
+            realtime.command(bad, names=["joint_1", "joint_2", "joint_3"][: len(bad)])
+            realtime.spin(0.01)
+        applied = _latest_applied(realtime)
+        assert np.all(np.isfinite(applied)) and applied.tolist() == [0.0, 0.3, 0.0], bad
+    _hold_command(realtime, [0.0, 0.0, 0.0], 0.1)
+
+
+def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> None:
+    from std_msgs.msg import Bool
+
+    _hold_command(realtime, [0.0, 0.4, 0.0], 0.2)
+    realtime.estop_pub.publish(Bool(data=True))
+    _hold_command(realtime, [0.0, 0.4, 0.0], 0.3)
+    assert not _latest_applied(realtime).any(), "e-stop must close the valves whatever is commanded"
+    realtime.estop_pub.publish(Bool(data=False))  # releasing the button does not un-latch
+    _hold_command(realtime, [0.0, 0.4, 0.0], 0.3)
+    assert not _latest_applied(realtime).any()
+    realtime.wait_for(
+        lambda: (s := realtime.status("safety")) is not None and s.level == b"\x02",
+        2.0,
+        "a latched-stop ERROR",
+    )
+    assert "e-stop" in realtime.reset_estop()
+    _hold_command(realtime, [0.0, 0.4, 0.0], 0.3)
+    assert _latest_applied(realtime).tolist() == [0.0, 0.4, 0.0]
+    _hold_command(realtime, [0.0, 0.0, 0.0], 0.1)
