@@ -144,7 +144,7 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> Non
     """``main()`` of every hydro node: init, spin on the EventsExecutor, clean shutdown on Ctrl-C/SIGTERM.
 
     A configuration error (``ValueError`` from start-up validation) ends the process with status 2 and the
-    reason.
+    reason. A node that sets ``finished = True`` ends the spin and the process (status 0).
     """
     from rclpy.experimental import EventsExecutor
 
@@ -159,7 +159,7 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> Non
     executor.add_node(node)
     try:
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
-        while rclpy.ok():
+        while rclpy.ok() and not getattr(node, "finished", False):
             try:
                 executor.spin_once(timeout_sec=0.1)
             except Exception:

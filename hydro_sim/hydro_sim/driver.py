@@ -89,6 +89,13 @@ class Driver(Node):
                 (1e-3, 10.0),
             ),
             Param(
+                "duration",
+                0.0,
+                "simulated time after which the driver publishes its last sample and exits [s] (0: run on)",
+                (0.0, 1e6),
+                read_only=True,
+            ),
+            Param(
                 "stall_timeout",
                 5.0,
                 "lockstep: wall time without a command before a stall is reported [s]",
@@ -100,8 +107,8 @@ class Driver(Node):
         self.mode = p["mode"]
         self.period = float(p["control_period"])
         self._plant = Plant(load_params(p["plant_params"] or None), seed=int(p["seed"]))
+        self._apply_environment(p)  # before reset: the initial pressures hold any contact force
         self._plant.reset(np.asarray(p["initial_position"], dtype=float))
-        self._apply_environment(p)
         self._step = 0  # sample index k; t_k = k * period
         self._measurement = self._plant.measure()
         self._pending_command: np.ndarray | None = None
@@ -109,6 +116,8 @@ class Driver(Node):
         self._waiting_since = time.monotonic()
         self._stalled = False
         self._dropped = 0
+        self.finished = False  # spin_node stops spinning once set
+        self._last_step = round(float(p["duration"]) / self.period) if p["duration"] > 0.0 else -1
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -195,11 +204,17 @@ class Driver(Node):
 
     def _advance(self) -> None:
         assert self._plant is not None
+        if self.finished:
+            return
         u = self.safety.applied(self._plant_time(), self._measurement.force)
         self._plant.advance(u, self.period)
         self._step += 1
         self._measurement = self._plant.measure()
         self._publish()
+        if self._step == self._last_step:
+            self.get_logger().info(f"scenario complete at t = {self._plant_time():.4f} s")
+            self._publish_diagnostics()
+            self.finished = True
 
     def _plant_time(self) -> float:
         return self._step * self.period

@@ -64,7 +64,14 @@ def test_recorded_mcap_bag_reads_back_identically_with_the_type_hashes_ros_compu
 
     assert wait_until(lambda: len(ros_hashes()) == len(topics), 20.0, lambda: _spin(node))
     expected_hashes = ros_hashes()
-    time.sleep(2.0)  # the recorder discovers topics every 0.2 s; the publisher sends at 20 Hz
+
+    def recorder_subscribed() -> bool:
+        return all(
+            any(i.node_name == "recorder" for i in node.get_subscriptions_info_by_topic(t)) for t in topics
+        )
+
+    assert wait_until(recorder_subscribed, 30.0, lambda: _spin(node)), "the recorder never subscribed"
+    time.sleep(1.0)  # the publisher sends every 50 ms: at least a few messages per topic after matching
     rc = stop(recorder)
     assert rc == 0, (rc, recorder.stdout.read().decode() if recorder.stdout else "")
 
