@@ -96,6 +96,13 @@ class Driver(Node):
                 read_only=True,
             ),
             Param(
+                "expected_subscribers",
+                0,
+                "lockstep: hold sample t_0 until joint_states has this many subscribers (chain + recorder)",
+                (0, 1000),
+                read_only=True,
+            ),
+            Param(
                 "stall_timeout",
                 5.0,
                 "lockstep: wall time without a command before a stall is reported [s]",
@@ -128,11 +135,13 @@ class Driver(Node):
         self.create_subscription(ValveCommand, topics.VALVE_COMMAND, self._on_command, qos)
         self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
+        self._started = self.mode == "realtime" or p["expected_subscribers"] == 0
         if self.mode == "lockstep":
             self.create_timer(min(0.01, p["resend_period"]), self._lockstep_poll)
         else:
             self.create_timer(self.period, self._realtime_tick)
-        self._publish()
+        if self._started:
+            self._publish()
         self.get_logger().info(f"{self.mode} driver, T = {self.period} s")
 
     # -- parameters ----------------------------------------------------------------------------------
@@ -182,6 +191,12 @@ class Driver(Node):
 
     # -- stepping -------------------------------------------------------------------------------------
     def _lockstep_poll(self) -> None:
+        if not self._started:
+            if self._pub_joint.get_subscription_count() < self.params.values["expected_subscribers"]:
+                return
+            self._started = True
+            self._publish()
+            return
         if self._pending_command is not None:
             u, self._pending_command = self._pending_command, None
             self.safety.command(u, self._plant_time())
