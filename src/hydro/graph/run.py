@@ -1,0 +1,193 @@
+"""``hydro run SCENARIO --graph``: the scenario through the real node graph, one process per node.
+
+The graph is started from the scenario (:func:`hydro.graph.compose.graph_for`), every topic is recorded to a
+rosbag2 (MCAP) bag by the recorder node, and the run ends when the driver reports the scenario's duration
+reached. The metrics are then computed from the bag — what crossed the middleware — with the same
+definitions as the in-process run (:meth:`hydro.scenario.core.ScenarioResult.metrics`).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hydro import topics
+from hydro.graph.processes import Graph, NodeSpec
+
+DRIVER_NAME = "hydro_sim"
+RECORDER_NAME = "recorder"
+
+
+@dataclass(frozen=True)
+class GraphRun:
+    bag: Path
+    exit_codes: dict[str, int]
+    wall_s: float
+    simulated_s: float
+    log_dir: Path
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.simulated_s / self.wall_s if self.wall_s > 0 else float("nan")
+
+
+def git_commit(cwd: Path | None = None) -> str:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True, timeout=10
+        )
+        return out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def run_graph(
+    scenario_path: Path,
+    mode: str = "lockstep",
+    bag: Path | None = None,
+    log_dir: Path | None = None,
+    timeout: float | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> GraphRun:
+    """Start the graph of ``scenario_path``, wait for the driver to finish, stop everything, return the bag."""
+    from hydro.graph.compose import graph_for
+    from hydro.scenario.spec import load_scenario
+
+    if mode not in ("lockstep", "realtime"):
+        raise ValueError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
+    scenario = load_scenario(scenario_path)
+    work = Path(tempfile.mkdtemp(prefix="hydro-run-"))
+    bag = bag if bag is not None else work / "bag"
+    if bag.exists():
+        raise ValueError(f"bag path {bag} exists already; refusing to overwrite a recording")
+    log_dir = log_dir if log_dir is not None else work / "logs"
+    nodes = list(graph_for(scenario, mode))
+    names = [n.name for n in nodes]
+    if DRIVER_NAME not in names:
+        raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
+    # every other node subscribes joint_states (GRAPH.md), and so does the recorder
+    nodes = [
+        replace(n, parameters={**n.parameters, "expected_subscribers": len(nodes)}) if n.name == DRIVER_NAME else n
+        for n in nodes
+    ]
+    custom = {
+        "scenario": scenario_path.read_text(),
+        "scenario_path": str(scenario_path),
+        "mode": mode,
+        "git_commit": git_commit(scenario_path.resolve().parent),
+        "nodes": json.dumps(
+            {n.name: {"package": n.package, "executable": n.executable, "parameters": dict(n.parameters)} for n in nodes},
+            sort_keys=True,
+            default=str,
+        ),
+    }
+    recorder = NodeSpec(
+        "hydro_bringup", "recorder", RECORDER_NAME, {"output": str(bag), "custom_data": json.dumps(custom)}
+    )
+    limit = timeout if timeout is not None else 120.0 + 20.0 * scenario.duration
+    started = time.monotonic()
+    graph = Graph([recorder, *nodes], log_dir)
+    with graph:
+        driver = graph.processes[DRIVER_NAME]
+        while driver.poll() is None:
+            failed = {k: v for k, v in graph.failed().items() if k != DRIVER_NAME}
+            if failed:
+                raise RuntimeError(f"node(s) exited early {failed}; logs in {log_dir}: {_tails(graph, failed)}")
+            if time.monotonic() - started > limit:
+                raise TimeoutError(f"the graph did not finish within {limit:.0f} s; logs in {log_dir}")
+            time.sleep(0.1)
+        wall = time.monotonic() - started
+        codes = graph.stop()
+    if codes.get(DRIVER_NAME) != 0:
+        raise RuntimeError(f"driver exited with {codes.get(DRIVER_NAME)}: {_tails(graph, {DRIVER_NAME: 1})}")
+    if progress:
+        progress(f"graph finished in {wall:.1f} s wall; bag {bag}")
+    return GraphRun(bag=bag, exit_codes=codes, wall_s=wall, simulated_s=scenario.duration, log_dir=log_dir)
+
+
+def _tails(graph: Graph, names: dict[str, int]) -> str:
+    return "\n".join(f"--- {n}:\n" + "\n".join(graph.log_text(n).splitlines()[-15:]) for n in names)
+
+
+def _by_stamp(messages: list[tuple[int, Any]]) -> dict[int, Any]:
+    """One message per stamp (lockstep re-sends duplicates; they carry identical data)."""
+    table: dict[int, Any] = {}
+    for stamp, msg in messages:
+        table.setdefault(stamp, msg)
+    return table
+
+
+def result_from_bag(bag: Path, scenario: Any) -> Any:
+    """The bag's samples as a :class:`hydro.scenario.core.ScenarioResult` (rows = stamps of joint_states).
+
+    Only what a graph observes is there: tool positions are the forward kinematics of the *encoder*
+    positions (the in-process result uses the true ones), x_d that of the joint set-point.
+    """
+    from hydro.bag import read_bag_decoded
+    from hydro.plant import load_params
+    from hydro.plant.kinematics import forward_kinematics
+    from hydro.scenario.core import ScenarioResult
+
+    wanted = {
+        topics.JOINT_STATES: [],
+        topics.WRENCH: [],
+        topics.TASK_REFERENCE: [],
+        topics.POSITION_REFERENCE: [],
+        topics.JOINT_SETPOINT: [],
+        topics.VALVE_COMMAND: [],
+        topics.ENVIRONMENT_ESTIMATE: [],
+    }
+    store: dict[str, list[tuple[int, Any]]] = {"/" + k: v for k, v in wanted.items()}
+    for topic, _t, msg in read_bag_decoded(bag, list(store)):
+        header = msg.header
+        store[topic].append((int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec), msg))
+    tables = {k: _by_stamp(v) for k, v in store.items()}
+    joints = tables["/" + topics.JOINT_STATES]
+    commanded = tables["/" + topics.VALVE_COMMAND]
+    stamps = sorted(s for s in joints if s in commanded)  # the samples the chain completed
+    if not stamps:
+        raise ValueError(f"bag {bag} holds no sample with both joint_states and a valve_command")
+    a2 = load_params(scenario.plant.params).a2
+    nan = float("nan")
+
+    def column(topic: str, get: Callable[[Any], float]) -> np.ndarray:
+        table = tables["/" + topic]
+        return np.array([get(table[s]) if s in table else nan for s in stamps])
+
+    def rows(topic: str, get: Callable[[Any], Any], width: int = 3) -> np.ndarray:
+        table = tables["/" + topic]
+        return np.array([np.asarray(get(table[s]), float) if s in table else np.full(width, nan) for s in stamps])
+
+    q = rows(topics.JOINT_STATES, lambda m: m.position)
+    q_d = rows(topics.JOINT_SETPOINT, lambda m: m.position)
+    p = np.array([forward_kinematics(np.ascontiguousarray(v), a2) for v in q])
+    p_d = np.array([forward_kinematics(np.ascontiguousarray(v), a2) if np.all(np.isfinite(v)) else v for v in q_d])
+    reference = rows(topics.POSITION_REFERENCE, lambda m: (m.position.x, m.position.y, m.position.z))
+    return ScenarioResult(
+        t=np.array(stamps, dtype=float) * 1e-9,
+        f=column(topics.WRENCH, lambda m: m.wrench.force.z),
+        f_r=column(topics.TASK_REFERENCE, lambda m: -m.force.z),
+        f_ref=column(topics.POSITION_REFERENCE, lambda m: -m.force.z),
+        x=-p[:, 2],
+        x_r=-reference[:, 2],
+        x_d=-p_d[:, 2],
+        p=p,
+        reference=reference,
+        q=q,
+        q_d=q_d,
+        u=rows(topics.VALVE_COMMAND, lambda m: m.voltage),
+        x_e_hat=column(topics.ENVIRONMENT_ESTIMATE, lambda m: m.location),
+        k_e_hat=column(topics.ENVIRONMENT_ESTIMATE, lambda m: m.stiffness),
+        status=np.zeros(len(stamps)),
+        x_e=scenario.plate.x_e,
+        k_e=scenario.plate.k_e,
+        sensor_noise=scenario.plant.sensor_noise or 0.0,
+    )
