@@ -1,5 +1,6 @@
 """The simulated Unimate MK-II 2000: a thin validated wrapper around the jitted step loop.
 
+>>> from hydro.plant import Plant, load_params
 >>> plant = Plant(load_params(), seed=0)
 >>> plant.reset(np.array([0.0, 0.2, 1.28]))
 >>> plant.advance(np.array([0.0, 1.5, 0.0]), 0.002)
@@ -9,16 +10,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from hydro.plant import simulator as sim
-from hydro.plant._rigid import forward_kinematics, gravity_terms, jacobian
-from hydro.plant.params import PlantParams
+from hydro.plant.dynamics import gravity_terms
+from hydro.plant.kinematics import forward_kinematics, jacobian
+from hydro.plant.params import PlantParams, plate_mass_resolvable
 
 
-@dataclass(frozen=True)
 class Measurement:
     """What the driver publishes at one sample (SI units).
 
@@ -29,16 +29,48 @@ class Measurement:
     r·(p_a·A_a - p_b·A_b) per joint (3.15).
     """
 
-    t: float
-    q: np.ndarray
-    qd: np.ndarray
-    force: float
-    effort: np.ndarray
-    p_a: np.ndarray
-    p_b: np.ndarray
-    p_s: float
-    x_sp: np.ndarray
-    u_applied: np.ndarray
+    __slots__ = ("_rows", "force", "p_s", "t")
+
+    def __init__(self, rows: np.ndarray, t: float, force: float, p_s: float) -> None:
+        self._rows = rows  # (8, 3) from simulator.outputs; the fields are views of its rows
+        self.t = t
+        self.force = force
+        self.p_s = p_s
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._rows[0]  # type: ignore[no-any-return]
+
+    @property
+    def qd(self) -> np.ndarray:
+        return self._rows[1]  # type: ignore[no-any-return]
+
+    @property
+    def effort(self) -> np.ndarray:
+        return self._rows[2]  # type: ignore[no-any-return]
+
+    @property
+    def p_a(self) -> np.ndarray:
+        return self._rows[3]  # type: ignore[no-any-return]
+
+    @property
+    def p_b(self) -> np.ndarray:
+        return self._rows[4]  # type: ignore[no-any-return]
+
+    @property
+    def x_sp(self) -> np.ndarray:
+        return self._rows[5]  # type: ignore[no-any-return]
+
+    @property
+    def u_applied(self) -> np.ndarray:
+        return self._rows[6]  # type: ignore[no-any-return]
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{name}={getattr(self, name)!r}" for name in _MEASUREMENT_FIELDS)
+        return f"Measurement({fields})"
+
+
+_MEASUREMENT_FIELDS = ("t", "q", "qd", "force", "effort", "p_a", "p_b", "p_s", "x_sp", "u_applied")
 
 
 class Plant:
@@ -50,6 +82,8 @@ class Plant:
         self._joints = sim.pack_joints(params)
         self._links = np.ascontiguousarray(params.links, dtype=float)
         self._rng = np.random.default_rng(seed)
+        self._steps: dict[float, int] = {}
+        self._work = np.zeros((sim.N_WORK, 3))
         self._state = np.zeros(sim.N_STATE)
         q0 = 0.5 * (params.q_min + params.q_max)
         self.reset(q0)
@@ -72,6 +106,7 @@ class Plant:
         s[sim.S_QD : sim.S_QD + 3] = qd
         s[sim.S_STUCK : sim.S_STUCK + 3] = (qd == 0.0).astype(float)
         s[sim.S_DIR : sim.S_DIR + 3] = np.sign(qd)
+        s[sim.S_DQ : sim.S_DQ + 3] = qd * self.params.dt  # as if arriving at q0 with qd0
         for i in range(3):
             s[sim.S_VF + i] = sim.quantise(q[i], p.encoder_resolution[i])
         self._state = s
@@ -103,43 +138,37 @@ class Plant:
         jac = jacobian(q, p.a2)
         f_n, _, _ = sim.contact(s, g, position, np.zeros(3))
         grav = gravity_terms(q, p.a2, p.d2, self._links, p.g)
-        result: np.ndarray = grav - f_n * (jac.T @ p.plate_normal)
+        result: np.ndarray = grav - f_n * (jac.T @ g[sim.G_NX : sim.G_NZ + 1])
         return result
 
     # ---------------------------------------------------------------------------------------------
     def advance(self, u: np.ndarray, duration: float) -> None:
-        """Hold valve voltages ``u`` (saturated at ±u_max inside) for ``duration`` seconds."""
-        volts = _vector3(u, "u")
-        steps = duration / self.params.dt
-        n = round(steps)
-        if n < 1 or abs(steps - n) > 1e-6:
-            raise ValueError(
-                f"duration must be a positive whole number of integrator steps "
-                f"(dt = {self.params.dt} s), got {duration}"
-            )
-        sim.advance_steps(self._state, volts, n, self._globals, self._joints, self._links)
+        """Hold valve voltages ``u`` (saturated at ±u_max inside) for ``duration`` seconds.
+
+        ``duration`` must be a whole number of integrator steps ``params.dt``.
+        """
+        n = self._steps.get(duration)
+        if n is None:
+            steps = float(duration) / self.params.dt
+            n = round(steps)
+            if not math.isfinite(steps) or n < 1 or abs(steps - n) > 1e-6:
+                raise ValueError(
+                    f"duration must be a positive whole number of integrator steps "
+                    f"(dt = {self.params.dt} s), got {duration}"
+                )
+            self._steps[duration] = n
+        volts = u if type(u) is np.ndarray and u.dtype == np.float64 and u.shape == (3,) else _vector3(u, "u")
+        if not sim.advance_steps(self._state, volts, n, self._globals, self._joints, self._links, self._work):
+            raise ValueError(f"u must be 3 finite numbers, got {u!r}")
 
     def measure(self) -> Measurement:
         """Sample the sensors (encoders, force sensor, pressures) at the current time."""
-        p, s = self.params, self._state
-        out = sim.outputs(s, self._globals, self._joints)
-        q = np.array([sim.quantise(s[sim.S_Q + i], p.encoder_resolution[i]) for i in range(3)])
-        force = float(out[0])
+        rows = sim.outputs(self._state, self._globals, self._joints)
+        t, force, p_s = rows[7].tolist()
+        p = self.params
         if p.sensor_noise > 0.0:
             force += float(self._rng.uniform(-p.sensor_noise, p.sensor_noise))
-        force = min(max(force, 0.0), p.sensor_range)
-        return Measurement(
-            t=self.time,
-            q=q,
-            qd=out[4:7].copy(),
-            force=force,
-            effort=out[1:4].copy(),
-            p_a=s[sim.S_PA : sim.S_PA + 3].copy(),
-            p_b=s[sim.S_PB : sim.S_PB + 3].copy(),
-            p_s=self.supply_pressure,
-            x_sp=s[sim.S_XSP : sim.S_XSP + 3].copy(),
-            u_applied=s[sim.S_UA : sim.S_UA + 3].copy(),
-        )
+        return Measurement(rows, t, min(max(force, 0.0), p.sensor_range), p_s)
 
     def set_environment(
         self,
@@ -170,6 +199,9 @@ class Plant:
             g[sim.G_NX : sim.G_NZ + 1] = n
         if g[sim.G_ME] > 0.0 and g[sim.G_KS] == 0.0:
             raise ValueError("m_e > 0 needs a compliant sensor (sensor.k_s > 0)")
+        resolvable, rule = plate_mass_resolvable(g[sim.G_ME], g[sim.G_KS], g[sim.G_KE], self.params.dt)
+        if not resolvable:
+            raise ValueError(f"m_e {rule}")
         self._globals = g
 
     # ---------------------------------------------------------------------------------------------
