@@ -8,4 +8,11 @@ set +u
 source "$ROOT/install/setup.bash"
 set -u
 export ROS_LOG_DIR=${ROS_LOG_DIR:-$ROOT/log/ros}
-export NUMBA_CACHE_DIR=${NUMBA_CACHE_DIR:-$ROOT/build/numba-cache}
+# numba's cache=True does not notice a change in a jitted callee defined in another module, so the cache
+# directory is keyed by the hash of the whole core's source: any change starts from a fresh cache.
+if [[ -z ${NUMBA_CACHE_DIR:-} ]]; then
+  _src_hash=$(cd "$ROOT" && find src/hydro -name '*.py' -print0 | LC_ALL=C sort -z | xargs -0 cat | sha256sum | cut -c1-12)
+  export NUMBA_CACHE_DIR=$ROOT/build/numba-cache/$_src_hash
+  find "$ROOT/build/numba-cache" -mindepth 1 -maxdepth 1 -type d ! -name "$_src_hash" -exec rm -rf {} + 2>/dev/null || true
+  unset _src_hash
+fi
