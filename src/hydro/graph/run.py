@@ -57,7 +57,7 @@ def run_graph(
     timeout: float | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> GraphRun:
-    """Start the graph of ``scenario_path``, wait for the driver to finish, stop everything, return the bag."""
+    """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag."""
     from hydro.graph.compose import graph_for
     from hydro.scenario.spec import load_scenario
 
@@ -75,7 +75,9 @@ def run_graph(
         raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
     # every other node subscribes joint_states (GRAPH.md), and so does the recorder
     nodes = [
-        replace(n, parameters={**n.parameters, "expected_subscribers": len(nodes)}) if n.name == DRIVER_NAME else n
+        replace(n, parameters={**n.parameters, "expected_subscribers": len(nodes)})
+        if n.name == DRIVER_NAME
+        else n
         for n in nodes
     ]
     custom = {
@@ -84,7 +86,10 @@ def run_graph(
         "mode": mode,
         "git_commit": git_commit(scenario_path.resolve().parent),
         "nodes": json.dumps(
-            {n.name: {"package": n.package, "executable": n.executable, "parameters": dict(n.parameters)} for n in nodes},
+            {
+                n.name: {"package": n.package, "executable": n.executable, "parameters": dict(n.parameters)}
+                for n in nodes
+            },
             sort_keys=True,
             default=str,
         ),
@@ -100,7 +105,9 @@ def run_graph(
         while driver.poll() is None:
             failed = {k: v for k, v in graph.failed().items() if k != DRIVER_NAME}
             if failed:
-                raise RuntimeError(f"node(s) exited early {failed}; logs in {log_dir}: {_tails(graph, failed)}")
+                raise RuntimeError(
+                    f"node(s) exited early {failed}; logs in {log_dir}: {_tails(graph, failed)}"
+                )
             if time.monotonic() - started > limit:
                 raise TimeoutError(f"the graph did not finish within {limit:.0f} s; logs in {log_dir}")
             time.sleep(0.1)
@@ -136,7 +143,7 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
     from hydro.plant.kinematics import forward_kinematics
     from hydro.scenario.core import ScenarioResult
 
-    wanted = {
+    wanted: dict[str, list[tuple[int, Any]]] = {
         topics.JOINT_STATES: [],
         topics.WRENCH: [],
         topics.TASK_REFERENCE: [],
@@ -164,12 +171,16 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
 
     def rows(topic: str, get: Callable[[Any], Any], width: int = 3) -> np.ndarray:
         table = tables["/" + topic]
-        return np.array([np.asarray(get(table[s]), float) if s in table else np.full(width, nan) for s in stamps])
+        return np.array(
+            [np.asarray(get(table[s]), float) if s in table else np.full(width, nan) for s in stamps]
+        )
 
     q = rows(topics.JOINT_STATES, lambda m: m.position)
     q_d = rows(topics.JOINT_SETPOINT, lambda m: m.position)
     p = np.array([forward_kinematics(np.ascontiguousarray(v), a2) for v in q])
-    p_d = np.array([forward_kinematics(np.ascontiguousarray(v), a2) if np.all(np.isfinite(v)) else v for v in q_d])
+    p_d = np.array(
+        [forward_kinematics(np.ascontiguousarray(v), a2) if np.all(np.isfinite(v)) else v for v in q_d]
+    )
     reference = rows(topics.POSITION_REFERENCE, lambda m: (m.position.x, m.position.y, m.position.z))
     return ScenarioResult(
         t=np.array(stamps, dtype=float) * 1e-9,

@@ -1,4 +1,4 @@
-"""``hydro run SCENARIO --core [--json]``: run a scenario file in process and print its force metrics."""
+"""``hydro run SCENARIO --core|--graph [--json]``: run a scenario file and print its force metrics."""
 
 from __future__ import annotations
 
@@ -11,7 +11,16 @@ from typing import Any
 def register(commands: Any, groups: dict[str, Any]) -> None:
     parser = commands.add_parser("run", help="run a scenario file (scenarios/*.yaml) and print its metrics")
     parser.add_argument("scenario", type=Path, help="scenario YAML file (format: scenarios/README.md)")
-    parser.add_argument("--core", action="store_true", help="run in process (plant + controllers, no ROS)")
+    where = parser.add_mutually_exclusive_group(required=True)
+    where.add_argument("--core", action="store_true", help="run in process (plant + controllers, no ROS)")
+    where.add_argument("--graph", action="store_true", help="run the ROS 2 node graph, one process per node")
+    parser.add_argument(
+        "--mode", choices=("lockstep", "realtime"), default="lockstep", help="graph clock mode"
+    )
+    parser.add_argument("--bag", type=Path, default=None, help="graph: record the run to this rosbag2 (MCAP)")
+    parser.add_argument(
+        "--plots", type=Path, default=None, help="write the run's figure (PNG) into this folder"
+    )
     parser.add_argument("--json", action="store_true", help="print the metrics and duration_s as JSON")
     parser.add_argument("--out", type=Path, default=None, help="also write the time series (.npz)")
     parser.set_defaults(run=run_command)
@@ -21,20 +30,35 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
 def run_command(args: argparse.Namespace) -> int:
     from hydro.scenario.spec import load_scenario, run_scenario
 
-    if not args.core:
-        raise ValueError("hydro run: only --core (in process) is provided by hydro.scenario; pass --core")
     scenario = load_scenario(args.scenario)
-    result = run_scenario(scenario)
+    extra: dict[str, Any] = {}
+    if args.graph:
+        from hydro.graph.run import result_from_bag, run_graph
+
+        graph_run = run_graph(args.scenario, mode=args.mode, bag=args.bag)
+        result = result_from_bag(graph_run.bag, scenario)
+        extra = {"bag": str(graph_run.bag), "wall_s": round(graph_run.wall_s, 3), "mode": args.mode}
+    else:
+        result = run_scenario(scenario)
     metrics: dict[str, Any] = dict(result.metrics())
     if args.out is not None:
         result.save_npz(args.out)
+    if args.plots is not None:
+        from hydro.scenario.figures import run_figure
+
+        args.plots.mkdir(parents=True, exist_ok=True)
+        where = f"graph, {args.mode}" if args.graph else "in process"
+        extra["figure"] = str(
+            run_figure(result, f"{scenario.name} ({where})", args.plots / f"{scenario.name}.png")
+        )
     if args.json:
-        print(json.dumps({**metrics, "duration_s": scenario.duration}, indent=2, sort_keys=True))
+        print(json.dumps({**metrics, "duration_s": scenario.duration, **extra}, indent=2, sort_keys=True))
         return 0
     print(f"scenario {scenario.name}: {scenario.description}")
     print(f"  simulated {scenario.duration:g} s at T = {scenario.control_period * 1e3:g} ms")
-    for key, value in metrics.items():
-        print(f"  {key:24s} {'—' if value is None else f'{value:.6g}'}")
+    for key, value in {**metrics, **extra}.items():
+        text = value if isinstance(value, str) else ("—" if value is None else f"{value:.6g}")
+        print(f"  {key:24s} {text}")
     return 0
 
 
