@@ -75,7 +75,9 @@ def run_graph(
         raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
     # every other node subscribes joint_states (GRAPH.md), and so does the recorder
     nodes = [
-        replace(n, parameters={**n.parameters, "expected_subscribers": len(nodes)})
+        replace(
+            n, parameters={**n.parameters, "expected_subscribers": len(nodes), "duration": scenario.duration}
+        )
         if n.name == DRIVER_NAME
         else n
         for n in nodes
