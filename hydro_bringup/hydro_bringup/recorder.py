@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import signal
 from pathlib import Path
 
 import rclpy
@@ -93,6 +94,9 @@ def main(args: list[str] | None = None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        # a second Ctrl-C or a SIGTERM must not cut the bag's closing short (metadata.yaml comes last)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         node.writer.close()
         node.get_logger().info(f"closed {node.writer.path} ({node.writer.count} messages)")
         node.destroy_node()

@@ -98,7 +98,7 @@ class Driver(Node):
             Param(
                 "expected_subscribers",
                 0,
-                "lockstep: hold sample t_0 until joint_states has this many subscribers (chain + recorder)",
+                "hold sample t_0 (and the realtime clock) until joint_states has this many subscribers",
                 (0, 1000),
                 read_only=True,
             ),
@@ -135,7 +135,7 @@ class Driver(Node):
         self.create_subscription(ValveCommand, topics.VALVE_COMMAND, self._on_command, qos)
         self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
-        self._started = self.mode == "realtime" or p["expected_subscribers"] == 0
+        self._started = p["expected_subscribers"] == 0
         if self.mode == "lockstep":
             self.create_timer(min(0.01, p["resend_period"]), self._lockstep_poll)
         else:
@@ -215,6 +215,12 @@ class Driver(Node):
             self._publish_diagnostics()
 
     def _realtime_tick(self) -> None:
+        if not self._started:  # the clock starts once the graph is subscribed
+            self._started = (
+                self._pub_joint.get_subscription_count() >= self.params.values["expected_subscribers"]
+            )
+            if not self._started:
+                return
         self._advance()
 
     def _advance(self) -> None:

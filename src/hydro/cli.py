@@ -18,6 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "hydro.control.cli",
     "hydro.impedance.cli",
     "hydro.scenario.cli",
+    "hydro.graph.cli",
 )
 
 #: Command groups (``hydro bench …``, ``hydro study …``) shared by several modules.

@@ -135,7 +135,7 @@ class Graph:
     def stop_node(self, name: str, timeout: float = 5.0) -> int:
         return _stop(self.processes[name], timeout)
 
-    def stop(self, timeout: float = 5.0) -> dict[str, int]:
+    def stop(self, timeout: float = 15.0) -> dict[str, int]:
         """SIGINT every node, wait, escalate; returns the exit codes."""
         for proc in self.processes.values():
             if proc.poll() is None:
@@ -143,7 +143,7 @@ class Graph:
         deadline = time.monotonic() + timeout
         codes = {}
         for name, proc in self.processes.items():
-            codes[name] = _stop(proc, max(0.1, deadline - time.monotonic()))
+            codes[name] = _stop(proc, max(0.1, deadline - time.monotonic()), interrupt=False)
         for log in self._logs:
             log.close()
         self._logs.clear()
@@ -159,8 +159,12 @@ def _signal(proc: subprocess.Popen[bytes], sig: int) -> None:
         os.killpg(proc.pid, sig)
 
 
-def _stop(proc: subprocess.Popen[bytes], timeout: float) -> int:
-    if proc.poll() is None:
+def _stop(proc: subprocess.Popen[bytes], timeout: float, interrupt: bool = True) -> int:
+    """Wait for ``proc`` to end after one SIGINT (unless already sent), escalating to SIGTERM, SIGKILL.
+
+    Never a second SIGINT: a node shutting down (the recorder finishing its bag) must not be interrupted.
+    """
+    if interrupt and proc.poll() is None:
         _signal(proc, signal.SIGINT)
     for sig in (signal.SIGTERM, signal.SIGKILL):
         try:

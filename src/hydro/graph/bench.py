@@ -1,0 +1,86 @@
+"""``hydro bench graph --json``: how fast and how punctual the node graph is on this machine.
+
+- lockstep: simulated seconds per wall second of the benchmark scenario, one process per node;
+- realtime: achieved control rate, chain latency (``joint_states`` t_k received → ``valve_command`` t_k
+  received, both by the recorder, on one clock) p50/p99/max, and missed periods (commands for t_k that
+  arrived after sample t_k+1, so the driver applied a stale command for a period).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from hydro import topics
+from hydro.bag import read_bag_decoded
+
+
+def _scenario_copy(source: Path, duration: float, folder: Path) -> Path:
+    data = yaml.safe_load(source.read_text())
+    data["duration"] = float(duration)
+    path = folder / source.name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def chain_timing(bag: Path, period: float) -> dict[str, Any]:
+    """Receive times (recorder clock) of joint_states and valve_command per stamp → latency statistics."""
+    sample: dict[int, int] = {}
+    command: dict[int, int] = {}
+    for topic, t_recv, msg in read_bag_decoded(bag, ["/" + topics.JOINT_STATES, "/" + topics.VALVE_COMMAND]):
+        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        (sample if topic.endswith(topics.JOINT_STATES) else command).setdefault(stamp, t_recv)
+    stamps = sorted(sample)
+    if len(stamps) < 3:
+        raise ValueError(f"bag {bag} holds only {len(stamps)} samples")
+    latency = np.array([command[s] - sample[s] for s in stamps if s in command], dtype=float) * 1e-9
+    period_ns = round(period * 1e9)
+    missed = sum(1 for s in stamps[:-1] if s not in command or command[s] > sample.get(s + period_ns, 2**62))
+    wall = (sample[stamps[-1]] - sample[stamps[0]]) * 1e-9
+    return {
+        "samples": len(stamps),
+        "achieved_rate_hz": (len(stamps) - 1) / wall if wall > 0 else float("nan"),
+        "target_rate_hz": 1.0 / period,
+        "chain_latency_p50_ms": float(np.percentile(latency, 50) * 1e3),
+        "chain_latency_p99_ms": float(np.percentile(latency, 99) * 1e3),
+        "chain_latency_max_ms": float(latency.max() * 1e3),
+        "missed_periods": int(missed),
+        "unanswered_samples": int(sum(1 for s in stamps if s not in command)),
+    }
+
+
+def machine() -> str:
+    load = os.getloadavg()[0]
+    return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, load average {load:.2f}"
+
+
+def bench_graph(scenario: Path, realtime_s: float = 60.0, lockstep_s: float = 10.0) -> dict[str, Any]:
+    from hydro.graph.run import run_graph
+    from hydro.scenario.spec import load_scenario
+
+    period = load_scenario(scenario).control_period
+    out: dict[str, Any] = {"scenario": str(scenario), "control_period_s": period}
+    with tempfile.TemporaryDirectory(prefix="hydro-bench-") as tmp:
+        folder = Path(tmp)
+        lock = run_graph(_scenario_copy(scenario, lockstep_s, folder), "lockstep", bag=folder / "lockstep")
+        out["lockstep"] = {
+            "simulated_s": lock.simulated_s,
+            "wall_s": round(lock.wall_s, 3),
+            "real_time_factor": round(lock.real_time_factor, 3),
+            "processes": len(lock.exit_codes),
+        }
+        real = run_graph(_scenario_copy(scenario, realtime_s, folder), "realtime", bag=folder / "realtime")
+        out["realtime"] = {"simulated_s": real.simulated_s, **chain_timing(real.bag, period)}
+    out["machine"] = machine()
+    return out
+
+
+def main_json(scenario: Path, realtime_s: float, lockstep_s: float) -> str:
+    return json.dumps(bench_graph(scenario, realtime_s, lockstep_s), indent=2)
