@@ -76,6 +76,13 @@ class Driver(Node):
             ),
             Param("seed", 0, "seed of the force-sensor noise", (0, 2**31 - 1), read_only=True),
             Param(
+                "sensor_noise",
+                plant_params.sensor_noise,
+                "force-sensor noise amplitude [N] (uniform, seeded)",
+                (0.0, 1e4),
+                read_only=True,
+            ),
+            Param(
                 "plate_location", plant_params.x_e, "plate surface x_e along the force axis [m]", (-3.0, 3.0)
             ),
             Param("plate_stiffness", plant_params.k_e, "plate stiffness k_e [N/m]", (0.0, 1e8)),
@@ -113,7 +120,8 @@ class Driver(Node):
         p = self.params.values
         self.mode = p["mode"]
         self.period = float(p["control_period"])
-        self._plant = Plant(load_params(p["plant_params"] or None), seed=int(p["seed"]))
+        params = load_params(p["plant_params"] or None).replace(sensor_noise=float(p["sensor_noise"]))
+        self._plant = Plant(params, seed=int(p["seed"]))
         self._apply_environment(p)  # before reset: the initial pressures hold any contact force
         self._plant.reset(np.asarray(p["initial_position"], dtype=float))
         self._step = 0  # sample index k; t_k = k * period

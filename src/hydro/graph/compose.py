@@ -62,12 +62,14 @@ def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
     plant_file = "" if scenario.plant.params is None else str(scenario.plant.params)
     q0 = start_joints(scenario, params.a2)
     common = {"control_period": period}
+    noise = params.sensor_noise if scenario.plant.sensor_noise is None else scenario.plant.sensor_noise
 
     driver = NodeSpec("hydro_sim", "driver", "hydro_sim", {
         **common, "mode": mode, "plant_params": plant_file, "seed": scenario.seed,
         "initial_position": [float(v) for v in q0],
         "plate_location": scenario.plate.x_e, "plate_stiffness": scenario.plate.k_e,
         "plate_damping": scenario.plate.c_e,
+        "sensor_noise": noise,
     })  # fmt: skip
 
     force, position = scenario.task.force, scenario.task.position

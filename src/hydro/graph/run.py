@@ -144,6 +144,7 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
     from hydro.plant import load_params
     from hydro.plant.kinematics import forward_kinematics
     from hydro.scenario.core import ScenarioResult
+    from hydro.scenario.profiles import sample_time
 
     wanted: dict[str, list[tuple[int, Any]]] = {
         topics.JOINT_STATES: [],
@@ -161,10 +162,14 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
     tables = {k: _by_stamp(v) for k, v in store.items()}
     joints = tables["/" + topics.JOINT_STATES]
     commanded = tables["/" + topics.VALVE_COMMAND]
-    stamps = sorted(s for s in joints if s in commanded)  # the samples the chain completed
+    n_periods = round(scenario.duration / scenario.control_period)
+    last = round((n_periods - 1) * scenario.control_period * 1e9)
+    # the samples the chain completed, k = 0 … N−1 as in process (the driver also shows sample N at the end)
+    stamps = sorted(s for s in joints if s in commanded and s <= last)
     if not stamps:
         raise ValueError(f"bag {bag} holds no sample with both joint_states and a valve_command")
-    a2 = load_params(scenario.plant.params).a2
+    params = load_params(scenario.plant.params)
+    a2, period, force = params.a2, scenario.control_period, scenario.task.force
     nan = float("nan")
 
     def column(topic: str, get: Callable[[Any], float]) -> np.ndarray:
@@ -185,7 +190,7 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
     )
     reference = rows(topics.POSITION_REFERENCE, lambda m: (m.position.x, m.position.y, m.position.z))
     return ScenarioResult(
-        t=np.array(stamps, dtype=float) * 1e-9,
+        t=np.array([sample_time(round(s * 1e-9 / period), period) for s in stamps]),
         f=column(topics.WRENCH, lambda m: m.wrench.force.z),
         f_r=column(topics.TASK_REFERENCE, lambda m: -m.force.z),
         f_ref=column(topics.POSITION_REFERENCE, lambda m: -m.force.z),
@@ -202,5 +207,8 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
         status=np.zeros(len(stamps)),
         x_e=scenario.plate.x_e,
         k_e=scenario.plate.k_e,
-        sensor_noise=scenario.plant.sensor_noise or 0.0,
+        sensor_noise=float(
+            params.sensor_noise if scenario.plant.sensor_noise is None else scenario.plant.sensor_noise
+        ),
+        settle_from=force.start_time if force.kind != "constant" else 0.0,
     )
