@@ -1,0 +1,55 @@
+"""``hydro run --graph`` in lockstep computes what ``--core`` computes, and does it the same way twice."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from hydro.bag import bag_custom_data, read_bag
+from hydro.graph.run import result_from_bag, run_graph
+from hydro.scenario.spec import load_scenario, run_scenario
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[2]
+PERIODS = 200  # 0.4 s: contact, the estimator moving, the positioner breaking away
+
+
+def _short_benchmark(tmp_path: Path) -> Path:
+    data = yaml.safe_load((ROOT / "scenarios" / "benchmark.yaml").read_text())
+    data["duration"] = PERIODS * data["control_period"]
+    path = tmp_path / "benchmark_short.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _data(bag: Path) -> dict[str, list[bytes]]:
+    """Per topic, the distinct messages in order. What a lockstep run determines: not the receive times, not
+    how often the driver re-sent a waiting sample (wall-clock dependent, identical bytes), not diagnostics."""
+    topics: dict[str, dict[bytes, None]] = {}
+    for m in read_bag(bag):
+        if m.topic not in ("/rosout", "/diagnostics"):
+            topics.setdefault(m.topic, {})[m.raw] = None
+    return {topic: list(raws) for topic, raws in topics.items()}
+
+
+def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_path: Path) -> None:
+    path = _short_benchmark(tmp_path)
+    scenario = load_scenario(path)
+    first = run_graph(path, "lockstep", bag=tmp_path / "first", log_dir=tmp_path / "logs1")
+    second = run_graph(path, "lockstep", bag=tmp_path / "second", log_dir=tmp_path / "logs2")
+    core = run_scenario(scenario)
+    graph = result_from_bag(first.bag, scenario)
+
+    assert len(graph.t) == len(core.t) == PERIODS
+    # SPEC/issue target: the same force trace within 1e-6 N (the chain computes the same floats)
+    assert np.max(np.abs(graph.f - core.f)) <= 1e-6
+    assert np.array_equal(graph.u, core.u)
+    assert graph.metrics() == core.metrics()
+    assert _data(first.bag) == _data(second.bag)
+
+    custom = bag_custom_data(first.bag)
+    assert yaml.safe_load(custom["scenario"]) == yaml.safe_load(path.read_text())
+    assert custom["mode"] == "lockstep" and custom["git_commit"]
