@@ -5,8 +5,7 @@ error ≤ 0.2° on the ramps and on the sine while its peak-to-peak amplitude ex
 ranking of ch. 4.
 
 They presuppose the plant property SPEC §3 demands: the position loop with the thesis's k_p = 950 V/rad is
-stable. The probe below measures it; where it fails, the targets are reported as expected failures with the
-measured limit-cycle amplitude (the plant helper owns the fix), and the probe's own test fails loudly.
+stable. The probe below measures it (peak-to-peak error of a P loop on a 2 °/s ramp).
 """
 
 from __future__ import annotations
@@ -47,48 +46,27 @@ def setup() -> PlantSetup:
     return default_plant_setup(params_path=os.environ.get("HYDRO_PLANT_PARAMS"))
 
 
-@pytest.fixture(scope="module")
-def p_loop_p2p(setup: PlantSetup) -> float:
-    return p_loop_oscillation_deg(setup, load_gains("simulation").k_p, DT)
-
-
-def require_stable_loop(p2p: float) -> None:
-    if p2p > STABLE_P2P_DEG:
-        pytest.xfail(f"plant: P loop at k_p = 950 V/rad oscillates ({p2p:.3f}° peak-to-peak on a 2 °/s ramp)")
-
-
 def npi_metrics(setup: PlantSetup, name: str) -> Metrics:
     bench = shortened(benchmark(name, DT), UNTIL[name])
     return joint_metrics(run_one(setup, "npi", bench, load_gains("simulation"), DT), bench)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="plant (branch plant up to b5ced3e1): ~30 Hz limit cycle at k_p = 950 V/rad, stable at 600",
-)
-def test_thesis_proportional_gain_gives_a_stable_loop(p_loop_p2p: float) -> None:
-    assert p_loop_p2p <= STABLE_P2P_DEG
+def test_thesis_proportional_gain_gives_a_stable_loop(setup: PlantSetup) -> None:
+    p2p = p_loop_oscillation_deg(setup, load_gains("simulation").k_p, DT)
+    assert p2p <= STABLE_P2P_DEG, f"P loop at k_p = 950 V/rad: {p2p:.3f}° peak-to-peak on a 2 °/s ramp"
 
 
 @pytest.mark.parametrize("name", ["large_step_ramp", "small_step_ramp"])
-def test_npi_regulates_within_two_encoder_counts_after_the_steps(
-    setup: PlantSetup, p_loop_p2p: float, name: str
-) -> None:
-    m = npi_metrics(setup, name)
-    value = m["steady_state_error_deg"]
+def test_npi_regulates_within_two_encoder_counts_after_the_steps(setup: PlantSetup, name: str) -> None:
+    value = npi_metrics(setup, name)["steady_state_error_deg"]
     assert value is not None
-    if value > REGULATION_DEG:
-        require_stable_loop(p_loop_p2p)
     assert value <= REGULATION_DEG
 
 
 @pytest.mark.parametrize("name", ["large_step_ramp", "small_step_ramp", "large_sine", "small_sine"])
-def test_npi_tracks_within_0_2_deg(setup: PlantSetup, p_loop_p2p: float, name: str) -> None:
-    m = npi_metrics(setup, name)
-    value = m["max_tracking_error_deg"]
+def test_npi_tracks_within_0_2_deg(setup: PlantSetup, name: str) -> None:
+    value = npi_metrics(setup, name)["max_tracking_error_deg"]
     assert value is not None
-    if value > TRACKING_DEG:
-        require_stable_loop(p_loop_p2p)
     assert value <= TRACKING_DEG
 
 
@@ -119,18 +97,18 @@ def claims(setup: PlantSetup) -> dict[str, Claim]:
 NPI_BEST = "NPI follows the small sine best (lowest RMS error)"
 
 
-def test_the_qualitative_ranking_of_chapter_4_holds(claims: dict[str, Claim], p_loop_p2p: float) -> None:
+def test_the_qualitative_ranking_of_chapter_4_holds(claims: dict[str, Claim]) -> None:
     failed = [f"{c.text}: {c.evidence}" for c in claims.values() if not c.holds and c.text != NPI_BEST]
-    if failed:
-        require_stable_loop(p_loop_p2p)
     assert not failed, failed
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: deadband compensation tracks the small sine to 0.010° RMS, the NPI to 0.015° "
-    "(both within one encoder count); the plant's valve has no spool lag, so the bang-bang switching "
-    "the thesis blames (Fig. 4.31) costs no accuracy here",
+    reason="thesis claim does not hold on our plant (measured at 2765e910, small sine cut at 6 s): RMS error "
+    "deadband_comp 0.010°, deadband_hysteresis 0.010°, NPI 0.015° (uniform quantisation alone gives "
+    "0.028°/√12 = 0.008°); it stays so with a 5 ms valve lag (3.23) (0.0095° vs 0.015°) and with a 1.1 V "
+    "valve deadband against the 0.9 V compensation (0.010° vs 0.017°): the compensator's bang-bang "
+    "switching (11.7 jumps/s vs NPI 0) costs no accuracy here",
 )
 def test_npi_follows_the_small_sine_best(claims: dict[str, Claim]) -> None:
     assert claims[NPI_BEST].holds, claims[NPI_BEST].evidence

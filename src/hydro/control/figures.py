@@ -28,64 +28,102 @@ TITLES = {
 }
 
 
+#: half-height of the error panel (deg): the 0.2° tracking target fits with room; a large step's transient
+#: (up to the step's size) is clipped and its extent written in the panel, as it would hide the tracking error
+ERROR_VIEW_DEG = 0.3
+
+
 def run_figure(result: RunResult, bench: Benchmark, law: str, name: str, joint: int, path: Path) -> Path:
-    """Three stacked panels over time: θ_d and θ (deg), e_θ (deg), u (V)."""
+    """Three stacked panels over time: θ_d and θ (deg), e_θ (deg), u (V), as thesis Figs 4.5–4.48."""
     q0 = result.q_d[0, joint] - bench.q_d[0]
     t = result.t
     q_d = np.degrees(result.q_d[:, joint] - q0)
     q = np.degrees(result.q[:, joint] - q0)
+    e = q_d - q
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.5), sharex=True, constrained_layout=True)
     axes[0].plot(t, q_d, "k--", lw=1.0, label="set-point θ_d")
     axes[0].plot(t, q, "k-", lw=0.9, label="response θ (encoder)")
-    axes[0].set_ylabel("joint 2 angle (deg)")
+    axes[0].set_ylabel("joint 2 angle θ (deg)")
     axes[0].legend(loc="best", fontsize=8, frameon=False)
-    axes[1].plot(t, q_d - q, "k-", lw=0.8)
-    axes[1].axhline(0.05, color="0.6", lw=0.6, ls=":")
-    axes[1].axhline(-0.05, color="0.6", lw=0.6, ls=":")
-    axes[1].set_ylabel("error e_θ (deg)")
+    for i, (a, b) in enumerate(bench.tracking):
+        axes[1].axvspan(a, b, color="0.92", lw=0, label="tracking window (max/RMS error)" if i == 0 else None)
+    for i, (a, b) in enumerate(bench.regulation):
+        axes[1].axvspan(a, b, color="#dde8f4", lw=0, label="regulation window (steady state: its end)" if i == 0 else None)
+    axes[1].plot(t, e, "k-", lw=0.8)
+    for sign in (1.0, -1.0):
+        axes[1].axhline(sign * 0.2, color="r", lw=0.6, ls=":", label="±0.2° tracking target" if sign > 0 else None)
+        axes[1].axhline(
+            sign * 0.05, color="b", lw=0.6, ls=":", label="±0.05° regulation target" if sign > 0 else None
+        )
+    peak = float(np.max(np.abs(e))) if e.size else 0.0
+    if peak > ERROR_VIEW_DEG:
+        axes[1].set_ylim(-ERROR_VIEW_DEG, ERROR_VIEW_DEG)
+        axes[1].text(
+            0.01, 0.03, f"clipped at ±{ERROR_VIEW_DEG}°; |e_θ| peaks at {peak:.2f}°",
+            transform=axes[1].transAxes, fontsize=7, color="0.3",
+        )  # fmt: skip
+    else:
+        limit = max(1.15 * peak, 0.06)
+        axes[1].set_ylim(-limit, limit)
+    axes[1].set_ylabel("error e_θ = θ_d − θ (deg)")
+    axes[1].legend(loc="upper right", fontsize=7, frameon=False, ncol=2)
     axes[2].plot(t, result.u[:, joint], "k-", lw=0.7)
-    axes[2].set_ylabel("control u (V)")
-    axes[2].set_ylim(-3.3, 3.3)
-    axes[2].set_xlabel("time (s)")
-    for a, b in bench.tracking:
-        axes[1].axvspan(a, b, color="0.92", lw=0)
+    for sign in (1.0, -1.0):
+        axes[2].axhline(sign * 3.0, color="0.5", lw=0.6, ls="--", label="±3 V saturation" if sign > 0 else None)
+    axes[2].legend(loc="upper right", fontsize=7, frameon=False)
+    axes[2].set_ylabel("control voltage u (V)")
+    axes[2].set_ylim(-3.4, 3.4)
+    axes[2].set_xlabel("time t (s)")
+    axes[2].set_xlim(t[0], t[-1])
     fig.suptitle(
-        f"{name.replace('_', ' ')} input, {TITLES.get(law, law)} controller (simulation)", fontsize=10
+        f"{name.replace('_', ' ')} input, {TITLES.get(law, law)} controller (simulation, joint 2)", fontsize=10
     )
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
+#: thesis targets drawn in the summary (the other metrics have none)
+TARGETS = {"steady_state_error_deg": 0.05, "max_tracking_error_deg": 0.2}
+#: floor of the log-scaled panels (deg); a metric of exactly 0 is marked "0" there instead of a bar
+FLOOR_DEG = 1e-3
+
+
 def summary_figure(metrics: dict[str, dict[str, dict[str, float | None]]], path: Path) -> Path:
     """One panel per metric: bars per law, grouped by input (log scale for the angle metrics)."""
     laws = list(metrics)
     inputs = list(next(iter(metrics.values()))) if metrics else []
-    fig, axes = plt.subplots(3, 2, figsize=(11.0, 10.0), constrained_layout=True)
+    fig, axes = plt.subplots(3, 2, figsize=(11.0, 10.5), constrained_layout=True)
     width = 0.8 / max(1, len(inputs))
     x = np.arange(len(laws))
     shades = ["0.1", "0.4", "0.65", "0.85"]
     for ax, metric in zip(axes.flat, METRICS, strict=True):
+        log = metric.endswith("_deg")
         for i, name in enumerate(inputs):
             values = [metrics[law][name].get(metric) for law in laws]
-            heights = [math.nan if v is None else max(v, 1e-4) for v in values]
-            ax.bar(
-                x + (i - (len(inputs) - 1) / 2) * width,
-                heights,
-                width,
-                label=name,
-                color=shades[i % len(shades)],
-                edgecolor="k",
-                lw=0.4,
-            )
+            pos = x + (i - (len(inputs) - 1) / 2) * width
+            heights = [math.nan if v is None or (log and v <= 0.0) else v for v in values]
+            ax.bar(pos, heights, width, label=name, color=shades[i % len(shades)], edgecolor="k", lw=0.4)
+            for xi, v in zip(pos, values, strict=True):
+                if v is not None and log and v <= 0.0:
+                    ax.text(xi, FLOOR_DEG * 1.15, "0", ha="center", va="bottom", fontsize=6)
+                elif v is None:
+                    ax.text(xi, FLOOR_DEG * 1.15 if log else 0.0, "–", ha="center", va="bottom", fontsize=6)
         ax.set_title(metric, fontsize=9)
         ax.set_xticks(x, laws, rotation=35, ha="right", fontsize=7)
-        if metric.endswith("_deg"):
+        ax.set_ylabel("s" if metric.endswith("_s") else "deg", fontsize=8)
+        if log:
             ax.set_yscale("log")
-            ax.axhline(0.2 if "tracking" in metric else 0.05, color="r", lw=0.6, ls=":")
-    axes.flat[0].legend(fontsize=7, frameon=False)
+            ax.set_ylim(bottom=FLOOR_DEG)
+        if metric in TARGETS:
+            ax.axhline(TARGETS[metric], color="r", lw=0.7, ls=":", label="NPI target (thesis)")
+            ax.set_ylim(top=max(ax.get_ylim()[1], 1.5 * TARGETS[metric]))
+        ax.set_xlim(-0.6, len(laws) - 0.4)
+    handles, labels = axes.flat[1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8, frameon=False)
     fig.suptitle(
-        "ch. 4 position-control study, joint 2 (simulation); dotted: thesis targets; zeros drawn at 1e-4",
+        "ch. 4 position-control study, joint 2 (simulation); "
+        "log panels: '0' marks an exact zero, '–' no window for that metric",
         fontsize=10,
     )
     fig.savefig(path, dpi=100)

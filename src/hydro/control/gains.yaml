@@ -58,11 +58,15 @@ experiment:
 
 # Velocity estimate from encoder edges (hydro.control.velocity); the thesis does not say how it got theta_dot.
 velocity_estimate:
-  window: {value: 0.02, unit: s, source: "assumed: 10 control periods; at 14 deg/s spans 10 counts (10 % resolution), lag 10 ms"}
+  window: {value: 0.02, unit: s, source: "assumed: 10 control periods; at 14 deg/s spans 10 counts (10 % resolution), lag 10 ms. Re-checked on the damped plant: 0.01/0.02/0.04 s give NPI small-sine RMS 0.0148/0.0148/0.0142 deg (no gain worth the longer lag)"}
 
 # Joint 3 (extension, prismatic; metres). The thesis gives no gains for it (ch. 4 tests joint 2 alone); these
 # hold it in the studies and move it in the benchmark. Scaled from the simulation set: the same ratios
 # k_i/k_p, alpha/theta_dot_max^2, e_dot_min/theta_dot_max, at a tuning speed of 0.1 m/s.
+# Checked on the damped plant (main at 2765e910), 20 mm/s ramp and 2.5 mm 1 Hz sine: k_p = 1000/2000/4000/8000
+# V/m give P-loop ramp ripple 0.015/0.052/0.18/1.4 mm (limit cycle from 4000 on; encoder count 0.105 mm) and
+# NPI ramp max error 0.013/0.029/0.12/0.88 mm; 2000 kept (the sine tracks better at 4000, 0.17 vs 0.43 mm max,
+# but at half the stability margin).
 extension:
   k_p: {value: 2000.0, unit: V/m, source: "assumed: 0.9 V breakaway at 0.45 mm (4 encoder counts), 3 V at 1.5 mm"}
   k_i: {value: 80000.0, unit: V/(m*s), source: "assumed: k_i/k_p = 40 /s as 38000/950 of the simulation set"}
@@ -82,14 +86,16 @@ extension:
   u_0: {value: 0.9, unit: V, source: "assumed: as joint 2"}
   u_sat: {value: 3.0, unit: V, source: "thesis ch. 3"}
 
-# Joint 1 (waist). The thesis gives no gains for it (ch. 4 tests joint 2 alone). With the joint-2 set the
-# simulated waist (slower hydraulic mode, ~18 Hz) falls into a limit cycle under P control at 950 and 600 V/rad
-# and under NPI at 400 V/rad; 250 V/rad is the best of 400/250/150 under NPI on a 0.75 deg 1 Hz sine (still not
-# clean: the plant's waist is as lightly damped as its shoulder). Same ratios as the simulation set otherwise.
+# Joint 1 (waist). The thesis gives no gains for it (ch. 4 tests joint 2 alone). Tuned on the damped plant
+# (main at 2765e910): NPI with k_p = 250/400/600/750/950 V/rad (k_i = 40 k_p) on a 2 deg/s ramp and a 0.75 deg
+# 1 Hz sine. The P loop is stable at all five (0.002-0.006 deg detrended peak-to-peak on the ramp); the NPI's
+# ramp error stays within one encoder count up to 750 (max 0.004 deg) and grows at 950 (0.026 deg, 0.048 deg
+# peak-to-peak); the sine's RMS error falls from 0.068 deg (250) to 0.024 deg (750), 0.027 deg at 950.
+# 750 V/rad is the best of them. Same ratios as the simulation set otherwise.
 waist:
-  k_p: {value: 250.0, unit: V/rad, source: "assumed: see the comment above (measured on the plant branch at 7688195d; at 354312c1 P is stable at 600 V/rad)"}
-  k_i: {value: 10000.0, unit: V/(rad*s), source: "assumed: k_i/k_p = 40 /s as 38000/950 of the simulation set"}
-  k_i_pi: {value: 1580.0, unit: V/(rad*s), source: "assumed: k_i_pi/k_p as 6000/950"}
+  k_p: {value: 750.0, unit: V/rad, source: "assumed: best of 250-950 V/rad under NPI on the damped plant (see the comment above)"}
+  k_i: {value: 30000.0, unit: V/(rad*s), source: "assumed: k_i/k_p = 40 /s as 38000/950 of the simulation set"}
+  k_i_pi: {value: 4740.0, unit: V/(rad*s), source: "assumed: k_i_pi/k_p as 6000/950"}
   k_t: {value: 650.0, unit: 1/s, source: "as the simulation set: thesis Figs. 4.14-4.17 captions (tracking anti-wind-up gain)"}
   alpha_morse: {value: 0.01, unit: (deg/s)^2, source: "as the simulation set: thesis Figs. 4.18-4.21 captions"}
   alpha: {value: 15000.0, unit: (deg/s)^2, source: "as the simulation set: thesis Figs. 4.22-4.25 captions (fixed alpha of 4.8)"}
