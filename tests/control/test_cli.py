@@ -24,7 +24,7 @@ def test_study_writes_metrics_report_and_figures(tmp_path: Path, capsys: pytest.
         "--inputs",
         "small_sine",
         "--until",
-        "2",
+        "1.5",  # the small sine's first tracking window (1.25 s on) is what the metrics need
     ]
     assert main(args) == 0
     metrics = json.loads((out / "metrics.json").read_text())

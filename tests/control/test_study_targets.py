@@ -95,11 +95,48 @@ def claims(setup: PlantSetup) -> dict[str, Claim]:
 
 
 NPI_BEST = "NPI follows the small sine best (lowest RMS error)"
+MODIFIED_NO_OVERSHOOT = "the modified law (4.8, fixed α) steps with almost no overshoot"
+ALPHA_LESS_HUNTING = "α tied to the set-point velocity (4.9) reduces the fixed-α law's steady-state hunting"
+#: thesis claims that do not hold on our plant: each has its own strict expected failure below
+DEVIATIONS = (NPI_BEST, MODIFIED_NO_OVERSHOOT, ALPHA_LESS_HUNTING)
+
+
+def claim(claims: dict[str, Claim], start: str) -> Claim:
+    (found,) = (c for text, c in claims.items() if text.startswith(start))
+    return found
 
 
 def test_the_qualitative_ranking_of_chapter_4_holds(claims: dict[str, Claim]) -> None:
-    failed = [f"{c.text}: {c.evidence}" for c in claims.values() if not c.holds and c.text != NPI_BEST]
+    failed = [
+        f"{c.text}: {c.evidence}"
+        for c in claims.values()
+        if not c.holds and not c.text.startswith(DEVIATIONS)
+    ]
     assert not failed, failed
+    assert len(claims) == 14  # every claim was checked (the deviations included)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="thesis claim does not hold on our plant (measured at 2765e910): the fixed-α modified law "
+    "overshoots the large step by 2.44° (small step 0.62°): at the ~11 °/s saturated return speed "
+    "α/(α + ė²) = 15000/15121 leaks the integral at only ~4 /s while the 10° error accumulates (wind-up); "
+    "α(θ̇_d) of (4.9) removes it (0.028°)",
+)
+def test_modified_law_steps_with_almost_no_overshoot(claims: dict[str, Claim]) -> None:
+    found = claim(claims, MODIFIED_NO_OVERSHOOT)
+    assert found.holds, found.evidence
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="thesis claim does not hold on our plant (measured at 2765e910): the fixed-α law does not hunt "
+    "after the small step (hunting amplitude 0.014°, a one-count flicker, the same as with α(θ̇_d)); "
+    "no stick-slip hunting as in the thesis's Figs 4.22–4.23 appears on our plant",
+)
+def test_setpoint_velocity_alpha_reduces_hunting(claims: dict[str, Claim]) -> None:
+    found = claim(claims, ALPHA_LESS_HUNTING)
+    assert found.holds, found.evidence
 
 
 @pytest.mark.xfail(
@@ -111,4 +148,5 @@ def test_the_qualitative_ranking_of_chapter_4_holds(claims: dict[str, Claim]) ->
     "switching (11.7 jumps/s vs NPI 0) costs no accuracy here",
 )
 def test_npi_follows_the_small_sine_best(claims: dict[str, Claim]) -> None:
-    assert claims[NPI_BEST].holds, claims[NPI_BEST].evidence
+    found = claim(claims, NPI_BEST)
+    assert found.holds, found.evidence

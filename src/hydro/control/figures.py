@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import NullFormatter
 
 from hydro.control.metrics import METRICS
 from hydro.control.setpoints import Benchmark
@@ -40,43 +41,46 @@ def run_figure(result: RunResult, bench: Benchmark, law: str, name: str, joint: 
     q_d = np.degrees(result.q_d[:, joint] - q0)
     q = np.degrees(result.q[:, joint] - q0)
     e = q_d - q
-    fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.5), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.5), sharex=True)
+    # a fixed layout: constrained_layout costs seconds per figure on a busy core
+    fig.subplots_adjust(left=0.11, right=0.98, top=0.95, bottom=0.07, hspace=0.08)
     axes[0].plot(t, q_d, "k--", lw=1.0, label="set-point θ_d")
     axes[0].plot(t, q, "k-", lw=0.9, label="response θ (encoder)")
     axes[0].set_ylabel("joint 2 angle θ (deg)")
     axes[0].legend(loc="best", fontsize=8, frameon=False)
     for i, (a, b) in enumerate(bench.tracking):
-        axes[1].axvspan(a, b, color="0.92", lw=0, label="tracking window (max/RMS error)" if i == 0 else None)
+        label = "tracking window (max/RMS error)" if i == 0 else None
+        axes[1].axvspan(a, b, color="0.92", lw=0, label=label)
     for i, (a, b) in enumerate(bench.regulation):
-        axes[1].axvspan(a, b, color="#dde8f4", lw=0, label="regulation window (steady state: its end)" if i == 0 else None)
+        label = "regulation window (steady state: its end)" if i == 0 else None
+        axes[1].axvspan(a, b, color="#dde8f4", lw=0, label=label)
     axes[1].plot(t, e, "k-", lw=0.8)
-    for sign in (1.0, -1.0):
-        axes[1].axhline(sign * 0.2, color="r", lw=0.6, ls=":", label="±0.2° tracking target" if sign > 0 else None)
-        axes[1].axhline(
-            sign * 0.05, color="b", lw=0.6, ls=":", label="±0.05° regulation target" if sign > 0 else None
-        )
     peak = float(np.max(np.abs(e))) if e.size else 0.0
+    limit = ERROR_VIEW_DEG if peak > ERROR_VIEW_DEG else max(1.15 * peak, 0.06)
+    axes[1].set_ylim(-limit, limit)
     if peak > ERROR_VIEW_DEG:
-        axes[1].set_ylim(-ERROR_VIEW_DEG, ERROR_VIEW_DEG)
         axes[1].text(
             0.01, 0.03, f"clipped at ±{ERROR_VIEW_DEG}°; |e_θ| peaks at {peak:.2f}°",
             transform=axes[1].transAxes, fontsize=7, color="0.3",
         )  # fmt: skip
-    else:
-        limit = max(1.15 * peak, 0.06)
-        axes[1].set_ylim(-limit, limit)
+    for level, color, text in ((0.2, "r", "±0.2° tracking target"), (0.05, "b", "±0.05° regulation target")):
+        if level < limit:  # drawn only where it falls inside the panel
+            axes[1].axhline(level, color=color, lw=0.6, ls=":", label=text)
+            axes[1].axhline(-level, color=color, lw=0.6, ls=":")
     axes[1].set_ylabel("error e_θ = θ_d − θ (deg)")
     axes[1].legend(loc="upper right", fontsize=7, frameon=False, ncol=2)
     axes[2].plot(t, result.u[:, joint], "k-", lw=0.7)
     for sign in (1.0, -1.0):
-        axes[2].axhline(sign * 3.0, color="0.5", lw=0.6, ls="--", label="±3 V saturation" if sign > 0 else None)
+        label = "±3 V saturation" if sign > 0 else None
+        axes[2].axhline(sign * 3.0, color="0.5", lw=0.6, ls="--", label=label)
     axes[2].legend(loc="upper right", fontsize=7, frameon=False)
     axes[2].set_ylabel("control voltage u (V)")
     axes[2].set_ylim(-3.4, 3.4)
     axes[2].set_xlabel("time t (s)")
     axes[2].set_xlim(t[0], t[-1])
     fig.suptitle(
-        f"{name.replace('_', ' ')} input, {TITLES.get(law, law)} controller (simulation, joint 2)", fontsize=10
+        f"{name.replace('_', ' ')} input, {TITLES.get(law, law)} controller (simulation, joint 2)",
+        fontsize=10,
     )
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -93,7 +97,8 @@ def summary_figure(metrics: dict[str, dict[str, dict[str, float | None]]], path:
     """One panel per metric: bars per law, grouped by input (log scale for the angle metrics)."""
     laws = list(metrics)
     inputs = list(next(iter(metrics.values()))) if metrics else []
-    fig, axes = plt.subplots(3, 2, figsize=(11.0, 10.5), constrained_layout=True)
+    fig, axes = plt.subplots(3, 2, figsize=(11.0, 10.5))
+    fig.subplots_adjust(left=0.07, right=0.99, top=0.93, bottom=0.11, hspace=0.6, wspace=0.2)
     width = 0.8 / max(1, len(inputs))
     x = np.arange(len(laws))
     shades = ["0.1", "0.4", "0.65", "0.85"]
@@ -115,12 +120,13 @@ def summary_figure(metrics: dict[str, dict[str, dict[str, float | None]]], path:
         if log:
             ax.set_yscale("log")
             ax.set_ylim(bottom=FLOOR_DEG)
+            ax.yaxis.set_minor_formatter(NullFormatter())
         if metric in TARGETS:
             ax.axhline(TARGETS[metric], color="r", lw=0.7, ls=":", label="NPI target (thesis)")
             ax.set_ylim(top=max(ax.get_ylim()[1], 1.5 * TARGETS[metric]))
         ax.set_xlim(-0.6, len(laws) - 0.4)
     handles, labels = axes.flat[1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
     fig.suptitle(
         "ch. 4 position-control study, joint 2 (simulation); "
         "log panels: '0' marks an exact zero, '–' no window for that metric",

@@ -97,9 +97,13 @@ class Gains:
 GAIN_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Gains))
 
 
+#: libyaml's safe loader when PyYAML has it (the pure-Python one costs ~0.5 s per file on a busy core)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def _entries(path: Path | None) -> dict[str, Any]:
     with open(path or GAINS_FILE, encoding="utf-8") as stream:
-        data = yaml.safe_load(stream)
+        data = yaml.load(stream, Loader=_LOADER)
     if not isinstance(data, dict):
         raise ValueError(f"{path or GAINS_FILE}: expected a mapping of gain sets")
     return data

@@ -36,6 +36,58 @@ def _definitions() -> str:
     return "\n".join(line.replace("* ``", "- ``") for line in lines)
 
 
+#: where each ranking claim that fails on our plant is pinned as a strict expected failure
+XFAIL_TESTS = "tests/control/test_study_targets.py"
+
+
+def _npi_targets(
+    metrics: dict[str, dict[str, dict[str, float | None]]],
+) -> list[tuple[str, float | None, float]]:
+    """(description, value, limit) of the issue's NPI targets on joint 2."""
+    npi = metrics.get("npi", {})
+    rows: list[tuple[str, float | None, float]] = []
+    for name in ("large_step_ramp", "small_step_ramp"):
+        if name in npi:
+            rows.append(
+                (
+                    f"steady-state error after the steps, `{name}`",
+                    npi[name].get("steady_state_error_deg"),
+                    0.05,
+                )
+            )
+    for name in npi:
+        value = npi[name].get("max_tracking_error_deg")
+        if value is not None:
+            rows.append((f"max tracking error, `{name}`", value, 0.2))
+    return rows
+
+
+def _verdict(metrics: dict[str, dict[str, dict[str, float | None]]], claims: list[Any]) -> list[str]:
+    rows = _npi_targets(metrics)
+    met = [value is not None and value <= limit for _, value, limit in rows]
+    lines = []
+    if rows:
+        missed = [text for (text, _, _), ok in zip(rows, met, strict=True) if not ok]
+        tail = " — NOT met: " + ", ".join(missed) + "." if missed else "."
+        lines.append(f"NPI targets on joint 2: {sum(met)} of {len(rows)} met{tail}")
+    failed = [c for c in claims if not c.holds]
+    lines.append(
+        f"Ranking of ch. 4: {len(claims) - len(failed)} of {len(claims)} claims hold on this plant."
+        + (" Where it does not:" if failed else "")
+    )
+    lines.append("")
+    for claim in failed:
+        lines.append(f"- **does not hold** — {claim.text}: {claim.evidence}")
+    if failed:
+        lines += [
+            "",
+            "Each of these is pinned as a strict expected failure (with the measured reason) in "
+            f"`{XFAIL_TESTS}`, so a plant or controller change that makes it hold fails the tests until "
+            "the mark is removed.",
+        ]
+    return lines
+
+
 def report_markdown(
     metrics: dict[str, dict[str, dict[str, float | None]]],
     claims: list[Any],
@@ -52,6 +104,8 @@ def report_markdown(
         "Control period T = 2 ms; gains: the thesis's simulation set (`src/hydro/control/gains.yaml`, units "
         "and reasons in its header). Joints 1 and 3 hold their start positions under the NPI law."
     )
+    out += ["", "## Verdict", ""]
+    out += _verdict(metrics, claims)
     out += ["", "## Inputs", ""]
     for name, b in benches.items():
         tracking = ", ".join(f"{a:.2f}–{c:.2f} s" for a, c in b.tracking) or "none"
@@ -88,23 +142,9 @@ def report_markdown(
             f"- {'**holds**' if claim.holds else '**does not hold**'} — {claim.text}: {claim.evidence}"
         )
     out += ["", "## Thesis targets for the NPI (simulation, joint 2)", ""]
-    npi = metrics.get("npi", {})
-    for name in ("large_step_ramp", "small_step_ramp"):
-        if name in npi:
-            value = npi[name].get("steady_state_error_deg")
-            ok = value is not None and value <= 0.05
-            out.append(
-                f"- steady-state error after the steps, `{name}`: {_cell(value)}° (target ≤ 0.05°: "
-                f"{'met' if ok else 'NOT met'})"
-            )
-    for name in npi:
-        value = npi[name].get("max_tracking_error_deg")
-        if value is not None:
-            ok = value <= 0.2
-            out.append(
-                f"- tracking error, `{name}`: max {_cell(value)}° "
-                f"(target ≤ 0.2°: {'met' if ok else 'NOT met'})"
-            )
+    for text, value, limit in _npi_targets(metrics):
+        ok = value is not None and value <= limit
+        out.append(f"- {text}: {_cell(value)}° (target ≤ {limit}°: {'met' if ok else 'NOT met'})")
     if extra:
         out += ["", extra]
     return "\n".join(out) + "\n"

@@ -48,9 +48,13 @@ class Benchmark:
         return float(self.t[-1])
 
 
+#: libyaml's safe loader when PyYAML has it (the pure-Python one costs ~0.5 s per file on a busy core)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def _load(path: Path | None = None) -> dict[str, Any]:
     with open(path or BENCHMARKS_FILE, encoding="utf-8") as stream:
-        data: dict[str, Any] = yaml.safe_load(stream)
+        data: dict[str, Any] = yaml.load(stream, Loader=_LOADER)
     return data
 
 

@@ -25,6 +25,7 @@ from hydro.control.setpoints import INPUTS, Benchmark, benchmark, shortened
 from hydro.scenario.runner import DEFAULT_DT, PlantLike, RunResult, Trajectory, run
 
 JOINT = 1  #: joint 2 (shoulder, up/down link) — index in q
+ENCODER_DEG = 0.028  #: joint 2's encoder resolution (thesis ch. 3), for the ranking's "hunts" threshold
 Metrics = dict[str, float | None]
 
 
@@ -212,6 +213,26 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
                 mod < 0.5 * rv,
                 f"RMS ramp error modified {mod:.3f}°, Morse {rv:.3f}°",
             )
+    if {"modified_rate_varying", "modified_rate_varying_alpha"} <= m.keys():
+        fixed_os = _get(m, "modified_rate_varying", "large_step_ramp", "overshoot_deg")
+        add(
+            "the modified law (4.8, fixed α) steps with almost no overshoot (Figs 4.22–4.23; < 0.2°)",
+            fixed_os < 0.2,
+            f"overshoot modified {fixed_os:.3f}°",
+        )
+        # on the small step: the large step's overshoot (above) dies out slowly and would count as hunting
+        hunt = {
+            law: _get(m, law, "small_step_ramp", "hunting_amplitude_deg")
+            for law in ("modified_rate_varying", "modified_rate_varying_alpha")
+        }
+        add(
+            "α tied to the set-point velocity (4.9) reduces the fixed-α law's steady-state hunting "
+            "(Figs 4.22–4.27; small step: the fixed-α law hunts, half peak-to-peak > one count, α(θ̇_d) less)",
+            hunt["modified_rate_varying"] > ENCODER_DEG
+            and hunt["modified_rate_varying_alpha"] < hunt["modified_rate_varying"],
+            f"hunting amplitude fixed α {hunt['modified_rate_varying']:.3f}°, "
+            f"α(θ̇_d) {hunt['modified_rate_varying_alpha']:.3f}°",
+        )
     if {"npi", "deadband_comp", "deadband_hysteresis"} <= m.keys():
         jumps = {law: _get(m, law, "small_sine", "control_jumps_per_s") for law in ("deadband_comp", "npi")}
         add(
