@@ -75,6 +75,17 @@ def test_hunting_is_half_the_peak_to_peak_and_unsettled_gives_none() -> None:
     assert m["settling_time_s"] is None
 
 
+def test_a_transient_that_dies_out_before_the_last_two_seconds_is_not_hunting() -> None:
+    b = benchmark("small_step_ramp", DT)  # last regulation window 8-14 s: hunting is measured over 12-14 s
+    swing = math.radians(1.0) * np.exp(-(b.t - 8.0) / 0.5) * np.cos(2 * math.pi * 0.5 * (b.t - 8.0))
+    q = b.q_d + np.where(b.t > 8.0, swing, 0.0)  # a wind-up swing: 2.5e-3 deg at 11 s, 3.4e-4 deg at 12 s
+    assert metrics.all_metrics(b.t, b.q_d, q, b)["hunting_amplitude_deg"] < 1e-3
+    late = np.where(b.t > 12.5, math.radians(0.04) * np.sign(np.sin(2 * math.pi * 0.7 * b.t)), 0.0)
+    assert metrics.all_metrics(b.t, b.q_d, q + late, b)["hunting_amplitude_deg"] == pytest.approx(
+        0.04, rel=1e-3
+    )
+
+
 def test_control_jumps_count_only_changes_above_one_volt_inside_tracking_windows() -> None:
     b = benchmark("small_sine", DT)
     u = np.zeros_like(b.t)

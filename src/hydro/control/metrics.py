@@ -13,8 +13,9 @@ return degrees (or seconds), ``None`` where the input has no window the metric a
   end, sine extreme) in the direction the set-point had been moving, until the next stop; ≥ 0.
 * ``settling_time_s`` — largest, over the regulation windows, time from the window's start until |e| stays
   within :data:`SETTLING_BAND_DEG` to the window's end; ``None`` if it never does.
-* ``hunting_amplitude_deg`` — largest half peak-to-peak of the response over the second half of every
-  regulation window (a stuck joint with a constant error has none; a stick-slip limit cycle does).
+* ``hunting_amplitude_deg`` — largest half peak-to-peak of the response over the final two seconds (at most
+  the last half) of every regulation window (a stuck joint with a constant error has none; a stick-slip limit
+  cycle does; a decaying transient, e.g. PI's wind-up, that has died out by then is not hunting).
 
 One more, on the control voltage u rather than the angle (:func:`control_jumps_per_s`):
 
@@ -44,6 +45,9 @@ METRICS: tuple[str, ...] = (
 SETTLING_BAND_DEG = 0.05
 #: Longest final span of a regulation window taken as "steady state".
 STEADY_SPAN_S = 1.0
+#: span (s) at the end of a regulation window in which hunting is measured: long enough for a stick-slip
+#: cycle of up to ~2 s, late enough that a decaying transient has died out
+HUNTING_SPAN_S = 2.0
 #: A change of u within one control period larger than this counts as a jump (V).
 JUMP_V = 1.0
 
@@ -106,7 +110,7 @@ def settling_time_s(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchm
 def hunting_amplitude_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmark) -> float | None:
     values = []
     for a, b in bench.regulation:
-        window = (t >= a + 0.5 * (b - a)) & (t < b)
+        window = (t >= max(a + 0.5 * (b - a), b - HUNTING_SPAN_S)) & (t < b)
         if window.any():
             values.append(0.5 * float(np.ptp(q[window])))
     return math.degrees(max(values)) if values else None

@@ -102,7 +102,8 @@ def report_markdown(
         f"Every law on every benchmark input: {simulated_s:.0f} s simulated in {elapsed_s:.1f} s wall clock "
         f"({simulated_s / max(elapsed_s, 1e-9):.0f}× real time, figures and files included). "
         "Control period T = 2 ms; gains: the thesis's simulation set (`src/hydro/control/gains.yaml`, units "
-        "and reasons in its header). Joints 1 and 3 hold their start positions under the NPI law."
+        "and reasons in its header). Joints 1 and 3 hold their start positions under the NPI law with the "
+        "`waist` and `extension` gain sets (not the thesis's: it tested joint 2 alone; tuning in gains.yaml)."
     )
     out += ["", "## Verdict", ""]
     out += _verdict(metrics, claims)

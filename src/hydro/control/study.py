@@ -194,7 +194,8 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
             add(
                 f"Morse's rate-varying integral regulates well ({name}: steady-state error ≤ 0.05°, ≤ P's)",
                 rv_ss <= SETTLING_BAND_DEG and rv_ss <= p_ss,
-                f"steady-state error rate-varying {rv_ss:.3f}°, P {p_ss:.3f}°",
+                f"steady-state error rate-varying {rv_ss:.3f}°, P {p_ss:.3f}°"
+                + (" (only as good as P here)" if rv_ss >= p_ss else ""),
             )
             rv_tr, p_tr = (_get(m, law, name, "rms_tracking_error_deg") for law in ("rate_varying", "p"))
             add(
