@@ -98,7 +98,7 @@ def summary_figure(metrics: dict[str, dict[str, dict[str, float | None]]], path:
     laws = list(metrics)
     inputs = list(next(iter(metrics.values()))) if metrics else []
     fig, axes = plt.subplots(3, 2, figsize=(11.0, 10.5))
-    fig.subplots_adjust(left=0.07, right=0.99, top=0.93, bottom=0.11, hspace=0.6, wspace=0.2)
+    fig.subplots_adjust(left=0.07, right=0.99, top=0.93, bottom=0.14, hspace=0.6, wspace=0.2)
     width = 0.8 / max(1, len(inputs))
     x = np.arange(len(laws))
     shades = ["0.1", "0.4", "0.65", "0.85"]
