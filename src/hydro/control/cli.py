@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -89,6 +90,7 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
     import numpy as np
 
     from hydro.control.controller import JointControllers
+    from hydro.control.loop import run_position_loop
     from hydro.control.setpoints import benchmark, shortened
     from hydro.control.study import JOINT, default_plant_setup
     from hydro.scenario.runner import DEFAULT_DT, Trajectory, run
@@ -108,21 +110,29 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
     source.qd_d[:, 2] += scale * bench.qd_d
     source.qdd_d[:, 2] += scale * bench.qdd_d
 
-    def once(n: int) -> tuple[float, float]:
+    def once(n: int, fused: bool = True) -> tuple[float, float]:
         plant = setup.make()
         controllers = JointControllers("npi", dt, setup.joint_gains, resolution=setup.resolution)
+        part = Trajectory(source.q_d[:n], source.qd_d[:n], source.qdd_d[:n])
         wall, cpu = time.perf_counter(), time.process_time()
-        run(plant, controllers, source, n, dt)
+        if fused:
+            run_position_loop(plant, controllers, part, dt)
+        else:
+            run(plant, controllers, part, n, dt)
         return time.perf_counter() - wall, time.process_time() - cpu
 
     once(50)  # compile / warm caches
+    once(50, fused=False)
     n = len(source)
     times = [once(n) for _ in range(args.runs)]
+    runner_times = [once(n, fused=False) for _ in range(args.runs)]
     simulated = n * dt
     factors = [simulated / wall for wall, _ in times]
     result = {
         "real_time_factor": statistics.median(factors),
         "cpu_time_factor": statistics.median(simulated / max(cpu, 1e-9) for _, cpu in times),
+        "runner_real_time_factor": statistics.median(simulated / wall for wall, _ in runner_times),
+        "runner_cpu_time_factor": statistics.median(simulated / max(cpu, 1e-9) for _, cpu in runner_times),
         "runs": args.runs,
         "simulated_s_per_run": simulated,
         "wall_s_median": statistics.median(wall for wall, _ in times),
@@ -130,6 +140,9 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
         "control_period_s": dt,
         "joints": 3,
         "law": "npi",
+        "engine": "hydro.control.loop.run_position_loop (fused); runner_*: hydro.scenario.runner.run",
+        "load_average_1min": os.getloadavg()[0],
+        "cpus": os.cpu_count(),
         "target": 50.0,
         "note": "wall-clock factor; cpu_time_factor excludes time the process waited for a core",
     }

@@ -20,9 +20,10 @@ import numpy as np
 
 from hydro.control.controller import JointControllers
 from hydro.control.gains import LAWS, Gains, load_gains
+from hydro.control.loop import run_position_loop
 from hydro.control.metrics import METRICS, SETTLING_BAND_DEG, all_metrics, control_jumps_per_s
 from hydro.control.setpoints import INPUTS, Benchmark, benchmark, shortened
-from hydro.scenario.runner import DEFAULT_DT, PlantLike, RunResult, Trajectory, run
+from hydro.scenario.runner import DEFAULT_DT, PlantLike, RunResult, Trajectory
 
 JOINT = 1  #: joint 2 (shoulder, up/down link) — index in q
 ENCODER_DEG = 0.028  #: joint 2's encoder resolution (thesis ch. 3), for the ranking's "hunts" threshold
@@ -76,7 +77,7 @@ def run_one(setup: PlantSetup, law: str, bench: Benchmark, gains: Gains, dt: flo
     joint_gains[JOINT] = gains
     controllers = JointControllers(laws, dt, joint_gains, resolution=setup.resolution)
     source = Trajectory.hold_except(setup.q0, JOINT, bench.q_d, bench.qd_d, bench.qdd_d)
-    return run(plant, controllers, source, len(source), dt)
+    return run_position_loop(plant, controllers, source, dt)
 
 
 def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = DEFAULT_DT) -> float:
@@ -93,7 +94,7 @@ def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = DEFAULT_DT
     gains = list(setup.joint_gains)
     gains[JOINT] = load_gains("simulation").with_(k_p=k_p)
     controllers = JointControllers(["npi", "p", "npi"], dt, gains, resolution=setup.resolution)
-    result = run(setup.make(), controllers, source, n, dt)
+    result = run_position_loop(setup.make(), controllers, source, dt)
     late = t >= 1.5
     return math.degrees(float(np.ptp(result.q_d[late, JOINT] - result.q_true[late, JOINT])))
 

@@ -1,0 +1,100 @@
+"""The position loop (plant + joint controllers + precomputed set-points) fused into one compiled call.
+
+:func:`run_position_loop` gives the same :class:`~hydro.scenario.runner.RunResult`, bit for bit, as
+:func:`hydro.scenario.runner.run` with a :class:`~hydro.scenario.runner.Trajectory` source (a test checks
+it), without the runner's per-period Python work (measurement objects, argument checks, copies), which is
+most of a period's cost. Per period, as the runner: sample the plant (encoder reading at t_k), one
+:func:`~hydro.control.controller.controller_tick_logged`, then hold u for the control period.
+
+It reaches into ``hydro.plant.Plant``'s packed arrays (the plant's own compiled step and output kernels
+work on them); any other plant, and a plant with force-sensor noise (drawn in Python by ``measure``, so
+the fused loop would leave the plant's random stream elsewhere), fall back to the runner.
+
+numba's on-disk cache does not notice changes in the plant kernels compiled into this one: run through
+``scripts/env.sh`` (cache keyed by the core's source hash) or wipe ``NUMBA_CACHE_DIR`` after plant changes.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from hydro.control.controller import LOG_FIELDS, JointControllers, controller_tick_logged
+from hydro.plant.simulator import S_Q, advance_steps, outputs
+from hydro.scenario.runner import RunResult, Trajectory, run
+
+
+@njit(cache=True)
+def position_loop(
+    state: np.ndarray,
+    g: np.ndarray,
+    jp: np.ndarray,
+    links: np.ndarray,
+    work: np.ndarray,
+    n_sub: int,
+    laws: np.ndarray,
+    config: np.ndarray,
+    joint_state: np.ndarray,
+    out: np.ndarray,
+    dt: float,
+    q_d: np.ndarray,
+    qd_d: np.ndarray,
+    qdd_d: np.ndarray,
+    t: np.ndarray,
+    q_true: np.ndarray,
+    log: np.ndarray,
+) -> int:
+    """Close the loop for ``q_d.shape[0]`` periods; returns the number done (fewer only if u went
+    non-finite, which the caller reports)."""
+    n_joints = laws.shape[0]
+    for k in range(q_d.shape[0]):
+        rows = outputs(state, g, jp)
+        t_k = rows[7, 0]
+        controller_tick_logged(
+            laws, config, joint_state, t_k, dt, rows[0], q_d[k], qd_d[k], qdd_d[k], out, log[k]
+        )
+        t[k] = t_k
+        for j in range(n_joints):
+            q_true[k, j] = state[S_Q + j]
+        if not advance_steps(state, out[0], n_sub, g, jp, links, work):
+            return k
+    done: int = q_d.shape[0]
+    return done
+
+
+def fusable(plant: Any) -> bool:
+    """Whether :func:`run_position_loop` can run ``plant`` fused (a noise-free ``hydro.plant.Plant``)."""
+    from hydro.plant import Plant
+
+    return isinstance(plant, Plant) and bool(plant.params.sensor_noise == 0.0)
+
+
+def run_position_loop(plant: Any, controllers: JointControllers, source: Trajectory, dt: float) -> RunResult:
+    """Close the loop for ``len(source)`` periods of ``dt`` from the plant's current state (fused when
+    :func:`fusable`, else :func:`hydro.scenario.runner.run`)."""
+    if not fusable(plant) or controllers.n_joints != 3:
+        return run(plant, controllers, source, len(source), dt)
+    if abs(controllers.dt - dt) > 1e-15:
+        raise ValueError(f"controllers.dt must equal dt = {dt}, got {controllers.dt}")
+    n_sub = round(dt / plant.params.dt)
+    if n_sub < 1 or abs(dt / plant.params.dt - n_sub) > 1e-6:
+        raise ValueError(f"dt must be a whole number of plant steps ({plant.params.dt} s), got {dt}")
+    n = len(source)
+    joints = controllers.n_joints
+    t = np.empty(n)
+    q_true = np.empty((n, joints))
+    log = np.empty((n, len(LOG_FIELDS) * joints))
+    done: int = position_loop(
+        plant._state, plant._globals, plant._joints, plant._links, plant._work, n_sub,
+        controllers._law_ids, controllers._config, controllers.state, controllers._out, dt,
+        source.q_d, source.qd_d, source.qdd_d, t, q_true, log,
+    )  # fmt: skip
+    if done < n:
+        raise ValueError(f"u must be 3 finite numbers, got {controllers._out[0].tolist()} at period {done}")
+    blocks = {name: log[:, i * joints : (i + 1) * joints].copy() for i, name in enumerate(LOG_FIELDS)}
+    return RunResult(t=t, q_true=q_true, **blocks)
+
+
+__all__ = ["fusable", "position_loop", "run_position_loop"]
