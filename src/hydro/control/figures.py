@@ -68,7 +68,7 @@ def run_figure(result: RunResult, bench: Benchmark, law: str, name: str, joint: 
             axes[1].axhline(level, color=color, lw=0.6, ls=":", label=text)
             axes[1].axhline(-level, color=color, lw=0.6, ls=":")
     axes[1].set_ylabel("error e_θ = θ_d − θ (deg)")
-    axes[1].legend(loc="upper right", fontsize=7, frameon=False, ncol=2)
+    axes[1].legend(loc="upper right", fontsize=7, frameon=True, framealpha=0.85, edgecolor="none", ncol=2)
     axes[2].plot(t, result.u[:, joint], "k-", lw=0.7)
     for sign in (1.0, -1.0):
         label = "±3 V saturation" if sign > 0 else None

@@ -29,7 +29,7 @@ simulation:
   theta_dot_max: {value: 14.0, unit: deg/s, source: "thesis Figs. 4.26-4.44 captions"}
   gamma: {value: 0.02, unit: "1", source: "assumed: thesis (4.9) says only 'a small constant'; alpha_min = 300 (deg/s)^2"}
   beta: {value: 50.0, unit: "1", source: "thesis text after (4.10), Fig. 4.36"}
-  e_dot_min: {value: 0.15, unit: deg/s, source: "assumed: simulation value not printed; experiment value of thesis 4.2.8"}
+  e_dot_min: {value: 0.15, unit: deg/s, source: "assumed: simulation value not printed; experiment value of thesis 4.2.8 (re-checked on the damped plant: 0.05/0.15/0.3 deg/s give NPI small-sine RMS 0.0138/0.0148/0.0152 deg, a 1/30-count difference; the thesis's value kept)"}
   u_lower: {value: 0.9, unit: V, source: "thesis Figs. 4.37-4.44 captions (U_lower = U_upper)"}
   u_upper: {value: 0.9, unit: V, source: "thesis Figs. 4.37-4.44 captions"}
   k_a: {value: 150.0, unit: ms^2, source: "thesis Figs. 4.41-4.44 captions; unit read as ms^2 (see header)"}
