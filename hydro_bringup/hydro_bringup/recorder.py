@@ -13,14 +13,13 @@ import json
 import signal
 from pathlib import Path
 
-import rclpy
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from hydro.bag import BagWriter, typestore_with
+from hydro_bringup.plumbing import spin_node
 
 IGNORED = frozenset({"/parameter_events"})
 DISCOVERY_PERIOD_S = 0.2
@@ -57,6 +56,14 @@ class Recorder(Node):
         self._discover()
         self.get_logger().info(f"recording to {output}")
 
+    def close(self) -> None:
+        """Finish the bag (``spin_node`` calls this on the way out, after Ctrl-C / SIGTERM too)."""
+        # a second Ctrl-C or a SIGTERM must not cut the bag's closing short (metadata.yaml comes last)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        self.writer.close()
+        print(f"recorder: closed {self.writer.path} ({self.writer.count} messages)", flush=True)
+
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
             if topic in self._recorded or topic in IGNORED:
@@ -87,20 +94,7 @@ class Recorder(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = Recorder()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        # a second Ctrl-C or a SIGTERM must not cut the bag's closing short (metadata.yaml comes last)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        node.writer.close()
-        node.get_logger().info(f"closed {node.writer.path} ({node.writer.count} messages)")
-        node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(Recorder, args)
 
 
 if __name__ == "__main__":

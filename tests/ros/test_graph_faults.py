@@ -55,10 +55,11 @@ def test_killed_controller_trips_the_watchdog_and_the_bag_stays_readable(
                 10.0,
                 "the watchdog diagnostic",
             )
-            time.sleep(0.5)
             last_seen = stamp_ns(probe.joint[-1])
         finally:
             node.destroy_node()
+        graph.stop_node("hydro_sim")  # no new samples: let the recorder drain what it has received
+        time.sleep(2.0)
         codes = graph.stop()
     assert codes["recorder"] == 0, graph.log_text("recorder")
     stamps = [
@@ -66,4 +67,5 @@ def test_killed_controller_trips_the_watchdog_and_the_bag_stays_readable(
         for topic, _t, msg in read_bag_decoded(bag, ["/joint_states"])
         if topic == "/joint_states"
     ]
+    # recording went on after the controller died, up to the samples the probe saw with the valves closed
     assert stamps and max(stamps) >= last_seen > killed_at
