@@ -23,6 +23,7 @@ setup(
     entry_points={
         "console_scripts": [
             "recorder = hydro_bringup.recorder:main",
+            "composed = hydro_bringup.composed:main",
         ],
     },
 )

@@ -267,20 +267,30 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> Non
     A configuration error (``ValueError`` from start-up validation) ends the process with status 2 and the
     reason. A node that sets ``finished = True`` ends the spin and the process (status 0).
     """
+    spin_nodes([factory], args)
+
+
+def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> None:
+    """:func:`spin_node` for several nodes composed in one process, on one executor."""
     from rclpy.experimental import EventsExecutor
 
     rclpy.init(args=args)
+    nodes: list[Node] = []
     try:
-        node = factory()
+        for factory in factories:
+            nodes.append(factory())
     except ValueError as exc:
         rclpy.logging.get_logger("hydro").error(f"refusing to start: {exc}")
+        for node in nodes:
+            node.destroy_node()
         rclpy.try_shutdown()
         raise SystemExit(2) from exc
     executor = EventsExecutor()
-    executor.add_node(node)
+    for node in nodes:
+        executor.add_node(node)
     try:
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
-        while rclpy.ok() and not getattr(node, "finished", False):
+        while rclpy.ok() and not any(getattr(node, "finished", False) for node in nodes):
             try:
                 executor.spin_once(timeout_sec=0.1)
             except Exception:
@@ -290,8 +300,9 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> Non
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        close = getattr(node, "close", None)
-        if callable(close):
-            close()
-        node.destroy_node()
+        for node in nodes:
+            close = getattr(node, "close", None)
+            if callable(close):
+                close()
+            node.destroy_node()
         rclpy.try_shutdown()

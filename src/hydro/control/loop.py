@@ -83,7 +83,7 @@ def position_loop(
     n_joints = laws.shape[0]
     for k in range(q_d.shape[0]):
         rows = outputs(state, g, jp)
-        t_k = rows[7, 0]
+        t_k = k * dt  # t_k = k·T as the runner (and a graph node, from its stamp): not the plant clock
         controller_tick_logged(
             laws, config, joint_state, t_k, dt, rows[0], q_d[k], qd_d[k], qdd_d[k], out, log[k]
         )

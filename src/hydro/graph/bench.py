@@ -69,13 +69,16 @@ def bench_graph(scenario: Path, realtime_s: float = 60.0, lockstep_s: float = 10
     out: dict[str, Any] = {"scenario": str(scenario), "control_period_s": period}
     with tempfile.TemporaryDirectory(prefix="hydro-bench-") as tmp:
         folder = Path(tmp)
-        lock = run_graph(_scenario_copy(scenario, lockstep_s, folder), "lockstep", bag=folder / "lockstep")
-        out["lockstep"] = {
-            "simulated_s": lock.simulated_s,
-            "wall_s": round(lock.wall_s, 3),
-            "real_time_factor": round(lock.real_time_factor, 3),
-            "processes": len(lock.exit_codes),
-        }
+        short = _scenario_copy(scenario, lockstep_s, folder)
+        for key, compose in (("lockstep", False), ("lockstep_composed", True)):
+            lock = run_graph(short, "lockstep", bag=folder / key, compose=compose)
+            out[key] = {
+                "simulated_s": lock.simulated_s,
+                "wall_s": round(lock.wall_s, 3),
+                "real_time_factor": round(lock.real_time_factor, 3),
+                "processes": len(lock.exit_codes),
+                "note": "wall time includes start-up (numba caches, discovery)",
+            }
         real = run_graph(_scenario_copy(scenario, realtime_s, folder), "realtime", bag=folder / "realtime")
         out["realtime"] = {"simulated_s": real.simulated_s, **chain_timing(real.bag, period)}
     out["machine"] = machine()

@@ -74,6 +74,41 @@ class NodeSpec:
         return argv
 
 
+@dataclass(frozen=True)
+class ComposedSpec:
+    """Several nodes in one process (``hydro_bringup composed``), each keeping its name and parameters."""
+
+    name: str
+    members: tuple[NodeSpec, ...]
+
+    def argv(self, params_dir: Path) -> list[str]:
+        argv = [str(executable_path("hydro_bringup", "composed"))]
+        argv += [f"{m.package}/{m.executable}" for m in self.members]
+        argv += ["--ros-args"]
+        sections = {}
+        for m in self.members:
+            parameters = dict(m.parameters)
+            if m.use_sim_time:
+                parameters["use_sim_time"] = True
+            sections[m.name] = {"ros__parameters": _plain(parameters)}
+        path = params_dir / f"{self.name}.yaml"
+        path.write_text(yaml.safe_dump(sections))
+        argv += ["--params-file", str(path)]
+        for m in self.members:
+            for source, target in m.remaps.items():
+                argv += ["-r", f"{m.name}:{source}:={target}"]  # a remap for that node only
+        return argv
+
+
+def composed(
+    nodes: Sequence[NodeSpec], name: str, keep_apart: Sequence[str]
+) -> list[NodeSpec | ComposedSpec]:
+    """``nodes`` with every node not named in ``keep_apart`` moved into one process called ``name``."""
+    apart = [n for n in nodes if n.name in keep_apart]
+    together = tuple(n for n in nodes if n.name not in keep_apart)
+    return [*apart, ComposedSpec(name, together)] if together else list(apart)
+
+
 def _plain(value: Any) -> Any:
     if isinstance(value, Mapping):
         return {str(k): _plain(v) for k, v in value.items()}
@@ -88,9 +123,9 @@ class Graph:
     """A set of node processes started together and always stopped together (a context manager)."""
 
     def __init__(
-        self, nodes: Sequence[NodeSpec], log_dir: Path, env: Mapping[str, str] | None = None
+        self, nodes: Sequence[NodeSpec | ComposedSpec], log_dir: Path, env: Mapping[str, str] | None = None
     ) -> None:
-        self.nodes = list(nodes)
+        self.nodes: list[NodeSpec | ComposedSpec] = list(nodes)
         self.log_dir = log_dir
         self.env = {**os.environ, **(env or {})}
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
@@ -116,7 +151,7 @@ class Graph:
                 start_new_session=True,
             )  # fmt: skip
 
-    def start_node(self, spec: NodeSpec) -> subprocess.Popen[bytes]:
+    def start_node(self, spec: NodeSpec | ComposedSpec) -> subprocess.Popen[bytes]:
         """Add one more node to a running graph (e.g. a swapped-in modifier)."""
         self.nodes.append(spec)
         log = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from hydro import topics
-from hydro.graph.processes import Graph, NodeSpec
+from hydro.graph.processes import Graph, NodeSpec, composed
 
 DRIVER_NAME = "hydro_sim"
 RECORDER_NAME = "recorder"
@@ -56,8 +56,12 @@ def run_graph(
     log_dir: Path | None = None,
     timeout: float | None = None,
     progress: Callable[[str], None] | None = None,
+    compose: bool = False,
 ) -> GraphRun:
-    """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag."""
+    """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag.
+
+    ``compose``: the controller nodes share one process (the driver and the recorder keep their own).
+    """
     from hydro.graph.compose import graph_for
     from hydro.scenario.spec import load_scenario
 
@@ -101,7 +105,8 @@ def run_graph(
     )
     limit = timeout if timeout is not None else 120.0 + 20.0 * scenario.duration
     started = time.monotonic()
-    graph = Graph([recorder, *nodes], log_dir)
+    processes = composed(nodes, "controllers", (DRIVER_NAME,)) if compose else nodes
+    graph = Graph([recorder, *processes], log_dir)
     with graph:
         driver = graph.processes[DRIVER_NAME]
         while driver.poll() is None:

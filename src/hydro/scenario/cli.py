@@ -19,6 +19,11 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     )
     parser.add_argument("--bag", type=Path, default=None, help="graph: record the run to this rosbag2 (MCAP)")
     parser.add_argument(
+        "--compose",
+        action="store_true",
+        help="graph: the controller nodes share one process (faster on 2 cores)",
+    )
+    parser.add_argument(
         "--plots", type=Path, default=None, help="write the run's figure (PNG) into this folder"
     )
     parser.add_argument("--json", action="store_true", help="print the metrics and duration_s as JSON")
@@ -35,9 +40,14 @@ def run_command(args: argparse.Namespace) -> int:
     if args.graph:
         from hydro.graph.run import result_from_bag, run_graph
 
-        graph_run = run_graph(args.scenario, mode=args.mode, bag=args.bag)
+        graph_run = run_graph(args.scenario, mode=args.mode, bag=args.bag, compose=args.compose)
         result = result_from_bag(graph_run.bag, scenario)
-        extra = {"bag": str(graph_run.bag), "wall_s": round(graph_run.wall_s, 3), "mode": args.mode}
+        extra = {
+            "bag": str(graph_run.bag),
+            "wall_s": round(graph_run.wall_s, 3),
+            "mode": args.mode,
+            "processes": len(graph_run.exit_codes),
+        }
     else:
         result = run_scenario(scenario)
     metrics: dict[str, Any] = dict(result.metrics())
