@@ -274,12 +274,16 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
             reasons.append(
                 f"oscillation ±{hunting:.0f} N, much larger than one encoder count ({count:.0f} N)"
             )
-    if metrics.get("settling_time_s") is None and modifier in ("integral", "rate_varying_integral"):
+    slow = metrics.get("settling_time_s") is None and (steady(metrics) or abs(error) >= TARGET_FRACTION * f_r)
+    if slow and modifier in ("integral", "rate_varying_integral"):
         reasons.append("slow integral response: not settled within the run")
     if modifier == "rate_varying_integral" and abs(error) >= TARGET_FRACTION * f_r:
-        reasons.append("(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick, and ẋ "
-                       "comes from encoder differences: each count step is a velocity spike that leaks the "
-                       "correction, so x_r stalls before the force reaches the set-point")  # fmt: skip
+        reasons.append(
+            "(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick (T = 2 ms), so while "
+            "the tool moves the correction leaks at ≈ ẋ²/(α·T) per second and x_r stalls before the force "
+            "reaches the set-point (with the true velocity instead of the encoder-derived one the 7 000 N/m "
+            "touching case still misses by 164 N, measured); the thesis shows this law on the benchmark only"
+        )
     if not reasons:
         reasons.append(f"mean force {metrics['final_force_n']:.1f} N, error {error:+.1f} N")
     return "; ".join(reasons)
