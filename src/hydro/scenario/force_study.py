@@ -274,10 +274,11 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
             reasons.append(
                 f"oscillation ±{hunting:.0f} N, much larger than one encoder count ({count:.0f} N)"
             )
-    slow = metrics.get("settling_time_s") is None and (steady(metrics) or abs(error) >= TARGET_FRACTION * f_r)
+    missed = abs(error) >= TARGET_FRACTION * f_r
+    slow = metrics.get("settling_time_s") is None and (steady(metrics) or missed)
     if slow and modifier in ("integral", "rate_varying_integral"):
         reasons.append("slow integral response: not settled within the run")
-    if modifier == "rate_varying_integral" and abs(error) >= TARGET_FRACTION * f_r:
+    if modifier == "rate_varying_integral" and missed:
         reasons.append(
             "(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick (T = 2 ms), so while "
             "the tool moves the correction leaks at ≈ ẋ²/(α·T) per second and x_r stalls before the force "
