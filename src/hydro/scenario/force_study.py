@@ -280,10 +280,11 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
         reasons.append("slow integral response: not settled within the run")
     if modifier == "rate_varying_integral" and missed:
         reasons.append(
-            "(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick (T = 2 ms), so while "
-            "the tool moves the correction leaks at ≈ ẋ²/(α·T) per second and x_r stalls before the force "
-            "reaches the set-point (with the true velocity instead of the encoder-derived one the 7 000 N/m "
-            "touching case still misses by 164 N, measured); the thesis shows this law on the benchmark only"
+            "(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick "
+            "(T = 2 ms), so while the tool moves the correction leaks at ≈ ẋ²/(α·T) per second "
+            "and x_r stalls before the force reaches the set-point (with the true velocity "
+            "instead of the encoder-derived one the 7 000 N/m touching case still misses by "
+            "164 N, measured); the thesis shows this law on the benchmark only"
         )
     if not reasons:
         reasons.append(f"mean force {metrics['final_force_n']:.1f} N, error {error:+.1f} N")
