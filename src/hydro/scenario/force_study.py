@@ -5,8 +5,8 @@ Cases (each a variant of ``scenarios/benchmark.yaml``: plant + NPI + impedance f
 - the grid: every modifier × k_e ∈ {7 000, 70 000, 140 000} N/m × start ∈ {touching, gap_7cm,
   penetrated_3cm}, f_r = 1000 N, the thesis's simulation gains (SPEC §6);
 - experiment-like: every modifier at 500 N on 10 000 / 42 000 N/m, touching, ±10 N sensor noise
-  (positioner: the simulation gains as everywhere; the sweep ``positioner_gains_10k_noise`` compares the
-  experiment set, which limit-cycles on the simulated plant in contact);
+  (positioner: the simulation gains as everywhere, so that only plate, set-point and noise change; the
+  sweep ``positioner_gains_10k_noise`` compares the experiment gain set);
 - the gain-sensitivity sweeps on the benchmark (70 000 N/m, touching): Figs 5.16–5.25 (indirect adaptive:
   initial estimates, γ1, γ2), 5.34–5.55 (direct adaptive: each gain ×/÷), 5.64–5.65 (integral gain).
 
@@ -141,7 +141,7 @@ def variant(
     if modifier == "offline_identification":
         duration = 30.0  # two 10 s identification steps (Fig. 5.2), then 10 s of regulation
         if quick:
-            params = {"phase_duration": 3.0, "average_window": 0.5, **params}
+            params = {"phase_duration": 3.0, "average_window": 2.0, **params}
     if quick:
         duration = 9.0 if modifier == "offline_identification" else 8.0
     return dataclasses.replace(
@@ -219,10 +219,11 @@ def passes(metrics: Metrics) -> bool:
 
 
 def steady(metrics: Metrics) -> bool:
-    """No limit cycle beyond the band: hunting amplitude < 2 % of f_r."""
+    """No limit cycle beyond the band: hunting amplitude less the sensor-noise amplitude < 2 % of f_r."""
     if "error" in metrics:
         return False
-    return float(metrics["hunting_amplitude_n"]) < TARGET_FRACTION * float(metrics["f_r_n"])
+    hunting = float(metrics["hunting_amplitude_n"]) - float(metrics["sensor_noise_n"])
+    return hunting < TARGET_FRACTION * float(metrics["f_r_n"])
 
 
 #: One joint-2 encoder count (0.028°) at the tool, d ≈ 1.29 m from the shoulder [m].
@@ -252,11 +253,18 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
         reasons.append("identification failed: the probe x̂_ei = start + 2 cm does not reach the plate "
                        "from 7 cm away (the procedure assumes x̂_ei inside the environment)")  # fmt: skip
     hunting = float(metrics["hunting_amplitude_n"])
-    if hunting >= TARGET_FRACTION * f_r:
+    if not steady(metrics):
         count = COUNT_AT_TOOL * k_e
-        if float(metrics["peak_force_n"]) >= 2400.0 and hunting > 0.25 * f_r:
-            reasons.append(f"the tool bounces on the plate (±{hunting:.0f} N, force up to the 2500 N sensor "
-                           "range)")  # fmt: skip
+        if hunting > 0.5 * f_r:
+            reasons.append(f"the tool bounces on the plate (±{hunting:.0f} N, peaks of "
+                           f"{float(metrics['peak_force_n']):.0f} N)")  # fmt: skip
+            if modifier == "direct_adaptive":
+                reasons.append(
+                    "with e = f_r − f = 1000 N before contact, k_p = β2·q·e alone is 5e-4 m/N, so "
+                    "x_r = g + k_p·e leaps ≈ 0.5 m past the tool and keeps growing; the arm meets "
+                    "the plate at its saturated speed (≈ 0.3 m/s) and the loop limit-cycles between "
+                    "free flight and impacts (the thesis, Fig. 5.32, reports a stable contact)"
+                )
         elif count >= hunting / 3.0:
             reasons.append(
                 f"limit cycle ±{hunting:.0f} N: one joint-2 encoder count (0.028° ≈ 0.63 mm at the tool) "
@@ -266,15 +274,35 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
             reasons.append(
                 f"oscillation ±{hunting:.0f} N, much larger than one encoder count ({count:.0f} N)"
             )
-    if metrics.get("settling_time_s") is None and modifier in ("integral", "rate_varying_integral"):
+    missed = abs(error) >= TARGET_FRACTION * f_r
+    slow = metrics.get("settling_time_s") is None and (steady(metrics) or missed)
+    if slow and modifier in ("integral", "rate_varying_integral"):
         reasons.append("slow integral response: not settled within the run")
-    if modifier == "rate_varying_integral" and abs(error) >= TARGET_FRACTION * f_r:
-        reasons.append("(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick, and ẋ "
-                       "comes from encoder differences: each count step is a velocity spike that leaks the "
-                       "correction, so x_r stalls short of the set-point")  # fmt: skip
+    if modifier == "rate_varying_integral" and missed:
+        reasons.append(
+            "(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick "
+            "(T = 2 ms), so while the tool moves the correction leaks at ≈ ẋ²/(α·T) per second "
+            "and x_r stalls before the force reaches the set-point (with the true velocity "
+            "instead of the encoder-derived one the 7 000 N/m touching case still misses by "
+            "164 N, measured); the thesis shows this law on the benchmark only"
+        )
     if not reasons:
         reasons.append(f"mean force {metrics['final_force_n']:.1f} N, error {error:+.1f} N")
     return "; ".join(reasons)
+
+
+def benchmark_estimates(flat: dict[Key, Metrics]) -> list[str]:
+    """The benchmark's final estimates against the thesis's (its location coordinate points up)."""
+    m = flat.get(("indirect_adaptive", "70000", "touching"), {})
+    if "error" in m or m.get("xe_hat_m") is None:
+        return []
+    mirrored = 2.0 * X_E - float(m["xe_hat_m"])
+    return [
+        f"Benchmark (indirect adaptive, 70 000 N/m, touching): x̂_e = {m['xe_hat_m']:.4f} m, i.e. "
+        f"{mirrored:.4f} m in the thesis's upward coordinate (thesis: 0.1446 m); k̂_e = "
+        f"{m['ke_hat_n_per_m']:.0f} N/m (thesis: 34 956 N/m); "
+        f"mean force error {m['steady_state_error_n']:+.2f} N."
+    ]
 
 
 def report(grid: list[Case], sweeps: list[Case], flat: dict[Key, Metrics], quick: bool) -> str:
@@ -328,6 +356,8 @@ def report(grid: list[Case], sweeps: list[Case], flat: dict[Key, Metrics], quick
         "from the truth — expected (thesis 5.4.3): with a constant set-point the "
         "regressor is not persistently "
         "exciting, so only the combination k̂_e·(x − x̂_e) = f is identified, not each parameter.",
+        "",
+        *benchmark_estimates(flat),
         "",
         "## Gain-sensitivity sweeps (70 000 N/m, touching, 1000 N unless the case says otherwise; "
         "`sweeps.json`, `figures/sweep__*.png`)",
