@@ -69,8 +69,9 @@ def wait_until(predicate: Callable[[], bool], timeout: float, spin: Callable[[],
     return predicate()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def rclpy_session() -> Iterator[None]:
+    """An rclpy context for one test module (modules that manage their own context run between them)."""
     import rclpy
 
     rclpy.init()
