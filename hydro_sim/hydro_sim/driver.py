@@ -76,6 +76,13 @@ class Driver(Node):
             ),
             Param("seed", 0, "seed of the force-sensor noise", (0, 2**31 - 1), read_only=True),
             Param(
+                "sensor_noise",
+                plant_params.sensor_noise,
+                "force-sensor noise amplitude [N] (uniform, seeded)",
+                (0.0, 1e4),
+                read_only=True,
+            ),
+            Param(
                 "plate_location", plant_params.x_e, "plate surface x_e along the force axis [m]", (-3.0, 3.0)
             ),
             Param("plate_stiffness", plant_params.k_e, "plate stiffness k_e [N/m]", (0.0, 1e8)),
@@ -89,6 +96,20 @@ class Driver(Node):
                 (1e-3, 10.0),
             ),
             Param(
+                "duration",
+                0.0,
+                "simulated time after which the driver publishes its last sample and exits [s] (0: run on)",
+                (0.0, 1e6),
+                read_only=True,
+            ),
+            Param(
+                "expected_subscribers",
+                0,
+                "hold sample t_0 (and the realtime clock) until joint_states has this many subscribers",
+                (0, 1000),
+                read_only=True,
+            ),
+            Param(
                 "stall_timeout",
                 5.0,
                 "lockstep: wall time without a command before a stall is reported [s]",
@@ -99,9 +120,10 @@ class Driver(Node):
         p = self.params.values
         self.mode = p["mode"]
         self.period = float(p["control_period"])
-        self._plant = Plant(load_params(p["plant_params"] or None), seed=int(p["seed"]))
+        params = load_params(p["plant_params"] or None).replace(sensor_noise=float(p["sensor_noise"]))
+        self._plant = Plant(params, seed=int(p["seed"]))
+        self._apply_environment(p)  # before reset: the initial pressures hold any contact force
         self._plant.reset(np.asarray(p["initial_position"], dtype=float))
-        self._apply_environment(p)
         self._step = 0  # sample index k; t_k = k * period
         self._measurement = self._plant.measure()
         self._pending_command: np.ndarray | None = None
@@ -109,6 +131,8 @@ class Driver(Node):
         self._waiting_since = time.monotonic()
         self._stalled = False
         self._dropped = 0
+        self.finished = False  # spin_node stops spinning once set
+        self._last_step = round(float(p["duration"]) / self.period) if p["duration"] > 0.0 else -1
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -119,11 +143,13 @@ class Driver(Node):
         self.create_subscription(ValveCommand, topics.VALVE_COMMAND, self._on_command, qos)
         self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
+        self._started = p["expected_subscribers"] == 0
         if self.mode == "lockstep":
             self.create_timer(min(0.01, p["resend_period"]), self._lockstep_poll)
         else:
             self.create_timer(self.period, self._realtime_tick)
-        self._publish()
+        if self._started:
+            self._publish()
         self.get_logger().info(f"{self.mode} driver, T = {self.period} s")
 
     # -- parameters ----------------------------------------------------------------------------------
@@ -173,6 +199,12 @@ class Driver(Node):
 
     # -- stepping -------------------------------------------------------------------------------------
     def _lockstep_poll(self) -> None:
+        if not self._started:
+            if self._pub_joint.get_subscription_count() < self.params.values["expected_subscribers"]:
+                return
+            self._started = True
+            self._publish()
+            return
         if self._pending_command is not None:
             u, self._pending_command = self._pending_command, None
             self.safety.command(u, self._plant_time())
@@ -191,15 +223,27 @@ class Driver(Node):
             self._publish_diagnostics()
 
     def _realtime_tick(self) -> None:
+        if not self._started:  # the clock starts once the graph is subscribed
+            self._started = (
+                self._pub_joint.get_subscription_count() >= self.params.values["expected_subscribers"]
+            )
+            if not self._started:
+                return
         self._advance()
 
     def _advance(self) -> None:
         assert self._plant is not None
+        if self.finished:
+            return
         u = self.safety.applied(self._plant_time(), self._measurement.force)
         self._plant.advance(u, self.period)
         self._step += 1
         self._measurement = self._plant.measure()
         self._publish()
+        if self._step == self._last_step:
+            self.get_logger().info(f"scenario complete at t = {self._plant_time():.4f} s")
+            self._publish_diagnostics()
+            self.finished = True
 
     def _plant_time(self) -> float:
         return self._step * self.period

@@ -69,6 +69,33 @@ def wait_until(predicate: Callable[[], bool], timeout: float, spin: Callable[[],
     return predicate()
 
 
+@pytest.fixture(scope="module")
+def rclpy_session() -> Iterator[None]:
+    """An rclpy context for one test module (modules that manage their own context run between them)."""
+    import rclpy
+
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def node(rclpy_session: None) -> Iterator[object]:
+    from rclpy.node import Node
+
+    n = Node(f"test_probe_{os.getpid()}")
+    yield n
+    n.destroy_node()
+
+
+def spin_for(node: object, seconds: float) -> None:
+    import rclpy
+
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.02)  # type: ignore[arg-type]
+
+
 def probe_qos():  # type: ignore[no-untyped-def]
     """QoS of a test's recording subscriptions: reliable with a deep reader cache, so a test process that
     spins slower than the graph publishes loses nothing (the chain's depth 10 would drop the oldest)."""

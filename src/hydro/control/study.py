@@ -20,11 +20,13 @@ import numpy as np
 
 from hydro.control.controller import JointControllers
 from hydro.control.gains import LAWS, Gains, load_gains
+from hydro.control.loop import run_position_loop
 from hydro.control.metrics import METRICS, SETTLING_BAND_DEG, all_metrics, control_jumps_per_s
 from hydro.control.setpoints import INPUTS, Benchmark, benchmark, shortened
-from hydro.scenario.runner import DEFAULT_DT, PlantLike, RunResult, Trajectory, run
+from hydro.scenario.runner import DEFAULT_DT, PlantLike, RunResult, Trajectory
 
 JOINT = 1  #: joint 2 (shoulder, up/down link) — index in q
+ENCODER_DEG = 0.028  #: joint 2's encoder resolution (thesis ch. 3), for the ranking's "hunts" threshold
 Metrics = dict[str, float | None]
 
 
@@ -75,7 +77,7 @@ def run_one(setup: PlantSetup, law: str, bench: Benchmark, gains: Gains, dt: flo
     joint_gains[JOINT] = gains
     controllers = JointControllers(laws, dt, joint_gains, resolution=setup.resolution)
     source = Trajectory.hold_except(setup.q0, JOINT, bench.q_d, bench.qd_d, bench.qdd_d)
-    return run(plant, controllers, source, len(source), dt)
+    return run_position_loop(plant, controllers, source, dt)
 
 
 def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = DEFAULT_DT) -> float:
@@ -92,7 +94,7 @@ def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = DEFAULT_DT
     gains = list(setup.joint_gains)
     gains[JOINT] = load_gains("simulation").with_(k_p=k_p)
     controllers = JointControllers(["npi", "p", "npi"], dt, gains, resolution=setup.resolution)
-    result = run(setup.make(), controllers, source, n, dt)
+    result = run_position_loop(setup.make(), controllers, source, dt)
     late = t >= 1.5
     return math.degrees(float(np.ptp(result.q_d[late, JOINT] - result.q_true[late, JOINT])))
 
@@ -193,7 +195,8 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
             add(
                 f"Morse's rate-varying integral regulates well ({name}: steady-state error ≤ 0.05°, ≤ P's)",
                 rv_ss <= SETTLING_BAND_DEG and rv_ss <= p_ss,
-                f"steady-state error rate-varying {rv_ss:.3f}°, P {p_ss:.3f}°",
+                f"steady-state error rate-varying {rv_ss:.3f}°, P {p_ss:.3f}°"
+                + (" (only as good as P here)" if rv_ss >= p_ss else ""),
             )
             rv_tr, p_tr = (_get(m, law, name, "rms_tracking_error_deg") for law in ("rate_varying", "p"))
             add(
@@ -212,6 +215,26 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
                 mod < 0.5 * rv,
                 f"RMS ramp error modified {mod:.3f}°, Morse {rv:.3f}°",
             )
+    if {"modified_rate_varying", "modified_rate_varying_alpha"} <= m.keys():
+        fixed_os = _get(m, "modified_rate_varying", "large_step_ramp", "overshoot_deg")
+        add(
+            "the modified law (4.8, fixed α) steps with almost no overshoot (Figs 4.22–4.23; < 0.2°)",
+            fixed_os < 0.2,
+            f"overshoot modified {fixed_os:.3f}°",
+        )
+        # on the small step: the large step's overshoot (above) dies out slowly and would count as hunting
+        hunt = {
+            law: _get(m, law, "small_step_ramp", "hunting_amplitude_deg")
+            for law in ("modified_rate_varying", "modified_rate_varying_alpha")
+        }
+        add(
+            "α tied to the set-point velocity (4.9) reduces the fixed-α law's steady-state hunting "
+            "(Figs 4.22–4.27; small step: the fixed-α law hunts, half peak-to-peak > one count, α(θ̇_d) less)",
+            hunt["modified_rate_varying"] > ENCODER_DEG
+            and hunt["modified_rate_varying_alpha"] < hunt["modified_rate_varying"],
+            f"hunting amplitude fixed α {hunt['modified_rate_varying']:.3f}°, "
+            f"α(θ̇_d) {hunt['modified_rate_varying_alpha']:.3f}°",
+        )
     if {"npi", "deadband_comp", "deadband_hysteresis"} <= m.keys():
         jumps = {law: _get(m, law, "small_sine", "control_jumps_per_s") for law in ("deadband_comp", "npi")}
         add(

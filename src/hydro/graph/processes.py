@@ -74,6 +74,41 @@ class NodeSpec:
         return argv
 
 
+@dataclass(frozen=True)
+class ComposedSpec:
+    """Several nodes in one process (``hydro_bringup composed``), each keeping its name and parameters."""
+
+    name: str
+    members: tuple[NodeSpec, ...]
+
+    def argv(self, params_dir: Path) -> list[str]:
+        argv = [str(executable_path("hydro_bringup", "composed"))]
+        argv += [f"{m.package}/{m.executable}" for m in self.members]
+        argv += ["--ros-args"]
+        sections = {}
+        for m in self.members:
+            parameters = dict(m.parameters)
+            if m.use_sim_time:
+                parameters["use_sim_time"] = True
+            sections[m.name] = {"ros__parameters": _plain(parameters)}
+        path = params_dir / f"{self.name}.yaml"
+        path.write_text(yaml.safe_dump(sections))
+        argv += ["--params-file", str(path)]
+        for m in self.members:
+            for source, target in m.remaps.items():
+                argv += ["-r", f"{m.name}:{source}:={target}"]  # a remap for that node only
+        return argv
+
+
+def composed(
+    nodes: Sequence[NodeSpec], name: str, keep_apart: Sequence[str]
+) -> list[NodeSpec | ComposedSpec]:
+    """``nodes`` with every node not named in ``keep_apart`` moved into one process called ``name``."""
+    apart = [n for n in nodes if n.name in keep_apart]
+    together = tuple(n for n in nodes if n.name not in keep_apart)
+    return [*apart, ComposedSpec(name, together)] if together else list(apart)
+
+
 def _plain(value: Any) -> Any:
     if isinstance(value, Mapping):
         return {str(k): _plain(v) for k, v in value.items()}
@@ -88,9 +123,9 @@ class Graph:
     """A set of node processes started together and always stopped together (a context manager)."""
 
     def __init__(
-        self, nodes: Sequence[NodeSpec], log_dir: Path, env: Mapping[str, str] | None = None
+        self, nodes: Sequence[NodeSpec | ComposedSpec], log_dir: Path, env: Mapping[str, str] | None = None
     ) -> None:
-        self.nodes = list(nodes)
+        self.nodes: list[NodeSpec | ComposedSpec] = list(nodes)
         self.log_dir = log_dir
         self.env = {**os.environ, **(env or {})}
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
@@ -116,7 +151,7 @@ class Graph:
                 start_new_session=True,
             )  # fmt: skip
 
-    def start_node(self, spec: NodeSpec) -> subprocess.Popen[bytes]:
+    def start_node(self, spec: NodeSpec | ComposedSpec) -> subprocess.Popen[bytes]:
         """Add one more node to a running graph (e.g. a swapped-in modifier)."""
         self.nodes.append(spec)
         log = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115
@@ -135,7 +170,7 @@ class Graph:
     def stop_node(self, name: str, timeout: float = 5.0) -> int:
         return _stop(self.processes[name], timeout)
 
-    def stop(self, timeout: float = 5.0) -> dict[str, int]:
+    def stop(self, timeout: float = 15.0) -> dict[str, int]:
         """SIGINT every node, wait, escalate; returns the exit codes."""
         for proc in self.processes.values():
             if proc.poll() is None:
@@ -143,7 +178,7 @@ class Graph:
         deadline = time.monotonic() + timeout
         codes = {}
         for name, proc in self.processes.items():
-            codes[name] = _stop(proc, max(0.1, deadline - time.monotonic()))
+            codes[name] = _stop(proc, max(0.1, deadline - time.monotonic()), interrupt=False)
         for log in self._logs:
             log.close()
         self._logs.clear()
@@ -159,8 +194,12 @@ def _signal(proc: subprocess.Popen[bytes], sig: int) -> None:
         os.killpg(proc.pid, sig)
 
 
-def _stop(proc: subprocess.Popen[bytes], timeout: float) -> int:
-    if proc.poll() is None:
+def _stop(proc: subprocess.Popen[bytes], timeout: float, interrupt: bool = True) -> int:
+    """Wait for ``proc`` to end after one SIGINT (unless already sent), escalating to SIGTERM, SIGKILL.
+
+    Never a second SIGINT: a node shutting down (the recorder finishing its bag) must not be interrupted.
+    """
+    if interrupt and proc.poll() is None:
         _signal(proc, signal.SIGINT)
     for sig in (signal.SIGTERM, signal.SIGKILL):
         try:
