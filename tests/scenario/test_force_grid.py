@@ -2,7 +2,8 @@
 from the three starts at f_r = 1000 N (thesis ch. 5 gains, 20 s; 30 s for the off-line identification).
 
 Each case is pinned to what the study measures (``hydro study force``, report.md states why) on the plant
-of commit c47a208f (damped oil-column modes); a plant retune moves cases between the classes:
+of commit c47a208f (damped oil-column modes), with the controllers on t_k = k·T; a plant retune moves cases
+between the classes (integral-70000-touching sits at the edge: overshoot 44.8 N, settling 17.8 s):
 
 - ``regulates``: |mean error| < 2 % of f_r and hunting < 2 % of f_r;
 - ``hunts``: |mean error| < 2 % but a stick-slip limit cycle larger than the ±20 N band (stiff plates: one
@@ -31,7 +32,7 @@ EXPECTED: dict[str, dict[float, tuple[str, str, str]]] = {
     "offline_identification": {7_000: (R, X, R), 70_000: (R, X, R), 140_000: (H, X, H)},
     "indirect_adaptive": {7_000: (R, R, R), 70_000: (H, H, H), 140_000: (H, H, H)},
     "direct_adaptive": {7_000: (R, R, R), 70_000: (H, X, H), 140_000: (H, X, X)},
-    "integral": {7_000: (R, R, R), 70_000: (H, R, H), 140_000: (H, H, H)},
+    "integral": {7_000: (R, R, R), 70_000: (R, R, H), 140_000: (H, H, H)},
     "rate_varying_integral": {7_000: (X, X, X), 70_000: (R, X, H), 140_000: (H, X, X)},
 }
 CASES = [
