@@ -15,7 +15,6 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>hydro_bringup</exec_depend>
   <exec_depend>hydro_control</exec_depend>
 
   <export>
