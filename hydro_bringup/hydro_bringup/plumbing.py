@@ -26,8 +26,12 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 WARN_THROTTLE_S = 2.0
 
-#: QoS of every topic of the chain (GRAPH.md): reliable, depth 10, volatile.
-CHAIN_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+#: QoS of every topic of the chain (GRAPH.md): reliable, volatile. The depth is the writer's history: what a
+#: reliable reader that falls behind for a moment (the recorder, a test probe on a busy machine) can still be
+#: re-sent; with depth 10 such a reader lost samples. 1000 periods = 2 s at T = 2 ms.
+CHAIN_QOS = QoSProfile(
+    depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+)
 
 
 @dataclass(frozen=True)

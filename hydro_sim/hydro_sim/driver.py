@@ -25,6 +25,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from hydro_bringup.plumbing import (
+    CHAIN_QOS,
     ERROR,
     OK,
     WARN,
@@ -39,7 +40,6 @@ from hydro_bringup.plumbing import (
 )
 from hydro_msgs.msg import ActuatorState, ValveCommand
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -134,7 +134,7 @@ class Driver(Node):
         self.finished = False  # spin_node stops spinning once set
         self._last_step = round(float(p["duration"]) / self.period) if p["duration"] > 0.0 else -1
 
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        qos = CHAIN_QOS
         self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
         self._pub_wrench = self.create_publisher(WrenchStamped, topics.WRENCH, qos)
         self._pub_actuator = self.create_publisher(ActuatorState, topics.ACTUATOR_STATES, qos)
