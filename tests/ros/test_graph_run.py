@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +27,21 @@ def _short_benchmark(tmp_path: Path) -> Path:
 
 
 def _data(bag: Path) -> dict[str, list[bytes]]:
-    """Per topic, the distinct messages in order. What a lockstep run determines: not the receive times, not
-    how often the driver re-sent a waiting sample (wall-clock dependent, identical bytes), not diagnostics."""
-    topics: dict[str, dict[bytes, None]] = {}
+    """Per topic, the first message of each stamp, in stamp order: what each node computed for each sample.
+
+    Left out, being wall-clock dependent by design: receive times; how often the driver re-sent a waiting
+    sample (identical bytes); the NPI's safe 0 V re-statements of its last answered stamp while an input is
+    stale (start-up, a waiting lockstep driver ignores them); diagnostics and logs.
+    """
+    first: dict[str, dict[int, bytes]] = {}
     for m in read_bag(bag):
-        if m.topic not in ("/rosout", "/diagnostics"):
-            topics.setdefault(m.topic, {})[m.raw] = None
-    return {topic: list(raws) for topic, raws in topics.items()}
+        if m.topic in ("/rosout", "/diagnostics"):
+            continue
+        # every chain message starts with a header (and /clock with a time): sec, nanosec after the
+        # 4-byte CDR encapsulation (little endian, as rclpy writes it)
+        sec, nanosec = struct.unpack_from("<iI", m.raw, 4)
+        first.setdefault(m.topic, {}).setdefault(sec * 1_000_000_000 + nanosec, m.raw)
+    return {topic: [by_stamp[s] for s in sorted(by_stamp)] for topic, by_stamp in first.items()}
 
 
 def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_path: Path) -> None:
