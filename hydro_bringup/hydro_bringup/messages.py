@@ -1,29 +1,30 @@
 """Messages of the chain ↔ core arrays, in one place: checked on the way in, stamped on the way out.
 
-Every ``*_from`` function returns None (after a throttled warning) for a message that is not finite or
-not the right size, so a node simply drops it.
+Messages travel as CDR bytes (``hydro_bringup.wire``: subscriptions are ``raw=True``, publishers are given
+``bytes``), so no rclpy message object is built per sample. Every ``*_from(node, data)`` returns
+``(stamp [ns], value)``, or None (after a throttled warning naming the topic and the reason) for a message
+that does not decode, is not finite or not the right size, so a node simply drops it. Every ``*_msg``
+returns the bytes to publish.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from geometry_msgs.msg import Vector3, WrenchStamped
-from hydro_msgs.msg import (
-    CartesianReference,
-    ControllerDiagnostics,
-    EnvironmentEstimate,
-    JointSetpoint,
-    ValveCommand,
-)
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
 
 from hydro import topics
-from hydro_bringup.plumbing import checked_array, checked_scalars, set_stamp
+from hydro_bringup import wire
+from hydro_bringup.plumbing import WARN_THROTTLE_S, checked_array
 
 Vector = np.ndarray
+_NAMES = tuple(topics.JOINT_NAMES)
+#: frame_id of the driver's wrench: z axis = the gauge's sensing axis, from the tool into the environment.
+SENSOR_FRAME = "force_sensor"
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
 class JointSample(NamedTuple):
@@ -46,71 +47,136 @@ class Setpoint(NamedTuple):
     theta_ddot: Vector
 
 
-def _vector3(v: Vector3) -> tuple[float, float, float]:
-    return (v.x, v.y, v.z)
+# The shapes this chain publishes: one struct call each way (other shapes go through wire.decode).
+JOINT_STATE = wire.Layout(wire.JOINT_STATE, (0, "", _NAMES, _ZERO3, _ZERO3, _ZERO3))
+WRENCH = wire.Layout(wire.WRENCH_STAMPED, (0, SENSOR_FRAME, _ZERO3, _ZERO3))
+CARTESIAN_REFERENCE = wire.Layout(wire.CARTESIAN_REFERENCE, (0, "", _ZERO3, _ZERO3, _ZERO3, _ZERO3))
+JOINT_SETPOINT = wire.Layout(wire.JOINT_SETPOINT, (0, "", _NAMES, _ZERO3, _ZERO3, _ZERO3))
+VALVE_COMMAND = wire.Layout(wire.VALVE_COMMAND, (0, "", _NAMES, _ZERO3))
+ACTUATOR_STATE = wire.Layout(wire.ACTUATOR_STATE, (0, "", _NAMES, _ZERO3, _ZERO3, 0.0, _ZERO3, _ZERO3))
+CLOCK = wire.Layout(wire.CLOCK, (0,))
 
 
-def _set_vector3(target: Vector3, values: Vector) -> None:
-    target.x, target.y, target.z = (float(v) for v in values)
+def _warn(node: Node, topic: str, reason: str) -> None:
+    node.get_logger().warning(f"dropped {topic}: {reason}", throttle_duration_sec=WARN_THROTTLE_S)
 
 
-def _ordered(node: Node, names: list[str], values: Vector, topic: str) -> Vector | None:
-    """``values`` in the order of :data:`topics.JOINT_NAMES` (a driver may send another order)."""
-    if not names or tuple(names) == topics.JOINT_NAMES:
-        return values
-    if sorted(names) != sorted(topics.JOINT_NAMES):
-        node.get_logger().warning(
-            f"dropped {topic}: joint names {names} are not {list(topics.JOINT_NAMES)}",
-            throttle_duration_sec=2.0,
-        )
+def _decoded(node: Node, schema: wire.Schema, data: bytes, topic: str) -> tuple[object, ...] | None:
+    try:
+        return wire.decode(schema, data)
+    except wire.WireError as exc:
+        _warn(node, topic, str(exc))
         return None
-    return np.array([values[names.index(n)] for n in topics.JOINT_NAMES])
 
 
-def joint_sample_from(node: Node, msg: JointState) -> JointSample | None:
-    q = checked_array(node, msg.position, 3, "position", topic=topics.JOINT_STATES)
-    qd = checked_array(node, msg.velocity, 3, "velocity", topic=topics.JOINT_STATES)
-    if q is None or qd is None:
+def _finite(node: Node, topic: str, fields: Sequence[str], numbers: Sequence[float], width: int) -> bool:
+    """True when every number is finite; else a warning naming the first field (``width`` numbers each)."""
+    if all(map(math.isfinite, numbers)):
+        return True
+    bad = next(i for i, v in enumerate(numbers) if not math.isfinite(v))
+    field = fields[bad // width]
+    values = list(numbers[(bad // width) * width : (bad // width + 1) * width])
+    _warn(node, topic, f"{field} is not finite ({values})")
+    return False
+
+
+def _arrays(
+    node: Node, topic: str, names: Sequence[str], fields: Sequence[str], columns: Sequence[Sequence[float]]
+) -> list[Vector] | None:
+    """Per-joint arrays (checked, in :data:`topics.JOINT_NAMES` order) of a message that names its joints."""
+    arrays = []
+    for field, column in zip(fields, columns, strict=True):
+        array = checked_array(node, column, 3, field, topic=topic)
+        if array is None:
+            return None
+        arrays.append(array)
+    if not names or tuple(names) == _NAMES:
+        return arrays
+    if sorted(names) != sorted(_NAMES) or len(names) != 3:
+        _warn(node, topic, f"joint names {list(names)} are not {list(_NAMES)}")
         return None
-    names = list(msg.name)
-    q_o, qd_o = _ordered(node, names, q, topics.JOINT_STATES), _ordered(node, names, qd, topics.JOINT_STATES)
-    return None if q_o is None or qd_o is None else JointSample(q_o, qd_o)
+    order = [list(names).index(n) for n in _NAMES]
+    return [a[order] for a in arrays]
 
 
-def force_from(node: Node, msg: WrenchStamped) -> float | None:
+def joint_sample_from(node: Node, data: bytes) -> tuple[int, JointSample] | None:
+    topic = topics.JOINT_STATES
+    numbers = JOINT_STATE.unpack(data)
+    if numbers is not None:
+        if not _finite(node, topic, ("position", "velocity", "effort"), numbers[1:], 3):
+            return None
+        return numbers[0], JointSample(np.array(numbers[1:4]), np.array(numbers[4:7]))
+    fields = _decoded(node, wire.JOINT_STATE, data, topic)
+    if fields is None:
+        return None
+    t_ns, _frame, names, position, velocity, _effort = fields
+    arrays = _arrays(node, topic, names, ("position", "velocity"), (position, velocity))  # type: ignore[arg-type]
+    return None if arrays is None else (int(t_ns), JointSample(*arrays))  # type: ignore[call-overload]
+
+
+def force_from(node: Node, data: bytes) -> tuple[int, float] | None:
     """The single-axis sensor reading f [N] (compression positive, the sensor frame's z)."""
-    w = msg.wrench
-    values = {f"force.{a}": getattr(w.force, a) for a in "xyz"}
-    values.update({f"torque.{a}": getattr(w.torque, a) for a in "xyz"})
-    return float(w.force.z) if checked_scalars(node, values, topic=topics.WRENCH) else None
-
-
-def reference_from(node: Node, msg: CartesianReference, topic: str) -> Reference | None:
-    arrays = [
-        checked_array(node, _vector3(getattr(msg, field)), 3, field, topic=topic)
-        for field in ("position", "velocity", "acceleration", "force")
-    ]
-    if any(a is None for a in arrays):
+    topic = topics.WRENCH
+    numbers = WRENCH.unpack(data)
+    if numbers is None:  # another frame id
+        fields = _decoded(node, wire.WRENCH_STAMPED, data, topic)
+        if fields is None:
+            return None
+        numbers = [fields[0], *fields[2], *fields[3]]  # type: ignore[misc]
+    if not _finite(node, topic, ("force", "torque"), numbers[1:], 3):
         return None
-    position, velocity, acceleration, force = arrays
-    assert position is not None and velocity is not None and acceleration is not None and force is not None
-    return Reference(position, velocity, acceleration, force)
+    return numbers[0], float(numbers[3])
 
 
-def setpoint_from(node: Node, msg: JointSetpoint) -> Setpoint | None:
-    arrays = [
-        checked_array(node, getattr(msg, field), 3, field, topic=topics.JOINT_SETPOINT)
-        for field in ("position", "velocity", "acceleration")
-    ]
-    if any(a is None for a in arrays):
+def reference_from(node: Node, data: bytes, topic: str) -> tuple[int, Reference] | None:
+    numbers = CARTESIAN_REFERENCE.unpack(data)
+    if numbers is None:  # a frame id
+        fields = _decoded(node, wire.CARTESIAN_REFERENCE, data, topic)
+        if fields is None:
+            return None
+        numbers = [fields[0], *(v for vector in fields[2:] for v in vector)]  # type: ignore[attr-defined]
+    fields_ = ("position", "velocity", "acceleration", "force")
+    if not _finite(node, topic, fields_, numbers[1:], 3):
         return None
-    names = list(msg.name)
-    ordered = [_ordered(node, names, a, topics.JOINT_SETPOINT) for a in arrays if a is not None]
-    if any(a is None for a in ordered):
+    a = np.array(numbers[1:], dtype=float).reshape(4, 3)
+    return numbers[0], Reference(a[0], a[1], a[2], a[3])
+
+
+def setpoint_from(node: Node, data: bytes) -> tuple[int, Setpoint] | None:
+    topic = topics.JOINT_SETPOINT
+    fields_ = ("position", "velocity", "acceleration")
+    numbers = JOINT_SETPOINT.unpack(data)
+    if numbers is not None:
+        if not _finite(node, topic, fields_, numbers[1:], 3):
+            return None
+        a = np.array(numbers[1:], dtype=float).reshape(3, 3)
+        return numbers[0], Setpoint(a[0], a[1], a[2])
+    fields = _decoded(node, wire.JOINT_SETPOINT, data, topic)
+    if fields is None:
         return None
-    theta, theta_dot, theta_ddot = ordered
-    assert theta is not None and theta_dot is not None and theta_ddot is not None
-    return Setpoint(theta, theta_dot, theta_ddot)
+    arrays = _arrays(node, topic, fields[2], fields_, fields[3:])  # type: ignore[arg-type]
+    return None if arrays is None else (int(fields[0]), Setpoint(*arrays))  # type: ignore[call-overload]
+
+
+def valve_command_from(node: Node, data: bytes) -> tuple[int, Vector] | None:
+    topic = topics.VALVE_COMMAND
+    numbers = VALVE_COMMAND.unpack(data)
+    if numbers is not None:
+        if not _finite(node, topic, ("voltage",), numbers[1:], 3):
+            return None
+        return numbers[0], np.array(numbers[1:])
+    fields = _decoded(node, wire.VALVE_COMMAND, data, topic)
+    if fields is None:
+        return None
+    arrays = _arrays(node, topic, fields[2], ("voltage",), fields[3:])  # type: ignore[arg-type]
+    return None if arrays is None else (int(fields[0]), arrays[0])  # type: ignore[call-overload]
+
+
+def _v3(values: Vector | None) -> tuple[float, float, float]:
+    if values is None:
+        return _ZERO3
+    x, y, z = values
+    return float(x), float(y), float(z)
 
 
 def reference_msg(
@@ -119,32 +185,35 @@ def reference_msg(
     force: Vector,
     velocity: Vector | None = None,
     acceleration: Vector | None = None,
-) -> CartesianReference:
-    msg = CartesianReference()
-    set_stamp(msg.header, t_ns)
-    _set_vector3(msg.position, position)
-    _set_vector3(msg.force, force)
-    if velocity is not None:
-        _set_vector3(msg.velocity, velocity)
-    if acceleration is not None:
-        _set_vector3(msg.acceleration, acceleration)
-    return msg
+) -> bytes:
+    return CARTESIAN_REFERENCE.pack(t_ns, *_v3(position), *_v3(velocity), *_v3(acceleration), *_v3(force))
 
 
-def setpoint_msg(t_ns: int, theta: Vector, theta_dot: Vector, theta_ddot: Vector) -> JointSetpoint:
-    msg = JointSetpoint()
-    set_stamp(msg.header, t_ns)
-    msg.name = list(topics.JOINT_NAMES)
-    msg.position, msg.velocity, msg.acceleration = theta.tolist(), theta_dot.tolist(), theta_ddot.tolist()
-    return msg
+def setpoint_msg(t_ns: int, theta: Vector, theta_dot: Vector, theta_ddot: Vector) -> bytes:
+    return JOINT_SETPOINT.pack(t_ns, *_v3(theta), *_v3(theta_dot), *_v3(theta_ddot))
 
 
-def valve_command_msg(t_ns: int, u: Vector) -> ValveCommand:
-    msg = ValveCommand()
-    set_stamp(msg.header, t_ns)
-    msg.name = list(topics.JOINT_NAMES)
-    msg.voltage = [float(v) for v in u]
-    return msg
+def valve_command_msg(t_ns: int, u: Vector) -> bytes:
+    return VALVE_COMMAND.pack(t_ns, *_v3(u))
+
+
+def joint_state_msg(t_ns: int, q: Vector, qd: Vector, effort: Vector) -> bytes:
+    return JOINT_STATE.pack(t_ns, *_v3(q), *_v3(qd), *_v3(effort))
+
+
+def wrench_msg(t_ns: int, force_z: float) -> bytes:
+    """The sensor frame's wrench: the single-axis force on z, every other component 0."""
+    return WRENCH.pack(t_ns, 0.0, 0.0, float(force_z), 0.0, 0.0, 0.0)
+
+
+def actuator_state_msg(
+    t_ns: int, p_a: Vector, p_b: Vector, p_s: float, x_sp: Vector, u_applied: Vector
+) -> bytes:
+    return ACTUATOR_STATE.pack(t_ns, *_v3(p_a), *_v3(p_b), float(p_s), *_v3(x_sp), *_v3(u_applied))
+
+
+def clock_msg(t_ns: int) -> bytes:
+    return CLOCK.pack(t_ns)
 
 
 def controller_diagnostics_msg(
@@ -156,25 +225,27 @@ def controller_diagnostics_msg(
     voltage: Vector,
     u_sat: Vector,
     augmentations: Vector,
-) -> ControllerDiagnostics:
-    msg = ControllerDiagnostics()
-    set_stamp(msg.header, t_ns)
-    msg.law = law
-    msg.name = list(topics.JOINT_NAMES)
-    msg.position_error = position_error.tolist()
-    msg.velocity_estimate = velocity_estimate.tolist()
-    msg.integral = integral.tolist()
-    msg.control_voltage = voltage.tolist()
-    msg.saturated = [bool(abs(u) >= s) for u, s in zip(voltage, u_sat, strict=True)]
-    msg.augmentation_count = [int(n) for n in augmentations]
-    return msg
+) -> bytes:
+    layout = _DIAGNOSTICS_LAYOUTS.get(law)
+    if layout is None:  # one per law string (a node has one or two)
+        template = (0, "", law, _NAMES, _ZERO3, _ZERO3, _ZERO3, _ZERO3, (False,) * 3, (0,) * 3)
+        layout = _DIAGNOSTICS_LAYOUTS[law] = wire.Layout(wire.CONTROLLER_DIAGNOSTICS, template)
+    saturated = [bool(abs(u) >= s) for u, s in zip(voltage, u_sat, strict=True)]
+    return layout.pack(
+        t_ns,
+        *_v3(position_error),
+        *_v3(velocity_estimate),
+        *_v3(integral),
+        *_v3(voltage),
+        *saturated,
+        *(int(n) for n in augmentations),
+    )
 
 
-def estimate_msg(
-    t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, valid: bool
-) -> EnvironmentEstimate:
-    msg = EnvironmentEstimate()
-    set_stamp(msg.header, t_ns)
-    msg.estimator = estimator
-    msg.location, msg.stiffness, msg.valid = float(x_e_hat), float(k_e_hat), bool(valid)
-    return msg
+_DIAGNOSTICS_LAYOUTS: dict[str, wire.Layout] = {}
+
+
+def estimate_msg(t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, valid: bool) -> bytes:
+    return wire.encode(
+        wire.ENVIRONMENT_ESTIMATE, (t_ns, "", estimator, float(x_e_hat), float(k_e_hat), bool(valid))
+    )

@@ -150,7 +150,9 @@ OK, WARN, ERROR, STALE = (
 )
 
 
-#: What a node publishes for one sample: (publisher, message) pairs, in publication order.
+#: What a node publishes for one sample: (publisher, message) pairs, in publication order. A message may be
+#: a callable returning it: it is built only after the pairs before it went out (the chain output first,
+#: diagnostics built while the next node already works).
 Outputs = Sequence[tuple[Any, Any]]
 
 
@@ -161,8 +163,9 @@ class StampSync:
     (every input holds it), ``compute(t_k, values)`` runs (values by input name), its outputs are published
     and cached, and every stamp up to t_k is dropped: samples older than the last computed one are
     discarded. A complete set of inputs again at the stamp already computed (the lockstep driver's
-    re-send) re-publishes the cached outputs instead, so state steps exactly once per stamp. ``compute``
-    may return None to publish nothing (and leave the stamp open).
+    re-send) re-publishes the cached outputs instead (or ``resend(t_k)``), so state steps exactly once per
+    stamp. ``compute`` may return None to publish nothing (and leave the stamp open: a re-send of it asks
+    again).
 
     In lockstep only one stamp is ever in flight, so this is GRAPH.md's "latest message per input" rule;
     the short history matters in realtime, where a downstream input (a reference) arrives a chain latency
@@ -172,10 +175,14 @@ class StampSync:
     HISTORY = 64  #: stamps kept per input (0.13 s at T = 2 ms)
 
     def __init__(
-        self, inputs: Sequence[str], compute: Callable[[int, dict[str, Any]], Outputs | None]
+        self,
+        inputs: Sequence[str],
+        compute: Callable[[int, dict[str, Any]], Outputs | None],
+        resend: Callable[[int], Outputs] | None = None,
     ) -> None:
         self.inputs = tuple(inputs)
         self._compute = compute
+        self._resend = resend  #: what to re-publish for a stamp already computed (default: its outputs)
         self._held: dict[str, dict[int, Any]] = {name: {} for name in self.inputs}
         self.newest: dict[str, int] = {}  #: newest stamp seen per input [ns]
         self.fresh_wall: dict[str, float] = {}  #: monotonic time the newest stamp arrived, per input
@@ -188,7 +195,7 @@ class StampSync:
         if t_ns > self.newest.get(name, -1):
             self.newest[name] = t_ns
             self.fresh_wall[name] = time.monotonic()
-        if t_ns < self.done_ns:
+        if t_ns < self.done_ns or name not in self._held:
             return
         held = self._held[name]
         held[t_ns] = value
@@ -200,17 +207,22 @@ class StampSync:
         if t_ns == self.done_ns:
             self._drop_through(t_ns)
             self.republished += 1
-            _publish(self.cached)
+            _publish(self.cached if self._resend is None else self._resend(t_ns))
             return
         outputs = self._compute(t_ns, values)
         if outputs is None:
-            for n in self.inputs:
-                del self._held[n][t_ns]
-            return
+            return  # the inputs stay held: the next offer of this stamp (a re-send) asks again
         self._drop_through(t_ns)
-        self.done_ns, self.cached = t_ns, outputs
+        self.done_ns = t_ns
         self.computed += 1
-        _publish(outputs)
+        self.cached = _publish(outputs)
+
+    def retire(self, name: str) -> None:
+        """Stop waiting for input ``name`` (a node that needed it only to start); later offers are ignored."""
+        self.inputs = tuple(n for n in self.inputs if n != name)
+        self._held.pop(name, None)
+        self.newest.pop(name, None)
+        self.fresh_wall.pop(name, None)
 
     def _drop_through(self, t_ns: int) -> None:
         for n in self.inputs:
@@ -219,9 +231,36 @@ class StampSync:
                 del held[stamp]
 
 
-def _publish(outputs: Outputs) -> None:
+def subscribe_to_sync(
+    node: Node,
+    sync: StampSync,
+    name: str,
+    msg_type: Any,
+    topic: str,
+    convert: Callable[[Node, bytes], tuple[int, Any] | None],
+) -> Any:
+    """Subscribe ``topic`` (raw CDR bytes, the chain QoS) as input ``name`` of ``sync``.
+
+    ``convert(node, data)`` gives ``(stamp [ns], value)`` or None for a message to drop (it warns).
+    """
+
+    def callback(data: bytes) -> None:
+        converted = convert(node, data)
+        if converted is not None:
+            sync.offer(name, converted[0], converted[1])
+
+    return node.create_subscription(msg_type, topic, callback, CHAIN_QOS, raw=True)
+
+
+def _publish(outputs: Outputs) -> Outputs:
+    """Publish in order (building deferred messages on the way); the outputs as published."""
+    published = []
     for publisher, message in outputs:
+        if callable(message):
+            message = message()
         publisher.publish(message)
+        published.append((publisher, message))
+    return published
 
 
 class Staleness:

@@ -8,13 +8,16 @@ on Ctrl-C / SIGTERM; other nodes dying does not affect it.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
+import os
 import signal
+import time
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -36,6 +39,16 @@ class Recorder(Node):
         self.declare_parameter(
             "custom_data", "{}", ParameterDescriptor(description="JSON object stored in metadata")
         )
+        self.declare_parameter(
+            "nice",
+            10,
+            ParameterDescriptor(
+                description="CPU niceness increment of the recorder process (0-19): recording must never "
+                "delay the control chain; the reliable deep-history QoS lets it catch up",
+                read_only=True,
+                integer_range=[IntegerRange(from_value=0, to_value=19, step=1)],
+            ),
+        )
         output = self.get_parameter("output").value
         if not output:
             raise ValueError("parameter 'output' (the bag directory) is required")
@@ -43,6 +56,7 @@ class Recorder(Node):
         if not isinstance(custom, dict):
             raise ValueError("parameter 'custom_data' must be a JSON object")
         self._wanted = {t for t in self.get_parameter("topics").value if t}
+        _renice(int(self.get_parameter("nice").value))
         msg_dir = Path(get_package_share_directory("hydro_msgs")) / "msg"
         self.writer = BagWriter(
             Path(output),
@@ -88,9 +102,22 @@ class Recorder(Node):
 
     def _writer_for(self, topic: str, msgtype: str):  # type: ignore[no-untyped-def]
         def write(raw: bytes) -> None:
-            self.writer.write(topic, msgtype, self.get_clock().now().nanoseconds, raw)
+            self.writer.write(topic, msgtype, time.time_ns(), raw)  # receive time, the system clock
 
         return write
+
+
+def _renice(increment: int) -> None:
+    """Lower the CPU priority of every thread of this process (the middleware's receive threads exist
+    already; ``os.nice`` would reach only the calling thread) and of the threads started later."""
+    if increment <= 0:
+        return
+    os.nice(increment)  # the main thread; threads created from now on inherit it
+    target = os.getpriority(os.PRIO_PROCESS, 0)
+    for tid in os.listdir("/proc/self/task"):
+        with contextlib.suppress(OSError):  # a thread that ended meanwhile
+            current = os.getpriority(os.PRIO_PROCESS, int(tid))
+            os.setpriority(os.PRIO_PROCESS, int(tid), max(target, current))
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,13 +1,15 @@
 """The impedance filter (thesis eq. 4.1) and inverse kinematics to joint set-points, as a node.
 
-``position_reference`` (X_r and the F_r the filter regulates against) + ``joint_states`` + the wrench, all
-stamped t_k → ``joint_setpoint`` stamped t_k (θ_d, θ̇_d, θ̈_d). The math is the filter half of the
-in-process controller's tick (``hydro.impedance.pbic.filter_step``); the first sample starts the target at
-the arm's tool state (bumpless). A parameter change keeps the filter state (the target at x_d, ẋ_d).
+``position_reference`` (X_r and the F_r the filter regulates against) + the wrench, both stamped t_k →
+``joint_setpoint`` stamped t_k (θ_d, θ̇_d, θ̈_d); ``joint_states`` only for the first sample, which starts
+the target at the arm's tool state (bumpless) — then the node unsubscribes, one fewer wake-up per period.
+The math is the filter half of the in-process controller's tick (``hydro.impedance.pbic.filter_step``).
+A parameter change keeps the filter state (the target at x_d, ẋ_d).
 """
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -23,7 +25,7 @@ from hydro_bringup.plumbing import (
     StampSync,
     spin_node,
     stale_timeout_param,
-    stamp_ns,
+    subscribe_to_sync,
 )
 from hydro_msgs.msg import CartesianReference, JointSetpoint
 from rclpy.node import Node
@@ -65,9 +67,16 @@ class ImpedanceFilterNode(Node):
         self._pub = self.create_publisher(JointSetpoint, topics.JOINT_SETPOINT, CHAIN_QOS)
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("position_reference", "joint_states", "wrench"), self._compute)
-        self.create_subscription(CartesianReference, topics.POSITION_REFERENCE, self._on_reference, CHAIN_QOS)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
-        self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, CHAIN_QOS)
+        position_reference = partial(reference_from, topic=topics.POSITION_REFERENCE)
+        subscribe_to_sync(
+            self, self.sync, "position_reference", CartesianReference, topics.POSITION_REFERENCE,
+            position_reference,
+        )  # fmt: skip
+        # the joint states are needed only for the bumpless start (first sample); then unsubscribed
+        self._joint_states_sub: Any = subscribe_to_sync(
+            self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from
+        )
+        subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from)
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
         )
@@ -90,27 +99,15 @@ class ImpedanceFilterNode(Node):
             joint_setpoints.theta1, joint_setpoints.clamp_count = old_js.theta1, old_js.clamp_count
         self.filter, self.joint_setpoints = impedance_filter, joint_setpoints
 
-    def _on_reference(self, msg: CartesianReference) -> None:
-        reference = reference_from(self, msg, topics.POSITION_REFERENCE)
-        if reference is not None:
-            self.sync.offer("position_reference", stamp_ns(msg.header), reference)
-
-    def _on_joint_states(self, msg: JointState) -> None:
-        sample = joint_sample_from(self, msg)
-        if sample is not None:
-            self.sync.offer("joint_states", stamp_ns(msg.header), sample)
-
-    def _on_wrench(self, msg: WrenchStamped) -> None:
-        force = force_from(self, msg)
-        if force is not None:
-            self.sync.offer("wrench", stamp_ns(msg.header), force)
-
     def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
         impedance_filter, joint_setpoints = self.filter, self.joint_setpoints
         assert impedance_filter is not None and joint_setpoints is not None
-        reference, joints = inputs["position_reference"], inputs["joint_states"]
+        reference = inputs["position_reference"]
         if np.isnan(impedance_filter.state[0, 0]):
+            joints = inputs["joint_states"]
             reset_filter(impedance_filter, joint_setpoints, joints.q, joints.qd)
+            self.sync.retire("joint_states")
+            self.destroy_subscription(self._joint_states_sub)
         f_ref = SIGN * float(reference.force[AXIS])
         setpoint, _ = filter_step(
             impedance_filter, joint_setpoints, reference.position, f_ref, inputs["wrench"]

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import partial
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -46,7 +47,7 @@ from hydro_bringup.plumbing import (
     StampSync,
     spin_node,
     stale_timeout_param,
-    stamp_ns,
+    subscribe_to_sync,
 )
 from hydro_msgs.msg import CartesianReference, EnvironmentEstimate
 from rcl_interfaces.msg import ParameterDescriptor
@@ -150,12 +151,15 @@ class ModifierNode(Node):
         )
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("task_reference", "joint_states", "wrench"), self._compute)
-        self.create_subscription(CartesianReference, topics.TASK_REFERENCE, self._on_task, CHAIN_QOS)
-        self.create_subscription(
-            CartesianReference, topics.POSITION_REFERENCE, self._on_reference_in_force, CHAIN_QOS
+        task_reference = partial(reference_from, topic=topics.TASK_REFERENCE)
+        subscribe_to_sync(
+            self, self.sync, "task_reference", CartesianReference, topics.TASK_REFERENCE, task_reference
         )
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
-        self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, CHAIN_QOS)
+        self._in_force_sub: Any = self.create_subscription(
+            CartesianReference, topics.POSITION_REFERENCE, self._on_reference_in_force, CHAIN_QOS, raw=True
+        )
+        subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
+        subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from)
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
         )
@@ -195,30 +199,16 @@ class ModifierNode(Node):
         return self.last.x_r if self.last is not None else self._heard_x_r
 
     # -- inputs ------------------------------------------------------------------------------------------
-    def _on_task(self, msg: CartesianReference) -> None:
-        reference = reference_from(self, msg, topics.TASK_REFERENCE)
-        if reference is not None:
-            self.sync.offer("task_reference", stamp_ns(msg.header), reference)
-
-    def _on_reference_in_force(self, msg: CartesianReference) -> None:
+    def _on_reference_in_force(self, data: bytes) -> None:
         if self.last is not None:
-            return  # our own output from now on
-        reference = reference_from(self, msg, topics.POSITION_REFERENCE)
-        if reference is not None:
+            return  # our own output (a message in flight when the subscription was destroyed)
+        stamped = reference_from(self, data, topics.POSITION_REFERENCE)
+        if stamped is not None:
+            reference = stamped[1]
             if self._heard_x_r is None:
                 self.get_logger().info("hearing another modifier's position_reference: waiting to take over")
             self._heard_x_r = SIGN * float(reference.position[AXIS])
             self._heard_wall = time.monotonic()
-
-    def _on_joint_states(self, msg: JointState) -> None:
-        sample = joint_sample_from(self, msg)
-        if sample is not None:
-            self.sync.offer("joint_states", stamp_ns(msg.header), sample)
-
-    def _on_wrench(self, msg: WrenchStamped) -> None:
-        force = force_from(self, msg)
-        if force is not None:
-            self.sync.offer("wrench", stamp_ns(msg.header), force)
 
     # -- one sample --------------------------------------------------------------------------------------
     def _other_modifier_active(self) -> bool:
@@ -245,6 +235,8 @@ class ModifierNode(Node):
             heard = "none heard" if self._heard_x_r is None else f"{self._heard_x_r!r} m"
             self.get_logger().info(f"first sample t = {t_ns / 1e9:.3f} s; reference in force: {heard}")
             reset_modifier(modifier, joints.q, joints.qd, f, f_r, self._a2, x_r=self._heard_x_r)
+            # from now on position_reference is this node's own output: stop receiving it
+            self.destroy_subscription(self._in_force_sub)
         f_r = self.set_point(t_ns, joints, f, f_r)
         modifier = self.modifier  # the hook may have installed another one
         assert modifier is not None
@@ -253,11 +245,11 @@ class ModifierNode(Node):
         force = np.zeros(3)
         force[AXIS] = SIGN * f_ref
         outputs: list[tuple[Any, Any]] = [(self._pub, reference_msg(t_ns, x_r, force))]
-        if self._pub_estimate is not None:
-            outputs.append((self._pub_estimate, self.estimate(t_ns, modifier)))
+        if self._pub_estimate is not None:  # built after the reference went out
+            outputs.append((self._pub_estimate, partial(self.estimate, t_ns, modifier)))
         return outputs
 
-    def estimate(self, t_ns: int, modifier: Modifier) -> EnvironmentEstimate:
+    def estimate(self, t_ns: int, modifier: Modifier) -> bytes:
         estimates = modifier.estimates()
         if not estimates:
             return estimate_msg(t_ns, modifier.name, 0.0, 0.0, False)

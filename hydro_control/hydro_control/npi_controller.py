@@ -31,7 +31,7 @@ from hydro_bringup.plumbing import (
     StampSync,
     spin_node,
     stale_timeout_param,
-    stamp_ns,
+    subscribe_to_sync,
 )
 from hydro_msgs.msg import ControllerDiagnostics, JointSetpoint, ValveCommand
 from rclpy.node import Node
@@ -104,8 +104,10 @@ class NpiController(Node):
         )
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("joint_states", "joint_setpoint"), self._compute)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
-        self.create_subscription(JointSetpoint, topics.JOINT_SETPOINT, self._on_setpoint, CHAIN_QOS)
+        subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
+        subscribe_to_sync(
+            self, self.sync, "joint_setpoint", JointSetpoint, topics.JOINT_SETPOINT, setpoint_from
+        )
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics, self._hold_safe
         )
@@ -128,16 +130,8 @@ class NpiController(Node):
         if old is not None and old.laws == controllers.laws:
             controllers.state[:] = old.state  # a retuned law continues from its integrals
         self.controllers = controllers
-
-    def _on_joint_states(self, msg: JointState) -> None:
-        sample = joint_sample_from(self, msg)
-        if sample is not None:
-            self.sync.offer("joint_states", stamp_ns(msg.header), sample)
-
-    def _on_setpoint(self, msg: JointSetpoint) -> None:
-        setpoint = setpoint_from(self, msg)
-        if setpoint is not None:
-            self.sync.offer("joint_setpoint", stamp_ns(msg.header), setpoint)
+        self._law_text = ",".join(controllers.laws)
+        self._u_sat = np.array([g.u_sat for g in controllers.gains])
 
     def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
         controllers = self.controllers
@@ -147,17 +141,20 @@ class NpiController(Node):
         period = controllers.dt
         t_k = round(t_ns / (period * 1e9)) * period  # t_k = k·T, as hydro.scenario.profiles.sample_time
         u = controllers.step(t_k, q, sp.theta, sp.theta_dot, sp.theta_ddot)
-        state = controllers.law_state
-        diagnostics = controller_diagnostics_msg(
-            t_ns,
-            ",".join(controllers.laws),
-            sp.theta - q,
-            controllers.velocity_estimate,
-            state[:, S_INTEGRAL],
-            u,
-            np.array([g.u_sat for g in controllers.gains]),
-            state[:, S_N_FIRED],
-        )
+        state, error, velocity = controllers.law_state, sp.theta - q, controllers.velocity_estimate
+
+        def diagnostics() -> bytes:  # built right after the command went out, in this same callback
+            return controller_diagnostics_msg(
+                t_ns,
+                self._law_text,
+                error,
+                velocity,
+                state[:, S_INTEGRAL],
+                u,
+                self._u_sat,
+                state[:, S_N_FIRED],
+            )
+
         return ((self._pub_command, valve_command_msg(t_ns, u)), (self._pub_diag, diagnostics))
 
     def _hold_safe(self, stale: list[str]) -> None:

@@ -1,6 +1,9 @@
 """The set-point / task node: the scenario's references as a function of the sample time t_k only.
 
-Triggered by ``joint_states`` stamped t_k (GRAPH.md), it publishes for the same stamp
+Triggered by ``joint_states`` stamped t_k (GRAPH.md), it publishes the references for t_k+1 ahead of that
+sample (and for t_k too when it was not sent ahead: the first sample, or after a gap), so that the
+reference of a sample is waiting downstream when the sample arrives and the task is not a hop of the
+chain's critical path. The references are
 
 - ``mode = cartesian``: ``task_reference`` — the nominal tool position X_r(t_k) of the position profile
   and the force set-point F_r = f_r(t_k) pressing down along the force axis (x = −z), both from the
@@ -30,7 +33,7 @@ from hydro_bringup.plumbing import (
     StampSync,
     spin_node,
     stale_timeout_param,
-    stamp_ns,
+    subscribe_to_sync,
 )
 from hydro_msgs.msg import CartesianReference, JointSetpoint
 from rclpy.node import Node
@@ -132,13 +135,15 @@ class Task(Node):
         self.params = Parameters(self, specs, self._configure)
         self.mode = self.params.values["mode"]
         self._start: JointSample | None = None
+        self._ahead_ns = -1  # the stamp already published ahead of its sample
         if self.mode == "cartesian":
             self._pub: Any = self.create_publisher(CartesianReference, topics.TASK_REFERENCE, CHAIN_QOS)
         else:
             self._pub = self.create_publisher(JointSetpoint, topics.JOINT_SETPOINT, CHAIN_QOS)
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
-        self.sync = StampSync(("joint_states",), self._compute)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, CHAIN_QOS)
+        # a re-sent sample (lockstep: a late joiner, a swapped modifier) gets its own reference again too
+        self.sync = StampSync(("joint_states",), self._compute, self._resend)
+        subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
         )
@@ -160,31 +165,36 @@ class Task(Node):
             None if np.any(np.isnan(origin)) else (float(origin[0]), float(origin[1]), float(origin[2]))
         )
 
-    def _on_joint_states(self, msg: JointState) -> None:
-        sample = joint_sample_from(self, msg)
-        if sample is not None:
-            self.sync.offer("joint_states", stamp_ns(msg.header), sample)
-
     def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
+        """The references for t_k (unless already sent ahead) and, ahead of the sample, for t_k+1."""
         joints: JointSample = inputs["joint_states"]
         if self._start is None:
             self._start = joints
             p = tool_state(joints.q, joints.qd, float(self.params.values["a2"]))[0]
             self._first_position = (float(p[0]), float(p[1]), float(p[2]))
+        outputs = [] if t_ns == self._ahead_ns else [(self._pub, self._reference(t_ns))]
+        self._ahead_ns = round((self._k(t_ns) + 1) * float(self.params.values["control_period"]) * 1e9)
+        outputs.append((self._pub, self._reference(self._ahead_ns)))
+        return outputs
+
+    def _resend(self, t_ns: int) -> Outputs:
+        return [(self._pub, self._reference(t_ns)), (self._pub, self._reference(self._ahead_ns))]
+
+    def _reference(self, t_ns: int) -> bytes:
         if self.mode == "joint":
-            return ((self._pub, self._joint_setpoint(t_ns)),)
+            return self._joint_setpoint(t_ns)
         assert self._force is not None and self._position is not None
         t_k = sample_time(self._k(t_ns), float(self.params.values["control_period"]))
         origin = self._origin if self._origin is not None else self._first_position
         position = np.array(position_reference(t_k, self._position, origin))
         force = np.zeros(3)
         force[AXIS] = SIGN * force_setpoint(t_k, self._force)
-        return ((self._pub, reference_msg(t_ns, position, force)),)
+        return reference_msg(t_ns, position, force)
 
     def _k(self, t_ns: int) -> int:
         return round(t_ns / (float(self.params.values["control_period"]) * 1e9))
 
-    def _joint_setpoint(self, t_ns: int) -> JointSetpoint:
+    def _joint_setpoint(self, t_ns: int) -> bytes:
         assert self._bench is not None and self._start is not None
         bench, joint = self._bench, int(self.params.values["joint"])
         k = min(self._k(t_ns), len(bench.t) - 1)

@@ -24,6 +24,13 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from hydro_bringup.messages import (
+    actuator_state_msg,
+    clock_msg,
+    joint_state_msg,
+    valve_command_from,
+    wrench_msg,
+)
 from hydro_bringup.plumbing import (
     CHAIN_QOS,
     ERROR,
@@ -31,12 +38,9 @@ from hydro_bringup.plumbing import (
     WARN,
     Param,
     Parameters,
-    checked_array,
     diagnostic,
     diagnostic_array,
-    set_stamp,
     spin_node,
-    stamp_ns,
 )
 from hydro_msgs.msg import ActuatorState, ValveCommand
 from rclpy.node import Node
@@ -46,12 +50,9 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from hydro import topics
-from hydro.plant import Measurement, Plant, load_params
+from hydro.plant import Plant, load_params
 from hydro.safety import Safety, SafetyConfig
 
-SENSOR_FRAME = (
-    "force_sensor"  # z axis = the gauge's sensing axis, pointing from the tool into the environment
-)
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 
 
@@ -140,7 +141,7 @@ class Driver(Node):
         self._pub_actuator = self.create_publisher(ActuatorState, topics.ACTUATOR_STATES, qos)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos)
         self._pub_clock = self.create_publisher(Clock, topics.CLOCK, qos) if self.mode == "lockstep" else None
-        self.create_subscription(ValveCommand, topics.VALVE_COMMAND, self._on_command, qos)
+        self.create_subscription(ValveCommand, topics.VALVE_COMMAND, self._on_command, qos, raw=True)
         self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
         self._started = p["expected_subscribers"] == 0
@@ -173,13 +174,14 @@ class Driver(Node):
         )
 
     # -- inputs ----------------------------------------------------------------------------------------
-    def _on_command(self, msg: ValveCommand) -> None:
-        u = checked_array(self, msg.voltage, 3, "voltage", topic=topics.VALVE_COMMAND)
-        if u is None:
+    def _on_command(self, data: bytes) -> None:
+        command = valve_command_from(self, data)
+        if command is None:
             self._dropped += 1
             return
+        t_ns, u = command
         if self.mode == "lockstep":
-            if stamp_ns(msg.header) == self._t_ns():
+            if t_ns == self._t_ns():
                 self._pending_command = u
                 self._lockstep_poll()
             return
@@ -255,13 +257,12 @@ class Driver(Node):
     def _publish(self) -> None:
         m, t_ns = self._measurement, self._t_ns()
         self._last_publish_wall = time.monotonic()
+        # what the chain waits for first (the controllers fire on joint_states), the rest after it
+        self._pub_wrench.publish(wrench_msg(t_ns, m.force))
+        self._pub_joint.publish(joint_state_msg(t_ns, m.q, m.qd, m.effort))
         if self._pub_clock is not None:
-            clock = Clock()
-            clock.clock.sec, clock.clock.nanosec = divmod(t_ns, 1_000_000_000)
-            self._pub_clock.publish(clock)
-        self._pub_wrench.publish(_wrench(m, t_ns))
-        self._pub_actuator.publish(_actuator_state(m, t_ns, self.safety.state.saturated))
-        self._pub_joint.publish(_joint_state(m, t_ns))  # last: the controllers' trigger for sample t_k
+            self._pub_clock.publish(clock_msg(t_ns))
+        self._pub_actuator.publish(actuator_state_msg(t_ns, m.p_a, m.p_b, m.p_s, m.x_sp, m.u_applied))
         if self._step % max(1, round(DIAGNOSTICS_PERIOD_S / self.period)) == 0:
             self._publish_diagnostics()
 
@@ -298,31 +299,6 @@ class Driver(Node):
             ),
         ]
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
-
-
-def _joint_state(m: Measurement, t_ns: int) -> JointState:
-    msg = JointState()
-    set_stamp(msg.header, t_ns)
-    msg.name = list(topics.JOINT_NAMES)
-    msg.position, msg.velocity, msg.effort = m.q.tolist(), m.qd.tolist(), m.effort.tolist()
-    return msg
-
-
-def _wrench(m: Measurement, t_ns: int) -> WrenchStamped:
-    msg = WrenchStamped()
-    set_stamp(msg.header, t_ns, SENSOR_FRAME)
-    msg.wrench.force.z = float(m.force)
-    return msg
-
-
-def _actuator_state(m: Measurement, t_ns: int, saturated: np.ndarray) -> ActuatorState:
-    msg = ActuatorState()
-    set_stamp(msg.header, t_ns)
-    msg.name = list(topics.JOINT_NAMES)
-    msg.chamber_a_pressure, msg.chamber_b_pressure = m.p_a.tolist(), m.p_b.tolist()
-    msg.supply_pressure = float(m.p_s)
-    msg.spool_position, msg.applied_voltage = m.x_sp.tolist(), m.u_applied.tolist()
-    return msg
 
 
 def main(args: list[str] | None = None) -> None:

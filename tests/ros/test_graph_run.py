@@ -26,10 +26,13 @@ def _short_benchmark(tmp_path: Path) -> Path:
     return path
 
 
-def _data(bag: Path) -> dict[str, list[bytes]]:
-    """Per topic, the first message of each stamp, in stamp order: what each node computed for each sample.
+def _data(bag: Path, last_ns: int) -> dict[str, list[bytes]]:
+    """Per topic, the first message of each stamp up to ``last_ns`` (the last sample the chain completed),
+    in stamp order: what each node computed for each sample.
 
-    Left out, being wall-clock dependent by design: receive times; how often the driver re-sent a waiting
+    Left out, being wall-clock dependent by design: what the graph did with the driver's final sample and
+    the task's reference sent ahead for it (the graph is stopped when the driver reports the end, so how far
+    each node got is a race); receive times; how often the driver re-sent a waiting
     sample (identical bytes); the NPI's safe 0 V re-statements of its last answered stamp while an input is
     stale (start-up, a waiting lockstep driver ignores them); diagnostics and logs.
     """
@@ -40,7 +43,9 @@ def _data(bag: Path) -> dict[str, list[bytes]]:
         # every chain message starts with a header (and /clock with a time): sec, nanosec after the
         # 4-byte CDR encapsulation (little endian, as rclpy writes it)
         sec, nanosec = struct.unpack_from("<iI", m.raw, 4)
-        first.setdefault(m.topic, {}).setdefault(sec * 1_000_000_000 + nanosec, m.raw)
+        stamp = sec * 1_000_000_000 + nanosec
+        if stamp <= last_ns:
+            first.setdefault(m.topic, {}).setdefault(stamp, m.raw)
     return {topic: [by_stamp[s] for s in sorted(by_stamp)] for topic, by_stamp in first.items()}
 
 
@@ -57,7 +62,10 @@ def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_pa
     assert np.max(np.abs(graph.f - core.f)) <= 1e-6
     assert np.array_equal(graph.u, core.u)
     assert graph.metrics() == core.metrics()
-    assert _data(first.bag) == _data(second.bag)
+    last_ns = round((PERIODS - 1) * scenario.control_period * 1e9)
+    data = _data(first.bag, last_ns)
+    assert {k: len(v) for k, v in data.items() if len(v) != PERIODS} == {}  # every topic, every sample
+    assert data == _data(second.bag, last_ns)
 
     custom = bag_custom_data(first.bag)
     assert yaml.safe_load(custom["scenario"]) == yaml.safe_load(path.read_text())

@@ -24,8 +24,9 @@ AFTER = 250  #: periods recorded after the swap
 def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_path: Path) -> None:
     import rclpy
     from geometry_msgs.msg import WrenchStamped
-    from hydro_bringup.plumbing import stamp_ns
+    from hydro_bringup.messages import force_from, reference_from
     from hydro_msgs.msg import CartesianReference
+    from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
 
     from hydro import topics
@@ -38,17 +39,33 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
     probe = Node("swap_probe")
     x_r: dict[int, float] = {}
     force: dict[int, float] = {}
+    latest = [
+        -1
+    ]  # newest reference stamp heard [periods] (a max() over x_r per message would slow the probe)
+
+    def on_reference(data: bytes) -> None:
+        stamped = reference_from(probe, data, topics.POSITION_REFERENCE)
+        if stamped is not None:
+            k = stamped[0] // T_NS
+            x_r.setdefault(k, -float(stamped[1].position[2]))
+            latest[0] = max(latest[0], k)
+
+    def on_wrench(data: bytes) -> None:
+        stamped = force_from(probe, data)
+        if stamped is not None:
+            force.setdefault(stamped[0] // T_NS, stamped[1])
+
+    # raw bytes and the EventsExecutor, as the nodes: a probe slower than the graph would fall more than
+    # the writers' history (1000 samples) behind and lose samples
     probe.create_subscription(
-        CartesianReference, topics.POSITION_REFERENCE,
-        lambda m: x_r.setdefault(stamp_ns(m.header) // T_NS, -m.position.z), probe_qos(),
-    )  # fmt: skip
-    probe.create_subscription(
-        WrenchStamped, topics.WRENCH,
-        lambda m: force.setdefault(stamp_ns(m.header) // T_NS, m.wrench.force.z), probe_qos(),
-    )  # fmt: skip
+        CartesianReference, topics.POSITION_REFERENCE, on_reference, probe_qos(), raw=True
+    )
+    probe.create_subscription(WrenchStamped, topics.WRENCH, on_wrench, probe_qos(), raw=True)
+    executor = EventsExecutor()
+    executor.add_node(probe)
 
     def spin() -> None:
-        rclpy.spin_once(probe, timeout_sec=0.05)
+        executor.spin_once(timeout_sec=0.05)
 
     graph = Graph(graph_for(scenario, "lockstep"), tmp_path)
     try:
@@ -59,12 +76,12 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
         )
         listening = "hearing another modifier's position_reference"
         assert wait_until(lambda: listening in graph.log_text("modifier_b"), 60.0, spin)
-        listened = max(x_r)
-        assert wait_until(lambda: max(x_r) >= listened + 100, 60.0, spin)  # the adaptive one still runs
+        listened = latest[0]
+        assert wait_until(lambda: latest[0] >= listened + 100, 60.0, spin)  # the adaptive one still runs
         assert graph.stop_node("indirect_adaptive") == 0
-        swap = max(x_r)  # about where the adaptive modifier stopped (a few more may still be in flight)
-        took_over = wait_until(lambda: max(x_r) >= swap + AFTER, 60.0, spin)
-        assert took_over, (swap, max(x_r), {n: graph.log_text(n)[-1500:] for n in graph.processes})
+        swap = latest[0]  # about where the adaptive modifier stopped (a few more may still be in flight)
+        took_over = wait_until(lambda: latest[0] >= swap + AFTER, 60.0, spin)
+        assert took_over, (swap, latest[0], {n: graph.log_text(n)[-1500:] for n in graph.processes})
         assert "indirect_adaptive" in graph.failed() and "modifier_b" not in graph.failed()
     finally:
         graph.stop()

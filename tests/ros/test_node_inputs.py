@@ -152,15 +152,29 @@ def wrench(k: int, force: float) -> Any:
 
 
 def reference(k: int, position: list[float], f_r: float) -> Any:
-    from hydro_bringup.messages import reference_msg
+    """A typed CartesianReference (the nodes read raw bytes: this checks they understand a typed peer)."""
+    from geometry_msgs.msg import Vector3
+    from hydro_bringup.plumbing import set_stamp
+    from hydro_msgs.msg import CartesianReference
 
-    return reference_msg(k * T_NS, np.array(position), np.array([0.0, 0.0, -f_r]))
+    msg = CartesianReference(position=Vector3(x=position[0], y=position[1], z=position[2]))
+    msg.force.z = -f_r
+    set_stamp(msg.header, k * T_NS)
+    return msg
 
 
 def setpoint(k: int, theta: list[float]) -> Any:
-    from hydro_bringup.messages import setpoint_msg
+    from hydro_bringup.plumbing import set_stamp
+    from hydro_msgs.msg import JointSetpoint
 
-    return setpoint_msg(k * T_NS, np.array(theta), np.zeros(3), np.zeros(3))
+    msg = JointSetpoint(
+        name=["joint_1", "joint_2", "joint_3"],
+        position=[float(v) for v in theta],
+        velocity=[0.0] * 3,
+        acceleration=[0.0] * 3,
+    )
+    set_stamp(msg.header, k * T_NS)
+    return msg
 
 
 def tool(q: list[float]) -> list[float]:

@@ -80,3 +80,41 @@ def test_a_compute_that_declines_leaves_the_stamp_open() -> None:
     assert sync.done_ns == -1
     sync.offer("a", 3, 0)
     assert sync.done_ns == 3 and sync.computed == 1
+
+
+def test_a_declined_stamp_keeps_its_inputs_so_a_partial_re_send_asks_again() -> None:
+    """A listening modifier declines sample t_k; the task's reference for t_k came once (sent ahead), the
+    driver then re-sends only its own sample: the stamp must complete again with the held reference."""
+    from hydro_bringup.plumbing import StampSync
+
+    out = Recorder()
+    answers: list[Any] = [None, [(out, "x")]]
+    sync = StampSync(("task", "joints"), lambda t, v: answers.pop(0))
+    sync.offer("task", 3, "r3")
+    sync.offer("joints", 3, "j3")
+    assert sync.done_ns == -1 and out.sent == []
+    sync.offer("joints", 3, "j3 re-sent")
+    assert sync.done_ns == 3 and out.sent == ["x"]
+
+
+def test_a_resend_hook_replaces_the_cached_outputs_on_a_repeated_sample() -> None:
+    from hydro_bringup.plumbing import StampSync
+
+    out = Recorder()
+    sync = StampSync(
+        ("a",), lambda t, v: [(out, f"ahead {t + 1}")], lambda t: [(out, f"{t}"), (out, f"{t + 1}")]
+    )
+    sync.offer("a", 3, 0)
+    sync.offer("a", 3, 0)
+    assert out.sent == ["ahead 4", "3", "4"] and sync.computed == 1 and sync.republished == 1
+
+
+def test_a_deferred_message_is_built_after_the_ones_before_it_went_out_and_cached_as_built() -> None:
+    from hydro_bringup.plumbing import StampSync
+
+    out = Recorder()
+    sync = StampSync(("a",), lambda t, v: [(out, "command"), (out, lambda: f"diagnostics after {out.sent}")])
+    sync.offer("a", 1, 0)
+    sync.offer("a", 1, 0)  # re-sent: the cached, already built message again
+    built = "diagnostics after ['command']"
+    assert out.sent == ["command", built, "command", built]

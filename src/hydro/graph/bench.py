@@ -1,6 +1,7 @@
 """``hydro bench graph --json``: how fast and how punctual the node graph is on this machine.
 
-- lockstep: simulated seconds per wall second of the benchmark scenario, one process per node;
+- lockstep: simulated seconds per wall second of the benchmark scenario, one process per node and the
+  controllers composed in one process — from launch (start-up included) and while stepping (steady);
 - realtime: achieved control rate, chain latency (``joint_states`` t_k received → ``valve_command`` t_k
   received, both by the recorder, on one clock) p50/p99/max, and missed periods (commands for t_k that
   arrived after sample t_k+1, so the driver applied a stale command for a period).
@@ -56,6 +57,29 @@ def chain_timing(bag: Path, period: float) -> dict[str, Any]:
     }
 
 
+def lockstep_rate(bag: Path, period: float) -> dict[str, Any]:
+    """How fast the running lockstep graph stepped: simulated time over the wall time between the first and
+    the last sample's ``joint_states`` (recorder clock), and the wall time per period (p50/p90/p99/max)."""
+    first: dict[int, int] = {}
+    for _topic, t_recv, msg in read_bag_decoded(bag, ["/" + topics.JOINT_STATES]):
+        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        first.setdefault(stamp, t_recv)
+    stamps = sorted(first)
+    if len(stamps) < 3:
+        raise ValueError(f"bag {bag} holds only {len(stamps)} samples")
+    received = np.array([first[s] for s in stamps], dtype=float)
+    wall = (received[-1] - received[0]) * 1e-9
+    simulated = (stamps[-1] - stamps[0]) * 1e-9
+    per_period_ms = np.diff(received) * 1e-6 / np.maximum(1, np.round(np.diff(stamps) / (period * 1e9)))
+    return {
+        "steady_real_time_factor": round(simulated / wall, 3) if wall > 0 else float("nan"),
+        "wall_per_period_ms": {
+            q: round(float(np.percentile(per_period_ms, p)), 3)
+            for q, p in (("p50", 50), ("p90", 90), ("p99", 99), ("max", 100))
+        },
+    }
+
+
 def machine() -> str:
     load = os.getloadavg()[0]
     return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, load average {load:.2f}"
@@ -76,8 +100,10 @@ def bench_graph(scenario: Path, realtime_s: float = 60.0, lockstep_s: float = 10
                 "simulated_s": lock.simulated_s,
                 "wall_s": round(lock.wall_s, 3),
                 "real_time_factor": round(lock.real_time_factor, 3),
+                **lockstep_rate(lock.bag, period),
                 "processes": len(lock.exit_codes),
-                "note": "wall time includes start-up (numba caches, discovery)",
+                "note": "real_time_factor: wall time from launch to the end (start-up: imports, numba "
+                "caches, discovery); steady_real_time_factor: first to last sample",
             }
         real = run_graph(_scenario_copy(scenario, realtime_s, folder), "realtime", bag=folder / "realtime")
         out["realtime"] = {"simulated_s": real.simulated_s, **chain_timing(real.bag, period)}
