@@ -32,6 +32,13 @@ WARN_THROTTLE_S = 2.0
 CHAIN_QOS = QoSProfile(
     depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
 )
+#: QoS of the chain nodes' own subscriptions: the reader keeps the newest 8 samples. A node never needs an
+#: older one (it computes the newest complete stamp; lockstep has one or two in flight), and when it falls
+#: behind in realtime a deep reader queue would make it work through a backlog of stale samples, the chain
+#: latency growing without bound (p99 0.3 s at T = 2 ms with depth 1000) instead of skipping to the present.
+CHAIN_READER_QOS = QoSProfile(
+    depth=8, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+)
 
 
 @dataclass(frozen=True)
@@ -249,7 +256,7 @@ def subscribe_to_sync(
         if converted is not None:
             sync.offer(name, converted[0], converted[1])
 
-    return node.create_subscription(msg_type, topic, callback, CHAIN_QOS, raw=True)
+    return node.create_subscription(msg_type, topic, callback, CHAIN_READER_QOS, raw=True)
 
 
 def _publish(outputs: Outputs) -> Outputs:

@@ -40,6 +40,7 @@ from hydro_bringup.messages import (
 )
 from hydro_bringup.plumbing import (
     CHAIN_QOS,
+    CHAIN_READER_QOS,
     Outputs,
     Param,
     Parameters,
@@ -156,7 +157,11 @@ class ModifierNode(Node):
             self, self.sync, "task_reference", CartesianReference, topics.TASK_REFERENCE, task_reference
         )
         self._in_force_sub: Any = self.create_subscription(
-            CartesianReference, topics.POSITION_REFERENCE, self._on_reference_in_force, CHAIN_QOS, raw=True
+            CartesianReference,
+            topics.POSITION_REFERENCE,
+            self._on_reference_in_force,
+            CHAIN_READER_QOS,
+            raw=True,
         )
         subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
         subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from)

@@ -18,6 +18,8 @@ All physics is ``hydro.plant``; the valve-side safety rules are ``hydro.safety``
 
 from __future__ import annotations
 
+import json
+import math
 import time
 from typing import Any
 
@@ -33,6 +35,7 @@ from hydro_bringup.messages import (
 )
 from hydro_bringup.plumbing import (
     CHAIN_QOS,
+    CHAIN_READER_QOS,
     ERROR,
     OK,
     WARN,
@@ -44,6 +47,7 @@ from hydro_bringup.plumbing import (
 )
 from hydro_msgs.msg import ActuatorState, ValveCommand
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -88,6 +92,13 @@ class Driver(Node):
             ),
             Param("plate_stiffness", plant_params.k_e, "plate stiffness k_e [N/m]", (0.0, 1e8)),
             Param("plate_damping", plant_params.c_e, "plate damping c_e [N s/m]", (0.0, 1e6)),
+            Param(
+                "plate_events",
+                "[]",
+                "JSON list of plate changes in simulated time, [{t, x_e?, k_e?, c_e?}, ...] (the scenario's "
+                "events): applied when the plant is advanced from the first sample at or after t",
+                read_only=True,
+            ),
             Param("watchdog_timeout", 0.05, "missing-command time before the valves close [s]", (1e-3, 10.0)),
             Param("force_limit", 2500.0, "contact force that latches a safe stop [N]", (1.0, 1e5)),
             Param(
@@ -141,7 +152,9 @@ class Driver(Node):
         self._pub_actuator = self.create_publisher(ActuatorState, topics.ACTUATOR_STATES, qos)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos)
         self._pub_clock = self.create_publisher(Clock, topics.CLOCK, qos) if self.mode == "lockstep" else None
-        self.create_subscription(ValveCommand, topics.VALVE_COMMAND, self._on_command, qos, raw=True)
+        self.create_subscription(
+            ValveCommand, topics.VALVE_COMMAND, self._on_command, CHAIN_READER_QOS, raw=True
+        )
         self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
         self._started = p["expected_subscribers"] == 0
@@ -155,6 +168,7 @@ class Driver(Node):
 
     # -- parameters ----------------------------------------------------------------------------------
     def _configure(self, values: dict[str, Any]) -> None:
+        self._events = _plate_events(values["plate_events"])
         if values["mode"] not in ("lockstep", "realtime"):
             raise ValueError(f"mode must be 'lockstep' or 'realtime', got {values['mode']!r}")
         if len(values["initial_position"]) != 3:
@@ -238,6 +252,7 @@ class Driver(Node):
         if self.finished:
             return
         u = self.safety.applied(self._plant_time(), self._measurement.force)
+        self._plate_events_due()
         self._plant.advance(u, self.period)
         self._step += 1
         self._measurement = self._plant.measure()
@@ -246,6 +261,16 @@ class Driver(Node):
             self.get_logger().info(f"scenario complete at t = {self._plant_time():.4f} s")
             self._publish_diagnostics()
             self.finished = True
+
+    def _plate_events_due(self) -> None:
+        """Apply the plate events due at t_k (as the in-process runner: before advancing from sample k); the
+        plate parameters then show the new plate."""
+        changes: dict[str, float] = {}
+        while self._events and self._events[0][0] <= self._step * self.period + 1e-12:
+            changes.update(self._events.pop(0)[1])
+        if changes:
+            self.get_logger().info(f"plate event at t = {self._plant_time():.4f} s: {changes}")
+            self.set_parameters([Parameter(_PLATE_PARAMS[k], value=float(v)) for k, v in changes.items()])
 
     def _plant_time(self) -> float:
         return self._step * self.period
@@ -299,6 +324,37 @@ class Driver(Node):
             ),
         ]
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
+
+
+_PLATE_PARAMS = {"x_e": "plate_location", "k_e": "plate_stiffness", "c_e": "plate_damping"}
+
+
+def _plate_events(text: str) -> list[tuple[float, dict[str, float]]]:
+    """The ``plate_events`` parameter → [(t, {x_e|k_e|c_e: value})] in time order (ValueError: why not)."""
+    try:
+        events = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"plate_events is not JSON: {exc}") from exc
+    if not isinstance(events, list):
+        raise ValueError("plate_events must be a JSON list of {t, x_e, k_e, c_e} objects")
+    out = []
+    for i, event in enumerate(events):
+        if (
+            not isinstance(event, dict)
+            or "t" not in event
+            or set(event) - {"t", *_PLATE_PARAMS}
+            or len(event) < 2
+        ):
+            raise ValueError(
+                f"plate_events[{i}] must hold t and at least one of x_e, k_e, c_e, got {event!r}"
+            )
+        values = {k: float(v) for k, v in event.items()}
+        if not all(math.isfinite(v) for v in values.values()) or values["t"] < 0.0:
+            raise ValueError(f"plate_events[{i}] must be finite with t >= 0, got {event!r}")
+        if values.get("k_e", 0.0) < 0.0 or values.get("c_e", 0.0) < 0.0:
+            raise ValueError(f"plate_events[{i}]: k_e and c_e must be >= 0, got {event!r}")
+        out.append((values.pop("t"), values))
+    return sorted(out, key=lambda e: e[0])
 
 
 def main(args: list[str] | None = None) -> None:

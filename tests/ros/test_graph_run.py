@@ -70,3 +70,51 @@ def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_pa
     custom = bag_custom_data(first.bag)
     assert yaml.safe_load(custom["scenario"]) == yaml.safe_load(path.read_text())
     assert custom["mode"] == "lockstep" and custom["git_commit"]
+
+
+def test_plate_events_reach_the_graph_at_the_sample_the_in_process_run_applies_them(tmp_path: Path) -> None:
+    data = yaml.safe_load((ROOT / "scenarios" / "benchmark.yaml").read_text())
+    data["duration"] = 100 * data["control_period"]
+    # at 0.1 s the plate stiffens to 140 000 N/m and moves 2 mm (t between two samples: the next one applies)
+    data["events"] = [{"t": 0.1001, "k_e": 140_000.0, "x_e": data["plate"]["x_e"] + 0.002}]
+    path = tmp_path / "events.yaml"
+    path.write_text(yaml.safe_dump(data))
+    scenario = load_scenario(path)
+    run = run_graph(path, "lockstep", bag=tmp_path / "bag", log_dir=tmp_path / "logs")
+    graph, core = result_from_bag(run.bag, scenario), run_scenario(scenario)
+    without = run_scenario(load_scenario(_without_events(data, tmp_path)))
+
+    assert np.max(np.abs(graph.f - core.f)) <= 1e-6 and np.array_equal(graph.u, core.u)
+    assert graph.metrics() == core.metrics()
+    changed = np.flatnonzero(core.f != without.f)
+    assert changed.size and core.t[changed[0]] > 0.1  # the event is felt, and not before its time
+    assert "plate event at t = 0.1020 s" in (run.log_dir / "hydro_sim.log").read_text()
+
+
+def _without_events(data: dict, tmp_path: Path) -> Path:  # type: ignore[type-arg]
+    path = tmp_path / "no_events.yaml"
+    path.write_text(yaml.safe_dump({k: v for k, v in data.items() if k != "events"}))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        ("{", "not JSON"),
+        ('{"t": 1}', "JSON list"),
+        ('[{"t": 1}]', "at least one of"),
+        ('[{"t": 1, "k": 5}]', "at least one of"),
+        ('[{"t": -1, "k_e": 5}]', "t >= 0"),
+        ('[{"t": 1, "k_e": -5}]', "k_e and c_e must be >= 0"),
+        ('[{"t": 1, "x_e": NaN}]', "finite"),
+    ],
+)
+def test_bad_plate_events_are_refused_with_the_reason(text: str, reason: str) -> None:
+    from hydro_sim.driver import _plate_events
+
+    with pytest.raises(ValueError, match=reason):
+        _plate_events(text)
+    assert _plate_events('[{"t": 2, "k_e": 1}, {"t": 1, "x_e": 0.1}]') == [
+        (1.0, {"x_e": 0.1}),
+        (2.0, {"k_e": 1.0}),
+    ]

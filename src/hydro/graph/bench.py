@@ -22,11 +22,18 @@ import yaml
 from hydro import topics
 from hydro.bag import read_bag_decoded
 
+#: Control period of the realtime run [s]. At T = 2 ms the chain's latency through six Python processes on
+#: two cores (p50 ≈ 2 ms) is a whole period; at 5 ms it fits. The benchmark scenario regulates as well at
+#: 5 ms in process (1000 N: final 999.97 N, overshoot 43 N, vs 1000.86 N / 45 N at 2 ms; measured).
+REALTIME_PERIOD_S = 0.005
 
-def _scenario_copy(source: Path, duration: float, folder: Path) -> Path:
+
+def _scenario_copy(source: Path, duration: float, folder: Path, period: float | None = None) -> Path:
     data = yaml.safe_load(source.read_text())
     data["duration"] = float(duration)
-    path = folder / source.name
+    if period is not None:
+        data["control_period"] = float(period)
+    path = folder / f"{'' if period is None else f'T{period * 1e3:g}ms-'}{source.name}"
     path.write_text(yaml.safe_dump(data))
     return path
 
@@ -85,7 +92,15 @@ def machine() -> str:
     return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, load average {load:.2f}"
 
 
-def bench_graph(scenario: Path, realtime_s: float = 60.0, lockstep_s: float = 10.0) -> dict[str, Any]:
+def bench_graph(
+    scenario: Path,
+    realtime_s: float = 60.0,
+    lockstep_s: float = 10.0,
+    realtime_period: float = REALTIME_PERIOD_S,
+    runs: int = 3,
+) -> dict[str, Any]:
+    """Lockstep (``runs`` times each, the median run reported with every run's steady factor) and one
+    realtime run at ``realtime_period``."""
     from hydro.graph.run import run_graph
     from hydro.scenario.spec import load_scenario
 
@@ -95,21 +110,33 @@ def bench_graph(scenario: Path, realtime_s: float = 60.0, lockstep_s: float = 10
         folder = Path(tmp)
         short = _scenario_copy(scenario, lockstep_s, folder)
         for key, compose in (("lockstep", False), ("lockstep_composed", True)):
-            lock = run_graph(short, "lockstep", bag=folder / key, compose=compose)
+            results = []
+            for i in range(runs):
+                lock = run_graph(short, "lockstep", bag=folder / f"{key}-{i}", compose=compose)
+                results.append({
+                    "simulated_s": lock.simulated_s,
+                    "wall_s": round(lock.wall_s, 3),
+                    "real_time_factor": round(lock.real_time_factor, 3),
+                    **lockstep_rate(lock.bag, period),
+                    "processes": len(lock.exit_codes),
+                })  # fmt: skip
+            results.sort(key=lambda r: r["steady_real_time_factor"])
             out[key] = {
-                "simulated_s": lock.simulated_s,
-                "wall_s": round(lock.wall_s, 3),
-                "real_time_factor": round(lock.real_time_factor, 3),
-                **lockstep_rate(lock.bag, period),
-                "processes": len(lock.exit_codes),
-                "note": "real_time_factor: wall time from launch to the end (start-up: imports, numba "
-                "caches, discovery); steady_real_time_factor: first to last sample",
+                **results[len(results) // 2],
+                "runs_steady_real_time_factor": [r["steady_real_time_factor"] for r in results],
+                "note": f"median of {runs} runs; real_time_factor: wall time from launch to the end "
+                "(start-up: imports, numba caches, discovery); steady_real_time_factor: first to last sample",
             }
-        real = run_graph(_scenario_copy(scenario, realtime_s, folder), "realtime", bag=folder / "realtime")
-        out["realtime"] = {"simulated_s": real.simulated_s, **chain_timing(real.bag, period)}
+        real_scenario = _scenario_copy(scenario, realtime_s, folder, realtime_period)
+        real = run_graph(real_scenario, "realtime", bag=folder / "realtime")
+        out["realtime"] = {
+            "control_period_s": realtime_period,
+            "simulated_s": real.simulated_s,
+            **chain_timing(real.bag, realtime_period),
+        }
     out["machine"] = machine()
     return out
 
 
-def main_json(scenario: Path, realtime_s: float, lockstep_s: float) -> str:
-    return json.dumps(bench_graph(scenario, realtime_s, lockstep_s), indent=2)
+def main_json(scenario: Path, realtime_s: float, lockstep_s: float, realtime_period: float, runs: int) -> str:
+    return json.dumps(bench_graph(scenario, realtime_s, lockstep_s, realtime_period, runs), indent=2)

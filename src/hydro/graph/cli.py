@@ -12,12 +12,19 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     parser.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
     parser.add_argument("--realtime-seconds", type=float, default=60.0, help="length of the realtime run [s]")
     parser.add_argument("--lockstep-seconds", type=float, default=10.0, help="simulated length, lockstep [s]")
+    parser.add_argument(
+        "--realtime-period", type=float, default=None, help="control period of the realtime run [s] (5 ms)"
+    )
+    parser.add_argument("--runs", type=int, default=3, help="lockstep runs per layout (median reported)")
     parser.add_argument("--json", action="store_true", help="print JSON (default: the same, indented)")
     parser.set_defaults(run=run_bench)
 
 
 def run_bench(args: argparse.Namespace) -> int:
-    from hydro.graph.bench import main_json
+    from hydro.graph.bench import REALTIME_PERIOD_S, main_json
 
-    print(main_json(args.scenario, args.realtime_seconds, args.lockstep_seconds))
+    period = REALTIME_PERIOD_S if args.realtime_period is None else args.realtime_period
+    if not 0.0 < period <= 0.1 or args.runs < 1:
+        raise SystemExit("--realtime-period must be in (0, 0.1] s and --runs >= 1")
+    print(main_json(args.scenario, args.realtime_seconds, args.lockstep_seconds, period, args.runs))
     return 0

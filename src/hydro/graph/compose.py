@@ -3,7 +3,7 @@
 :func:`graph_for` maps each part of the scenario onto the parameters of the node that owns it, so that the
 graph computes what the in-process runner (``hydro.scenario.core``) computes (bit for bit in lockstep):
 
-- plant, plate, seed → ``hydro_sim/driver`` (start joints: the runner's ``start_joints``);
+- plant, plate, plate events, seed → ``hydro_sim/driver`` (start joints: the runner's ``start_joints``);
 - task → ``hydro_control/task`` (the profiles; the ``hold`` origin = FK of the start joints);
 - modifier → ``hydro_control/modifier`` (``modifier`` = the name), or ``hydro_estimation/indirect_adaptive``
   / ``offline_identification`` (they also publish ``environment_estimate``);
@@ -19,6 +19,7 @@ Plain PBIC that follows a moving (non-``hold``) position reference has no modifi
 
 from __future__ import annotations
 
+import json
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -70,6 +71,10 @@ def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
         "plate_location": scenario.plate.x_e, "plate_stiffness": scenario.plate.k_e,
         "plate_damping": scenario.plate.c_e,
         "sensor_noise": noise,
+        "plate_events": json.dumps([
+            {"t": e.t, **{k: getattr(e, k) for k in ("x_e", "k_e", "c_e") if getattr(e, k) is not None}}
+            for e in scenario.events
+        ]),
     })  # fmt: skip
 
     force, position = scenario.task.force, scenario.task.position

@@ -139,6 +139,14 @@ def _by_stamp(messages: list[tuple[int, Any]]) -> dict[int, Any]:
     return table
 
 
+def _final_plate(scenario: Any) -> dict[str, float]:
+    """The plate the run ends on (the scenario's, changed by its events), as the in-process result has it."""
+    plate = {"x_e": scenario.plate.x_e, "k_e": scenario.plate.k_e}
+    for event in scenario.events:
+        plate.update({k: getattr(event, k) for k in plate if getattr(event, k) is not None})
+    return plate
+
+
 def result_from_bag(bag: Path, scenario: Any) -> Any:
     """The bag's samples as a :class:`hydro.scenario.core.ScenarioResult` (rows = stamps of joint_states).
 
@@ -210,8 +218,7 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
         x_e_hat=column(topics.ENVIRONMENT_ESTIMATE, lambda m: m.location),
         k_e_hat=column(topics.ENVIRONMENT_ESTIMATE, lambda m: m.stiffness),
         status=np.zeros(len(stamps)),
-        x_e=scenario.plate.x_e,
-        k_e=scenario.plate.k_e,
+        **_final_plate(scenario),
         sensor_noise=float(
             params.sensor_noise if scenario.plant.sensor_noise is None else scenario.plant.sensor_noise
         ),
