@@ -172,11 +172,14 @@ def valve_command_from(node: Node, data: bytes) -> tuple[int, Vector] | None:
     return None if arrays is None else (int(fields[0]), arrays[0])  # type: ignore[call-overload]
 
 
-def _v3(values: Vector | None) -> tuple[float, float, float]:
+def _v3(values: Vector | None) -> Sequence[float]:
+    """Three floats (a core array, a list or tuple; None: zeros)."""
     if values is None:
         return _ZERO3
-    x, y, z = values
-    return float(x), float(y), float(z)
+    floats = values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
+    if len(floats) != 3:
+        raise ValueError(f"expected 3 values, got {len(floats)}")
+    return floats  # type: ignore[no-any-return]
 
 
 def reference_msg(

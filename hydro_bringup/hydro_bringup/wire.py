@@ -418,35 +418,53 @@ class Layout:
                 at += 1
         self._const_positions = tuple(const_positions)
         self._number_positions = tuple(number_positions)
-        self._plain = all(w == "n" for w, _ in number_positions)
         self._template_args = args
+        self._pack, self._unpack = self._compile()
+
+    def _compile(self) -> tuple[Any, Any]:
+        """Straight-line pack/unpack functions for this layout (one struct call each, no per-field loop)."""
+        names = [f"n{i}" for i in range(self.n_numbers)]
+        args = ["LITTLE"]
+        for what, index in self._template_args:
+            args.append(
+                f"C[{index}]"
+                if what == "c"
+                else f"*divmod(int(n{index}), NS)"
+                if what == "t"
+                else f"n{index}"
+            )
+        checks = " or ".join(f"v[{p}] != C[{i}]" for i, p in enumerate(self._const_positions)) or "False"
+        picks = ", ".join(
+            f"v[{p}] * NS + v[{p + 1}]" if what == "t" else f"v[{p}]" for what, p in self._number_positions
+        )
+        source = (
+            f"def pack({', '.join(names)}):\n"
+            f"    return PACK({', '.join(args)})\n"
+            "def unpack(data):\n"
+            "    if len(data) < SIZE or data[:2] != b'\\x00\\x01':\n"
+            "        return None\n"
+            "    v = UNPACK(data)\n"
+            f"    if {checks}:\n"
+            "        return None\n"
+            f"    return [{picks}]\n"
+        )
+        namespace: dict[str, Any] = {
+            "PACK": self._struct.pack,
+            "UNPACK": self._struct.unpack_from,
+            "LITTLE": _LITTLE,
+            "C": self._constants,
+            "NS": _NS,
+            "SIZE": self.size,
+        }
+        exec(compile(source, f"<wire.Layout {self.schema}>", "exec"), namespace)  # our own generated text
+        return namespace["pack"], namespace["unpack"]
 
     def pack(self, *numbers: Any) -> bytes:
         """The message with these numbers (``n_numbers`` of them; a time as int ns)."""
         if len(numbers) != self.n_numbers:
             raise ValueError(f"layout of {self.schema!r} takes {self.n_numbers} numbers, got {len(numbers)}")
-        values: list[Any] = [_LITTLE]
-        for what, index in self._template_args:
-            if what == "c":
-                values.append(self._constants[index])
-            elif what == "t":
-                values.extend(divmod(int(numbers[index]), _NS))
-            else:
-                values.append(numbers[index])
-        return self._struct.pack(*values)
+        return self._pack(*numbers)  # type: ignore[no-any-return]
 
     def unpack(self, data: bytes) -> list[Any] | None:
         """The numbers of ``data`` if it has this layout (little-endian, same strings, lengths), else None."""
-        if len(data) < self.size or data[:2] != b"\x00\x01":
-            return None
-        values = self._struct.unpack_from(data)
-        for position, expected in zip(self._const_positions, self._constants, strict=True):
-            if values[position] != expected:
-                return None
-        out: list[Any] = []
-        for what, position in self._number_positions:
-            if what == "t":
-                out.append(values[position] * _NS + values[position + 1])
-            else:
-                out.append(values[position])
-        return out
+        return self._unpack(data)  # type: ignore[no-any-return]

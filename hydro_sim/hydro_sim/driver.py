@@ -122,6 +122,13 @@ class Driver(Node):
                 read_only=True,
             ),
             Param(
+                "start_gate",
+                [""],
+                "hold sample t_0 (and the realtime clock) until each 'topic=count' has that many subscribers "
+                "(the graph connected: the recorder hears every topic from the first sample)",
+                read_only=True,
+            ),
+            Param(
                 "stall_timeout",
                 5.0,
                 "lockstep: wall time without a command before a stall is reported [s]",
@@ -157,7 +164,8 @@ class Driver(Node):
         )
         self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
-        self._started = p["expected_subscribers"] == 0
+        self._gate = _start_gate(p["start_gate"])
+        self._started = self._graph_ready()
         if self.mode == "lockstep":
             self.create_timer(min(0.01, p["resend_period"]), self._lockstep_poll)
         else:
@@ -169,6 +177,7 @@ class Driver(Node):
     # -- parameters ----------------------------------------------------------------------------------
     def _configure(self, values: dict[str, Any]) -> None:
         self._events = _plate_events(values["plate_events"])
+        _start_gate(values["start_gate"])
         if values["mode"] not in ("lockstep", "realtime"):
             raise ValueError(f"mode must be 'lockstep' or 'realtime', got {values['mode']!r}")
         if len(values["initial_position"]) != 3:
@@ -216,7 +225,7 @@ class Driver(Node):
     # -- stepping -------------------------------------------------------------------------------------
     def _lockstep_poll(self) -> None:
         if not self._started:
-            if self._pub_joint.get_subscription_count() < self.params.values["expected_subscribers"]:
+            if not self._graph_ready():
                 return
             self._started = True
             self._publish()
@@ -238,11 +247,14 @@ class Driver(Node):
             )
             self._publish_diagnostics()
 
+    def _graph_ready(self) -> bool:
+        if self._pub_joint.get_subscription_count() < self.params.values["expected_subscribers"]:
+            return False
+        return all(self.count_subscribers(topic) >= count for topic, count in self._gate)
+
     def _realtime_tick(self) -> None:
         if not self._started:  # the clock starts once the graph is subscribed
-            self._started = (
-                self._pub_joint.get_subscription_count() >= self.params.values["expected_subscribers"]
-            )
+            self._started = self._graph_ready()
             if not self._started:
                 return
         self._advance()
@@ -324,6 +336,17 @@ class Driver(Node):
             ),
         ]
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
+
+
+def _start_gate(entries: list[str]) -> list[tuple[str, int]]:
+    """``start_gate`` entries 'topic=count' → [(topic, count)] (ValueError: why not)."""
+    gate = []
+    for entry in (e for e in entries if e):
+        topic, _, count = entry.rpartition("=")
+        if not topic or not count.isdigit():
+            raise ValueError(f"start_gate entries must be 'topic=count', got {entry!r}")
+        gate.append((topic, int(count)))
+    return gate
 
 
 _PLATE_PARAMS = {"x_e": "plate_location", "k_e": "plate_stiffness", "c_e": "plate_damping"}

@@ -48,3 +48,30 @@ def test_plain_pbic_on_a_moving_reference_has_no_modifier_and_the_filter_reads_t
 def test_unknown_clock_mode_is_refused() -> None:
     with pytest.raises(ValueError, match="mode must be one of"):
         graph_for(load_scenario(ROOT / "scenarios" / "benchmark.yaml"), "fast")
+
+
+def test_the_driver_waits_until_every_published_topic_has_its_subscribers_and_the_recorder() -> None:
+    from hydro.graph.compose import start_gate
+
+    nodes = graph_for(load_scenario(ROOT / "scenarios" / "benchmark.yaml"))
+    assert dict(entry.rsplit("=", 1) for entry in start_gate(nodes, "lockstep")) == {
+        "/clock": "1",  # the recorder only
+        "actuator_states": "1",
+        "controller_diagnostics": "1",
+        "environment_estimate": "1",
+        "force_torque_sensor_broadcaster/wrench": "3",  # modifier, filter, recorder
+        "joint_states": "5",  # task, modifier, filter, NPI, recorder
+        "position_reference": "3",  # filter, the modifier (listening for a swap), recorder
+        "task_reference": "2",
+        "joint_setpoint": "2",
+        "valve_command": "2",  # driver, recorder
+    }
+    assert not any(e.startswith("/clock") for e in start_gate(nodes, "realtime"))
+
+
+def test_the_gate_follows_a_remap() -> None:
+    from hydro.graph.compose import start_gate
+
+    nodes = graph_for(load_scenario(ROOT / "scenarios" / "interrupted_circle.yaml"))
+    gate = dict(entry.rsplit("=", 1) for entry in start_gate(nodes, "lockstep", recorder=False))
+    assert gate["task_reference"] == "1" and "position_reference" not in gate  # the filter reads the task

@@ -23,6 +23,7 @@ import json
 import math
 from typing import TYPE_CHECKING, Any
 
+from hydro import topics
 from hydro.graph.processes import NodeSpec
 
 if TYPE_CHECKING:
@@ -35,6 +36,48 @@ ESTIMATION_NODES: dict[str, str] = {
     "indirect_adaptive": "indirect_adaptive",
     "offline_identification": "offline_identification",
 }
+
+
+#: What each executable subscribes to (topics of the chain, before remaps) — GRAPH.md.
+_SUBSCRIBES: dict[str, tuple[str, ...]] = {
+    "driver": (topics.VALVE_COMMAND,),
+    "task": (topics.JOINT_STATES,),
+    "modifier": (topics.TASK_REFERENCE, topics.POSITION_REFERENCE, topics.JOINT_STATES, topics.WRENCH),
+    "impedance_filter": (topics.POSITION_REFERENCE, topics.JOINT_STATES, topics.WRENCH),
+    "npi_controller": (topics.JOINT_STATES, topics.JOINT_SETPOINT),
+}
+_SUBSCRIBES["indirect_adaptive"] = _SUBSCRIBES["offline_identification"] = _SUBSCRIBES["modifier"]
+#: What each executable publishes per sample (diagnostics left out: many publishers, not a chain signal).
+_PUBLISHES: dict[str, tuple[str, ...]] = {
+    "driver": (topics.JOINT_STATES, topics.WRENCH, topics.ACTUATOR_STATES),
+    "task": (topics.TASK_REFERENCE,),
+    "modifier": (topics.POSITION_REFERENCE,),
+    "indirect_adaptive": (topics.POSITION_REFERENCE, topics.ENVIRONMENT_ESTIMATE),
+    "offline_identification": (topics.POSITION_REFERENCE, topics.ENVIRONMENT_ESTIMATE),
+    "impedance_filter": (topics.JOINT_SETPOINT,),
+    "npi_controller": (topics.VALVE_COMMAND, topics.CONTROLLER_DIAGNOSTICS),
+}
+
+
+def start_gate(nodes: list[NodeSpec], mode: str, recorder: bool = True) -> list[str]:
+    """The driver's ``start_gate`` for the graph ``nodes``: every topic they publish per sample with the
+    number of its subscribers (the nodes', remaps applied, plus the recorder's), as 'topic=count'.
+
+    Without it the first samples of a topic whose recorder subscription is not matched yet would be
+    missing from the bag (the driver otherwise waits only for the subscribers of ``joint_states``).
+    """
+    published: set[str] = set()
+    counts: dict[str, int] = {}
+    for node in nodes:
+        remap = dict(node.remaps)
+        for topic in _PUBLISHES.get(node.executable, ()):
+            published.add(remap.get(topic, topic))
+        for topic in _SUBSCRIBES.get(node.executable, ()):
+            topic = remap.get(topic, topic)
+            counts[topic] = counts.get(topic, 0) + 1
+    if mode == "lockstep":
+        published.add(topics.CLOCK)
+    return [f"{t}={counts.get(t, 0) + int(recorder)}" for t in sorted(published)]
 
 
 def _plain(value: Any) -> Any:

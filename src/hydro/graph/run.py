@@ -62,7 +62,7 @@ def run_graph(
 
     ``compose``: the controller nodes share one process (the driver and the recorder keep their own).
     """
-    from hydro.graph.compose import graph_for
+    from hydro.graph.compose import graph_for, start_gate
     from hydro.scenario.spec import load_scenario
 
     if mode not in ("lockstep", "realtime"):
@@ -78,12 +78,14 @@ def run_graph(
     if DRIVER_NAME not in names:
         raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
     # every other node subscribes joint_states (GRAPH.md), and so does the recorder
+    gate = start_gate(nodes, mode)  # the recorder hears every topic from the first sample on
+    driver_parameters = {
+        "expected_subscribers": len(nodes),
+        "duration": scenario.duration,
+        "start_gate": gate,
+    }
     nodes = [
-        replace(
-            n, parameters={**n.parameters, "expected_subscribers": len(nodes), "duration": scenario.duration}
-        )
-        if n.name == DRIVER_NAME
-        else n
+        replace(n, parameters={**n.parameters, **driver_parameters}) if n.name == DRIVER_NAME else n
         for n in nodes
     ]
     custom = {
