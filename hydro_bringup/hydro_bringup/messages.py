@@ -18,7 +18,7 @@ from rclpy.node import Node
 
 from hydro import topics
 from hydro_bringup import wire
-from hydro_bringup.plumbing import WARN_THROTTLE_S, checked_array
+from hydro_bringup.plumbing import checked_array, warn_throttled
 
 Vector = np.ndarray
 _NAMES = tuple(topics.JOINT_NAMES)
@@ -58,7 +58,7 @@ CLOCK = wire.Layout(wire.CLOCK, (0,))
 
 
 def _warn(node: Node, topic: str, reason: str) -> None:
-    node.get_logger().warning(f"dropped {topic}: {reason}", throttle_duration_sec=WARN_THROTTLE_S)
+    warn_throttled(node, f"dropped {topic}", f"dropped {topic}: {reason}")
 
 
 def _decoded(node: Node, schema: wire.Schema, data: bytes, topic: str) -> tuple[object, ...] | None:

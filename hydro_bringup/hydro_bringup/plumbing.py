@@ -94,21 +94,37 @@ class Parameters:
         return SetParametersResult(successful=True)
 
 
+_LAST_WARNED: dict[tuple[int, str], float] = {}
+
+
+def warn_throttled(
+    node: Node, key: str, message: str | Callable[[], str], period: float = WARN_THROTTLE_S
+) -> None:
+    """Log a warning at most once per ``period`` [s] for each (node, ``key``).
+
+    rclpy's own ``throttle_duration_sec`` inspects the caller's stack frame on every call (≈ 0.6 ms here,
+    measured: a filter clamping every sample spent 690 µs a period in it), far too slow for a per-sample path;
+    this costs a dict lookup. ``message`` may be a callable, built only when the warning is logged.
+    """
+    now = time.monotonic()
+    slot = (id(node), key)
+    if now - _LAST_WARNED.get(slot, -math.inf) >= period:
+        _LAST_WARNED[slot] = now
+        node.get_logger().warning(message() if callable(message) else message)
+
+
 def checked_array(
     node: Node, values: Iterable[float], size: int, what: str, *, topic: str
 ) -> np.ndarray | None:
     """``values`` as a float64 array if it has ``size`` finite entries, else None and a throttled warning."""
     array = np.asarray(list(values), dtype=float)
     if array.shape != (size,):
-        node.get_logger().warning(
-            f"dropped {topic}: {what} has {array.size} entries, expected {size}",
-            throttle_duration_sec=WARN_THROTTLE_S,
+        warn_throttled(
+            node, f"dropped {topic}", f"dropped {topic}: {what} has {array.size} entries, expected {size}"
         )
         return None
     if not np.all(np.isfinite(array)):
-        node.get_logger().warning(
-            f"dropped {topic}: {what} is not finite ({array.tolist()})", throttle_duration_sec=WARN_THROTTLE_S
-        )
+        warn_throttled(node, f"dropped {topic}", f"dropped {topic}: {what} is not finite ({array.tolist()})")
         return None
     return array
 
@@ -117,9 +133,7 @@ def checked_scalars(node: Node, values: Mapping[str, float], *, topic: str) -> b
     """True when every value is finite; otherwise a throttled warning naming the field."""
     for name, value in values.items():
         if not math.isfinite(value):
-            node.get_logger().warning(
-                f"dropped {topic}: {name} is not finite ({value})", throttle_duration_sec=WARN_THROTTLE_S
-            )
+            warn_throttled(node, f"dropped {topic}", f"dropped {topic}: {name} is not finite ({value})")
             return False
     return True
 

@@ -26,6 +26,7 @@ from hydro_bringup.plumbing import (
     spin_node,
     stale_timeout_param,
     subscribe_to_sync,
+    warn_throttled,
 )
 from hydro_msgs.msg import CartesianReference, JointSetpoint
 from rclpy.node import Node
@@ -113,9 +114,13 @@ class ImpedanceFilterNode(Node):
             impedance_filter, joint_setpoints, reference.position, f_ref, inputs["wrench"]
         )
         if setpoint.status & (UNREACHABLE | JOINT_LIMIT):
-            self.get_logger().warning(
-                f"set-point clamped (status {setpoint.status}, {joint_setpoints.clamp_count} ticks so far)",
-                throttle_duration_sec=2.0,
+            warn_throttled(
+                self,
+                "clamped",
+                lambda: (
+                    f"set-point clamped (status {setpoint.status}, "
+                    f"{joint_setpoints.clamp_count} ticks so far)"
+                ),
             )
         msg = setpoint_msg(t_ns, setpoint.theta, setpoint.theta_dot, setpoint.theta_ddot)
         return ((self._pub, msg),)
