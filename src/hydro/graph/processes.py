@@ -123,9 +123,14 @@ class Graph:
     """A set of node processes started together and always stopped together (a context manager)."""
 
     def __init__(
-        self, nodes: Sequence[NodeSpec | ComposedSpec], log_dir: Path, env: Mapping[str, str] | None = None
+        self,
+        nodes: Sequence[NodeSpec | ComposedSpec],
+        log_dir: Path,
+        env: Mapping[str, str] | None = None,
+        stop_last: Sequence[str] = (),
     ) -> None:
         self.nodes: list[NodeSpec | ComposedSpec] = list(nodes)
+        self.stop_last = tuple(stop_last)  #: nodes stopped after the others (see :meth:`stop`)
         self.log_dir = log_dir
         self.env = {**os.environ, **(env or {})}
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
@@ -170,15 +175,28 @@ class Graph:
     def stop_node(self, name: str, timeout: float = 5.0) -> int:
         return _stop(self.processes[name], timeout)
 
-    def stop(self, timeout: float = 15.0) -> dict[str, int]:
-        """SIGINT every node, wait, escalate; returns the exit codes."""
-        for proc in self.processes.values():
-            if proc.poll() is None:
-                _signal(proc, signal.SIGINT)
-        deadline = time.monotonic() + timeout
+    def stop(
+        self, timeout: float = 15.0, last: Sequence[str] | None = None, last_timeout: float = 60.0
+    ) -> dict[str, int]:
+        """SIGINT every node, wait, escalate; returns the exit codes.
+
+        The nodes named in ``last`` (default: :attr:`stop_last`; the recorder) are stopped only after the
+        others have ended, and are given ``last_timeout`` [s]: a recorder hears the graph to its end and must
+        not be killed while it finishes its bag (a loaded machine can make that slow).
+        """
+        last = self.stop_last if last is None else tuple(last)
         codes = {}
-        for name, proc in self.processes.items():
-            codes[name] = _stop(proc, max(0.1, deadline - time.monotonic()), interrupt=False)
+        for group, wait in (
+            ([n for n in self.processes if n not in last], timeout),
+            (list(last), last_timeout),
+        ):
+            procs = {name: self.processes[name] for name in group if name in self.processes}
+            for proc in procs.values():
+                if proc.poll() is None:
+                    _signal(proc, signal.SIGINT)
+            deadline = time.monotonic() + wait
+            for name, proc in procs.items():
+                codes[name] = _stop(proc, max(0.1, deadline - time.monotonic()), interrupt=False)
         for log in self._logs:
             log.close()
         self._logs.clear()

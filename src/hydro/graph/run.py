@@ -108,7 +108,7 @@ def run_graph(
     limit = timeout if timeout is not None else 120.0 + 20.0 * scenario.duration
     started = time.monotonic()
     processes = composed(nodes, "controllers", (DRIVER_NAME,)) if compose else nodes
-    graph = Graph([recorder, *processes], log_dir)
+    graph = Graph([recorder, *processes], log_dir, stop_last=(RECORDER_NAME,))
     with graph:
         driver = graph.processes[DRIVER_NAME]
         while driver.poll() is None:
@@ -124,6 +124,11 @@ def run_graph(
         codes = graph.stop()
     if codes.get(DRIVER_NAME) != 0:
         raise RuntimeError(f"driver exited with {codes.get(DRIVER_NAME)}: {_tails(graph, {DRIVER_NAME: 1})}")
+    if codes.get(RECORDER_NAME) != 0:
+        raise RuntimeError(
+            f"recorder exited with {codes.get(RECORDER_NAME)}: the bag {bag} may be incomplete; "
+            f"{_tails(graph, {RECORDER_NAME: 1})}"
+        )
     if progress:
         progress(f"graph finished in {wall:.1f} s wall; bag {bag}")
     return GraphRun(bag=bag, exit_codes=codes, wall_s=wall, simulated_s=scenario.duration, log_dir=log_dir)
