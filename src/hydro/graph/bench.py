@@ -92,6 +92,22 @@ def machine() -> str:
     return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, load average {load:.2f}"
 
 
+def cpu_times() -> tuple[int, int]:
+    """(steal, total) jiffies of all CPUs so far (/proc/stat; zeros where there is none)."""
+    try:
+        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return 0, 0
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
+def steal_percent(before: tuple[int, int], after: tuple[int, int]) -> float:
+    """Share of CPU time the hypervisor gave to other guests meanwhile [%]: on a shared host this, not the
+    load average, is what makes the same graph run at different speeds from one minute to the next."""
+    total = after[1] - before[1]
+    return round(100.0 * (after[0] - before[0]) / total, 1) if total > 0 else 0.0
+
+
 def bench_graph(
     scenario: Path,
     realtime_s: float = 60.0,
@@ -106,6 +122,7 @@ def bench_graph(
 
     period = load_scenario(scenario).control_period
     out: dict[str, Any] = {"scenario": str(scenario), "control_period_s": period}
+    started = cpu_times()
     with tempfile.TemporaryDirectory(prefix="hydro-bench-") as tmp:
         folder = Path(tmp)
         short = _scenario_copy(scenario, lockstep_s, folder)
@@ -135,6 +152,7 @@ def bench_graph(
             **chain_timing(real.bag, realtime_period),
         }
     out["machine"] = machine()
+    out["cpu_steal_percent"] = steal_percent(started, cpu_times())
     return out
 
 

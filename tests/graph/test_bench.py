@@ -1,0 +1,70 @@
+"""``hydro bench graph`` computes its figures right: on a bag whose receive times are known exactly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hydro import topics
+from hydro.bag import BagWriter, typestore_with
+from hydro.graph.bench import chain_timing, lockstep_rate, steal_percent
+
+ROOT = Path(__file__).resolve().parents[2]
+T = 0.002
+T_NS = 2_000_000
+
+
+def _bag(tmp_path: Path, samples: list[tuple[int, int]], commands: list[tuple[int, int]]) -> Path:
+    """joint_states (stamp k, received at t) and valve_command (stamp k, received at t), times in µs."""
+    typestore = typestore_with({"hydro_msgs": ROOT / "hydro_msgs" / "msg"})
+    types = typestore.types
+    header = types["std_msgs/msg/Header"]
+    stamp = types["builtin_interfaces/msg/Time"]
+    path = tmp_path / "bag"
+    writer = BagWriter(path, typestore)
+    rows = [(t, "/" + topics.JOINT_STATES, k) for k, t in samples]
+    rows += [(t, "/" + topics.VALVE_COMMAND, k) for k, t in commands]
+    for t_us, topic, k in sorted(rows):
+        h = header(stamp=stamp(sec=0, nanosec=k * T_NS), frame_id="")
+        if topic.endswith(topics.JOINT_STATES):
+            empty = np.zeros(0)
+            msg = types["sensor_msgs/msg/JointState"](
+                header=h, name=[], position=empty, velocity=empty, effort=empty
+            )
+            msgtype = "sensor_msgs/msg/JointState"
+        else:
+            msg = types["hydro_msgs/msg/ValveCommand"](header=h, name=[], voltage=np.zeros(0))
+            msgtype = "hydro_msgs/msg/ValveCommand"
+        writer.write(topic, msgtype, 10**9 + t_us * 1000, bytes(typestore.serialize_cdr(msg, msgtype)))
+    writer.close()
+    return path
+
+
+def test_lockstep_rate_is_simulated_over_wall_time_between_first_and_last_sample(tmp_path: Path) -> None:
+    # 101 samples every 3 ms of wall time (a re-sent sample 0 first: only its first receipt counts)
+    samples = [(0, 0), (0, 200_000)] + [(k, 200_000 + 3_000 * k) for k in range(1, 101)]
+    rate = lockstep_rate(_bag(tmp_path, samples, []), T)
+    # 100 periods (0.2 s simulated) from the first receipt of sample 0 (0 ms) to sample 100 (500 ms)
+    assert rate["steady_real_time_factor"] == pytest.approx(0.2 / 0.5, abs=1e-3)
+    assert rate["wall_per_period_ms"]["p50"] == pytest.approx(3.0)
+    assert rate["wall_per_period_ms"]["max"] == pytest.approx(203.0)
+
+
+def test_chain_latency_and_missed_periods(tmp_path: Path) -> None:
+    # realtime: samples every 2 ms; the command for k arrives 1 ms later, except k = 5 (2.5 ms: after k = 6
+    # was out, a missed period) and k = 9 (never)
+    samples = [(k, 2_000 * k) for k in range(12)]
+    commands = [(k, 2_000 * k + (2_500 if k == 5 else 1_000)) for k in range(12) if k != 9]
+    timing = chain_timing(_bag(tmp_path, samples, commands), T)
+    assert timing["samples"] == 12 and timing["achieved_rate_hz"] == pytest.approx(500.0)
+    assert timing["chain_latency_p50_ms"] == pytest.approx(1.0)
+    assert timing["chain_latency_max_ms"] == pytest.approx(2.5)
+    assert timing["missed_periods"] == 2  # k = 5 late, k = 9 unanswered
+    assert timing["unanswered_samples"] == 1
+
+
+def test_steal_share() -> None:
+    assert steal_percent((100, 1_000), (150, 2_000)) == 5.0
+    assert steal_percent((0, 0), (0, 0)) == 0.0
