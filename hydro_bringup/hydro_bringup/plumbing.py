@@ -9,6 +9,7 @@ configuration.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -369,6 +370,11 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     executor = EventsExecutor()
     for node in nodes:
         executor.add_node(node)
+    # Everything allocated so far (rclpy, numba, numpy, the nodes) lives for the whole run: move it out of
+    # the cyclic collector's reach, so the collections that still happen in callbacks scan only the few
+    # objects made since, not the whole heap (a full collection here takes milliseconds: a missed period).
+    gc.collect()
+    gc.freeze()
     try:
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
         while rclpy.ok() and not any(getattr(node, "finished", False) for node in nodes):

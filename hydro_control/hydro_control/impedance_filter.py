@@ -9,6 +9,7 @@ A parameter change keeps the filter state (the target at x_d, ẋ_d).
 
 from __future__ import annotations
 
+import copy
 from functools import partial
 from typing import Any
 
@@ -65,6 +66,7 @@ class ImpedanceFilterNode(Node):
         ]
         self._joint_limits = np.column_stack((plant.q_min, plant.q_max))
         self.params = Parameters(self, specs, self._configure)
+        self._warm_up()
         self._pub = self.create_publisher(JointSetpoint, topics.JOINT_SETPOINT, CHAIN_QOS)
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("position_reference", "joint_states", "wrench"), self._compute)
@@ -99,6 +101,15 @@ class ImpedanceFilterNode(Node):
             impedance_filter.reset(state[0], state[1], None if np.isnan(state[2, 0]) else state[2])
             joint_setpoints.theta1, joint_setpoints.clamp_count = old_js.theta1, old_js.clamp_count
         self.filter, self.joint_setpoints = impedance_filter, joint_setpoints
+
+    def _warm_up(self) -> None:
+        """One tick on scratch copies at the middle of the joint ranges: the first call of each compiled
+        kernel loads it (≈ 0.3 s here), which would otherwise land on the run's first sample."""
+        scratch, scratch_js = copy.deepcopy(self.filter), copy.deepcopy(self.joint_setpoints)
+        assert scratch is not None and scratch_js is not None
+        q = self._joint_limits.mean(axis=1)
+        reset_filter(scratch, scratch_js, q, np.zeros(3))
+        filter_step(scratch, scratch_js, scratch.state[0].copy(), 0.0, 0.0)
 
     def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
         impedance_filter, joint_setpoints = self.filter, self.joint_setpoints

@@ -12,6 +12,7 @@ Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hyd
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -98,6 +99,8 @@ class NpiController(Node):
         ]
         self._resolution: np.ndarray | None = None
         self.params = Parameters(self, specs, self._configure)
+        # the first call of the compiled laws loads them: on a scratch copy now, not on the first sample
+        copy.deepcopy(self.controllers).step(0.0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
         self._pub_command = self.create_publisher(ValveCommand, topics.VALVE_COMMAND, CHAIN_QOS)
         self._pub_diag = self.create_publisher(
             ControllerDiagnostics, topics.CONTROLLER_DIAGNOSTICS, CHAIN_QOS

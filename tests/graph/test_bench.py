@@ -23,6 +23,7 @@ def _bag(tmp_path: Path, samples: list[tuple[int, int]], commands: list[tuple[in
     header = types["std_msgs/msg/Header"]
     stamp = types["builtin_interfaces/msg/Time"]
     path = tmp_path / "bag"
+    tmp_path.mkdir(parents=True, exist_ok=True)
     writer = BagWriter(path, typestore)
     rows = [(t, "/" + topics.JOINT_STATES, k) for k, t in samples]
     rows += [(t, "/" + topics.VALVE_COMMAND, k) for k, t in commands]
@@ -46,10 +47,15 @@ def test_lockstep_rate_is_simulated_over_wall_time_between_first_and_last_sample
     # 101 samples every 3 ms of wall time (a re-sent sample 0 first: only its first receipt counts)
     samples = [(0, 0), (0, 200_000)] + [(k, 200_000 + 3_000 * k) for k in range(1, 101)]
     rate = lockstep_rate(_bag(tmp_path, samples, []), T)
-    # 100 periods (0.2 s simulated) from the first receipt of sample 0 (0 ms) to sample 100 (500 ms)
-    assert rate["steady_real_time_factor"] == pytest.approx(0.2 / 0.5, abs=1e-3)
+    # the first period (0 → 203 ms: start-up) is left out: 99 periods of 3 ms for 2 ms simulated each
+    assert rate["steady_real_time_factor"] == pytest.approx(2.0 / 3.0, abs=1e-3)
     assert rate["wall_per_period_ms"]["p50"] == pytest.approx(3.0)
-    assert rate["wall_per_period_ms"]["max"] == pytest.approx(203.0)
+    assert rate["wall_per_period_ms"]["max"] == pytest.approx(3.0)
+    # a stall in the run shows: sample 50 waited 1 s
+    stalled = [(k, t + (1_000_000 if k >= 50 else 0)) for k, t in samples]
+    rate = lockstep_rate(_bag(tmp_path / "stalled", stalled, []), T)
+    assert rate["wall_per_period_ms"]["max"] == pytest.approx(1003.0)
+    assert rate["steady_real_time_factor"] == pytest.approx(0.198 / (0.297 + 1.0), abs=1e-3)
 
 
 def test_chain_latency_and_missed_periods(tmp_path: Path) -> None:

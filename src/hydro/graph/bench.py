@@ -65,15 +65,18 @@ def chain_timing(bag: Path, period: float) -> dict[str, Any]:
 
 
 def lockstep_rate(bag: Path, period: float) -> dict[str, Any]:
-    """How fast the running lockstep graph stepped: simulated time over the wall time between the first and
-    the last sample's ``joint_states`` (recorder clock), and the wall time per period (p50/p90/p99/max)."""
+    """How fast the running lockstep graph stepped: simulated time over the wall time between the second and
+    the last sample's ``joint_states`` (recorder clock), and the wall time per period (p50/p90/p99/max).
+
+    The first period is left to the start-up figure: it carries each node's first sample (bumpless starts,
+    first calls into compiled code, the driver's re-sends until everyone answered)."""
     first: dict[int, int] = {}
     for _topic, t_recv, msg in read_bag_decoded(bag, ["/" + topics.JOINT_STATES]):
         stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
         first.setdefault(stamp, t_recv)
-    stamps = sorted(first)
+    stamps = sorted(first)[1:]
     if len(stamps) < 3:
-        raise ValueError(f"bag {bag} holds only {len(stamps)} samples")
+        raise ValueError(f"bag {bag} holds only {len(stamps) + 1} samples")
     received = np.array([first[s] for s in stamps], dtype=float)
     wall = (received[-1] - received[0]) * 1e-9
     simulated = (stamps[-1] - stamps[0]) * 1e-9
@@ -142,7 +145,8 @@ def bench_graph(
                 **results[len(results) // 2],
                 "runs_steady_real_time_factor": [r["steady_real_time_factor"] for r in results],
                 "note": f"median of {runs} runs; real_time_factor: wall time from launch to the end "
-                "(start-up: imports, numba caches, discovery); steady_real_time_factor: first to last sample",
+                "(start-up: imports, numba caches, discovery, first sample); steady_real_time_factor: "
+                "second to last sample",
             }
         real_scenario = _scenario_copy(scenario, realtime_s, folder, realtime_period)
         real = run_graph(real_scenario, "realtime", bag=folder / "realtime")
