@@ -130,15 +130,6 @@ def checked_array(
     return array
 
 
-def checked_scalars(node: Node, values: Mapping[str, float], *, topic: str) -> bool:
-    """True when every value is finite; otherwise a throttled warning naming the field."""
-    for name, value in values.items():
-        if not math.isfinite(value):
-            warn_throttled(node, f"dropped {topic}", f"dropped {topic}: {name} is not finite ({value})")
-            return False
-    return True
-
-
 def stamp_ns(header: Any) -> int:
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
