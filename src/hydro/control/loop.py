@@ -11,14 +11,13 @@ work on them); any other plant, and a plant with force-sensor noise (drawn in Py
 the fused loop would leave the plant's random stream elsewhere), fall back to the runner.
 
 numba's on-disk cache does not notice changes in the plant kernels compiled into this one: with the
-default cache location :func:`_drop_stale_loop_cache` deletes it when a compiled-in file changed; with
-``NUMBA_CACHE_DIR`` set, use ``scripts/env.sh`` (a directory per source hash) or wipe it after changes.
+default cache location :func:`hydro.plant._jit.drop_stale_cache` deletes it when a compiled-in file
+changed; with ``NUMBA_CACHE_DIR`` set, use ``scripts/env.sh`` (a directory per source hash) or wipe it
+after changes.
 """
 
 from __future__ import annotations
 
-import hashlib
-import os
 from pathlib import Path
 from typing import Any
 
@@ -26,36 +25,22 @@ import numpy as np
 from numba import njit
 
 from hydro.control.controller import LOG_FIELDS, JointControllers, controller_tick_logged
+from hydro.plant._jit import drop_stale_cache
 from hydro.plant.simulator import S_Q, advance_steps, outputs
 from hydro.scenario.runner import RunResult, Trajectory, run
 
 
-def _drop_stale_loop_cache() -> None:
-    """Delete this module's numba cache when a file compiled into :func:`position_loop` has changed (the
-    plant's :func:`hydro.plant.simulator._drop_stale_kernel_cache` does the same for the plant)."""
-    if os.environ.get("NUMBA_CACHE_DIR"):  # numba's own layout there; not handled
-        return
+def _kernel_sources() -> list[Path]:
+    """Every file compiled into :func:`position_loop` (numba notices changes of this one only)."""
     here = Path(__file__).parent
     plant = here.parent / "plant"
-    files = [here / n for n in ("loop.py", "controller.py", "laws.py", "velocity.py")] + [
+    return [here / n for n in ("loop.py", "controller.py", "laws.py", "velocity.py")] + [
         plant / n
         for n in ("simulator.py", "friction.py", "hydraulics.py", "kinematics.py", "dynamics.py", "_jit.py")
     ]
-    try:
-        digest = hashlib.sha256(b"".join(f.read_bytes() for f in files)).hexdigest()
-        cache = here / "__pycache__"
-        stamp = cache / "loop.kernels.sha256"
-        if stamp.is_file() and stamp.read_text(encoding="ascii") == digest:
-            return
-        for stale in cache.glob("loop.*.nb[ic]"):
-            stale.unlink(missing_ok=True)
-        cache.mkdir(parents=True, exist_ok=True)
-        stamp.write_text(digest, encoding="ascii")
-    except OSError:  # read-only install: numba then caches elsewhere or not at all
-        return
 
 
-_drop_stale_loop_cache()
+drop_stale_cache(Path(__file__), _kernel_sources())
 
 
 @njit(cache=True)

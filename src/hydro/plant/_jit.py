@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import hashlib
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any, TypeVar, cast
 
 import numba
@@ -18,3 +21,26 @@ def kernel(function: _F) -> _F:
     construction (volumes, β/V conductance terms, determinants of a positive-definite matrix).
     """
     return cast(_F, numba.njit(cache=True, error_model="numpy")(function))
+
+
+def drop_stale_cache(module: Path, sources: Sequence[Path]) -> None:
+    """Delete ``module``'s numba cache when one of ``sources`` (every file its kernels compile in) changed.
+
+    numba invalidates a cached function only when its own source file changes, not when a jitted callee
+    in another file does; a stale cache would silently run old code. The stamp is a hash of ``sources``.
+    Under ``NUMBA_CACHE_DIR`` (numba's own layout, keyed by scripts/env.sh) nothing is done.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    try:
+        digest = hashlib.sha256(b"".join(f.read_bytes() for f in sources)).hexdigest()
+        cache = module.parent / "__pycache__"
+        stamp = cache / f"{module.stem}.kernels.sha256"
+        if stamp.is_file() and stamp.read_text(encoding="ascii") == digest:
+            return
+        for stale in cache.glob(f"{module.stem}.*.nb[ic]"):
+            stale.unlink(missing_ok=True)
+        cache.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest, encoding="ascii")
+    except OSError:  # read-only install: numba then caches elsewhere or not at all
+        return

@@ -16,47 +16,21 @@ justification of dt: see ``unimate.yaml`` (integrator.dt) and ``hydro bench plan
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
-from hydro.plant._jit import kernel
+from hydro.plant._jit import drop_stale_cache, kernel
 from hydro.plant.dynamics import rigid_body_terms_into
 from hydro.plant.friction import joint_accelerations_with_friction
 from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
 from hydro.plant.kinematics import forward_kinematics_and_jacobian_into, forward_kinematics_into, jacobian
 from hydro.plant.params import PlantParams
 
-
-def _drop_stale_kernel_cache() -> None:
-    """Delete this module's numba cache when a module its kernels call into has changed.
-
-    numba invalidates a cached function only when its own source file changes, not when a jitted
-    callee in another file (dynamics, kinematics, friction, hydraulics) does; a stale cache would
-    silently run old physics. The stamp is a hash of every file the step loop compiles in.
-    """
-    if os.environ.get("NUMBA_CACHE_DIR"):  # numba's own layout there; not handled
-        return
-    here = Path(__file__).parent
-    names = ("simulator.py", "friction.py", "hydraulics.py", "kinematics.py", "dynamics.py", "_jit.py")
-    try:
-        digest = hashlib.sha256(b"".join((here / name).read_bytes() for name in names)).hexdigest()
-        cache = here / "__pycache__"
-        stamp = cache / "simulator.kernels.sha256"
-        if stamp.is_file() and stamp.read_text(encoding="ascii") == digest:
-            return
-        for stale in cache.glob("simulator.*.nb[ic]"):
-            stale.unlink(missing_ok=True)
-        cache.mkdir(parents=True, exist_ok=True)
-        stamp.write_text(digest, encoding="ascii")
-    except OSError:  # read-only install: numba then caches elsewhere or not at all
-        return
-
-
-_drop_stale_kernel_cache()
+#: Every file the step loop compiles in (numba notices changes of this one only): see drop_stale_cache.
+_KERNEL_SOURCES = ("simulator.py", "friction.py", "hydraulics.py", "kinematics.py", "dynamics.py", "_jit.py")
+drop_stale_cache(Path(__file__), [Path(__file__).parent / name for name in _KERNEL_SOURCES])
 
 # --- state vector layout -------------------------------------------------------------------------
 S_Q, S_QD, S_PA, S_PB, S_XSP, S_STUCK, S_DIR, S_VF = 0, 3, 6, 9, 12, 15, 18, 21
