@@ -102,12 +102,19 @@ def _read_time(data: bytes, pos: int, s: _Structs) -> tuple[int, int]:
     return sec * _NS + nsec, pos + 8
 
 
-def _read_strings(data: bytes, pos: int, s: _Structs) -> tuple[tuple[str, ...], int]:
+def _read_count(data: bytes, pos: int, s: _Structs, width: int, what: str) -> tuple[int, int]:
+    """A sequence's length (aligned uint32) → (n, pos after it); WireError if n entries of ``width``
+    bytes cannot fit in what is left."""
     pos += -pos % 4
     (n,) = s.u32.unpack_from(data, pos)
     pos += 4
-    if n > len(data) - pos:
-        raise WireError(f"string sequence of {n} entries in a {len(data)}-byte message")
+    if width * n > len(data) - pos:
+        raise WireError(f"{what} sequence of {n} entries runs past the {len(data)}-byte message")
+    return n, pos
+
+
+def _read_strings(data: bytes, pos: int, s: _Structs) -> tuple[tuple[str, ...], int]:
+    n, pos = _read_count(data, pos, s, 1, "string")
     items = []
     for _ in range(n):
         text, pos = _read_string(data, pos, s)
@@ -121,32 +128,20 @@ def _read_f64(data: bytes, pos: int, s: _Structs) -> tuple[float, int]:
 
 
 def _read_f64s(data: bytes, pos: int, s: _Structs) -> tuple[tuple[float, ...], int]:
-    pos += -pos % 4
-    (n,) = s.u32.unpack_from(data, pos)
-    pos += 4
+    n, pos = _read_count(data, pos, s, 8, "float64")
     if n == 0:
         return (), pos
-    pos += -pos % 8
-    if 8 * n > len(data) - pos:
-        raise WireError(f"float64 sequence of {n} entries runs past the {len(data)}-byte message")
+    pos += -pos % 8  # the elements are 8-aligned (a struct.error past the end becomes a WireError)
     return s.array("d", n).unpack_from(data, pos), pos + 8 * n
 
 
 def _read_u32s(data: bytes, pos: int, s: _Structs) -> tuple[tuple[int, ...], int]:
-    pos += -pos % 4
-    (n,) = s.u32.unpack_from(data, pos)
-    pos += 4
-    if 4 * n > len(data) - pos:
-        raise WireError(f"uint32 sequence of {n} entries runs past the {len(data)}-byte message")
+    n, pos = _read_count(data, pos, s, 4, "uint32")
     return s.array("I", n).unpack_from(data, pos), pos + 4 * n
 
 
 def _read_bools(data: bytes, pos: int, s: _Structs) -> tuple[tuple[bool, ...], int]:
-    pos += -pos % 4
-    (n,) = s.u32.unpack_from(data, pos)
-    pos += 4
-    if n > len(data) - pos:
-        raise WireError(f"bool sequence of {n} entries runs past the {len(data)}-byte message")
+    n, pos = _read_count(data, pos, s, 1, "bool")
     return tuple(b != 0 for b in data[pos : pos + n]), pos + n
 
 
@@ -174,20 +169,19 @@ _READERS = {
 }
 
 
-def _readers(schema: Schema) -> tuple[Any, ...]:
-    readers = _COMPILED.get(schema)
-    if readers is None:
-        unknown = set(schema) - set(_READERS) - {"H"}
+def _compiled(schema: Schema, table: dict[str, Any], cache: dict[Schema, tuple[Any, ...]]) -> tuple[Any, ...]:
+    """The per-field functions of ``schema`` from ``table`` (kind → function), a Header (``H``) being its
+    Time and string; cached per schema."""
+    functions = cache.get(schema)
+    if functions is None:
+        unknown = set(schema) - set(table) - {"H"}
         if unknown:
             raise ValueError(f"unknown field kind(s) {sorted(unknown)} in schema {schema!r}")
-        # a Header is a Time and a string
-        readers = _COMPILED[schema] = tuple(
-            r for k in schema for r in ((_read_time, _read_string) if k == "H" else (_READERS[k],))
-        )
-    return readers
+        functions = cache[schema] = tuple(table[k] for k in schema.replace("H", "Ts"))
+    return functions
 
 
-_COMPILED: dict[Schema, tuple[Any, ...]] = {}
+_COMPILED_READERS: dict[Schema, tuple[Any, ...]] = {}
 
 
 def decode(schema: Schema, data: bytes) -> tuple[Any, ...]:
@@ -199,7 +193,7 @@ def decode(schema: Schema, data: bytes) -> tuple[Any, ...]:
     out = []
     pos = 0
     try:
-        for read in _readers(schema):
+        for read in _compiled(schema, _READERS, _COMPILED_READERS):
             value, pos = read(payload, pos, s)
             out.append(value)
     except struct.error as exc:
@@ -283,21 +277,9 @@ _WRITERS = {
 _COMPILED_WRITERS: dict[Schema, tuple[Any, ...]] = {}
 
 
-def _writers(schema: Schema) -> tuple[Any, ...]:
-    writers = _COMPILED_WRITERS.get(schema)
-    if writers is None:
-        unknown = set(schema) - set(_WRITERS) - {"H"}
-        if unknown:
-            raise ValueError(f"unknown field kind(s) {sorted(unknown)} in schema {schema!r}")
-        writers = _COMPILED_WRITERS[schema] = tuple(
-            w for k in schema for w in ((_write_time, _write_string) if k == "H" else (_WRITERS[k],))
-        )
-    return writers
-
-
 def encode(schema: Schema, values: Sequence[Any]) -> bytes:
     """``values`` (one per field, two for ``H``) as the CDR bytes of a message of layout ``schema``."""
-    writers = _writers(schema)
+    writers = _compiled(schema, _WRITERS, _COMPILED_WRITERS)
     if len(values) != len(writers):
         raise ValueError(f"schema {schema!r} takes {len(writers)} values, got {len(values)}")
     out = bytearray()
@@ -321,10 +303,10 @@ class Layout:
     """
 
     def __init__(self, schema: Schema, template: Sequence[Any]) -> None:
-        writers = _writers(schema)
+        writers = _compiled(schema, _WRITERS, _COMPILED_WRITERS)
         if len(template) != len(writers):
             raise ValueError(f"schema {schema!r} takes {len(writers)} values, got {len(template)}")
-        kinds = [k2 for k in schema for k2 in (("T", "s") if k == "H" else (k,))]
+        kinds = schema.replace("H", "Ts")  # a Header is its Time and its frame_id string
         fmt: list[str] = []
         constants: list[bytes] = []
         args: list[tuple[str, int]] = []  # ("c", index of constant) | ("n", index of number) | ("t", number)
