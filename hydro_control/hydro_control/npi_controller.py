@@ -43,6 +43,7 @@ from hydro.control.controller import JointControllers
 from hydro.control.gains import GAIN_NAMES, LAWS, Gains, load_gains, load_velocity_window
 from hydro.control.laws import S_INTEGRAL, S_N_FIRED
 from hydro.plant import load_params
+from hydro.scenario.profiles import sample_index, sample_time
 
 #: Gain set each joint's defaults come from (as the ch. 4 study holds joints 1 and 3).
 DEFAULT_GAIN_SETS = ("simulation", "simulation", "extension")
@@ -142,7 +143,7 @@ class NpiController(Node):
         q = inputs["joint_states"].q
         sp = inputs["joint_setpoint"]
         period = controllers.dt
-        t_k = round(t_ns / (period * 1e9)) * period  # t_k = k·T, as hydro.scenario.profiles.sample_time
+        t_k = sample_time(sample_index(t_ns, period), period)  # t_k = k·T, as the in-process runner
         u = controllers.step(t_k, q, sp.theta, sp.theta_dot, sp.theta_ddot)
         state, error, velocity = controllers.law_state, sp.theta - q, controllers.velocity_estimate
 

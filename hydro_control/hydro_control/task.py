@@ -51,6 +51,8 @@ from hydro.scenario.profiles import (
     PositionProfile,
     force_setpoint,
     position_reference,
+    sample_index,
+    sample_stamp_ns,
     sample_time,
 )
 
@@ -173,7 +175,7 @@ class Task(Node):
             p = tool_state(joints.q, joints.qd, float(self.params.values["a2"]))[0]
             self._first_position = (float(p[0]), float(p[1]), float(p[2]))
         outputs = [] if t_ns == self._ahead_ns else [(self._pub, self._reference(t_ns))]
-        self._ahead_ns = round((self._k(t_ns) + 1) * float(self.params.values["control_period"]) * 1e9)
+        self._ahead_ns = sample_stamp_ns(self._k(t_ns) + 1, float(self.params.values["control_period"]))
         outputs.append((self._pub, self._reference(self._ahead_ns)))
         return outputs
 
@@ -192,7 +194,7 @@ class Task(Node):
         return reference_msg(t_ns, position, force)
 
     def _k(self, t_ns: int) -> int:
-        return round(t_ns / (float(self.params.values["control_period"]) * 1e9))
+        return sample_index(t_ns, float(self.params.values["control_period"]))
 
     def _joint_setpoint(self, t_ns: int) -> bytes:
         assert self._bench is not None and self._start is not None

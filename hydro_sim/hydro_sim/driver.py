@@ -56,6 +56,7 @@ from std_srvs.srv import Trigger
 from hydro import topics
 from hydro.plant import Plant, load_params
 from hydro.safety import Safety, SafetyConfig
+from hydro.scenario.profiles import sample_stamp_ns
 
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 
@@ -288,7 +289,7 @@ class Driver(Node):
         return self._step * self.period
 
     def _t_ns(self) -> int:
-        return round(self._step * self.period * 1e9)
+        return sample_stamp_ns(self._step, self.period)
 
     # -- outputs --------------------------------------------------------------------------------------
     def _publish(self) -> None:

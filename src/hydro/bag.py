@@ -107,5 +107,10 @@ def read_bag_decoded(path: Path, topics: list[str] | None = None) -> Iterator[tu
             yield connection.topic, timestamp, reader.deserialize(raw, connection.msgtype)
 
 
+def header_stamp_ns(header: Any) -> int:
+    """A decoded ``std_msgs/Header``'s stamp [ns] (sec, nanosec as stored)."""
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
 def metadata_json(payload: Mapping[str, Any]) -> str:
     return json.dumps(payload, sort_keys=True, default=str)

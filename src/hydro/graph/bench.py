@@ -20,7 +20,8 @@ import numpy as np
 import yaml
 
 from hydro import topics
-from hydro.bag import read_bag_decoded
+from hydro.bag import header_stamp_ns, read_bag_decoded
+from hydro.scenario.profiles import sample_stamp_ns
 
 #: Control period of the realtime run [s]. At T = 2 ms the chain's latency through six Python processes on
 #: two cores (p50 ≈ 2 ms) is a whole period; at 5 ms it fits. The benchmark scenario regulates as well at
@@ -43,13 +44,13 @@ def chain_timing(bag: Path, period: float) -> dict[str, Any]:
     sample: dict[int, int] = {}
     command: dict[int, int] = {}
     for topic, t_recv, msg in read_bag_decoded(bag, ["/" + topics.JOINT_STATES, "/" + topics.VALVE_COMMAND]):
-        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        stamp = header_stamp_ns(msg.header)
         (sample if topic.endswith(topics.JOINT_STATES) else command).setdefault(stamp, t_recv)
     stamps = sorted(sample)
     if len(stamps) < 3:
         raise ValueError(f"bag {bag} holds only {len(stamps)} samples")
     latency = np.array([command[s] - sample[s] for s in stamps if s in command], dtype=float) * 1e-9
-    period_ns = round(period * 1e9)
+    period_ns = sample_stamp_ns(1, period)
     missed = sum(1 for s in stamps[:-1] if s not in command or command[s] > sample.get(s + period_ns, 2**62))
     wall = (sample[stamps[-1]] - sample[stamps[0]]) * 1e-9
     return {
@@ -72,7 +73,7 @@ def lockstep_rate(bag: Path, period: float) -> dict[str, Any]:
     first calls into compiled code, the driver's re-sends until everyone answered)."""
     first: dict[int, int] = {}
     for _topic, t_recv, msg in read_bag_decoded(bag, ["/" + topics.JOINT_STATES]):
-        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        stamp = header_stamp_ns(msg.header)
         first.setdefault(stamp, t_recv)
     stamps = sorted(first)[1:]
     if len(stamps) < 3:
@@ -80,7 +81,9 @@ def lockstep_rate(bag: Path, period: float) -> dict[str, Any]:
     received = np.array([first[s] for s in stamps], dtype=float)
     wall = (received[-1] - received[0]) * 1e-9
     simulated = (stamps[-1] - stamps[0]) * 1e-9
-    per_period_ms = np.diff(received) * 1e-6 / np.maximum(1, np.round(np.diff(stamps) / (period * 1e9)))
+    per_period_ms = (
+        np.diff(received) * 1e-6 / np.maximum(1, np.round(np.diff(stamps) / sample_stamp_ns(1, period)))
+    )
     return {
         "steady_real_time_factor": round(simulated / wall, 3) if wall > 0 else float("nan"),
         "wall_per_period_ms": {

@@ -160,11 +160,11 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
     Only what a graph observes is there: tool positions are the forward kinematics of the *encoder*
     positions (the in-process result uses the true ones), x_d that of the joint set-point.
     """
-    from hydro.bag import read_bag_decoded
+    from hydro.bag import header_stamp_ns, read_bag_decoded
     from hydro.plant import load_params
     from hydro.plant.kinematics import forward_kinematics
     from hydro.scenario.core import ScenarioResult
-    from hydro.scenario.profiles import sample_time
+    from hydro.scenario.profiles import sample_index, sample_stamp_ns, sample_time
 
     wanted: dict[str, list[tuple[int, Any]]] = {
         topics.JOINT_STATES: [],
@@ -177,13 +177,12 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
     }
     store: dict[str, list[tuple[int, Any]]] = {"/" + k: v for k, v in wanted.items()}
     for topic, _t, msg in read_bag_decoded(bag, list(store)):
-        header = msg.header
-        store[topic].append((int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec), msg))
+        store[topic].append((header_stamp_ns(msg.header), msg))
     tables = {k: _by_stamp(v) for k, v in store.items()}
     joints = tables["/" + topics.JOINT_STATES]
     commanded = tables["/" + topics.VALVE_COMMAND]
     n_periods = round(scenario.duration / scenario.control_period)
-    last = round((n_periods - 1) * scenario.control_period * 1e9)
+    last = sample_stamp_ns(n_periods - 1, scenario.control_period)
     # the samples the chain completed, k = 0 … N−1 as in process (the driver also shows sample N at the end)
     stamps = sorted(s for s in joints if s in commanded and s <= last)
     if not stamps:
@@ -210,7 +209,7 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
     )
     reference = rows(topics.POSITION_REFERENCE, lambda m: (m.position.x, m.position.y, m.position.z))
     return ScenarioResult(
-        t=np.array([sample_time(round(s * 1e-9 / period), period) for s in stamps]),
+        t=np.array([sample_time(sample_index(s, period), period) for s in stamps]),
         f=column(topics.WRENCH, lambda m: m.wrench.force.z),
         f_r=column(topics.TASK_REFERENCE, lambda m: -m.force.z),
         f_ref=column(topics.POSITION_REFERENCE, lambda m: -m.force.z),

@@ -60,6 +60,16 @@ def sample_time(k: int, period: float) -> float:
     return k * period
 
 
+def sample_stamp_ns(k: int, period: float) -> int:
+    """The stamp of sample k on the node graph [ns]: round(k·T·1e9), the same integer in every node."""
+    return round(k * period * 1e9)
+
+
+def sample_index(t_ns: int, period: float) -> int:
+    """k of the sample stamped ``t_ns`` [ns] (inverse of :func:`sample_stamp_ns`)."""
+    return round(t_ns / (period * 1e9))
+
+
 def force_setpoint(t: float, profile: ForceProfile) -> float:
     """f_r(t) [N] of ``profile``."""
     if profile.kind == "constant" or t < profile.start_time:
