@@ -13,6 +13,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -94,6 +95,18 @@ def spin_for(node: object, seconds: float) -> None:
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.02)  # type: ignore[arg-type]
+
+
+def call_service(node: Any, service_type: Any, name: str, request: Any, timeout: float = 20.0) -> Any:
+    """Call service ``name`` from ``node`` and return the response (asserting it is offered and answers)."""
+    import rclpy
+
+    client = node.create_client(service_type, name)
+    assert client.wait_for_service(timeout_sec=timeout), f"no service {name}"
+    future = client.call_async(request)
+    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
+    assert future.done(), f"{name} did not answer"
+    return future.result()
 
 
 def probe_qos():  # type: ignore[no-untyped-def]

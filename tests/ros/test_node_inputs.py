@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import probe_qos, wait_until
+from conftest import call_service, probe_qos, wait_until
 
 pytestmark = pytest.mark.ros
 STARTUP_S = 90.0
@@ -95,14 +95,7 @@ class Bench:
         return all(self.node.count_subscribers(t) > 0 for t in topics)
 
     def call(self, service_type: Any, name: str, request: Any, timeout: float = 20.0) -> Any:
-        import rclpy
-
-        client = self.node.create_client(service_type, name)
-        assert client.wait_for_service(timeout_sec=timeout), f"no service {name}"
-        future = client.call_async(request)
-        rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
-        assert future.done(), f"{name} did not answer"
-        return future.result()
+        return call_service(self.node, service_type, name, request, timeout)
 
     def close(self) -> None:
         import rclpy
