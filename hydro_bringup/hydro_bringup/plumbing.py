@@ -9,8 +9,10 @@ configuration.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
+import os
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -20,6 +22,8 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -343,6 +347,71 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> Non
     spin_nodes([factory], args)
 
 
+REALTIME_PRIORITY = "realtime_priority"
+
+
+def _declare_realtime_priority(node: Node) -> int:
+    """Every hydro node's ``realtime_priority`` (read-only): 0 keeps the normal scheduler; 1–99 runs every
+    thread of the process SCHED_FIFO at that priority once started (the highest of composed nodes)."""
+    descriptor = ParameterDescriptor(
+        description="0: normal scheduling; 1-99: SCHED_FIFO priority of every thread of this process once "
+        "started (needs CAP_SYS_NICE or an rtprio limit; refused: normal scheduling, with a warning)",
+        read_only=True,
+        integer_range=[IntegerRange(from_value=0, to_value=99, step=1)],
+    )
+    try:
+        value = node.declare_parameter(REALTIME_PRIORITY, 0, descriptor).value
+    except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+        raise ValueError(f"{REALTIME_PRIORITY}: {exc}") from exc
+    return int(value)
+
+
+def process_threads() -> list[int]:
+    """Thread ids of this process (the middleware's threads included)."""
+    return [int(tid) for tid in os.listdir("/proc/self/task")]
+
+
+def _realtime_scheduling(node: Node, priority: int) -> None:
+    """SCHED_FIFO at ``priority`` for every thread there is (threads started later inherit it): a chain
+    node then runs the moment its input arrives instead of queueing behind the recorder, the task and the
+    machine's other work — on a two-core machine the lockstep chain's wait per period, not its work."""
+    changed = 0
+    try:
+        for tid in process_threads():
+            with contextlib.suppress(ProcessLookupError):  # a thread that ended meanwhile
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+                changed += 1
+    except PermissionError:
+        node.get_logger().warning(
+            f"{REALTIME_PRIORITY} {priority} refused (needs CAP_SYS_NICE or an rtprio limit, "
+            "`ulimit -r`): running with normal scheduling"
+        )
+        _normal_scheduling()
+        return
+    node.get_logger().info(f"SCHED_FIFO priority {priority} on {changed} threads")
+
+
+def _normal_scheduling() -> None:
+    for tid in process_threads():
+        with contextlib.suppress(OSError):
+            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+
+
+#: Longest a finished node waits for its subscribers to acknowledge what it published [s].
+FLUSH_TIMEOUT_S = 10.0
+
+
+def _flush(nodes: Sequence[Node]) -> None:
+    """Before a finished node's process ends: wait until every reliable subscriber (a recorder that fell
+    behind) acknowledged everything published — a writer that is gone takes its unsent samples along."""
+    deadline = time.monotonic() + FLUSH_TIMEOUT_S
+    for node in nodes:
+        for publisher in node.publishers:
+            left = deadline - time.monotonic()
+            if left <= 0 or not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                node.get_logger().warning(f"{publisher.topic_name}: not every subscriber acknowledged")
+
+
 def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> None:
     """:func:`spin_node` for several nodes composed in one process, on one executor."""
     from rclpy.experimental import EventsExecutor
@@ -352,6 +421,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     try:
         for factory in factories:
             nodes.append(factory())
+        priority = max(_declare_realtime_priority(node) for node in nodes)
     except ValueError as exc:
         rclpy.logging.get_logger("hydro").error(f"refusing to start: {exc}")
         for node in nodes:
@@ -366,6 +436,8 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     # objects made since, not the whole heap (a full collection here takes milliseconds: a missed period).
     gc.collect()
     gc.freeze()
+    if priority > 0:  # after start-up: imports and compiling must not hold a CPU at real-time priority
+        _realtime_scheduling(nodes[0], priority)
     try:
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
         while rclpy.ok() and not any(getattr(node, "finished", False) for node in nodes):
@@ -375,9 +447,21 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
                 if rclpy.ok():
                     raise
                 break  # a callback in flight when the signal shut the context down
+        if rclpy.ok():
+            _flush(nodes)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        # The way out is not time-critical: normal scheduling, the nodes detached from the executor before
+        # they go. (rclpy 7.1: a Ctrl-C within the first moments of spinning can still abort the process,
+        # "Destroying callback manager with callbacks remaining" — 2 in 16 tries, none a second later.)
+        if priority > 0:
+            _normal_scheduling()
+        for node in nodes:
+            with contextlib.suppress(Exception):
+                executor.remove_node(node)
+        with contextlib.suppress(Exception):
+            executor.shutdown(timeout_sec=1.0)
         for node in nodes:
             close = getattr(node, "close", None)
             if callable(close):

@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections import deque
 from typing import Any
 
 import numpy as np
@@ -54,11 +55,13 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from hydro import topics
+from hydro.graph.timing import step_timing
 from hydro.plant import Plant, load_params
 from hydro.safety import Safety, SafetyConfig
 from hydro.scenario.profiles import sample_stamp_ns
 
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
+TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
 
 
 class Driver(Node):
@@ -153,6 +156,8 @@ class Driver(Node):
         self._dropped = 0
         self.finished = False  # spin_node stops spinning once set
         self._last_step = round(float(p["duration"]) / self.period) if p["duration"] > 0.0 else -1
+        #: (k, monotonic ns) when sample k ≥ 1 went out: the driver's own step timing (see _timing)
+        self._stepped: deque[tuple[int, int]] = deque(maxlen=TIMED_STEPS)
 
         qos = CHAIN_QOS
         self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -270,10 +275,23 @@ class Driver(Node):
         self._step += 1
         self._measurement = self._plant.measure()
         self._publish()
+        self._stepped.append((self._step, time.monotonic_ns()))
         if self._step == self._last_step:
-            self.get_logger().info(f"scenario complete at t = {self._plant_time():.4f} s")
+            timing = self._timing()
+            self.get_logger().info(
+                f"scenario complete at t = {self._plant_time():.4f} s"
+                + (f"; stepping {timing['steady_real_time_factor']}x real time" if timing else "")
+            )
             self._publish_diagnostics()
             self.finished = True
+
+    def _timing(self) -> dict[str, Any]:
+        """Real-time factor and wall time per period over the last samples stepped (from sample 1: sample 0
+        waits for the graph to start), on this driver's clock — independent of any subscriber."""
+        if len(self._stepped) < 3:
+            return {}
+        steps, wall = zip(*self._stepped, strict=True)
+        return step_timing(steps, wall, self.period)
 
     def _plate_events_due(self) -> None:
         """Apply the plate events due at t_k (as the in-process runner: before advancing from sample k); the
@@ -304,6 +322,10 @@ class Driver(Node):
         if self._step % max(1, round(DIAGNOSTICS_PERIOD_S / self.period)) == 0:
             self._publish_diagnostics()
 
+    def _timing_values(self) -> dict[str, object]:
+        """The step timing as diagnostic values, once the scenario is complete (computing it is not free)."""
+        return _flat(self._timing()) if self.finished or self._step == self._last_step else {}
+
     def _publish_diagnostics(self) -> None:
         s, m = self.safety.state, self._measurement
         assert self._plant is not None
@@ -313,7 +335,7 @@ class Driver(Node):
                 "hydro_sim: driver",
                 ERROR if self._stalled else OK,
                 "lockstep stalled" if self._stalled else f"{self.mode} running",
-                {"t": f"{self._plant_time():.4f}", "dropped_commands": self._dropped},
+                {"t": f"{self._plant_time():.4f}", "dropped_commands": self._dropped, **self._timing_values()},
             ),
             diagnostic("hydro_sim: safety", ERROR if s.latched else OK, s.latched or "not latched"),
             diagnostic(
@@ -337,6 +359,16 @@ class Driver(Node):
             ),
         ]
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
+
+
+def _flat(timing: dict[str, Any]) -> dict[str, object]:
+    values: dict[str, object] = {}
+    for key, value in timing.items():
+        if isinstance(value, dict):
+            values.update({f"{key}_{q}": v for q, v in value.items()})
+        else:
+            values[key] = value
+    return values
 
 
 def _start_gate(entries: list[str]) -> list[tuple[str, int]]:

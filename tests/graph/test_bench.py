@@ -9,7 +9,8 @@ import pytest
 
 from hydro import topics
 from hydro.bag import BagWriter, typestore_with
-from hydro.graph.bench import chain_timing, lockstep_rate, steal_percent
+from hydro.graph.bench import DRIVER_STATUS, chain_timing, driver_timing, lockstep_rate, steal_percent
+from hydro.graph.timing import step_timing
 
 ROOT = Path(__file__).resolve().parents[2]
 T = 0.002
@@ -74,3 +75,52 @@ def test_chain_latency_and_missed_periods(tmp_path: Path) -> None:
 def test_steal_share() -> None:
     assert steal_percent((100, 1_000), (150, 2_000)) == 5.0
     assert steal_percent((0, 0), (0, 0)) == 0.0
+
+
+def test_step_timing_counts_a_gap_of_samples_as_that_many_periods() -> None:
+    # samples 1, 2, 3 every 2 ms, then sample 6 (a re-sent or unrecorded 4, 5) 9 ms later: 3 ms per period
+    timing = step_timing([1, 2, 3, 6], [0, 2_000_000, 4_000_000, 13_000_000], T)
+    assert timing["timed_periods"] == 5
+    assert timing["steady_real_time_factor"] == pytest.approx(5 * 2.0 / 13.0, abs=1e-3)
+    assert timing["wall_per_period_ms"]["max"] == pytest.approx(3.0)
+    assert timing["wall_per_period_ms"]["p50"] == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="at least 3"):
+        step_timing([1, 2], [0, 1], T)
+    with pytest.raises(ValueError, match="ascending"):
+        step_timing([1, 3, 2], [0, 1, 2], T)
+
+
+def test_driver_timing_is_read_from_the_drivers_last_diagnostics(tmp_path: Path) -> None:
+    typestore = typestore_with({"hydro_msgs": ROOT / "hydro_msgs" / "msg"})
+    types = typestore.types
+    msgtype = "diagnostic_msgs/msg/DiagnosticArray"
+
+    def array(k: int, values: dict[str, str]) -> bytes:
+        header = types["std_msgs/msg/Header"](
+            stamp=types["builtin_interfaces/msg/Time"](sec=0, nanosec=k * T_NS), frame_id=""
+        )
+        status = types["diagnostic_msgs/msg/DiagnosticStatus"](
+            level=b"\x00"[0], name=DRIVER_STATUS, message="lockstep running", hardware_id="",
+            values=[types["diagnostic_msgs/msg/KeyValue"](key=key, value=v) for key, v in values.items()],
+        )  # fmt: skip
+        return bytes(typestore.serialize_cdr(types[msgtype](header=header, status=[status]), msgtype))
+
+    final = {"t": "0.2000", "steady_real_time_factor": "1.25", "timed_periods": "99"}
+    final.update({f"wall_per_period_ms_{q}": str(v) for q, v in (("p50", 1.5), ("p90", 2), ("p99", 3), ("max", 9))})
+    path = tmp_path / "bag"
+    writer = BagWriter(path, typestore)
+    writer.write("/" + topics.DIAGNOSTICS, msgtype, 1, array(0, {"t": "0.0000"}))  # while running: none
+    writer.write("/" + topics.DIAGNOSTICS, msgtype, 2, array(100, final))
+    writer.close()
+    timing = driver_timing(path)
+    assert timing == {
+        "steady_real_time_factor": 1.25,
+        "wall_per_period_ms": {"p50": 1.5, "p90": 2.0, "p99": 3.0, "max": 9.0},
+        "timed_periods": 99,
+    }
+    empty = tmp_path / "empty"
+    writer = BagWriter(empty, typestore)
+    writer.write("/" + topics.DIAGNOSTICS, msgtype, 1, array(0, {"t": "0.0000"}))
+    writer.close()
+    with pytest.raises(ValueError, match="no step timing"):
+        driver_timing(empty)

@@ -75,3 +75,15 @@ def test_the_gate_follows_a_remap() -> None:
     nodes = graph_for(load_scenario(ROOT / "scenarios" / "interrupted_circle.yaml"))
     gate = dict(entry.rsplit("=", 1) for entry in start_gate(nodes, "lockstep", recorder=False))
     assert gate["task_reference"] == "1" and "position_reference" not in gate  # the filter reads the task
+
+
+def test_the_critical_path_runs_at_realtime_priority_and_the_task_does_not() -> None:
+    scenario = load_scenario(ROOT / "scenarios" / "benchmark.yaml")
+    priority = {n.executable: n.parameters.get("realtime_priority", 0) for n in graph_for(scenario)}
+    assert priority == {
+        "driver": 20, "task": 0, "indirect_adaptive": 20, "impedance_filter": 20, "npi_controller": 20,
+    }  # fmt: skip
+    off = {n.parameters.get("realtime_priority", 0) for n in graph_for(scenario, "lockstep", 0)}
+    assert off == {0}
+    with pytest.raises(ValueError, match="realtime_priority must be"):
+        graph_for(scenario, "lockstep", 100)

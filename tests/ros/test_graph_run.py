@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from hydro.bag import bag_custom_data, read_bag
+from hydro.graph.bench import driver_timing
 from hydro.graph.run import result_from_bag, run_graph
 from hydro.scenario.spec import load_scenario, run_scenario
 
@@ -66,6 +67,14 @@ def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_pa
     data = _data(first.bag, last_ns)
     assert {k: len(v) for k, v in data.items() if len(v) != PERIODS} == {}  # every topic, every sample
     assert data == _data(second.bag, last_ns)
+
+    # the driver timed its own stepping, samples 1 … PERIODS (sample 0 waits for the graph to start): a
+    # span inside the run's wall time, so at least as fast as the run from launch
+    timing = driver_timing(first.bag)
+    assert timing["timed_periods"] == PERIODS - 1
+    assert timing["steady_real_time_factor"] >= first.real_time_factor
+    quantiles = list(timing["wall_per_period_ms"].values())
+    assert quantiles == sorted(quantiles) and quantiles[0] > 0.0
 
     custom = bag_custom_data(first.bag)
     assert yaml.safe_load(custom["scenario"]) == yaml.safe_load(path.read_text())

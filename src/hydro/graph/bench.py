@@ -21,7 +21,11 @@ import yaml
 
 from hydro import topics
 from hydro.bag import header_stamp_ns, read_bag_decoded
+from hydro.graph.timing import QUANTILES, step_timing
 from hydro.scenario.profiles import sample_stamp_ns
+
+#: Name of the driver's own status in its ``diagnostics`` (hydro_sim/driver.py).
+DRIVER_STATUS = "hydro_sim: driver"
 
 #: Control period of the realtime run [s]. At T = 2 ms the chain's latency through six Python processes on
 #: two cores (p50 ≈ 2 ms) is a whole period; at 5 ms it fits. The benchmark scenario regulates as well at
@@ -66,30 +70,39 @@ def chain_timing(bag: Path, period: float) -> dict[str, Any]:
 
 
 def lockstep_rate(bag: Path, period: float) -> dict[str, Any]:
-    """How fast the running lockstep graph stepped: simulated time over the wall time between the second and
-    the last sample's ``joint_states`` (recorder clock), and the wall time per period (p50/p90/p99/max).
+    """How fast the running lockstep graph stepped, as the recorder saw it: simulated time over the wall
+    time between the second and the last sample's ``joint_states`` (recorder clock), and the wall time per
+    period (p50/p90/p99/max).
 
     The first period is left to the start-up figure: it carries each node's first sample (bumpless starts,
     first calls into compiled code, the driver's re-sends until everyone answered)."""
     first: dict[int, int] = {}
     for _topic, t_recv, msg in read_bag_decoded(bag, ["/" + topics.JOINT_STATES]):
-        stamp = header_stamp_ns(msg.header)
-        first.setdefault(stamp, t_recv)
+        first.setdefault(header_stamp_ns(msg.header), t_recv)
     stamps = sorted(first)[1:]
     if len(stamps) < 3:
         raise ValueError(f"bag {bag} holds only {len(stamps) + 1} samples")
-    received = np.array([first[s] for s in stamps], dtype=float)
-    wall = (received[-1] - received[0]) * 1e-9
-    simulated = (stamps[-1] - stamps[0]) * 1e-9
-    per_period_ms = (
-        np.diff(received) * 1e-6 / np.maximum(1, np.round(np.diff(stamps) / sample_stamp_ns(1, period)))
-    )
+    steps = [round(s / sample_stamp_ns(1, period)) for s in stamps]
+    timing = step_timing(steps, [first[s] for s in stamps], period)
+    del timing["timed_periods"]
+    return timing
+
+
+def driver_timing(bag: Path) -> dict[str, Any]:
+    """The step timing the driver reported on ``diagnostics`` when the scenario completed (its own clock:
+    what a recorder that falls behind cannot distort), in :func:`hydro.graph.timing.step_timing`'s form."""
+    found: dict[str, str] = {}
+    for _topic, _t, msg in read_bag_decoded(bag, ["/" + topics.DIAGNOSTICS]):
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name == DRIVER_STATUS and "steady_real_time_factor" in values:
+                found = values
+    if not found:
+        raise ValueError(f"bag {bag} holds no step timing from the driver (did the scenario complete?)")
     return {
-        "steady_real_time_factor": round(simulated / wall, 3) if wall > 0 else float("nan"),
-        "wall_per_period_ms": {
-            q: round(float(np.percentile(per_period_ms, p)), 3)
-            for q, p in (("p50", 50), ("p90", 90), ("p99", 99), ("max", 100))
-        },
+        "steady_real_time_factor": float(found["steady_real_time_factor"]),
+        "wall_per_period_ms": {q: float(found[f"wall_per_period_ms_{q}"]) for q, _ in QUANTILES},
+        "timed_periods": int(found["timed_periods"]),
     }
 
 
@@ -140,7 +153,9 @@ def bench_graph(
                     "simulated_s": lock.simulated_s,
                     "wall_s": round(lock.wall_s, 3),
                     "real_time_factor": round(lock.real_time_factor, 3),
-                    **lockstep_rate(lock.bag, period),
+                    **driver_timing(lock.bag),
+                    "recorder_steady_real_time_factor":
+                        lockstep_rate(lock.bag, period)["steady_real_time_factor"],
                     "processes": len(lock.exit_codes),
                 })  # fmt: skip
             results.sort(key=lambda r: r["steady_real_time_factor"])
@@ -148,8 +163,9 @@ def bench_graph(
                 **results[len(results) // 2],
                 "runs_steady_real_time_factor": [r["steady_real_time_factor"] for r in results],
                 "note": f"median of {runs} runs; real_time_factor: wall time from launch to the end "
-                "(start-up: imports, numba caches, discovery, first sample); steady_real_time_factor: "
-                "second to last sample",
+                "(start-up: imports, numba caches, discovery, first sample); steady_real_time_factor and "
+                "wall_per_period_ms: second to last sample on the driver's clock "
+                "(recorder_steady_real_time_factor: the same on the recorder's receive times)",
             }
         real_scenario = _scenario_copy(scenario, realtime_s, folder, realtime_period)
         real = run_graph(real_scenario, "realtime", bag=folder / "realtime")

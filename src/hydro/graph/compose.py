@@ -30,6 +30,12 @@ if TYPE_CHECKING:
     from hydro.scenario.spec import Scenario
 
 MODES: tuple[str, ...] = ("lockstep", "realtime")
+#: SCHED_FIFO priority the runner gives the nodes on the chain's critical path — driver, modifier,
+#: impedance filter, NPI controller (their ``realtime_priority``; 0: normal scheduling). The task (it sends
+#: each reference a sample ahead) and the recorder keep the normal scheduler: at the chain's priority they
+#: would take the CPU the next hop needs. Measured on the 2-core VM (lockstep, benchmark, 10 s, steal
+#: ~20 %, 3 interleaved runs each): 0.79-0.97x real time; task at FIFO too 0.64-0.76x; all normal 0.56-0.62x.
+REALTIME_PRIORITY = 20
 
 #: Modifiers with their own executable (they publish environment_estimate).
 ESTIMATION_NODES: dict[str, str] = {
@@ -91,8 +97,11 @@ def _plain(value: Any) -> Any:
     return [float(v) for v in value]
 
 
-def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
-    """The node processes (with parameters and remaps) that run ``scenario`` in clock ``mode``."""
+def graph_for(
+    scenario: Scenario, mode: str = "lockstep", realtime_priority: int = REALTIME_PRIORITY
+) -> list[NodeSpec]:
+    """The node processes (with parameters and remaps) that run ``scenario`` in clock ``mode``, each at
+    SCHED_FIFO ``realtime_priority`` once started (0: the normal scheduler)."""
     from hydro.control.gains import GAIN_NAMES, load_gains
     from hydro.modifiers.registry import default_parameters
     from hydro.plant import load_params
@@ -105,11 +114,14 @@ def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
     params = load_params(scenario.plant.params)
     plant_file = "" if scenario.plant.params is None else str(scenario.plant.params)
     q0 = start_joints(scenario, params.a2)
+    if not 0 <= realtime_priority <= 99:
+        raise ValueError(f"realtime_priority must be 0 (off) … 99, got {realtime_priority}")
     common = {"control_period": period}
+    chain = {"realtime_priority": int(realtime_priority)}
     noise = params.sensor_noise if scenario.plant.sensor_noise is None else scenario.plant.sensor_noise
 
     driver = NodeSpec("hydro_sim", "driver", "hydro_sim", {
-        **common, "mode": mode, "plant_params": plant_file, "seed": scenario.seed,
+        **common, **chain, "mode": mode, "plant_params": plant_file, "seed": scenario.seed,
         "initial_position": [float(v) for v in q0],
         "plate_location": scenario.plate.x_e, "plate_stiffness": scenario.plate.k_e,
         "plate_damping": scenario.plate.c_e,
@@ -144,7 +156,7 @@ def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
         if "target_stiffness" in default_parameters(name) and "target_stiffness" not in overrides:
             overrides["target_stiffness"] = float(target.K[2])
         # a fresh graph has no other modifier to listen to before taking over (no discovery wait)
-        modifier_params = {**common, "a2": params.a2, "takeover_wait": 0.0, **overrides}
+        modifier_params = {**common, **chain, "a2": params.a2, "takeover_wait": 0.0, **overrides}
         if name in ESTIMATION_NODES:
             nodes.append(NodeSpec("hydro_estimation", ESTIMATION_NODES[name], name, modifier_params))
         else:
@@ -153,7 +165,7 @@ def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
             )
 
     nodes.append(NodeSpec("hydro_control", "impedance_filter", "impedance_filter", {
-        **common, "a2": params.a2, "form": target.form, "damping": "C",
+        **common, **chain, "a2": params.a2, "form": target.form, "damping": "C",
         "M": _plain(target.M), "C": _plain(target.C), "K": _plain(target.K),
         "clamp_to_joint_limits": True,
     }, filter_remaps))  # fmt: skip
@@ -161,7 +173,7 @@ def graph_for(scenario: Scenario, mode: str = "lockstep") -> list[NodeSpec]:
     spec = scenario.controller
     gains = load_gains(spec.gains).with_(**spec.overrides)
     joint_gains = (gains, gains, load_gains("extension"))
-    controller_params: dict[str, Any] = {**common, "plant_params": plant_file, "laws": [spec.law] * 3}
+    controller_params: dict[str, Any] = {**common, **chain, "plant_params": plant_file, "laws": [spec.law] * 3}
     for joint, g in zip(("joint_1", "joint_2", "joint_3"), joint_gains, strict=True):
         controller_params.update({f"{joint}.{n}": float(getattr(g, n)) for n in GAIN_NAMES})
     nodes.append(NodeSpec("hydro_control", "npi_controller", "npi_controller", controller_params))

@@ -57,12 +57,15 @@ def run_graph(
     timeout: float | None = None,
     progress: Callable[[str], None] | None = None,
     compose: bool = False,
+    realtime_priority: int | None = None,
 ) -> GraphRun:
     """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag.
 
     ``compose``: the controller nodes share one process (the driver and the recorder keep their own).
+    ``realtime_priority``: SCHED_FIFO priority of the driver and controllers (0: off; default
+    :data:`hydro.graph.compose.REALTIME_PRIORITY`).
     """
-    from hydro.graph.compose import graph_for, start_gate
+    from hydro.graph.compose import REALTIME_PRIORITY, graph_for, start_gate
     from hydro.scenario.spec import load_scenario
 
     if mode not in ("lockstep", "realtime"):
@@ -73,7 +76,8 @@ def run_graph(
     if bag.exists():
         raise ValueError(f"bag path {bag} exists already; refusing to overwrite a recording")
     log_dir = log_dir if log_dir is not None else work / "logs"
-    nodes = list(graph_for(scenario, mode))
+    priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
+    nodes = list(graph_for(scenario, mode, priority))
     names = [n.name for n in nodes]
     if DRIVER_NAME not in names:
         raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")

@@ -24,6 +24,13 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
         help="graph: the controller nodes share one process (faster on 2 cores)",
     )
     parser.add_argument(
+        "--realtime-priority",
+        type=int,
+        default=None,
+        help="graph: SCHED_FIFO priority of the driver and controller nodes, 0 = normal scheduling "
+        "(default 20; refused without CAP_SYS_NICE: normal scheduling, with a warning)",
+    )
+    parser.add_argument(
         "--plots", type=Path, default=None, help="write the run's figure (PNG) into this folder"
     )
     parser.add_argument("--json", action="store_true", help="print the metrics and duration_s as JSON")
@@ -41,7 +48,10 @@ def run_command(args: argparse.Namespace) -> int:
         from hydro.graph.run import result_from_bag, run_graph
 
         logs = args.bag.parent / "logs" if args.bag is not None else None  # node logs next to the bag
-        graph_run = run_graph(args.scenario, mode=args.mode, bag=args.bag, log_dir=logs, compose=args.compose)
+        graph_run = run_graph(
+            args.scenario, mode=args.mode, bag=args.bag, log_dir=logs, compose=args.compose,
+            realtime_priority=args.realtime_priority,
+        )  # fmt: skip
         result = result_from_bag(graph_run.bag, scenario)
         extra = {
             "bag": str(graph_run.bag),

@@ -1,0 +1,63 @@
+"""``realtime_priority``: a node's every thread runs SCHED_FIFO once started, or it says why not; a value
+out of range is refused at start with the reason."""
+
+from __future__ import annotations
+
+import os
+import resource
+import select
+import subprocess
+import time
+from collections.abc import Callable
+
+import pytest
+
+from conftest import ros_run_path, stop
+
+pytestmark = pytest.mark.ros
+PRIORITY = 15
+
+
+def _wait_for_line(proc: subprocess.Popen[bytes], needles: tuple[str, ...], timeout: float) -> str:
+    """The first output line holding one of ``needles`` (AssertionError with the output after ``timeout``)."""
+    assert proc.stdout is not None
+    seen: list[str] = []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        ready, _, _ = select.select([proc.stdout], [], [], 0.2)
+        if ready:
+            line = proc.stdout.readline().decode(errors="replace")
+            seen.append(line)
+            if any(n in line for n in needles):
+                return line
+    raise AssertionError(f"none of {needles} within {timeout} s; output:\n{''.join(seen)}")
+
+
+def _may_use_fifo(priority: int) -> bool:
+    return os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[1] >= priority
+
+
+def test_every_thread_of_a_node_runs_sched_fifo_at_its_realtime_priority(
+    processes: Callable[..., subprocess.Popen[bytes]],
+) -> None:
+    task = processes(ros_run_path("hydro_control", "task"), "--ros-args", "-p", f"realtime_priority:={PRIORITY}")
+    line = _wait_for_line(task, ("SCHED_FIFO priority", "refused"), timeout=60.0)
+    threads = [int(t) for t in os.listdir(f"/proc/{task.pid}/task")]
+    policies = {(os.sched_getscheduler(t), os.sched_getparam(t).sched_priority) for t in threads}
+    if _may_use_fifo(PRIORITY):
+        assert f"SCHED_FIFO priority {PRIORITY} on" in line
+        assert len(threads) > 1 and policies == {(os.SCHED_FIFO, PRIORITY)}  # the middleware's threads too
+    else:  # refused by the kernel: said so, and the node runs on with the normal scheduler
+        assert "refused" in line and policies == {(os.SCHED_OTHER, 0)}
+    time.sleep(1.0)  # spinning (rclpy 7.1 may abort on a Ctrl-C in the first moments of the spin)
+    assert task.poll() is None
+    assert stop(task) == 0  # a clean exit from real-time scheduling
+
+
+def test_a_realtime_priority_out_of_range_is_refused_at_start_with_the_reason() -> None:
+    proc = subprocess.run(
+        [str(ros_run_path("hydro_control", "task")), "--ros-args", "-p", "realtime_priority:=120"],
+        capture_output=True, timeout=60, text=True,
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert "refusing to start: realtime_priority" in proc.stdout + proc.stderr
