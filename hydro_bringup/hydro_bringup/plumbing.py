@@ -13,6 +13,7 @@ import contextlib
 import gc
 import math
 import os
+import signal
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -26,16 +27,21 @@ from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 WARN_THROTTLE_S = 2.0
 
 #: QoS of every topic of the chain (GRAPH.md): reliable, volatile. The depth is the writer's history: what a
-#: reliable reader that falls behind for a moment (the recorder, a test probe on a busy machine) can still be
-#: re-sent; with depth 10 such a reader lost samples. 1000 periods = 2 s at T = 2 ms.
+#: reliable reader that falls behind (the recorder, a test probe on a busy machine) can still be re-sent;
+#: with depth 10 such a reader lost samples, and with 1000 the recorder lost up to 25 % of a 10 s lockstep run
+#: once the chain ran at real-time priority (seconds behind at the end). 10 000 periods = 20 s at T = 2 ms.
+#: (KEEP_ALL is no way out: the middleware refuses the publish once ~10 000 samples wait — an exception in
+#: the node — and a reader that refused samples for a full history was not re-sent them, measured.)
+CHAIN_DEPTH = 10_000
 CHAIN_QOS = QoSProfile(
-    depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+    depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
 )
 #: QoS of the chain nodes' own subscriptions: the reader keeps the newest 8 samples. A node never needs an
 #: older one (it computes the newest complete stamp; lockstep has one or two in flight), and when it falls
@@ -397,6 +403,39 @@ def _normal_scheduling() -> None:
             os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
 
 
+class _StopRequest:
+    """SIGINT/SIGTERM → ``requested`` (the spin loop ends within its 0.1 s timeout); a second one raises
+    KeyboardInterrupt (the hand-over is cut short)."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._handle)
+
+    def _handle(self, signum: int, _frame: object) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+
+#: Longest a stopping node keeps taking messages that are still queued for it [s].
+DRAIN_TIMEOUT_S = 30.0
+
+
+def _drain(executor: Any, nodes: Sequence[Node]) -> None:
+    """A node with ``progress()`` (the recorder: messages written) keeps taking what its readers already
+    hold (acknowledged to the writers: nobody re-sends it) until 30 ms pass without progress."""
+    counters = [n.progress for n in nodes if callable(getattr(n, "progress", None))]
+    if not counters:
+        return
+    deadline = time.monotonic() + DRAIN_TIMEOUT_S
+    last, idle = sum(c() for c in counters), 0
+    while idle < 3 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+        now = sum(c() for c in counters)
+        last, idle = now, (idle + 1 if now == last else 0)
+
+
 #: Longest a finished node waits for its subscribers to acknowledge what it published [s].
 FLUSH_TIMEOUT_S = 10.0
 
@@ -416,7 +455,10 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     """:func:`spin_node` for several nodes composed in one process, on one executor."""
     from rclpy.experimental import EventsExecutor
 
-    rclpy.init(args=args)
+    # Ctrl-C / SIGTERM end the spin, not the context: a stopped node still hands over what it published
+    # (below) before its process ends; a second signal interrupts that
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = _StopRequest()
     nodes: list[Node] = []
     try:
         for factory in factories:
@@ -440,14 +482,10 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         _realtime_scheduling(nodes[0], priority)
     try:
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
-        while rclpy.ok() and not any(getattr(node, "finished", False) for node in nodes):
-            try:
-                executor.spin_once(timeout_sec=0.1)
-            except Exception:
-                if rclpy.ok():
-                    raise
-                break  # a callback in flight when the signal shut the context down
+        while not stop.requested and rclpy.ok() and not any(getattr(n, "finished", False) for n in nodes):
+            executor.spin_once(timeout_sec=0.1)
         if rclpy.ok():
+            _drain(executor, nodes)
             _flush(nodes)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

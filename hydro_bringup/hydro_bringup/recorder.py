@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from hydro.bag import BagWriter, typestore_with
-from hydro_bringup.plumbing import spin_node
+from hydro_bringup.plumbing import CHAIN_DEPTH, spin_node
 
 IGNORED = frozenset({"/parameter_events"})
 DISCOVERY_PERIOD_S = 0.2
@@ -64,11 +64,15 @@ class Recorder(Node):
             storage=self.get_parameter("storage").value,
             custom_data={str(k): str(v) for k, v in custom.items()},
         )
-        self._qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self._qos = QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self._recorded: dict[str, object] = {}
         self.create_timer(DISCOVERY_PERIOD_S, self._discover)
         self._discover()
         self.get_logger().info(f"recording to {output}")
+
+    def progress(self) -> int:
+        """Messages written so far (a stopping recorder spins until this stops moving)."""
+        return self.writer.count
 
     def close(self) -> None:
         """Finish the bag (``spin_node`` calls this on the way out, after Ctrl-C / SIGTERM too)."""

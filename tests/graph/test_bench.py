@@ -124,3 +124,15 @@ def test_driver_timing_is_read_from_the_drivers_last_diagnostics(tmp_path: Path)
     writer.close()
     with pytest.raises(ValueError, match="no step timing"):
         driver_timing(empty)
+
+
+def test_a_lockstep_bag_with_a_gap_is_found_out(tmp_path: Path) -> None:
+    from hydro.graph.run import missing_samples
+
+    samples = [(k, 1_000 * k) for k in range(11)]  # t_0 … t_10 (t_10: the driver's final sample)
+    commands = [(k, 1_000 * k + 500) for k in range(10) if k not in (4, 7)]
+    bag = _bag(tmp_path, samples, commands)
+    assert missing_samples(bag, 10, T) == {"/valve_command": 2}
+    # the answer to the final sample is a shutdown race: not a gap
+    complete = _bag(tmp_path / "complete", samples, [(k, 1_000 * k + 500) for k in range(10)])
+    assert missing_samples(complete, 10, T) == {}

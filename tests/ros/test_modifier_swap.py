@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 T_NS = 2_000_000
 SWAP_AFTER = 1000  #: periods (2 s) of the adaptive scheme before the swap: the arm is pressing on the plate
 AFTER = 250  #: periods recorded after the swap
+PROBE_LAG = 250  # samples the probe may be behind when the stopped modifier's process has ended
 
 
 def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_path: Path) -> None:
@@ -79,8 +80,10 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
         listened = latest[0]
         assert wait_until(lambda: latest[0] >= listened + 100, 60.0, spin)  # the adaptive one still runs
         assert graph.stop_node("indirect_adaptive") == 0
-        swap = latest[0]  # about where the adaptive modifier stopped (a few more may still be in flight)
-        took_over = wait_until(lambda: latest[0] >= swap + AFTER, 60.0, spin)
+        # about where the adaptive modifier stopped, or earlier: the probe did not spin while stop_node waited
+        # for the process to end (it hands over what it published first), so it may lag the chain
+        swap = latest[0]
+        took_over = wait_until(lambda: latest[0] >= swap + AFTER + PROBE_LAG, 60.0, spin)
         assert took_over, (swap, latest[0], {n: graph.log_text(n)[-1500:] for n in graph.processes})
         assert "indirect_adaptive" in graph.failed() and "modifier_b" not in graph.failed()
     finally:

@@ -1,7 +1,8 @@
 """``hydro bench graph --json``: how fast and how punctual the node graph is on this machine.
 
-- lockstep: simulated seconds per wall second of the benchmark scenario, one process per node and the
-  controllers composed in one process — from launch (start-up included) and while stepping (steady);
+- lockstep: simulated seconds per wall second of the benchmark scenario — one process per node with the
+  chain at SCHED_FIFO (the runner's default), the same at normal scheduling, and the controllers composed
+  in one process — from launch (start-up included) and while stepping (steady, on the driver's clock);
 - realtime: achieved control rate, chain latency (``joint_states`` t_k received → ``valve_command`` t_k
   received, both by the recorder, on one clock) p50/p99/max, and missed periods (commands for t_k that
   arrived after sample t_k+1, so the driver applied a stale command for a period).
@@ -21,6 +22,7 @@ import yaml
 
 from hydro import topics
 from hydro.bag import header_stamp_ns, read_bag_decoded
+from hydro.graph.compose import REALTIME_PRIORITY
 from hydro.graph.timing import QUANTILES, step_timing
 from hydro.scenario.profiles import sample_stamp_ns
 
@@ -31,6 +33,13 @@ DRIVER_STATUS = "hydro_sim: driver"
 #: two cores (p50 ≈ 2 ms) is a whole period; at 5 ms it fits. The benchmark scenario regulates as well at
 #: 5 ms in process (1000 N: final 999.97 N, overshoot 43 N, vs 1000.86 N / 45 N at 2 ms; measured).
 REALTIME_PERIOD_S = 0.005
+
+#: Lockstep layouts: (controllers composed in one process, realtime_priority of the chain nodes).
+LAYOUTS: dict[str, tuple[bool, int]] = {
+    "lockstep": (False, REALTIME_PRIORITY),
+    "lockstep_normal_scheduling": (False, 0),
+    "lockstep_composed": (True, REALTIME_PRIORITY),
+}
 
 
 def _scenario_copy(source: Path, duration: float, folder: Path, period: float | None = None) -> Path:
@@ -145,11 +154,14 @@ def bench_graph(
     with tempfile.TemporaryDirectory(prefix="hydro-bench-") as tmp:
         folder = Path(tmp)
         short = _scenario_copy(scenario, lockstep_s, folder)
-        for key, compose in (("lockstep", False), ("lockstep_composed", True)):
-            results = []
-            for i in range(runs):
-                lock = run_graph(short, "lockstep", bag=folder / f"{key}-{i}", compose=compose)
-                results.append({
+        # the layouts take turns, run by run: the host's steal drifts over minutes, a ratio stays fair
+        results: dict[str, list[dict[str, Any]]] = {key: [] for key in LAYOUTS}
+        for i in range(runs):
+            for key, (compose, priority) in LAYOUTS.items():
+                lock = run_graph(
+                    short, "lockstep", bag=folder / f"{key}-{i}", compose=compose, realtime_priority=priority
+                )
+                results[key].append({
                     "simulated_s": lock.simulated_s,
                     "wall_s": round(lock.wall_s, 3),
                     "real_time_factor": round(lock.real_time_factor, 3),
@@ -157,22 +169,29 @@ def bench_graph(
                     "recorder_steady_real_time_factor":
                         lockstep_rate(lock.bag, period)["steady_real_time_factor"],
                     "processes": len(lock.exit_codes),
+                    "realtime_priority": priority,
                 })  # fmt: skip
-            results.sort(key=lambda r: r["steady_real_time_factor"])
+        for key, layout in results.items():
+            layout.sort(key=lambda r: r["steady_real_time_factor"])
             out[key] = {
-                **results[len(results) // 2],
-                "runs_steady_real_time_factor": [r["steady_real_time_factor"] for r in results],
+                **layout[len(layout) // 2],
+                "runs_steady_real_time_factor": [r["steady_real_time_factor"] for r in layout],
                 "note": f"median of {runs} runs; real_time_factor: wall time from launch to the end "
                 "(start-up: imports, numba caches, discovery, first sample); steady_real_time_factor and "
                 "wall_per_period_ms: second to last sample on the driver's clock "
                 "(recorder_steady_real_time_factor: the same on the recorder's receive times)",
             }
+        out["fifo_speedup"] = round(
+            out["lockstep"]["steady_real_time_factor"]
+            / out["lockstep_normal_scheduling"]["steady_real_time_factor"], 2
+        )  # fmt: skip
         real_scenario = _scenario_copy(scenario, realtime_s, folder, realtime_period)
         real = run_graph(real_scenario, "realtime", bag=folder / "realtime")
         out["realtime"] = {
             "control_period_s": realtime_period,
             "simulated_s": real.simulated_s,
             **chain_timing(real.bag, realtime_period),
+            "driver_period_ms": driver_timing(real.bag)["wall_per_period_ms"],
         }
     out["machine"] = machine()
     out["cpu_steal_percent"] = steal_percent(started, cpu_times())

@@ -133,9 +133,44 @@ def run_graph(
             f"recorder exited with {codes.get(RECORDER_NAME)}: the bag {bag} may be incomplete; "
             f"{_tails(graph, {RECORDER_NAME: 1})}"
         )
+    if mode == "lockstep":
+        gaps = missing_samples(bag, round(scenario.duration / scenario.control_period), scenario.control_period)
+        if gaps:
+            raise RuntimeError(
+                f"the bag {bag} misses samples the graph computed (the recorder fell too far behind): {gaps}"
+            )
     if progress:
         progress(f"graph finished in {wall:.1f} s wall; bag {bag}")
     return GraphRun(bag=bag, exit_codes=codes, wall_s=wall, simulated_s=scenario.duration, log_dir=log_dir)
+
+
+#: Topics a lockstep graph publishes once per sample: the driver's and the chain's (diagnostics, rosout and
+#: the e-stop are not per sample).
+PER_SAMPLE_TOPICS = (
+    topics.JOINT_STATES, topics.WRENCH, topics.ACTUATOR_STATES, topics.CLOCK, topics.TASK_REFERENCE,
+    topics.POSITION_REFERENCE, topics.ENVIRONMENT_ESTIMATE, topics.JOINT_SETPOINT, topics.VALVE_COMMAND,
+    topics.CONTROLLER_DIAGNOSTICS,
+)  # fmt: skip
+
+
+def missing_samples(bag: Path, n_periods: int, period: float) -> dict[str, int]:
+    """Per recorded per-sample topic, how many of the stamps t_0 … t_{n−1} the bag lacks (only topics with
+    a gap). What the graph does with the final sample t_n is a shutdown race and is not counted."""
+    import struct
+
+    from hydro.bag import read_bag
+    from hydro.scenario.profiles import sample_stamp_ns
+
+    wanted = {"/" + t for t in PER_SAMPLE_TOPICS}
+    stamps: dict[str, set[int]] = {}
+    for m in read_bag(bag):
+        if m.topic in wanted:
+            # every per-sample message starts with a stamp (a Header's or /clock's): sec, nanosec after the
+            # 4-byte CDR encapsulation
+            sec, nanosec = struct.unpack_from("<iI" if m.raw[1] == 1 else ">iI", m.raw, 4)
+            stamps.setdefault(m.topic, set()).add(sec * 1_000_000_000 + nanosec)
+    expected = {sample_stamp_ns(k, period) for k in range(n_periods)}
+    return {topic: len(expected - seen) for topic, seen in sorted(stamps.items()) if expected - seen}
 
 
 def _tails(graph: Graph, names: dict[str, int]) -> str:
