@@ -132,7 +132,7 @@ def test_a_lockstep_bag_with_a_gap_is_found_out(tmp_path: Path) -> None:
     samples = [(k, 1_000 * k) for k in range(11)]  # t_0 … t_10 (t_10: the driver's final sample)
     commands = [(k, 1_000 * k + 500) for k in range(10) if k not in (4, 7)]
     bag = _bag(tmp_path, samples, commands)
-    assert missing_samples(bag, 10, T) == {"/valve_command": 2}
+    assert missing_samples(bag, 10, T) == {"/valve_command": [4, 7]}
     # the answer to the final sample is a shutdown race: not a gap
     complete = _bag(tmp_path / "complete", samples, [(k, 1_000 * k + 500) for k in range(10)])
     assert missing_samples(complete, 10, T) == {}

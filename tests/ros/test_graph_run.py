@@ -66,6 +66,7 @@ def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_pa
     last_ns = round((PERIODS - 1) * scenario.control_period * 1e9)
     data = _data(first.bag, last_ns)
     assert {k: len(v) for k, v in data.items() if len(v) != PERIODS} == {}  # every topic, every sample
+    assert first.missing == {} and second.missing == {}  # and the runner's own check agrees
     assert data == _data(second.bag, last_ns)
 
     # the driver timed its own stepping, samples 1 … PERIODS (sample 0 waits for the graph to start): a

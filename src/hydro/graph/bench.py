@@ -170,6 +170,7 @@ def bench_graph(
                         lockstep_rate(lock.bag, period)["steady_real_time_factor"],
                     "processes": len(lock.exit_codes),
                     "realtime_priority": priority,
+                    "bag_missing_samples": {t: len(ks) for t, ks in lock.missing.items()},
                 })  # fmt: skip
         for key, layout in results.items():
             layout.sort(key=lambda r: r["steady_real_time_factor"])

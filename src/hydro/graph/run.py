@@ -13,7 +13,7 @@ import subprocess
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +33,8 @@ class GraphRun:
     wall_s: float
     simulated_s: float
     log_dir: Path
+    #: lockstep: per-sample topics whose bag lacks samples the graph computed → those samples k (empty: none)
+    missing: dict[str, list[int]] = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
@@ -133,15 +135,20 @@ def run_graph(
             f"recorder exited with {codes.get(RECORDER_NAME)}: the bag {bag} may be incomplete; "
             f"{_tails(graph, {RECORDER_NAME: 1})}"
         )
+    gaps: dict[str, list[int]] = {}
     if mode == "lockstep":
         gaps = missing_samples(bag, round(scenario.duration / scenario.control_period), scenario.control_period)
-        if gaps:
-            raise RuntimeError(
-                f"the bag {bag} misses samples the graph computed (the recorder fell too far behind): {gaps}"
-            )
     if progress:
         progress(f"graph finished in {wall:.1f} s wall; bag {bag}")
-    return GraphRun(bag=bag, exit_codes=codes, wall_s=wall, simulated_s=scenario.duration, log_dir=log_dir)
+        if gaps:
+            progress(f"WARNING: the bag lacks samples the graph computed (topic: samples k): {_brief(gaps)}")
+    return GraphRun(
+        bag=bag, exit_codes=codes, wall_s=wall, simulated_s=scenario.duration, log_dir=log_dir, missing=gaps
+    )
+
+
+def _brief(gaps: dict[str, list[int]]) -> str:
+    return "; ".join(f"{t}: {ks[:5]}{' …' if len(ks) > 5 else ''} ({len(ks)})" for t, ks in gaps.items())
 
 
 #: Topics a lockstep graph publishes once per sample: the driver's and the chain's (diagnostics, rosout and
@@ -153,9 +160,9 @@ PER_SAMPLE_TOPICS = (
 )  # fmt: skip
 
 
-def missing_samples(bag: Path, n_periods: int, period: float) -> dict[str, int]:
-    """Per recorded per-sample topic, how many of the stamps t_0 … t_{n−1} the bag lacks (only topics with
-    a gap). What the graph does with the final sample t_n is a shutdown race and is not counted."""
+def missing_samples(bag: Path, n_periods: int, period: float) -> dict[str, list[int]]:
+    """Per recorded per-sample topic, the samples k of t_0 … t_{n−1} the bag lacks (only topics with a
+    gap). What the graph does with the final sample t_n is a shutdown race and is not counted."""
     import struct
 
     from hydro.bag import read_bag
@@ -169,8 +176,12 @@ def missing_samples(bag: Path, n_periods: int, period: float) -> dict[str, int]:
             # 4-byte CDR encapsulation
             sec, nanosec = struct.unpack_from("<iI" if m.raw[1] == 1 else ">iI", m.raw, 4)
             stamps.setdefault(m.topic, set()).add(sec * 1_000_000_000 + nanosec)
-    expected = {sample_stamp_ns(k, period) for k in range(n_periods)}
-    return {topic: len(expected - seen) for topic, seen in sorted(stamps.items()) if expected - seen}
+    expected = {sample_stamp_ns(k, period): k for k in range(n_periods)}
+    return {
+        topic: sorted(expected[s] for s in set(expected) - seen)
+        for topic, seen in sorted(stamps.items())
+        if set(expected) - seen
+    }
 
 
 def _tails(graph: Graph, names: dict[str, int]) -> str:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +60,10 @@ def run_command(args: argparse.Namespace) -> int:
             "mode": args.mode,
             "processes": len(graph_run.exit_codes),
         }
+        if graph_run.missing:  # the figures then come from an incomplete record: say so, loudly
+            extra["bag_missing_samples"] = {t: len(ks) for t, ks in graph_run.missing.items()}
+            print(f"WARNING: the bag lacks samples the graph computed: {extra['bag_missing_samples']}",
+                  file=sys.stderr)  # fmt: skip
     else:
         result = run_scenario(scenario)
     metrics: dict[str, Any] = dict(result.metrics())
