@@ -27,9 +27,9 @@ from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 WARN_THROTTLE_S = 2.0
 
@@ -39,9 +39,12 @@ WARN_THROTTLE_S = 2.0
 #: once the chain ran at real-time priority (seconds behind at the end). 10 000 periods = 20 s at T = 2 ms.
 #: (KEEP_ALL is no way out: the middleware refuses the publish once ~10 000 samples wait — an exception in
 #: the node — and a reader that refused samples for a full history was not re-sent them, measured.)
+#: Transient-local: a reader that matches late (the recorder, whose discovery of each publisher can finish
+#: after the first samples: bags lacked the first ~140 samples of task_reference, 1 run in 3) is handed
+#: what was published before; the chain nodes' own readers are volatile and get nothing old.
 CHAIN_DEPTH = 10_000
 CHAIN_QOS = QoSProfile(
-    depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+    depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
 #: QoS of the chain nodes' own subscriptions: the reader keeps the newest 8 samples. A node never needs an
 #: older one (it computes the newest complete stamp; lockstep has one or two in flight), and when it falls

@@ -19,7 +19,7 @@ from pathlib import Path
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from hydro.bag import BagWriter, typestore_with
 from hydro_bringup.plumbing import CHAIN_DEPTH, spin_node
@@ -64,7 +64,6 @@ class Recorder(Node):
             storage=self.get_parameter("storage").value,
             custom_data={str(k): str(v) for k, v in custom.items()},
         )
-        self._qos = QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self._recorded: dict[str, object] = {}
         self.create_timer(DISCOVERY_PERIOD_S, self._discover)
         self._discover()
@@ -96,8 +95,20 @@ class Recorder(Node):
                 self._recorded[topic] = None
                 continue
             self._recorded[topic] = self.create_subscription(
-                self._message_class(msgtype), topic, self._writer_for(topic, msgtype), self._qos, raw=True
-            )
+                self._message_class(msgtype), topic, self._writer_for(topic, msgtype), self._qos_for(topic),
+                raw=True,
+            )  # fmt: skip
+
+    def _qos_for(self, topic: str) -> QoSProfile:
+        """Transient-local when every publisher known offers it (the chain's do): the writers then hand over
+        what they published before they matched this reader — discovery between the recorder and each
+        publisher can finish after the graph's first samples. Volatile otherwise (a transient-local reader
+        would not match a volatile writer at all), as ``ros2 bag record`` adapts to its publishers."""
+        infos = self.get_publishers_info_by_topic(topic)
+        local = DurabilityPolicy.TRANSIENT_LOCAL
+        durable = bool(infos) and all(i.qos_profile.durability == local for i in infos)
+        durability = DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE
+        return QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE, durability=durability)
 
     @staticmethod
     def _message_class(msgtype: str) -> type:

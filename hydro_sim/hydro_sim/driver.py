@@ -168,7 +168,7 @@ class Driver(Node):
         self.create_subscription(
             ValveCommand, topics.VALVE_COMMAND, self._on_command, CHAIN_READER_QOS, raw=True
         )
-        self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos)
+        self.create_subscription(Bool, topics.ESTOP, self._on_estop, CHAIN_READER_QOS)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
         self._gate = _start_gate(p["start_gate"])
         self._started = self._graph_ready()
@@ -335,7 +335,11 @@ class Driver(Node):
                 "hydro_sim: driver",
                 ERROR if self._stalled else OK,
                 "lockstep stalled" if self._stalled else f"{self.mode} running",
-                {"t": f"{self._plant_time():.4f}", "dropped_commands": self._dropped, **self._timing_values()},
+                {
+                    "t": f"{self._plant_time():.4f}",
+                    "dropped_commands": self._dropped,
+                    **self._timing_values(),
+                },
             ),
             diagnostic("hydro_sim: safety", ERROR if s.latched else OK, s.latched or "not latched"),
             diagnostic(

@@ -106,7 +106,8 @@ def test_driver_timing_is_read_from_the_drivers_last_diagnostics(tmp_path: Path)
         return bytes(typestore.serialize_cdr(types[msgtype](header=header, status=[status]), msgtype))
 
     final = {"t": "0.2000", "steady_real_time_factor": "1.25", "timed_periods": "99"}
-    final.update({f"wall_per_period_ms_{q}": str(v) for q, v in (("p50", 1.5), ("p90", 2), ("p99", 3), ("max", 9))})
+    quantiles = (("p50", 1.5), ("p90", 2), ("p99", 3), ("max", 9))
+    final.update({f"wall_per_period_ms_{q}": str(v) for q, v in quantiles})
     path = tmp_path / "bag"
     writer = BagWriter(path, typestore)
     writer.write("/" + topics.DIAGNOSTICS, msgtype, 1, array(0, {"t": "0.0000"}))  # while running: none

@@ -11,7 +11,6 @@ import time
 from collections.abc import Callable
 
 import pytest
-
 from conftest import ros_run_path, stop
 
 pytestmark = pytest.mark.ros
@@ -40,7 +39,9 @@ def _may_use_fifo(priority: int) -> bool:
 def test_every_thread_of_a_node_runs_sched_fifo_at_its_realtime_priority(
     processes: Callable[..., subprocess.Popen[bytes]],
 ) -> None:
-    task = processes(ros_run_path("hydro_control", "task"), "--ros-args", "-p", f"realtime_priority:={PRIORITY}")
+    task = processes(
+        ros_run_path("hydro_control", "task"), "--ros-args", "-p", f"realtime_priority:={PRIORITY}"
+    )
     line = _wait_for_line(task, ("SCHED_FIFO priority", "refused"), timeout=60.0)
     threads = [int(t) for t in os.listdir(f"/proc/{task.pid}/task")]
     policies = {(os.sched_getscheduler(t), os.sched_getparam(t).sched_priority) for t in threads}

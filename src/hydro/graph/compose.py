@@ -173,7 +173,9 @@ def graph_for(
     spec = scenario.controller
     gains = load_gains(spec.gains).with_(**spec.overrides)
     joint_gains = (gains, gains, load_gains("extension"))
-    controller_params: dict[str, Any] = {**common, **chain, "plant_params": plant_file, "laws": [spec.law] * 3}
+    controller_params: dict[str, Any] = {
+        **common, **chain, "plant_params": plant_file, "laws": [spec.law] * 3
+    }
     for joint, g in zip(("joint_1", "joint_2", "joint_3"), joint_gains, strict=True):
         controller_params.update({f"{joint}.{n}": float(getattr(g, n)) for n in GAIN_NAMES})
     nodes.append(NodeSpec("hydro_control", "npi_controller", "npi_controller", controller_params))

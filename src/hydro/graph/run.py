@@ -137,7 +137,8 @@ def run_graph(
         )
     gaps: dict[str, list[int]] = {}
     if mode == "lockstep":
-        gaps = missing_samples(bag, round(scenario.duration / scenario.control_period), scenario.control_period)
+        period = scenario.control_period
+        gaps = missing_samples(bag, round(scenario.duration / period), period)
     if progress:
         progress(f"graph finished in {wall:.1f} s wall; bag {bag}")
         if gaps:
