@@ -31,7 +31,7 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
     from rclpy.node import Node
 
     from hydro import topics
-    from hydro.graph.compose import graph_for
+    from hydro.graph.compose import REALTIME_PRIORITY, graph_for
     from hydro.graph.processes import Graph, NodeSpec
     from hydro.scenario.spec import load_scenario
 
@@ -73,7 +73,13 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
         graph.start()
         assert wait_until(lambda: len(x_r) >= SWAP_AFTER, 120.0, spin), graph.failed()
         graph.start_node(
-            NodeSpec("hydro_control", "modifier", "modifier_b", {"modifier": "none", "a2": 0.15})
+            # at the chain's priority, as the runner starts a modifier: the critical path is all SCHED_FIFO
+            NodeSpec(
+                "hydro_control",
+                "modifier",
+                "modifier_b",
+                {"modifier": "none", "a2": 0.15, "realtime_priority": REALTIME_PRIORITY},
+            )
         )
         listening = "hearing another modifier's position_reference"
         assert wait_until(lambda: listening in graph.log_text("modifier_b"), 60.0, spin)
