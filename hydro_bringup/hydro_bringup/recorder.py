@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from hydro.bag import BagWriter, typestore_with
-from hydro_bringup.plumbing import CHAIN_DEPTH, spin_node
+from hydro_bringup.plumbing import CHAIN_DEPTH, process_threads, spin_node
 
 IGNORED = frozenset({"/parameter_events"})
 DISCOVERY_PERIOD_S = 0.2
@@ -129,10 +129,10 @@ def _renice(increment: int) -> None:
         return
     os.nice(increment)  # the main thread; threads created from now on inherit it
     target = os.getpriority(os.PRIO_PROCESS, 0)
-    for tid in os.listdir("/proc/self/task"):
+    for tid in process_threads():
         with contextlib.suppress(OSError):  # a thread that ended meanwhile
-            current = os.getpriority(os.PRIO_PROCESS, int(tid))
-            os.setpriority(os.PRIO_PROCESS, int(tid), max(target, current))
+            current = os.getpriority(os.PRIO_PROCESS, tid)
+            os.setpriority(os.PRIO_PROCESS, tid, max(target, current))
 
 
 def main(args: list[str] | None = None) -> None:

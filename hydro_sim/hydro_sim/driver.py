@@ -158,6 +158,7 @@ class Driver(Node):
         self._last_step = round(float(p["duration"]) / self.period) if p["duration"] > 0.0 else -1
         #: (k, monotonic ns) when sample k ≥ 1 went out: the driver's own step timing (see _timing)
         self._stepped: deque[tuple[int, int]] = deque(maxlen=TIMED_STEPS)
+        self._final_timing: dict[str, Any] = {}  # _timing() of the completed scenario
 
         qos = CHAIN_QOS
         self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -277,7 +278,7 @@ class Driver(Node):
         self._publish()
         self._stepped.append((self._step, time.monotonic_ns()))
         if self._step == self._last_step:
-            timing = self._timing()
+            self._final_timing = timing = self._timing()
             self.get_logger().info(
                 f"scenario complete at t = {self._plant_time():.4f} s"
                 + (f"; stepping {timing['steady_real_time_factor']}x real time" if timing else "")
@@ -323,8 +324,8 @@ class Driver(Node):
             self._publish_diagnostics()
 
     def _timing_values(self) -> dict[str, object]:
-        """The step timing as diagnostic values, once the scenario is complete (computing it is not free)."""
-        return _flat(self._timing()) if self.finished or self._step == self._last_step else {}
+        """The step timing as diagnostic values, once the scenario is complete (computed once, then)."""
+        return _flat(self._final_timing)
 
     def _publish_diagnostics(self) -> None:
         s, m = self.safety.state, self._measurement
