@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from collections import deque
 from typing import Any
@@ -130,6 +131,14 @@ class Driver(Node):
                 [""],
                 "hold sample t_0 (and the realtime clock) until each 'topic=count' has that many subscribers "
                 "(the graph connected: the recorder hears every topic from the first sample)",
+                read_only=True,
+            ),
+            Param(
+                "step_times_file",
+                "",
+                "CSV the driver writes when the scenario completes: each sample k >= 1 with the "
+                "CLOCK_MONOTONIC time [ns] it went out ('' = none; the benchmark relates the pace to the "
+                "host's CPU steal)",
                 read_only=True,
             ),
             Param(
@@ -279,12 +288,25 @@ class Driver(Node):
         self._stepped.append((self._step, time.monotonic_ns()))
         if self._step == self._last_step:
             self._final_timing = timing = self._timing()
+            self._write_step_times()
             self.get_logger().info(
                 f"scenario complete at t = {self._plant_time():.4f} s"
                 + (f"; stepping {timing['steady_real_time_factor']}x real time" if timing else "")
             )
             self._publish_diagnostics()
             self.finished = True
+
+    def _write_step_times(self) -> None:
+        path = str(self.params.values["step_times_file"])
+        if not path:
+            return
+        try:  # written whole, then renamed: a reader never sees half a file
+            with open(path + ".part", "w") as out:
+                out.write("k,monotonic_ns\n")
+                out.writelines(f"{k},{ns}\n" for k, ns in self._stepped)
+            os.replace(path + ".part", path)
+        except OSError as exc:
+            self.get_logger().warning(f"step_times_file {path!r} not written: {exc}")
 
     def _timing(self) -> dict[str, Any]:
         """Real-time factor and wall time per period over the last samples stepped (from sample 1: sample 0

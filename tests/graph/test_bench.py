@@ -9,8 +9,15 @@ import pytest
 
 from hydro import topics
 from hydro.bag import BagWriter, typestore_with
-from hydro.graph.bench import DRIVER_STATUS, chain_timing, driver_timing, lockstep_rate, steal_percent
-from hydro.graph.timing import step_timing
+from hydro.graph.bench import (
+    DRIVER_STATUS,
+    chain_timing,
+    driver_timing,
+    lockstep_rate,
+    read_step_times,
+    steal_percent,
+)
+from hydro.graph.timing import steal_model, steal_windows, step_timing
 
 ROOT = Path(__file__).resolve().parents[2]
 T = 0.002
@@ -88,6 +95,60 @@ def test_step_timing_counts_a_gap_of_samples_as_that_many_periods() -> None:
         step_timing([1, 2], [0, 1], T)
     with pytest.raises(ValueError, match="ascending"):
         step_timing([1, 3, 2], [0, 1, 2], T)
+
+
+def _stolen_run(steal_by_window: list[float], at_no_steal_ms: float, ms_per_percent: float) -> tuple:
+    """A host whose steal is constant within each 0.2 s window (/proc/stat read every 10 ms, 2 CPUs of
+    100 jiffies/s) and a graph whose wall time per period grows by exactly ``ms_per_percent`` per % of it."""
+    stat, steps, wall = [], [], []
+    t_ns, k, steal, total = 0, 1, 0, 0
+    for share in steal_by_window:
+        per_period_ns = round((at_no_steal_ms + ms_per_percent * share) * 1e6)
+        end = t_ns + 200_000_000
+        for _ in range(20):
+            stat.append((t_ns, steal, total))
+            steal, total = steal + round(2 * share / 100), total + 2
+            t_ns += 10_000_000
+        while (wall[-1] if wall else -per_period_ns) + per_period_ns < end:
+            wall.append((wall[-1] + per_period_ns) if wall else 0)
+            steps.append(k)
+            k += 1
+    stat.append((t_ns, steal, total))
+    return steps, wall, stat
+
+
+def test_steal_model_recovers_the_pace_the_host_steal_sets() -> None:
+    # 1.0 ms per period at no steal, +0.05 ms per % of steal: below 1x (2 ms) above 20 % steal
+    steal = [0.0, 50.0, 100.0, 50.0, 0.0, 100.0]  # whole jiffies: 0, 1, 2 of 2 per 10 ms
+    steps, wall, stat = _stolen_run(steal, 1.0, 0.05)
+    windows = steal_windows(steps, wall, stat)
+    assert [w[0] for w in windows] == steal
+    # each window's periods take its pace, to the 1 ns the synthetic times are rounded to
+    assert [w[1] for w in windows] == pytest.approx([1.0 + 0.05 * s for s in steal], abs=1e-6)
+    model = steal_model(windows, T)
+    assert model["wall_per_period_ms_at_no_steal"] == pytest.approx(1.0, abs=1e-3)
+    assert model["ms_per_steal_percent"] == pytest.approx(0.05, abs=1e-4)
+    assert model["real_time_factor_at_no_steal"] == pytest.approx(2.0, abs=0.01)
+    assert model["real_time_below_steal_percent"] == pytest.approx(20.0, abs=0.1)
+    assert model["correlation"] == 1.0 and model["steal_percent_range"] == [0.0, 100.0]
+
+
+def test_steal_model_of_a_host_that_steals_nothing_reports_the_pace_and_no_line() -> None:
+    steps, wall, stat = _stolen_run([0.0] * 4, 1.5, 0.05)
+    model = steal_model(steal_windows(steps, wall, stat), T)
+    assert model["ms_per_steal_percent"] is None
+    assert model["wall_per_period_ms"] == pytest.approx(1.5, abs=1e-3)
+    with pytest.raises(ValueError, match="at least 3 windows"):
+        steal_model(steal_windows(steps, wall, stat)[:2], T)
+
+
+def test_step_times_file_is_read_and_checked(tmp_path: Path) -> None:
+    path = tmp_path / "steps.csv"
+    path.write_text("k,monotonic_ns\n1,100\n2,2100\n")
+    assert read_step_times(path) == ([1, 2], [100, 2100])
+    path.write_text("1,100\n")
+    with pytest.raises(ValueError, match="not a driver step-times file"):
+        read_step_times(path)
 
 
 def test_driver_timing_is_read_from_the_drivers_last_diagnostics(tmp_path: Path) -> None:

@@ -10,8 +10,9 @@ import pytest
 import yaml
 
 from hydro.bag import bag_custom_data, read_bag
-from hydro.graph.bench import driver_timing
+from hydro.graph.bench import driver_timing, read_step_times
 from hydro.graph.run import result_from_bag, run_graph
+from hydro.graph.timing import step_timing
 from hydro.scenario.spec import load_scenario, run_scenario
 
 pytestmark = pytest.mark.ros
@@ -53,7 +54,10 @@ def _data(bag: Path, last_ns: int) -> dict[str, list[bytes]]:
 def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_path: Path) -> None:
     path = _short_benchmark(tmp_path)
     scenario = load_scenario(path)
-    first = run_graph(path, "lockstep", bag=tmp_path / "first", log_dir=tmp_path / "logs1")
+    steps_csv = tmp_path / "steps.csv"
+    first = run_graph(
+        path, "lockstep", bag=tmp_path / "first", log_dir=tmp_path / "logs1", step_times=steps_csv
+    )
     second = run_graph(path, "lockstep", bag=tmp_path / "second", log_dir=tmp_path / "logs2")
     core = run_scenario(scenario)
     graph = result_from_bag(first.bag, scenario)
@@ -76,6 +80,10 @@ def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_pa
     assert timing["steady_real_time_factor"] >= first.real_time_factor
     quantiles = list(timing["wall_per_period_ms"].values())
     assert quantiles == sorted(quantiles) and quantiles[0] > 0.0
+    # … and wrote the times it took them from: every sample once, in order, on a clock that only advances
+    steps, wall_ns = read_step_times(steps_csv)
+    assert steps == list(range(1, PERIODS + 1)) and bool(np.all(np.diff(wall_ns) > 0))
+    assert step_timing(steps, wall_ns, scenario.control_period) == timing
 
     custom = bag_custom_data(first.bag)
     assert yaml.safe_load(custom["scenario"]) == yaml.safe_load(path.read_text())

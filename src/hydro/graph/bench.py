@@ -5,7 +5,10 @@
   in one process — from launch (start-up included) and while stepping (steady, on the driver's clock);
 - realtime: achieved control rate, chain latency (``joint_states`` t_k received → ``valve_command`` t_k
   received, both by the recorder, on one clock) p50/p99/max, and missed periods (commands for t_k that
-  arrived after sample t_k+1, so the driver applied a stale command for a period).
+  arrived after sample t_k+1, so the driver applied a stale command for a period);
+- the host's CPU steal (``/proc/stat``): per run, and per lockstep layout a line through the wall time per
+  period against the steal of 0.2 s windows — on a shared VM the steal, not the load, sets the pace from one
+  minute to the next, so the figure says how fast at no steal and up to which steal the graph keeps 1x.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ import json
 import os
 import platform
 import tempfile
+import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +28,7 @@ import yaml
 from hydro import topics
 from hydro.bag import header_stamp_ns, read_bag_decoded
 from hydro.graph.compose import REALTIME_PRIORITY
-from hydro.graph.timing import QUANTILES, step_timing
+from hydro.graph.timing import QUANTILES, steal_model, steal_windows, step_timing
 from hydro.scenario.profiles import sample_stamp_ns
 
 #: Name of the driver's own status in its ``diagnostics`` (hydro_sim/driver.py).
@@ -33,6 +38,10 @@ DRIVER_STATUS = "hydro_sim: driver"
 #: two cores (p50 ≈ 2 ms) is a whole period; at 5 ms it fits. The benchmark scenario regulates as well at
 #: 5 ms in process (1000 N: final 999.97 N, overshoot 43 N, vs 1000.86 N / 45 N at 2 ms; measured).
 REALTIME_PERIOD_S = 0.005
+
+#: Window of the steal model [s]: /proc/stat counts in 10 ms jiffies, so a 0.2 s window on two CPUs
+#: resolves steal to 2.5 % and still holds ~100 control periods at 1x real time.
+STEAL_WINDOW_S = 0.2
 
 #: Lockstep layouts: (controllers composed in one process, realtime_priority of the chain nodes).
 LAYOUTS: dict[str, tuple[bool, int]] = {
@@ -136,6 +145,46 @@ def steal_percent(before: tuple[int, int], after: tuple[int, int]) -> float:
     return round(100.0 * (after[0] - before[0]) / total, 1) if total > 0 else 0.0
 
 
+class StealSampler:
+    """``/proc/stat`` as (monotonic ns, steal, total jiffies), every ``interval_s`` while the ``with`` block
+    runs."""
+
+    def __init__(self, interval_s: float = 0.01) -> None:
+        self.interval_s = interval_s
+        self.samples: list[tuple[int, int, int]] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="steal-sampler", daemon=True)
+
+    def _run(self) -> None:
+        while True:
+            self.samples.append((time.monotonic_ns(), *cpu_times()))
+            if self._stop.wait(self.interval_s):
+                return
+
+    def __enter__(self) -> StealSampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def steal_percent(self) -> float:
+        if len(self.samples) < 2:
+            return 0.0
+        (_, steal0, total0), (_, steal1, total1) = self.samples[0], self.samples[-1]
+        return steal_percent((steal0, total0), (steal1, total1))
+
+
+def read_step_times(path: Path) -> tuple[list[int], list[int]]:
+    """The driver's ``step_times_file``: sample indices and their CLOCK_MONOTONIC times [ns]."""
+    rows = path.read_text().splitlines()
+    if not rows or rows[0] != "k,monotonic_ns":
+        raise ValueError(f"{path} is not a driver step-times file (header {rows[:1]})")
+    pairs = [tuple(int(v) for v in row.split(",")) for row in rows[1:]]
+    return [p[0] for p in pairs], [p[1] for p in pairs]
+
+
 def bench_graph(
     scenario: Path,
     realtime_s: float = 60.0,
@@ -156,11 +205,16 @@ def bench_graph(
         short = _scenario_copy(scenario, lockstep_s, folder)
         # the layouts take turns, run by run: the host's steal drifts over minutes, a ratio stays fair
         results: dict[str, list[dict[str, Any]]] = {key: [] for key in LAYOUTS}
+        windows: dict[str, list[tuple[float, float]]] = {key: [] for key in LAYOUTS}
         for i in range(runs):
             for key, (compose, priority) in LAYOUTS.items():
-                lock = run_graph(
-                    short, "lockstep", bag=folder / f"{key}-{i}", compose=compose, realtime_priority=priority
-                )
+                times = folder / f"{key}-{i}.steps.csv"
+                with StealSampler() as sampler:
+                    lock = run_graph(
+                        short, "lockstep", bag=folder / f"{key}-{i}", compose=compose,
+                        realtime_priority=priority, step_times=times,
+                    )  # fmt: skip
+                windows[key] += steal_windows(*read_step_times(times), sampler.samples, STEAL_WINDOW_S)
                 results[key].append({
                     "simulated_s": lock.simulated_s,
                     "wall_s": round(lock.wall_s, 3),
@@ -171,28 +225,35 @@ def bench_graph(
                     "processes": len(lock.exit_codes),
                     "realtime_priority": priority,
                     "bag_missing_samples": {t: len(ks) for t, ks in lock.missing.items()},
+                    "cpu_steal_percent": sampler.steal_percent(),
                 })  # fmt: skip
         for key, layout in results.items():
             layout.sort(key=lambda r: r["steady_real_time_factor"])
             out[key] = {
                 **layout[len(layout) // 2],
                 "runs_steady_real_time_factor": [r["steady_real_time_factor"] for r in layout],
+                "runs_cpu_steal_percent": [r["cpu_steal_percent"] for r in layout],
+                "steal_model": steal_model(windows[key], period),
                 "note": f"median of {runs} runs; real_time_factor: wall time from launch to the end "
                 "(start-up: imports, numba caches, discovery, first sample); steady_real_time_factor and "
                 "wall_per_period_ms: second to last sample on the driver's clock "
-                "(recorder_steady_real_time_factor: the same on the recorder's receive times)",
+                "(recorder_steady_real_time_factor: the same on the recorder's receive times); "
+                f"steal_model: wall per period against the host's CPU steal in {STEAL_WINDOW_S} s windows "
+                "of every run, a least-squares line",
             }
         out["fifo_speedup"] = round(
             out["lockstep"]["steady_real_time_factor"]
             / out["lockstep_normal_scheduling"]["steady_real_time_factor"], 2
         )  # fmt: skip
         real_scenario = _scenario_copy(scenario, realtime_s, folder, realtime_period)
-        real = run_graph(real_scenario, "realtime", bag=folder / "realtime")
+        with StealSampler() as sampler:
+            real = run_graph(real_scenario, "realtime", bag=folder / "realtime")
         out["realtime"] = {
             "control_period_s": realtime_period,
             "simulated_s": real.simulated_s,
             **chain_timing(real.bag, realtime_period),
             "driver_period_ms": driver_timing(real.bag)["wall_per_period_ms"],
+            "cpu_steal_percent": sampler.steal_percent(),
         }
     out["machine"] = machine()
     out["cpu_steal_percent"] = steal_percent(started, cpu_times())

@@ -60,12 +60,14 @@ def run_graph(
     progress: Callable[[str], None] | None = None,
     compose: bool = False,
     realtime_priority: int | None = None,
+    step_times: Path | None = None,
 ) -> GraphRun:
     """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag.
 
     ``compose``: the controller nodes share one process (the driver and the recorder keep their own).
     ``realtime_priority``: SCHED_FIFO priority of the driver and controllers (0: off; default
     :data:`hydro.graph.compose.REALTIME_PRIORITY`).
+    ``step_times``: CSV the driver writes its step times to (its ``step_times_file``; default: none).
     """
     from hydro.graph.compose import REALTIME_PRIORITY, graph_for, start_gate
     from hydro.scenario.spec import load_scenario
@@ -89,6 +91,7 @@ def run_graph(
         "expected_subscribers": len(nodes),
         "duration": scenario.duration,
         "start_gate": gate,
+        "step_times_file": "" if step_times is None else str(step_times),
     }
     nodes = [
         replace(n, parameters={**n.parameters, **driver_parameters}) if n.name == DRIVER_NAME else n

@@ -31,3 +31,60 @@ def step_timing(steps: Sequence[int], wall_ns: Sequence[int], period: float) -> 
         "wall_per_period_ms": {q: round(float(np.percentile(per_period_ms, p)), 3) for q, p in QUANTILES},
         "timed_periods": int(k[-1] - k[0]),
     }
+
+
+def steal_windows(
+    steps: Sequence[int],
+    wall_ns: Sequence[int],
+    stat: Sequence[tuple[int, int, int]],
+    window_s: float = 0.2,
+) -> list[tuple[float, float]]:
+    """The host's steal against the graph's pace, window by window: ``stat`` = (monotonic ns, steal jiffies,
+    total jiffies) samples of ``/proc/stat`` taken while samples ``steps`` went out at ``wall_ns`` (the same
+    clock) → per window of at least ``window_s`` between two stat samples, (steal [% of all CPU time], wall
+    time per control period [ms]). Windows with fewer than two timed samples or no CPU time are left out."""
+    k = np.asarray(steps, dtype=np.int64)
+    wall = np.asarray(wall_ns, dtype=np.int64)
+    if k.shape != wall.shape:
+        raise ValueError(f"need one wall time per sample, got {k.size} / {wall.size}")
+    if window_s <= 0:
+        raise ValueError(f"window_s must be > 0, got {window_s}")
+    out: list[tuple[float, float]] = []
+    start = 0
+    for end in range(1, len(stat)):
+        if stat[end][0] - stat[start][0] < window_s * 1e9:
+            continue
+        (t0, steal0, total0), (t1, steal1, total1) = stat[start], stat[end]
+        start = end
+        inside = np.flatnonzero((wall >= t0) & (wall < t1))
+        if inside.size < 2 or total1 <= total0:
+            continue
+        first, last = inside[0], inside[-1]
+        per_period_ms = (wall[last] - wall[first]) * 1e-6 / (k[last] - k[first])
+        out.append((100.0 * (steal1 - steal0) / (total1 - total0), float(per_period_ms)))
+    return out
+
+
+def steal_model(windows: Sequence[tuple[float, float]], period: float) -> dict[str, Any]:
+    """Least-squares line through (steal %, wall per period ms) windows (:func:`steal_windows`): the wall
+    time per period at no steal (extrapolated where no window had none), what each % of steal adds, and the
+    steal above which the graph falls below real time (``None`` when steal does not slow it)."""
+    if len(windows) < 3:
+        raise ValueError(f"need at least 3 windows, got {len(windows)}")
+    steal, per_period = (np.array(v, dtype=float) for v in zip(*windows, strict=True))
+    period_ms = period * 1e3
+    out: dict[str, Any] = {
+        "windows": len(windows),
+        "steal_percent_range": [round(float(steal.min()), 1), round(float(steal.max()), 1)],
+    }
+    if np.ptp(steal) == 0.0:  # a host that steals nothing (or always the same): no line, only the pace
+        return {**out, "wall_per_period_ms": round(float(per_period.mean()), 3), "ms_per_steal_percent": None}
+    slope, intercept = (float(v) for v in np.polyfit(steal, per_period, 1))
+    return {
+        **out,
+        "wall_per_period_ms_at_no_steal": round(intercept, 3),
+        "ms_per_steal_percent": round(slope, 4),
+        "correlation": round(float(np.corrcoef(steal, per_period)[0, 1]), 2),
+        "real_time_factor_at_no_steal": round(period_ms / intercept, 2) if intercept > 0 else None,
+        "real_time_below_steal_percent": round((period_ms - intercept) / slope, 1) if slope > 0 else None,
+    }
