@@ -87,6 +87,12 @@ class Recorder(Node):
                 continue
             if self._wanted and topic not in self._wanted:
                 continue
+            if not self.get_publishers_info_by_topic(topic):
+                # only subscribers known so far (the graph's own topics show up with the first node that
+                # subscribes): wait for a publisher, whose QoS decides the reader's (_qos_for) — a volatile
+                # reader made now would never get what the publisher sent before it matched (bags lacked
+                # the first ~70 samples of task_reference, 1 run in 6)
+                continue
             msgtype = types[0]
             try:
                 self.writer.add_topic(topic, msgtype)

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import python_script, ros_run_path, stop, wait_until
+from conftest import python_script, ros_run_path, spin_for, stop, wait_until
 from samples import CUSTOM_TYPES, as_plain, make_sample, topic_of
 
 pytestmark = pytest.mark.ros
@@ -90,6 +90,47 @@ def test_recorded_mcap_bag_reads_back_identically_with_the_type_hashes_ros_compu
         )
         digests = {c.topic: c.digest for c in reader.connections}
     assert digests == expected_hashes
+
+
+def test_recorder_subscribes_to_a_topic_once_its_publisher_decides_the_durability(
+    node, processes, tmp_path: Path
+) -> None:  # type: ignore[no-untyped-def]
+    """The graph's topics first appear through a subscriber (the first node to start subscribes): a
+    recorder that subscribed then would take volatile (no publisher offers more yet) and lose what the
+    publisher sends before it matches — bags lacked the first ~70 task_reference samples, 1 run in 6. It
+    waits for a publisher and asks for transient-local when that offers it, so a late match gets the
+    history."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import UInt32
+
+    from hydro.bag import read_bag_decoded
+
+    topic, count = "/late_publisher_probe", 50
+    node.create_subscription(UInt32, topic, lambda _msg: None, 10)  # the topic exists, no publisher yet
+    bag = tmp_path / "bag"
+    recorder = processes(
+        ros_run_path("hydro_bringup", "recorder"), "--ros-args", "-p", f"output:={bag}", "-p",
+        f"topics:=[{topic}]",
+    )  # fmt: skip
+
+    def recorder_readers() -> list[object]:
+        return [i for i in node.get_subscriptions_info_by_topic(topic) if i.node_name == "recorder"]
+
+    assert wait_until(lambda: "recorder" in node.get_node_names(), 30.0, lambda: _spin(node))
+    spin_for(node, 1.0)  # five discovery rounds of the recorder, each seeing the subscriber-only topic
+    assert recorder_readers() == []
+    durable = QoSProfile(
+        depth=count, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+    )
+    publisher = node.create_publisher(UInt32, topic, durable)
+    for i in range(count):
+        publisher.publish(UInt32(data=i))
+    assert wait_until(lambda: bool(recorder_readers()), 30.0, lambda: _spin(node))
+    assert recorder_readers()[0].qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert wait_until(lambda: publisher.wait_for_all_acked(), 30.0, lambda: _spin(node))
+    rc = stop(recorder)
+    assert rc == 0, (rc, recorder.stdout.read().decode() if recorder.stdout else "")
+    assert [msg.data for _topic, _t, msg in read_bag_decoded(bag)] == list(range(count))
 
 
 def _console_scripts(package: str) -> list[str]:
