@@ -12,7 +12,6 @@ import contextlib
 import os
 import signal
 import subprocess
-import tempfile
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -135,7 +134,8 @@ class Graph:
         self.env = {**os.environ, **(env or {})}
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self._logs: list[IO[bytes]] = []
-        self._params_dir = Path(tempfile.mkdtemp(prefix="hydro-params-"))
+        #: the parameter files the nodes are started with (``--params-file``), kept with their logs
+        self._params_dir = log_dir / "params"
 
     def __enter__(self) -> Graph:
         self.start()
@@ -145,7 +145,7 @@ class Graph:
         self.stop()
 
     def start(self) -> None:
-        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self._params_dir.mkdir(parents=True, exist_ok=True)
         for spec in self.nodes:
             if spec.name in self.processes:
                 raise ValueError(f"two nodes named {spec.name!r}")

@@ -75,11 +75,12 @@ def run_graph(
     if mode not in ("lockstep", "realtime"):
         raise ValueError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
     scenario = load_scenario(scenario_path)
-    work = Path(tempfile.mkdtemp(prefix="hydro-run-"))
-    bag = bag if bag is not None else work / "bag"
+    if bag is None:  # a folder of its own, kept: the caller is handed the bag in it
+        bag = Path(tempfile.mkdtemp(prefix="hydro-run-")) / "bag"
     if bag.exists():
         raise ValueError(f"bag path {bag} exists already; refusing to overwrite a recording")
-    log_dir = log_dir if log_dir is not None else work / "logs"
+    # the logs (and the parameter files the nodes were started with) next to the bag they explain
+    log_dir = log_dir if log_dir is not None else bag.parent / f"{bag.name}.logs"
     priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
     nodes = list(graph_for(scenario, mode, priority))
     names = [n.name for n in nodes]
