@@ -48,9 +48,8 @@ def run_command(args: argparse.Namespace) -> int:
     if args.graph:
         from hydro.graph.run import result_from_bag, run_graph
 
-        logs = args.bag.parent / "logs" if args.bag is not None else None  # node logs next to the bag
-        graph_run = run_graph(
-            args.scenario, mode=args.mode, bag=args.bag, log_dir=logs, compose=args.compose,
+        graph_run = run_graph(  # node logs and parameter files in <bag>.logs, next to the bag
+            args.scenario, mode=args.mode, bag=args.bag, compose=args.compose,
             realtime_priority=args.realtime_priority,
         )  # fmt: skip
         result = result_from_bag(graph_run.bag, scenario)
