@@ -8,6 +8,7 @@ from the reference in force.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,8 @@ ROOT = Path(__file__).resolve().parents[2]
 T_NS = 2_000_000
 SWAP_AFTER = 1000  #: periods (2 s) of the adaptive scheme before the swap: the arm is pressing on the plate
 AFTER = 250  #: periods recorded after the swap
-PROBE_LAG = 250  # samples the probe may be behind when the stopped modifier's process has ended
+#: what the new modifier logs on its first sample: the sample's time and the reference it took over from
+FIRST_SAMPLE = re.compile(r"first sample t = ([0-9.]+) s; reference in force: ([-0-9.e]+) m")
 
 
 def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_path: Path) -> None:
@@ -86,11 +88,14 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
         listened = latest[0]
         assert wait_until(lambda: latest[0] >= listened + 100, 60.0, spin)  # the adaptive one still runs
         assert graph.stop_node("indirect_adaptive") == 0
-        # about where the adaptive modifier stopped, or earlier: the probe did not spin while stop_node waited
-        # for the process to end (it hands over what it published first), so it may lag the chain
-        swap = latest[0]
-        took_over = wait_until(lambda: latest[0] >= swap + AFTER + PROBE_LAG, 60.0, spin)
-        assert took_over, (swap, latest[0], {n: graph.log_text(n)[-1500:] for n in graph.processes})
+        # where the new modifier took over, from its own log: the probe did not spin while stop_node waited
+        # for the process to end, and the chain (at real-time priority) may have run hundreds of samples on
+        assert wait_until(lambda: FIRST_SAMPLE.search(graph.log_text("modifier_b")) is not None, 60.0, spin)
+        first = FIRST_SAMPLE.search(graph.log_text("modifier_b"))
+        assert first is not None
+        k_takeover, in_force = round(float(first.group(1)) * 1e9 / T_NS), float(first.group(2))
+        took_over = wait_until(lambda: latest[0] >= k_takeover + AFTER, 60.0, spin)
+        assert took_over, (k_takeover, latest[0], {n: graph.log_text(n)[-1500:] for n in graph.processes})
         assert "indirect_adaptive" in graph.failed() and "modifier_b" not in graph.failed()
     finally:
         graph.stop()
@@ -100,7 +105,7 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
     ks = np.arange(SWAP_AFTER // 2, max(x_r) + 1)
     # every period answered; only the stopped node's last message (killed mid-publish) may miss the probe
     missing = [int(k) for k in ks if k not in x_r or k not in force]
-    assert all(abs(k - swap) <= 3 for k in missing), (missing, swap)
+    assert all(abs(k - k_takeover) <= 3 for k in missing), (missing, k_takeover)
     ks = np.array([k for k in ks if k not in missing])
     reference, f = np.array([x_r[k] for k in ks]), np.array([force[k] for k in ks])
     # plain PBIC holds the reference it took over: the trailing constant run of the reference
@@ -111,8 +116,10 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
     adaptive_steps = np.abs(np.diff(reference[:i]))
     assert adaptive_steps.max() > 0.0  # the adaptive scheme was moving x_r every period before
     assert abs(reference[i] - reference[i - 1]) <= adaptive_steps.max()  # no jump at the takeover
+    # the held reference is the one in force when the new modifier started: the stopped one's last output
+    assert ks[i] == k_takeover - 1 and reference[i] == in_force
     k_swap = ks[i]
-    assert k_swap >= swap - 5 and f[i:].min() > 500.0  # the swap happened in contact, pressing on the plate
+    assert f[i:].min() > 500.0  # the swap happened in contact, pressing on the plate
     # the force changes across the swap no faster than under the adaptive scheme before it
     rate_before = np.max(np.abs(np.diff(f[:i])))
     rate_across = np.max(np.abs(np.diff(f[np.abs(ks - k_swap) <= 20])))
