@@ -14,12 +14,14 @@ import json
 import os
 import signal
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.topic_endpoint_info import TopicEndpointInfo
 
 from hydro.bag import BagWriter, typestore_with
 from hydro_bringup.plumbing import CHAIN_DEPTH, process_threads, spin_node
@@ -87,7 +89,8 @@ class Recorder(Node):
                 continue
             if self._wanted and topic not in self._wanted:
                 continue
-            if not self.get_publishers_info_by_topic(topic):
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
                 # only subscribers known so far (the graph's own topics show up with the first node that
                 # subscribes): wait for a publisher, whose QoS decides the reader's (_qos_for) — a volatile
                 # reader made now would never get what the publisher sent before it matched (bags lacked
@@ -101,20 +104,9 @@ class Recorder(Node):
                 self._recorded[topic] = None
                 continue
             self._recorded[topic] = self.create_subscription(
-                self._message_class(msgtype), topic, self._writer_for(topic, msgtype), self._qos_for(topic),
+                self._message_class(msgtype), topic, self._writer_for(topic, msgtype), _qos_for(publishers),
                 raw=True,
             )  # fmt: skip
-
-    def _qos_for(self, topic: str) -> QoSProfile:
-        """Transient-local when every publisher known offers it (the chain's do): the writers then hand over
-        what they published before they matched this reader — discovery between the recorder and each
-        publisher can finish after the graph's first samples. Volatile otherwise (a transient-local reader
-        would not match a volatile writer at all), as ``ros2 bag record`` adapts to its publishers."""
-        infos = self.get_publishers_info_by_topic(topic)
-        local = DurabilityPolicy.TRANSIENT_LOCAL
-        durable = bool(infos) and all(i.qos_profile.durability == local for i in infos)
-        durability = DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE
-        return QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE, durability=durability)
 
     @staticmethod
     def _message_class(msgtype: str) -> type:
@@ -126,6 +118,17 @@ class Recorder(Node):
             self.writer.write(topic, msgtype, time.time_ns(), raw)  # receive time, the system clock
 
         return write
+
+
+def _qos_for(publishers: Sequence[TopicEndpointInfo]) -> QoSProfile:
+    """Transient-local when every known publisher offers it (the chain's do): the writers then hand over
+    what they published before they matched this reader — discovery between the recorder and each
+    publisher can finish after the graph's first samples. Volatile otherwise (a transient-local reader
+    would not match a volatile writer at all), as ``ros2 bag record`` adapts to its publishers."""
+    local = DurabilityPolicy.TRANSIENT_LOCAL
+    durable = bool(publishers) and all(i.qos_profile.durability == local for i in publishers)
+    durability = DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE
+    return QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE, durability=durability)
 
 
 def _renice(increment: int) -> None:

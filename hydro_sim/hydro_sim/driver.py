@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from collections import deque
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -56,7 +56,7 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from hydro import topics
-from hydro.graph.timing import step_timing
+from hydro.graph.timing import step_timing, timing_values, write_step_times
 from hydro.plant import Plant, load_params
 from hydro.safety import Safety, SafetyConfig
 from hydro.scenario.profiles import sample_stamp_ns
@@ -167,7 +167,8 @@ class Driver(Node):
         self._last_step = round(float(p["duration"]) / self.period) if p["duration"] > 0.0 else -1
         #: (k, monotonic ns) when sample k ≥ 1 went out: the driver's own step timing (see _timing)
         self._stepped: deque[tuple[int, int]] = deque(maxlen=TIMED_STEPS)
-        self._final_timing: dict[str, Any] = {}  # _timing() of the completed scenario
+        #: the completed scenario's step timing as diagnostic values (empty while running)
+        self._timing_values: dict[str, object] = {}
 
         qos = CHAIN_QOS
         self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -287,7 +288,8 @@ class Driver(Node):
         self._publish()
         self._stepped.append((self._step, time.monotonic_ns()))
         if self._step == self._last_step:
-            self._final_timing = timing = self._timing()
+            timing = self._timing()
+            self._timing_values = timing_values(timing)
             self._write_step_times()
             self.get_logger().info(
                 f"scenario complete at t = {self._plant_time():.4f} s"
@@ -300,11 +302,8 @@ class Driver(Node):
         path = str(self.params.values["step_times_file"])
         if not path:
             return
-        try:  # written whole, then renamed: a reader never sees half a file
-            with open(path + ".part", "w") as out:
-                out.write("k,monotonic_ns\n")
-                out.writelines(f"{k},{ns}\n" for k, ns in self._stepped)
-            os.replace(path + ".part", path)
+        try:
+            write_step_times(Path(path), self._stepped)
         except OSError as exc:
             self.get_logger().warning(f"step_times_file {path!r} not written: {exc}")
 
@@ -345,10 +344,6 @@ class Driver(Node):
         if self._step % max(1, round(DIAGNOSTICS_PERIOD_S / self.period)) == 0:
             self._publish_diagnostics()
 
-    def _timing_values(self) -> dict[str, object]:
-        """The step timing as diagnostic values, once the scenario is complete (computed once, then)."""
-        return _flat(self._final_timing)
-
     def _publish_diagnostics(self) -> None:
         s, m = self.safety.state, self._measurement
         assert self._plant is not None
@@ -361,7 +356,7 @@ class Driver(Node):
                 {
                     "t": f"{self._plant_time():.4f}",
                     "dropped_commands": self._dropped,
-                    **self._timing_values(),
+                    **self._timing_values,
                 },
             ),
             diagnostic("hydro_sim: safety", ERROR if s.latched else OK, s.latched or "not latched"),
@@ -386,16 +381,6 @@ class Driver(Node):
             ),
         ]
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
-
-
-def _flat(timing: dict[str, Any]) -> dict[str, object]:
-    values: dict[str, object] = {}
-    for key, value in timing.items():
-        if isinstance(value, dict):
-            values.update({f"{key}_{q}": v for q, v in value.items()})
-        else:
-            values[key] = value
-    return values
 
 
 def _start_gate(entries: list[str]) -> list[tuple[str, int]]:

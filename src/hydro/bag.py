@@ -7,6 +7,7 @@ exactly what crossed the wire. The custom ``hydro_msgs`` definitions are registe
 from __future__ import annotations
 
 import json
+import struct
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -110,6 +111,13 @@ def read_bag_decoded(path: Path, topics: list[str] | None = None) -> Iterator[tu
 def header_stamp_ns(header: Any) -> int:
     """A decoded ``std_msgs/Header``'s stamp [ns] (sec, nanosec as stored)."""
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def raw_stamp_ns(raw: bytes) -> int:
+    """The stamp [ns] a serialized message starts with (a ``Header``'s, or ``/clock``'s time): sec, nanosec
+    right after the 4-byte CDR encapsulation, in the byte order it names."""
+    sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
+    return int(sec) * 1_000_000_000 + int(nanosec)
 
 
 def metadata_json(payload: Mapping[str, Any]) -> str:

@@ -14,10 +14,9 @@ from hydro.graph.bench import (
     chain_timing,
     driver_timing,
     lockstep_rate,
-    read_step_times,
     steal_percent,
 )
-from hydro.graph.timing import steal_model, steal_windows, step_timing
+from hydro.graph.timing import read_step_times, steal_model, steal_windows, step_timing
 
 ROOT = Path(__file__).resolve().parents[2]
 T = 0.002

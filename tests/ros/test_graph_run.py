@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import struct
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from hydro.bag import bag_custom_data, read_bag
-from hydro.graph.bench import driver_timing, read_step_times
+from hydro.bag import bag_custom_data, raw_stamp_ns, read_bag
+from hydro.graph.bench import driver_timing
 from hydro.graph.run import result_from_bag, run_graph
-from hydro.graph.timing import step_timing
+from hydro.graph.timing import read_step_times, step_timing
 from hydro.scenario.spec import load_scenario, run_scenario
 
 pytestmark = pytest.mark.ros
@@ -42,10 +41,7 @@ def _data(bag: Path, last_ns: int) -> dict[str, list[bytes]]:
     for m in read_bag(bag):
         if m.topic in ("/rosout", "/diagnostics"):
             continue
-        # every chain message starts with a header (and /clock with a time): sec, nanosec after the
-        # 4-byte CDR encapsulation (little endian, as rclpy writes it)
-        sec, nanosec = struct.unpack_from("<iI", m.raw, 4)
-        stamp = sec * 1_000_000_000 + nanosec
+        stamp = raw_stamp_ns(m.raw)  # every chain message starts with a header (and /clock with a time)
         if stamp <= last_ns:
             first.setdefault(m.topic, {}).setdefault(stamp, m.raw)
     return {topic: [by_stamp[s] for s in sorted(by_stamp)] for topic, by_stamp in first.items()}

@@ -28,7 +28,13 @@ import yaml
 from hydro import topics
 from hydro.bag import header_stamp_ns, read_bag_decoded
 from hydro.graph.compose import REALTIME_PRIORITY
-from hydro.graph.timing import QUANTILES, steal_model, steal_windows, step_timing
+from hydro.graph.timing import (
+    read_step_times,
+    steal_model,
+    steal_windows,
+    step_timing,
+    timing_from_values,
+)
 from hydro.scenario.profiles import sample_stamp_ns
 
 #: Name of the driver's own status in its ``diagnostics`` (hydro_sim/driver.py).
@@ -117,11 +123,7 @@ def driver_timing(bag: Path) -> dict[str, Any]:
                 found = values
     if not found:
         raise ValueError(f"bag {bag} holds no step timing from the driver (did the scenario complete?)")
-    return {
-        "steady_real_time_factor": float(found["steady_real_time_factor"]),
-        "wall_per_period_ms": {q: float(found[f"wall_per_period_ms_{q}"]) for q, _ in QUANTILES},
-        "timed_periods": int(found["timed_periods"]),
-    }
+    return timing_from_values(found)
 
 
 def machine() -> str:
@@ -174,15 +176,6 @@ class StealSampler:
             return 0.0
         (_, steal0, total0), (_, steal1, total1) = self.samples[0], self.samples[-1]
         return steal_percent((steal0, total0), (steal1, total1))
-
-
-def read_step_times(path: Path) -> tuple[list[int], list[int]]:
-    """The driver's ``step_times_file``: sample indices and their CLOCK_MONOTONIC times [ns]."""
-    rows = path.read_text().splitlines()
-    if not rows or rows[0] != "k,monotonic_ns":
-        raise ValueError(f"{path} is not a driver step-times file (header {rows[:1]})")
-    pairs = [tuple(int(v) for v in row.split(",")) for row in rows[1:]]
-    return [p[0] for p in pairs], [p[1] for p in pairs]
 
 
 def bench_graph(

@@ -168,19 +168,14 @@ PER_SAMPLE_TOPICS = (
 def missing_samples(bag: Path, n_periods: int, period: float) -> dict[str, list[int]]:
     """Per recorded per-sample topic, the samples k of t_0 … t_{n−1} the bag lacks (only topics with a
     gap). What the graph does with the final sample t_n is a shutdown race and is not counted."""
-    import struct
-
-    from hydro.bag import read_bag
+    from hydro.bag import raw_stamp_ns, read_bag
     from hydro.scenario.profiles import sample_stamp_ns
 
     wanted = {"/" + t for t in PER_SAMPLE_TOPICS}
     stamps: dict[str, set[int]] = {}
     for m in read_bag(bag):
-        if m.topic in wanted:
-            # every per-sample message starts with a stamp (a Header's or /clock's): sec, nanosec after the
-            # 4-byte CDR encapsulation
-            sec, nanosec = struct.unpack_from("<iI" if m.raw[1] == 1 else ">iI", m.raw, 4)
-            stamps.setdefault(m.topic, set()).add(sec * 1_000_000_000 + nanosec)
+        if m.topic in wanted:  # every per-sample message starts with a stamp
+            stamps.setdefault(m.topic, set()).add(raw_stamp_ns(m.raw))
     expected = {sample_stamp_ns(k, period): k for k in range(n_periods)}
     return {
         topic: sorted(expected[s] for s in set(expected) - seen)

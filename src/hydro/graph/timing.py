@@ -6,7 +6,9 @@ scenario completes) and from a bag's receive times (``hydro bench graph`` cross-
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,6 +33,49 @@ def step_timing(steps: Sequence[int], wall_ns: Sequence[int], period: float) -> 
         "wall_per_period_ms": {q: round(float(np.percentile(per_period_ms, p)), 3) for q, p in QUANTILES},
         "timed_periods": int(k[-1] - k[0]),
     }
+
+
+def timing_values(timing: dict[str, Any]) -> dict[str, object]:
+    """:func:`step_timing` as flat key/values (``wall_per_period_ms_p50`` …), as the driver reports it on
+    ``diagnostics``; :func:`timing_from_values` reads it back."""
+    values: dict[str, object] = {}
+    for key, value in timing.items():
+        if isinstance(value, dict):
+            values.update({f"{key}_{q}": v for q, v in value.items()})
+        else:
+            values[key] = value
+    return values
+
+
+def timing_from_values(values: dict[str, str]) -> dict[str, Any]:
+    """The inverse of :func:`timing_values`, from the strings a diagnostic carries."""
+    return {
+        "steady_real_time_factor": float(values["steady_real_time_factor"]),
+        "wall_per_period_ms": {q: float(values[f"wall_per_period_ms_{q}"]) for q, _ in QUANTILES},
+        "timed_periods": int(values["timed_periods"]),
+    }
+
+
+STEP_TIMES_HEADER = "k,monotonic_ns"
+
+
+def write_step_times(path: Path, stepped: Iterable[tuple[int, int]]) -> None:
+    """(sample k, monotonic ns) rows as the CSV a driver's ``step_times_file`` is: written whole, then
+    renamed, so a reader never sees half a file."""
+    part = path.with_name(path.name + ".part")
+    with open(part, "w") as out:
+        out.write(STEP_TIMES_HEADER + "\n")
+        out.writelines(f"{k},{ns}\n" for k, ns in stepped)
+    os.replace(part, path)
+
+
+def read_step_times(path: Path) -> tuple[list[int], list[int]]:
+    """A driver's ``step_times_file``: sample indices and their CLOCK_MONOTONIC times [ns]."""
+    rows = path.read_text().splitlines()
+    if not rows or rows[0] != STEP_TIMES_HEADER:
+        raise ValueError(f"{path} is not a driver step-times file (header {rows[:1]})")
+    pairs = [tuple(int(v) for v in row.split(",")) for row in rows[1:]]
+    return [p[0] for p in pairs], [p[1] for p in pairs]
 
 
 def steal_windows(
