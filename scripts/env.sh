@@ -16,3 +16,8 @@ if [[ -z ${NUMBA_CACHE_DIR:-} ]]; then
   find "$ROOT/build/numba-cache" -mindepth 1 -maxdepth 1 -type d ! -name "$_src_hash" -exec rm -rf {} + 2>/dev/null || true
   unset _src_hash
 fi
+# Fast DDS participant profile of every hydro process: a dead process leaves the graph 2 s after its last
+# announcement, not 20 s (the reasons are in the file). The caller's choice wins.
+if [[ -z ${FASTRTPS_DEFAULT_PROFILES_FILE:-} && -f $ROOT/install/hydro_bringup/share/hydro_bringup/config/fastdds.xml ]]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE=$ROOT/install/hydro_bringup/share/hydro_bringup/config/fastdds.xml
+fi

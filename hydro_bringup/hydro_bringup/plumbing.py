@@ -407,51 +407,64 @@ def _normal_scheduling() -> None:
 
 
 class _StopRequest:
-    """SIGINT/SIGTERM → ``requested`` (the spin loop ends within its 0.1 s timeout); a second one raises
-    KeyboardInterrupt (the hand-over is cut short)."""
+    """SIGINT/SIGTERM → ``requested`` (the spin loop ends within its 0.1 s timeout); a second one sets
+    ``interrupted`` and raises KeyboardInterrupt (the hand-over is cut short)."""
 
     def __init__(self) -> None:
         self.requested = False
+        self.interrupted = False
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._handle)
 
     def _handle(self, signum: int, _frame: object) -> None:
         if self.requested:
+            self.interrupted = True
             raise KeyboardInterrupt
         self.requested = True
 
 
 #: Longest a stopping node keeps taking messages that are still queued for it [s].
 DRAIN_TIMEOUT_S = 30.0
+#: A drain ends after this many consecutive non-blocking spins that took no message: every reader was empty.
+DRAIN_EMPTY_SPINS = 3
 
 
 def _drain(executor: Any, nodes: Sequence[Node]) -> None:
     """A node with ``progress()`` (the recorder: messages written) keeps taking what its readers already
-    hold (acknowledged to the writers: nobody re-sends it) until 30 ms pass without progress."""
+    hold (acknowledged to the writers: nobody re-sends it) until its readers are empty: a few spins in a row
+    that do not wait and take nothing. Not "until idle for a while": a publisher that keeps publishing (a
+    graph stopped out of order) never leaves a reader idle for long when its messages arrive jittered by a
+    loaded machine, and held the stop up for the whole timeout (a recorder SIGKILLed after 5 s in a test)."""
     counters = [n.progress for n in nodes if callable(getattr(n, "progress", None))]
     if not counters:
         return
     deadline = time.monotonic() + DRAIN_TIMEOUT_S
-    last, idle = sum(c() for c in counters), 0
-    while idle < 3 and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.01)
-        now = sum(c() for c in counters)
-        last, idle = now, (idle + 1 if now == last else 0)
+    empty = 0
+    while empty < DRAIN_EMPTY_SPINS and time.monotonic() < deadline:
+        before = sum(c() for c in counters)
+        executor.spin_once(timeout_sec=0.0)
+        empty = empty + 1 if sum(c() for c in counters) == before else 0
 
 
-#: Longest a finished node waits for its subscribers to acknowledge what it published [s].
+#: Longest a finished node waits for its subscribers to acknowledge what it published [s]. A dead subscriber
+#: (a SIGKILLed process) holds the wait only until the middleware drops it: 2 s after its last announcement
+#: with hydro's Fast DDS profile (hydro_bringup/config/fastdds.xml), 20 s with Fast DDS's default.
 FLUSH_TIMEOUT_S = 10.0
+#: Each wait for acknowledgements is this long [s], so that a second SIGINT/SIGTERM is handled in between.
+FLUSH_SLICE_S = 0.1
 
 
-def _flush(nodes: Sequence[Node]) -> None:
+def _flush(nodes: Sequence[Node], stop: _StopRequest | None = None) -> None:
     """Before a finished node's process ends: wait until every reliable subscriber (a recorder that fell
-    behind) acknowledged everything published — a writer that is gone takes its unsent samples along."""
+    behind) acknowledged everything published — a writer that is gone takes its unsent samples along.
+    Bounded by :data:`FLUSH_TIMEOUT_S`; a second stop signal (``stop.interrupted``) cuts it short."""
     deadline = time.monotonic() + FLUSH_TIMEOUT_S
-    for node in nodes:
-        for publisher in node.publishers:
-            left = deadline - time.monotonic()
-            if left <= 0 or not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                node.get_logger().warning(f"{publisher.topic_name}: not every subscriber acknowledged")
+    waiting = [(node, publisher) for node in nodes for publisher in node.publishers]
+    slice_ = Duration(nanoseconds=int(FLUSH_SLICE_S * 1e9))
+    while waiting and time.monotonic() < deadline and not (stop is not None and stop.interrupted):
+        waiting = [(n, p) for n, p in waiting if not p.wait_for_all_acked(slice_)]
+    for node, publisher in waiting:
+        node.get_logger().warning(f"{publisher.topic_name}: not every subscriber acknowledged")
 
 
 def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> None:
@@ -489,7 +502,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
             executor.spin_once(timeout_sec=0.1)
         if rclpy.ok():
             _drain(executor, nodes)
-            _flush(nodes)
+            _flush(nodes, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

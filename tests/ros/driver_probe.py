@@ -46,7 +46,12 @@ class DriverProbe:
             node.create_subscription(msg_type, topic, lambda m, s=store: _keep(s, m), QOS)
         self.command_pub = node.create_publisher(ValveCommand, topics.VALVE_COMMAND, QOS)
         self.estop_pub = node.create_publisher(Bool, topics.ESTOP, QOS)
-        self.reset_client = node.create_client(Trigger, topics.ESTOP_RESET)
+
+    def wait_inputs_matched(self, timeout: float) -> None:
+        """Wait until the driver's ``valve_command`` and ``estop`` readers are matched: it subscribes them
+        volatile, so a command sent before would never reach it."""
+        for publisher in (self.command_pub, self.estop_pub):
+            self.wait_for(lambda p=publisher: p.get_subscription_count() >= 1, timeout, publisher.topic_name)
 
     def spin(self, seconds: float = 0.05) -> None:
         deadline = time.monotonic() + seconds
@@ -76,10 +81,9 @@ class DriverProbe:
         return None
 
     def reset_estop(self) -> str:
-        assert self.reset_client.wait_for_service(timeout_sec=10.0), "estop_reset service not offered"
-        future = self.reset_client.call_async(Trigger.Request())
-        rclpy.spin_until_future_complete(self.node, future, timeout_sec=10.0)
-        result = future.result()
+        from conftest import call_service
+
+        result = call_service(self.node, Trigger, topics.ESTOP_RESET, Trigger.Request())
         assert result is not None and result.success
         return str(result.message)
 

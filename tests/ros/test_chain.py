@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import call_service, probe_qos, wait_until
+from conftest import Spinner, call_service, probe_qos, wait_until
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,13 +21,17 @@ STARTUP_S = 90.0  #: generous: five processes load their numba caches on two sha
 
 
 class Probe:
-    """A test-side node recording the chain's topics per stamp."""
+    """A test-side node recording the chain's first samples per stamp, spun by a thread of its own.
+
+    It records only until it holds what the tests compare (:meth:`stop_recording`): a chain running flat out
+    into a test process's readers for the whole module (~2 000 messages/s) was what made that process lose
+    service responses (every one, from some point on).
+    """
 
     def __init__(self) -> None:
         import rclpy
         from geometry_msgs.msg import WrenchStamped
-        from hydro_bringup.plumbing import stamp_ns
-        from hydro_msgs.msg import ValveCommand
+        from hydro_bringup.messages import force_from
         from rclpy.node import Node
 
         from hydro import topics
@@ -36,26 +40,63 @@ class Probe:
         self.node = Node("chain_probe")
         self.force: dict[int, float] = {}
         self.commands: dict[int, list[float]] = {}
-        self.node.create_subscription(
-            WrenchStamped, topics.WRENCH,
-            lambda m: self.force.setdefault(stamp_ns(m.header), m.wrench.force.z), probe_qos(),
-        )  # fmt: skip
-        self.node.create_subscription(
-            ValveCommand, topics.VALVE_COMMAND,
-            lambda m: self.commands.setdefault(stamp_ns(m.header), list(m.voltage)), probe_qos(),
-        )  # fmt: skip
 
-    def spin(self) -> None:
-        import rclpy
+        def on_wrench(data: bytes) -> None:
+            stamped = force_from(self.node, data)
+            if stamped is not None:
+                self.force.setdefault(stamped[0], stamped[1])
 
-        rclpy.spin_once(self.node, timeout_sec=0.05)
+        # raw bytes through the nodes' own codec: cheap enough to keep up with the lockstep chain
+        self._subscriptions = [
+            self.node.create_subscription(WrenchStamped, topics.WRENCH, on_wrench, probe_qos(), raw=True),
+            self._command_subscription(probe_qos()),
+        ]
+        self.spinner = Spinner(self.node).start()
 
-    def call(self, service_type: Any, name: str, request: Any, timeout: float = 20.0) -> Any:
+    def _command_subscription(self, qos: Any) -> Any:
+        from hydro_bringup.messages import valve_command_from
+        from hydro_msgs.msg import ValveCommand
+
+        from hydro import topics
+
+        def on_command(data: bytes) -> None:
+            stamped = valve_command_from(self.node, data)
+            if stamped is not None:
+                self.commands.setdefault(stamped[0], [float(v) for v in stamped[1]])
+
+        return self.node.create_subscription(ValveCommand, topics.VALVE_COMMAND, on_command, qos, raw=True)
+
+    def stop_recording(self) -> None:
+        for subscription in self._subscriptions:
+            self.node.destroy_subscription(subscription)
+        self._subscriptions.clear()
+
+    def new_commands(self, count: int, timeout: float) -> bool:
+        """Whether ``count`` valve commands newer than any recorded arrive within ``timeout`` [s] (a fresh
+        volatile subscription: the chain still closing the loop now)."""
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        newest = max(self.commands)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        subscription = self._command_subscription(qos)
+
+        def heard() -> bool:  # list(): a snapshot, the spinner thread adds to the dict meanwhile
+            return sum(s > newest for s in list(self.commands)) >= count
+
+        try:
+            return wait_until(heard, timeout, self.spin)
+        finally:
+            self.node.destroy_subscription(subscription)
+
+    spin = staticmethod(Spinner.wait)
+
+    def call(self, service_type: Any, name: str, request: Any, timeout: float = 60.0) -> Any:
         return call_service(self.node, service_type, name, request, timeout)
 
     def close(self) -> None:
         import rclpy
 
+        self.spinner.stop()
         self.node.destroy_node()
         rclpy.shutdown()
 
@@ -76,7 +117,10 @@ def chain(scenario: Any, tmp_path_factory: pytest.TempPathFactory) -> Iterator[t
     graph = Graph(graph_for(scenario, "lockstep"), tmp_path_factory.mktemp("chain"))
     try:
         graph.start()
-        running = wait_until(lambda: len(probe.commands) >= PERIODS, STARTUP_S, probe.spin)
+        running = wait_until(
+            lambda: len(probe.commands) >= PERIODS and len(probe.force) >= PERIODS, STARTUP_S, probe.spin
+        )
+        probe.stop_recording()
         assert running, f"only {len(probe.commands)} commands; failed: {graph.failed()}\n" + "\n".join(
             f"--- {n}\n{graph.log_text(n)[-2000:]}" for n in graph.processes
         )
@@ -89,8 +133,11 @@ def chain(scenario: Any, tmp_path_factory: pytest.TempPathFactory) -> Iterator[t
 def test_every_node_of_the_chain_starts_from_the_ament_index(chain: tuple[Any, Probe]) -> None:
     graph, probe = chain
     assert graph.failed() == {}
-    names = set(probe.node.get_node_names())
-    assert {spec.name for spec in graph.nodes} <= names, names
+    expected = {spec.name for spec in graph.nodes}
+    # node names travel in their own discovery messages, apart from the topics' endpoints: the chain can be
+    # running before the probe has heard every name
+    seen = wait_until(lambda: expected <= set(probe.node.get_node_names()), STARTUP_S, probe.spin)
+    assert seen, (expected, probe.node.get_node_names())
 
 
 def test_lockstep_chain_answers_every_period_once_in_order(chain: tuple[Any, Probe]) -> None:
@@ -99,7 +146,7 @@ def test_lockstep_chain_answers_every_period_once_in_order(chain: tuple[Any, Pro
     stamps = sorted(probe.commands)[:PERIODS]
     assert stamps == [k * period_ns for k in range(PERIODS)]  # no sample skipped, none answered twice
     u = np.array([probe.commands[s] for s in stamps])
-    assert np.all(np.abs(u) <= 3.0)  # the controllers saturate their own output (COMMON.md)
+    assert np.all(np.abs(u) <= 3.0)  # the controllers saturate their own output
 
 
 def test_lockstep_graph_force_equals_the_in_process_run(chain: tuple[Any, Probe], scenario: Any) -> None:
@@ -137,6 +184,5 @@ def test_refused_parameter_change_keeps_the_controller_running_on_its_old_value(
         GetParameters, "/npi_controller/get_parameters", GetParameters.Request(names=["joint_2.k_p", "laws"])
     ).values
     assert values[0].double_value == 950.0 and list(values[1].string_array_value) == ["npi"] * 3
-    before = len(probe.commands)
-    assert wait_until(lambda: len(probe.commands) >= before + 20, 30.0, probe.spin)  # still closing the loop
+    assert probe.new_commands(20, STARTUP_S)  # still closing the loop
     assert graph.failed() == {}

@@ -1,4 +1,5 @@
-"""Driver conformance: the topic contract any Unimate driver must keep (SPEC §7), checked on real processes.
+"""Driver conformance: the topic contract any Unimate driver must keep (README, "the topic contract"),
+checked on real processes.
 
 Runs against ``hydro_sim driver`` by default; point ``HYDRO_DRIVER=package/executable`` at a hardware driver
 (``HYDRO_DRIVER_LOCKSTEP=0`` skips the simulated-time tests a hardware driver cannot offer).
@@ -8,7 +9,8 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +50,7 @@ def realtime(rclpy_session: None, tmp_path_factory: pytest.TempPathFactory) -> I
         probe = DriverProbe(node)
         try:
             probe.wait_for(lambda: len(probe.joint) > 5, STARTUP_TIMEOUT, "joint_states from the driver")
+            probe.wait_inputs_matched(STARTUP_TIMEOUT)
             yield probe
         finally:
             node.destroy_node()
@@ -58,12 +61,49 @@ def _latest_applied(probe: DriverProbe) -> np.ndarray:
     return np.array(probe.actuator[-1].applied_voltage)
 
 
-def _hold_command(probe: DriverProbe, volts: list[float], seconds: float) -> None:
-    """Send ``volts`` every 10 ms for ``seconds`` (fresher than the watchdog), spinning in between."""
-    steps = max(1, round(seconds / 0.01))
-    for _ in range(steps):
+#: Wall-clock deadline for the driver to show what a test waits for [s]: a deadline, not a measurement — a
+#: loaded machine may take long; a driver that never does fails.
+DEADLINE_S = 30.0
+#: Driver samples a "nothing else happens" check watches (0.1 s at T = 2 ms): counted, not timed.
+WATCHED_SAMPLES = 50
+
+
+def _command_until(
+    probe: DriverProbe,
+    volts: list[float],
+    applied: list[float] | None,
+    what: str,
+    until: Callable[[], bool] | None = None,
+) -> None:
+    """Send ``volts`` every 10 ms (fresher than the watchdog) until the driver reports ``applied`` and, if
+    given, ``until()`` holds."""
+    deadline = time.monotonic() + DEADLINE_S
+    while time.monotonic() < deadline:
         probe.command(volts)
         probe.spin(0.01)
+        if (
+            probe.actuator
+            and (applied is None or _latest_applied(probe).tolist() == applied)
+            and (until is None or until())
+        ):
+            return
+    raise AssertionError(f"{what}: applied {_latest_applied(probe).tolist()}, not {applied}")
+
+
+def _applied_while_commanding(probe: DriverProbe, send: Callable[[], None]) -> list[list[float]]:
+    """``send()`` every 5 ms until the driver has published :data:`WATCHED_SAMPLES` new samples; the
+    voltages it applied in them."""
+    newest = stamp_ns(probe.actuator[-1])
+    seen: dict[int, list[float]] = {}
+    deadline = time.monotonic() + DEADLINE_S
+    while len(seen) < WATCHED_SAMPLES and time.monotonic() < deadline:
+        send()
+        probe.spin(0.005)
+        for msg in probe.actuator[-20:]:
+            if stamp_ns(msg) > newest:
+                seen.setdefault(stamp_ns(msg), list(msg.applied_voltage))
+    assert len(seen) >= WATCHED_SAMPLES, f"only {len(seen)} driver samples in {DEADLINE_S} s"
+    return list(seen.values())
 
 
 def test_driver_offers_every_topic_of_the_contract_with_its_type(realtime: DriverProbe) -> None:
@@ -136,57 +176,56 @@ def test_actuator_pressures_are_physical_pascals(realtime: DriverProbe) -> None:
 
 
 def test_watchdog_closes_the_valves_when_commands_stop(realtime: DriverProbe) -> None:
-    _hold_command(realtime, [0.0, 0.5, 0.0], 0.3)
-    assert _latest_applied(realtime).tolist() == [0.0, 0.5, 0.0]
+    _command_until(realtime, [0.0, 0.5, 0.0], [0.0, 0.5, 0.0], "a fresh command")
     realtime.wait_for(
-        lambda: not _latest_applied(realtime).any(), 2.0, "valves closed after commands stopped"
+        lambda: not _latest_applied(realtime).any(), DEADLINE_S, "valves closed after commands stopped"
     )
     realtime.wait_for(
         lambda: (s := realtime.status("watchdog")) is not None and s.level != b"\x00",
-        2.0,
+        DEADLINE_S,
         "a watchdog diagnostic",
     )
 
 
 def test_commands_are_saturated_at_three_volts_and_reported(realtime: DriverProbe) -> None:
-    _hold_command(realtime, [5.0, -7.0, 0.25], 0.3)
-    assert _latest_applied(realtime).tolist() == [U_MAX, -U_MAX, 0.25]
-    realtime.wait_for(
-        lambda: (s := realtime.status("saturation")) is not None and s.level != b"\x00",
-        2.0,
-        "saturation diagnostic",
-    )
-    _hold_command(realtime, [0.0, 0.0, 0.0], 0.1)
+    _command_until(realtime, [5.0, -7.0, 0.25], [U_MAX, -U_MAX, 0.25], "the saturated command")
+    _command_until(  # still commanding: the diagnostic reports the state of its time (10 Hz)
+        realtime, [5.0, -7.0, 0.25], [U_MAX, -U_MAX, 0.25], "saturation diagnostic",
+        until=lambda: (s := realtime.status("saturation")) is not None and s.level != b"\x00",
+    )  # fmt: skip
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
 
 
 def test_non_finite_or_wrong_sized_commands_are_dropped(realtime: DriverProbe) -> None:
-    _hold_command(realtime, [0.0, 0.3, 0.0], 0.2)
+    good = [0.0, 0.3, 0.0]
     for bad in ([math.nan, 1.0, 0.0], [0.0, math.inf, 0.0], [1.0, 2.0]):
-        for _ in range(10):
-            realtime.command([0.0, 0.3, 0.0])
+        _command_until(realtime, good, good, "the good command")
+
+        def send(bad: list[float] = bad) -> None:
             realtime.command(bad, names=["joint_1", "joint_2", "joint_3"][: len(bad)])
-            realtime.spin(0.01)
-        applied = _latest_applied(realtime)
-        assert np.all(np.isfinite(applied)) and applied.tolist() == [0.0, 0.3, 0.0], bad
-    _hold_command(realtime, [0.0, 0.0, 0.0], 0.1)
+
+        # only bad commands now: the driver keeps the last good one until its watchdog closes the valves
+        for applied in _applied_while_commanding(realtime, send):
+            assert applied in (good, [0.0, 0.0, 0.0]), (bad, applied)
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
 
 
 def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> None:
     from std_msgs.msg import Bool
 
-    _hold_command(realtime, [0.0, 0.4, 0.0], 0.2)
+    held = [0.0, 0.4, 0.0]
+    _command_until(realtime, held, held, "the command before the e-stop")
     realtime.estop_pub.publish(Bool(data=True))
-    _hold_command(realtime, [0.0, 0.4, 0.0], 0.3)
-    assert not _latest_applied(realtime).any(), "e-stop must close the valves whatever is commanded"
+    _command_until(realtime, held, [0.0, 0.0, 0.0], "e-stop must close the valves whatever is commanded")
+    closed = _applied_while_commanding(realtime, lambda: realtime.command(held))
+    assert not np.any(closed)
     realtime.estop_pub.publish(Bool(data=False))  # releasing the button does not un-latch
-    _hold_command(realtime, [0.0, 0.4, 0.0], 0.3)
-    assert not _latest_applied(realtime).any()
-    realtime.wait_for(
-        lambda: (s := realtime.status("safety")) is not None and s.level == b"\x02",
-        2.0,
-        "a latched-stop ERROR",
-    )
+    closed = _applied_while_commanding(realtime, lambda: realtime.command(held))
+    assert not np.any(closed)
+    _command_until(
+        realtime, held, [0.0, 0.0, 0.0], "a latched-stop ERROR",
+        until=lambda: (s := realtime.status("safety")) is not None and s.level == b"\x02",
+    )  # fmt: skip
     assert "e-stop" in realtime.reset_estop()
-    _hold_command(realtime, [0.0, 0.4, 0.0], 0.3)
-    assert _latest_applied(realtime).tolist() == [0.0, 0.4, 0.0]
-    _hold_command(realtime, [0.0, 0.0, 0.0], 0.1)
+    _command_until(realtime, held, held, "commands applied again after the reset")
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")

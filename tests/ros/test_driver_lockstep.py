@@ -27,6 +27,7 @@ def test_lockstep_advances_one_period_per_command_stamped_for_the_current_sample
         probe = DriverProbe(node)
         try:
             probe.wait_for(lambda: bool(probe.joint), STARTUP_TIMEOUT, "the first lockstep sample")
+            probe.wait_inputs_matched(STARTUP_TIMEOUT)
             probe.spin(0.5)  # the driver re-sends sample t_0 while it waits; time must not move
             assert {stamp_ns(m) for m in probe.joint} == {0}
             assert {m.clock.sec * 10**9 + m.clock.nanosec for m in probe.clock} == {0}

@@ -4,7 +4,6 @@ bag being recorded stays readable with everything up to the end."""
 from __future__ import annotations
 
 import signal
-import time
 from pathlib import Path
 
 import numpy as np
@@ -58,9 +57,8 @@ def test_killed_controller_trips_the_watchdog_and_the_bag_stays_readable(
             last_seen = stamp_ns(probe.joint[-1])
         finally:
             node.destroy_node()
-        graph.stop_node("hydro_sim")  # no new samples: let the recorder drain what it has received
-        time.sleep(2.0)
-        codes = graph.stop()
+        graph.stop_node("hydro_sim")  # no new samples
+        codes = graph.stop()  # the recorder last: it writes what its readers hold before it exits
     assert codes["recorder"] == 0, graph.log_text("recorder")
     stamps = [
         stamp_ns(msg)

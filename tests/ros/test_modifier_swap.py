@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import probe_qos, wait_until
+from conftest import Spinner, probe_qos, wait_until
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,7 +29,6 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
     from geometry_msgs.msg import WrenchStamped
     from hydro_bringup.messages import force_from, reference_from
     from hydro_msgs.msg import CartesianReference
-    from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
 
     from hydro import topics
@@ -59,16 +58,15 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
             force.setdefault(stamped[0] // T_NS, stamped[1])
 
     # raw bytes and the EventsExecutor, as the nodes: a probe slower than the graph would fall more than
-    # the writers' history (1000 samples) behind and lose samples
+    # the writers' history (10 000 samples) behind and lose samples
     probe.create_subscription(
         CartesianReference, topics.POSITION_REFERENCE, on_reference, probe_qos(), raw=True
     )
     probe.create_subscription(WrenchStamped, topics.WRENCH, on_wrench, probe_qos(), raw=True)
-    executor = EventsExecutor()
-    executor.add_node(probe)
-
-    def spin() -> None:
-        executor.spin_once(timeout_sec=0.05)
+    # spun by a thread of its own: while stop_node waits for the old modifier to end, the probe must keep
+    # taking (a reader left untaken stops acknowledging, and the stopping writer's hand-over times out)
+    spinner = Spinner(probe, events=True).start()
+    spin = Spinner.wait
 
     graph = Graph(graph_for(scenario, "lockstep"), tmp_path)
     try:
@@ -99,6 +97,7 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
         assert "indirect_adaptive" in graph.failed() and "modifier_b" not in graph.failed()
     finally:
         graph.stop()
+        spinner.stop()
         probe.destroy_node()
         rclpy.shutdown()
 

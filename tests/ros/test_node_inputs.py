@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import call_service, probe_qos, wait_until
+from conftest import call_service, probe_qos, wait_matched, wait_until
 
 pytestmark = pytest.mark.ros
 STARTUP_S = 90.0
@@ -75,7 +75,10 @@ class Bench:
         from hydro_bringup.plumbing import CHAIN_QOS
 
         if topic not in self._pubs:
-            self._pubs[topic] = self.node.create_publisher(type(msg), topic, CHAIN_QOS)
+            publisher = self.node.create_publisher(type(msg), topic, CHAIN_QOS)
+            # the node's reader is volatile: a sample sent before the match would never reach it
+            wait_matched(publisher, 1, STARTUP_S, self.spin)
+            self._pubs[topic] = publisher
         self._pubs[topic].publish(msg)
 
     def spin(self) -> None:
@@ -94,7 +97,7 @@ class Bench:
     def subscribers_ready(self, topics: list[str]) -> bool:
         return all(self.node.count_subscribers(t) > 0 for t in topics)
 
-    def call(self, service_type: Any, name: str, request: Any, timeout: float = 20.0) -> Any:
+    def call(self, service_type: Any, name: str, request: Any, timeout: float = 60.0) -> Any:
         return call_service(self.node, service_type, name, request, timeout)
 
     def close(self) -> None:

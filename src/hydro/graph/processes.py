@@ -36,6 +36,30 @@ def package_prefix(package: str) -> Path:
     )
 
 
+#: Environment variable naming the Fast DDS XML profile every process of the graph loads.
+DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
+def dds_profile() -> Path | None:
+    """hydro's Fast DDS participant profile (``hydro_bringup/config/fastdds.xml``: a dead process is
+    dropped from the graph 2 s after it stops announcing itself, not 20 s), or None if not installed."""
+    try:
+        path = package_prefix("hydro_bringup") / "share/hydro_bringup/config/fastdds.xml"
+    except NotInstalledError:
+        return None
+    return path if path.is_file() else None
+
+
+def dds_environment(env: Mapping[str, str]) -> dict[str, str]:
+    """``env`` with :data:`DDS_PROFILE_VARIABLE` set to :func:`dds_profile` unless the caller chose one."""
+    out = dict(env)
+    if not out.get(DDS_PROFILE_VARIABLE):
+        profile = dds_profile()
+        if profile is not None:
+            out[DDS_PROFILE_VARIABLE] = str(profile)
+    return out
+
+
 def executable_path(package: str, executable: str) -> Path:
     path = package_prefix(package) / "lib" / package / executable
     if not (path.is_file() and os.access(path, os.X_OK)):
@@ -131,7 +155,7 @@ class Graph:
         self.nodes: list[NodeSpec | ComposedSpec] = list(nodes)
         self.stop_last = tuple(stop_last)  #: nodes stopped after the others (see :meth:`stop`)
         self.log_dir = log_dir
-        self.env = {**os.environ, **(env or {})}
+        self.env = dds_environment({**os.environ, **(env or {})})
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self._logs: list[IO[bytes]] = []
         #: the parameter files the nodes are started with (``--params-file``), kept with their logs
@@ -172,7 +196,10 @@ class Graph:
         """Nodes that have exited, with their exit codes."""
         return {name: p.returncode for name, p in self.processes.items() if p.poll() is not None}
 
-    def stop_node(self, name: str, timeout: float = 5.0) -> int:
+    def stop_node(self, name: str, timeout: float = 15.0) -> int:
+        """SIGINT node ``name``; SIGTERM after ``timeout`` [s], SIGKILL after another. A stopping node hands
+        over what it published for at most ``FLUSH_TIMEOUT_S`` = 10 s (hydro_bringup.plumbing), so the
+        default leaves it that and more."""
         return _stop(self.processes[name], timeout)
 
     def stop(
