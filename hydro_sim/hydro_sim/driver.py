@@ -48,6 +48,7 @@ from hydro_bringup.plumbing import (
     spin_node,
 )
 from hydro_msgs.msg import ActuatorState, ValveCommand
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -63,6 +64,12 @@ from hydro.scenario.profiles import sample_stamp_ns
 
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
+#: Lockstep: samples between two waits for every reader's acknowledgements (driver parameter ``ack_window``).
+#: A fifth of the writers' history (hydro_bringup.plumbing.CHAIN_DEPTH = 10 000): a reader can never fall more
+#: than ~2 000 samples behind, while a wait costs at most a heartbeat period (0.1 s, hydro's Fast DDS profile)
+#: per 2 000 samples (4 s simulated).
+ACK_WINDOW = 2000
+ACK_SLICE_S = 0.1  #: each wait for acknowledgements is this long, so signals are handled in between
 
 
 class Driver(Node):
@@ -142,6 +149,22 @@ class Driver(Node):
                 read_only=True,
             ),
             Param(
+                "ack_window",
+                ACK_WINDOW,
+                "lockstep: every this many samples the driver waits until every reliable reader (the "
+                "recorder, a probe) has acknowledged everything it published, so CPU load only slows a run: a "
+                "reader more than the writers' 10 000-sample history behind loses samples (0: never wait)",
+                (0, 5000),
+                read_only=True,
+            ),
+            Param(
+                "ack_timeout",
+                30.0,
+                "lockstep: longest wait for those acknowledgements before going on with a warning [s]",
+                (0.1, 600.0),
+                read_only=True,
+            ),
+            Param(
                 "stall_timeout",
                 5.0,
                 "lockstep: wall time without a command before a stall is reported [s]",
@@ -163,6 +186,7 @@ class Driver(Node):
         self._waiting_since = time.monotonic()
         self._stalled = False
         self._dropped = 0
+        self._ack_waits, self._ack_wait_s, self._ack_wait_max_s = 0, 0.0, 0.0
         self.finished = False  # spin_node stops spinning once set
         self._last_step = round(float(p["duration"]) / self.period) if p["duration"] > 0.0 else -1
         #: (k, monotonic ns) when sample k ≥ 1 went out: the driver's own step timing (see _timing)
@@ -285,6 +309,9 @@ class Driver(Node):
         self._plant.advance(u, self.period)
         self._step += 1
         self._measurement = self._plant.measure()
+        window = int(self.params.values["ack_window"])
+        if self.mode == "lockstep" and window > 0 and self._step % window == 0:
+            self._await_acknowledgements()
         self._publish()
         self._stepped.append((self._step, time.monotonic_ns()))
         if self._step == self._last_step:
@@ -297,6 +324,26 @@ class Driver(Node):
             )
             self._publish_diagnostics()
             self.finished = True
+
+    def _await_acknowledgements(self) -> None:
+        """Lockstep back-pressure: before sample k goes out, wait until every reliable reader has
+        acknowledged samples up to k − 1 (a dead reader is dropped by the middleware after 2 s). The time
+        waited is reported on diagnostics (``ack_waits``, ``ack_wait_s``)."""
+        started = time.monotonic()
+        deadline = started + float(self.params.values["ack_timeout"])
+        slice_ = Duration(nanoseconds=int(ACK_SLICE_S * 1e9))
+        waiting = list(self.publishers)
+        while waiting and time.monotonic() < deadline:
+            waiting = [p for p in waiting if not p.wait_for_all_acked(slice_)]
+        waited = time.monotonic() - started
+        self._ack_waits += 1
+        self._ack_wait_s += waited
+        self._ack_wait_max_s = max(self._ack_wait_max_s, waited)
+        if waiting:
+            self.get_logger().warning(
+                f"t = {self._plant_time():.4f} s: {', '.join(p.topic_name for p in waiting)} not acknowledged "
+                f"by every reader within {waited:.1f} s: a reader that far behind may lose samples"
+            )
 
     def _write_step_times(self) -> None:
         path = str(self.params.values["step_times_file"])
@@ -356,6 +403,9 @@ class Driver(Node):
                 {
                     "t": f"{self._plant_time():.4f}",
                     "dropped_commands": self._dropped,
+                    "ack_waits": self._ack_waits,
+                    "ack_wait_s": f"{self._ack_wait_s:.3f}",
+                    "ack_wait_max_s": f"{self._ack_wait_max_s:.3f}",
                     **self._timing_values,
                 },
             ),

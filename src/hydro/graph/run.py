@@ -61,6 +61,7 @@ def run_graph(
     compose: bool = False,
     realtime_priority: int | None = None,
     step_times: Path | None = None,
+    driver_parameters: dict[str, Any] | None = None,
 ) -> GraphRun:
     """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag.
 
@@ -68,6 +69,7 @@ def run_graph(
     ``realtime_priority``: SCHED_FIFO priority of the driver and controllers (0: off; default
     :data:`hydro.graph.compose.REALTIME_PRIORITY`).
     ``step_times``: CSV the driver writes its step times to (its ``step_times_file``; default: none).
+    ``driver_parameters``: more parameters of the driver node (e.g. ``ack_window``).
     """
     from hydro.graph.compose import REALTIME_PRIORITY, graph_for, start_gate
     from hydro.scenario.spec import load_scenario
@@ -89,6 +91,7 @@ def run_graph(
     # every other node subscribes joint_states (GRAPH.md), and so does the recorder
     gate = start_gate(nodes, mode)  # the recorder hears every topic from the first sample on
     driver_parameters = {
+        **(driver_parameters or {}),
         "expected_subscribers": len(nodes),
         "duration": scenario.duration,
         "start_gate": gate,
