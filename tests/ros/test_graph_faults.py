@@ -57,7 +57,9 @@ def test_killed_controller_trips_the_watchdog_and_the_bag_stays_readable(
             last_seen = stamp_ns(probe.joint[-1])
         finally:
             node.destroy_node()
-        graph.stop_node("hydro_sim")  # no new samples
+        # no new samples; and the driver's hand-over ends cleanly although the dead controller never
+        # acknowledges: the middleware drops it 2 s after its last announcement (before: 20 s, and SIGKILL)
+        assert graph.stop_node("hydro_sim") == 0, graph.log_text("hydro_sim")[-2000:]
         codes = graph.stop()  # the recorder last: it writes what its readers hold before it exits
     assert codes["recorder"] == 0, graph.log_text("recorder")
     stamps = [

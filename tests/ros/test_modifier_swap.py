@@ -1,14 +1,16 @@
-"""Swapping force-reference modifiers in contact does not jump the reference (issue 6, GRAPH.md).
+"""Swapping force-reference modifiers in contact does not jump the reference (docs/graph.md).
 
 The lockstep benchmark graph (indirect adaptive, 1000 N on 70 000 N/m) runs into contact; then plain PBIC
 (``modifier = none``) is started next to it — it only listens while the adaptive modifier publishes — and
-the adaptive node is stopped. The new modifier takes over at the sample the stopped one left unanswered,
-from the reference in force.
+the adaptive node is stopped (or killed). The new modifier takes over at the sample the old one left
+unanswered, from the reference in force.
 """
 
 from __future__ import annotations
 
 import re
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +26,24 @@ AFTER = 250  #: periods recorded after the swap
 FIRST_SAMPLE = re.compile(r"first sample t = ([0-9.]+) s; reference in force: ([-0-9.e]+) m")
 
 
-def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_path: Path) -> None:
+#: Wall time within which the new modifier takes over from a killed one: a dead process leaves the graph 2 s
+#: after its last announcement (hydro_bringup/config/fastdds.xml; Fast DDS's default: 20 s), then the new one
+#: waits stale_timeout (0.5 s) more. A deadline with room for a loaded machine, well under the default's 20 s.
+KILLED_TAKEOVER_S = 10.0
+
+
+@dataclass
+class Swap:
+    x_r: dict[int, float]  #: force-axis reference per sample [m]
+    force: dict[int, float]  #: contact force per sample [N]
+    k_takeover: int  #: the new modifier's first sample
+    in_force: float  #: the reference it took over from, by its own log [m]
+    takeover_wall_s: float  #: wall time from stopping/killing the old modifier to the new one's first sample
+
+
+def _swap(tmp_path: Path, kill: bool) -> Swap:
+    """Run the benchmark into contact, start plain PBIC beside the adaptive modifier, stop it (SIGINT) or
+    kill it (SIGKILL), and record the reference and force of every sample until the new one has run AFTER."""
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from hydro_bringup.messages import force_from, reference_from
@@ -85,10 +104,17 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
         assert wait_until(lambda: listening in graph.log_text("modifier_b"), 60.0, spin)
         listened = latest[0]
         assert wait_until(lambda: latest[0] >= listened + 100, 60.0, spin)  # the adaptive one still runs
-        assert graph.stop_node("indirect_adaptive") == 0
-        # where the new modifier took over, from its own log: the probe did not spin while stop_node waited
-        # for the process to end, and the chain (at real-time priority) may have run hundreds of samples on
+        stopped = time.monotonic()
+        if kill:
+            old = graph.processes["indirect_adaptive"]
+            old.kill()
+            old.wait()
+        else:
+            assert graph.stop_node("indirect_adaptive") == 0
+        # where the new modifier took over, from its own log: the chain (at real-time priority) may have run
+        # hundreds of samples on while stop_node waited for the process to end
         assert wait_until(lambda: FIRST_SAMPLE.search(graph.log_text("modifier_b")) is not None, 60.0, spin)
+        took_over_wall = time.monotonic() - stopped
         first = FIRST_SAMPLE.search(graph.log_text("modifier_b"))
         assert first is not None
         k_takeover, in_force = round(float(first.group(1)) * 1e9 / T_NS), float(first.group(2))
@@ -100,7 +126,12 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
         spinner.stop()
         probe.destroy_node()
         rclpy.shutdown()
+    return Swap(x_r, force, k_takeover, in_force, took_over_wall)
 
+
+def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_path: Path) -> None:
+    swap = _swap(tmp_path, kill=False)
+    x_r, force, k_takeover, in_force = swap.x_r, swap.force, swap.k_takeover, swap.in_force
     ks = np.arange(SWAP_AFTER // 2, max(x_r) + 1)
     # every period answered; only the stopped node's last message (killed mid-publish) may miss the probe
     missing = [int(k) for k in ks if k not in x_r or k not in force]
@@ -123,3 +154,19 @@ def test_swapping_modifiers_in_contact_keeps_reference_and_force_continuous(tmp_
     rate_before = np.max(np.abs(np.diff(f[:i])))
     rate_across = np.max(np.abs(np.diff(f[np.abs(ks - k_swap) <= 20])))
     assert rate_across <= rate_before
+
+
+def test_a_killed_modifier_is_taken_over_within_seconds_without_a_jump(tmp_path: Path) -> None:
+    """A SIGKILLed modifier says no goodbye: its publisher stays in the graph until the middleware drops
+    it (2 s after its last announcement). The new one takes over then, from the last reference it heard."""
+    swap = _swap(tmp_path, kill=True)
+    assert swap.takeover_wall_s <= KILLED_TAKEOVER_S, swap.takeover_wall_s
+    ks = np.array(sorted(k for k in swap.x_r if k >= SWAP_AFTER // 2))
+    reference = np.array([swap.x_r[k] for k in ks])
+    before = ks < swap.k_takeover
+    # the first new reference is the one in force, which the killed node published for some sample before
+    assert reference[~before][0] == swap.in_force and swap.in_force in reference[before]
+    adaptive_steps = np.abs(np.diff(reference[before]))
+    assert abs(reference[~before][0] - reference[before][-1]) <= adaptive_steps.max()  # no jump
+    assert np.all(reference[~before] == swap.in_force)  # plain PBIC holds it
+    assert min(swap.force[k] for k in ks[~before] if k in swap.force) > 500.0  # still pressing on the plate
