@@ -1,23 +1,26 @@
 # Sourced by scripts/test and scripts/run: the built workspace's environment (after scripts/setup).
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-# shellcheck disable=SC1091
-source "$ROOT/.venv/bin/activate"
-# colcon's setup.bash reads unset variables
+# Leaves the caller's shell options as they were and defines no variables beyond the exported ones.
+_hydro_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+case $- in *u*) _hydro_nounset=1 ;; *) _hydro_nounset=0 ;; esac
+# colcon's setup.bash and the venv's activate read unset variables
 set +u
 # shellcheck disable=SC1091
-source "$ROOT/install/setup.bash"
-set -u
-export ROS_LOG_DIR=${ROS_LOG_DIR:-$ROOT/log/ros}
+source "$_hydro_root/.venv/bin/activate"
+# shellcheck disable=SC1091
+source "$_hydro_root/install/setup.bash"
+export ROS_LOG_DIR=${ROS_LOG_DIR:-$_hydro_root/log/ros}
 # numba's cache=True does not notice a change in a jitted callee defined in another module, so the cache
 # directory is keyed by the hash of the whole core's source: any change starts from a fresh cache.
 if [[ -z ${NUMBA_CACHE_DIR:-} ]]; then
-  _src_hash=$(cd "$ROOT" && find src/hydro -name '*.py' -print0 | LC_ALL=C sort -z | xargs -0 cat | sha256sum | cut -c1-12)
-  export NUMBA_CACHE_DIR=$ROOT/build/numba-cache/$_src_hash
-  find "$ROOT/build/numba-cache" -mindepth 1 -maxdepth 1 -type d ! -name "$_src_hash" -exec rm -rf {} + 2>/dev/null || true
-  unset _src_hash
+  _hydro_src_hash=$(cd "$_hydro_root" && find src/hydro -name '*.py' -print0 | LC_ALL=C sort -z | xargs -0 cat | sha256sum | cut -c1-12)
+  export NUMBA_CACHE_DIR=$_hydro_root/build/numba-cache/$_hydro_src_hash
+  find "$_hydro_root/build/numba-cache" -mindepth 1 -maxdepth 1 -type d ! -name "$_hydro_src_hash" -exec rm -rf {} + 2>/dev/null || true
+  unset _hydro_src_hash
 fi
 # Fast DDS participant profile of every hydro process: a dead process leaves the graph 2 s after its last
 # announcement, not 20 s (the reasons are in the file). The caller's choice wins.
-if [[ -z ${FASTRTPS_DEFAULT_PROFILES_FILE:-} && -f $ROOT/install/hydro_bringup/share/hydro_bringup/config/fastdds.xml ]]; then
-  export FASTRTPS_DEFAULT_PROFILES_FILE=$ROOT/install/hydro_bringup/share/hydro_bringup/config/fastdds.xml
+if [[ -z ${FASTRTPS_DEFAULT_PROFILES_FILE:-} && -f $_hydro_root/install/hydro_bringup/share/hydro_bringup/config/fastdds.xml ]]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE=$_hydro_root/install/hydro_bringup/share/hydro_bringup/config/fastdds.xml
 fi
+[[ $_hydro_nounset == 1 ]] && set -u
+unset _hydro_root _hydro_nounset
