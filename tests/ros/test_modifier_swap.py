@@ -164,9 +164,13 @@ def test_a_killed_modifier_is_taken_over_within_seconds_without_a_jump(tmp_path:
     ks = np.array(sorted(k for k in swap.x_r if k >= SWAP_AFTER // 2))
     reference = np.array([swap.x_r[k] for k in ks])
     before = ks < swap.k_takeover
-    # the first new reference is the one in force, which the killed node published for some sample before
-    assert reference[~before][0] == swap.in_force and swap.in_force in reference[before]
-    adaptive_steps = np.abs(np.diff(reference[before]))
-    assert abs(reference[~before][0] - reference[before][-1]) <= adaptive_steps.max()  # no jump
+    # the first new reference is the one in force: the last the killed node published, as the new one
+    # heard it (the probe may have lost the killed node's last few in flight: they die with their writer)
+    assert reference[~before][0] == swap.in_force
     assert np.all(reference[~before] == swap.in_force)  # plain PBIC holds it
+    # no jump: from the probe's last reference of the killed node, no further than the adaptive law moves
+    # in the samples between
+    adaptive_steps = np.abs(np.diff(reference[before]))
+    unseen = swap.k_takeover - ks[before][-1]
+    assert abs(swap.in_force - reference[before][-1]) <= unseen * adaptive_steps.max()
     assert min(swap.force[k] for k in ks[~before] if k in swap.force) > 500.0  # still pressing on the plate
