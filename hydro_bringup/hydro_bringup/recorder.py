@@ -3,7 +3,11 @@
 Parameters: ``output`` (bag directory, must not exist), ``topics`` (names to record; empty: every
 topic the graph shows), ``storage`` (``mcap`` | ``sqlite3``), ``custom_data`` (JSON object of strings
 stored in the bag's metadata: scenario, parameters, git commit). The bag is closed, and so readable,
-on Ctrl-C / SIGTERM; other nodes dying does not affect it.
+on Ctrl-C / SIGTERM; other nodes dying does not affect it. A SIGKILLed (or crashed) recorder loses at most
+the last ``hydro.bag.FLUSH_PERIOD_S`` of what it wrote: the writer hands a chunk to the OS and fsyncs it that
+often (on the next message, or on this node's timer when messages stop), and ``hydro bag repair BAG`` makes
+such a bag readable again. Each topic is stored with the QoS its publishers offer (as ``ros2 bag record``
+does). Its absence is reported by the nodes that watch for it (``hydro_bringup.recorder_watch``).
 """
 
 from __future__ import annotations
@@ -19,15 +23,19 @@ from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.topic_endpoint_info import TopicEndpointInfo
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
-from hydro.bag import BagWriter, typestore_with
+from hydro.bag import FLUSH_PERIOD_S, BagWriter, typestore_with
 from hydro_bringup.plumbing import CHAIN_DEPTH, process_threads, spin_node
 
 IGNORED = frozenset({"/parameter_events"})
 DISCOVERY_PERIOD_S = 0.2
+#: How often the recorder asks its writer whether written messages waited a flush period (wall clock) [s].
+FLUSH_CHECK_S = FLUSH_PERIOD_S / 5
 
 
 class Recorder(Node):
@@ -68,6 +76,8 @@ class Recorder(Node):
         )
         self._recorded: dict[str, object] = {}
         self.create_timer(DISCOVERY_PERIOD_S, self._discover)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(FLUSH_CHECK_S, self.writer.flush_if_due, clock=steady)
         self._discover()
         self.get_logger().info(f"recording to {output}")
 
@@ -98,7 +108,7 @@ class Recorder(Node):
                 continue
             msgtype = types[0]
             try:
-                self.writer.add_topic(topic, msgtype)
+                self.writer.add_topic(topic, msgtype, offered_qos(publishers))
             except ValueError as exc:
                 self.get_logger().warning(f"not recording {topic}: {exc}", once=True)
                 self._recorded[topic] = None
@@ -129,6 +139,27 @@ def _qos_for(publishers: Sequence[TopicEndpointInfo]) -> QoSProfile:
     durable = bool(publishers) and all(i.qos_profile.durability == local for i in publishers)
     durability = DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE
     return QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE, durability=durability)
+
+
+def offered_qos(publishers: Sequence[TopicEndpointInfo]) -> list[Qos]:
+    """The QoS each publisher offers, as rosbag2 stores it (``offered_qos_profiles``) for playback."""
+    return [_bag_qos(info.qos_profile) for info in publishers]
+
+
+def _bag_qos(profile: QoSProfile) -> Qos:
+    def enum(kind: type, policy: object) -> object:
+        return kind.__members__.get(getattr(policy, "name", ""), kind.UNKNOWN)  # type: ignore[attr-defined]
+
+    def duration(value: object) -> QosTime:
+        sec, nsec = divmod(int(getattr(value, "nanoseconds", 0)), 1_000_000_000)
+        return QosTime(sec, nsec)
+
+    return Qos(
+        enum(QosHistory, profile.history), int(profile.depth), enum(QosReliability, profile.reliability),
+        enum(QosDurability, profile.durability), duration(profile.deadline), duration(profile.lifespan),
+        enum(QosLiveliness, profile.liveliness), duration(profile.liveliness_lease_duration),
+        bool(profile.avoid_ros_namespace_conventions),
+    )  # type: ignore[arg-type]  # fmt: skip
 
 
 def _renice(increment: int) -> None:
