@@ -47,6 +47,7 @@ from hydro_bringup.plumbing import (
     diagnostic_array,
     spin_node,
 )
+from hydro_bringup.recorder_watch import RecorderWatch
 from hydro_msgs.msg import ActuatorState, ValveCommand
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -181,6 +182,8 @@ class Driver(Node):
         )
         self.create_subscription(Bool, topics.ESTOP, self._on_estop, CHAIN_READER_QOS)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
+        # the recorder's absence on diagnostics (a killed recorder says nothing itself)
+        self._recorder_watch = RecorderWatch(self, self._pub_diag, self._t_ns)
         self._gate = _start_gate(p["start_gate"])
         self._started = self._graph_ready()
         if self.mode == "lockstep":
