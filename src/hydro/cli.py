@@ -19,6 +19,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "hydro.impedance.cli",
     "hydro.scenario.cli",
     "hydro.graph.cli",
+    "hydro.bag_cli",
 )
 
 #: Command groups (``hydro bench …``, ``hydro study …``) shared by several modules.
