@@ -153,8 +153,8 @@ class Driver(Node):
                 "ack_window",
                 ACK_WINDOW,
                 "lockstep: every this many samples the driver waits until every reliable reader (the "
-                "recorder, a probe) has acknowledged everything it published, so CPU load only slows a run: a "
-                "reader more than the writers' 10 000-sample history behind loses samples (0: never wait)",
+                "recorder, a probe) has acknowledged everything it published, so CPU load only slows a run: "
+                "a reader more than the writers' 10 000-sample history behind loses samples (0: never wait)",
                 (0, 5000),
                 read_only=True,
             ),
@@ -344,8 +344,9 @@ class Driver(Node):
         self._ack_wait_max_s = max(self._ack_wait_max_s, waited)
         if waiting:
             self.get_logger().warning(
-                f"t = {self._plant_time():.4f} s: {', '.join(p.topic_name for p in waiting)} not acknowledged "
-                f"by every reader within {waited:.1f} s: a reader that far behind may lose samples"
+                f"t = {self._plant_time():.4f} s: {', '.join(p.topic_name for p in waiting)} not "
+                f"acknowledged by every reader within {waited:.1f} s: a reader that far behind may lose "
+                "samples"
             )
 
     def _write_step_times(self) -> None:
