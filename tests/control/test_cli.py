@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from hydro.cli import main
-from hydro.control.metrics import METRICS
+from hydro.studies.position_metrics import METRICS
 
 
 def test_study_writes_metrics_report_and_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

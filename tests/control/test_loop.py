@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from hydro.control.controller import JointControllers
-from hydro.control.loop import fusable, run_position_loop
 from hydro.control.setpoints import benchmark, shortened
-from hydro.control.study import JOINT, PlantSetup, default_plant_setup
-from hydro.scenario.runner import RunResult, Trajectory, run
+from hydro.loops.position import fusable, run_position_loop
+from hydro.loops.runner import RunResult, Trajectory, run
+from hydro.studies.position import JOINT, PlantSetup, default_plant_setup
 
 DT = 0.002
 FIELDS = ("t", "q_d", "qd_d", "q", "q_true", "qd_est", "u", "integral", "n_fired")

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from hydro.control import metrics
 from hydro.control.setpoints import benchmark
+from hydro.studies import position_metrics as metrics
 
 DT = 0.002
 

@@ -18,7 +18,7 @@ import pytest
 
 from hydro.control.gains import LAWS, load_gains
 from hydro.control.setpoints import benchmark, shortened
-from hydro.control.study import (
+from hydro.studies.position import (
     Claim,
     Metrics,
     PlantSetup,

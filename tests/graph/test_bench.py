@@ -9,6 +9,7 @@ import pytest
 
 from hydro import topics
 from hydro.bag import BagWriter, typestore_with
+from hydro.base.timing import read_step_times, steal_model, steal_windows, step_timing
 from hydro.graph.bench import (
     DRIVER_STATUS,
     chain_timing,
@@ -16,7 +17,6 @@ from hydro.graph.bench import (
     lockstep_rate,
     steal_percent,
 )
-from hydro.graph.timing import read_step_times, steal_model, steal_windows, step_timing
 
 ROOT = Path(__file__).resolve().parents[2]
 T = 0.002

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from hydro.impedance import ImpedanceFilter, regulation_form, study_target
-from hydro.impedance.ideal_loop import simulate_perfect_positioner, spring_force
-from hydro.impedance.pbic import ImpedanceController
+from hydro.loops.ideal import simulate_perfect_positioner, spring_force
+from hydro.loops.outer import ImpedanceController
 from hydro.modifiers import make_modifier
 from hydro.plant.kinematics import forward_kinematics, inverse_kinematics
 
@@ -97,7 +97,7 @@ def test_setpoint_source_drives_the_runner_loop_and_records_estimates() -> None:
     """The runner's call signature (k, t_k, measurement) with a perfect joint positioner standing in."""
     from types import SimpleNamespace
 
-    from hydro.impedance.pbic import ImpedanceSetpointSource
+    from hydro.loops.outer import ImpedanceSetpointSource
 
     target = study_target("force_regulation", "c")
     steps = 2000
@@ -116,6 +116,7 @@ def test_setpoint_source_drives_the_runner_loop_and_records_estimates() -> None:
     for k in range(len(source)):
         force = spring_force(-forward_kinematics(q, A2)[2], X_E, K_E)
         q, qd, _ = source(k, k * T, SimpleNamespace(q=q, qd=qd, force=force))
-    np.testing.assert_allclose(source.x_r, reference.x_r, rtol=0, atol=1e-12)
-    assert np.all(np.isfinite(source.k_e_hat)) and np.all(source.status == 0)
-    assert source.k_e_hat[-1] < 35_000.0  # the estimate moved
+    record = source.record
+    np.testing.assert_allclose(record.x_r, reference.x_r, rtol=0, atol=1e-12)
+    assert np.all(np.isfinite(record.k_e_hat)) and np.all(record.status == 0)
+    assert record.k_e_hat[-1] < 35_000.0  # the estimate moved

@@ -9,7 +9,7 @@ import pytest
 
 from hydro.estimation import steady_state_force
 from hydro.impedance import ImpedanceFilter, TargetImpedance, study_target
-from hydro.impedance.ideal_loop import simulate_perfect_positioner
+from hydro.loops.ideal import simulate_perfect_positioner
 from hydro.modifiers import make_modifier
 
 T = 0.002

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hydro.impedance import ImpedanceFilter, regulation_form, study_target
-from hydro.impedance.ideal_loop import IdealLoopTrace, simulate_perfect_positioner
+from hydro.loops.ideal import IdealLoopTrace, simulate_perfect_positioner
 from hydro.modifiers import Modifier, make_modifier
 
 T = 0.002

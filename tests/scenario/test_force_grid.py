@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from hydro.scenario.core import run_scenario
-from hydro.scenario.force_study import passes, steady, variant
+from hydro.loops.core import run_scenario
 from hydro.scenario.spec import load_scenario
+from hydro.studies.force import passes, steady, variant
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 R, H, X = "regulates", "hunts", "misses"

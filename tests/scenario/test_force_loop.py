@@ -8,8 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hydro.scenario.core import ScenarioResult, run_scenario
-from hydro.scenario.spec import EventSpec, load_scenario
+from hydro.loops.core import run_scenario
+from hydro.scenario.events import EventSpec
+from hydro.scenario.result import ScenarioResult
+from hydro.scenario.spec import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

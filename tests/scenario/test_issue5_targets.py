@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from hydro.scenario.core import build, run_scenario
-from hydro.scenario.force_loop import run_force_loop
-from hydro.scenario.impedance_study import free_space_analysis
+from hydro.loops.core import build, run_scenario
+from hydro.loops.force import run_force_loop
 from hydro.scenario.metrics import final_window
 from hydro.scenario.spec import ModifierSpec, load_scenario
+from hydro.studies.impedance import free_space_analysis
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -37,8 +37,7 @@ def test_offline_identification_finds_the_benchmark_plate() -> None:
     scenario = dataclasses.replace(base, modifier=ModifierSpec("offline_identification", parameters))
     scenario = scenario.with_(duration=8.2)
     plant, controllers, source = build(scenario)
-    run_force_loop(plant, controllers, source.controller, source.f_r, source.reference, False, [],
-                   scenario.control_period, True)  # fmt: skip
+    run_force_loop(plant, controllers, source, scenario.control_period)
     estimate = source.controller.modifier.estimate
     assert estimate is not None
     assert abs(estimate.x_e_hat - 0.13) < 1e-3

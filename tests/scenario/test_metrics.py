@@ -9,9 +9,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from hydro.scenario.force_study import passes, steady
 from hydro.scenario.metrics import force_metrics
-from hydro.scenario.study import nest
+from hydro.studies.cases import nest
+from hydro.studies.force import passes, steady
 
 
 def _trace(f: np.ndarray, f_r: float = 1000.0, noise: float = 0.0, start: float = 0.0) -> SimpleNamespace:

@@ -10,7 +10,7 @@ import pytest
 
 from hydro.control.controller import DEFAULT_RESOLUTION, JointControllers
 from hydro.control.setpoints import benchmark
-from hydro.scenario.runner import RunResult, Trajectory, run
+from hydro.loops.runner import RunResult, Trajectory, run
 
 from .toy_plant import ToyPlant
 

@@ -27,15 +27,17 @@ import yaml
 
 from hydro import topics
 from hydro.bag import header_stamp_ns, read_bag_decoded
-from hydro.graph.compose import REALTIME_PRIORITY
-from hydro.graph.timing import (
+from hydro.base.clock import sample_stamp_ns
+from hydro.base.timing import (
     read_step_times,
     steal_model,
     steal_windows,
     step_timing,
     timing_from_values,
 )
-from hydro.scenario.profiles import sample_stamp_ns
+from hydro.graph.compose import REALTIME_PRIORITY
+from hydro.graph.run import run_graph
+from hydro.scenario.spec import load_scenario
 
 #: Name of the driver's own status in its ``diagnostics`` (hydro_sim/driver.py).
 DRIVER_STATUS = "hydro_sim: driver"
@@ -114,7 +116,7 @@ def lockstep_rate(bag: Path, period: float) -> dict[str, Any]:
 
 def driver_timing(bag: Path) -> dict[str, Any]:
     """The step timing the driver reported on ``diagnostics`` when the scenario completed (its own clock:
-    what a recorder that falls behind cannot distort), in :func:`hydro.graph.timing.step_timing`'s form."""
+    what a recorder that falls behind cannot distort), in :func:`hydro.base.timing.step_timing`'s form."""
     found: dict[str, str] = {}
     for _topic, _t, msg in read_bag_decoded(bag, ["/" + topics.DIAGNOSTICS]):
         for status in msg.status:
@@ -187,9 +189,6 @@ def bench_graph(
 ) -> dict[str, Any]:
     """Lockstep (``runs`` times each, the median run reported with every run's steady factor) and one
     realtime run at ``realtime_period``."""
-    from hydro.graph.run import run_graph
-    from hydro.scenario.spec import load_scenario
-
     period = load_scenario(scenario).control_period
     out: dict[str, Any] = {"scenario": str(scenario), "control_period_s": period}
     started = cpu_times()

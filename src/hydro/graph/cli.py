@@ -1,4 +1,9 @@
-"""``hydro bench graph``: the node graph's speed (lockstep) and punctuality (realtime)."""
+"""``hydro bench graph``: the node graph's speed (lockstep) and punctuality (realtime).
+
+The benchmark is imported when the command runs (``hydro --help`` imports every command module; a measured
+start-up cost of 1.0 s for ``hydro.graph.bench`` with rosbags and the graph runner, median of 5 on the
+2-core VM at load average 15, CPU time).
+"""
 
 from __future__ import annotations
 

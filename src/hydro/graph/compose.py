@@ -1,33 +1,34 @@
-"""A scenario (``hydro.scenario.spec.Scenario``) as the node processes of the graph (GRAPH.md).
+"""A scenario (``hydro.scenario.spec.Scenario``) as the node processes of the graph (docs/graph.md).
 
-:func:`graph_for` maps each part of the scenario onto the parameters of the node that owns it, so that the
-graph computes what the in-process runner (``hydro.scenario.core``) computes (bit for bit in lockstep):
+:func:`graph_for` maps each part of the scenario's :class:`~hydro.scenario.wiring.Wiring` — the one
+resolution the in-process build (``hydro.loops.core``) reads too — onto the parameters of the node that
+owns it, so that the graph computes what the in-process runner computes (bit for bit in lockstep):
 
-- plant, plate, plate events, seed → ``hydro_sim/driver`` (start joints: the runner's ``start_joints``);
+- plant, plate, plate events (on the sample grid), seed, start joints → ``hydro_sim/driver``;
 - task → ``hydro_control/task`` (the profiles; the ``hold`` origin = FK of the start joints);
-- modifier → ``hydro_control/modifier`` (``modifier`` = the name), or ``hydro_estimation/indirect_adaptive``
-  / ``offline_identification`` (they also publish ``environment_estimate``);
-- impedance → ``hydro_control/impedance_filter`` (M, C, K, form of ``Scenario.target_impedance``, joint
-  limits on, as the runner's controller);
-- controller → ``hydro_control/npi_controller`` (the law on every joint, gains of joints 1-2 with the
-  overrides, joint 3 the extension set).
+- modifier block → ``hydro_control/modifier`` (``modifier`` = the name, every parameter of the block), or
+  ``hydro_estimation/indirect_adaptive`` / ``offline_identification`` (they also publish
+  ``environment_estimate``);
+- impedance → ``hydro_control/impedance_filter`` (M, C, K, form of the target, joint limits on, as the
+  runner's controller);
+- controller → ``hydro_control/npi_controller`` (the law and gains of each joint).
 
-Plain PBIC that follows a moving (non-``hold``) position reference has no modifier in the runner
-(``ImpedanceController(modifier=None)``): then there is no modifier node and the filter reads
-``task_reference`` directly (a remap).
+Without a modifier block (plain PBIC following a moving position reference) there is no modifier node and
+the filter reads ``task_reference`` directly (a remap).
 """
 
 from __future__ import annotations
 
-import json
 import math
-from typing import TYPE_CHECKING, Any
+from collections.abc import Iterable
+from typing import Any
 
 from hydro import topics
+from hydro.control.gains import GAIN_NAMES
 from hydro.graph.processes import NodeSpec
-
-if TYPE_CHECKING:
-    from hydro.scenario.spec import Scenario
+from hydro.scenario.events import events_to_json
+from hydro.scenario.spec import Scenario
+from hydro.scenario.wiring import resolve
 
 MODES: tuple[str, ...] = ("lockstep", "realtime")
 #: SCHED_FIFO priority the runner gives the nodes on the chain's critical path — driver, modifier,
@@ -44,7 +45,7 @@ ESTIMATION_NODES: dict[str, str] = {
 }
 
 
-#: What each executable subscribes to (topics of the chain, before remaps) — GRAPH.md.
+#: What each executable subscribes to (topics of the chain, before remaps) — docs/graph.md.
 _SUBSCRIBES: dict[str, tuple[str, ...]] = {
     "driver": (topics.VALVE_COMMAND,),
     "task": (topics.JOINT_STATES,),
@@ -86,14 +87,19 @@ def start_gate(nodes: list[NodeSpec], mode: str, recorder: bool = True) -> list[
     return [f"{t}={counts.get(t, 0) + int(recorder)}" for t in sorted(published)]
 
 
-def _plain(value: Any) -> Any:
-    """Parameter value as a ROS parameter holds it (None → NaN, tuples → lists of float)."""
+#: A ROS parameter value as the node's parameter file holds it.
+ParamValue = bool | str | float | list[float]
+
+
+def _plain(value: object) -> ParamValue:
+    """A value as a ROS parameter holds it (None → NaN, numbers → float, sequences → lists of float)."""
     if value is None:
         return math.nan
     if isinstance(value, bool | str):
         return value
     if isinstance(value, int | float):
         return float(value)
+    assert isinstance(value, Iterable)
     return [float(v) for v in value]
 
 
@@ -102,61 +108,45 @@ def graph_for(
 ) -> list[NodeSpec]:
     """The node processes (with parameters and remaps) that run ``scenario`` in clock ``mode``, each at
     SCHED_FIFO ``realtime_priority`` once started (0: the normal scheduler)."""
-    from hydro.control.gains import GAIN_NAMES, load_gains
-    from hydro.modifiers.registry import default_parameters
-    from hydro.plant import load_params
-    from hydro.plant.kinematics import forward_kinematics
-    from hydro.scenario.core import start_joints
-
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-    period = scenario.control_period
-    params = load_params(scenario.plant.params)
-    plant_file = "" if scenario.plant.params is None else str(scenario.plant.params)
-    q0 = start_joints(scenario, params.a2)
     if not 0 <= realtime_priority <= 99:
         raise ValueError(f"realtime_priority must be 0 (off) … 99, got {realtime_priority}")
+    w = resolve(scenario)
+    period, a2 = w.period, w.params.a2
+    plant_file = "" if w.plant_file is None else str(w.plant_file)
     common = {"control_period": period}
     chain = {"realtime_priority": int(realtime_priority)}
-    noise = params.sensor_noise if scenario.plant.sensor_noise is None else scenario.plant.sensor_noise
 
     driver = NodeSpec("hydro_sim", "driver", "hydro_sim", {
-        **common, **chain, "mode": mode, "plant_params": plant_file, "seed": scenario.seed,
-        "initial_position": [float(v) for v in q0],
-        "plate_location": scenario.plate.x_e, "plate_stiffness": scenario.plate.k_e,
-        "plate_damping": scenario.plate.c_e,
-        "sensor_noise": noise,
-        "plate_events": json.dumps([
-            {"t": e.t, **{k: getattr(e, k) for k in ("x_e", "k_e", "c_e") if getattr(e, k) is not None}}
-            for e in scenario.events
-        ]),
+        **common, **chain, "mode": mode, "plant_params": plant_file, "seed": w.seed,
+        "initial_position": _plain(w.start_joints),
+        "plate_location": w.plate.x_e, "plate_stiffness": w.plate.k_e, "plate_damping": w.plate.c_e,
+        "sensor_noise": w.sensor_noise,
+        "plate_events": events_to_json(w.events, period),
     })  # fmt: skip
 
-    force, position = scenario.task.force, scenario.task.position
-    origin = forward_kinematics(q0, params.a2)
+    force, position = w.force, w.position
     task = NodeSpec("hydro_control", "task", "task", {
-        **common, "mode": "cartesian", "a2": params.a2,
+        **common, "mode": "cartesian", "a2": a2,
         "force.profile": force.kind, "force.value": force.value, "force.amplitude": force.amplitude,
         "force.frequency": force.frequency, "force.start_time": force.start_time,
-        "position.profile": position.kind, "position.origin": [float(v) for v in origin],
+        "position.profile": position.kind, "position.origin": _plain(w.origin),
         "position.xyz": _plain(position.xyz or [math.nan] * 3),
         "position.center": _plain(position.center or [math.nan] * 3),
         "position.radius": position.radius, "position.period": position.period,
         "position.phase": position.phase, "position.start_time": position.start_time,
     })  # fmt: skip
 
-    target = scenario.target_impedance()
     filter_remaps: dict[str, str] = {}
     nodes = [driver, task]
-    name = scenario.modifier.name
-    if name == "none" and position.kind != "hold":
+    if w.modifier is None:
         filter_remaps = {"position_reference": "task_reference"}
     else:
-        overrides = {k: _plain(v) for k, v in scenario.modifier.parameters.items()}
-        if "target_stiffness" in default_parameters(name) and "target_stiffness" not in overrides:
-            overrides["target_stiffness"] = float(target.K[2])
+        name = w.modifier.name
+        parameters = {k: _plain(v) for k, v in w.modifier.parameters.items()}
         # a fresh graph has no other modifier to listen to before taking over (no discovery wait)
-        modifier_params = {**common, **chain, "a2": params.a2, "takeover_wait": 0.0, **overrides}
+        modifier_params = {**common, **chain, "a2": a2, "takeover_wait": 0.0, **parameters}
         if name in ESTIMATION_NODES:
             nodes.append(NodeSpec("hydro_estimation", ESTIMATION_NODES[name], name, modifier_params))
         else:
@@ -164,19 +154,15 @@ def graph_for(
                 NodeSpec("hydro_control", "modifier", "modifier", {**modifier_params, "modifier": name})
             )
 
+    target = w.target
     nodes.append(NodeSpec("hydro_control", "impedance_filter", "impedance_filter", {
-        **common, **chain, "a2": params.a2, "form": target.form, "damping": "C",
+        **common, **chain, "a2": a2, "form": target.form, "damping": "C",
         "M": _plain(target.M), "C": _plain(target.C), "K": _plain(target.K),
         "clamp_to_joint_limits": True,
     }, filter_remaps))  # fmt: skip
 
-    spec = scenario.controller
-    gains = load_gains(spec.gains).with_(**spec.overrides)
-    joint_gains = (gains, gains, load_gains("extension"))
-    controller_params: dict[str, Any] = {
-        **common, **chain, "plant_params": plant_file, "laws": [spec.law] * 3
-    }
-    for joint, g in zip(("joint_1", "joint_2", "joint_3"), joint_gains, strict=True):
+    controller_params: dict[str, Any] = {**common, **chain, "plant_params": plant_file, "laws": list(w.laws)}
+    for joint, g in zip(topics.JOINT_NAMES, w.gains, strict=True):
         controller_params.update({f"{joint}.{n}": float(getattr(g, n)) for n in GAIN_NAMES})
     nodes.append(NodeSpec("hydro_control", "npi_controller", "npi_controller", controller_params))
     return nodes

@@ -3,7 +3,7 @@
 The graph is started from the scenario (:func:`hydro.graph.compose.graph_for`), every topic is recorded to a
 rosbag2 (MCAP) bag by the recorder node, and the run ends when the driver reports the scenario's duration
 reached. The metrics are then computed from the bag — what crossed the middleware — with the same
-definitions as the in-process run (:meth:`hydro.scenario.core.ScenarioResult.metrics`).
+definitions as the in-process run (:meth:`hydro.scenario.result.ScenarioResult.metrics`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,14 @@ from typing import Any
 import numpy as np
 
 from hydro import topics
+from hydro.bag import header_stamp_ns, raw_stamp_ns, read_bag, read_bag_decoded
+from hydro.base.clock import sample_index, sample_stamp_ns, sample_time
+from hydro.graph.compose import MODES, REALTIME_PRIORITY, graph_for, start_gate
 from hydro.graph.processes import Graph, NodeSpec, composed
+from hydro.plant.kinematics import forward_kinematics
+from hydro.scenario.result import ScenarioResult
+from hydro.scenario.spec import Scenario, load_scenario
+from hydro.scenario.wiring import resolve
 
 DRIVER_NAME = "hydro_sim"
 RECORDER_NAME = "recorder"
@@ -69,10 +76,7 @@ def run_graph(
     :data:`hydro.graph.compose.REALTIME_PRIORITY`).
     ``step_times``: CSV the driver writes its step times to (its ``step_times_file``; default: none).
     """
-    from hydro.graph.compose import REALTIME_PRIORITY, graph_for, start_gate
-    from hydro.scenario.spec import load_scenario
-
-    if mode not in ("lockstep", "realtime"):
+    if mode not in MODES:
         raise ValueError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
     scenario = load_scenario(scenario_path)
     if bag is None:  # a folder of its own, kept: the caller is handed the bag in it
@@ -86,7 +90,7 @@ def run_graph(
     names = [n.name for n in nodes]
     if DRIVER_NAME not in names:
         raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
-    # every other node subscribes joint_states (GRAPH.md), and so does the recorder
+    # every other node subscribes joint_states (docs/graph.md), and so does the recorder
     gate = start_gate(nodes, mode)  # the recorder hears every topic from the first sample on
     driver_parameters = {
         "expected_subscribers": len(nodes),
@@ -142,7 +146,7 @@ def run_graph(
     gaps: dict[str, list[int]] = {}
     if mode == "lockstep":
         period = scenario.control_period
-        gaps = missing_samples(bag, round(scenario.duration / period), period)
+        gaps = missing_samples(bag, scenario.n_steps, period)
     if progress:
         progress(f"graph finished in {wall:.1f} s wall; bag {bag}")
         if gaps:
@@ -168,9 +172,6 @@ PER_SAMPLE_TOPICS = (
 def missing_samples(bag: Path, n_periods: int, period: float) -> dict[str, list[int]]:
     """Per recorded per-sample topic, the samples k of t_0 … t_{n−1} the bag lacks (only topics with a
     gap). What the graph does with the final sample t_n is a shutdown race and is not counted."""
-    from hydro.bag import raw_stamp_ns, read_bag
-    from hydro.scenario.profiles import sample_stamp_ns
-
     wanted = {"/" + t for t in PER_SAMPLE_TOPICS}
     stamps: dict[str, set[int]] = {}
     for m in read_bag(bag):
@@ -196,26 +197,13 @@ def _by_stamp(messages: list[tuple[int, Any]]) -> dict[int, Any]:
     return table
 
 
-def _final_plate(scenario: Any) -> dict[str, float]:
-    """The plate the run ends on (the scenario's, changed by its events), as the in-process result has it."""
-    plate = {"x_e": scenario.plate.x_e, "k_e": scenario.plate.k_e}
-    for event in scenario.events:
-        plate.update({k: getattr(event, k) for k in plate if getattr(event, k) is not None})
-    return plate
-
-
-def result_from_bag(bag: Path, scenario: Any) -> Any:
-    """The bag's samples as a :class:`hydro.scenario.core.ScenarioResult` (rows = stamps of joint_states).
+def result_from_bag(bag: Path, scenario: Scenario) -> ScenarioResult:
+    """The bag's samples as a :class:`hydro.scenario.result.ScenarioResult` (rows = stamps of joint_states).
 
     Only what a graph observes is there: tool positions are the forward kinematics of the *encoder*
     positions (the in-process result uses the true ones), x_d that of the joint set-point.
     """
-    from hydro.bag import header_stamp_ns, read_bag_decoded
-    from hydro.plant import load_params
-    from hydro.plant.kinematics import forward_kinematics
-    from hydro.scenario.core import ScenarioResult
-    from hydro.scenario.profiles import sample_index, sample_stamp_ns, sample_time
-
+    wiring = resolve(scenario)
     wanted: dict[str, list[tuple[int, Any]]] = {
         topics.JOINT_STATES: [],
         topics.WRENCH: [],
@@ -231,14 +219,12 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
     tables = {k: _by_stamp(v) for k, v in store.items()}
     joints = tables["/" + topics.JOINT_STATES]
     commanded = tables["/" + topics.VALVE_COMMAND]
-    n_periods = round(scenario.duration / scenario.control_period)
-    last = sample_stamp_ns(n_periods - 1, scenario.control_period)
+    last = sample_stamp_ns(wiring.n_samples - 1, wiring.period)
     # the samples the chain completed, k = 0 … N−1 as in process (the driver also shows sample N at the end)
     stamps = sorted(s for s in joints if s in commanded and s <= last)
     if not stamps:
         raise ValueError(f"bag {bag} holds no sample with both joint_states and a valve_command")
-    params = load_params(scenario.plant.params)
-    a2, period, force = params.a2, scenario.control_period, scenario.task.force
+    a2, period = wiring.params.a2, wiring.period
     nan = float("nan")
 
     def column(topic: str, get: Callable[[Any], float]) -> np.ndarray:
@@ -274,9 +260,8 @@ def result_from_bag(bag: Path, scenario: Any) -> Any:
         x_e_hat=column(topics.ENVIRONMENT_ESTIMATE, lambda m: m.location),
         k_e_hat=column(topics.ENVIRONMENT_ESTIMATE, lambda m: m.stiffness),
         status=np.zeros(len(stamps)),
-        **_final_plate(scenario),
-        sensor_noise=float(
-            params.sensor_noise if scenario.plant.sensor_noise is None else scenario.plant.sensor_noise
-        ),
-        settle_from=force.start_time if force.kind != "constant" else 0.0,
+        x_e=wiring.final_plate.x_e,
+        k_e=wiring.final_plate.k_e,
+        sensor_noise=wiring.sensor_noise,
+        settle_from=wiring.settle_from,
     )

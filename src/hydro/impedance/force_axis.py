@@ -1,4 +1,4 @@
-"""The 1-D force-control coordinate of thesis ch. 5 inside the base frame (COMMON.md convention).
+"""The 1-D force-control coordinate of thesis ch. 5 inside the base frame (docs/conventions.md).
 
 The plate is horizontal and the arm pushes down on it, so the constrained coordinate of (5.1) is
 x = −z [m], positive downward into the plate, and the contact force f ≥ 0 [N] is positive in compression.
@@ -10,11 +10,31 @@ image of (5.2) along x.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
+
+from hydro.plant.kinematics import forward_kinematics, jacobian
+
+Vector = NDArray[np.float64]
 
 #: Index of the base-frame axis the force coordinate lies on, and its sign (x = SIGN·p[AXIS]).
 AXIS = 2
 SIGN = -1.0
+
+
+@njit(cache=True)
+def force_axis_state(q: Vector, qd: Vector, a2: float) -> tuple[float, float]:
+    """Tool position x = −p_z [m] and velocity ẋ = −ṗ_z [m/s] along the force axis, p = FK(q), ṗ = J q̇."""
+    p = forward_kinematics(q, a2)
+    J = jacobian(q, a2)
+    p_dot = J[AXIS, 0] * qd[0] + J[AXIS, 1] * qd[1] + J[AXIS, 2] * qd[2]
+    return SIGN * p[AXIS], SIGN * p_dot
+
+
+def tool_state(q: ArrayLike, qd: ArrayLike, a2: float) -> tuple[Vector, Vector]:
+    """Tool position p = FK(q) [m] and velocity ṗ = J q̇ [m/s] in the base frame."""
+    joints = np.asarray(q, dtype=np.float64)
+    return forward_kinematics(joints, a2), jacobian(joints, a2) @ np.asarray(qd, dtype=np.float64)
 
 
 def force_coordinate(position: ArrayLike) -> float:

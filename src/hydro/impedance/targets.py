@@ -20,13 +20,23 @@ def _defaults_file() -> dict[str, dict[str, Any]]:
     return loaded
 
 
-def study_target(name: str, form: str | None = None) -> TargetImpedance:
-    """Target impedance of study ``name`` (``free_space``, ``force_tracking``, ``interrupted_circle``,
-    ``force_regulation``), optionally with another ``form``."""
+def target_names() -> list[str]:
+    """The named target impedances of ``impedance.yaml``, sorted."""
+    return sorted(_defaults_file()["targets"])
+
+
+def target_values(name: str) -> dict[str, Any]:
+    """The entries of target ``name`` as plain values (``form``, ``M``, ``K``, ``zeta`` or ``C``)."""
     targets = _defaults_file()["targets"]
     if name not in targets:
         raise ValueError(f"unknown target impedance {name!r}; known: {sorted(targets)}")
-    values = {key: entry["value"] for key, entry in targets[name].items()}
+    return {key: entry["value"] for key, entry in targets[name].items()}
+
+
+def study_target(name: str, form: str | None = None) -> TargetImpedance:
+    """Target impedance of study ``name`` (``free_space``, ``force_tracking``, ``interrupted_circle``,
+    ``force_regulation``), optionally with another ``form``."""
+    values = target_values(name)
     if form is not None:
         values["form"] = form
     return TargetImpedance.from_mapping(values)

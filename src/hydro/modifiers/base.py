@@ -18,42 +18,10 @@ law has a free initial condition.
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 
-
-def require_finite(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    return value
-
-
-def require_positive(name: str, value: float) -> float:
-    value = require_finite(name, value)
-    if not value > 0.0:
-        raise ValueError(f"{name} must be > 0, got {value}")
-    return value
-
-
-def require_nonnegative(name: str, value: float) -> float:
-    value = require_finite(name, value)
-    if value < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value}")
-    return value
-
-
-def require_bounds(name: str, value: object, *, positive: bool = False) -> tuple[float, float]:
-    if not isinstance(value, list | tuple) or len(value) != 2:
-        raise ValueError(f"{name} must be [lower, upper], got {value!r}")
-    lower = require_finite(f"{name}[0]", value[0])
-    upper = require_finite(f"{name}[1]", value[1])
-    if not lower < upper:
-        raise ValueError(f"{name} must have lower < upper, got [{lower}, {upper}] (inverted bounds)")
-    if positive and not lower > 0.0:
-        raise ValueError(f"{name} lower bound must be > 0, got {lower}")
-    return lower, upper
+from hydro.base import checks
 
 
 class Modifier(ABC):
@@ -62,8 +30,8 @@ class Modifier(ABC):
     #: Registry name (``hydro.modifiers.registry.MODIFIERS``).
     name: str = ""
 
-    def __init__(self, period: float = 0.002) -> None:
-        self.period = require_positive("period", period)
+    def __init__(self, period: float) -> None:
+        self.period = checks.positive("period", period)
 
     @abstractmethod
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
@@ -81,3 +49,8 @@ class Modifier(ABC):
     def estimates(self) -> Mapping[str, float]:
         """Environment estimates ``x_e_hat`` [m], ``k_e_hat`` [N/m] where the scheme has them, else empty."""
         return {}
+
+
+def reports_estimates(modifier: Modifier) -> bool:
+    """Whether ``modifier``'s scheme has environment estimates (it overrides :meth:`Modifier.estimates`)."""
+    return type(modifier).estimates is not Modifier.estimates

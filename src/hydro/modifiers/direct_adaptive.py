@@ -25,7 +25,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from hydro.modifiers.base import Modifier, require_finite, require_nonnegative, require_positive
+from hydro.base import checks
+from hydro.modifiers.base import Modifier
 
 
 class DirectAdaptive(Modifier):
@@ -41,31 +42,31 @@ class DirectAdaptive(Modifier):
     def __init__(
         self,
         *,
-        omega_p: float = 5.0e-5,
-        omega_v: float = 1.0e-7,
-        g_0: float = 0.0,
-        alpha_1: float = 2.0,
-        alpha_2: float = 1.0e-3,
-        k_p_0: float = 0.0,
-        beta_1: float = 1.0e-5,
-        beta_2: float = 1.0e-5,
-        k_v_0: float = 5.5e-5,
-        lambda_1: float = 2.0e-6,
-        lambda_2: float = 1.2e-8,
-        period: float = 0.002,
+        omega_p: float,
+        omega_v: float,
+        g_0: float,
+        alpha_1: float,
+        alpha_2: float,
+        k_p_0: float,
+        beta_1: float,
+        beta_2: float,
+        k_v_0: float,
+        lambda_1: float,
+        lambda_2: float,
+        period: float,
     ) -> None:
         super().__init__(period)
-        self.omega_p = require_positive("omega_p", omega_p)
-        self.omega_v = require_nonnegative("omega_v", omega_v)
-        self.g_0 = require_finite("g_0", g_0)
-        self.alpha_1 = require_positive("alpha_1", alpha_1)
-        self.alpha_2 = require_nonnegative("alpha_2", alpha_2)
-        self.k_p_0 = require_finite("k_p_0", k_p_0)
-        self.beta_1 = require_positive("beta_1", beta_1)
-        self.beta_2 = require_nonnegative("beta_2", beta_2)
-        self.k_v_0 = require_finite("k_v_0", k_v_0)
-        self.lambda_1 = require_positive("lambda_1", lambda_1)
-        self.lambda_2 = require_nonnegative("lambda_2", lambda_2)
+        self.omega_p = checks.positive("omega_p", omega_p)
+        self.omega_v = checks.nonnegative("omega_v", omega_v)
+        self.g_0 = checks.finite("g_0", g_0)
+        self.alpha_1 = checks.positive("alpha_1", alpha_1)
+        self.alpha_2 = checks.nonnegative("alpha_2", alpha_2)
+        self.k_p_0 = checks.finite("k_p_0", k_p_0)
+        self.beta_1 = checks.positive("beta_1", beta_1)
+        self.beta_2 = checks.nonnegative("beta_2", beta_2)
+        self.k_v_0 = checks.finite("k_v_0", k_v_0)
+        self.lambda_1 = checks.positive("lambda_1", lambda_1)
+        self.lambda_2 = checks.nonnegative("lambda_2", lambda_2)
         self._g_start = float("nan")
         self._int_q = 0.0
         self._int_qe = 0.0

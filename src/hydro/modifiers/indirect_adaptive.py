@@ -8,14 +8,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from hydro.base import checks
 from hydro.estimation.online_estimation import seraji_colbaugh_update
-from hydro.modifiers.base import (
-    Modifier,
-    require_bounds,
-    require_finite,
-    require_nonnegative,
-    require_positive,
-)
+from hydro.modifiers.base import Modifier
 
 
 class IndirectAdaptive(Modifier):
@@ -38,21 +33,21 @@ class IndirectAdaptive(Modifier):
     def __init__(
         self,
         *,
-        gamma_1: float = 2.0,
-        gamma_2: float = 1.0,
-        k_e_hat_0: float = 35_000.0,
-        x_e_hat_0: float = 0.11,
-        k_e_bounds: tuple[float, float] | list[float] = (1_000.0, 1.0e6),
-        x_e_bounds: tuple[float, float] | list[float] = (-0.5, 0.5),
-        period: float = 0.002,
+        gamma_1: float,
+        gamma_2: float,
+        k_e_hat_0: float,
+        x_e_hat_0: float,
+        k_e_bounds: tuple[float, float] | list[float],
+        x_e_bounds: tuple[float, float] | list[float],
+        period: float,
     ) -> None:
         super().__init__(period)
-        self.gamma_1 = require_positive("gamma_1", gamma_1)
-        self.gamma_2 = require_nonnegative("gamma_2", gamma_2)
-        self.k_e_bounds = require_bounds("k_e_bounds", k_e_bounds, positive=True)
-        self.x_e_bounds = require_bounds("x_e_bounds", x_e_bounds)
-        self.k_e_hat_0 = require_positive("k_e_hat_0", k_e_hat_0)
-        self.x_e_hat_0 = require_finite("x_e_hat_0", x_e_hat_0)
+        self.gamma_1 = checks.positive("gamma_1", gamma_1)
+        self.gamma_2 = checks.nonnegative("gamma_2", gamma_2)
+        self.k_e_bounds = checks.bounds("k_e_bounds", k_e_bounds, positive=True)
+        self.x_e_bounds = checks.bounds("x_e_bounds", x_e_bounds)
+        self.k_e_hat_0 = checks.positive("k_e_hat_0", k_e_hat_0)
+        self.x_e_hat_0 = checks.finite("x_e_hat_0", x_e_hat_0)
         if not self.k_e_bounds[0] <= self.k_e_hat_0 <= self.k_e_bounds[1]:
             raise ValueError(f"k_e_hat_0 must lie in k_e_bounds {list(self.k_e_bounds)}, got {k_e_hat_0}")
         if not self.x_e_bounds[0] <= self.x_e_hat_0 <= self.x_e_bounds[1]:

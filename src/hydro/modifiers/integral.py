@@ -19,7 +19,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from hydro.modifiers.base import Modifier, require_nonnegative, require_positive
+from hydro.base import checks
+from hydro.modifiers.base import Modifier
 
 
 class Integral(Modifier):
@@ -27,9 +28,9 @@ class Integral(Modifier):
 
     name = "integral"
 
-    def __init__(self, *, gamma: float = 7.0e-5, period: float = 0.002) -> None:
+    def __init__(self, *, gamma: float, period: float) -> None:
         super().__init__(period)
-        self.gamma = require_nonnegative("gamma", gamma)
+        self.gamma = checks.nonnegative("gamma", gamma)
         self.x_r_0 = float("nan")
         self.delta_x_r = 0.0
 
@@ -54,9 +55,9 @@ class RateVaryingIntegral(Integral):
 
     name = "rate_varying_integral"
 
-    def __init__(self, *, alpha: float = 0.08, gamma: float = 7.0e-4, period: float = 0.002) -> None:
+    def __init__(self, *, alpha: float, gamma: float, period: float) -> None:
         super().__init__(gamma=gamma, period=period)
-        self.alpha = require_positive("alpha", alpha)
+        self.alpha = checks.positive("alpha", alpha)
 
     def _factor(self, xdot: float) -> float:
         return self.alpha / (self.alpha + xdot * xdot)

@@ -20,8 +20,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from hydro.base import checks
 from hydro.estimation.offline_identification import EnvironmentEstimate, identify_environment
-from hydro.modifiers.base import Modifier, require_finite, require_positive
+from hydro.modifiers.base import Modifier
 
 PHASES: tuple[str, ...] = ("probe", "load", "regulate", "failed")
 
@@ -51,25 +52,25 @@ class OfflineIdentification(Modifier):
     def __init__(
         self,
         *,
-        target_stiffness: float = 10_000.0,
-        probe_depth: float = 0.02,
-        x_ei: float | None = None,
-        phase_duration: float = 10.0,
-        average_window: float = 5.0,
-        identification_force: float | None = None,
-        period: float = 0.002,
+        target_stiffness: float,
+        probe_depth: float,
+        x_ei: float | None,
+        phase_duration: float,
+        average_window: float,
+        identification_force: float | None,
+        period: float,
     ) -> None:
         super().__init__(period)
-        self.target_stiffness = require_positive("target_stiffness", target_stiffness)
-        self.probe_depth = require_finite("probe_depth", probe_depth)
-        self.x_ei_fixed = None if x_ei is None else require_finite("x_ei", x_ei)
-        duration = require_positive("phase_duration", phase_duration)
-        window = require_positive("average_window", average_window)
+        self.target_stiffness = checks.positive("target_stiffness", target_stiffness)
+        self.probe_depth = checks.finite("probe_depth", probe_depth)
+        self.x_ei_fixed = None if x_ei is None else checks.finite("x_ei", x_ei)
+        duration = checks.positive("phase_duration", phase_duration)
+        window = checks.positive("average_window", average_window)
         if window > duration:
             raise ValueError(f"average_window must be <= phase_duration ({duration} s), got {window}")
         self.identification_force = None
         if identification_force is not None:
-            self.identification_force = require_positive("identification_force", identification_force)
+            self.identification_force = checks.positive("identification_force", identification_force)
         self.phase_ticks = round(duration / self.period)
         self.window_ticks = max(1, round(window / self.period))
         self.failure = ""

@@ -8,6 +8,7 @@ from typing import Any
 
 import yaml
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.modifiers.base import Modifier
 from hydro.modifiers.direct_adaptive import DirectAdaptive
 from hydro.modifiers.indirect_adaptive import IndirectAdaptive
@@ -49,7 +50,7 @@ def make_modifier(
     name: str,
     overrides: dict[str, Any] | None = None,
     *,
-    period: float = 0.002,
+    period: float = CONTROL_PERIOD,
     target_stiffness: float | None = None,
 ) -> Modifier:
     """Build modifier ``name`` from its defaults updated with ``overrides``.

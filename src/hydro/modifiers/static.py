@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from hydro.modifiers.base import Modifier, require_finite, require_positive
+from hydro.base import checks
+from hydro.modifiers.base import Modifier
 
 
 class PlainPbic(Modifier):
@@ -30,19 +31,19 @@ class PlainPbic(Modifier):
     def __init__(
         self,
         *,
-        pre_amplify: bool = False,
-        k_e_hat: float = 70_000.0,
-        target_stiffness: float = 10_000.0,
-        x_ref: float | None = None,
-        period: float = 0.002,
+        pre_amplify: bool,
+        k_e_hat: float,
+        target_stiffness: float,
+        x_ref: float | None,
+        period: float,
     ) -> None:
         super().__init__(period)
         if not isinstance(pre_amplify, bool):
             raise ValueError(f"pre_amplify must be true or false, got {pre_amplify!r}")
         self.pre_amplify = pre_amplify
-        self.k_e_hat = require_positive("k_e_hat", k_e_hat)
-        self.target_stiffness = require_positive("target_stiffness", target_stiffness)
-        self.x_ref = None if x_ref is None else require_finite("x_ref", x_ref)
+        self.k_e_hat = checks.positive("k_e_hat", k_e_hat)
+        self.target_stiffness = checks.positive("target_stiffness", target_stiffness)
+        self.x_ref = None if x_ref is None else checks.finite("x_ref", x_ref)
         self.gain = (self.target_stiffness + self.k_e_hat) / self.k_e_hat if pre_amplify else 1.0
         self._x_r = float("nan")
 
@@ -68,10 +69,10 @@ class KnownEnvironment(Modifier):
 
     name = "known_environment"
 
-    def __init__(self, *, x_e: float = 0.13, k_e: float = 70_000.0, period: float = 0.002) -> None:
+    def __init__(self, *, x_e: float, k_e: float, period: float) -> None:
         super().__init__(period)
-        self.x_e = require_finite("x_e", x_e)
-        self.k_e = require_positive("k_e", k_e)
+        self.x_e = checks.finite("x_e", x_e)
+        self.k_e = checks.positive("k_e", k_e)
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
         return None

@@ -1,7 +1,9 @@
 """The simulated Unimate MK-II 2000 (thesis ch. 3).
 
-``from hydro.plant import Plant, load_params`` — the names load lazily, so importing the package
-(for example from the command line's registry) does not compile the numba kernels.
+``from hydro.plant import Plant, load_params`` — the names load lazily, so importing the package (for
+example from the command line's registry) does not import numba and the kernels: a measured start-up cost
+of 0.7 s for ``hydro.plant.unimate`` against 0.06 s for Python itself (median of 5 on the 2-core VM at
+load average 15, CPU time).
 """
 
 from __future__ import annotations

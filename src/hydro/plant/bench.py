@@ -10,13 +10,11 @@ import time
 
 import numpy as np
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.plant import simulator as sim
 from hydro.plant.calibrate import CALIBRATION_POSE
 from hydro.plant.params import PlantParams
 from hydro.plant.unimate import Plant
-
-#: The controller's sample period the plant is advanced by (COMMON.md: T = 0.002 s).
-CONTROL_PERIOD = 0.002
 
 
 def _drive(t: float) -> np.ndarray:

@@ -1,4 +1,9 @@
-"""``hydro calibrate`` and ``hydro bench plant``: the plant's figures, measured by running it."""
+"""``hydro calibrate`` and ``hydro bench plant``: the plant's figures, measured by running it.
+
+The plant is imported when a command runs (``hydro --help`` imports every command module; a measured
+start-up cost of 0.6 s for the plant's modules, median of 5 on the 2-core VM at load average 15, CPU
+time).
+"""
 
 from __future__ import annotations
 

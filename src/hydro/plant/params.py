@@ -144,6 +144,18 @@ class PlantParams:
         """Half-width of the spool-overlap deadband in volts."""
         return self.overlap / self.k_sp
 
+    def steps_in(self, duration: float, key: str = "duration") -> int:
+        """How many integrator steps ``dt`` make ``duration`` [s]; ValueError naming ``key`` unless a
+        positive whole number of them."""
+        steps = float(duration) / self.dt
+        n = round(steps) if math.isfinite(steps) else 0
+        if n < 1 or abs(steps - n) > 1e-6:
+            raise ValueError(
+                f"{key} must be a positive whole number of integrator steps (dt = {self.dt} s), "
+                f"got {duration}"
+            )
+        return n
+
     def replace(self, **changes: Any) -> PlantParams:
         """A copy with some fields changed, validated again."""
         new = dataclasses.replace(self, **changes)

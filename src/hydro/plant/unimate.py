@@ -149,14 +149,7 @@ class Plant:
         """
         n = self._steps.get(duration)
         if n is None:
-            steps = float(duration) / self.params.dt
-            n = round(steps)
-            if not math.isfinite(steps) or n < 1 or abs(steps - n) > 1e-6:
-                raise ValueError(
-                    f"duration must be a positive whole number of integrator steps "
-                    f"(dt = {self.params.dt} s), got {duration}"
-                )
-            self._steps[duration] = n
+            n = self._steps[duration] = self.params.steps_in(duration)
         volts = u if type(u) is np.ndarray and u.dtype == np.float64 and u.shape == (3,) else _vector3(u, "u")
         if not sim.advance_steps(self._state, volts, n, self._globals, self._joints, self._links, self._work):
             raise ValueError(f"u must be 3 finite numbers, got {u!r}")

@@ -24,7 +24,7 @@ For a sine set-point the tracking metrics ``tracking_rms_error_n`` and ``trackin
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Protocol
 
 import numpy as np
 
@@ -34,6 +34,25 @@ FINAL_MIN_S = 0.5
 CONTACT_THRESHOLD_N = 1.0
 
 Metrics = dict[str, float | None]
+
+
+class ForceRun(Protocol):
+    """What the metrics read of a run (``hydro.scenario.result.ScenarioResult``)."""
+
+    @property
+    def t(self) -> np.ndarray: ...
+    @property
+    def f(self) -> np.ndarray: ...
+    @property
+    def f_r(self) -> np.ndarray: ...
+    @property
+    def x_e_hat(self) -> np.ndarray: ...
+    @property
+    def k_e_hat(self) -> np.ndarray: ...
+    @property
+    def sensor_noise(self) -> float: ...
+    @property
+    def settle_from(self) -> float: ...
 
 
 def final_window(t: np.ndarray) -> np.ndarray:
@@ -48,8 +67,8 @@ def _finite_or_none(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-def force_metrics(result: Any) -> Metrics:
-    """The metrics above for a :class:`~hydro.scenario.core.ScenarioResult`-like object."""
+def force_metrics(result: ForceRun) -> Metrics:
+    """The metrics above for a run (:class:`hydro.scenario.result.ScenarioResult`)."""
     t, f = np.asarray(result.t), np.asarray(result.f)
     f_r = float(result.f_r[-1])
     window = final_window(t)

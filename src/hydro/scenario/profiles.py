@@ -3,7 +3,7 @@
 A task node (ROS) and the in-process runner compute bit-identical set-points by calling the same
 function on the same t_k. The scenario runner evaluates them at t_k = k·T (k the control period index,
 T the control period); a node that receives a time stamp should form k = round(t/T) and t_k = k·T the
-same way (:func:`sample_time`), so stamp rounding cannot change a set-point.
+same way (:func:`hydro.base.clock.sample_time`), so stamp rounding cannot change a set-point.
 
 Force set-point f_r(t) [N] (:class:`ForceProfile`):
 
@@ -26,6 +26,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from hydro.base.clock import sample_time
 
 FORCE_PROFILES: tuple[str, ...] = ("constant", "step", "sine")
 POSITION_PROFILES: tuple[str, ...] = ("hold", "fixed", "circle")
@@ -53,21 +55,6 @@ class PositionProfile:
     period: float = 1.0
     phase: float = 0.5 * math.pi
     start_time: float = 0.0
-
-
-def sample_time(k: int, period: float) -> float:
-    """t_k = k·T, the time at which every set-point of period k is evaluated."""
-    return k * period
-
-
-def sample_stamp_ns(k: int, period: float) -> int:
-    """The stamp of sample k on the node graph [ns]: round(k·T·1e9), the same integer in every node."""
-    return round(k * period * 1e9)
-
-
-def sample_index(t_ns: int, period: float) -> int:
-    """k of the sample stamped ``t_ns`` [ns] (inverse of :func:`sample_stamp_ns`)."""
-    return round(t_ns / (period * 1e9))
 
 
 def force_setpoint(t: float, profile: ForceProfile) -> float:

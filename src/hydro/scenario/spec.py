@@ -1,8 +1,9 @@
 """The scenario file: one force/impedance run of the core, as validated frozen dataclasses.
 
 The format is documented in ``scenarios/README.md``; :func:`load_scenario` reads a YAML file and refuses
-bad input with a ``ValueError`` naming the key and the rule (``plate.k_e must be >= 0, got -1``).
-:func:`run_scenario` runs it in process (:mod:`hydro.scenario.core`).
+bad input with a one-line ``ValueError`` naming the file, the key and the rule
+(``benchmark.yaml: plate.k_e must be >= 0, got -1.0``). What a scenario wires together — plant, blocks,
+task, events — is resolved once by :func:`hydro.scenario.wiring.resolve`.
 
 Top-level keys: ``name``, ``description``, ``duration`` [s], ``control_period`` [s] (default 0.002),
 ``seed``, ``plant``, ``plate``, ``controller``, ``impedance``, ``modifier``, ``task``, ``events``.
@@ -10,49 +11,60 @@ Top-level keys: ``name``, ``description``, ``duration`` [s], ``control_period`` 
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import yaml
 
+from hydro.base import checks
+from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE
+from hydro.control.gains import GAIN_NAMES, LAWS, load_gains
+from hydro.impedance.force_axis import AXIS
+from hydro.impedance.target import FORMS, TargetImpedance
+from hydro.impedance.targets import regulation_form, target_names, target_values
+from hydro.modifiers.registry import MODIFIERS, default_parameters, make_modifier
+from hydro.plant.params import load_params
+from hydro.scenario.events import EventSpec, parse_events
 from hydro.scenario.profiles import FORCE_PROFILES, POSITION_PROFILES, ForceProfile, PositionProfile
-
-if TYPE_CHECKING:
-    from hydro.impedance.target import TargetImpedance
-    from hydro.scenario.core import ScenarioResult
 
 #: Named starts relative to the plate: the force-axis offset x − x_e of the tool [m] (x positive into the
 #: plate): just touching, 7 cm away, 3 cm into the surface (thesis 5.3.2).
 STARTS: dict[str, float] = {"touching": 0.0, "gap_7cm": -0.07, "penetrated_3cm": 0.03}
 GAIN_SETS: tuple[str, ...] = ("simulation", "experiment")
-DEFAULT_PERIOD = 0.002
 #: Horizontal distance of the tool from the waist axis for the named starts [m] (assumed: the arm
-#: extended as in the thesis's force tests, d3 ≈ 1.25 m, SPEC §3).
+#: extended as in the thesis's force tests, d3 ≈ 1.25 m; docs/assumptions.md).
 DEFAULT_REACH = 1.25
+#: Longest run a scenario may ask for, in control periods: one hour at T = 2 ms. An in-process run keeps
+#: about 650 B of signals per sample (measured: 2000 s of the benchmark peaked at 0.8 GB, 200 s at
+#: 0.22 GB), so this is ≈ 1.2 GB; a longer run would rather be split.
+MAX_SAMPLES = 1_800_000
 
 
 @dataclass(frozen=True)
 class PlantSpec:
     """Plant: parameter file (None = packaged), sensor noise [N] (None = file's), start."""
 
-    params: Path | None = None
-    sensor_noise: float | None = None
-    start: str = "touching"  #: a key of STARTS, "q" or "xyz"
-    start_q: tuple[float, float, float] | None = None  #: joints (rad, rad, m) when start == "q"
-    start_xyz: tuple[float, float, float] | None = None  #: tool position [m] when start == "xyz"
-    reach: float = DEFAULT_REACH
+    params: Path | None
+    sensor_noise: float | None
+    start: str  #: a key of STARTS, "q" or "xyz"
+    start_q: tuple[float, float, float] | None  #: joints (rad, rad, m) when start == "q"
+    start_xyz: tuple[float, float, float] | None  #: tool position [m] when start == "xyz"
+    reach: float
 
 
 @dataclass(frozen=True)
 class PlateSpec:
-    """The plate (5.1): surface at x_e [m] on the force axis, stiffness k_e [N/m], damping c_e [N s/m]."""
+    """The plate (5.1): surface at x_e [m] on the force axis, stiffness k_e [N/m], damping c_e [N s/m].
+    Keys the file omits are the plant parameter file's ``plate`` section (the thesis's benchmark plate)."""
 
-    x_e: float = 0.13
-    k_e: float = 70_000.0
-    c_e: float = 0.0
+    x_e: float
+    k_e: float
+    c_e: float
 
 
 @dataclass(frozen=True)
@@ -60,9 +72,13 @@ class ControllerSpec:
     """Joint positioners: law for joints 1–2 (joint 3 uses the same law with the ``extension`` gains),
     gain set, and per-gain overrides in SI (fields of ``hydro.control.gains.Gains``) for joints 1–2."""
 
-    law: str = "npi"
-    gains: str = "simulation"
-    overrides: Mapping[str, float] = field(default_factory=dict)
+    law: str
+    gains: str
+    overrides: Mapping[str, float]
+
+
+#: A target impedance entry as the file gives it: one value for the three axes or one per axis.
+AxisValues = float | tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -70,54 +86,48 @@ class ImpedanceSpec:
     """Target impedance: a named study target (``hydro.impedance.targets``) with optional overrides, or a
     full explicit one. ``form`` None = the form the thesis pairs with the modifier."""
 
-    target: str | None = "force_regulation"
-    form: str | None = None
-    M: Any = None
-    zeta: Any = None
-    C: Any = None
-    K: Any = None
+    target: str | None
+    form: str | None
+    M: AxisValues | None
+    zeta: AxisValues | None
+    C: AxisValues | None
+    K: AxisValues | None
+
+
+#: A modifier parameter as a file gives it (``modifiers.yaml``: numbers, a flag, [lower, upper], null).
+ParameterValue = float | bool | tuple[float, ...] | list[float] | None
 
 
 @dataclass(frozen=True)
 class ModifierSpec:
     """Force-reference modifier by name with parameter overrides (``hydro.modifiers``)."""
 
-    name: str = "none"
-    parameters: Mapping[str, Any] = field(default_factory=dict)
+    name: str
+    parameters: Mapping[str, ParameterValue]
 
 
 @dataclass(frozen=True)
 class TaskSpec:
     """Force set-point profile and position reference of the free axes."""
 
-    force: ForceProfile = field(default_factory=ForceProfile)
-    position: PositionProfile = field(default_factory=PositionProfile)
-
-
-@dataclass(frozen=True)
-class EventSpec:
-    """At time ``t`` [s] change the plate (any of x_e, k_e, c_e; None = unchanged)."""
-
-    t: float
-    x_e: float | None = None
-    k_e: float | None = None
-    c_e: float | None = None
+    force: ForceProfile
+    position: PositionProfile
 
 
 @dataclass(frozen=True)
 class Scenario:
     name: str
     duration: float
-    description: str = ""
-    control_period: float = DEFAULT_PERIOD
-    seed: int = 0
-    plant: PlantSpec = PlantSpec()
-    plate: PlateSpec = PlateSpec()
-    controller: ControllerSpec = ControllerSpec()
-    impedance: ImpedanceSpec = ImpedanceSpec()
-    modifier: ModifierSpec = ModifierSpec()
-    task: TaskSpec = TaskSpec()
-    events: tuple[EventSpec, ...] = ()
+    description: str
+    control_period: float
+    seed: int
+    plant: PlantSpec
+    plate: PlateSpec
+    controller: ControllerSpec
+    impedance: ImpedanceSpec
+    modifier: ModifierSpec
+    task: TaskSpec
+    events: tuple[EventSpec, ...]
 
     @property
     def n_steps(self) -> int:
@@ -125,13 +135,10 @@ class Scenario:
 
     def target_impedance(self) -> TargetImpedance:
         """The target impedance this scenario runs with (validated)."""
-        from hydro.impedance.target import TargetImpedance
-        from hydro.impedance.targets import _defaults_file, regulation_form
-
         spec = self.impedance
         values: dict[str, Any] = {}
         if spec.target is not None:
-            values = {k: e["value"] for k, e in _defaults_file()["targets"][spec.target].items()}
+            values = target_values(spec.target)
         if spec.form is not None:
             values["form"] = spec.form
         elif spec.target in (None, "force_regulation"):
@@ -150,52 +157,100 @@ class Scenario:
         except ValueError as error:
             raise ValueError(f"impedance: {error}") from error
 
+    def modifier_parameters(self) -> dict[str, ParameterValue] | None:
+        """The modifier's complete parameters — ``modifiers.yaml``'s defaults, the filter's K along the
+        force axis where the law needs it, the scenario's overrides — or None: the scenario has no
+        modifier block. That is plain PBIC (``none``) with a moving position reference: the filter then
+        follows the reference on all three axes and the force error acts along z (thesis 4.3.3)."""
+        name = self.modifier.name
+        if name == "none" and self.task.position.kind != "hold":
+            if self.modifier.parameters:
+                raise ValueError(
+                    "modifier.parameters: plain PBIC following a moving position reference takes none"
+                )
+            return None
+        parameters: dict[str, ParameterValue] = dict(default_parameters(name))
+        if "target_stiffness" in parameters:
+            parameters["target_stiffness"] = float(self.target_impedance().K[AXIS])
+        parameters.update(self.modifier.parameters)
+        return parameters
+
     def with_(self, **changes: Any) -> Scenario:
         """A copy with top-level fields replaced (e.g. ``duration``), validated again."""
-        import dataclasses
-
         new = dataclasses.replace(self, **changes)
         _check_scenario(new)
         return new
 
 
-def run_scenario(scenario: Scenario) -> ScenarioResult:
-    """Run ``scenario`` in process (plant + positioners + impedance filter + modifier)."""
-    from hydro.scenario.core import run_scenario as run
-
-    return run(scenario)
-
-
 # ------------------------------------------------------------------------------------------------ loading
+class _Loader(yaml.CSafeLoader):
+    """YAML's safe loader that also reads ``7e4`` and ``1e-3`` as numbers (YAML 1.1 wants a dot)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file; relative ``plant.params`` paths are relative to the file."""
+    """Read and validate a scenario file; relative ``plant.params`` paths are relative to the file.
+
+    Every problem — no such file, a directory, unreadable, not YAML, a bad value — is one ``ValueError``
+    line that names the file.
+    """
     file = Path(path)
-    with file.open(encoding="utf-8") as stream:
-        raw = yaml.safe_load(stream)
-    return scenario_from_mapping(raw, base=file.parent)
+    try:
+        text = file.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{file}: no such scenario file") from None
+    except IsADirectoryError:
+        raise ValueError(f"{file}: is a directory, not a scenario file") from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{file}: not a text (UTF-8) file: {exc.reason} at byte {exc.start}") from None
+    except OSError as exc:
+        raise ValueError(f"{file}: cannot be read: {exc.strerror}") from None
+    try:
+        raw = yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{file}: not valid YAML: {_yaml_problem(exc)}") from None
+    try:
+        return scenario_from_mapping(raw, base=file.parent)
+    except ValueError as exc:
+        raise ValueError(f"{file}: {exc}") from None
+
+
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """What PyYAML found wrong and where, on one line."""
+    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem_mark is not None:
+        mark = exc.problem_mark
+        return f"{exc.problem} (line {mark.line + 1}, column {mark.column + 1})"
+    return " ".join(str(exc).split())
 
 
 def scenario_from_mapping(raw: object, base: Path | None = None) -> Scenario:
-    top = _mapping(raw, "scenario")
-    _keys(top, {"name", "description", "duration", "control_period", "seed", "plant", "plate",
-                "controller", "impedance", "modifier", "task", "events"}, "")  # fmt: skip
+    top = checks.mapping("scenario", raw)
+    checks.known_keys(top, {"name", "description", "duration", "control_period", "seed", "plant", "plate",
+                            "controller", "impedance", "modifier", "task", "events"}, "")  # fmt: skip
     if "name" not in top or not isinstance(top["name"], str) or not top["name"]:
         raise ValueError("name must be a non-empty string")
     if "duration" not in top:
         raise ValueError("duration is required (s)")
+    plant = _plant(top.get("plant", {}), base)
     scenario = Scenario(
         name=top["name"],
         description=str(top.get("description", "")),
-        duration=_positive(top["duration"], "duration"),
-        control_period=_positive(top.get("control_period", DEFAULT_PERIOD), "control_period"),
-        seed=_int(top.get("seed", 0), "seed"),
-        plant=_plant(top.get("plant", {}), base),
-        plate=_plate(top.get("plate", {})),
+        duration=checks.positive("duration", top["duration"]),
+        control_period=_period(top.get("control_period", CONTROL_PERIOD)),
+        seed=checks.count("seed", top.get("seed", 0)),
+        plant=plant,
+        plate=_plate(top.get("plate", {}), plant.params),
         controller=_controller(top.get("controller", {})),
         impedance=_impedance(top.get("impedance", {})),
         modifier=_modifier(top.get("modifier", {})),
         task=_task(top.get("task", {})),
-        events=_events(top.get("events", [])),
+        events=parse_events(top.get("events", []), "events"),
     )
     _check_scenario(scenario)
     return scenario
@@ -203,6 +258,12 @@ def scenario_from_mapping(raw: object, base: Path | None = None) -> Scenario:
 
 def _check_scenario(s: Scenario) -> None:
     steps = s.duration / s.control_period
+    if steps > MAX_SAMPLES:
+        raise ValueError(
+            f"duration must be at most {MAX_SAMPLES} control periods ({MAX_SAMPLES * s.control_period:g} s "
+            f"at T = {s.control_period} s: about 650 B of signals per sample in process), "
+            f"got {s.duration:g} s"
+        )
     if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
         raise ValueError(
             f"duration must be a whole number (>= 1) of control periods ({s.control_period} s), "
@@ -212,17 +273,25 @@ def _check_scenario(s: Scenario) -> None:
         if event.t > s.duration:
             raise ValueError(f"events[{i}].t must be <= duration ({s.duration} s), got {event.t}")
     s.target_impedance()  # validates the impedance section against the modifier
-    from hydro.modifiers import make_modifier
+    parameters = s.modifier_parameters()
+    if parameters is not None:
+        try:
+            make_modifier(s.modifier.name, parameters, period=s.control_period)
+        except ValueError as error:
+            raise ValueError(f"modifier: {error}") from error
 
-    try:
-        make_modifier(s.modifier.name, dict(s.modifier.parameters), period=s.control_period)
-    except ValueError as error:
-        raise ValueError(f"modifier: {error}") from error
+
+def _period(value: object) -> float:
+    period = checks.positive("control_period", value)
+    low, high = PERIOD_RANGE
+    if not low <= period <= high:
+        raise ValueError(f"control_period must be in [{low:g}, {high:g}] s, got {period:g}")
+    return period
 
 
 def _plant(node: object, base: Path | None) -> PlantSpec:
-    d = _mapping(node, "plant")
-    _keys(d, {"params", "sensor_noise", "start", "reach"}, "plant.")
+    d = checks.mapping("plant", node)
+    checks.known_keys(d, {"params", "sensor_noise", "start", "reach"}, "plant.")
     params = None
     if d.get("params") is not None:
         params = Path(str(d["params"]))
@@ -230,53 +299,48 @@ def _plant(node: object, base: Path | None) -> PlantSpec:
             params = base / params
         if not params.is_file():
             raise ValueError(f"plant.params must name an existing file, got {str(params)!r}")
-    noise = None if d.get("sensor_noise") is None else _nonnegative(d["sensor_noise"], "plant.sensor_noise")
+    noise = (
+        None if d.get("sensor_noise") is None else checks.nonnegative("plant.sensor_noise", d["sensor_noise"])
+    )
     start = d.get("start", "touching")
-    common: dict[str, Any] = {
-        "params": params,
-        "sensor_noise": noise,
-        "reach": _positive(d.get("reach", DEFAULT_REACH), "plant.reach"),
-    }
+    reach = checks.positive("plant.reach", d.get("reach", DEFAULT_REACH))
     if isinstance(start, str):
         if start not in STARTS:
             raise ValueError(
                 f"plant.start must be one of {sorted(STARTS)} or {{q: [..]}} / {{xyz: [..]}}, got {start!r}"
             )
-        return PlantSpec(start=start, **common)
-    s = _mapping(start, "plant.start")
+        return PlantSpec(params, noise, start, None, None, reach)
+    s = checks.mapping("plant.start", start)
     if set(s) == {"q"}:
-        return PlantSpec(start="q", start_q=_triple(s["q"], "plant.start.q"), **common)
+        return PlantSpec(params, noise, "q", checks.triple("plant.start.q", s["q"]), None, reach)
     if set(s) == {"xyz"}:
-        return PlantSpec(start="xyz", start_xyz=_triple(s["xyz"], "plant.start.xyz"), **common)
+        return PlantSpec(params, noise, "xyz", None, checks.triple("plant.start.xyz", s["xyz"]), reach)
     raise ValueError(f"plant.start must be a named start or exactly one of q, xyz, got keys {sorted(s)}")
 
 
-def _plate(node: object) -> PlateSpec:
-    d = _mapping(node, "plate")
-    _keys(d, {"x_e", "k_e", "c_e"}, "plate.")
+def _plate(node: object, plant_file: Path | None) -> PlateSpec:
+    d = checks.mapping("plate", node)
+    checks.known_keys(d, {"x_e", "k_e", "c_e"}, "plate.")
+    plant = load_params(plant_file) if set(d) != {"x_e", "k_e", "c_e"} else None
     return PlateSpec(
-        x_e=_finite(d.get("x_e", 0.13), "plate.x_e"),
-        k_e=_nonnegative(d.get("k_e", 70_000.0), "plate.k_e"),
-        c_e=_nonnegative(d.get("c_e", 0.0), "plate.c_e"),
+        x_e=checks.finite("plate.x_e", d["x_e"] if "x_e" in d or plant is None else plant.x_e),
+        k_e=checks.nonnegative("plate.k_e", d["k_e"] if "k_e" in d or plant is None else plant.k_e),
+        c_e=checks.nonnegative("plate.c_e", d["c_e"] if "c_e" in d or plant is None else plant.c_e),
     )
 
 
 def _controller(node: object) -> ControllerSpec:
-    from hydro.control.gains import GAIN_NAMES, LAWS
-
-    d = _mapping(node, "controller")
-    _keys(d, {"law", "gains", "overrides"}, "controller.")
+    d = checks.mapping("controller", node)
+    checks.known_keys(d, {"law", "gains", "overrides"}, "controller.")
     law = d.get("law", "npi")
     if law not in LAWS:
         raise ValueError(f"controller.law must be one of {list(LAWS)}, got {law!r}")
     gains = d.get("gains", "simulation")
     if gains not in GAIN_SETS:
         raise ValueError(f"controller.gains must be one of {list(GAIN_SETS)}, got {gains!r}")
-    overrides = _mapping(d.get("overrides", {}), "controller.overrides")
-    _keys(overrides, set(GAIN_NAMES), "controller.overrides.")
-    values = {k: _finite(v, f"controller.overrides.{k}") for k, v in overrides.items()}
-    from hydro.control.gains import load_gains
-
+    overrides = checks.mapping("controller.overrides", d.get("overrides", {}))
+    checks.known_keys(overrides, set(GAIN_NAMES), "controller.overrides.")
+    values = {k: checks.finite(f"controller.overrides.{k}", v) for k, v in overrides.items()}
     try:
         load_gains(gains).with_(**values)
     except ValueError as error:
@@ -285,11 +349,9 @@ def _controller(node: object) -> ControllerSpec:
 
 
 def _impedance(node: object) -> ImpedanceSpec:
-    from hydro.impedance.targets import _defaults_file
-
-    d = _mapping(node, "impedance")
-    _keys(d, {"target", "form", "M", "zeta", "C", "K"}, "impedance.")
-    named = sorted(_defaults_file()["targets"])
+    d = checks.mapping("impedance", node)
+    checks.known_keys(d, {"target", "form", "M", "zeta", "C", "K"}, "impedance.")
+    named = target_names()
     target = d.get("target", "force_regulation" if not {"M", "K"} <= set(d) else None)
     if target is not None and target not in named:
         raise ValueError(f"impedance.target must be one of {named}, got {target!r}")
@@ -298,41 +360,53 @@ def _impedance(node: object) -> ImpedanceSpec:
     if target is None and not ({"M", "K"} <= set(d) and ({"zeta", "C"} & set(d))):
         raise ValueError("impedance: without a named target give M, K and one of zeta, C")
     form = d.get("form")
-    if form is not None and form not in ("a", "b", "c"):
+    if form is not None and form not in FORMS:
         raise ValueError(f"impedance.form must be one of a, b, c (thesis 2.4a/b/c), got {form!r}")
-    return ImpedanceSpec(target, form, d.get("M"), d.get("zeta"), d.get("C"), d.get("K"))
+    values = {key: _axis_values(f"impedance.{key}", d.get(key)) for key in ("M", "zeta", "C", "K")}
+    return ImpedanceSpec(target, form, **values)
+
+
+def _axis_values(key: str, value: object) -> AxisValues | None:
+    """One number or one per axis [x, y, z] (the rules of each quantity: ``TargetImpedance``)."""
+    if value is None:
+        return None
+    if isinstance(value, list | tuple):
+        if len(value) != 3:
+            raise ValueError(f"{key} must be a number or a list of 3 numbers (x, y, z), got {value!r}")
+        return tuple(checks.finite(f"{key}[{i}]", v) for i, v in enumerate(value))
+    return checks.finite(key, value)
 
 
 def _modifier(node: object) -> ModifierSpec:
-    from hydro.modifiers import MODIFIERS
-
-    d = _mapping(node, "modifier")
-    _keys(d, {"name", "parameters"}, "modifier.")
+    d = checks.mapping("modifier", node)
+    checks.known_keys(d, {"name", "parameters"}, "modifier.")
     name = d.get("name", "none")
     if name not in MODIFIERS:
         raise ValueError(f"modifier.name must be one of {sorted(MODIFIERS)}, got {name!r}")
-    return ModifierSpec(name, dict(_mapping(d.get("parameters", {}), "modifier.parameters")))
+    return ModifierSpec(name, dict(checks.mapping("modifier.parameters", d.get("parameters", {}))))
 
 
 def _task(node: object) -> TaskSpec:
-    d = _mapping(node, "task")
-    _keys(d, {"force", "position"}, "task.")
-    f = _mapping(d.get("force", {}), "task.force")
-    _keys(f, {"profile", "value", "amplitude", "frequency", "start_time"}, "task.force.")
+    d = checks.mapping("task", node)
+    checks.known_keys(d, {"force", "position"}, "task.")
+    f = checks.mapping("task.force", d.get("force", {}))
+    checks.known_keys(f, {"profile", "value", "amplitude", "frequency", "start_time"}, "task.force.")
     kind = f.get("profile", "constant")
     if kind not in FORCE_PROFILES:
         raise ValueError(f"task.force.profile must be one of {list(FORCE_PROFILES)}, got {kind!r}")
     force = ForceProfile(
         kind=kind,
-        value=_finite(f.get("value", 0.0), "task.force.value"),
-        amplitude=_finite(f.get("amplitude", 0.0), "task.force.amplitude"),
-        frequency=_nonnegative(f.get("frequency", 0.0), "task.force.frequency"),
-        start_time=_nonnegative(f.get("start_time", 0.0), "task.force.start_time"),
+        value=checks.finite("task.force.value", f.get("value", 0.0)),
+        amplitude=checks.finite("task.force.amplitude", f.get("amplitude", 0.0)),
+        frequency=checks.nonnegative("task.force.frequency", f.get("frequency", 0.0)),
+        start_time=checks.nonnegative("task.force.start_time", f.get("start_time", 0.0)),
     )
     if kind == "sine" and not force.frequency > 0.0:
         raise ValueError("task.force.frequency must be > 0 for a sine profile")
-    p = _mapping(d.get("position", {}), "task.position")
-    _keys(p, {"profile", "xyz", "center", "radius", "period", "phase_deg", "start_time"}, "task.position.")
+    p = checks.mapping("task.position", d.get("position", {}))
+    checks.known_keys(
+        p, {"profile", "xyz", "center", "radius", "period", "phase_deg", "start_time"}, "task.position."
+    )
     pkind = p.get("profile", "hold")
     if pkind not in POSITION_PROFILES:
         raise ValueError(f"task.position.profile must be one of {list(POSITION_PROFILES)}, got {pkind!r}")
@@ -340,87 +414,16 @@ def _task(node: object) -> TaskSpec:
     if pkind == "fixed":
         if "xyz" not in p:
             raise ValueError("task.position.xyz is required for the fixed profile")
-        position = PositionProfile(kind=pkind, xyz=_triple(p["xyz"], "task.position.xyz"))
+        position = PositionProfile(kind=pkind, xyz=checks.triple("task.position.xyz", p["xyz"]))
     elif pkind == "circle":
         if "center" not in p or "radius" not in p or "period" not in p:
             raise ValueError("task.position: the circle profile needs center, radius and period")
         position = PositionProfile(
             kind=pkind,
-            center=_triple(p["center"], "task.position.center"),
-            radius=_positive(p["radius"], "task.position.radius"),
-            period=_positive(p["period"], "task.position.period"),
-            phase=math.radians(_finite(p.get("phase_deg", 90.0), "task.position.phase_deg")),
-            start_time=_nonnegative(p.get("start_time", 0.0), "task.position.start_time"),
+            center=checks.triple("task.position.center", p["center"]),
+            radius=checks.positive("task.position.radius", p["radius"]),
+            period=checks.positive("task.position.period", p["period"]),
+            phase=math.radians(checks.finite("task.position.phase_deg", p.get("phase_deg", 90.0))),
+            start_time=checks.nonnegative("task.position.start_time", p.get("start_time", 0.0)),
         )
     return TaskSpec(force, position)
-
-
-def _events(node: object) -> tuple[EventSpec, ...]:
-    if not isinstance(node, list):
-        raise ValueError(f"events must be a list, got {type(node).__name__}")
-    events = []
-    for i, item in enumerate(node):
-        d = _mapping(item, f"events[{i}]")
-        _keys(d, {"t", "x_e", "k_e", "c_e"}, f"events[{i}].")
-        if "t" not in d or len(d) < 2:
-            raise ValueError(f"events[{i}] needs t and at least one of x_e, k_e, c_e")
-        events.append(
-            EventSpec(
-                t=_nonnegative(d["t"], f"events[{i}].t"),
-                x_e=None if "x_e" not in d else _finite(d["x_e"], f"events[{i}].x_e"),
-                k_e=None if "k_e" not in d else _nonnegative(d["k_e"], f"events[{i}].k_e"),
-                c_e=None if "c_e" not in d else _nonnegative(d["c_e"], f"events[{i}].c_e"),
-            )
-        )
-    return tuple(sorted(events, key=lambda e: e.t))
-
-
-# ------------------------------------------------------------------------------------------------ rules
-def _mapping(node: object, key: str) -> Mapping[str, Any]:
-    if node is None:
-        return {}
-    if not isinstance(node, Mapping):
-        raise ValueError(f"{key} must be a mapping, got {type(node).__name__}")
-    return node
-
-
-def _keys(node: Mapping[str, Any], allowed: set[str], prefix: str) -> None:
-    unknown = sorted(set(node) - allowed)
-    if unknown:
-        raise ValueError(f"{prefix}{unknown[0]} is not a known key (known: {', '.join(sorted(allowed))})")
-
-
-def _finite(value: object, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{key} must be a number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise ValueError(f"{key} must be finite, got {value!r}")
-    return number
-
-
-def _positive(value: object, key: str) -> float:
-    number = _finite(value, key)
-    if not number > 0.0:
-        raise ValueError(f"{key} must be > 0, got {number}")
-    return number
-
-
-def _nonnegative(value: object, key: str) -> float:
-    number = _finite(value, key)
-    if number < 0.0:
-        raise ValueError(f"{key} must be >= 0, got {number}")
-    return number
-
-
-def _int(value: object, key: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ValueError(f"{key} must be a non-negative integer, got {value!r}")
-    return value
-
-
-def _triple(value: object, key: str) -> tuple[float, float, float]:
-    if not isinstance(value, list | tuple) or len(value) != 3:
-        raise ValueError(f"{key} must be a list of 3 numbers, got {value!r}")
-    a, b, c = (_finite(v, f"{key}[{i}]") for i, v in enumerate(value))
-    return (a, b, c)

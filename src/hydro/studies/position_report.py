@@ -5,9 +5,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from hydro.control import metrics as metric_module
-from hydro.control.metrics import METRICS
+from hydro.control.gains import GAINS_FILE
 from hydro.control.setpoints import Benchmark
+from hydro.studies import position_metrics as metric_module
+from hydro.studies.position_metrics import METRICS
 
 COLUMNS = (*METRICS, "control_jumps_per_s")
 
@@ -20,8 +21,6 @@ def _cell(value: float | None) -> str:
 
 def _gain_units() -> str:
     """The header of gains.yaml: in which units the thesis's gains are read, and why."""
-    from hydro.control.gains import GAINS_FILE
-
     lines = []
     for line in GAINS_FILE.read_text(encoding="utf-8").splitlines():
         if not line.startswith("#"):

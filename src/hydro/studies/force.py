@@ -26,9 +26,9 @@ from pathlib import Path
 from typing import Any
 
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
-from hydro.scenario.study import Case, Key, Metrics, fmt, load_result, nest, run_cases
+from hydro.studies.cases import SCENARIOS, Case, Key, Metrics, fmt, load_result, nest, run_cases
+from hydro.studies.figures import overlay_figure
 
-SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
 MODIFIER_NAMES: tuple[str, ...] = (
     "none",
     "known_environment",
@@ -195,8 +195,6 @@ def run_force_study(out: Path, quick: bool = False, workers: int = 2, figures: b
     (out / "metrics.json").write_text(json.dumps(grid_metrics, indent=2, sort_keys=False) + "\n")
     (out / "sweeps.json").write_text(json.dumps(sweep_metrics, indent=2, sort_keys=False) + "\n")
     if figures:
-        from hydro.scenario.figures import overlay_figure
-
         for sweep, (modifier, _) in SWEEPS.items():
             runs = []
             for case in sweeps:

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hydro.scenario.core import ScenarioResult
+from hydro.scenario.result import ScenarioResult
 
 
 def run_figure(result: ScenarioResult, title: str, path: Path) -> Path:

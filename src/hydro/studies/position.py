@@ -2,8 +2,8 @@
 
 :func:`run_study` runs the grid and returns ``{law: {input: metrics}}``; :func:`write_study` also writes
 ``metrics.json``, ``report.md``, the time series (``runs/<law>__<input>.npz``) and the figures
-(:mod:`hydro.control.figures`). Joints 1 and 3 hold their start positions under the NPI law while joint 2
-runs the law under test, as the thesis tested the up/down link alone.
+(:mod:`hydro.studies.position_figures`). Joints 1 and 3 hold their start positions under the NPI law
+while joint 2 runs the law under test, as the thesis tested the up/down link alone.
 """
 
 from __future__ import annotations
@@ -18,12 +18,17 @@ from typing import Any
 
 import numpy as np
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.control.controller import JointControllers
 from hydro.control.gains import LAWS, Gains, load_gains
-from hydro.control.loop import run_position_loop
-from hydro.control.metrics import METRICS, SETTLING_BAND_DEG, all_metrics, control_jumps_per_s
 from hydro.control.setpoints import INPUTS, Benchmark, benchmark, shortened
-from hydro.scenario.runner import DEFAULT_DT, PlantLike, RunResult, Trajectory
+from hydro.loops.position import run_position_loop
+from hydro.loops.runner import PlantLike, RunResult, Trajectory
+from hydro.plant.params import load_params
+from hydro.plant.unimate import Plant
+from hydro.studies import position_figures as fig
+from hydro.studies.position_metrics import METRICS, SETTLING_BAND_DEG, all_metrics, control_jumps_per_s
+from hydro.studies.position_report import report_markdown
 
 JOINT = 1  #: joint 2 (shoulder, up/down link) — index in q
 ENCODER_DEG = 0.028  #: joint 2's encoder resolution (thesis ch. 3), for the ranking's "hunts" threshold
@@ -45,8 +50,6 @@ class PlantSetup:
 def default_plant_setup(seed: int = 0, params_path: str | Path | None = None) -> PlantSetup:
     """The simulated Unimate of ``hydro.plant`` (packaged parameters unless ``params_path``), at the start
     posture of the study."""
-    from hydro.plant import Plant, load_params  # heavy: numba-compiled plant
-
     params = load_params(params_path)
     q0 = start_posture()
     resolution = np.asarray(params.encoder_resolution, dtype=np.float64)
@@ -69,7 +72,9 @@ def start_posture() -> np.ndarray:
     return np.array([0.0, 0.0, 1.3])
 
 
-def run_one(setup: PlantSetup, law: str, bench: Benchmark, gains: Gains, dt: float = DEFAULT_DT) -> RunResult:
+def run_one(
+    setup: PlantSetup, law: str, bench: Benchmark, gains: Gains, dt: float = CONTROL_PERIOD
+) -> RunResult:
     """One closed-loop run: joint 2 under ``law`` following ``bench``, the others held by the NPI law."""
     plant = setup.make()
     laws = ["npi", law, "npi"]
@@ -80,7 +85,7 @@ def run_one(setup: PlantSetup, law: str, bench: Benchmark, gains: Gains, dt: flo
     return run_position_loop(plant, controllers, source, dt)
 
 
-def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = DEFAULT_DT) -> float:
+def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = CONTROL_PERIOD) -> float:
     """Peak-to-peak error (true angle, deg) of joint 2 under P control with ``k_p`` on a 2 °/s ramp, over
     1.5–3 s: a few encoder counts when the loop is stable, a limit cycle's amplitude when it is not.
 
@@ -115,7 +120,7 @@ def run_study(
     laws: Sequence[str] = LAWS,
     inputs: Sequence[str] = INPUTS,
     gains: Gains | None = None,
-    dt: float = DEFAULT_DT,
+    dt: float = CONTROL_PERIOD,
     until: float | None = None,
     progress: Callable[[int, int, str, str, float], None] | None = None,
     keep: Callable[[str, str, RunResult, Benchmark], None] | None = None,
@@ -287,8 +292,6 @@ def write_study(
     extra_report: str = "",
 ) -> dict[str, Any]:
     """Run the study and write ``metrics.json``, ``report.md``, ``runs/*.npz`` and the PNGs into ``out``."""
-    from hydro.control import figures as fig  # matplotlib only when figures are drawn
-    from hydro.control.report import report_markdown
 
     setup = setup or default_plant_setup()
     out.mkdir(parents=True, exist_ok=True)

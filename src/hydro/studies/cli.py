@@ -1,4 +1,11 @@
-"""``hydro run SCENARIO --core|--graph [--json]``: run a scenario file and print its force metrics."""
+"""``hydro run SCENARIO --core|--graph``, ``hydro study position|impedance|force`` and ``hydro identify``.
+
+Each command imports what it runs when it runs, not when it is registered: ``hydro --help`` imports every
+command module, and the loops pull in numba, the compiled kernels, rosbags and matplotlib — a measured
+start-up cost: ``hydro --help`` takes 0.11 s this way, importing ``hydro.loops.core``, ``hydro.graph.run``
+and the studies with their figures takes 1.3 s (median of 5 on the 2-core VM at load average 15, CPU
+time).
+"""
 
 from __future__ import annotations
 
@@ -41,7 +48,8 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from hydro.scenario.spec import load_scenario, run_scenario
+    from hydro.loops.core import run_scenario
+    from hydro.scenario.spec import load_scenario
 
     scenario = load_scenario(args.scenario)
     extra: dict[str, Any] = {}
@@ -69,7 +77,7 @@ def run_command(args: argparse.Namespace) -> int:
     if args.out is not None:
         result.save_npz(args.out)
     if args.plots is not None:
-        from hydro.scenario.figures import run_figure
+        from hydro.studies.figures import run_figure
 
         args.plots.mkdir(parents=True, exist_ok=True)
         where = f"graph, {args.mode}" if args.graph else "in process"
@@ -88,6 +96,23 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def register_studies(commands: Any, groups: dict[str, Any]) -> None:
+    study = groups["study"].add_parser("position", help="ch. 4: every position-control law on every input")
+    study.add_argument("--out", type=Path, required=True, help="output directory")
+    study.add_argument("--laws", nargs="+", default=None, help="subset of laws (default: all)")
+    study.add_argument("--inputs", nargs="+", default=None, help="subset of inputs (default: all four)")
+    study.add_argument("--until", type=float, default=None, help="cut every input at this time (s)")
+    study.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+    study.add_argument(
+        "--gain-set", default="simulation", help="gain set of gains.yaml for joint 2 (simulation, experiment)"
+    )
+    study.add_argument(
+        "--params", type=Path, default=None, help="plant parameter file (default: unimate.yaml)"
+    )
+    study.add_argument(
+        "--set", action="append", default=[], metavar="GAIN=VALUE",
+        help="override a joint-2 gain of the simulation set, in SI (e.g. k_p=500); repeatable",
+    )  # fmt: skip
+    study.set_defaults(run=study_position)
     for name, helptext in (
         ("impedance", "ch. 4.3: free-space step, 150 N regulation, 0.1 Hz tracking, interrupted circle"),
         ("force", "ch. 5: every modifier x 3 stiffnesses x 3 starts, experiment-like runs, gain sweeps"),
@@ -102,16 +127,56 @@ def register_studies(commands: Any, groups: dict[str, Any]) -> None:
     identify.add_argument("--json", action="store_true", help="print the result as JSON")
     identify.add_argument("--scenario", type=Path, default=None, help="plate/plant from this scenario file")
     identify.set_defaults(run=identify_command)
-    bench = groups["bench"].add_parser("force", help="real-time factor of plant + NPI + impedance + modifier")
-    bench.add_argument("--json", action="store_true", help="print the result as JSON")
-    bench.add_argument("--runs", type=int, default=5, help="runs (the median is reported)")
-    bench.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
-    bench.add_argument("--scenario", type=Path, default=None, help="scenario (default: the benchmark)")
-    bench.set_defaults(run=bench_force)
+
+
+def _progress(done: int, total: int, law: str, name: str, seconds: float) -> None:
+    bar = "#" * (20 * done // total)
+    sys.stderr.write(f"\r[{bar:<20}] {done:2d}/{total} {law} × {name} ({seconds:.1f} s)".ljust(78))
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def study_position(args: argparse.Namespace) -> int:
+    from hydro.control.gains import GAIN_NAMES, LAWS, law_id, load_gains
+    from hydro.control.setpoints import INPUTS
+    from hydro.studies.position import default_plant_setup, write_study
+
+    laws = args.laws or list(LAWS)
+    for law in laws:
+        law_id(law)  # refuse unknown names before running anything
+    inputs = args.inputs or list(INPUTS)
+    for name in inputs:
+        if name not in INPUTS:
+            raise ValueError(f"input must be one of {', '.join(INPUTS)}, got {name!r}")
+    changes = {}
+    for item in args.set:
+        name, _, value = item.partition("=")
+        if name not in GAIN_NAMES or not value:
+            raise ValueError(f"--set must be GAIN=VALUE, GAIN one of {', '.join(GAIN_NAMES)}; got {item!r}")
+        changes[name] = float(value)
+    gains = load_gains(args.gain_set).with_(**changes)
+    note = f"Gains changed from the thesis's set for this run (SI): {changes}." if changes else ""
+    if args.gain_set != "simulation":
+        note += f"\n\nJoint-2 gains: the `{args.gain_set}` set of gains.yaml."
+    if args.params is not None:
+        note += f"\n\nPlant parameters from `{args.params}` (not the packaged unimate.yaml)."
+    sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")
+    summary = write_study(
+        args.out, laws=laws, inputs=inputs, until=args.until, figures=not args.no_figures,
+        progress=_progress, gains=gains, extra_report=note,
+        setup=default_plant_setup(params_path=args.params),
+    )  # fmt: skip
+    held = sum(c.holds for c in summary["claims"])
+    print(
+        f"wrote {args.out / 'metrics.json'} and {args.out / 'report.md'}; "
+        f"ranking claims holding: {held}/{len(summary['claims'])}"
+    )
+    return 0
 
 
 def study_impedance(args: argparse.Namespace) -> int:
-    from hydro.scenario.impedance_study import run_impedance_study
+    from hydro.studies.impedance import run_impedance_study
 
     metrics = run_impedance_study(args.out, args.quick, args.workers, not args.no_figures)
     failed = [name for name, m in metrics.items() if "error" in m]
@@ -123,36 +188,32 @@ def study_impedance(args: argparse.Namespace) -> int:
 
 
 def study_force(args: argparse.Namespace) -> int:
-    from hydro.scenario.force_study import run_force_study
+    from hydro.studies.force import run_force_study
 
     run_force_study(args.out, args.quick, args.workers, not args.no_figures)
     print(f"wrote {args.out / 'metrics.json'}, {args.out / 'sweeps.json'}, {args.out / 'report.md'}")
     return 0
 
 
-def _default_scenario() -> Path:
-    from hydro.scenario.force_study import SCENARIOS
-
-    return SCENARIOS / "benchmark.yaml"
-
-
 def identify_command(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from hydro.scenario.core import build
-    from hydro.scenario.force_loop import run_force_loop
+    from hydro.loops.core import build
+    from hydro.loops.force import run_force_loop
+    from hydro.modifiers.offline_identification import OfflineIdentification
     from hydro.scenario.spec import ModifierSpec, load_scenario
+    from hydro.studies.cases import SCENARIOS
 
-    base = load_scenario(args.scenario or _default_scenario())
+    base = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
     probe = dataclasses.replace(base, modifier=ModifierSpec("offline_identification", {"probe_depth": 0.02}))
     probe = probe.with_(duration=20.0 + 0.5)  # two 10 s steps (Fig. 5.2), then a little regulation
     plant, controllers, source = build(probe)
-    run_force_loop(plant, controllers, source.controller, source.f_r, source.reference, False, [],
-                   probe.control_period, True)  # fmt: skip
-    modifier: Any = source.controller.modifier
+    run_force_loop(plant, controllers, source, probe.control_period)
+    modifier = source.controller.modifier
+    assert isinstance(modifier, OfflineIdentification)
     state = modifier.state
     estimate = modifier.estimate
-    result = {
+    result: dict[str, float | str | None] = {
         "f2_n": state["f_2"],
         "f1_plus_f2_n": state["f_total"],
         "xe_hat_m": None if estimate is None else estimate.x_e_hat,
@@ -169,74 +230,3 @@ def identify_command(args: argparse.Namespace) -> int:
         for key, value in result.items():
             print(f"{key:16s} {value}")
     return 0 if estimate is not None else 1
-
-
-def machine() -> dict[str, Any]:
-    import os
-    import platform
-
-    model = platform.processor() or ""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as stream:
-            for line in stream:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
-            "load_average_1min": load[0]}  # fmt: skip
-
-
-def bench_force(args: argparse.Namespace) -> int:
-    import statistics
-    import time
-
-    from hydro.scenario.core import build
-    from hydro.scenario.force_loop import run_force_loop
-    from hydro.scenario.spec import load_scenario
-
-    if args.runs < 1 or args.duration <= 0:
-        raise ValueError("--runs must be >= 1 and --duration > 0")
-    scenario = load_scenario(args.scenario or _default_scenario())
-    warm = scenario.with_(duration=0.1)
-    plant, controllers, source = build(warm)  # compile / load the numba caches outside the timing
-    run_force_loop(plant, controllers, source.controller, source.f_r, source.reference, source.moving, [],
-                   warm.control_period, source.has_estimates)  # fmt: skip
-    scenario = scenario.with_(
-        duration=round(args.duration / scenario.control_period) * scenario.control_period
-    )
-    loop_s, cpu_s, build_s = [], [], []
-    for _ in range(args.runs):
-        start = time.perf_counter()
-        plant, controllers, source = build(scenario)
-        built, cpu = time.perf_counter(), time.process_time()
-        run_force_loop(plant, controllers, source.controller, source.f_r, source.reference, source.moving,
-                       [], scenario.control_period, source.has_estimates)  # fmt: skip
-        loop_s.append(time.perf_counter() - built)
-        cpu_s.append(time.process_time() - cpu)
-        build_s.append(built - start)
-    median = statistics.median(loop_s)
-    result = {
-        "scenario": scenario.name,
-        "modifier": scenario.modifier.name,
-        "simulated_s": scenario.duration,
-        "runs": args.runs,
-        "loop_wall_s_median": median,
-        "real_time_factor": scenario.duration / median,
-        "real_time_factor_min": scenario.duration / max(loop_s),
-        "real_time_factor_max": scenario.duration / min(loop_s),
-        "us_per_period": 1e6 * median / scenario.n_steps,
-        "cpu_time_factor": scenario.duration / statistics.median(cpu_s),
-        "setup_wall_s_median": statistics.median(build_s),
-        "machine": machine(),
-    }
-    if args.json:
-        print(json.dumps(result, indent=2))
-    else:
-        print(f"{scenario.name} ({scenario.modifier.name}): {result['real_time_factor']:.1f}x real time "
-              f"(median of {args.runs}, {result['us_per_period']:.1f} us per period; "
-              f"{result['cpu_time_factor']:.1f}x on CPU time; setup "
-              f"{result['setup_wall_s_median']:.2f} s) on {result['machine']['cpu']}")  # fmt: skip
-    return 0

@@ -17,8 +17,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hydro.scenario.core import ScenarioResult, run_scenario
+from hydro.loops.core import run_scenario
+from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import Scenario
+from hydro.studies import figures as fig
+
+#: The scenario files of the thesis's tests (scenarios/README.md), at the repository's top.
+SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
 
 Metrics = dict[str, Any]
 Key = tuple[str, ...]
@@ -51,8 +56,6 @@ def _run_case(job: tuple[Case, Path, bool]) -> tuple[Key, Metrics, float]:
     metrics["sensor_noise_n"] = result.sensor_noise
     result.save_npz(out / "runs" / f"{case_name(case.key)}.npz")
     if figures and case.figure != "none":
-        from hydro.scenario import figures as fig
-
         path = out / "figures" / f"{case_name(case.key)}.png"
         if case.figure == "circle":
             fig.circle_figure(result, case.title, path)

@@ -12,9 +12,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import NullFormatter
 
-from hydro.control.metrics import METRICS
 from hydro.control.setpoints import Benchmark
-from hydro.scenario.runner import RunResult
+from hydro.loops.runner import RunResult
+from hydro.studies.position_metrics import METRICS
 
 TITLES = {
     "p": "proportional",

@@ -22,11 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from hydro.scenario.core import ScenarioResult
+from hydro.impedance.targets import study_target
+from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import ModifierSpec, load_scenario
-from hydro.scenario.study import Case, Metrics, fmt, run_cases
+from hydro.studies.cases import SCENARIOS, Case, Metrics, fmt, load_result, run_cases
+from hydro.studies.figures import run_figure
 
-SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
 TOLERANCE = 0.10  #: issue 5: apparent overshoot and period within 10 % of the target's
 
 
@@ -57,8 +58,6 @@ def step_shape(t: np.ndarray, y: np.ndarray, final: float, start: float) -> tupl
 
 
 def free_space_analysis(result: ScenarioResult) -> Metrics:
-    from hydro.impedance.targets import study_target
-
     target = study_target("free_space")
     m, k, zeta = float(target.M[2]), float(target.K[2]), float(target.zeta[2])
     os_target, period_target = second_order_step(zeta, math.sqrt(k / m))
@@ -91,8 +90,6 @@ def _filter_gain(result: ScenarioResult) -> float:
 
 
 def regulation_analysis(result: ScenarioResult) -> Metrics:
-    from hydro.impedance.targets import study_target
-
     k = float(study_target("force_tracking").K[2])
     predicted = result.k_e / (k + result.k_e) * float(result.f_ref[-1])
     final = float(np.mean(result.f[result.t >= result.t[-1] - 1.0]))
@@ -106,8 +103,6 @@ def regulation_analysis(result: ScenarioResult) -> Metrics:
 
 def tracking_analysis(result: ScenarioResult) -> Metrics:
     """Least-squares sine fit of f and f_r over the last two periods; (4.14) with m_e = c_e = 0."""
-    from hydro.impedance.targets import study_target
-
     target = study_target("force_tracking")
     m, c, k = float(target.M[2]), float(target.C[2]), float(target.K[2])
     frequency = 0.1
@@ -180,9 +175,6 @@ def run_impedance_study(
     metrics = {case.key[0]: flat[case.key] for case in cases}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     if figures:
-        from hydro.scenario.figures import run_figure
-        from hydro.scenario.study import load_result
-
         result = load_result(out, ("interrupted_circle",))
         if result is not None:
             run_figure(result, "interrupted circle: force axis (Fig. 4.56)",

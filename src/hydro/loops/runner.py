@@ -18,35 +18,38 @@ import csv
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 
+from hydro.base.clock import CONTROL_PERIOD, sample_time
 from hydro.control.controller import LOG_FIELDS, JointControllers
 
-#: Control period (s): the thesis gives none; 500 Hz (COMMON.md).
-DEFAULT_DT = 0.002
 
-
-class MeasurementLike(Protocol):
-    """What the runner reads of a plant measurement (``hydro.plant`` ``Measurement``)."""
+class Measurement(Protocol):
+    """What the loops read of a plant's sample k (``hydro.plant.unimate.Measurement``)."""
 
     @property
     def t(self) -> float: ...
     @property
     def q(self) -> np.ndarray: ...
+    @property
+    def qd(self) -> np.ndarray: ...
+    @property
+    def force(self) -> float: ...
 
 
 class PlantLike(Protocol):
     """The part of ``hydro.plant.Plant`` the runner uses."""
 
     def advance(self, u: np.ndarray, duration: float) -> None: ...
-    def measure(self) -> Any: ...
+    def measure(self) -> Measurement: ...
     @property
     def true_state(self) -> np.ndarray: ...
 
 
-SetpointSource = Callable[[int, float, Any], tuple[np.ndarray, np.ndarray, np.ndarray]]
+#: ``setpoints(k, t_k, measurement) -> (θ_d, θ̇_d, θ̈_d)``: the set-points of period k from its sample.
+SetpointSource = Callable[[int, float, Measurement], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
@@ -67,7 +70,9 @@ class Trajectory:
     def __len__(self) -> int:
         return int(self.q_d.shape[0])
 
-    def __call__(self, k: int, t: float, measurement: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def __call__(
+        self, k: int, t: float, measurement: Measurement
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.q_d[k], self.qd_d[k], self.qdd_d[k]
 
     @classmethod
@@ -130,7 +135,7 @@ def run(
     controllers: JointControllers,
     setpoints: SetpointSource,
     n_steps: int,
-    dt: float = DEFAULT_DT,
+    dt: float = CONTROL_PERIOD,
     joints_true: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> RunResult:
     """Close the loop for ``n_steps`` control periods of ``dt`` starting from the plant's current state.
@@ -148,7 +153,7 @@ def run(
     true_of = joints_true or (lambda state: state[:J])
     for k in range(n_steps):
         m = plant.measure()
-        t_k = k * dt  # t_k = k·T (COMMON.md), what a node forms from the stamp; not the plant clock
+        t_k = sample_time(k, dt)  # what a node forms from the stamp (docs/graph.md); not the plant clock
         target, velocity, acceleration = setpoints(k, t_k, m)
         u_k = controllers.step_logged(t_k, m.q, target, velocity, acceleration, log[k])
         t[k] = t_k

@@ -1,7 +1,7 @@
 """The position loop (plant + joint controllers + precomputed set-points) fused into one compiled call.
 
-:func:`run_position_loop` gives the same :class:`~hydro.scenario.runner.RunResult`, bit for bit, as
-:func:`hydro.scenario.runner.run` with a :class:`~hydro.scenario.runner.Trajectory` source (a test checks
+:func:`run_position_loop` gives the same :class:`~hydro.loops.runner.RunResult`, bit for bit, as
+:func:`hydro.loops.runner.run` with a :class:`~hydro.loops.runner.Trajectory` source (a test checks
 it), without the runner's per-period Python work (measurement objects, argument checks, copies), which is
 most of a period's cost. Per period, as the runner: sample the plant (encoder reading at t_k), one
 :func:`~hydro.control.controller.controller_tick_logged`, then hold u for the control period.
@@ -19,25 +19,36 @@ after changes.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numba import njit
 
 from hydro.control.controller import LOG_FIELDS, JointControllers, controller_tick_logged
+from hydro.loops.runner import PlantLike, RunResult, Trajectory, run
 from hydro.plant._jit import drop_stale_cache
 from hydro.plant.simulator import S_Q, advance_steps, outputs
-from hydro.scenario.runner import RunResult, Trajectory, run
+from hydro.plant.unimate import Plant
 
 
 def _kernel_sources() -> list[Path]:
     """Every file compiled into :func:`position_loop` (numba notices changes of this one only)."""
-    here = Path(__file__).parent
-    plant = here.parent / "plant"
-    return [here / n for n in ("loop.py", "controller.py", "laws.py", "velocity.py")] + [
-        plant / n
-        for n in ("simulator.py", "friction.py", "hydraulics.py", "kinematics.py", "dynamics.py", "_jit.py")
-    ]
+    package = Path(__file__).parent.parent
+    control, plant = package / "control", package / "plant"
+    return (
+        [Path(__file__)]
+        + [control / n for n in ("controller.py", "laws.py", "velocity.py")]
+        + [
+            plant / n
+            for n in (
+                "simulator.py",
+                "friction.py",
+                "hydraulics.py",
+                "kinematics.py",
+                "dynamics.py",
+                "_jit.py",
+            )
+        ]
+    )
 
 
 drop_stale_cache(Path(__file__), _kernel_sources())
@@ -81,17 +92,17 @@ def position_loop(
     return done
 
 
-def fusable(plant: Any) -> bool:
+def fusable(plant: PlantLike) -> bool:
     """Whether :func:`run_position_loop` can run ``plant`` fused (a noise-free ``hydro.plant.Plant``)."""
-    from hydro.plant import Plant
-
     return isinstance(plant, Plant) and bool(plant.params.sensor_noise == 0.0)
 
 
-def run_position_loop(plant: Any, controllers: JointControllers, source: Trajectory, dt: float) -> RunResult:
+def run_position_loop(
+    plant: PlantLike, controllers: JointControllers, source: Trajectory, dt: float
+) -> RunResult:
     """Close the loop for ``len(source)`` periods of ``dt`` from the plant's current state (fused when
-    :func:`fusable`, else :func:`hydro.scenario.runner.run`)."""
-    if not fusable(plant) or controllers.n_joints != 3:
+    :func:`fusable`, else :func:`hydro.loops.runner.run`)."""
+    if not isinstance(plant, Plant) or not fusable(plant) or controllers.n_joints != 3:
         return run(plant, controllers, source, len(source), dt)
     if abs(controllers.dt - dt) > 1e-15:
         raise ValueError(f"controllers.dt must equal dt = {dt}, got {controllers.dt}")

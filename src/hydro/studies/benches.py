@@ -1,0 +1,235 @@
+"""``hydro bench closed-loop``, ``hydro bench impedance``, ``hydro bench force``: the in-process loops' speed.
+
+The loops and blocks are imported when a command runs, not when it is registered (a measured start-up
+cost: ``hydro --help`` imports every command module; the figures are in ``hydro.studies.cli``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+#: How many timed runs a benchmark may repeat (each reports the median; more says nothing new).
+MAX_RUNS = 100
+
+
+def register(commands: Any, groups: dict[str, Any]) -> None:
+    bench = groups["bench"].add_parser("closed-loop", help="real-time factor of plant + NPI on three joints")
+    bench.add_argument("--json", action="store_true", help="print the result as JSON")
+    bench.add_argument(
+        "--params", type=Path, default=None, help="plant parameter file (default: unimate.yaml)"
+    )
+    bench.add_argument("--runs", type=int, default=5, help="runs (the median is reported)")
+    bench.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
+    bench.set_defaults(run=bench_closed_loop)
+    impedance = groups["bench"].add_parser(
+        "impedance",
+        help="outer loop (force-reference modifier + impedance filter + joint set-points) per tick",
+    )
+    impedance.add_argument(
+        "--seconds", type=float, default=20.0, help="simulated seconds per run (default 20)"
+    )
+    impedance.add_argument("--repeat", type=int, default=3, help="runs per modifier; the median is reported")
+    impedance.set_defaults(run=bench_impedance)
+    force = groups["bench"].add_parser("force", help="real-time factor of plant + NPI + impedance + modifier")
+    force.add_argument("--json", action="store_true", help="print the result as JSON")
+    force.add_argument("--runs", type=int, default=5, help="runs (the median is reported)")
+    force.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
+    force.add_argument("--scenario", type=Path, default=None, help="scenario (default: the benchmark)")
+    force.set_defaults(run=bench_force)
+
+
+def check_runs(option: str, runs: int) -> None:
+    """``--runs``/``--repeat``: 1 … :data:`MAX_RUNS` (ValueError naming the option)."""
+    if not 1 <= runs <= MAX_RUNS:
+        raise ValueError(f"{option} must be in 1 … {MAX_RUNS}, got {runs}")
+
+
+def check_seconds(option: str, seconds: float, period: float) -> int:
+    """A simulated length given on the command line → control periods (ValueError naming the option)."""
+    from hydro.scenario.spec import MAX_SAMPLES
+
+    if not seconds > 0.0 or seconds / period > MAX_SAMPLES:
+        raise ValueError(
+            f"{option} must be > 0 and at most {MAX_SAMPLES * period:g} s ({MAX_SAMPLES} control periods), "
+            f"got {seconds:g}"
+        )
+    return max(1, round(seconds / period))
+
+
+def machine() -> dict[str, Any]:
+    """The machine a figure was measured on: CPU model, cores, Python, load."""
+    model = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as stream:
+            for line in stream:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
+            "load_average_1min": load[0]}  # fmt: skip
+
+
+def bench_closed_loop(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from hydro.base.clock import CONTROL_PERIOD
+    from hydro.control.controller import JointControllers
+    from hydro.control.setpoints import benchmark, shortened
+    from hydro.loops.position import run_position_loop
+    from hydro.loops.runner import Trajectory, run
+    from hydro.studies.position import JOINT, default_plant_setup
+
+    dt = CONTROL_PERIOD
+    check_runs("--runs", args.runs)
+    check_seconds("--duration", args.duration, dt)
+    setup = default_plant_setup(params_path=args.params)
+    bench = shortened(benchmark("large_sine", dt), args.duration)
+    source = Trajectory.hold_except(setup.q0, JOINT, bench.q_d, bench.qd_d, bench.qdd_d)
+    # joints 1 and 3 move too (smaller sines), so all three NPI controllers and actuators work
+    source.q_d[:, 0] += 0.5 * bench.q_d
+    source.qd_d[:, 0] += 0.5 * bench.qd_d
+    source.qdd_d[:, 0] += 0.5 * bench.qdd_d
+    scale = 0.005 / np.radians(1.5)  # 1.5° ↔ 5 mm of extension (peak 3 cm/s, inside its 7 cm/s)
+    source.q_d[:, 2] += scale * bench.q_d
+    source.qd_d[:, 2] += scale * bench.qd_d
+    source.qdd_d[:, 2] += scale * bench.qdd_d
+
+    def once(n: int, fused: bool = True) -> tuple[float, float]:
+        plant = setup.make()
+        controllers = JointControllers("npi", dt, setup.joint_gains, resolution=setup.resolution)
+        part = Trajectory(source.q_d[:n], source.qd_d[:n], source.qdd_d[:n])
+        wall, cpu = time.perf_counter(), time.process_time()
+        if fused:
+            run_position_loop(plant, controllers, part, dt)
+        else:
+            run(plant, controllers, part, n, dt)
+        return time.perf_counter() - wall, time.process_time() - cpu
+
+    once(50)  # compile / warm caches
+    once(50, fused=False)
+    n = len(source)
+    times = [once(n) for _ in range(args.runs)]
+    runner_times = [once(n, fused=False) for _ in range(args.runs)]
+    simulated = n * dt
+    factors = [simulated / wall for wall, _ in times]
+    result = {
+        "real_time_factor": statistics.median(factors),
+        "cpu_time_factor": statistics.median(simulated / max(cpu, 1e-9) for _, cpu in times),
+        "runner_real_time_factor": statistics.median(simulated / wall for wall, _ in runner_times),
+        "runner_cpu_time_factor": statistics.median(simulated / max(cpu, 1e-9) for _, cpu in runner_times),
+        "runs": args.runs,
+        "simulated_s_per_run": simulated,
+        "wall_s_median": statistics.median(wall for wall, _ in times),
+        "factors": factors,
+        "control_period_s": dt,
+        "joints": 3,
+        "law": "npi",
+        "engine": "hydro.loops.position.run_position_loop (fused); runner_*: hydro.loops.runner.run",
+        "load_average_1min": os.getloadavg()[0],
+        "cpus": os.cpu_count(),
+        "target": 50.0,
+        "note": "wall-clock factor; cpu_time_factor excludes time the process waited for a core",
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(
+            f"closed loop (plant + NPI, 3 joints, T = {dt * 1e3:.0f} ms): "
+            f"{result['real_time_factor']:.0f}× real time (median of {args.runs})"
+        )
+    return 0
+
+
+def bench_impedance(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from hydro.base.clock import CONTROL_PERIOD
+    from hydro.impedance import regulation_form, study_target
+    from hydro.loops.ideal import spring_force
+    from hydro.loops.outer import ImpedanceController
+    from hydro.modifiers import MODIFIERS, make_modifier
+    from hydro.plant.kinematics import forward_kinematics, inverse_kinematics
+    from hydro.plant.params import load_params
+
+    period = CONTROL_PERIOD
+    check_runs("--repeat", args.repeat)
+    steps = check_seconds("--seconds", args.seconds, period)
+    params = load_params(None)  # the packaged arm on its benchmark plate
+    a2, x_e, k_e = params.a2, params.x_e, params.k_e
+    q_start, _ = inverse_kinematics(np.array([1.25, 0.0, -x_e]), a2, 0.0)
+    print(
+        f"{'modifier':24s} {'us/tick':>9s} {'x real time':>12s}   (perfect joint positioner, {steps} ticks)"
+    )
+    for name in MODIFIERS:
+        target = study_target("force_regulation", regulation_form(name))
+        times = []
+        for _ in range(args.repeat):
+            controller = ImpedanceController(target, make_modifier(name, period=period), a2, period)
+            q, qd = q_start.copy(), np.zeros(3)
+            controller.reset(q, qd, 0.0, 1000.0)
+            start = time.perf_counter()
+            for _ in range(steps):
+                f = spring_force(-forward_kinematics(q, a2)[2], x_e, k_e)
+                setpoint = controller.step(q, qd, f, 1000.0)
+                q, qd = setpoint.theta, setpoint.theta_dot
+            times.append((time.perf_counter() - start) / steps)
+        per_tick = statistics.median(times)
+        print(f"{name:24s} {per_tick * 1e6:9.1f} {period / per_tick:12.0f}")
+    return 0
+
+
+def bench_force(args: argparse.Namespace) -> int:
+    from hydro.loops.core import build
+    from hydro.loops.force import run_force_loop
+    from hydro.scenario.spec import load_scenario
+    from hydro.studies.cases import SCENARIOS
+
+    check_runs("--runs", args.runs)
+    scenario = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
+    n = check_seconds("--duration", args.duration, scenario.control_period)
+    warm = scenario.with_(duration=0.1)
+    plant, controllers, source = build(warm)  # compile / load the numba caches outside the timing
+    run_force_loop(plant, controllers, source, warm.control_period)
+    scenario = scenario.with_(duration=n * scenario.control_period)
+    loop_s, cpu_s, build_s = [], [], []
+    for _ in range(args.runs):
+        start = time.perf_counter()
+        plant, controllers, source = build(scenario)
+        built, cpu = time.perf_counter(), time.process_time()
+        run_force_loop(plant, controllers, source, scenario.control_period)
+        loop_s.append(time.perf_counter() - built)
+        cpu_s.append(time.process_time() - cpu)
+        build_s.append(built - start)
+    median = statistics.median(loop_s)
+    result = {
+        "scenario": scenario.name,
+        "modifier": scenario.modifier.name,
+        "simulated_s": scenario.duration,
+        "runs": args.runs,
+        "loop_wall_s_median": median,
+        "real_time_factor": scenario.duration / median,
+        "real_time_factor_min": scenario.duration / max(loop_s),
+        "real_time_factor_max": scenario.duration / min(loop_s),
+        "us_per_period": 1e6 * median / scenario.n_steps,
+        "cpu_time_factor": scenario.duration / statistics.median(cpu_s),
+        "setup_wall_s_median": statistics.median(build_s),
+        "machine": machine(),
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"{scenario.name} ({scenario.modifier.name}): {result['real_time_factor']:.1f}x real time "
+              f"(median of {args.runs}, {result['us_per_period']:.1f} us per period; "
+              f"{result['cpu_time_factor']:.1f}x on CPU time; setup "
+              f"{result['setup_wall_s_median']:.2f} s) on {result['machine']['cpu']}")  # fmt: skip
+    return 0

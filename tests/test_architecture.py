@@ -1,0 +1,184 @@
+"""The layout of ``src/hydro`` (docs/architecture.md): each folder one layer, imports pointing one way.
+
+Read from the source (every ``import`` statement, at module top, inside functions and under
+``TYPE_CHECKING`` alike), so an import hidden in a function cannot hide a cycle.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+#: The layers of the core, lowest first (docs/architecture.md). A module may import its own package and
+#: the packages of lower layers; top-level modules of ``hydro`` (``topics``, ``bag``, ``safety``) sit
+#: with ``base`` at the bottom, the ``hydro`` command on top.
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("hydro", "hydro.base", "hydro.topics", "hydro.bag", "hydro.safety"),
+    ("hydro.plant",),
+    ("hydro.control",),
+    ("hydro.impedance",),
+    ("hydro.estimation",),
+    ("hydro.modifiers",),
+    ("hydro.scenario",),
+    ("hydro.loops", "hydro.graph"),
+    ("hydro.studies",),
+    ("hydro.cli",),
+)
+#: Modules that import inside functions, each for a start-up cost measured and stated in its docstring
+#: or comment: the command modules (``hydro --help`` imports them all) and the packages whose names load
+#: lazily (importing ``hydro.plant`` must not import numba).
+DEFERRED_IMPORTS: frozenset[str] = frozenset(
+    {
+        "hydro.cli",
+        "hydro.plant",
+        "hydro.control",
+        "hydro.plant.cli",
+        "hydro.graph.cli",
+        "hydro.studies.cli",
+        "hydro.studies.benches",
+    }
+)
+
+
+def modules(root: Path = SRC) -> dict[str, Path]:
+    """Every module under ``root`` by dotted name (packages by their ``__init__``)."""
+    found = {}
+    for path in sorted(root.rglob("*.py")):
+        parts = path.relative_to(root).with_suffix("").parts
+        found[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return found
+
+
+def imports(name: str, path: Path, known: Mapping[str, Path]) -> Iterator[tuple[str, int, bool]]:
+    """(imported module, line, inside a function) for every import of ``hydro`` in ``path``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+
+    def walk(node: ast.AST, in_function: bool) -> Iterator[tuple[str, int, bool]]:
+        for child in ast.iter_child_nodes(node):
+            inner = in_function or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef)
+            if isinstance(child, ast.Import):
+                for alias in child.names:
+                    if alias.name.split(".")[0] == "hydro":
+                        yield alias.name, child.lineno, in_function
+            elif isinstance(child, ast.ImportFrom):
+                base = child.module or ""
+                if child.level:
+                    parents = package.split(".")[: len(package.split(".")) - child.level + 1]
+                    base = ".".join([*parents, base] if base else parents)
+                if base.split(".")[0] != "hydro":
+                    continue
+                for alias in child.names:  # ``from package import module`` imports the module
+                    target = f"{base}.{alias.name}"
+                    yield (target if target in known else base), child.lineno, in_function
+            yield from walk(child, inner)
+
+    yield from walk(tree, False)
+
+
+def import_graph(known: Mapping[str, Path]) -> dict[str, set[str]]:
+    return {
+        name: {target for target, _, _ in imports(name, path, known) if target != name}
+        for name, path in known.items()
+    }
+
+
+def cycles(graph: Mapping[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for target in sorted(graph.get(node, ())):
+            if target not in index:
+                visit(target)
+                low[node] = min(low[node], low[target])
+            elif target in on_stack:
+                low[node] = min(low[node], index[target])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return found
+
+
+def layer(module: str) -> int:
+    """The layer of ``module``: that of the longest package prefix named in :data:`LAYERS`."""
+    best, rank = "", -1
+    for i, members in enumerate(LAYERS):
+        for prefix in members:
+            if (module == prefix or module.startswith(prefix + ".")) and len(prefix) > len(best):
+                best, rank = prefix, i
+    return rank
+
+
+def owner(module: str) -> str:
+    """The folder (package) a module belongs to, or the top-level module itself."""
+    parts = module.split(".")
+    return ".".join(parts[:2])
+
+
+def test_no_import_cycle_between_modules_of_src_hydro() -> None:
+    found = cycles(import_graph(modules()))
+    assert found == [], f"import cycles: {found}"
+
+
+def test_the_cycle_finder_finds_a_cycle() -> None:
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert cycles(graph) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_every_package_of_src_hydro_has_a_layer() -> None:
+    unplaced = sorted({owner(m) for m in modules() if layer(m) < 0})
+    assert unplaced == [], f"add these to LAYERS (and docs/architecture.md): {unplaced}"
+
+
+def test_imports_point_down_the_layers() -> None:
+    known = modules()
+    upward = [
+        f"{name} (layer {layer(name)}) imports {target} (layer {layer(target)}) at line {line}"
+        for name, path in known.items()
+        for target, line, _ in imports(name, path, known)
+        if owner(target) != owner(name) and layer(target) >= layer(name) and name != "hydro"
+    ]
+    assert upward == []
+
+
+def test_imports_are_at_module_top_except_for_a_measured_start_up_cost() -> None:
+    known = modules()
+    inside = [
+        f"{name}:{line} imports {target}"
+        for name, path in known.items()
+        if name not in DEFERRED_IMPORTS
+        for target, line, in_function in imports(name, path, known)
+        if in_function
+    ]
+    assert inside == []
+
+
+@pytest.mark.parametrize("name", sorted(DEFERRED_IMPORTS))
+def test_a_deferred_import_says_why(name: str) -> None:
+    text = modules()[name].read_text(encoding="utf-8")
+    assert "measured start-up cost" in " ".join(text.split()), f"{name} defers imports without saying why"
