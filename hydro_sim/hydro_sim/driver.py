@@ -1,4 +1,4 @@
-"""The simulated Unimate MK-II 2000 driver: the topic contract a hardware driver would speak (SPEC §7).
+"""The simulated Unimate MK-II 2000 driver: the topic contract a hardware driver would speak (README.md).
 
 Publishes ``joint_states``, ``force_torque_sensor_broadcaster/wrench``, ``actuator_states``,
 ``diagnostics`` (and ``/clock`` in lockstep); subscribes to ``valve_command`` and ``estop``; serves
@@ -18,8 +18,6 @@ All physics is ``hydro.plant``; the valve-side safety rules are ``hydro.safety``
 
 from __future__ import annotations
 
-import json
-import math
 import time
 from collections import deque
 from pathlib import Path
@@ -56,10 +54,11 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from hydro import topics
-from hydro.graph.timing import step_timing, timing_values, write_step_times
+from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, sample_at, sample_stamp_ns
+from hydro.base.timing import step_timing, timing_values, write_step_times
 from hydro.plant import Plant, load_params
 from hydro.safety import Safety, SafetyConfig
-from hydro.scenario.profiles import sample_stamp_ns
+from hydro.scenario.events import events_from_json
 
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
@@ -77,7 +76,7 @@ class Driver(Node):
                 "clock mode: lockstep (simulated time on /clock) or realtime (wall clock)",
                 read_only=True,
             ),
-            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
             Param(
                 "plant_params", "", "plant parameter YAML ('' = the packaged unimate.yaml)", read_only=True
             ),
@@ -193,7 +192,8 @@ class Driver(Node):
 
     # -- parameters ----------------------------------------------------------------------------------
     def _configure(self, values: dict[str, Any]) -> None:
-        self._events = _plate_events(values["plate_events"])
+        period = float(values["control_period"])  # each event from the sample it acts at (scenario rules)
+        self._events = [(sample_at(t, period), c) for t, c in _plate_events(values["plate_events"])]
         _start_gate(values["start_gate"])
         if values["mode"] not in ("lockstep", "realtime"):
             raise ValueError(f"mode must be 'lockstep' or 'realtime', got {values['mode']!r}")
@@ -319,7 +319,7 @@ class Driver(Node):
         """Apply the plate events due at t_k (as the in-process runner: before advancing from sample k); the
         plate parameters then show the new plate."""
         changes: dict[str, float] = {}
-        while self._events and self._events[0][0] <= self._step * self.period + 1e-12:
+        while self._events and self._events[0][0] <= self._step:
             changes.update(self._events.pop(0)[1])
         if changes:
             self.get_logger().info(f"plate event at t = {self._plant_time():.4f} s: {changes}")
@@ -398,31 +398,9 @@ _PLATE_PARAMS = {"x_e": "plate_location", "k_e": "plate_stiffness", "c_e": "plat
 
 
 def _plate_events(text: str) -> list[tuple[float, dict[str, float]]]:
-    """The ``plate_events`` parameter → [(t, {x_e|k_e|c_e: value})] in time order (ValueError: why not)."""
-    try:
-        events = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"plate_events is not JSON: {exc}") from exc
-    if not isinstance(events, list):
-        raise ValueError("plate_events must be a JSON list of {t, x_e, k_e, c_e} objects")
-    out = []
-    for i, event in enumerate(events):
-        if (
-            not isinstance(event, dict)
-            or "t" not in event
-            or set(event) - {"t", *_PLATE_PARAMS}
-            or len(event) < 2
-        ):
-            raise ValueError(
-                f"plate_events[{i}] must hold t and at least one of x_e, k_e, c_e, got {event!r}"
-            )
-        values = {k: float(v) for k, v in event.items()}
-        if not all(math.isfinite(v) for v in values.values()) or values["t"] < 0.0:
-            raise ValueError(f"plate_events[{i}] must be finite with t >= 0, got {event!r}")
-        if values.get("k_e", 0.0) < 0.0 or values.get("c_e", 0.0) < 0.0:
-            raise ValueError(f"plate_events[{i}]: k_e and c_e must be >= 0, got {event!r}")
-        out.append((values.pop("t"), values))
-    return sorted(out, key=lambda e: e[0])
+    """The ``plate_events`` parameter → [(t, {x_e|k_e|c_e: value})] in time order, by the scenario's event
+    rules (``hydro.scenario.events``; ValueError: why not)."""
+    return [(event.t, event.changes) for event in events_from_json(text, "plate_events")]
 
 
 def main(args: list[str] | None = None) -> None:
