@@ -33,7 +33,7 @@ from rclpy.signals import SignalHandlerOptions
 
 WARN_THROTTLE_S = 2.0
 
-#: QoS of every topic of the chain (GRAPH.md): reliable, volatile. The depth is the writer's history: what a
+#: QoS of every chain topic (docs/graph.md): reliable, volatile. The depth is the writer's history: what a
 #: reliable reader that falls behind (the recorder, a test probe on a busy machine) can still be re-sent;
 #: with depth 10 such a reader lost samples, and with 1000 the recorder lost up to 25 % of a 10 s lockstep run
 #: once the chain ran at real-time priority (seconds behind at the end). 10 000 periods = 20 s at T = 2 ms.
@@ -183,7 +183,7 @@ Outputs = Sequence[tuple[Any, Any]]
 
 
 class StampSync:
-    """One sample per control period (GRAPH.md): fire ``compute`` once per stamp, when every input has it.
+    """One sample per control period (docs/graph.md): fire ``compute`` once per stamp when every input has it.
 
     :meth:`offer` keeps the last :attr:`HISTORY` stamps per input. When a message completes a stamp t_k
     (every input holds it), ``compute(t_k, values)`` runs (values by input name), its outputs are published
@@ -193,7 +193,7 @@ class StampSync:
     stamp. ``compute`` may return None to publish nothing (and leave the stamp open: a re-send of it asks
     again).
 
-    In lockstep only one stamp is ever in flight, so this is GRAPH.md's "latest message per input" rule;
+    In lockstep only one stamp is ever in flight, so this is docs/graph.md's "latest message per input" rule;
     the short history matters in realtime, where a downstream input (a reference) arrives a chain latency
     after the driver's newer samples: holding only the latest joint state there would never match it.
     """

@@ -34,6 +34,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hydro import topics
+from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE
 from hydro.impedance.filter import ImpedanceFilter
 from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.impedance.joint_setpoint import JOINT_LIMIT, UNREACHABLE, JointSetpoints
@@ -57,7 +58,7 @@ class ImpedanceFilterNode(Node):
             Param("C", base.C.tolist(), "target damping per axis [N s/m], > 0 (used when damping = 'C')"),
             Param("zeta", base.zeta.tolist(), "damping ratio per axis, C = 2 zeta sqrt(M K), > 0"),
             Param("K", base.K.tolist(), "target stiffness per axis [N/m], >= 0 (> 0 with zeta)"),
-            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
             Param("a2", plant.a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)),
             Param(
                 "clamp_to_joint_limits", True, "clamp set-points into the plant joint ranges (as the runner)"

@@ -7,10 +7,10 @@ modifier's own parameters (``modifiers.yaml``: value, unit, source) become ROS p
 names; a YAML ``null`` is a NaN parameter.
 
 Sample t_k of ``task_reference`` (X_r nominal, F_r), ``joint_states`` and the wrench → the modifier half
-of the in-process controller's tick (``hydro.impedance.pbic.modifier_step``) → ``position_reference``
+of the in-process controller's tick (``hydro.modifiers.tick.modifier_step``) → ``position_reference``
 stamped t_k (X_r with the force axis replaced, F_r = the f_ref the filter must use).
 
-Bumpless start (GRAPH.md): the first sample resets the modifier from the tool state and force of that
+Bumpless start (docs/graph.md): the first sample resets the modifier from the tool state and force of that
 sample and from the last ``position_reference`` heard on the topic before it (another modifier's output),
 so the first output equals the reference in force where the law has a free initial condition. Swapping
 is make-before-break: a modifier started while another one still publishes ``position_reference`` only
@@ -56,11 +56,12 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hydro import topics
+from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE
 from hydro.impedance.force_axis import AXIS, SIGN
-from hydro.impedance.pbic import modifier_step, reset_modifier
 from hydro.modifiers import MODIFIERS, make_modifier
 from hydro.modifiers.base import Modifier
 from hydro.modifiers.registry import DEFAULTS_PATH
+from hydro.modifiers.tick import modifier_step, reset_modifier
 from hydro.plant import load_params
 
 #: Modifier parameters that must be positive (the core's rule; the range shows it to ``ros2 param``).
@@ -129,7 +130,7 @@ class ModifierNode(Node):
         own_specs, self._nullable = modifier_specs(fixed)
         self._own = [s.name for s in own_specs]
         specs = [
-            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
             Param(
                 "a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)
             ),

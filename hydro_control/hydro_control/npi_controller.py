@@ -39,11 +39,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hydro import topics
+from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, sample_index, sample_time
 from hydro.control.controller import JointControllers
 from hydro.control.gains import GAIN_NAMES, LAWS, Gains, load_gains, load_velocity_window
 from hydro.control.laws import S_INTEGRAL, S_N_FIRED
 from hydro.plant import load_params
-from hydro.scenario.profiles import sample_index, sample_time
 
 #: Gain set each joint's defaults come from (as the ch. 4 study holds joints 1 and 3).
 DEFAULT_GAIN_SETS = ("simulation", "simulation", "extension")
@@ -87,7 +87,7 @@ class NpiController(Node):
         self.controllers: JointControllers | None = None
         specs = [
             Param("laws", list(("npi",) * 3), f"control law per joint, one of {', '.join(LAWS)}"),
-            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
             Param(
                 "plant_params",
                 "",

@@ -1,6 +1,6 @@
 """The set-point / task node: the scenario's references as a function of the sample time t_k only.
 
-Triggered by ``joint_states`` stamped t_k (GRAPH.md), it publishes the references for t_k+1 ahead of that
+Triggered by ``joint_states`` stamped t_k (docs/graph.md), it publishes the references for t_k+1 ahead of that
 sample (and for t_k too when it was not sent ahead: the first sample, or after a gap), so that the
 reference of a sample is waiting downstream when the sample arrives and the task is not a hop of the
 chain's critical path. The references are
@@ -40,9 +40,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hydro import topics
+from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, sample_index, sample_stamp_ns, sample_time
 from hydro.control.setpoints import INPUTS, Benchmark, benchmark
-from hydro.impedance.force_axis import AXIS, SIGN
-from hydro.impedance.pbic import tool_state
+from hydro.impedance.force_axis import AXIS, SIGN, tool_state
 from hydro.plant import load_params
 from hydro.scenario.profiles import (
     FORCE_PROFILES,
@@ -51,9 +51,6 @@ from hydro.scenario.profiles import (
     PositionProfile,
     force_setpoint,
     position_reference,
-    sample_index,
-    sample_stamp_ns,
-    sample_time,
 )
 
 
@@ -125,7 +122,7 @@ class Task(Node):
             Param(
                 "mode", "cartesian", "cartesian (task_reference) or joint (joint_setpoint)", read_only=True
             ),
-            Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
+            Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
             Param(
                 "a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)
             ),
