@@ -9,10 +9,11 @@ import pytest
 import yaml
 
 from hydro.bag import bag_custom_data, raw_stamp_ns, read_bag
+from hydro.base.timing import read_step_times, step_timing
 from hydro.graph.bench import driver_timing
 from hydro.graph.run import result_from_bag, run_graph
-from hydro.graph.timing import read_step_times, step_timing
-from hydro.scenario.spec import load_scenario, run_scenario
+from hydro.loops.core import run_scenario
+from hydro.scenario.spec import load_scenario
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -59,7 +60,7 @@ def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_pa
     graph = result_from_bag(first.bag, scenario)
 
     assert len(graph.t) == len(core.t) == PERIODS
-    # SPEC/issue target: the same force trace within 1e-6 N (the chain computes the same floats)
+    # issue target: the same force trace within 1e-6 N (the chain computes the same floats)
     assert np.max(np.abs(graph.f - core.f)) <= 1e-6
     assert np.array_equal(graph.u, core.u)
     assert graph.metrics() == core.metrics()

@@ -1,4 +1,4 @@
-"""Swapping force-reference modifiers in contact does not jump the reference (issue 6, GRAPH.md).
+"""Swapping force-reference modifiers in contact does not jump the reference (issue 6, docs/graph.md).
 
 The lockstep benchmark graph (indirect adaptive, 1000 N on 70 000 N/m) runs into contact; then plain PBIC
 (``modifier = none``) is started next to it — it only listens while the adaptive modifier publishes — and

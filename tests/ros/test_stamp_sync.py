@@ -1,4 +1,4 @@
-"""One sample per stamp (GRAPH.md): the rule every chain node fires on (``plumbing.StampSync``)."""
+"""One sample per stamp (docs/graph.md): the rule every chain node fires on (``plumbing.StampSync``)."""
 
 from __future__ import annotations
 
