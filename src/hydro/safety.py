@@ -1,4 +1,4 @@
-"""The driver's safety layer (SPEC §7, §8): what reaches the valves, whatever the controllers ask.
+"""The driver's safety layer (README.md): what reaches the valves, whatever the controllers ask.
 
 Rules, in priority order, evaluated every control period:
 
