@@ -8,9 +8,13 @@ prints as it is (no traceback).
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping, Set
 from numbers import Real
+from pathlib import Path
 from typing import Any
+
+import yaml
 
 
 def finite(key: str, value: object) -> float:
@@ -43,6 +47,17 @@ def at_most(key: str, value: float, limit: float, why: str) -> float:
     """``value`` <= ``limit``; ``why`` says what the limit protects."""
     if value > limit:
         raise ValueError(f"{key} must be <= {limit:g} ({why}), got {value:g}")
+    return value
+
+
+#: How many times a benchmark may repeat its timed runs (it reports their median; more says nothing new).
+MAX_RUNS = 100
+
+
+def runs(key: str, value: int) -> int:
+    """A number of repetitions: 1 … :data:`MAX_RUNS`."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_RUNS:
+        raise ValueError(f"{key} must be a whole number in 1 … {MAX_RUNS}, got {value!r}")
     return value
 
 
@@ -88,3 +103,42 @@ def known_keys(node: Mapping[str, Any], allowed: Set[str], prefix: str) -> None:
     unknown = sorted(str(k) for k in set(node) - set(allowed))
     if unknown:
         raise ValueError(f"{prefix}{unknown[0]} is not a known key (known: {', '.join(sorted(allowed))})")
+
+
+class _Loader(yaml.CSafeLoader):
+    """YAML's safe loader that also reads ``7e4`` and ``1e-3`` as numbers (YAML 1.1 wants a dot)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def yaml_file(path: str | Path, what: str = "file") -> object:
+    """The parsed contents of the YAML file ``path``; every problem — no such file, a directory, not
+    readable, not UTF-8, not YAML — is one ``ValueError`` line naming the file (``what``: its kind)."""
+    file = Path(path)
+    try:
+        text = file.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{file}: no such {what}") from None
+    except IsADirectoryError:
+        raise ValueError(f"{file}: is a directory, not a {what}") from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{file}: not a text (UTF-8) file: {exc.reason} at byte {exc.start}") from None
+    except OSError as exc:
+        raise ValueError(f"{file}: cannot be read: {exc.strerror}") from None
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{file}: not valid YAML: {_yaml_problem(exc)}") from None
+
+
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """What PyYAML found wrong and where, on one line."""
+    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem_mark is not None:
+        mark = exc.problem_mark
+        return f"{exc.problem} (line {mark.line + 1}, column {mark.column + 1})"
+    return " ".join(str(exc).split())

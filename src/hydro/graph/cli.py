@@ -26,10 +26,16 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    from hydro.base import checks
     from hydro.graph.bench import REALTIME_PERIOD_S, main_json
+    from hydro.scenario.spec import load_scenario, samples_in
 
     period = REALTIME_PERIOD_S if args.realtime_period is None else args.realtime_period
-    if not 0.0 < period <= 0.1 or args.runs < 1:
-        raise SystemExit("--realtime-period must be in (0, 0.1] s and --runs >= 1")
+    if not 0.0 < period <= 0.1:
+        raise ValueError(f"--realtime-period must be in (0, 0.1] s, got {period:g}")
+    checks.runs("--runs", args.runs)
+    scenario = load_scenario(args.scenario)
+    samples_in("--lockstep-seconds", args.lockstep_seconds, scenario.control_period)
+    samples_in("--realtime-seconds", args.realtime_seconds, period)
     print(main_json(args.scenario, args.realtime_seconds, args.lockstep_seconds, period, args.runs))
     return 0

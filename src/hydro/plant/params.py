@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from hydro.base import checks
 from hydro.plant.dynamics import LINK_FIELDS
 
 DEFAULT_PATH = Path(__file__).with_name("unimate.yaml")
@@ -166,9 +166,11 @@ class PlantParams:
 def load_params(path: str | Path | None = None) -> PlantParams:
     """Load and validate a plant parameter file (default: the packaged ``unimate.yaml``)."""
     file = Path(path) if path is not None else DEFAULT_PATH
-    with file.open(encoding="utf-8") as stream:
-        raw = yaml.safe_load(stream)
-    return params_from_mapping(raw)
+    raw = checks.yaml_file(file, "plant parameter file")
+    try:
+        return params_from_mapping(raw)
+    except ValueError as exc:
+        raise ValueError(f"{file}: {exc}") from None
 
 
 def params_from_mapping(raw: object) -> PlantParams:

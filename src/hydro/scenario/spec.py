@@ -5,21 +5,19 @@ bad input with a one-line ``ValueError`` naming the file, the key and the rule
 (``benchmark.yaml: plate.k_e must be >= 0, got -1.0``). What a scenario wires together — plant, blocks,
 task, events — is resolved once by :func:`hydro.scenario.wiring.resolve`.
 
-Top-level keys: ``name``, ``description``, ``duration`` [s], ``control_period`` [s] (default 0.002),
-``seed``, ``plant``, ``plate``, ``controller``, ``impedance``, ``modifier``, ``task``, ``events``.
+Top-level keys: ``name``, ``description``, ``duration`` [s], ``control_period`` [s] (default
+``hydro.base.clock.CONTROL_PERIOD``), ``seed``, ``plant``, ``plate``, ``controller``, ``impedance``,
+``modifier``, ``task``, ``events``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import yaml
 
 from hydro.base import checks
 from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE
@@ -183,17 +181,6 @@ class Scenario:
 
 
 # ------------------------------------------------------------------------------------------------ loading
-class _Loader(yaml.CSafeLoader):
-    """YAML's safe loader that also reads ``7e4`` and ``1e-3`` as numbers (YAML 1.1 wants a dot)."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; relative ``plant.params`` paths are relative to the file.
 
@@ -201,32 +188,11 @@ def load_scenario(path: str | Path) -> Scenario:
     line that names the file.
     """
     file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"{file}: no such scenario file") from None
-    except IsADirectoryError:
-        raise ValueError(f"{file}: is a directory, not a scenario file") from None
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{file}: not a text (UTF-8) file: {exc.reason} at byte {exc.start}") from None
-    except OSError as exc:
-        raise ValueError(f"{file}: cannot be read: {exc.strerror}") from None
-    try:
-        raw = yaml.load(text, Loader=_Loader)
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{file}: not valid YAML: {_yaml_problem(exc)}") from None
+    raw = checks.yaml_file(file, "scenario file")
     try:
         return scenario_from_mapping(raw, base=file.parent)
     except ValueError as exc:
         raise ValueError(f"{file}: {exc}") from None
-
-
-def _yaml_problem(exc: yaml.YAMLError) -> str:
-    """What PyYAML found wrong and where, on one line."""
-    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem_mark is not None:
-        mark = exc.problem_mark
-        return f"{exc.problem} (line {mark.line + 1}, column {mark.column + 1})"
-    return " ".join(str(exc).split())
 
 
 def scenario_from_mapping(raw: object, base: Path | None = None) -> Scenario:
@@ -256,14 +222,20 @@ def scenario_from_mapping(raw: object, base: Path | None = None) -> Scenario:
     return scenario
 
 
-def _check_scenario(s: Scenario) -> None:
-    steps = s.duration / s.control_period
-    if steps > MAX_SAMPLES:
+def samples_in(key: str, seconds: float, period: float) -> int:
+    """How many control periods of ``period`` [s] a run of ``seconds`` holds, refused (ValueError naming
+    ``key``) unless > 0 and at most :data:`MAX_SAMPLES` — checked before anything is built."""
+    if not (math.isfinite(seconds) and seconds > 0.0) or seconds / period > MAX_SAMPLES:
         raise ValueError(
-            f"duration must be at most {MAX_SAMPLES} control periods ({MAX_SAMPLES * s.control_period:g} s "
-            f"at T = {s.control_period} s: about 650 B of signals per sample in process), "
-            f"got {s.duration:g} s"
+            f"{key} must be > 0 and at most {MAX_SAMPLES} control periods ({MAX_SAMPLES * period:g} s "
+            f"at T = {period} s: about 650 B of signals per sample in process), got {seconds:g} s"
         )
+    return max(1, round(seconds / period))
+
+
+def _check_scenario(s: Scenario) -> None:
+    samples_in("duration", s.duration, s.control_period)
+    steps = s.duration / s.control_period
     if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
         raise ValueError(
             f"duration must be a whole number (>= 1) of control periods ({s.control_period} s), "

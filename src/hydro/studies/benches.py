@@ -15,8 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-#: How many timed runs a benchmark may repeat (each reports the median; more says nothing new).
-MAX_RUNS = 100
+from hydro.base import checks
 
 
 def register(commands: Any, groups: dict[str, Any]) -> None:
@@ -45,24 +44,6 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     force.set_defaults(run=bench_force)
 
 
-def check_runs(option: str, runs: int) -> None:
-    """``--runs``/``--repeat``: 1 … :data:`MAX_RUNS` (ValueError naming the option)."""
-    if not 1 <= runs <= MAX_RUNS:
-        raise ValueError(f"{option} must be in 1 … {MAX_RUNS}, got {runs}")
-
-
-def check_seconds(option: str, seconds: float, period: float) -> int:
-    """A simulated length given on the command line → control periods (ValueError naming the option)."""
-    from hydro.scenario.spec import MAX_SAMPLES
-
-    if not seconds > 0.0 or seconds / period > MAX_SAMPLES:
-        raise ValueError(
-            f"{option} must be > 0 and at most {MAX_SAMPLES * period:g} s ({MAX_SAMPLES} control periods), "
-            f"got {seconds:g}"
-        )
-    return max(1, round(seconds / period))
-
-
 def machine() -> dict[str, Any]:
     """The machine a figure was measured on: CPU model, cores, Python, load."""
     model = platform.processor() or ""
@@ -87,11 +68,12 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
     from hydro.control.setpoints import benchmark, shortened
     from hydro.loops.position import run_position_loop
     from hydro.loops.runner import Trajectory, run
+    from hydro.scenario.spec import samples_in
     from hydro.studies.position import JOINT, default_plant_setup
 
     dt = CONTROL_PERIOD
-    check_runs("--runs", args.runs)
-    check_seconds("--duration", args.duration, dt)
+    checks.runs("--runs", args.runs)
+    samples_in("--duration", args.duration, dt)
     setup = default_plant_setup(params_path=args.params)
     bench = shortened(benchmark("large_sine", dt), args.duration)
     source = Trajectory.hold_except(setup.q0, JOINT, bench.q_d, bench.qd_d, bench.qdd_d)
@@ -160,10 +142,11 @@ def bench_impedance(args: argparse.Namespace) -> int:
     from hydro.modifiers import MODIFIERS, make_modifier
     from hydro.plant.kinematics import forward_kinematics, inverse_kinematics
     from hydro.plant.params import load_params
+    from hydro.scenario.spec import samples_in
 
     period = CONTROL_PERIOD
-    check_runs("--repeat", args.repeat)
-    steps = check_seconds("--seconds", args.seconds, period)
+    checks.runs("--repeat", args.repeat)
+    steps = samples_in("--seconds", args.seconds, period)
     params = load_params(None)  # the packaged arm on its benchmark plate
     a2, x_e, k_e = params.a2, params.x_e, params.k_e
     q_start, _ = inverse_kinematics(np.array([1.25, 0.0, -x_e]), a2, 0.0)
@@ -191,12 +174,12 @@ def bench_impedance(args: argparse.Namespace) -> int:
 def bench_force(args: argparse.Namespace) -> int:
     from hydro.loops.core import build
     from hydro.loops.force import run_force_loop
-    from hydro.scenario.spec import load_scenario
+    from hydro.scenario.spec import load_scenario, samples_in
     from hydro.studies.cases import SCENARIOS
 
-    check_runs("--runs", args.runs)
+    checks.runs("--runs", args.runs)
     scenario = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
-    n = check_seconds("--duration", args.duration, scenario.control_period)
+    n = samples_in("--duration", args.duration, scenario.control_period)
     warm = scenario.with_(duration=0.1)
     plant, controllers, source = build(warm)  # compile / load the numba caches outside the timing
     run_force_loop(plant, controllers, source, warm.control_period)
