@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+
+from hydro.plant.params import load_params
 
 #: Names of the control laws, in the order of thesis ch. 4.2; the index is the law id of the kernels.
 LAWS: tuple[str, ...] = (
@@ -118,21 +121,36 @@ def _si(key: str, entry: Any) -> float:
     return float(entry["value"]) * UNIT_TO_SI[unit]
 
 
-def load_gains(gain_set: str = "simulation", path: str | Path | None = None) -> Gains:
+@cache
+def valve_range() -> float:
+    """u_max of the packaged plant's valves [V] (``unimate.yaml``, ``valve.u_max``)."""
+    return load_params(None).u_max
+
+
+def load_gains(
+    gain_set: str = "simulation", path: str | Path | None = None, u_max: float | None = None
+) -> Gains:
     """Gains of ``gain_set`` from ``path``: "simulation", "experiment" (joint 2, thesis), "waist" and
     "extension" (joints 1 and 3, assumed).
 
-    ``path`` defaults to the packaged gains.yaml.
+    ``path`` defaults to the packaged gains.yaml. The output saturation ``u_sat`` is the valves' input
+    range ``u_max`` [V] (default: the packaged plant's ``valve.u_max``); a set may not give it itself.
     """
     data = _entries(Path(path) if path is not None else None)
     if gain_set not in data or gain_set == "velocity_estimate":
         sets = [k for k in data if k != "velocity_estimate"]
         raise ValueError(f"gain_set must be one of {sets}, got {gain_set!r}")
     entries = data[gain_set]
-    missing = [name for name in GAIN_NAMES if name not in entries]
+    names = [name for name in GAIN_NAMES if name != "u_sat"]
+    missing = [name for name in names if name not in entries]
     if missing:
         raise ValueError(f"{gain_set}: missing gains {missing}")
-    return Gains(**{name: _si(f"{gain_set}.{name}", entries[name]) for name in GAIN_NAMES})
+    if "u_sat" in entries:
+        raise ValueError(
+            f"{gain_set}.u_sat is the plant's valve.u_max (unimate.yaml), not a gain of the file"
+        )
+    values = {name: _si(f"{gain_set}.{name}", entries[name]) for name in names}
+    return Gains(**values, u_sat=valve_range() if u_max is None else float(u_max))
 
 
 def load_velocity_window(path: str | Path | None = None) -> float:

@@ -16,7 +16,9 @@
 #    gain k_i*k_a on the set-point velocity, which should be about the valve's inverse velocity gain
 #    ((3 - 0.9) V / 14 deg/s = 8.6 V*s/rad). k_a = 150 ms^2 gives k_i*k_a = 5.7 V*s/rad; 150 s^2 would
 #    give 5.7e6 V*s/rad (the output would jump to the rail on any braking).
-# Every value is converted to SI (rad, rad/s, s) when loaded (hydro.control.gains).
+# Every value is converted to SI (rad, rad/s, s) when loaded (hydro.control.gains). The output saturation
+# u_sat of every set is the valves' input range, valve.u_max of the plant parameter file (thesis ch. 3:
+# the control signals saturate at 3 V; src/hydro/plant/unimate.yaml), so it is not repeated here.
 
 simulation:
   k_p: {value: 950.0, unit: V/rad, source: "thesis Figs. 4.5-4.44 captions"}
@@ -35,7 +37,6 @@ simulation:
   k_a: {value: 150.0, unit: ms^2, source: "thesis Figs. 4.41-4.44 captions; unit read as ms^2 (see header)"}
   u_min: {value: 0.09, unit: V, source: "thesis text before Fig. 4.31 (deadband compensation)"}
   u_0: {value: 0.9, unit: V, source: "thesis text before Fig. 4.31 (deadband compensation)"}
-  u_sat: {value: 3.0, unit: V, source: "thesis ch. 3: control signals saturate at 3 V"}
 
 experiment:
   k_p: {value: 1200.0, unit: V/rad, source: "thesis 4.2.8"}
@@ -54,7 +55,6 @@ experiment:
   k_a: {value: 150.0, unit: ms^2, source: "thesis 4.2.8; unit read as ms^2 (see header)"}
   u_min: {value: 0.09, unit: V, source: "assumed: simulation value"}
   u_0: {value: 1.1, unit: V, source: "assumed: U_lower of thesis 4.2.8"}
-  u_sat: {value: 3.0, unit: V, source: "thesis ch. 3"}
 
 # Velocity estimate from encoder edges (hydro.control.velocity); the thesis does not say how it got theta_dot.
 velocity_estimate:
@@ -84,7 +84,6 @@ extension:
   k_a: {value: 150.0, unit: ms^2, source: "assumed: as joint 2"}
   u_min: {value: 0.09, unit: V, source: "assumed: as joint 2"}
   u_0: {value: 0.9, unit: V, source: "assumed: as joint 2"}
-  u_sat: {value: 3.0, unit: V, source: "thesis ch. 3"}
 
 # Joint 1 (waist). The thesis gives no gains for it (ch. 4 tests joint 2 alone). Tuned on the damped plant
 # (main at 2765e910): NPI with k_p = 250/400/600/750/950 V/rad (k_i = 40 k_p) on a 2 deg/s ramp and a 0.75 deg
@@ -109,4 +108,3 @@ waist:
   k_a: {value: 150.0, unit: ms^2, source: "as the simulation set: thesis Figs. 4.41-4.44 captions; unit read as ms^2 (see header)"}
   u_min: {value: 0.09, unit: V, source: "as the simulation set: thesis text before Fig. 4.31 (deadband compensation)"}
   u_0: {value: 0.9, unit: V, source: "as the simulation set: thesis text before Fig. 4.31 (deadband compensation)"}
-  u_sat: {value: 3.0, unit: V, source: "as the simulation set: thesis ch. 3: control signals saturate at 3 V"}

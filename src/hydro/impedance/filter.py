@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.impedance.target import FORM_CODE, TargetImpedance, discretise
 
 Vector = NDArray[np.float64]
@@ -75,12 +76,13 @@ def _vector(name: str, value: ArrayLike) -> Vector:
 
 
 class ImpedanceFilter:
-    """Per-axis target impedance (4.1)–(4.4) at control period ``period`` (default T = 0.002 s).
+    """Per-axis target impedance (4.1)–(4.4) at control period ``period`` [s] (default
+    ``hydro.base.clock.CONTROL_PERIOD``).
 
     Call :meth:`reset` with the arm's current Cartesian position before the first :meth:`step`.
     """
 
-    def __init__(self, target: TargetImpedance, period: float = 0.002) -> None:
+    def __init__(self, target: TargetImpedance, period: float = CONTROL_PERIOD) -> None:
         self.target = target
         self.period = float(period)
         self.coefficients = filter_coefficients(target, self.period)

@@ -3,7 +3,7 @@
 >>> from hydro.plant import Plant, load_params
 >>> plant = Plant(load_params(), seed=0)
 >>> plant.reset(np.array([0.0, 0.2, 1.28]))
->>> plant.advance(np.array([0.0, 1.5, 0.0]), 0.002)
+>>> plant.advance(np.array([0.0, 1.5, 0.0]), CONTROL_PERIOD)  # from hydro.base.clock
 >>> m = plant.measure()
 """
 

@@ -3,7 +3,7 @@
 Cases (each a variant of ``scenarios/benchmark.yaml``: plant + NPI + impedance filter + modifier):
 
 - the grid: every modifier × k_e ∈ {7 000, 70 000, 140 000} N/m × start ∈ {touching, gap_7cm,
-  penetrated_3cm}, f_r = 1000 N, the thesis's simulation gains (SPEC §6);
+  penetrated_3cm}, f_r = 1000 N, the thesis's simulation gains (docs/assumptions.md);
 - experiment-like: every modifier at 500 N on 10 000 / 42 000 N/m, touching, ±10 N sensor noise
   (positioner: the simulation gains as everywhere, so that only plate, set-point and noise change; the
   sweep ``positioner_gains_10k_noise`` compares the experiment gain set);
@@ -11,7 +11,7 @@ Cases (each a variant of ``scenarios/benchmark.yaml``: plant + NPI + impedance f
   initial estimates, γ1, γ2), 5.34–5.55 (direct adaptive: each gain ×/÷), 5.64–5.65 (integral gain).
 
 ``known_environment`` is given the true plate (it is the "known" case); the thesis's location values are
-mirrored here (x positive into the plate, COMMON.md), so "10 cm away" is x_e − 0.10.
+mirrored here (x positive into the plate, docs/conventions.md), so "10 cm away" is x_e − 0.10.
 
 Outputs: ``metrics.json`` keyed ``{modifier: {stiffness: {start: metrics}}}`` (grid and experiment-like
 runs; every entry carries ``f_r_n`` and ``sensor_noise_n``), ``sweeps.json`` keyed
@@ -25,6 +25,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from hydro.plant.params import load_params
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
 from hydro.studies.cases import SCENARIOS, Case, Key, Metrics, fmt, load_result, nest, run_cases
 from hydro.studies.figures import overlay_figure
@@ -46,8 +47,8 @@ TARGET_FRACTION = 0.02
 
 #: Sweeps on the benchmark: name → (modifier, [(label, parameter overrides)]). Thesis figure numbers in the
 #: labels; location values mirrored (x into the plate).
-X_E = 0.13
-K_E = 70_000.0
+_BENCHMARK_PLATE = load_params(None)  # the thesis's benchmark plate: unimate.yaml's plate section
+X_E, K_E = _BENCHMARK_PLATE.x_e, _BENCHMARK_PLATE.k_e
 SWEEPS: dict[str, tuple[str, list[tuple[str, dict[str, Any]]]]] = {
     "indirect_initial_estimates": ("indirect_adaptive", [
         ("nominal", {}),
@@ -311,7 +312,7 @@ def report(grid: list[Case], sweeps: list[Case], flat: dict[Key, Metrics], quick
         "(4.1) + force-reference "
         "modifier, T = 2 ms. Command: `hydro study force --out DIR" + (" --quick`" if quick else "`") + ".",
         "Target impedance (2.4c) (a for direct adaptive/integral, b for none): M = 500 kg, K = 10 kN/m, "
-        "C = 12 649 N s/m (ζ = 1 on K + 70 kN/m, eq. 5.15); modifier gains: the thesis's (SPEC §6).",
+        "C = 12 649 N s/m (ζ = 1 on K + 70 kN/m, eq. 5.15); modifier gains: the thesis's.",
         "",
         "## Metric definitions",
         "",

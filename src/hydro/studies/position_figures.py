@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import NullFormatter
 
+from hydro.control.gains import valve_range
 from hydro.control.setpoints import Benchmark
 from hydro.loops.runner import RunResult
 from hydro.studies.position_metrics import METRICS
@@ -70,12 +71,13 @@ def run_figure(result: RunResult, bench: Benchmark, law: str, name: str, joint: 
     axes[1].set_ylabel("error e_θ = θ_d − θ (deg)")
     axes[1].legend(loc="upper right", fontsize=7, frameon=True, framealpha=0.85, edgecolor="none", ncol=2)
     axes[2].plot(t, result.u[:, joint], "k-", lw=0.7)
+    u_max = valve_range()
     for sign in (1.0, -1.0):
-        label = "±3 V saturation" if sign > 0 else None
-        axes[2].axhline(sign * 3.0, color="0.5", lw=0.6, ls="--", label=label)
+        label = f"±{u_max:g} V saturation" if sign > 0 else None
+        axes[2].axhline(sign * u_max, color="0.5", lw=0.6, ls="--", label=label)
     axes[2].legend(loc="upper right", fontsize=7, frameon=False)
     axes[2].set_ylabel("control voltage u (V)")
-    axes[2].set_ylim(-3.4, 3.4)
+    axes[2].set_ylim(-(u_max + 0.4), u_max + 0.4)
     axes[2].set_xlabel("time t (s)")
     axes[2].set_xlim(t[0], t[-1])
     fig.suptitle(
