@@ -182,3 +182,17 @@ def test_imports_are_at_module_top_except_for_a_measured_start_up_cost() -> None
 def test_a_deferred_import_says_why(name: str) -> None:
     text = modules()[name].read_text(encoding="utf-8")
     assert "measured start-up cost" in " ".join(text.split()), f"{name} defers imports without saying why"
+
+
+def test_nodes_import_blocks_and_the_sample_clock_never_loops_graph_or_studies() -> None:
+    root = SRC.parent
+    known = modules()
+    top = layer("hydro.scenario")
+    above = [
+        f"{path.relative_to(root)}:{line} imports {target}"
+        for package in ("hydro_sim", "hydro_control", "hydro_estimation", "hydro_bringup")
+        for path in sorted((root / package / package).glob("*.py"))
+        for target, line, _ in imports(f"{package}.{path.stem}", path, known)
+        if layer(target) > top
+    ]
+    assert above == []

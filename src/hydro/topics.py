@@ -1,4 +1,4 @@
-"""Topic and service names of the hydro graph (SPEC §7): the one place they are spelled.
+"""Topic and service names of the hydro graph (README.md, docs/graph.md): the one place they are spelled.
 
 Every name is relative, so a node's namespace and ``--ros-args -r old:=new`` remaps apply to it.
 """

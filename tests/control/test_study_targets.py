@@ -4,8 +4,8 @@ Targets (thesis 4.2.8, issue 4): steady-state error after the steps ≤ 0.05° (
 error ≤ 0.2° on the ramps and on the sine while its peak-to-peak amplitude exceeds 0.2°; the qualitative
 ranking of ch. 4.
 
-They presuppose the plant property SPEC §3 demands: the position loop with the thesis's k_p = 950 V/rad is
-stable. The probe below measures it (peak-to-peak error of a P loop on a 2 °/s ramp).
+They presuppose the plant property docs/assumptions.md demands: the position loop with the thesis's
+k_p = 950 V/rad is stable. The probe below measures it (peak-to-peak error of a P loop on a 2 °/s ramp).
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ import pytest
 from hydro.estimation import identify_environment
 from hydro.modifiers import make_modifier
 
-K = 10_000.0  # target stiffness implied by the thesis's benchmark numbers (SPEC §3)
+K = 10_000.0  # target stiffness implied by the thesis's benchmark numbers (docs/assumptions.md)
 X_E, K_E = 0.13, 70_000.0
 X_EI = X_E + 0.02  # "2 cm into the environment"; thesis coordinate 0.11 m (positive upward)
 
@@ -95,7 +95,8 @@ def test_probe_without_contact_reports_failure_and_holds_the_probe() -> None:
 
 
 def test_window_average_makes_identification_robust_to_sensor_noise() -> None:
-    """±10 N uniform sensor noise (SPEC §3): σ = 10/√3 N per sample, σ/√n on a 1 s window of n = 500.
+    """±10 N uniform sensor noise (docs/assumptions.md): σ = 10/√3 N per sample, σ/√n on a 1 s window
+    of n = 500.
 
     Propagated through (5.21)/(5.22) to first order, the estimates stay within 4σ of the truth.
     """

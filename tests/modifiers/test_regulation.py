@@ -81,9 +81,10 @@ def test_indirect_adaptive_regulates_without_finding_the_environment() -> None:
 def test_swapping_modifiers_in_contact_does_not_jump_the_reference(name: str) -> None:
     """Bumpless swap: take over from the integral scheme mid-transient, passing the reference in force.
 
-    The first reference may differ from the one in force by less than the 0.105 mm encoder resolution of
-    the extension joint (SPEC §3), a step the positioner cannot see; the rate-varying integral's own
-    per-period integration at the thesis's Γ = 7e-4 is larger than that, so for it the bound is Γ·|e|·T.
+    The first reference may differ from the one in force by less than the 0.105 mm encoder resolution
+    of the extension joint (docs/conventions.md), a step the positioner cannot see; the rate-varying
+    integral's own per-period integration at the thesis's Γ = 7e-4 is larger than that, so for it the
+    bound is Γ·|e|·T.
     """
     trace, _ = run("integral", 70_000.0, X_E, 0.1)
     x, xdot, f, x_r = trace.x[-1], trace.xdot[-1], trace.f[-1], trace.x_r[-1]

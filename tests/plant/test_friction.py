@@ -11,7 +11,7 @@ from hydro.plant.params import load_params
 from hydro.plant.unimate import Plant
 
 P = load_params()
-T = 0.002  # control period (COMMON.md)
+T = 0.002  # control period (docs/assumptions.md)
 
 
 def rest_plant() -> Plant:
@@ -34,7 +34,7 @@ def test_nothing_moves_inside_the_deadband(joint: int) -> None:
 
 
 def test_joint_2_breakaway_is_the_thesis_threshold() -> None:
-    # SPEC §3 / thesis §4.2.6: motion starts once the control signal passes ≈ 0.9–1.1 V
+    # docs/assumptions.md / thesis §4.2.6: motion starts once the control signal passes ≈ 0.9–1.1 V
     positive, negative = breakaway_voltages(P, 1)
     assert 0.9 <= positive <= 1.1
     assert 0.9 <= negative <= 1.1

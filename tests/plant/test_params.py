@@ -24,9 +24,7 @@ def test_packaged_file_loads_and_every_constant_cites_a_source() -> None:
     assert params.links.shape == (3, 10)
     assert params.actuator_inertia.shape == (3,)
     assert len(params.sources) > 100
-    assert all(
-        s.startswith(("thesis", "assumed:", "SPEC", "COMMON", "prismatic")) for s in params.sources.values()
-    )
+    assert all(s.startswith(("thesis", "assumed:", "prismatic")) for s in params.sources.values())
 
 
 def test_thesis_constants_are_the_thesis_values() -> None:

@@ -123,7 +123,7 @@ def test_calibrate_json_has_the_issue_shape_and_the_thesis_figures(
     assert all(set(entry) == keys for entry in report.values())
     joint_2 = report["joint_2"]
     assert joint_2["speed_unit"] == "deg/s" and report["joint_3"]["speed_unit"] == "m/s"
-    # SPEC §3 calibration facts: tuning speed 10–14 °/s at 3 V, breakaway 0.9–1.1 V
+    # calibration facts (docs/assumptions.md): tuning speed 10–14 °/s at 3 V, breakaway 0.9–1.1 V
     assert 10.0 <= joint_2["saturated_speed_pos"] <= 14.0
     assert -14.0 <= joint_2["saturated_speed_neg"] <= -10.0
     assert 0.9 <= joint_2["breakaway_v"] <= 1.1

@@ -6,7 +6,7 @@ splits into a part driven by the force set-point alone and a part driven by the 
     f_1 = k_e / (K + k_e) · f_r,        f_2 = K·k_e / (K + k_e) · (x̂_ei − x_e).
 
 Step (i) measures f_2 with f_r = 0; step (ii) measures f_1 + f_2 with f_r ≠ 0; (5.21) and (5.22) invert.
-Coordinates: x along the force axis, positive into the plate (COMMON.md), so a guess "2 cm into the
+Coordinates: x along the force axis, positive into the plate (docs/conventions.md), so a guess "2 cm into the
 plate" is x̂_ei = x_e + 0.02 and f_2 > 0.
 """
 

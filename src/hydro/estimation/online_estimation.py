@@ -8,7 +8,7 @@ update laws (5.35),
 integrated here with one explicit Euler step per control period T (the estimates of sample k−1 and the
 measurement of sample k give the estimates of sample k), then projected onto the compact sets
 k̂_e ∈ [k̂⁻, k̂⁺], x̂_e ∈ [x̂⁻, x̂⁺] (thesis 5.4.2, point 2). The laws are not translation invariant: x is the
-absolute force-axis coordinate (COMMON.md: x = −z of the base frame, positive into the plate).
+absolute force-axis coordinate (docs/conventions.md: x = −z of the base frame, positive into the plate).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """What every force-reference modifier is: a block producing the position reference x_r (thesis ch. 5).
 
-A modifier lives on the 1-D force axis of (5.1) (COMMON.md: x = −z, positive into the plate, f ≥ 0 in
-compression). Each control tick k it reads the force set-point f_r, the measured force f and the
+A modifier lives on the 1-D force axis of (5.1) (docs/conventions.md: x = −z, positive into the plate,
+f ≥ 0 in compression). Each control tick k it reads the force set-point f_r, the measured force f and the
 end-effector position x and velocity ẋ of sample k, and returns
 
 - ``x_r``: the position reference for the impedance filter [m], and

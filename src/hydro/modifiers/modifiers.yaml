@@ -1,18 +1,18 @@
 # Defaults of the force-reference modifiers (thesis ch. 5 simulation gains unless marked "assumed").
-# Coordinates (COMMON.md): x along the force axis, x = -z of the base frame, positive DOWN into the plate;
+# Coordinates (docs/conventions.md): x along the force axis, x = -z of the base frame, positive DOWN into the plate;
 # the benchmark plate is at x_e = 0.13 m. The thesis plots x positive UPWARD (its 5.5.2 remark), so its
 # location values are mirrored about the plate here: "2 cm above the plate" is 0.15 m in the thesis and
 # 0.11 m here.
 none:
   pre_amplify: {value: false, unit: "-", source: "thesis 4.3.2: plain PBIC; pre-amplification (K + k_e)/k_e is the option"}
   k_e_hat: {value: 70000.0, unit: N/m, source: "thesis 5.3.2 benchmark stiffness (used only when pre_amplify)"}
-  target_stiffness: {value: 10000.0, unit: N/m, source: "assumed: SPEC §3, K implied by f_2 = 173 N at 2 cm (5.20); the runner passes the filter's K"}
+  target_stiffness: {value: 10000.0, unit: N/m, source: "assumed: docs/assumptions.md, K implied by f_2 = 173 N at 2 cm (5.20); the runner passes the filter's K"}
   x_ref: {value: null, unit: m, source: "assumed: null holds the position at switch-on"}
 known_environment:
   x_e: {value: 0.13, unit: m, source: "thesis 5.3.2 benchmark plate location"}
   k_e: {value: 70000.0, unit: N/m, source: "thesis 5.3.2 benchmark stiffness"}
 offline_identification:
-  target_stiffness: {value: 10000.0, unit: N/m, source: "assumed: SPEC §3; (5.21) with K = 10 000 N/m reproduces 69 365 N/m from 1047 - 173 N"}
+  target_stiffness: {value: 10000.0, unit: N/m, source: "assumed: docs/assumptions.md; (5.21) with K = 10 000 N/m reproduces 69 365 N/m from 1047 - 173 N"}
   probe_depth: {value: 0.02, unit: m, source: "thesis 5.3.2: commanded 2 cm into the environment from touching"}
   x_ei: {value: null, unit: m, source: "assumed: null = reset position + probe_depth"}
   phase_duration: {value: 10.0, unit: s, source: "thesis 5.3.2 / Fig. 5.2: the set-point changed after 10 s"}

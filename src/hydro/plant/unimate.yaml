@@ -3,7 +3,7 @@
 # Every entry is {value, unit, source}. SI units throughout (angles in rad); the source says either
 # where the thesis gives the number ("thesis ...") or why the value was chosen ("assumed: ...").
 # The thesis gives no masses, areas, volumes, bulk modulus, friction levels, k_sp or a2; those were
-# chosen for this machine class and then checked against the calibration facts of SPEC §3
+# chosen for this machine class and then checked against the calibration facts in docs/assumptions.md
 # (joint 2 saturated speed 10–14 °/s at 3 V, breakaway ≈ 0.9–1.1 V, k_p = 950 V/rad loop stable and
 # well damped); `hydro calibrate --json` measures the resulting figures.
 # Joint numbering: joint_1 waist θ1, joint_2 shoulder θ2, joint_3 extension d3.
@@ -12,14 +12,14 @@ integrator:
   dt: {value: 2.0e-4, unit: s, source: "assumed: fixed step for the stiff pressure dynamics; 10 steps per 2 ms control period; ω·dt <= 0.11 for the fastest hydraulic mode (joint 3, ≈ 85 Hz) and the stiffest plate (140 kN/m), the orifice conductance is integrated implicitly; `hydro bench plant` reports the error against dt/10 (< 0.5 encoder count)"}
 
 gravity:
-  g: {value: 9.81, unit: m/s^2, source: "assumed: standard gravity along -z0 (COMMON.md: g = [0, 0, -9.81] m/s²)"}
+  g: {value: 9.81, unit: m/s^2, source: "assumed: standard gravity along -z0 (docs/conventions.md: g = [0, 0, -9.81] m/s²)"}
 
 geometry:
-  a2: {value: 0.15, unit: m, source: "assumed: shoulder-to-boom offset (DH a_2); with d3 = 1.28 m it gives sqrt(a2² + d3²) = 1.289 m, i.e. 0.2° at joint 2 ≈ 4.5 mm at the tool (thesis force tests, SPEC §3)"}
+  a2: {value: 0.15, unit: m, source: "assumed: shoulder-to-boom offset (DH a_2); with d3 = 1.28 m it gives sqrt(a2² + d3²) = 1.289 m, i.e. 0.2° at joint 2 ≈ 4.5 mm at the tool (thesis force tests, docs/assumptions.md)"}
   d2: {value: 0.0, unit: m, source: "thesis Table 3.1 (d_2 = 0); kept for the Appendix's link-2 offset"}
 
 # Link inertial parameters in link p's own DH frame; inertias about the link-frame ORIGIN and axes
-# (Paul's pseudo-inertia (3.13) convention). Layout per CONTRACTS.md: m, x̄, ȳ, z̄, Ixx, Iyy, Izz, Ixy, Ixz, Iyz.
+# (Paul's pseudo-inertia (3.13) convention). Layout as hydro.plant.dynamics.LINK_FIELDS: m, x̄, ȳ, z̄, Ixx, Iyy, Izz, Ixy, Ixz, Iyz.
 links:
   link_1:
     m:   {value: 120.0, unit: kg, source: "assumed: waist column and turret of a ~1.4 t industrial hydraulic arm (only its inertia about the vertical axis matters)"}
@@ -57,7 +57,7 @@ links:
 
 supply:
   p_s: {value: 7.0e+6, unit: Pa, source: "thesis §3.1: constant-pressure source ≈ 7000 kPa"}
-  p_r: {value: 0.0, unit: Pa, source: "thesis eq. 3.17/3.18 return (tank) pressure p_r; assumed ≈ 0 gauge (SPEC §3)"}
+  p_r: {value: 0.0, unit: Pa, source: "thesis eq. 3.17/3.18 return (tank) pressure p_r; assumed ≈ 0 gauge (docs/assumptions.md)"}
   ripple_amplitude: {value: 0.0, unit: Pa, source: "thesis §3.1 gives ± 500 kPa; off by default so reproduction runs see the nominal supply"}
   ripple_frequency: {value: 20.0, unit: Hz, source: "assumed: pump ripple well below the valve bandwidth, only used when ripple_amplitude > 0"}
 
@@ -69,7 +69,7 @@ fluid:
 valve:
   r1: {value: 3.175e-3, unit: m, source: "thesis eq. 3.19: two holes r1 = 0.125 in"}
   r2: {value: 2.794e-3, unit: m, source: "thesis eq. 3.19: four holes r2 = 0.11 in"}
-  k_sp: {value: 2.52e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (SPEC §3 calibration fact)"}
+  k_sp: {value: 2.52e-4, unit: m/V, source: "assumed: spool gain (3.24) chosen so joint 2 saturates near 12 °/s at 3 V (calibration fact, docs/assumptions.md)"}
   overlap: {value: 2.268e-4, unit: m, source: "thesis §3.1: spool overlap deadband ≈ 6 % of the maximum spool stroke; sized to 0.9 V of command (thesis deadband compensation U_0 = 0.9 V, U_upper = 0.9 V), joint stiction adds the rest of the 0.9–1.1 V breakaway"}
   max_stroke: {value: 3.780e-3, unit: m, source: "assumed: mechanical spool stroke = overlap / 0.06 (thesis §3.1); the ±3 V command saturation uses only k_sp·u_max = 0.76 mm of it"}
   u_max: {value: 3.0, unit: V, source: "thesis §3.1: the control signals saturate at 3 V"}
@@ -103,9 +103,9 @@ joints:
     dead_volume_a: {value: 2.0e-5, unit: m^3, source: "assumed: volume between the manifold-mounted valve and the piston, cap side"}
     dead_volume_b: {value: 2.0e-5, unit: m^3, source: "assumed: volume between the manifold-mounted valve and the piston, rod side"}
     actuator_inertia: {value: 0.5, unit: kg*m^2, source: "assumed: piston and rod reflected to the shoulder axis"}
-    static_friction: {value: 200.0, unit: N*m, source: "assumed: seal and bearing stiction, ~3 % of the 6.0 kN·m stall torque; with the 0.9 V overlap it puts breakaway (1 s hold) at ≈ 0.95 V (SPEC §3: 0.9–1.1 V)"}
+    static_friction: {value: 200.0, unit: N*m, source: "assumed: seal and bearing stiction, ~3 % of the 6.0 kN·m stall torque; with the 0.9 V overlap it puts breakaway (1 s hold) at ≈ 0.95 V (docs/assumptions.md: 0.9–1.1 V)"}
     coulomb_friction: {value: 100.0, unit: N*m, source: "assumed: half the static friction: the drop at breakaway makes the k_i = 38000 anti-wind-up PI hunt by about one encoder count (thesis §4.2.3)"}
-    viscous_friction: {value: 3500.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction (0.7 kN·m at 12 °/s, 12 % of stall); with the oil columns (≈ 52 Hz) it damps the hydraulic mode to ζ ≈ 0.14, which keeps the k_p = 950 V/rad P loop free of limit cycles on 2–10 °/s ramps (SPEC §3: stable and well damped)"}
+    viscous_friction: {value: 3500.0, unit: N*m*s/rad, source: "assumed: seal and bearing viscous friction (0.7 kN·m at 12 °/s, 12 % of stall); with the oil columns (≈ 52 Hz) it damps the hydraulic mode to ζ ≈ 0.14, which keeps the k_p = 950 V/rad P loop free of limit cycles on 2–10 °/s ramps (docs/assumptions.md: stable and well damped)"}
     stribeck_velocity: {value: 0.005, unit: rad/s, source: "assumed: Stribeck velocity (≈ 0.3 °/s)"}
     leakage: {value: 0.0, unit: m^3/(s*Pa), source: "thesis eq. 3.21 neglects leakage"}
     encoder_resolution: {value: 4.886922e-4, unit: rad, source: "thesis §3.1: 0.028°"}
@@ -126,7 +126,7 @@ joints:
     encoder_resolution: {value: 1.05e-4, unit: m, source: "thesis §3.1: 0.105 mm"}
 
 sensor:
-  range: {value: 5000.0, unit: N, source: "thesis §3.1: 0–700 N on the real sensor; raised for simulation: the ch. 5 runs start 3 cm into the plate, 2100 N at 70 kN/m and 4200 N at 140 kN/m (SPEC §3, §6)"}
+  range: {value: 5000.0, unit: N, source: "thesis §3.1: 0–700 N on the real sensor; raised for simulation: the ch. 5 runs start 3 cm into the plate, 2100 N at 70 kN/m and 4200 N at 140 kN/m (docs/assumptions.md)"}
   noise: {value: 0.0, unit: N, source: "thesis §3.1: ± 10 N on the real robot (uniform amplitude); off for reproduction runs"}
   k_s: {value: 0.0, unit: N/m, source: "thesis eq. 3.14: sensor stiffness; 0 means a rigid sensor (f = contact force)"}
   c_s: {value: 0.0, unit: N*s/m, source: "thesis eq. 3.14: sensor damping; only used with k_s > 0"}
@@ -137,4 +137,4 @@ plate:
   k_e: {value: 70000.0, unit: N/m, source: "thesis ch. 5 benchmark stiffness"}
   c_e: {value: 0.0, unit: N*s/m, source: "thesis §3.5: pure stiffness environment"}
   m_e: {value: 0.0, unit: kg, source: "thesis §3.5: pure stiffness environment (m_e of 3.14b; needs k_s > 0 when used)"}
-  normal: {value: [0.0, 0.0, 1.0], unit: "1", source: "thesis ch. 5 (eq. 5.1) horizontal plate; COMMON.md convention: outward normal +z0, the arm pushes down"}
+  normal: {value: [0.0, 0.0, 1.0], unit: "1", source: "thesis ch. 5 (eq. 5.1) horizontal plate; docs/conventions.md: outward normal +z0, the arm pushes down"}

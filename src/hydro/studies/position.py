@@ -89,7 +89,7 @@ def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = CONTROL_PE
     """Peak-to-peak error (true angle, deg) of joint 2 under P control with ``k_p`` on a 2 °/s ramp, over
     1.5–3 s: a few encoder counts when the loop is stable, a limit cycle's amplitude when it is not.
 
-    SPEC §3 requires the loop with the thesis's k_p = 950 V/rad to be stable and well damped.
+    The thesis requires the loop with its k_p = 950 V/rad to be stable and well damped (docs/assumptions.md).
     """
     n = round(3.0 / dt)
     t = np.arange(n) * dt
@@ -318,8 +318,8 @@ def write_study(
     plant_check = (
         "## Plant check: the proportional loop\n\n"
         "Peak-to-peak error of joint 2 under P control on a 2 °/s ramp (true angle, 1.5–3 s); a stable loop "
-        "shows one or two encoder counts (0.028° each), a limit cycle much more. SPEC §3 requires the "
-        "thesis's k_p = 950 V/rad to give a stable, well-damped loop.\n\n"
+        "shows one or two encoder counts (0.028° each), a limit cycle much more. The thesis's "
+        "k_p = 950 V/rad must give a stable, well-damped loop (docs/assumptions.md).\n\n"
         + "\n".join(f"- k_p = {value:.0f} V/rad: {p2p:.3f}° peak-to-peak" for value, p2p in probe.items())
     )
     extra = "\n\n".join(part for part in (plant_check, extra_report) if part)
