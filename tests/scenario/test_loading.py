@@ -150,3 +150,25 @@ def test_benchmark_grids_are_bounded(command: list[str], capsys: pytest.CaptureF
     assert main(command) == 2
     err = capsys.readouterr().err
     assert err.startswith("hydro: error: --") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("study", ["impedance", "force"])
+def test_a_study_whose_scenario_files_are_missing_says_which_one(
+    study: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import importlib
+
+    module = importlib.import_module(f"hydro.studies.{study}")
+    monkeypatch.setattr(module, "SCENARIOS", tmp_path / "nowhere")
+    assert main(["study", study, "--out", str(tmp_path / "out"), "--quick", "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"hydro: error: {tmp_path / 'nowhere'}/") and "no such scenario file" in err
+    assert err.count("\n") == 1
+
+
+def test_a_missing_plant_parameter_file_is_one_line_too(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "plant.yaml"
+    assert main(["study", "position", "--out", str(tmp_path), "--params", str(missing)]) == 2
+    assert capsys.readouterr().err == f"hydro: error: {missing}: no such plant parameter file\n"

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 FORMS: tuple[str, ...] = ("a", "b", "c")
 
@@ -41,7 +41,7 @@ FORMS: tuple[str, ...] = ("a", "b", "c")
 FORM_CODE: dict[str, int] = {"a": 0, "b": 1, "c": 2}
 
 
-def _positive_triplet(name: str, value: Any, *, allow_zero: bool) -> NDArray[np.float64]:
+def _positive_triplet(name: str, value: ArrayLike, *, allow_zero: bool) -> NDArray[np.float64]:
     array = np.asarray(value, dtype=np.float64)
     if array.ndim == 0:
         array = np.full(3, float(array))
@@ -70,7 +70,7 @@ class TargetImpedance:
     K: NDArray[np.float64]
 
     @classmethod
-    def from_mck(cls, form: str, M: Any, C: Any, K: Any) -> TargetImpedance:
+    def from_mck(cls, form: str, M: ArrayLike, C: ArrayLike, K: ArrayLike) -> TargetImpedance:
         if form not in FORMS:
             raise ValueError(f"form must be one of {FORMS} (thesis eq. 2.4a/b/c), got {form!r}")
         return cls(
@@ -81,7 +81,7 @@ class TargetImpedance:
         )
 
     @classmethod
-    def from_zeta(cls, form: str, M: Any, zeta: Any, K: Any) -> TargetImpedance:
+    def from_zeta(cls, form: str, M: ArrayLike, zeta: ArrayLike, K: ArrayLike) -> TargetImpedance:
         masses = _positive_triplet("M", M, allow_zero=False)
         zetas = _positive_triplet("zeta", zeta, allow_zero=False)
         stiffnesses = _positive_triplet("K", K, allow_zero=False)

@@ -161,11 +161,11 @@ def study_position(args: argparse.Namespace) -> int:
         note += f"\n\nJoint-2 gains: the `{args.gain_set}` set of gains.yaml."
     if args.params is not None:
         note += f"\n\nPlant parameters from `{args.params}` (not the packaged unimate.yaml)."
+    setup = default_plant_setup(params_path=args.params)  # a bad file is refused before anything runs
     sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")
     summary = write_study(
         args.out, laws=laws, inputs=inputs, until=args.until, figures=not args.no_figures,
-        progress=_progress, gains=gains, extra_report=note,
-        setup=default_plant_setup(params_path=args.params),
+        progress=_progress, gains=gains, extra_report=note, setup=setup,
     )  # fmt: skip
     held = sum(c.holds for c in summary["claims"])
     print(

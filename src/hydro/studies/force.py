@@ -25,20 +25,13 @@ import json
 from pathlib import Path
 from typing import Any
 
+from hydro.modifiers.registry import MODIFIERS
 from hydro.plant.params import load_params
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
 from hydro.studies.cases import SCENARIOS, Case, Key, Metrics, fmt, load_result, nest, run_cases
 from hydro.studies.figures import overlay_figure
 
-MODIFIER_NAMES: tuple[str, ...] = (
-    "none",
-    "known_environment",
-    "offline_identification",
-    "indirect_adaptive",
-    "direct_adaptive",
-    "integral",
-    "rate_varying_integral",
-)
+MODIFIER_NAMES: tuple[str, ...] = tuple(MODIFIERS)  #: every modifier, in the registry's (thesis's) order
 STIFFNESSES: tuple[float, ...] = (7_000.0, 70_000.0, 140_000.0)
 START_NAMES: tuple[str, ...] = ("touching", "gap_7cm", "penetrated_3cm")
 EXPERIMENT_STIFFNESSES: tuple[float, ...] = (10_000.0, 42_000.0)

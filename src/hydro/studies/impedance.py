@@ -24,7 +24,7 @@ import numpy as np
 
 from hydro.impedance.targets import study_target
 from hydro.scenario.result import ScenarioResult
-from hydro.scenario.spec import ModifierSpec, load_scenario
+from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
 from hydro.studies.cases import SCENARIOS, Case, Metrics, fmt, load_result, run_cases
 from hydro.studies.figures import run_figure
 
@@ -141,7 +141,7 @@ def circle_analysis(result: ScenarioResult) -> Metrics:
 
 
 def study_cases(quick: bool = False) -> list[Case]:
-    def load(name: str) -> Any:
+    def load(name: str) -> Scenario:
         scenario = load_scenario(SCENARIOS / f"{name}.yaml")
         if quick:
             scenario = scenario.with_(duration=min(scenario.duration, 8.0 if "circle" not in name else 12.0))
