@@ -11,7 +11,7 @@ import math
 
 #: Control period T [s] (500 Hz). Assumed: the thesis gives none; docs/assumptions.md says why 2 ms.
 CONTROL_PERIOD = 0.002
-#: Control periods a scenario accepts [s]: a hydraulic servo loop sampled between 10 kHz and 10 Hz (the
+#: Control periods a scenario and a node accept [s]: a hydraulic servo loop sampled at 10 kHz … 10 Hz (the
 #: plant further needs a whole number of its integrator steps per period, hydro.scenario.wiring).
 PERIOD_RANGE = (1e-4, 0.1)
 
