@@ -15,8 +15,8 @@ import pytest
 import yaml
 from conftest import Spinner, wait_until
 
+from hydro.base.timing import read_step_times
 from hydro.graph.run import GraphRun, run_graph
-from hydro.graph.timing import read_step_times
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]

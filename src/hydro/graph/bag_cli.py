@@ -1,7 +1,7 @@
 """``hydro bag repair``, ``hydro bench bag-write``, ``hydro bench recorder-kill``.
 
-The bag modules (rosbags, mcap) are imported when a command runs, so ``hydro --help`` stays fast (importing
-``hydro.bag`` takes ~0.9 s here).
+The bag modules (rosbags, mcap) are imported when a command runs, so ``hydro --help`` stays fast (a
+measured start-up cost: importing ``hydro.bag`` takes ~0.9 s here).
 """
 
 from __future__ import annotations
@@ -69,7 +69,7 @@ def run_repair(args: argparse.Namespace) -> int:
 
 
 def run_bench_write(args: argparse.Namespace) -> int:
-    from hydro.bag_bench import bench_bag_write
+    from hydro.graph.bag_bench import bench_bag_write
 
     if args.messages < 1 or args.runs < 1 or args.pace_hz <= 0 or args.pace_seconds <= 0:
         raise ValueError("--messages, --runs, --pace-hz and --pace-seconds must be positive")
@@ -81,7 +81,7 @@ def run_bench_write(args: argparse.Namespace) -> int:
 def run_bench_kill(args: argparse.Namespace) -> int:
     import sys
 
-    from hydro.bag_bench import recorder_kill_loss
+    from hydro.graph.bag_bench import recorder_kill_loss
 
     result = recorder_kill_loss(
         args.scenario, args.kills, args.mode, seed=args.seed, progress=lambda s: print(s, file=sys.stderr)
