@@ -112,6 +112,11 @@ def spin_for(node: object, seconds: float) -> None:
         rclpy.spin_once(node, timeout_sec=0.02)  # type: ignore[arg-type]
 
 
+#: Wall-clock deadline for an event a test waits for (a process started, a message heard, a state reported):
+#: generous, because a loaded two-core machine runs everything slowly (a node's start took over 20 s in a
+#: fresh-clone CI run beside other jobs); only a broken graph reaches it.
+DEADLINE_S = 120.0
+
 _CALLERS = itertools.count()
 #: How long one service request is given to be answered before it is sent again [s].
 SERVICE_ATTEMPT_S = 5.0

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from conftest import DEADLINE_S
 from driver_probe import DriverProbe, stamp_ns
 from test_driver_conformance import LOCKSTEP, STARTUP_TIMEOUT, T, _driver
 
@@ -36,18 +37,18 @@ def test_lockstep_advances_one_period_per_command_stamped_for_the_current_sample
             assert {stamp_ns(m) for m in probe.joint} == {0}
             for k in range(20):
                 t_k = round(k * T * 1e9)
-                probe.wait_for(lambda t_k=t_k: stamp_ns(probe.joint[-1]) == t_k, 10.0, f"sample {k}")
+                probe.wait_for(lambda t_k=t_k: stamp_ns(probe.joint[-1]) == t_k, DEADLINE_S, f"sample {k}")
                 probe.command([0.0, 0.2, 0.0], t_ns=t_k)
-            probe.wait_for(lambda: stamp_ns(probe.joint[-1]) == round(20 * T * 1e9), 10.0, "sample 20")
+            probe.wait_for(lambda: stamp_ns(probe.joint[-1]) == round(20 * T * 1e9), DEADLINE_S, "sample 20")
             probe.wait_for(
                 lambda: (
                     probe.clock[-1].clock.sec * 10**9 + probe.clock[-1].clock.nanosec == round(20 * T * 1e9)
                 ),
-                10.0,
+                DEADLINE_S,
                 "/clock at sample 20",
             )
             probe.wait_for(
-                lambda: stamp_ns(probe.actuator[-1]) == round(20 * T * 1e9), 10.0, "actuator sample 20"
+                lambda: stamp_ns(probe.actuator[-1]) == round(20 * T * 1e9), DEADLINE_S, "actuator sample 20"
             )
             assert list(probe.actuator[-1].applied_voltage) == [0.0, 0.2, 0.0]
         finally:

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import python_script, ros_run_path, spin_for, stop, wait_until
+from conftest import DEADLINE_S, python_script, ros_run_path, spin_for, stop, wait_until
 from samples import CUSTOM_TYPES, as_plain, make_sample, topic_of
 
 pytestmark = pytest.mark.ros
@@ -30,7 +30,7 @@ def test_each_custom_message_crosses_processes_with_every_field_intact(node, pro
         node.create_subscription(
             type(make_sample(name)), topic_of(name), lambda msg, name=name: received.setdefault(name, msg), 10
         )
-    assert wait_until(lambda: len(received) == len(CUSTOM_TYPES), 20.0, lambda: _spin(node)), (
+    assert wait_until(lambda: len(received) == len(CUSTOM_TYPES), DEADLINE_S, lambda: _spin(node)), (
         f"received only {sorted(received)}"
     )
     for name in CUSTOM_TYPES:
@@ -62,7 +62,7 @@ def test_recorded_mcap_bag_reads_back_identically_with_the_type_hashes_ros_compu
                 hashes[topic] = str(infos[0].topic_type_hash)
         return hashes
 
-    assert wait_until(lambda: len(ros_hashes()) == len(topics), 20.0, lambda: _spin(node))
+    assert wait_until(lambda: len(ros_hashes()) == len(topics), DEADLINE_S, lambda: _spin(node))
     expected_hashes = ros_hashes()
 
     def recorder_subscribed() -> bool:
@@ -70,7 +70,7 @@ def test_recorded_mcap_bag_reads_back_identically_with_the_type_hashes_ros_compu
             any(i.node_name == "recorder" for i in node.get_subscriptions_info_by_topic(t)) for t in topics
         )
 
-    assert wait_until(recorder_subscribed, 30.0, lambda: _spin(node)), "the recorder never subscribed"
+    assert wait_until(recorder_subscribed, DEADLINE_S, lambda: _spin(node)), "the recorder never subscribed"
     time.sleep(1.0)  # the publisher sends every 50 ms: at least a few messages per topic after matching
     rc = stop(recorder)
     assert rc == 0, (rc, recorder.stdout.read().decode() if recorder.stdout else "")
@@ -116,7 +116,7 @@ def test_recorder_subscribes_to_a_topic_once_its_publisher_decides_the_durabilit
     def recorder_readers() -> list[object]:
         return [i for i in node.get_subscriptions_info_by_topic(topic) if i.node_name == "recorder"]
 
-    assert wait_until(lambda: "recorder" in node.get_node_names(), 30.0, lambda: _spin(node))
+    assert wait_until(lambda: "recorder" in node.get_node_names(), DEADLINE_S, lambda: _spin(node))
     spin_for(node, 1.0)  # five discovery rounds of the recorder, each seeing the subscriber-only topic
     assert recorder_readers() == []
     durable = QoSProfile(
@@ -125,9 +125,9 @@ def test_recorder_subscribes_to_a_topic_once_its_publisher_decides_the_durabilit
     publisher = node.create_publisher(UInt32, topic, durable)
     for i in range(count):
         publisher.publish(UInt32(data=i))
-    assert wait_until(lambda: bool(recorder_readers()), 30.0, lambda: _spin(node))
+    assert wait_until(lambda: bool(recorder_readers()), DEADLINE_S, lambda: _spin(node))
     assert recorder_readers()[0].qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-    assert wait_until(lambda: publisher.wait_for_all_acked(), 30.0, lambda: _spin(node))
+    assert wait_until(lambda: publisher.wait_for_all_acked(), DEADLINE_S, lambda: _spin(node))
     rc = stop(recorder)
     assert rc == 0, (rc, recorder.stdout.read().decode() if recorder.stdout else "")
     assert [msg.data for _topic, _t, msg in read_bag_decoded(bag)] == list(range(count))

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import DEADLINE_S
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro.graph.compose import graph_for
@@ -47,11 +48,11 @@ def test_killed_controller_trips_the_watchdog_and_the_bag_stays_readable(
             graph.processes["npi_controller"].send_signal(signal.SIGKILL)
             killed_at = stamp_ns(probe.joint[-1])
             probe.wait_for(
-                lambda: not np.any(np.array(probe.actuator[-1].applied_voltage)), 10.0, "valves closed"
+                lambda: not np.any(np.array(probe.actuator[-1].applied_voltage)), DEADLINE_S, "valves closed"
             )
             probe.wait_for(
                 lambda: (s := probe.status("watchdog")) is not None and s.level != b"\x00",
-                10.0,
+                DEADLINE_S,
                 "the watchdog diagnostic",
             )
             last_seen = stamp_ns(probe.joint[-1])

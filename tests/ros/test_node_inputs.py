@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import call_service, probe_qos, wait_matched, wait_until
+from conftest import DEADLINE_S, call_service, probe_qos, wait_matched, wait_until
 
 pytestmark = pytest.mark.ros
 STARTUP_S = 90.0
@@ -91,7 +91,7 @@ class Bench:
 
         return [stamp_ns(m.header) for m in self.received[topic]]
 
-    def wait_for_stamp(self, topic: str, t_ns: int, timeout: float = 10.0) -> bool:
+    def wait_for_stamp(self, topic: str, t_ns: int, timeout: float = DEADLINE_S) -> bool:
         return wait_until(lambda: t_ns in self.stamps(topic), timeout, self.spin)
 
     def subscribers_ready(self, topics: list[str]) -> bool:
@@ -208,7 +208,7 @@ def test_npi_reports_a_stale_set_point_and_closes_the_valves(bench: Bench) -> No
         statuses = [s for a in bench.received["npi/diagnostics"] for s in a.status]
         return any(s.level == WARN and "joint_setpoint" in s.message for s in statuses)
 
-    assert wait_until(warned, 5.0, bench.spin)
+    assert wait_until(warned, DEADLINE_S, bench.spin)
     closed = [m for m in bench.received["npi/valve_command"][first_stale:] if list(m.voltage) == [0.0] * 3]
     assert closed, "no 0 V command while the set-point was stale"
 
@@ -235,7 +235,7 @@ def test_filter_answers_a_repeated_sample_from_its_cache_without_stepping(bench:
     )  # a force error: the target moves, so a second step would change the output
     assert bench.wait_for_stamp("flt/joint_setpoint", 4 * T_NS)
     _filter_sample(bench, 4, 50.0)
-    assert wait_until(lambda: bench.stamps("flt/joint_setpoint").count(4 * T_NS) == 2, 10.0, bench.spin)
+    assert wait_until(lambda: bench.stamps("flt/joint_setpoint").count(4 * T_NS) == 2, DEADLINE_S, bench.spin)
     first, again = (m for m in bench.received["flt/joint_setpoint"] if m.header.stamp.nanosec == 4 * T_NS)
     assert list(first.position) == list(again.position) and list(first.velocity) == list(again.velocity)
     _filter_sample(bench, 5, 50.0)
