@@ -1,76 +1,452 @@
-"""The driver's safety layer (SPEC §7, §8): what reaches the valves, whatever the controllers ask.
+"""The driver's safety layer and what the controllers do while it holds the valves closed.
 
-Rules, in priority order, evaluated every control period:
+Driver side, :class:`Safety`: what reaches the valves, whatever the controllers ask. Every control period, in
+priority order:
 
-1. A latched stop (e-stop input, or contact force above ``force_limit``) closes the valves (0 V) until reset.
-2. A command older than ``watchdog_timeout`` (or none yet) closes the valves; a fresh command reopens them.
-3. Otherwise the command, saturated at ±``u_max`` (the thesis's 3 V).
+1. A latched stop closes the valves (0 V) until :meth:`Safety.reset`: the e-stop input, a silent e-stop
+   heartbeat (heartbeat mode: the input must be heard every ``estop_heartbeat`` seconds), or the contact
+   force above ``force_limit``.
+2. No accepted command for ``watchdog_timeout`` seconds on the loop's clock (or none yet) closes the valves;
+   the next accepted command reopens them.
+3. Otherwise the last accepted command, saturated at ±``u_max``.
+
+A realtime command is accepted only when it answers a sample the driver published at most
+``command_max_age`` seconds ago (on the driver's clock, from that sample's publication) and not a sample it
+has not published yet; every other one is refused and counted (:class:`CommandAges`). A reset is refused
+while the cause of the stop is still there (the e-stop input asserted, the heartbeat silent, the force above
+the limit), with the reason.
 
 Closed valves are the hydraulic arm's safe state: a closed-centre valve at 0 V holds the actuator
 (thesis ch. 3.3).
-The same block runs in the driver node and in the in-process runner.
+
+Controller side, :class:`Freeze`: while a stop holds (:attr:`SafetyStatus.hold`), a controller block does
+not step its state — integrators, references, adaptation and filter state stay at the values in force — and
+answers every sample with its output in force; after the reset it steps on from that state, so the arm
+resumes from where it stopped. :class:`HoldClock` does the same for a time-driven source (the task's
+profiles stand still while the stop holds). The same blocks run in the nodes (hydro_sim driver, hydro_control
+nodes) and in the in-process loop with scripted stops (:mod:`hydro.scenario.stops`).
+
+Limits (:data:`LIMITS`) are bounded at start and read-only while running; controller gains are bounded by
+:func:`gain_bounds` and may be retuned at run time only within :data:`RETUNE_FACTOR` of their start value
+(:func:`check_retune`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Generic, TypeVar
 
 import numpy as np
+
+#: The servo-valves' rated input: the controllers' output saturates at ±3 V (thesis ch. 3.1).
+U_RATED_V = 3.0
+
+#: Causes of a stop, in the order of the constants of hydro_msgs/msg/SafetyState (a test checks it).
+CAUSES: tuple[str, ...] = ("", "estop", "estop_heartbeat", "force_limit", "watchdog", "no_command")
+LATCHING: frozenset[str] = frozenset({"estop", "estop_heartbeat", "force_limit"})
+
+
+@dataclass(frozen=True)
+class Limit:
+    """A safety limit: default, the range allowed at start, unit, and why."""
+
+    name: str
+    default: float
+    low: float
+    high: float
+    unit: str
+    why: str
+
+    def check(self, value: float) -> float:
+        value = float(value)
+        if not (math.isfinite(value) and self.low <= value <= self.high):
+            raise ValueError(
+                f"{self.name} must be within [{self.low:g}, {self.high:g}] {self.unit}, got {value:g}"
+            )
+        return value
+
+
+#: The driver's safety limits (read-only parameters of the same names).
+LIMITS: dict[str, Limit] = {
+    limit.name: limit
+    for limit in (
+        Limit(
+            "u_max", U_RATED_V, 0.1, U_RATED_V, "V",
+            "valve voltage limit: commands are saturated here; at most the valves' rated 3 V "
+            "(thesis ch. 3.1)",
+        ),
+        Limit(
+            "watchdog_timeout", 0.05, 0.004, 0.2, "s",
+            "wall time without an accepted valve command before the valves close. 50 ms: the graph's "
+            "chain latency on this 2-core machine is p50 0.3-0.4 ms, p99 1.4-4.4 ms at T = 5 ms, so a "
+            "healthy chain answers ten times faster; stalls of 10-45 ms were measured under CPU steal "
+            "(docs/graph.md), which must not close the valves. At most 0.2 s: at the extension's saturated "
+            "0.1 m/s an unchecked arm travels 20 mm in 0.2 s (1400 N into the 70 kN/m plate)",
+        ),
+        Limit(
+            "force_limit", 2500.0, 1.0, 5000.0, "N",
+            "contact force that latches a stop; at most the force sensor's 5000 N range (unimate.yaml): a "
+            "limit the sensor cannot read never trips. 2500 N: the thesis's runs reach ~2100 N "
+            "(3 cm into 70 kN/m)",
+        ),
+        Limit(
+            "command_max_age", 0.02, 0.001, 1.0, "s",
+            "realtime: a valve command answering a sample published longer ago than this (on the driver's "
+            "clock), or a sample not yet published, is refused and counted. 20 ms: 5-15x the chain's p99 "
+            "latency; a command that old was computed from a state the arm has left (2 mm at 0.1 m/s)",
+        ),
+        Limit(
+            "estop_heartbeat", 0.0, 0.0, 10.0, "s",
+            "heartbeat mode (0 = off): the e-stop input must be heard at least this often (true or false, "
+            "e.g. a physical button node every 50 ms); a silent one latches a stop",
+        ),
+    )
+}  # fmt: skip
 
 
 @dataclass(frozen=True)
 class SafetyConfig:
-    u_max: float = 3.0  # V, thesis ch. 3.1
-    watchdog_timeout: float = 0.05  # s of missing commands before the valves close
-    force_limit: float = 2500.0  # N; the thesis's simulations reach ~2000 N (3 cm into 70 kN/m)
+    u_max: float = LIMITS["u_max"].default  # V
+    watchdog_timeout: float = LIMITS["watchdog_timeout"].default  # s on the loop's clock
+    force_limit: float = LIMITS["force_limit"].default  # N
+    command_max_age: float = LIMITS["command_max_age"].default  # s
+    estop_heartbeat: float = LIMITS["estop_heartbeat"].default  # s, 0 = off
 
     def __post_init__(self) -> None:
-        for name in ("u_max", "watchdog_timeout", "force_limit"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name} must be a finite number > 0, got {value}")
+        for name, limit in LIMITS.items():
+            limit.check(getattr(self, name))
+
+    def with_period(self, period: float) -> SafetyConfig:
+        """The config checked against the control period ``period`` [s]: the watchdog must allow more than
+        two periods between commands (else a healthy chain would trip it every period)."""
+        if not self.watchdog_timeout > 2.0 * period:
+            raise ValueError(
+                f"watchdog_timeout must exceed two control periods ({2.0 * period:g} s), "
+                f"got {self.watchdog_timeout:g}"
+            )
+        if not self.command_max_age >= period:
+            raise ValueError(
+                f"command_max_age must be at least one control period ({period:g} s), "
+                f"got {self.command_max_age:g}"
+            )
+        return self
+
+
+@dataclass(frozen=True)
+class SafetyStatus:
+    """What the driver tells the graph about its safety layer (hydro_msgs/msg/SafetyState)."""
+
+    valves_closed: bool = True  #: the driver applies 0 V on every valve
+    hold: bool = False  #: a stop holds: the controllers freeze (:class:`Freeze`)
+    cause: str = "no_command"  #: one of :data:`CAUSES` ("" = running)
+    reason: str = "no valve command yet"
+    latched: bool = False  #: cleared only by a reset
+    estop_asserted: bool = False  #: the e-stop input is asserted now
+    stops: int = 0  #: stops so far (each latched stop or watchdog trip after commands flowed)
 
 
 @dataclass
 class SafetyState:
-    latched: str = ""  # reason of a latched stop ("" = none)
+    latched: str = ""  #: cause of a latched stop ("" = none)
+    reason: str = ""  #: its reason, for people
     last_command: np.ndarray = field(default_factory=lambda: np.zeros(3))
     last_command_time: float = -math.inf
-    watchdog_tripped: bool = True  # no command yet
+    commanded: bool = False  #: a command was accepted since the start
+    watchdog_tripped: bool = True  #: no command yet
+    watchdog_trips: int = 0  #: trips after commands had flowed
     saturated: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=bool))
+    estop_asserted: bool = False  #: the last e-stop message said true
+    estop_heard: float = -math.inf  #: when the e-stop input was last heard [s, the loop's clock]
+    estop_true_heard: float = -math.inf  #: when it last said true
+    estops: int = 0  #: e-stop messages that said true
+    stops: int = 0
+    force: float = 0.0  #: the last measured contact force [N]
 
 
 class Safety:
-    """Decides the applied valve voltages from the last command, the time and the measured force."""
+    """Decides the applied valve voltages from the last accepted command, the clock and the measured force.
 
-    def __init__(self, config: SafetyConfig) -> None:
+    ``now`` is the loop's clock in seconds: the driver's monotonic wall clock in a node, the simulated time
+    in the in-process loop.
+    """
+
+    def __init__(self, config: SafetyConfig, now: float = 0.0) -> None:
         self.config = config
         self.state = SafetyState()
+        self._started = now
+        if config.estop_heartbeat > 0.0:
+            self._latch("estop_heartbeat", "no e-stop heartbeat heard yet")
 
-    def command(self, u: np.ndarray, t: float) -> None:
-        """A valve command arrived at time ``t`` [s] (validated finite and 3-long by the caller)."""
+    # -- inputs ----------------------------------------------------------------------------------------
+    def command(self, u: np.ndarray, now: float) -> None:
+        """An accepted valve command (validated finite and 3-long by the caller) arrived at ``now``."""
         self.state.last_command = np.asarray(u, dtype=float).copy()
-        self.state.last_command_time = t
+        self.state.last_command_time = now
+        self.state.commanded = True
+
+    def estop_input(self, asserted: bool, now: float) -> None:
+        """A message on the e-stop input: ``True`` latches a stop; any message is a heartbeat."""
+        s = self.state
+        s.estop_heard = now
+        s.estop_asserted = bool(asserted)
+        if asserted:
+            s.estop_true_heard = now
+            s.estops += 1
+            self._latch("estop", "e-stop input")
 
     def estop(self, reason: str = "e-stop input") -> None:
+        """Latch an e-stop (e.g. from a program); cleared by :meth:`reset`."""
+        self._latch("estop", reason)
+
+    def _latch(self, cause: str, reason: str) -> None:
         if not self.state.latched:
-            self.state.latched = reason
+            self.state.latched, self.state.reason = cause, reason
+            self.state.stops += 1
 
-    def reset(self) -> str:
-        """Clear a latched stop; returns the reason that was cleared ("" if none)."""
-        reason, self.state.latched = self.state.latched, ""
-        return reason
-
-    def applied(self, t: float, force: float) -> np.ndarray:
-        """Valve voltages to apply over the period starting at ``t`` given the measured contact ``force``."""
+    def reset_refusal(self, now: float) -> str:
+        """Why a reset is refused now ("" if it would be accepted)."""
         s, c = self.state, self.config
+        if s.estop_asserted:
+            return "the e-stop input is still asserted (last message: true): release it first"
+        if c.estop_heartbeat > 0.0:
+            if now - s.estop_heard > c.estop_heartbeat:
+                return (
+                    f"the e-stop heartbeat is silent (none for {_ms(now - s.estop_heard)}, "
+                    f"expected every {c.estop_heartbeat * 1e3:g} ms)"
+                )
+            if now - s.estop_true_heard <= c.estop_heartbeat:
+                return "the e-stop input said true within the last heartbeat period: release it first"
+        if s.force > c.force_limit:
+            return f"contact force {s.force:.0f} N is still above the limit {c.force_limit:.0f} N"
+        return ""
+
+    def reset(self, now: float) -> tuple[bool, str]:
+        """Clear a latched stop unless its cause is still there: (cleared, message)."""
+        refusal = self.reset_refusal(now)
+        if refusal:
+            return False, f"refused: {refusal}"
+        cause, reason = self.state.latched, self.state.reason
+        self.state.latched = self.state.reason = ""
+        return True, (f"cleared: {reason}" if cause else "nothing was latched")
+
+    # -- every period ----------------------------------------------------------------------------------
+    def applied(self, now: float, force: float) -> np.ndarray:
+        """Valve voltages to apply over the period starting at ``now``, given the measured contact
+        ``force`` [N]."""
+        s, c = self.state, self.config
+        s.force = float(force)
         if force > c.force_limit:
-            self.estop(f"contact force {force:.0f} N above the limit {c.force_limit:.0f} N")
-        s.watchdog_tripped = t - s.last_command_time > c.watchdog_timeout
+            self._latch("force_limit", f"contact force {force:.0f} N above the limit {c.force_limit:.0f} N")
+        if c.estop_heartbeat > 0.0 and now - s.estop_heard > c.estop_heartbeat and s.estop_heard > -math.inf:
+            self._latch(
+                "estop_heartbeat",
+                f"e-stop heartbeat lost (none for {_ms(now - s.estop_heard)}, "
+                f"expected every {c.estop_heartbeat * 1e3:g} ms)",
+            )
+        tripped = now - s.last_command_time > c.watchdog_timeout
+        if tripped and not s.watchdog_tripped and s.commanded:
+            s.watchdog_trips += 1
+            if not s.latched:
+                s.stops += 1
+        s.watchdog_tripped = tripped
         if s.latched or s.watchdog_tripped:
             s.saturated = np.zeros(3, dtype=bool)
             return np.zeros(3)
         s.saturated = np.abs(s.last_command) > c.u_max
         result: np.ndarray = np.clip(s.last_command, -c.u_max, c.u_max)
         return result
+
+    def status(self) -> SafetyStatus:
+        """The safety state after the last :meth:`applied` (and any input since)."""
+        s, c = self.state, self.config
+        if s.latched:
+            cause, reason = s.latched, s.reason
+        elif s.watchdog_tripped:
+            if s.commanded:
+                cause = "watchdog"
+                reason = f"no fresh valve command for {c.watchdog_timeout * 1e3:g} ms: valves closed"
+            else:
+                cause, reason = "no_command", "no valve command yet"
+        else:
+            cause, reason = "", "running"
+        return SafetyStatus(
+            valves_closed=bool(s.latched) or s.watchdog_tripped,
+            hold=bool(s.latched) or cause == "watchdog",
+            cause=cause,
+            reason=reason,
+            latched=bool(s.latched),
+            estop_asserted=s.estop_asserted,
+            stops=s.stops,
+        )
+
+
+def _ms(seconds: float) -> str:
+    return "ever" if math.isinf(seconds) else f"{seconds * 1e3:.0f} ms"
+
+
+class CommandAges:
+    """Which realtime commands a driver accepts: those answering a sample it published at most
+    ``max_age`` seconds ago on its clock, never one stamped ahead of its newest sample.
+
+    The driver reports each sample it publishes (:meth:`published`); :meth:`check` classifies a command by
+    its stamp. Samples are kept for ``max_age`` plus a margin, so the memory is bounded.
+    """
+
+    def __init__(self, max_age: float, period: float) -> None:
+        self.max_age = float(max_age)
+        self._samples: deque[tuple[int, float]] = deque(maxlen=max(16, int(2 * max_age / period) + 16))
+        self.refused_old = 0
+        self.refused_future = 0
+        self.newest_refused_ns = 0  #: stamp of the last refused command [ns]
+
+    def published(self, t_ns: int, now: float) -> None:
+        self._samples.append((int(t_ns), float(now)))
+
+    def check(self, t_ns: int, now: float) -> str:
+        """'' if a command stamped ``t_ns`` arriving at ``now`` is accepted, else why not (and counted)."""
+        if not self._samples:
+            return self._refuse("future", t_ns, "no sample published yet")
+        newest_ns, _ = self._samples[-1]
+        if t_ns > newest_ns:
+            return self._refuse(
+                "future", t_ns, f"stamped {(t_ns - newest_ns) * 1e-9:.3f} s ahead of the newest sample"
+            )
+        published = None
+        for stamp, when in reversed(self._samples):  # the newest sample at or before the stamp
+            if stamp <= t_ns:
+                published = when
+                break
+        if published is None:
+            oldest_ns = self._samples[0][0]
+            return self._refuse(
+                "old", t_ns, f"stamped {(oldest_ns - t_ns) * 1e-9:.3f} s before the samples kept"
+            )
+        age = now - published
+        if age > self.max_age:
+            return self._refuse("old", t_ns, f"answers a sample published {age * 1e3:.1f} ms ago")
+        return ""
+
+    def _refuse(self, kind: str, t_ns: int, why: str) -> str:
+        if kind == "old":
+            self.refused_old += 1
+        else:
+            self.refused_future += 1
+        self.newest_refused_ns = int(t_ns)
+        return f"{why} (limit {self.max_age * 1e3:g} ms)" if kind == "old" else why
+
+
+T = TypeVar("T")
+
+
+class Freeze(Generic[T]):
+    """A controller block's side of a stop: its step runs while no stop holds; while one holds it answers
+    with the output in force and its state stays untouched (integrators, references, adaptation, filter
+    state), so after the reset it steps on from where the stop found it.
+
+    ``status`` is the driver's latest :class:`SafetyStatus` (in a node: as heard on ``safety_state``).
+    A block that has no output yet (started during a stop) steps once to have one.
+    """
+
+    def __init__(self) -> None:
+        self.status: SafetyStatus | None = None
+        self.output: T | None = None
+        self.held = 0  #: samples answered from the hold
+        self.holds = 0  #: hold episodes seen
+
+    @property
+    def holding(self) -> bool:
+        return self.status is not None and self.status.hold
+
+    def update(self, status: SafetyStatus) -> bool:
+        """A new safety state; True when it starts or ends a hold."""
+        was = self.holding
+        self.status = status
+        if self.holding and not was:
+            self.holds += 1
+        return self.holding != was
+
+    def __call__(self, step: Callable[[], T]) -> T:
+        if self.holding and self.output is not None:
+            self.held += 1
+            return self.output
+        self.output = step()
+        return self.output
+
+
+class HoldClock:
+    """The sample index of a time-driven source (the task's profiles): it stands still while a stop holds
+    and runs on from there after it, so a trajectory resumes where it stopped instead of jumping to where
+    the clock has gone meanwhile. Without stops, the index is the sample's own.
+
+    Samples come in increasing order; a sample asked for again (a lockstep re-send) gets the index it got.
+    """
+
+    RECENT = 16  #: samples whose index is remembered for repeats
+
+    def __init__(self) -> None:
+        self.offset = 0  #: samples held so far
+        self._last: int | None = None
+        self._recent: dict[int, int] = {}
+
+    def index(self, k: int, holding: bool) -> int:
+        """The source's index for sample ``k``."""
+        if k in self._recent:
+            return self._recent[k]
+        last = self._last
+        if last is not None and k > last and holding:
+            self.offset += k - last
+        if last is None or k > last:
+            self._last = k
+        index = k - self.offset
+        self._recent[k] = index
+        if len(self._recent) > self.RECENT:
+            del self._recent[min(self._recent)]
+        return index
+
+
+#: A running controller's gain may be retuned within this factor of the value it started with (either
+#: way); a gain that started at 0 (a term switched off) stays 0. Larger changes need a restart, which
+#: applies the start-up bounds (:func:`gain_bounds`): nobody on the domain can loosen a controller to an
+#: absurd value at run time (k_p = 1e12 was accepted).
+RETUNE_FACTOR = 4.0
+
+
+def check_retune(name: str, start: float, value: float, factor: float = RETUNE_FACTOR) -> None:
+    """ValueError unless ``value`` is within ``factor`` of ``start`` (both ways; 0 stays 0)."""
+    start, value = float(start), float(value)
+    if value == start:
+        return
+    if start == 0.0:
+        raise ValueError(f"{name} started at 0 (switched off) and stays 0 while running, got {value:g}")
+    low, high = sorted((start / factor, start * factor))
+    if not (math.isfinite(value) and low <= value <= high):
+        raise ValueError(
+            f"{name} may be retuned at run time within {factor:g}x of its start value {start:g}: "
+            f"[{low:g}, {high:g}], got {value:g} (restart the node for more)"
+        )
+
+
+def gain_bounds(resolution: float, period: float, u_max: float = U_RATED_V) -> dict[str, tuple[float, float]]:
+    """Physical upper bounds of a joint's position-control gains (``hydro.control.gains.Gains`` names).
+
+    - k_p ≤ u_max / one encoder count: above it a single count of error saturates the valve, the loop is
+      bang-bang (joint 2: 3 V / 0.028° = 6139 V/rad; the thesis runs 950-1200);
+    - k_i, k_i_pi ≤ u_max / (one count · one period): above it one count of error held for one period swings
+      the integral term over the valve's whole range (joint 2 at 2 ms: 3.1e6; the thesis runs 38 000);
+    - voltages ≤ u_max.
+    """
+    count = float(resolution)
+    return {
+        "k_p": (0.0, u_max / count),
+        "k_i": (0.0, u_max / (count * period)),
+        "k_i_pi": (0.0, u_max / (count * period)),
+        **{name: (0.0, u_max) for name in ("u_lower", "u_upper", "u_min", "u_0", "u_sat")},
+    }
+
+
+def config_from(values: dict[str, float]) -> SafetyConfig:
+    """A :class:`SafetyConfig` from parameter ``values`` named as :data:`LIMITS` (others ignored)."""
+    return replace(SafetyConfig(), **{k: float(values[k]) for k in LIMITS if k in values})

@@ -1,0 +1,166 @@
+"""The driver's safety layer and the controllers' hold (hydro.safety), without ROS."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hydro.safety import (
+    CAUSES,
+    LIMITS,
+    RETUNE_FACTOR,
+    CommandAges,
+    Freeze,
+    HoldClock,
+    Safety,
+    SafetyConfig,
+    check_retune,
+    gain_bounds,
+)
+
+T = 0.002
+U = np.array([0.5, -1.0, 4.0])
+
+
+def test_limits_are_bounded_at_start_and_the_loosened_values_of_the_issue_refused() -> None:
+    for name, value in (("watchdog_timeout", 10.0), ("force_limit", 1e5), ("u_max", 5.0)):
+        with pytest.raises(ValueError, match=name):
+            SafetyConfig(**{name: value})
+    with pytest.raises(ValueError, match="two control periods"):
+        SafetyConfig(watchdog_timeout=0.004).with_period(T)
+    for limit in LIMITS.values():  # every default within its own bounds
+        assert limit.low <= limit.default <= limit.high
+
+
+def test_commands_are_saturated_at_the_voltage_limit() -> None:
+    safety = Safety(SafetyConfig(u_max=2.0))
+    safety.command(U, 0.0)
+    assert safety.applied(0.0, 0.0).tolist() == [0.5, -1.0, 2.0]
+    assert safety.state.saturated.tolist() == [False, False, True]
+
+
+def test_the_watchdog_runs_on_the_loop_clock_and_a_fresh_command_reopens() -> None:
+    safety = Safety(SafetyConfig(watchdog_timeout=0.05))
+    assert not safety.applied(0.0, 0.0).any() and safety.status().cause == "no_command"
+    assert not safety.status().hold  # nothing to hold before the first command
+    safety.command(U, 1.0)
+    assert safety.applied(1.049, 0.0).any()  # 49 ms old: still fresh
+    assert not safety.applied(1.0501, 0.0).any()  # older: closed
+    status = safety.status()
+    assert status.cause == "watchdog" and status.hold and status.valves_closed and not status.latched
+    assert safety.state.watchdog_trips == 1
+    safety.command(U, 1.2)
+    assert safety.applied(1.2, 0.0).any() and not safety.status().hold
+
+
+def test_force_above_the_limit_latches_and_a_reset_is_refused_while_it_lasts() -> None:
+    safety = Safety(SafetyConfig(force_limit=2500.0))
+    safety.command(U, 0.0)
+    assert not safety.applied(0.0, 2501.0).any()
+    assert safety.status().cause == "force_limit" and safety.status().latched
+    safety.command(U, 0.001)
+    assert not safety.applied(0.001, 2400.0).any()  # latched: a lower force does not reopen
+    safety.applied(0.002, 2600.0)
+    cleared, message = safety.reset(0.002)
+    assert not cleared and "2600 N is still above the limit 2500 N" in message
+    safety.applied(0.003, 2000.0)
+    assert safety.reset(0.003)[0]
+    safety.command(U, 0.003)
+    assert safety.applied(0.003, 2000.0).any()
+
+
+def test_estop_reset_is_refused_while_the_input_is_asserted() -> None:
+    safety = Safety(SafetyConfig())
+    safety.estop_input(True, 0.0)
+    assert safety.status().cause == "estop" and safety.status().estop_asserted
+    cleared, message = safety.reset(0.1)
+    assert not cleared and "still asserted" in message
+    safety.estop_input(False, 0.2)
+    assert safety.status().latched  # releasing the button does not un-latch
+    assert safety.reset(0.3) == (True, "cleared: e-stop input")
+
+
+def test_heartbeat_mode_latches_when_the_input_goes_silent_and_before_it_is_heard() -> None:
+    safety = Safety(SafetyConfig(estop_heartbeat=0.05), now=0.0)
+    assert safety.status().cause == "estop_heartbeat"  # fail closed until the button is heard
+    assert "silent" in safety.reset(0.01)[1]
+    safety.estop_input(False, 0.02)
+    assert safety.reset(0.03)[0]
+    safety.command(U, 0.04)
+    assert safety.applied(0.06, 0.0).any()  # heard 40 ms ago: alive
+    safety.command(U, 0.075)
+    assert not safety.applied(0.08, 0.0).any()  # 60 ms of silence
+    assert safety.status().cause == "estop_heartbeat" and "heartbeat lost" in safety.status().reason
+    assert "silent" in safety.reset(0.08)[1]
+    safety.estop_input(True, 0.09)  # a press within the last period refuses a reset too
+    safety.estop_input(False, 0.1)
+    assert "said true within" in safety.reset(0.11)[1]
+    safety.estop_input(False, 0.14)
+    assert safety.reset(0.15)[0]
+
+
+def test_realtime_commands_older_than_the_age_or_stamped_ahead_are_refused_and_counted() -> None:
+    ages = CommandAges(max_age=0.02, period=T)
+    assert "no sample" in ages.check(0, 0.0)
+    for k in range(100):
+        ages.published(k * 2_000_000, 10.0 + k * T)
+    now = 10.0 + 99 * T + 0.001
+    assert ages.check(99 * 2_000_000, now) == ""  # the newest sample, 1 ms ago
+    assert ages.check(95 * 2_000_000, now) == ""  # 9 ms ago
+    assert "published 21.0 ms ago" in ages.check(89 * 2_000_000, now)
+    hour_old = 99 * 2_000_000 - 3600 * 1_000_000_000
+    assert "before the samples kept" in ages.check(hour_old, now)
+    year_2100 = (2100 - 1970) * 365 * 86_400 * 1_000_000_000
+    assert "ahead of the newest sample" in ages.check(year_2100, now)
+    assert (ages.refused_old, ages.refused_future) == (2, 2)
+
+
+def test_a_frozen_block_answers_with_the_output_in_force_and_steps_on_after_the_hold() -> None:
+    from hydro.safety import SafetyStatus
+
+    freeze: Freeze[int] = Freeze()
+    calls = []
+
+    def step() -> int:
+        calls.append(1)
+        return len(calls)
+
+    assert freeze(step) == 1
+    assert freeze.update(SafetyStatus(hold=True, cause="estop", valves_closed=True, latched=True))
+    assert [freeze(step) for _ in range(3)] == [1, 1, 1] and len(calls) == 1 and freeze.held == 3
+    assert freeze.update(SafetyStatus(hold=False, cause="", valves_closed=False))
+    assert freeze(step) == 2  # the state stepped once more: from where the hold found it
+
+
+def test_the_task_clock_stands_still_while_held_and_repeats_a_sample_identically() -> None:
+    clock = HoldClock()
+    seen = [clock.index(k, holding=3 <= k < 6) for k in range(10)]
+    assert seen == [0, 1, 2, 2, 2, 2, 3, 4, 5, 6]
+    assert clock.index(8, holding=True) == 5  # a re-sent sample gets the index it had
+
+
+def test_gains_are_bounded_by_the_encoder_and_retuned_only_within_a_factor() -> None:
+    count = math.radians(0.028)  # joint 2's encoder count
+    bounds = gain_bounds(count, T)
+    assert bounds["k_p"][1] == pytest.approx(3.0 / count)  # 6139 V/rad
+    assert 950.0 <= bounds["k_p"][1] < 1e12  # the thesis's value inside, the issue's 1e12 out
+    assert 38_000.0 <= bounds["k_i"][1] < 1e12
+    check_retune("k_p", 950.0, 950.0 * RETUNE_FACTOR)
+    with pytest.raises(ValueError, match="within 4x of its start value 950"):
+        check_retune("k_p", 950.0, 950.0 * RETUNE_FACTOR * 1.01)
+    with pytest.raises(ValueError, match="stays 0"):
+        check_retune("k_a", 0.0, 1.0)
+
+
+def test_the_causes_match_the_message_constants() -> None:
+    from pathlib import Path
+
+    msg = (Path(__file__).resolve().parents[2] / "hydro_msgs" / "msg" / "SafetyState.msg").read_text()
+    constants = [
+        line.split("=")[0].split()[-1] for line in msg.splitlines() if line.startswith("uint8 CAUSE_")
+    ]
+    values = [int(line.split("=")[1]) for line in msg.splitlines() if line.startswith("uint8 CAUSE_")]
+    assert values == list(range(len(CAUSES)))
+    assert [c.removeprefix("CAUSE_").lower() for c in constants] == [c or "none" for c in CAUSES]
