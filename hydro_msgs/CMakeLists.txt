@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CartesianReference.msg"
   "msg/EnvironmentEstimate.msg"
   "msg/ControllerDiagnostics.msg"
+  "msg/SafetyState.msg"
   "srv/IdentifyEnvironment.srv"
   DEPENDENCIES std_msgs geometry_msgs
 )

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from rclpy.node import Node
 
 from hydro import topics
+from hydro.safety import CAUSES, SafetyConfig, SafetyStatus
 from hydro_bringup import wire
 from hydro_bringup.plumbing import checked_array, warn_throttled
 
@@ -252,3 +253,34 @@ def estimate_msg(t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, vali
     return wire.encode(
         wire.ENVIRONMENT_ESTIMATE, (t_ns, "", estimator, float(x_e_hat), float(k_e_hat), bool(valid))
     )
+
+
+# -- the driver's safety state (on change only: typed messages, no per-sample cost) ------------------------
+def safety_state_msg(t_ns: int, status: SafetyStatus, config: SafetyConfig) -> Any:
+    """The driver's :class:`hydro.safety.SafetyStatus` and its limits as a ``hydro_msgs/SafetyState``."""
+    from hydro_msgs.msg import SafetyState
+
+    from hydro_bringup.plumbing import set_stamp
+
+    msg = SafetyState(
+        valves_closed=status.valves_closed, hold=status.hold, cause=CAUSES.index(status.cause),
+        reason=status.reason, latched=status.latched, estop_asserted=status.estop_asserted,
+        stops=status.stops, voltage_limit=config.u_max, force_limit=config.force_limit,
+        watchdog_timeout=config.watchdog_timeout, command_max_age=config.command_max_age,
+        estop_heartbeat=config.estop_heartbeat,
+    )  # fmt: skip
+    set_stamp(msg.header, t_ns)
+    return msg
+
+
+def safety_status_from(node: Node, msg: Any) -> SafetyStatus | None:
+    """A received ``SafetyState`` as a :class:`hydro.safety.SafetyStatus` (None, with a warning, if the cause
+    is not one of the defined constants)."""
+    if not 0 <= msg.cause < len(CAUSES):
+        _warn(node, topics.SAFETY_STATE, f"unknown cause {msg.cause}")
+        return None
+    return SafetyStatus(
+        valves_closed=bool(msg.valves_closed), hold=bool(msg.hold), cause=CAUSES[msg.cause],
+        reason=str(msg.reason), latched=bool(msg.latched), estop_asserted=bool(msg.estop_asserted),
+        stops=int(msg.stops),
+    )  # fmt: skip

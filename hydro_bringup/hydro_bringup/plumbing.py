@@ -14,6 +14,7 @@ import gc
 import math
 import os
 import signal
+import sys
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -30,6 +31,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+
+from hydro.graph.processes import SUPERVISOR_ENV
 
 WARN_THROTTLE_S = 2.0
 
@@ -55,15 +58,27 @@ CHAIN_READER_QOS = QoSProfile(
 )
 
 
+#: QoS of the driver's ``safety_state``: reliable, transient-local, the newest only — a latched state: a node
+#: that starts (or matches) late is handed the state in force.
+SAFETY_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+
+
 @dataclass(frozen=True)
 class Param:
-    """A ROS parameter with its description and (optional) range, as ``ros2 param describe`` shows it."""
+    """A ROS parameter with its description and (optional) range, as ``ros2 param describe`` shows it.
+
+    ``retune``: while running, a change must stay within ``hydro.safety.RETUNE_FACTOR`` of the value the
+    node started with (controller gains: nobody on the domain loosens them to absurd values).
+    """
 
     name: str
     default: Any
     description: str
     range: tuple[float, float] | None = None
     read_only: bool = False
+    retune: bool = False
 
     def descriptor(self) -> ParameterDescriptor:
         d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
@@ -89,23 +104,79 @@ class Parameters:
         self._node = node
         self._configure = configure
         for spec in specs:
-            node.declare_parameter(spec.name, spec.default, spec.descriptor())
+            declare(node, spec.name, spec.default, spec.descriptor())
         self.values: dict[str, Any] = {s.name: node.get_parameter(s.name).value for s in specs}
+        #: the values the node started with, of the parameters retuned only within a factor of them
+        self.start: dict[str, Any] = {s.name: self.values[s.name] for s in specs if s.retune}
         configure(
             dict(self.values)
         )  # a bad start-up value raises: the node refuses to start, with the reason
         node.add_on_set_parameters_callback(self._on_set)
 
     def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        from hydro.safety import check_retune
+
         candidate = dict(self.values)
         candidate.update({p.name: p.value for p in params if p.name in candidate})
         try:
+            for name, start in self.start.items():
+                if candidate[name] != self.values[name]:
+                    starts, values = _floats(start), _floats(candidate[name])
+                    if len(starts) != len(values):
+                        raise ValueError(f"{name} must keep {len(starts)} entries, got {len(values)}")
+                    for i, (a, b) in enumerate(zip(starts, values, strict=True)):
+                        check_retune(name if len(starts) == 1 else f"{name}[{i}]", a, b)
             self._configure(candidate)
         except (ValueError, TypeError) as exc:
             self._node.get_logger().warning(f"refused parameter change: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
         self.values = candidate
         return SetParametersResult(successful=True)
+
+
+def _floats(value: Any) -> list[float]:
+    """A parameter value as a list of floats (a double array comes as a list or an ``array.array``)."""
+    if isinstance(value, str | bytes):
+        raise ValueError(f"expected numbers, got {value!r}")
+    return [float(v) for v in value] if hasattr(value, "__len__") else [float(value)]
+
+
+_TYPE_NAMES = {
+    bool: "a boolean", int: "an integer", float: "a floating-point number",
+    str: "a string",
+}  # fmt: skip
+
+
+def declare(node: Node, name: str, default: Any, descriptor: ParameterDescriptor) -> Any:
+    """``node.declare_parameter`` with a one-line ``ValueError`` naming the parameter and the rule when the
+    value given at start (``--ros-args -p``, a parameter file) is out of range or of the wrong type."""
+    try:
+        return node.declare_parameter(name, default, descriptor).value
+    except InvalidParameterValueException:
+        rule = "is invalid"
+        if descriptor.floating_point_range:
+            r = descriptor.floating_point_range[0]
+            rule = f"must be within [{r.from_value:g}, {r.to_value:g}]"
+        elif descriptor.integer_range:
+            i = descriptor.integer_range[0]
+            rule = f"must be an integer within [{i.from_value}, {i.to_value}]"
+        raise ValueError(f"{name} {rule}{_given(node, name)}") from None
+    except InvalidParameterTypeException:
+        kind = type(default[0]) if isinstance(default, list) and default else type(default)
+        wanted = _TYPE_NAMES.get(kind, kind.__name__)
+        if isinstance(default, list):
+            wanted = f"a list of {wanted.split(' ', 1)[1]}s"
+        given = _given(node, name)
+        override = getattr(node, "_parameter_overrides", {}).get(name)
+        if kind is float and override is not None and isinstance(override.value, int | list):
+            given += " (an integer: write it with a decimal point, e.g. 5.0)"
+        raise ValueError(f"{name} must be {wanted}{given}") from None
+
+
+def _given(node: Node, name: str) -> str:
+    """', got VALUE' for the start-up value given for ``name`` (a ``--ros-args`` override), if known."""
+    override = getattr(node, "_parameter_overrides", {}).get(name)  # rclpy keeps them on the node
+    return "" if override is None else f", got {override.value!r}"
 
 
 _LAST_WARNED: dict[tuple[int, str], float] = {}
@@ -278,6 +349,29 @@ def subscribe_to_sync(
     return node.create_subscription(msg_type, topic, callback, CHAIN_READER_QOS, raw=True)
 
 
+def subscribe_safety(node: Node, freeze: Any, on_change: Callable[[], None] | None = None) -> Any:
+    """Keep ``freeze`` (a :class:`hydro.safety.Freeze`) on the driver's ``safety_state``: the node holds its
+    block while a stop holds. Logs each start and end of a hold; ``on_change`` runs after them."""
+    from hydro_msgs.msg import SafetyState
+
+    from hydro import topics
+    from hydro_bringup.messages import safety_status_from
+
+    def callback(msg: Any) -> None:
+        status = safety_status_from(node, msg)
+        if status is None:
+            return
+        if freeze.update(status):
+            if freeze.holding:
+                node.get_logger().warning(f"holding at the values in force: {status.reason}")
+            else:
+                node.get_logger().info(f"resuming from the values in force ({freeze.held} samples held)")
+            if on_change is not None:
+                on_change()
+
+    return node.create_subscription(SafetyState, topics.SAFETY_STATE, callback, SAFETY_QOS)
+
+
 def _publish(outputs: Outputs) -> Outputs:
     """Publish in order (building deferred messages on the way); the outputs as published."""
     published = []
@@ -368,11 +462,7 @@ def _declare_realtime_priority(node: Node) -> int:
         read_only=True,
         integer_range=[IntegerRange(from_value=0, to_value=99, step=1)],
     )
-    try:
-        value = node.declare_parameter(REALTIME_PRIORITY, 0, descriptor).value
-    except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
-        raise ValueError(f"{REALTIME_PRIORITY}: {exc}") from exc
-    return int(value)
+    return int(declare(node, REALTIME_PRIORITY, 0, descriptor))
 
 
 def process_threads() -> list[int]:
@@ -404,6 +494,16 @@ def _normal_scheduling() -> None:
     for tid in process_threads():
         with contextlib.suppress(OSError):
             os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+
+
+def supervisor_gone() -> bool:
+    """True when a supervisor was named (``hydro.graph.processes.SUPERVISOR_ENV``, set by the graph
+    runner) and this process is no longer its child: the supervisor was killed (the node was handed to
+    init or a subreaper). A node then stops as on SIGTERM, so none — a lockstep chain flat out at
+    SCHED_FIFO — outlives its supervisor. (Not the kernel's parent-death signal: that fires when the
+    *thread* that started the node ends, which a supervisor starting graphs from a worker thread would do.)"""
+    pid = os.environ.get(SUPERVISOR_ENV, "")
+    return pid.isdigit() and os.getppid() != int(pid)
 
 
 class _StopRequest:
@@ -473,14 +573,18 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
 
     # Ctrl-C / SIGTERM end the spin, not the context: a stopped node still hands over what it published
     # (below) before its process ends; a second signal interrupts that
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as exc:  # malformed --ros-args (rclpy's RCLInvalidROSArgsError is a RuntimeError)
+        print(f"refusing to start: {str(exc).splitlines()[0]}", file=sys.stderr)
+        raise SystemExit(2) from None
     stop = _StopRequest()
     nodes: list[Node] = []
     try:
         for factory in factories:
             nodes.append(factory())
         priority = max(_declare_realtime_priority(node) for node in nodes)
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         rclpy.logging.get_logger("hydro").error(f"refusing to start: {exc}")
         for node in nodes:
             node.destroy_node()
@@ -500,6 +604,9 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
         while not stop.requested and rclpy.ok() and not any(getattr(n, "finished", False) for n in nodes):
             executor.spin_once(timeout_sec=0.1)
+            if supervisor_gone():
+                nodes[0].get_logger().warning("the supervisor of this graph is gone: stopping")
+                break
         if rclpy.ok():
             _drain(executor, nodes)
             _flush(nodes, stop)

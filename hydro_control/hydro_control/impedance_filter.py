@@ -4,7 +4,14 @@
 ``joint_setpoint`` stamped t_k (θ_d, θ̇_d, θ̈_d); ``joint_states`` only for the first sample, which starts
 the target at the arm's tool state (bumpless) — then the node unsubscribes, one fewer wake-up per period.
 The math is the filter half of the in-process controller's tick (``hydro.impedance.pbic.filter_step``).
-A parameter change keeps the filter state (the target at x_d, ẋ_d).
+A parameter change keeps the filter state (the target at x_d, ẋ_d). While the driver's ``safety_state`` says
+a stop holds, the filter does not step: its state stays at the values in force and every sample is answered
+with the set-point in force (``hydro.safety.Freeze``).
+
+The target must have K > 0 on every axis: with K = 0 nothing pulls x_d back to the reference (on a free
+axis the set-point no longer follows X_r at all; along the force axis it integrates every force error), so
+the node refuses it at start and while running. M, C, zeta and K are retuned at run time only within
+``hydro.safety.RETUNE_FACTOR`` of their start values.
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from hydro_bringup.plumbing import (
     StampSync,
     spin_node,
     stale_timeout_param,
+    subscribe_safety,
     subscribe_to_sync,
     warn_throttled,
 )
@@ -37,10 +45,12 @@ from hydro import topics
 from hydro.impedance.filter import ImpedanceFilter
 from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.impedance.joint_setpoint import JOINT_LIMIT, UNREACHABLE, JointSetpoints
+from hydro.impedance.joint_setpoint import JointSetpoint as SetpointSample
 from hydro.impedance.pbic import filter_step, reset_filter
 from hydro.impedance.target import FORMS, TargetImpedance
 from hydro.impedance.targets import study_target
 from hydro.plant import load_params
+from hydro.safety import Freeze
 
 
 class ImpedanceFilterNode(Node):
@@ -52,11 +62,24 @@ class ImpedanceFilterNode(Node):
         plant = load_params(None)
         specs = [
             Param("form", base.form, f"target impedance form, one of {FORMS} (thesis 2.4a/b/c)"),
-            Param("M", base.M.tolist(), "target mass per base-frame axis [kg], > 0"),
+            Param("M", base.M.tolist(), "target mass per base-frame axis [kg], > 0", retune=True),
             Param("damping", "C", "which of C and zeta sets the damping: 'C' or 'zeta'"),
-            Param("C", base.C.tolist(), "target damping per axis [N s/m], > 0 (used when damping = 'C')"),
-            Param("zeta", base.zeta.tolist(), "damping ratio per axis, C = 2 zeta sqrt(M K), > 0"),
-            Param("K", base.K.tolist(), "target stiffness per axis [N/m], >= 0 (> 0 with zeta)"),
+            Param(
+                "C",
+                base.C.tolist(),
+                "target damping per axis [N s/m], > 0 (used when damping = 'C')",
+                retune=True,
+            ),
+            Param(
+                "zeta", base.zeta.tolist(), "damping ratio per axis, C = 2 zeta sqrt(M K), > 0", retune=True
+            ),
+            Param(
+                "K",
+                base.K.tolist(),
+                "target stiffness per axis [N/m], > 0 (K = 0 leaves nothing pulling x_d back to the "
+                "reference)",
+                retune=True,
+            ),
             Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
             Param("a2", plant.a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)),
             Param(
@@ -65,6 +88,7 @@ class ImpedanceFilterNode(Node):
             stale_timeout_param(),
         ]
         self._joint_limits = np.column_stack((plant.q_min, plant.q_max))
+        self.freeze: Freeze[SetpointSample] = Freeze()
         self.params = Parameters(self, specs, self._configure)
         self._warm_up()
         self._pub = self.create_publisher(JointSetpoint, topics.JOINT_SETPOINT, CHAIN_QOS)
@@ -83,6 +107,7 @@ class ImpedanceFilterNode(Node):
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
         )
+        subscribe_safety(self, self.freeze)
         target = self.filter.target if self.filter is not None else None
         self.get_logger().info(f"impedance filter form {target.form if target else '?'}")
 
@@ -92,6 +117,11 @@ class ImpedanceFilterNode(Node):
             raise ValueError(f"damping must be 'C' or 'zeta', got {damping!r}")
         mapping = {"form": values["form"], "M": values["M"], "K": values["K"], damping: values[damping]}
         target = TargetImpedance.from_mapping(mapping)
+        if np.any(target.K <= 0.0):
+            raise ValueError(
+                f"K must be > 0 on every axis (K = 0 leaves nothing pulling x_d back to the reference), "
+                f"got {target.K.tolist()}"
+            )
         limits = self._joint_limits if values["clamp_to_joint_limits"] else None
         impedance_filter = ImpedanceFilter(target, float(values["control_period"]))
         joint_setpoints = JointSetpoints(float(values["a2"]), limits)
@@ -121,8 +151,11 @@ class ImpedanceFilterNode(Node):
             self.sync.retire("joint_states")
             self.destroy_subscription(self._joint_states_sub)
         f_ref = SIGN * float(reference.force[AXIS])
-        setpoint, _ = filter_step(
-            impedance_filter, joint_setpoints, reference.position, f_ref, inputs["wrench"]
+        # while a stop holds: the set-point in force, the filter state untouched (hydro.safety.Freeze)
+        setpoint = self.freeze(
+            lambda: filter_step(
+                impedance_filter, joint_setpoints, reference.position, f_ref, inputs["wrench"]
+            )[0]
         )
         if setpoint.status & (UNREACHABLE | JOINT_LIMIT):
             warn_throttled(

@@ -18,6 +18,10 @@ listens (for ``takeover_wait`` after its start, and while the other's publisher 
 within ``stale_timeout``); when the other one is stopped, it takes over at the next sample (in lockstep
 the driver re-sends the sample the stopped one left unanswered). A parameter change rebuilds the
 modifier and resets it the same way from the last sample and output.
+
+While the driver's ``safety_state`` says a stop holds, the modifier does not step: its reference and
+adaptation stay at the values in force and every sample is answered with the reference in force
+(``hydro.safety.Freeze``); after the reset it steps on from there.
 """
 
 from __future__ import annotations
@@ -48,6 +52,7 @@ from hydro_bringup.plumbing import (
     StampSync,
     spin_node,
     stale_timeout_param,
+    subscribe_safety,
     subscribe_to_sync,
 )
 from hydro_msgs.msg import CartesianReference, EnvironmentEstimate
@@ -62,12 +67,20 @@ from hydro.modifiers import MODIFIERS, make_modifier
 from hydro.modifiers.base import Modifier
 from hydro.modifiers.registry import DEFAULTS_PATH
 from hydro.plant import load_params
+from hydro.safety import Freeze
 
 #: Modifier parameters that must be positive (the core's rule; the range shows it to ``ros2 param``).
 _POSITIVE = {
     "gamma", "gamma_1", "gamma_2", "k_e", "k_e_hat", "k_e_hat_0", "target_stiffness", "phase_duration",
     "average_window", "omega_p", "omega_v", "alpha", "alpha_1", "alpha_2", "beta_1", "beta_2",
     "lambda_1", "lambda_2", "identification_force",
+}  # fmt: skip
+#: Modifier parameters that are gains (adaptation rates, filter constants): retuned at run time only within
+#: ``hydro.safety.RETUNE_FACTOR`` of their start value. Environment knowledge (k_e, x_e, initial estimates)
+#: and procedure settings may change freely within their ranges.
+_GAINS = {
+    "gamma", "gamma_1", "gamma_2", "omega_p", "omega_v", "alpha", "alpha_1", "alpha_2", "beta_1", "beta_2",
+    "lambda_1", "lambda_2",
 }  # fmt: skip
 
 
@@ -88,7 +101,7 @@ def modifier_specs(name: str) -> tuple[list[Param], set[str]]:
             specs.append(Param(key, [float(v) for v in value], text))
         else:
             limit = (0.0, 1e12) if key in _POSITIVE else (-1e3, 1e3)
-            specs.append(Param(key, float(value), text, limit))
+            specs.append(Param(key, float(value), text, limit, retune=key in _GAINS))
     return specs, nullable
 
 
@@ -128,6 +141,7 @@ class ModifierNode(Node):
         self._started_wall = time.monotonic()
         own_specs, self._nullable = modifier_specs(fixed)
         self._own = [s.name for s in own_specs]
+        self.freeze: Freeze[tuple[np.ndarray, float]] = Freeze()
         specs = [
             Param("control_period", 0.002, "control period T [s]", (1e-4, 0.1), read_only=True),
             Param(
@@ -168,6 +182,7 @@ class ModifierNode(Node):
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
         )
+        subscribe_safety(self, self.freeze)
         self.get_logger().info(f"modifier {fixed}")
 
     def extra_params(self) -> list[Param]:
@@ -242,16 +257,25 @@ class ModifierNode(Node):
             reset_modifier(modifier, joints.q, joints.qd, f, f_r, self._a2, x_r=self._heard_x_r)
             # from now on position_reference is this node's own output: stop receiving it
             self.destroy_subscription(self._in_force_sub)
-        f_r = self.set_point(t_ns, joints, f, f_r)
-        modifier = self.modifier  # the hook may have installed another one
-        assert modifier is not None
-        x_r, x_r_axis, f_ref = modifier_step(modifier, task.position, joints.q, joints.qd, f, f_r, self._a2)
-        self.last = Sample(joints, f, f_r, x_r_axis)
+
+        def step() -> tuple[np.ndarray, float]:
+            f_r_used = self.set_point(t_ns, joints, f, f_r)
+            modifier = self.modifier  # the hook may have installed another one
+            assert modifier is not None
+            x_r, x_r_axis, f_ref = modifier_step(
+                modifier, task.position, joints.q, joints.qd, f, f_r_used, self._a2
+            )
+            self.last = Sample(joints, f, f_r_used, x_r_axis)
+            return x_r, f_ref
+
+        # while a stop holds: the reference in force, the modifier's state untouched (hydro.safety.Freeze)
+        x_r, f_ref = self.freeze(step)
         force = np.zeros(3)
         force[AXIS] = SIGN * f_ref
         outputs: list[tuple[Any, Any]] = [(self._pub, reference_msg(t_ns, x_r, force))]
         if self._pub_estimate is not None:  # built after the reference went out
-            outputs.append((self._pub_estimate, partial(self.estimate, t_ns, modifier)))
+            assert self.modifier is not None
+            outputs.append((self._pub_estimate, partial(self.estimate, t_ns, self.modifier)))
         return outputs
 
     def estimate(self, t_ns: int, modifier: Modifier) -> bytes:

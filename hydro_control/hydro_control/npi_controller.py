@@ -5,9 +5,15 @@ Sample t_k of ``joint_states`` + the ``joint_setpoint`` stamped t_k → ``valve_
 or the joint states are stale it publishes 0 V (valves closed), stamped with the last sample it answered
 (see :meth:`NpiController._hold_safe`).
 
+While the driver's ``safety_state`` says a stop holds, the controllers do not step: the integrators and the
+output stay at the values in force (``hydro.safety.Freeze``) and every sample is answered with the command
+in force, so after the reset the arm resumes from where it stopped.
+
 Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hydro.control.gains.Gains``
 (SI; defaults: the thesis simulation set on joints 1-2, the extension set on joint 3), the encoder
-``velocity_window``; a gain change keeps the controllers' state (integrals), a law change resets it.
+``velocity_window``; a gain change keeps the controllers' state (integrals), a law change resets it. Gains are
+bounded by physics at start (``hydro.safety.gain_bounds``: k_p at most 3 V per encoder count, …) and while
+running may move only within ``hydro.safety.RETUNE_FACTOR`` of their start value.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from hydro_bringup.plumbing import (
     StampSync,
     spin_node,
     stale_timeout_param,
+    subscribe_safety,
     subscribe_to_sync,
 )
 from hydro_msgs.msg import ControllerDiagnostics, JointSetpoint, ValveCommand
@@ -43,11 +50,11 @@ from hydro.control.controller import JointControllers
 from hydro.control.gains import GAIN_NAMES, LAWS, Gains, load_gains, load_velocity_window
 from hydro.control.laws import S_INTEGRAL, S_N_FIRED
 from hydro.plant import load_params
+from hydro.safety import Freeze, gain_bounds
 from hydro.scenario.profiles import sample_index, sample_time
 
 #: Gain set each joint's defaults come from (as the ch. 4 study holds joints 1 and 3).
 DEFAULT_GAIN_SETS = ("simulation", "simulation", "extension")
-_VOLT_GAINS = {"u_lower", "u_upper", "u_min", "u_0", "u_sat"}
 _GAIN_TEXT = {
     "k_p": "proportional gain [V/rad or V/m]",
     "k_i": "integral gain of the nonlinear laws (4.6)-(4.12) [V/(rad s)]",
@@ -69,16 +76,52 @@ _GAIN_TEXT = {
 }
 
 
+#: What one step of the controllers gives: u, position error, velocity estimate, integrals, augmentations.
+_Step = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+#: Upper bound of the gains without a physical one in ``hydro.safety.gain_bounds`` (the run-time retune
+#: factor bounds them while running).
+_UNBOUNDED = 1e9
+#: The control period the ranges ``ros2 param describe`` shows are computed for (the default; the check at
+#: start uses the node's own ``control_period``).
+_DESCRIBED_PERIOD = 0.002
+
+
 def _gain_specs() -> list[Param]:
     specs = []
+    resolution = load_params(None).encoder_resolution
     for j, (joint, gain_set) in enumerate(zip(topics.JOINT_NAMES, DEFAULT_GAIN_SETS, strict=True)):
         gains = load_gains(gain_set)
         unit = "m" if j == 2 else "rad"
+        bounds = gain_bounds(float(resolution[j]), _DESCRIBED_PERIOD)
         for name in GAIN_NAMES:
             text = _GAIN_TEXT[name].replace("rad", unit) if j == 2 else _GAIN_TEXT[name]
-            limit = (0.0, 3.0) if name in _VOLT_GAINS else (0.0, 1e12)
-            specs.append(Param(f"{joint}.{name}", float(getattr(gains, name)), f"{joint} {text}, SI", limit))
+            limit = bounds.get(name, (0.0, _UNBOUNDED))
+            specs.append(
+                Param(
+                    f"{joint}.{name}", float(getattr(gains, name)), f"{joint} {text}, SI", limit, retune=True
+                )
+            )
     return specs
+
+
+def check_gain_bounds(gains: list[Gains], resolution: np.ndarray, period: float) -> None:
+    """ValueError naming the joint, the gain and the physical rule (``hydro.safety.gain_bounds``)."""
+    for joint, g, count in zip(topics.JOINT_NAMES, gains, resolution, strict=True):
+        for name, (low, high) in gain_bounds(float(count), period).items():
+            value = float(getattr(g, name))
+            if not low <= value <= high:
+                raise ValueError(
+                    f"{joint}.{name} must be within [{low:g}, {high:g}] (hydro.safety.gain_bounds: "
+                    f"{_BOUND_RULE.get(name, 'at most the valves rated 3 V')}), got {value:g}"
+                )
+
+
+_BOUND_RULE = {
+    "k_p": "one encoder count of error may ask for at most 3 V",
+    "k_i": "one encoder count of error over one control period may move the output at most 3 V",
+    "k_i_pi": "one encoder count of error over one control period may move the output at most 3 V",
+}
 
 
 class NpiController(Node):
@@ -99,6 +142,7 @@ class NpiController(Node):
             *_gain_specs(),
         ]
         self._resolution: np.ndarray | None = None
+        self.freeze: Freeze[_Step] = Freeze()
         self.params = Parameters(self, specs, self._configure)
         # the first call of the compiled laws loads them: on a scratch copy now, not on the first sample
         copy.deepcopy(self.controllers).step(0.0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
@@ -115,6 +159,7 @@ class NpiController(Node):
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics, self._hold_safe
         )
+        subscribe_safety(self, self.freeze)
         self.get_logger().info(f"joint controllers {self.params.values['laws']}")
 
     def _configure(self, values: dict[str, Any]) -> None:
@@ -127,6 +172,7 @@ class NpiController(Node):
             self._resolution = np.asarray(
                 load_params(values["plant_params"] or None).encoder_resolution, dtype=np.float64
             )
+        check_gain_bounds(gains, self._resolution, float(values["control_period"]))
         controllers = JointControllers(
             laws, float(values["control_period"]), gains, self._resolution, float(values["velocity_window"])
         )
@@ -143,20 +189,20 @@ class NpiController(Node):
         q = inputs["joint_states"].q
         sp = inputs["joint_setpoint"]
         period = controllers.dt
-        t_k = sample_time(sample_index(t_ns, period), period)  # t_k = k·T, as the in-process runner
-        u = controllers.step(t_k, q, sp.theta, sp.theta_dot, sp.theta_ddot)
-        state, error, velocity = controllers.law_state, sp.theta - q, controllers.velocity_estimate
+
+        def step() -> _Step:
+            t_k = sample_time(sample_index(t_ns, period), period)  # t_k = k·T, as the in-process runner
+            u = controllers.step(t_k, q, sp.theta, sp.theta_dot, sp.theta_ddot)
+            state = controllers.law_state
+            integral, fired = state[:, S_INTEGRAL].copy(), state[:, S_N_FIRED].copy()
+            return u, sp.theta - q, controllers.velocity_estimate, integral, fired
+
+        # while a stop holds: the command in force, the controllers' state untouched (hydro.safety.Freeze)
+        u, error, velocity, integral, fired = self.freeze(step)
 
         def diagnostics() -> bytes:  # built right after the command went out, in this same callback
             return controller_diagnostics_msg(
-                t_ns,
-                self._law_text,
-                error,
-                velocity,
-                state[:, S_INTEGRAL],
-                u,
-                self._u_sat,
-                state[:, S_N_FIRED],
+                t_ns, self._law_text, error, velocity, integral, u, self._u_sat, fired
             )
 
         return ((self._pub_command, valve_command_msg(t_ns, u)), (self._pub_diag, diagnostics))

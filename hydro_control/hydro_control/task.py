@@ -14,6 +14,10 @@ chain's critical path. The references are
 - ``mode = joint``: ``joint_setpoint`` — the joint vector of the first sample, with joint ``joint``
   following the ch. 4.2 benchmark ``benchmark`` (``hydro.control.setpoints``) relative to its start, as the
   in-process position study drives it (held at its last value after the end).
+
+While the driver's ``safety_state`` says a stop holds, the task's clock stands still (``hydro.safety.
+HoldClock``): it sends the references in force, and after the reset the profiles go on from where they
+stopped, not from where the clock has gone meanwhile. Without stops the task's index is the sample's own.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from hydro_bringup.plumbing import (
     StampSync,
     spin_node,
     stale_timeout_param,
+    subscribe_safety,
     subscribe_to_sync,
 )
 from hydro_msgs.msg import CartesianReference, JointSetpoint
@@ -44,6 +49,7 @@ from hydro.control.setpoints import INPUTS, Benchmark, benchmark
 from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.impedance.pbic import tool_state
 from hydro.plant import load_params
+from hydro.safety import Freeze, HoldClock
 from hydro.scenario.profiles import (
     FORCE_PROFILES,
     POSITION_PROFILES,
@@ -149,6 +155,10 @@ class Task(Node):
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
         )
+        #: the driver's safety state (only its hold is used: the task has no state to freeze but its clock)
+        self.stop: Freeze[None] = Freeze()
+        self._task_clock = HoldClock()
+        subscribe_safety(self, self.stop)
 
     def _configure(self, values: dict[str, Any]) -> None:
         if values["mode"] not in ("cartesian", "joint"):
@@ -175,7 +185,8 @@ class Task(Node):
             p = tool_state(joints.q, joints.qd, float(self.params.values["a2"]))[0]
             self._first_position = (float(p[0]), float(p[1]), float(p[2]))
         outputs = [] if t_ns == self._ahead_ns else [(self._pub, self._reference(t_ns))]
-        self._ahead_ns = sample_stamp_ns(self._k(t_ns) + 1, float(self.params.values["control_period"]))
+        period = float(self.params.values["control_period"])
+        self._ahead_ns = sample_stamp_ns(sample_index(t_ns, period) + 1, period)
         outputs.append((self._pub, self._reference(self._ahead_ns)))
         return outputs
 
@@ -194,7 +205,9 @@ class Task(Node):
         return reference_msg(t_ns, position, force)
 
     def _k(self, t_ns: int) -> int:
-        return sample_index(t_ns, float(self.params.values["control_period"]))
+        """The task's own sample index for stamp ``t_ns``: the sample's, less the samples held by stops."""
+        k = sample_index(t_ns, float(self.params.values["control_period"]))
+        return self._task_clock.index(k, self.stop.holding)
 
     def _joint_setpoint(self, t_ns: int) -> bytes:
         assert self._bench is not None and self._start is not None

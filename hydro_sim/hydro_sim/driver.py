@@ -1,13 +1,16 @@
 """The simulated Unimate MK-II 2000 driver: the topic contract a hardware driver would speak (SPEC §7).
 
 Publishes ``joint_states``, ``force_torque_sensor_broadcaster/wrench``, ``actuator_states``,
-``diagnostics`` (and ``/clock`` in lockstep); subscribes to ``valve_command`` and ``estop``; serves
-``estop_reset``.
+``diagnostics``, ``safety_state`` (on change; and ``/clock`` in lockstep); subscribes to ``valve_command``
+and ``estop`` (from publishers of any QoS: one reliable and one best-effort reader); serves ``estop_reset``
+(refused while the cause of the stop is still there). The safety limits are read-only parameters, bounded
+at start (``hydro.safety.LIMITS``).
 
 Clock modes:
 
-- ``realtime``: a wall-clock timer steps the plant one control period at a time, applying the latest command
-  (like hardware: late commands are simply late).
+- ``realtime``: a wall-clock timer steps the plant one control period at a time, applying the latest accepted
+  command (like hardware: late commands are simply late; commands answering a sample published more than
+  ``command_max_age`` ago, or one not yet published, are refused and counted).
 - ``lockstep``: the driver publishes sample t_k (and ``/clock`` = t_k), then advances one period only when the
   ``valve_command`` stamped t_k has arrived. Until it does, sample t_k is re-sent every ``resend_period`` wall
   seconds (a late-joining node still gets it), and after ``stall_timeout`` the stall is reported on
@@ -32,6 +35,7 @@ from hydro_bringup.messages import (
     actuator_state_msg,
     clock_msg,
     joint_state_msg,
+    safety_state_msg,
     valve_command_from,
     wrench_msg,
 )
@@ -40,16 +44,20 @@ from hydro_bringup.plumbing import (
     CHAIN_READER_QOS,
     ERROR,
     OK,
+    SAFETY_QOS,
     WARN,
     Param,
     Parameters,
     diagnostic,
     diagnostic_array,
     spin_node,
+    warn_throttled,
 )
-from hydro_msgs.msg import ActuatorState, ValveCommand
+from hydro_msgs.msg import ActuatorState, SafetyState, ValveCommand
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -58,11 +66,27 @@ from std_srvs.srv import Trigger
 from hydro import topics
 from hydro.graph.timing import step_timing, timing_values, write_step_times
 from hydro.plant import Plant, load_params
-from hydro.safety import Safety, SafetyConfig
+from hydro.safety import LIMITS, CommandAges, Safety, SafetyConfig, SafetyStatus, config_from
 from hydro.scenario.profiles import sample_stamp_ns
 
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
+
+#: The e-stop readers: any publisher must reach the driver. A best-effort reader matches every publisher
+#: (reliable or best effort, volatile or transient-local; a reliable one does not match a best-effort
+#: publisher: such an e-stop never arrived); the reliable reader next to it gets a reliable publisher's
+#: messages re-sent when lost (such a message is heard twice: latching is idempotent).
+ESTOP_QOS = (
+    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE),
+    QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE),
+)
+
+
+def _limit_param(name: str) -> Param:
+    """A safety limit of ``hydro.safety.LIMITS`` as a read-only parameter (bounded at start)."""
+    limit = LIMITS[name]
+    text = f"{limit.why} [{limit.unit}] (read-only: a safety limit cannot be changed while running)"
+    return Param(name, limit.default, text, (limit.low, limit.high), read_only=True)
 
 
 class Driver(Node):
@@ -104,8 +128,7 @@ class Driver(Node):
                 "events): applied when the plant is advanced from the first sample at or after t",
                 read_only=True,
             ),
-            Param("watchdog_timeout", 0.05, "missing-command time before the valves close [s]", (1e-3, 10.0)),
-            Param("force_limit", 2500.0, "contact force that latches a safe stop [N]", (1.0, 1e5)),
+            *(_limit_param(name) for name in LIMITS),
             Param(
                 "resend_period",
                 0.2,
@@ -152,6 +175,12 @@ class Driver(Node):
         p = self.params.values
         self.mode = p["mode"]
         self.period = float(p["control_period"])
+        self.safety = Safety(self._safety_config, now=time.monotonic())
+        self._ages = CommandAges(self._safety_config.command_max_age, self.period)
+        self._published_status: SafetyStatus | None = None
+        #: (cause, monotonic ns) of the last time the valves closed, and of the stop's latch / trip
+        self._closed_at: tuple[str, int] | None = None
+        self._valves_closed = True
         params = load_params(p["plant_params"] or None).replace(sensor_noise=float(p["sensor_noise"]))
         self._plant = Plant(params, seed=int(p["seed"]))
         self._apply_environment(p)  # before reset: the initial pressures hold any contact force
@@ -179,8 +208,14 @@ class Driver(Node):
         self.create_subscription(
             ValveCommand, topics.VALVE_COMMAND, self._on_command, CHAIN_READER_QOS, raw=True
         )
-        self.create_subscription(Bool, topics.ESTOP, self._on_estop, CHAIN_READER_QOS)
+        self._pub_safety = self.create_publisher(SafetyState, topics.SAFETY_STATE, SAFETY_QOS)
+        quiet = SubscriptionEventCallbacks(
+            incompatible_qos=lambda _event: None
+        )  # the best-effort one matches
+        for qos, events in zip(ESTOP_QOS, (quiet, None), strict=True):
+            self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos, event_callbacks=events)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
+        self._publish_safety()
         self._gate = _start_gate(p["start_gate"])
         self._started = self._graph_ready()
         if self.mode == "lockstep":
@@ -199,13 +234,10 @@ class Driver(Node):
             raise ValueError(f"mode must be 'lockstep' or 'realtime', got {values['mode']!r}")
         if len(values["initial_position"]) != 3:
             raise ValueError("initial_position must have 3 entries [theta1, theta2, d3]")
-        config = SafetyConfig(watchdog_timeout=values["watchdog_timeout"], force_limit=values["force_limit"])
+        # read-only: validated once, at start (bounds and against the control period)
+        self._safety_config: SafetyConfig = config_from(values).with_period(float(values["control_period"]))
         if self._plant is not None:
             self._apply_environment(values)  # validates and applies atomically
-        if hasattr(self, "safety"):
-            self.safety.config = config  # keeps latched stops and the last command
-        else:
-            self.safety = Safety(config)
 
     def _apply_environment(self, values: dict[str, Any]) -> None:
         assert self._plant is not None
@@ -224,19 +256,31 @@ class Driver(Node):
             if t_ns == self._t_ns():
                 self._pending_command = u
                 self._lockstep_poll()
+            elif t_ns > self._t_ns():  # an older stamp is a duplicate answer to a re-sent sample
+                self._ages.check(t_ns, time.monotonic())  # counted as stamped ahead
             return
-        self.safety.command(u, self._plant_time())
+        now = time.monotonic()
+        refused = self._ages.check(t_ns, now)
+        if refused:
+            warn_throttled(
+                self, "refused command", lambda: f"refused valve_command t = {t_ns * 1e-9:.4f} s: {refused}"
+            )
+            return
+        self.safety.command(u, now)
 
     def _on_estop(self, msg: Bool) -> None:
-        if msg.data:
-            self.safety.estop("e-stop input")
-            self.get_logger().error("e-stop: valves closed until estop_reset")
+        # a reliable publisher's message arrives through both readers: latching is idempotent, and each
+        # reader delivers in order, so the input's state is the last message either way
+        self.safety.estop_input(bool(msg.data), time.monotonic())
+        self._publish_safety()
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        reason = self.safety.reset()
-        response.success = True
-        response.message = f"cleared: {reason}" if reason else "nothing was latched"
-        self.get_logger().info(response.message)
+        response.success, response.message = self.safety.reset(time.monotonic())
+        if response.success:
+            self.get_logger().info(f"estop_reset {response.message}")
+        else:
+            self.get_logger().warning(f"estop_reset {response.message}")
+        self._publish_safety()
         return response
 
     # -- stepping -------------------------------------------------------------------------------------
@@ -249,7 +293,7 @@ class Driver(Node):
             return
         if self._pending_command is not None:
             u, self._pending_command = self._pending_command, None
-            self.safety.command(u, self._plant_time())
+            self.safety.command(u, time.monotonic())
             self._advance()
             self._waiting_since = time.monotonic()
             self._stalled = False
@@ -280,7 +324,13 @@ class Driver(Node):
         assert self._plant is not None
         if self.finished:
             return
-        u = self.safety.applied(self._plant_time(), self._measurement.force)
+        now = time.monotonic()
+        u = self.safety.applied(now, self._measurement.force)
+        status = self.safety.status()
+        if status.valves_closed and status.cause != "no_command" and not self._valves_closed:
+            self._closed_at = (status.cause, int(now * 1e9))  # the first period with the valves closed
+        self._valves_closed = status.valves_closed
+        self._publish_safety()
         self._plate_events_due()
         self._plant.advance(u, self.period)
         self._step += 1
@@ -338,16 +388,37 @@ class Driver(Node):
         # what the chain waits for first (the controllers fire on joint_states), the rest after it
         self._pub_wrench.publish(wrench_msg(t_ns, m.force))
         self._pub_joint.publish(joint_state_msg(t_ns, m.q, m.qd, m.effort))
+        self._ages.published(t_ns, self._last_publish_wall)
         if self._pub_clock is not None:
             self._pub_clock.publish(clock_msg(t_ns))
         self._pub_actuator.publish(actuator_state_msg(t_ns, m.p_a, m.p_b, m.p_s, m.x_sp, m.u_applied))
         if self._step % max(1, round(DIAGNOSTICS_PERIOD_S / self.period)) == 0:
             self._publish_diagnostics()
 
+    def _publish_safety(self) -> bool:
+        """Publish ``safety_state`` if it changed since last published; True if it did."""
+        status = self.safety.status()
+        if status == self._published_status:
+            return False
+        was = self._published_status
+        self._published_status = status
+        self._pub_safety.publish(safety_state_msg(self._t_ns(), status, self.safety.config))
+        if was is not None and status.cause != was.cause:
+            if status.latched:
+                self.get_logger().error(f"safety: {status.reason}: valves closed until estop_reset")
+            else:  # watchdog trips and recoveries can come in bursts on a loaded machine
+                warn_throttled(self, "safety", f"safety: {status.reason}")
+        return True
+
     def _publish_diagnostics(self) -> None:
-        s, m = self.safety.state, self._measurement
+        s, m, c = self.safety.state, self._measurement, self.safety.config
         assert self._plant is not None
         sensor_range = self._plant.params.sensor_range
+        status = self.safety.status()
+        closed = {} if self._closed_at is None else {
+            "valves_closed_cause": self._closed_at[0], "valves_closed_at_monotonic_ns": self._closed_at[1],
+        }  # fmt: skip
+        ages = self._ages
         statuses = [
             diagnostic(
                 "hydro_sim: driver",
@@ -359,11 +430,35 @@ class Driver(Node):
                     **self._timing_values,
                 },
             ),
-            diagnostic("hydro_sim: safety", ERROR if s.latched else OK, s.latched or "not latched"),
+            diagnostic(
+                "hydro_sim: safety",
+                ERROR if s.latched else OK,
+                s.reason if s.latched else "not latched",
+                {"stops": s.stops, "force_limit_n": c.force_limit, "voltage_limit_v": c.u_max, **closed},
+            ),
             diagnostic(
                 "hydro_sim: watchdog",
                 WARN if s.watchdog_tripped else OK,
                 "no fresh valve command: valves closed" if s.watchdog_tripped else "commands fresh",
+                {"watchdog_timeout_s": c.watchdog_timeout, "trips": s.watchdog_trips},
+            ),
+            diagnostic(
+                "hydro_sim: commands",
+                WARN if ages.refused_old or ages.refused_future else OK,
+                f"refused {ages.refused_old} too old, {ages.refused_future} stamped ahead",
+                {
+                    "refused_old": ages.refused_old,
+                    "refused_future": ages.refused_future,
+                    "command_max_age_s": c.command_max_age,
+                    "last_refused_stamp_ns": ages.newest_refused_ns,
+                },
+            ),
+            diagnostic(
+                "hydro_sim: e-stop",
+                ERROR if status.estop_asserted or status.cause == "estop_heartbeat" else OK,
+                ("asserted" if status.estop_asserted else "released")
+                + (f"; heartbeat every {c.estop_heartbeat * 1e3:g} ms" if c.estop_heartbeat else ""),
+                {"publishers": self.count_publishers(topics.ESTOP)},
             ),
             diagnostic(
                 "hydro_sim: saturation",
@@ -371,7 +466,7 @@ class Driver(Node):
                 "saturated: "
                 + ",".join(n for n, sat in zip(topics.JOINT_NAMES, s.saturated, strict=True) if sat)
                 if s.saturated.any()
-                else "within ±3 V",
+                else f"within ±{c.u_max:g} V",
             ),
             diagnostic(
                 "hydro_sim: force sensor",

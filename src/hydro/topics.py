@@ -14,6 +14,7 @@ JOINT_STATES: Final = "joint_states"  # sensor_msgs/msg/JointState
 WRENCH: Final = "force_torque_sensor_broadcaster/wrench"  # geometry_msgs/msg/WrenchStamped
 ACTUATOR_STATES: Final = "actuator_states"  # hydro_msgs/msg/ActuatorState
 DIAGNOSTICS: Final = "diagnostics"  # diagnostic_msgs/msg/DiagnosticArray
+SAFETY_STATE: Final = "safety_state"  # hydro_msgs/msg/SafetyState (driver output, on change)
 CLOCK: Final = "/clock"  # rosgraph_msgs/msg/Clock (absolute: ROS time source)
 
 # Driver inputs

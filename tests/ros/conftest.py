@@ -191,23 +191,35 @@ def probe_qos():  # type: ignore[no-untyped-def]
 class Spinner:
     """Spins ``node`` on an executor of its own in a background thread, from :meth:`start` to :meth:`stop`,
     so that its readers are taken continuously whatever the test's thread does (an in-process run, a wait
-    for a process to end). Callbacks then run on that thread: they should only store what they receive."""
+    for a process to end). Callbacks then run on that thread: they should only store what they receive.
+
+    Create or destroy the node's subscriptions only inside ``with spinner.paused():`` — rclpy is not
+    thread-safe there: a subscription destroyed while the thread built its wait set killed the thread
+    (``InvalidHandle: cannot use Destroyable because destruction was requested``), and the probe heard
+    nothing more (the chain test's "still closing the loop" failed, 1 run in 3 of the suite).
+    """
 
     def __init__(self, node: Any, events: bool = False) -> None:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.experimental import EventsExecutor
 
         self.node = node
-        self._executor = EventsExecutor(context=node.context) if events else SingleThreadedExecutor(
-            context=node.context
+        self._executor = (
+            EventsExecutor(context=node.context) if events else SingleThreadedExecutor(context=node.context)
         )
         self._executor.add_node(node)
         self._stopping = threading.Event()
+        self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._run, name=f"spin {node.get_name()}", daemon=True)
 
     def _run(self) -> None:
         while not self._stopping.is_set():
-            self._executor.spin_once(timeout_sec=0.05)
+            with self._lock:
+                self._executor.spin_once(timeout_sec=0.05)
+
+    def paused(self) -> threading.Lock:
+        """``with spinner.paused():`` — the node is not spun meanwhile (waits for at most one 50 ms spin)."""
+        return self._lock
 
     def start(self) -> Spinner:
         self._thread.start()

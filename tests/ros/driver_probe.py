@@ -9,9 +9,9 @@ from typing import Any
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from hydro_msgs.msg import ActuatorState, ValveCommand
+from hydro_msgs.msg import ActuatorState, SafetyState, ValveCommand
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -20,6 +20,10 @@ from std_srvs.srv import Trigger
 from hydro import topics
 
 QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+#: safety_state is latched (transient-local): the probe is handed the state in force when it matches
+SAFETY_QOS = QoSProfile(
+    depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 def stamp_ns(msg: Any) -> int:
@@ -36,6 +40,10 @@ class DriverProbe:
         self.actuator: list[ActuatorState] = []
         self.diagnostics: list[DiagnosticArray] = []
         self.clock: list[Clock] = []
+        self.safety: list[SafetyState] = []
+        node.create_subscription(
+            SafetyState, topics.SAFETY_STATE, lambda m: _keep(self.safety, m), SAFETY_QOS
+        )
         for msg_type, topic, store in (
             (JointState, topics.JOINT_STATES, self.joint),
             (WrenchStamped, topics.WRENCH, self.wrench),
@@ -66,7 +74,11 @@ class DriverProbe:
                 return
         raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
-    def command(self, volts: list[float], t_ns: int = 0, names: list[str] | None = None) -> None:
+    def command(self, volts: list[float], t_ns: int | None = None, names: list[str] | None = None) -> None:
+        """Publish a valve command answering sample ``t_ns`` (default: the newest joint_states heard, as a
+        controller answers; a realtime driver refuses commands for samples it published too long ago)."""
+        if t_ns is None:
+            t_ns = stamp_ns(self.joint[-1]) if self.joint else 0
         msg = ValveCommand()
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
         msg.name = list(topics.JOINT_NAMES) if names is None else names
@@ -80,11 +92,11 @@ class DriverProbe:
                     return status
         return None
 
-    def reset_estop(self) -> str:
+    def reset_estop(self, expect_success: bool = True) -> str:
         from conftest import call_service
 
         result = call_service(self.node, Trigger, topics.ESTOP_RESET, Trigger.Request())
-        assert result is not None and result.success
+        assert result is not None and result.success == expect_success, result
         return str(result.message)
 
 

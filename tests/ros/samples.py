@@ -5,6 +5,7 @@ Shared by the publisher process (``sample_publisher.py``) and the tests that rec
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -16,6 +17,7 @@ CUSTOM_TYPES = (
     "CartesianReference",
     "EnvironmentEstimate",
     "ControllerDiagnostics",
+    "SafetyState",
 )
 JOINTS = ["joint_1", "joint_2", "joint_3"]
 
@@ -68,6 +70,11 @@ def make_sample(name: str) -> Any:
         msg.control_voltage = [3.0, -0.9, 0.09]
         msg.saturated = [True, False, False]
         msg.augmentation_count = [0, 3, 4_000_000_000]
+    elif name == "SafetyState":
+        msg.valves_closed, msg.hold, msg.cause, msg.latched, msg.estop_asserted = True, True, 3, True, False
+        msg.reason, msg.stops = "contact force 2512 N above the limit 2500 N", 7
+        msg.voltage_limit, msg.force_limit, msg.watchdog_timeout = 2.5, 2500.0, 0.05
+        msg.command_max_age, msg.estop_heartbeat = 0.02, 0.1
     else:
         raise ValueError(f"no sample for {name}")
     return msg
@@ -84,6 +91,6 @@ def as_plain(msg: Any) -> Any:
         return [as_plain(v) for v in seq]
     if hasattr(msg, "get_fields_and_field_types"):  # rclpy message
         names = list(msg.get_fields_and_field_types())
-    else:  # rosbags dataclass
-        names = [f for f in msg.__dataclass_fields__ if f != "__msgtype__"]
+    else:  # rosbags dataclass: its fields, without the message's constants (UPPER_CASE in ROS)
+        names = [f.name for f in dataclasses.fields(msg) if f.name != "__msgtype__" and not f.name.isupper()]
     return {n: as_plain(getattr(msg, n)) for n in names}

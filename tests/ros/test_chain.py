@@ -67,8 +67,9 @@ class Probe:
         return self.node.create_subscription(ValveCommand, topics.VALVE_COMMAND, on_command, qos, raw=True)
 
     def stop_recording(self) -> None:
-        for subscription in self._subscriptions:
-            self.node.destroy_subscription(subscription)
+        with self.spinner.paused():
+            for subscription in self._subscriptions:
+                self.node.destroy_subscription(subscription)
         self._subscriptions.clear()
 
     def new_commands(self, count: int, timeout: float) -> bool:
@@ -78,7 +79,8 @@ class Probe:
 
         newest = max(self.commands)
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        subscription = self._command_subscription(qos)
+        with self.spinner.paused():
+            subscription = self._command_subscription(qos)
 
         def heard() -> bool:  # list(): a snapshot, the spinner thread adds to the dict meanwhile
             return sum(s > newest for s in list(self.commands)) >= count
@@ -86,7 +88,8 @@ class Probe:
         try:
             return wait_until(heard, timeout, self.spin)
         finally:
-            self.node.destroy_subscription(subscription)
+            with self.spinner.paused():
+                self.node.destroy_subscription(subscription)
 
     spin = staticmethod(Spinner.wait)
 

@@ -33,8 +33,10 @@ SUPPLY = 7.0e6  # Pa, thesis ch. 3.1 (7000 ± 500 kPa)
 
 def _driver(mode: str, log_dir: Path) -> Graph:
     package, executable = DRIVER.split("/")
+    # command_max_age at its maximum: the test process answers samples late on a loaded machine (the age
+    # rule has tests of its own, tests/ros/test_faults.py)
     params = (
-        {"mode": mode, "control_period": T, "watchdog_timeout": WATCHDOG}
+        {"mode": mode, "control_period": T, "watchdog_timeout": WATCHDOG, "command_max_age": 1.0}
         if DRIVER == "hydro_sim/driver"
         else {}
     )
@@ -113,6 +115,7 @@ def test_driver_offers_every_topic_of_the_contract_with_its_type(realtime: Drive
         topics.WRENCH: "geometry_msgs/msg/WrenchStamped",
         topics.ACTUATOR_STATES: "hydro_msgs/msg/ActuatorState",
         topics.DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+        topics.SAFETY_STATE: "hydro_msgs/msg/SafetyState",
     }
     expected_sub = {topics.VALVE_COMMAND: "hydro_msgs/msg/ValveCommand", topics.ESTOP: "std_msgs/msg/Bool"}
 
@@ -123,7 +126,8 @@ def test_driver_offers_every_topic_of_the_contract_with_its_type(realtime: Drive
             seen[topic] = [i.topic_type for i in infos if i.node_name == "driver_under_test"]
         for topic in expected_sub:
             infos = node.get_subscriptions_info_by_topic(topic)
-            seen[topic] = [i.topic_type for i in infos if i.node_name == "driver_under_test"]
+            # the types, once each (hydro_sim reads the e-stop twice: reliable and best effort)
+            seen[topic] = sorted({i.topic_type for i in infos if i.node_name == "driver_under_test"})
         seen[topics.ESTOP_RESET] = dict(node.get_service_names_and_types()).get("/" + topics.ESTOP_RESET, [])
         return seen
 
@@ -219,6 +223,16 @@ def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> N
     _command_until(realtime, held, [0.0, 0.0, 0.0], "e-stop must close the valves whatever is commanded")
     closed = _applied_while_commanding(realtime, lambda: realtime.command(held))
     assert not np.any(closed)
+    # the controllers are told to hold, with the cause and the limits in force
+    realtime.wait_for(
+        lambda: bool(realtime.safety) and realtime.safety[-1].hold, DEADLINE_S, "safety_state hold"
+    )
+    state = realtime.safety[-1]
+    assert state.latched and state.valves_closed and state.estop_asserted and state.cause == state.CAUSE_ESTOP
+    assert state.watchdog_timeout == WATCHDOG and state.voltage_limit == U_MAX
+    # a reset while the e-stop input is still asserted is refused, with the reason; the valves stay closed
+    assert "still asserted" in realtime.reset_estop(expect_success=False)
+    assert not np.any(_applied_while_commanding(realtime, lambda: realtime.command(held)))
     realtime.estop_pub.publish(Bool(data=False))  # releasing the button does not un-latch
     closed = _applied_while_commanding(realtime, lambda: realtime.command(held))
     assert not np.any(closed)
@@ -228,4 +242,32 @@ def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> N
     )  # fmt: skip
     assert "e-stop" in realtime.reset_estop()
     _command_until(realtime, held, held, "commands applied again after the reset")
+    realtime.wait_for(
+        lambda: not realtime.safety[-1].hold and not realtime.safety[-1].valves_closed,
+        DEADLINE_S,
+        "safety_state running again",
+    )
     _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
+
+
+def test_a_best_effort_estop_publisher_reaches_the_driver(realtime: DriverProbe) -> None:
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Bool
+
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    button = realtime.node.create_publisher(Bool, topics.ESTOP, best_effort)
+    try:
+        realtime.wait_for(lambda: button.get_subscription_count() >= 1, DEADLINE_S, "a match")
+        held = [0.0, 0.4, 0.0]
+        _command_until(realtime, held, held, "the command before the e-stop")
+        button.publish(Bool(data=True))
+        _command_until(realtime, held, [0.0, 0.0, 0.0], "a best-effort e-stop must close the valves")
+        button.publish(Bool(data=False))
+        realtime.wait_for(
+            lambda: bool(realtime.safety) and not realtime.safety[-1].estop_asserted, DEADLINE_S, "release"
+        )
+        assert "e-stop" in realtime.reset_estop()
+        _command_until(realtime, held, held, "commands applied again after the reset")
+        _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
+    finally:
+        realtime.node.destroy_publisher(button)

@@ -35,11 +35,12 @@ def _data(bag: Path, last_ns: int) -> dict[str, list[bytes]]:
     the task's reference sent ahead for it (the graph is stopped when the driver reports the end, so how far
     each node got is a race); receive times; how often the driver re-sent a waiting
     sample (identical bytes); the NPI's safe 0 V re-statements of its last answered stamp while an input is
-    stale (start-up, a waiting lockstep driver ignores them); diagnostics and logs.
+    stale (start-up, a waiting lockstep driver ignores them); diagnostics, the driver's safety state (sent
+    on change, not per sample) and logs.
     """
     first: dict[str, dict[int, bytes]] = {}
     for m in read_bag(bag):
-        if m.topic in ("/rosout", "/diagnostics"):
+        if m.topic in ("/rosout", "/diagnostics", "/safety_state"):
             continue
         stamp = raw_stamp_ns(m.raw)  # every chain message starts with a header (and /clock with a time)
         if stamp <= last_ns:

@@ -255,7 +255,8 @@ def test_filter_refuses_a_non_positive_damping_ratio_and_keeps_running(bench: Be
     result = bench.call(
         SetParametersAtomically, "/impedance_filter/set_parameters_atomically", request
     ).result
-    assert not result.successful and "zeta must be > 0" in result.reason
+    # zeta = 0 is outside what a running filter may be retuned to (within 4x of its start value)
+    assert not result.successful and "zeta[2] may be retuned at run time within 4x" in result.reason
     names = GetParameters.Request(names=["damping", "zeta"])
     values = bench.call(GetParameters, "/impedance_filter/get_parameters", names).values
     assert values[0].string_value == "C" and 0.0 not in list(values[1].double_array_value)

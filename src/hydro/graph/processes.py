@@ -4,6 +4,9 @@ The executable is looked up in the ament index (``<prefix>/lib/<pkg>/<exe>`` for
 ``AMENT_PREFIX_PATH`` that registers the package), parameters go in through a ``--params-file`` and remaps
 as ``-r from:=to``. Each process runs in its own session, so a terminal's Ctrl-C reaches only the
 supervisor, which then stops the graph in order: SIGINT, then SIGTERM, then SIGKILL; nothing outlives it.
+A supervisor that is killed itself cannot do that: each node is told its supervisor's pid
+(:data:`SUPERVISOR_ENV`) and stops on its own, handing over what it published, once it is no longer that
+process's child (hydro_bringup.plumbing.spin_nodes).
 """
 
 from __future__ import annotations
@@ -35,6 +38,11 @@ def package_prefix(package: str) -> Path:
         f"package {package!r} is not in the ament index (AMENT_PREFIX_PATH); build and source the workspace"
     )
 
+
+#: Environment variable naming the pid of the process that started a node (:class:`Graph`): a node whose
+#: parent is no longer that process stops (an orphaned lockstep chain ran flat out at SCHED_FIFO for 15 min
+#: after its supervisor was killed).
+SUPERVISOR_ENV = "HYDRO_SUPERVISOR_PID"
 
 #: Environment variable naming the Fast DDS XML profile every process of the graph loads.
 DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
@@ -176,7 +184,7 @@ class Graph:
             log = open(self.log_dir / f"{spec.name}.log", "wb")  # noqa: SIM115 (closed in stop())
             self._logs.append(log)
             self.processes[spec.name] = subprocess.Popen(
-                spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+                spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self._node_env(),
                 start_new_session=True,
             )  # fmt: skip
 
@@ -186,11 +194,15 @@ class Graph:
         log = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115
         self._logs.append(log)
         proc = subprocess.Popen(
-            spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+            spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self._node_env(),
             start_new_session=True,
         )  # fmt: skip
         self.processes[spec.name] = proc
         return proc
+
+    def _node_env(self) -> dict[str, str]:
+        """The nodes' environment: the graph's, and this process as their supervisor."""
+        return {**self.env, SUPERVISOR_ENV: str(os.getpid())}
 
     def failed(self) -> dict[str, int]:
         """Nodes that have exited, with their exit codes."""
