@@ -53,6 +53,7 @@ from hydro_bringup.plumbing import (
     spin_node,
     warn_throttled,
 )
+from hydro_bringup.recorder_watch import RecorderWatch
 from hydro_msgs.msg import ActuatorState, SafetyState, ValveCommand
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -216,6 +217,8 @@ class Driver(Node):
             self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos, event_callbacks=events)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
         self._publish_safety()
+        # the recorder's absence on diagnostics (a killed recorder says nothing itself)
+        self._recorder_watch = RecorderWatch(self, self._pub_diag, self._t_ns)
         self._gate = _start_gate(p["start_gate"])
         self._started = self._graph_ready()
         if self.mode == "lockstep":
