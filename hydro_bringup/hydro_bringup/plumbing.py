@@ -465,6 +465,79 @@ def _declare_realtime_priority(node: Node) -> int:
     return int(declare(node, REALTIME_PRIORITY, 0, descriptor))
 
 
+STALL_REPORT = "stall_report"
+
+
+def _declare_stall_report(node: Node) -> bool:
+    """Every hydro node's ``stall_report`` (read-only): log the moments the node did not serve its inputs."""
+    descriptor = ParameterDescriptor(
+        description="record the moments this node's thread did not serve its inputs (garbage collections, "
+        "callbacks and waits for a CPU over 2 ms) and log them on exit as [hydro-stall] lines "
+        "(hydro.graph.stalls; the realtime graph and its benchmark turn it on)",
+        read_only=True,
+    )
+    return bool(declare(node, STALL_REPORT, False, descriptor))
+
+
+class StallMonitor:
+    """Records when the spinning thread did not serve its inputs (:mod:`hydro.graph.stalls`): garbage
+    collections, spins that used more than 2 ms of CPU, and waits for a CPU while runnable (the kernel's
+    run delay of this thread). Costs a few microseconds per spin; off unless ``stall_report`` is set."""
+
+    MAX_EVENTS = 10_000
+
+    def __init__(self) -> None:
+        from hydro.graph.stalls import EVENT_THRESHOLD_NS
+
+        self.threshold = EVENT_THRESHOLD_NS
+        self.events: list[tuple[str, int, int, str]] = []  #: (kind, start ns, duration ns, detail)
+        self._gc_start = 0
+        self._schedstat: int | None = None
+        with contextlib.suppress(OSError):
+            self._schedstat = os.open("/proc/thread-self/schedstat", os.O_RDONLY)
+        gc.callbacks.append(self._on_gc)
+
+    def _record(self, kind: str, start: int, duration: int, detail: str) -> None:
+        if len(self.events) < self.MAX_EVENTS:
+            self.events.append((kind, start, duration, detail))
+
+    def _on_gc(self, phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            self._gc_start = time.monotonic_ns()
+            return
+        duration = time.monotonic_ns() - self._gc_start
+        if duration > self.threshold:
+            self._record(
+                "gc", self._gc_start, duration,
+                f"generation {info.get('generation')}, {info.get('collected')} objects collected",
+            )  # fmt: skip
+
+    def _run_delay(self) -> int:
+        if self._schedstat is None:
+            return 0
+        return int(os.pread(self._schedstat, 64, 0).split()[1])
+
+    def spin_once(self, executor: Any, timeout: float) -> None:
+        cpu, delay, start = time.thread_time_ns(), self._run_delay(), time.monotonic_ns()
+        executor.spin_once(timeout_sec=timeout)
+        cpu, delay = time.thread_time_ns() - cpu, self._run_delay() - delay
+        if cpu > self.threshold:
+            self._record("callback", start, cpu, "CPU time of one spin's callbacks")
+        if delay > self.threshold:
+            self._record("cpu_wait", start, delay, "runnable but waiting for a CPU")
+
+    def report(self, node: Node) -> None:
+        from hydro.graph.stalls import StallEvent
+
+        gc.callbacks.remove(self._on_gc)
+        if self._schedstat is not None:
+            os.close(self._schedstat)
+        logger = node.get_logger()
+        logger.info(f"stall report: {len(self.events)} events over {self.threshold / 1e6:g} ms")
+        for kind, start, duration, detail in self.events:
+            logger.info(StallEvent(node.get_name(), kind, start, duration / 1e6, detail).line())
+
+
 def process_threads() -> list[int]:
     """Thread ids of this process (the middleware's threads included)."""
     return [int(tid) for tid in os.listdir("/proc/self/task")]
@@ -584,6 +657,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         for factory in factories:
             nodes.append(factory())
         priority = max(_declare_realtime_priority(node) for node in nodes)
+        monitor = StallMonitor() if any([_declare_stall_report(node) for node in nodes]) else None
     except (ValueError, TypeError) as exc:
         rclpy.logging.get_logger("hydro").error(f"refusing to start: {exc}")
         for node in nodes:
@@ -603,7 +677,10 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     try:
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
         while not stop.requested and rclpy.ok() and not any(getattr(n, "finished", False) for n in nodes):
-            executor.spin_once(timeout_sec=0.1)
+            if monitor is None:
+                executor.spin_once(timeout_sec=0.1)
+            else:
+                monitor.spin_once(executor, 0.1)
             if supervisor_gone():
                 nodes[0].get_logger().warning("the supervisor of this graph is gone: stopping")
                 break
@@ -618,6 +695,8 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         # "Destroying callback manager with callbacks remaining" — 2 in 16 tries, none a second later.)
         if priority > 0:
             _normal_scheduling()
+        if monitor is not None:
+            monitor.report(nodes[0])
         for node in nodes:
             with contextlib.suppress(Exception):
                 executor.remove_node(node)

@@ -26,6 +26,7 @@ adaptation stay at the values in force and every sample is answered with the ref
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from functools import partial
@@ -158,6 +159,7 @@ class ModifierNode(Node):
             *own_specs,
         ]
         self.params = Parameters(self, specs, self._configure)
+        self._warm_up()
         self._pub = self.create_publisher(CartesianReference, topics.POSITION_REFERENCE, CHAIN_QOS)
         self._pub_estimate = (
             self.create_publisher(EnvironmentEstimate, topics.ENVIRONMENT_ESTIMATE, CHAIN_QOS)
@@ -184,6 +186,18 @@ class ModifierNode(Node):
         )
         subscribe_safety(self, self.freeze)
         self.get_logger().info(f"modifier {fixed}")
+
+    def _warm_up(self) -> None:
+        """One tick on a scratch copy at the middle of the joint ranges: the first call of each compiled
+        kernel (tool state, Jacobian) loads it — 0.3-0.6 s on this machine, which landed on the run's first
+        sample: a realtime chain at 5 ms then went ~60 periods without a command (the "stall" of
+        ``hydro bench graph``, measured on the driver's clock with hydro.graph.stalls)."""
+        scratch = copy.deepcopy(self.modifier)
+        assert scratch is not None
+        plant = load_params(None)
+        q = (np.asarray(plant.q_min, dtype=float) + np.asarray(plant.q_max, dtype=float)) / 2.0
+        reset_modifier(scratch, q, np.zeros(3), 0.0, 0.0, self._a2)
+        modifier_step(scratch, np.zeros(3), q, np.zeros(3), 0.0, 0.0, self._a2)
 
     def extra_params(self) -> list[Param]:
         """Parameters a subclass adds (declared before the modifier's own)."""

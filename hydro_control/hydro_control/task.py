@@ -141,6 +141,10 @@ class Task(Node):
             stale_timeout_param(),
         ]
         self.params = Parameters(self, specs, self._configure)
+        # the first call of the compiled kinematics loads them (0.2-0.5 s here): now, not on the first
+        # sample, which the whole chain waits for
+        plant = load_params(None)
+        tool_state((np.asarray(plant.q_min) + np.asarray(plant.q_max)) / 2.0, np.zeros(3), plant.a2)
         self.mode = self.params.values["mode"]
         self._start: JointSample | None = None
         self._ahead_ns = -1  # the stamp already published ahead of its sample

@@ -77,11 +77,11 @@ def test_the_gate_follows_a_remap() -> None:
     assert gate["task_reference"] == "1" and "position_reference" not in gate  # the filter reads the task
 
 
-def test_the_critical_path_runs_at_realtime_priority_and_the_task_does_not() -> None:
+def test_the_critical_path_runs_at_realtime_priority_and_the_task_below_it() -> None:
     scenario = load_scenario(ROOT / "scenarios" / "benchmark.yaml")
     priority = {n.executable: n.parameters.get("realtime_priority", 0) for n in graph_for(scenario)}
     assert priority == {
-        "driver": 20, "task": 0, "indirect_adaptive": 20, "impedance_filter": 20, "npi_controller": 20,
+        "driver": 20, "task": 10, "indirect_adaptive": 20, "impedance_filter": 20, "npi_controller": 20,
     }  # fmt: skip
     off = {n.parameters.get("realtime_priority", 0) for n in graph_for(scenario, "lockstep", 0)}
     assert off == {0}

@@ -126,6 +126,18 @@ def driver_timing(bag: Path) -> dict[str, Any]:
     return timing_from_values(found)
 
 
+def watchdog_trips(bag: Path) -> int | None:
+    """The driver's count of watchdog trips after commands had flowed, from its last ``diagnostics``."""
+    trips = None
+    for _topic, _t, msg in read_bag_decoded(bag, ["/" + topics.DIAGNOSTICS]):
+        for status in msg.status:
+            if status.name == "hydro_sim: watchdog":
+                values = {kv.key: kv.value for kv in status.values}
+                if "trips" in values:
+                    trips = int(values["trips"])
+    return trips
+
+
 def machine() -> str:
     load = os.getloadavg()[0]
     return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, load average {load:.2f}"
@@ -238,19 +250,34 @@ def bench_graph(
             out["lockstep"]["steady_real_time_factor"]
             / out["lockstep_normal_scheduling"]["steady_real_time_factor"], 2
         )  # fmt: skip
-        real_scenario = _scenario_copy(scenario, realtime_s, folder, realtime_period)
-        with StealSampler() as sampler:
-            real = run_graph(real_scenario, "realtime", bag=folder / "realtime")
-        out["realtime"] = {
-            "control_period_s": realtime_period,
-            "simulated_s": real.simulated_s,
-            **chain_timing(real.bag, realtime_period),
-            "driver_period_ms": driver_timing(real.bag)["wall_per_period_ms"],
-            "cpu_steal_percent": sampler.steal_percent(),
-        }
+        out["realtime"] = realtime_run(scenario, realtime_s, realtime_period, folder)
     out["machine"] = machine()
     out["cpu_steal_percent"] = steal_percent(started, cpu_times())
     return out
+
+
+def realtime_run(scenario: Path, seconds: float, period: float, folder: Path) -> dict[str, Any]:
+    """One realtime run of ``seconds`` at ``period``: rate and chain latency as the recorder saw them
+    (:func:`chain_timing`), and on the driver's own clock the chain's latency, missed periods and stalls
+    with what the nodes were doing meanwhile (:func:`hydro.graph.stalls.stall_report`), with the host's
+    load and CPU steal over the run."""
+    from hydro.graph.run import run_graph
+    from hydro.graph.stalls import stall_report
+
+    copy = _scenario_copy(scenario, seconds, folder, period)
+    chain_times = folder / f"realtime-{seconds:g}s.chain.csv"
+    with StealSampler() as sampler:
+        real = run_graph(copy, "realtime", bag=folder / f"realtime-{seconds:g}s", chain_times=chain_times)
+    return {
+        "control_period_s": period,
+        "simulated_s": real.simulated_s,
+        "watchdog_trips": watchdog_trips(real.bag),
+        **chain_timing(real.bag, period),
+        "driver_period_ms": driver_timing(real.bag)["wall_per_period_ms"],
+        "driver_clock": stall_report(chain_times, real.log_dir, period),
+        "cpu_steal_percent": sampler.steal_percent(),
+        "load_average": round(os.getloadavg()[0], 2),
+    }
 
 
 def main_json(scenario: Path, realtime_s: float, lockstep_s: float, realtime_period: float, runs: int) -> str:

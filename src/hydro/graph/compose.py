@@ -31,11 +31,18 @@ if TYPE_CHECKING:
 
 MODES: tuple[str, ...] = ("lockstep", "realtime")
 #: SCHED_FIFO priority the runner gives the nodes on the chain's critical path — driver, modifier,
-#: impedance filter, NPI controller (their ``realtime_priority``; 0: normal scheduling). The task (it sends
-#: each reference a sample ahead) and the recorder keep the normal scheduler: at the chain's priority they
-#: would take the CPU the next hop needs. Measured on the 2-core VM (lockstep, benchmark, 10 s, steal
-#: ~20 %, 3 interleaved runs each): 0.79-0.97x real time; task at FIFO too 0.64-0.76x; all normal 0.56-0.62x.
+#: impedance filter, NPI controller (their ``realtime_priority``; 0: normal scheduling). The recorder keeps
+#: the normal scheduler and the task (it sends each reference a sample ahead) runs below the chain
+#: (:data:`TASK_PRIORITY_BELOW`): at the chain's priority they would take the CPU the next hop needs.
+#: Measured on the 2-core VM (lockstep, benchmark, 10 s, steal ~20 %, 3 interleaved runs each): 0.79-0.97x
+#: real time; task at FIFO too 0.64-0.76x; all normal 0.56-0.62x.
 REALTIME_PRIORITY = 20
+#: How far below the chain the task runs at SCHED_FIFO (when the chain does): above every normal process, so
+#: a loaded machine cannot starve it — at normal scheduling it waited up to 0.8 s for a CPU under the test
+#: suite's busy loops, and the realtime chain, which needs its reference for every sample, stalled with it
+#: (hydro.graph.stalls: 134 stalls over 10 ms in 60 s, the longest 988 ms, every one during a wait of the
+#: task) — and below the chain, so it never takes the CPU the next hop needs.
+TASK_PRIORITY_BELOW = 10
 
 #: Modifiers with their own executable (they publish environment_estimate).
 ESTIMATION_NODES: dict[str, str] = {
@@ -117,7 +124,8 @@ def graph_for(
     if not 0 <= realtime_priority <= 99:
         raise ValueError(f"realtime_priority must be 0 (off) … 99, got {realtime_priority}")
     common = {"control_period": period}
-    chain = {"realtime_priority": int(realtime_priority)}
+    # realtime: every node records when it did not serve its inputs (hydro.graph.stalls), for the benchmark
+    chain = {"realtime_priority": int(realtime_priority), "stall_report": mode == "realtime"}
     noise = params.sensor_noise if scenario.plant.sensor_noise is None else scenario.plant.sensor_noise
 
     driver = NodeSpec("hydro_sim", "driver", "hydro_sim", {
@@ -134,8 +142,10 @@ def graph_for(
 
     force, position = scenario.task.force, scenario.task.position
     origin = forward_kinematics(q0, params.a2)
+    task_priority = max(0, realtime_priority - TASK_PRIORITY_BELOW)
     task = NodeSpec("hydro_control", "task", "task", {
-        **common, "mode": "cartesian", "a2": params.a2,
+        **common, "realtime_priority": task_priority, "stall_report": mode == "realtime",
+        "mode": "cartesian", "a2": params.a2,
         "force.profile": force.kind, "force.value": force.value, "force.amplitude": force.amplitude,
         "force.frequency": force.frequency, "force.start_time": force.start_time,
         "position.profile": position.kind, "position.origin": [float(v) for v in origin],

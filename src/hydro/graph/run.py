@@ -61,6 +61,7 @@ def run_graph(
     compose: bool = False,
     realtime_priority: int | None = None,
     step_times: Path | None = None,
+    chain_times: Path | None = None,
 ) -> GraphRun:
     """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag.
 
@@ -68,8 +69,9 @@ def run_graph(
     ``realtime_priority``: SCHED_FIFO priority of the driver and controllers (0: off; default
     :data:`hydro.graph.compose.REALTIME_PRIORITY`).
     ``step_times``: CSV the driver writes its step times to (its ``step_times_file``; default: none).
+    ``chain_times``: CSV the driver writes per sample when it went out and was answered (its
+    ``chain_times_file``, :mod:`hydro.graph.stalls`; default: none).
     """
-    from hydro.graph.compose import REALTIME_PRIORITY, graph_for, start_gate
     from hydro.scenario.spec import load_scenario
 
     if mode not in ("lockstep", "realtime"):
@@ -81,40 +83,13 @@ def run_graph(
         raise ValueError(f"bag path {bag} exists already; refusing to overwrite a recording")
     # the logs (and the parameter files the nodes were started with) next to the bag they explain
     log_dir = log_dir if log_dir is not None else bag.parent / f"{bag.name}.logs"
-    priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
-    nodes = list(graph_for(scenario, mode, priority))
-    names = [n.name for n in nodes]
-    if DRIVER_NAME not in names:
-        raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
-    # every other node subscribes joint_states (GRAPH.md), and so does the recorder
-    gate = start_gate(nodes, mode)  # the recorder hears every topic from the first sample on
-    driver_parameters = {
-        "expected_subscribers": len(nodes),
-        "duration": scenario.duration,
-        "start_gate": gate,
-        "step_times_file": "" if step_times is None else str(step_times),
-    }
-    nodes = [
-        replace(n, parameters={**n.parameters, **driver_parameters}) if n.name == DRIVER_NAME else n
-        for n in nodes
-    ]
-    custom = {
-        "scenario": scenario_path.read_text(),
-        "scenario_path": str(scenario_path),
-        "mode": mode,
-        "git_commit": git_commit(scenario_path.resolve().parent),
-        "nodes": json.dumps(
-            {
-                n.name: {"package": n.package, "executable": n.executable, "parameters": dict(n.parameters)}
-                for n in nodes
-            },
-            sort_keys=True,
-            default=str,
-        ),
-    }
-    recorder = NodeSpec(
-        "hydro_bringup", "recorder", RECORDER_NAME, {"output": str(bag), "custom_data": json.dumps(custom)}
-    )
+    recorder, nodes = graph_nodes(
+        scenario_path, mode, bag, realtime_priority,
+        {
+            "step_times_file": "" if step_times is None else str(step_times),
+            "chain_times_file": "" if chain_times is None else str(chain_times),
+        },
+    )  # fmt: skip
     limit = timeout if timeout is not None else 120.0 + 20.0 * scenario.duration
     started = time.monotonic()
     processes = composed(nodes, "controllers", (DRIVER_NAME,)) if compose else nodes
@@ -150,6 +125,55 @@ def run_graph(
     return GraphRun(
         bag=bag, exit_codes=codes, wall_s=wall, simulated_s=scenario.duration, log_dir=log_dir, missing=gaps
     )
+
+
+def graph_nodes(
+    scenario_path: Path,
+    mode: str,
+    bag: Path,
+    realtime_priority: int | None = None,
+    driver: dict[str, Any] | None = None,
+) -> tuple[NodeSpec, list[NodeSpec]]:
+    """The recorder (writing ``bag``) and the nodes of the scenario's graph: the driver waits for the graph
+    to be connected and ends with the scenario; ``driver`` parameters go on top of its own (the bag's
+    custom data names every node's parameters)."""
+    from hydro.graph.compose import REALTIME_PRIORITY, graph_for, start_gate
+    from hydro.scenario.spec import load_scenario
+
+    scenario = load_scenario(scenario_path)
+    priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
+    nodes = list(graph_for(scenario, mode, priority))
+    names = [n.name for n in nodes]
+    if DRIVER_NAME not in names:
+        raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
+    # every other node subscribes joint_states (GRAPH.md), and so does the recorder
+    gate = start_gate(nodes, mode)  # the recorder hears every topic from the first sample on
+    driver_parameters = {
+        "expected_subscribers": len(nodes), "duration": scenario.duration, "start_gate": gate,
+        **(driver or {}),
+    }  # fmt: skip
+    nodes = [
+        replace(n, parameters={**n.parameters, **driver_parameters}) if n.name == DRIVER_NAME else n
+        for n in nodes
+    ]
+    custom = {
+        "scenario": scenario_path.read_text(),
+        "scenario_path": str(scenario_path),
+        "mode": mode,
+        "git_commit": git_commit(scenario_path.resolve().parent),
+        "nodes": json.dumps(
+            {
+                n.name: {"package": n.package, "executable": n.executable, "parameters": dict(n.parameters)}
+                for n in nodes
+            },
+            sort_keys=True,
+            default=str,
+        ),
+    }
+    recorder = NodeSpec(
+        "hydro_bringup", "recorder", RECORDER_NAME, {"output": str(bag), "custom_data": json.dumps(custom)}
+    )
+    return recorder, nodes
 
 
 def _brief(gaps: dict[str, list[int]]) -> str:

@@ -1,0 +1,212 @@
+"""Stalls of a realtime chain: when the valves went without a fresh command, for how long, and why.
+
+Two records, one clock (CLOCK_MONOTONIC, shared by the processes of one machine):
+
+- the driver's chain times (its ``chain_times_file``): per sample k, when the driver published it and when
+  the first command it accepted for it arrived — the chain's latency on the driver's own clock (a recorder
+  that falls behind cannot distort it);
+- each node's stall events (its ``stall_report`` parameter): the moments its spinning thread did not serve
+  its inputs — a garbage collection, a callback that ran long, a wait for a CPU while runnable (the
+  kernel's run delay, ``/proc/thread-self/schedstat``) — logged on exit as ``[hydro-stall]`` lines.
+
+:func:`chain_stalls` finds the stalls (the gaps between accepted commands longer than a period by
+:data:`STALL_MS` or more) and :func:`attribute` names what the nodes were doing meanwhile.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: A gap between accepted commands longer than one period by this much is a stall [ms] (the issue's
+#: target: none over 10 ms in 10 min on a quiet machine).
+STALL_MS = 10.0
+#: Node events shorter than this are not recorded [ns] (a period is 2-5 ms).
+EVENT_THRESHOLD_NS = 2_000_000
+STALL_TAG = "[hydro-stall]"
+KINDS = ("gc", "callback", "cpu_wait")
+
+_LINE = re.compile(re.escape(STALL_TAG) + r" kind=(\w+) start_ns=(\d+) duration_ms=([0-9.]+) detail=(.*)$")
+
+
+@dataclass(frozen=True)
+class StallEvent:
+    """A moment a node's spinning thread did not serve its inputs."""
+
+    node: str
+    kind: str  #: one of :data:`KINDS`
+    start_ns: int  #: CLOCK_MONOTONIC
+    duration_ms: float
+    detail: str
+
+    @property
+    def end_ns(self) -> int:
+        return self.start_ns + round(self.duration_ms * 1e6)
+
+    def line(self) -> str:
+        return (
+            f"{STALL_TAG} kind={self.kind} start_ns={self.start_ns} duration_ms={self.duration_ms:.3f} "
+            f"detail={self.detail}"
+        )
+
+
+def parse_events(node: str, text: str) -> list[StallEvent]:
+    """The ``[hydro-stall]`` lines of a node's log."""
+    events = []
+    for line in text.splitlines():
+        match = _LINE.search(line)
+        if match:
+            kind, start, duration, detail = match.groups()
+            events.append(StallEvent(node, kind, int(start), float(duration), detail.strip()))
+    return events
+
+
+def events_in(log_dir: Path) -> list[StallEvent]:
+    """Every node's stall events from the logs of a graph run (``<name>.log``)."""
+    events: list[StallEvent] = []
+    for path in sorted(log_dir.glob("*.log")):
+        events += parse_events(path.stem, path.read_text(errors="replace"))
+    return events
+
+
+CHAIN_TIMES_HEADER = "k,published_ns,answered_ns"
+
+
+def write_chain_times(path: Path, rows: Iterable[tuple[int, int, int]]) -> None:
+    """(k, published, answered) rows (answered −1: never), written whole then renamed."""
+    part = path.with_name(path.name + ".part")
+    with open(part, "w") as out:
+        out.write(CHAIN_TIMES_HEADER + "\n")
+        out.writelines(f"{k},{p},{a}\n" for k, p, a in rows)
+    os.replace(part, path)
+
+
+def read_chain_times(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A driver's ``chain_times_file``: sample indices, publication and answer times [ns] (−1: none)."""
+    rows = path.read_text().splitlines()
+    if not rows or rows[0] != CHAIN_TIMES_HEADER:
+        raise ValueError(f"{path} is not a driver chain-times file (header {rows[:1]})")
+    table = np.array([[int(v) for v in row.split(",")] for row in rows[1:]], dtype=np.int64).reshape(-1, 3)
+    return table[:, 0], table[:, 1], table[:, 2]
+
+
+@dataclass(frozen=True)
+class Stall:
+    """The valves went without a fresh command from ``start_ns`` to ``end_ns`` (two accepted commands)."""
+
+    start_ns: int
+    end_ns: int
+    period_ms: float
+
+    @property
+    def gap_ms(self) -> float:
+        return (self.end_ns - self.start_ns) * 1e-6
+
+    @property
+    def stall_ms(self) -> float:
+        """How much longer than one period the gap was."""
+        return self.gap_ms - self.period_ms
+
+
+def chain_stalls(
+    k: Sequence[int] | np.ndarray,
+    published_ns: Sequence[int] | np.ndarray,
+    answered_ns: Sequence[int] | np.ndarray,
+    period: float,
+    stall_ms: float = STALL_MS,
+) -> tuple[dict[str, Any], list[Stall]]:
+    """Latency (answer − publication), missed periods (answered after the next sample went out, or
+    never), the driver's own lateness (publication gaps beyond a period) and the stalls, longest first."""
+    k, pub, ans = (np.asarray(a, dtype=np.int64) for a in (k, published_ns, answered_ns))
+    if k.size < 3:
+        raise ValueError(f"need at least 3 samples, got {k.size}")
+    answered = ans >= 0
+    latency_ms = (ans[answered] - pub[answered]) * 1e-6
+    next_pub = np.append(pub[1:], np.iinfo(np.int64).max)
+    missed = int(np.sum(~answered[:-1] | (ans[:-1] > next_pub[:-1])))
+    arrivals = np.sort(ans[answered])
+    period_ms = period * 1e3
+    gaps = np.diff(arrivals) * 1e-6
+    order = np.argsort(gaps)[::-1]
+    stalls = [
+        Stall(int(arrivals[i]), int(arrivals[i + 1]), period_ms)
+        for i in order
+        if gaps[i] - period_ms > stall_ms
+    ]
+    late = np.diff(pub) * 1e-6 - period_ms
+    longest = int(np.argmax(gaps)) if gaps.size else 0
+    figures = {
+        "samples": int(k.size),
+        "answered": int(answered.sum()),
+        "chain_latency_ms": _quantiles(latency_ms),
+        "missed_periods": missed,
+        "command_gap_ms": _quantiles(gaps),
+        "driver_late_ms": _quantiles(late),
+        "stalls_over_ms": stall_ms,
+        "stalls": len(stalls),
+        "longest_stall_ms": round(float(gaps[longest] - period_ms), 3) if gaps.size else 0.0,
+        "longest_stall_at_s": round(float((arrivals[longest] - pub[0]) * 1e-9), 3) if gaps.size else 0.0,
+    }
+    return figures, stalls
+
+
+def _quantiles(values: np.ndarray) -> dict[str, float]:
+    if values.size == 0:
+        return {}
+    return {
+        q: round(float(np.percentile(values, p)), 3)
+        for q, p in (("p50", 50), ("p99", 99), ("p99.9", 99.9), ("max", 100))
+    }
+
+
+def attribute(stall: Stall, events: Sequence[StallEvent], margin_ns: int = 2_000_000) -> str:
+    """What the nodes were doing during ``stall``: the events overlapping it (widened by ``margin_ns``),
+    longest overlap first; or that no node recorded anything (then the middleware or the host: another
+    process holding the CPUs, the hypervisor's steal)."""
+    lo, hi = stall.start_ns - margin_ns, stall.end_ns + margin_ns
+    overlaps = []
+    for e in events:
+        overlap = min(hi, e.end_ns) - max(lo, e.start_ns)
+        if overlap > 0:
+            overlaps.append((overlap, e))
+    if not overlaps:
+        return (
+            "no node recorded a garbage collection, a long callback or a wait for a CPU meanwhile: "
+            "the middleware or the host (another process, the hypervisor's steal)"
+        )
+    overlaps.sort(key=lambda o: -o[0])
+    return "; ".join(f"{e.node}: {e.kind} {e.duration_ms:.1f} ms ({e.detail})" for _, e in overlaps[:4]) + (
+        f"; {len(overlaps) - 4} more" if len(overlaps) > 4 else ""
+    )
+
+
+def stall_report(
+    chain_times: Path, log_dir: Path, period: float, stall_ms: float = STALL_MS, listed: int = 5
+) -> dict[str, Any]:
+    """:func:`chain_stalls` of a driver's chain-times file with the longest stalls attributed to the
+    nodes' events (:func:`events_in` ``log_dir``)."""
+    figures, stalls = chain_stalls(*read_chain_times(chain_times), period, stall_ms)
+    events = events_in(log_dir)
+    start = int(read_chain_times(chain_times)[1][0])
+    figures["longest"] = [
+        {
+            "at_s": round((s.start_ns - start) * 1e-9, 3),
+            "stall_ms": round(s.stall_ms, 3),
+            "cause": attribute(s, events),
+        }
+        for s in stalls[:listed]
+    ]
+    counts: dict[str, int] = {}
+    worst: dict[str, float] = {}
+    for e in events:
+        key = f"{e.node}:{e.kind}"
+        counts[key] = counts.get(key, 0) + 1
+        worst[key] = max(worst.get(key, 0.0), e.duration_ms)
+    figures["node_events"] = {key: {"count": counts[key], "max_ms": worst[key]} for key in sorted(counts)}
+    return figures
