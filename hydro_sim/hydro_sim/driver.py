@@ -65,13 +65,15 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from hydro import topics
+from hydro.graph.stalls import write_chain_times
 from hydro.graph.timing import step_timing, timing_values, write_step_times
 from hydro.plant import Plant, load_params
 from hydro.safety import LIMITS, CommandAges, Safety, SafetyConfig, SafetyStatus, config_from
-from hydro.scenario.profiles import sample_stamp_ns
+from hydro.scenario.profiles import sample_index, sample_stamp_ns
 
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
+CHAIN_TIMES_MAX = 400_000  # samples the chain-times file can hold (33 min at 5 ms)
 
 #: The e-stop readers: any publisher must reach the driver. A best-effort reader matches every publisher
 #: (reliable or best effort, volatile or transient-local; a reliable one does not match a best-effort
@@ -166,6 +168,14 @@ class Driver(Node):
                 read_only=True,
             ),
             Param(
+                "chain_times_file",
+                "",
+                "CSV the driver writes when the scenario completes or the node stops: each sample k with the "
+                "CLOCK_MONOTONIC times [ns] it went out and its first accepted command arrived (-1: none) — "
+                "the chain's latency and stalls on the driver's clock (hydro.graph.stalls; '' = none)",
+                read_only=True,
+            ),
+            Param(
                 "stall_timeout",
                 5.0,
                 "lockstep: wall time without a command before a stall is reported [s]",
@@ -181,7 +191,7 @@ class Driver(Node):
         self._published_status: SafetyStatus | None = None
         #: (cause, monotonic ns) of the last time the valves closed, and of the stop's latch / trip
         self._closed_at: tuple[str, int] | None = None
-        self._valves_closed = True
+        self._closed_cause = ""  #: the cause the valves are closed for ("" while they are open)
         params = load_params(p["plant_params"] or None).replace(sensor_noise=float(p["sensor_noise"]))
         self._plant = Plant(params, seed=int(p["seed"]))
         self._apply_environment(p)  # before reset: the initial pressures hold any contact force
@@ -199,6 +209,12 @@ class Driver(Node):
         self._stepped: deque[tuple[int, int]] = deque(maxlen=TIMED_STEPS)
         #: the completed scenario's step timing as diagnostic values (empty while running)
         self._timing_values: dict[str, object] = {}
+        #: per sample k: monotonic ns it went out and its first accepted command arrived (chain_times_file)
+        self._chain: np.ndarray | None = None
+        if p["chain_times_file"]:
+            rows = self._last_step + 1 if self._last_step > 0 else CHAIN_TIMES_MAX
+            self._chain = np.full((min(rows, CHAIN_TIMES_MAX), 2), -1, dtype=np.int64)
+        self._chain_written = False
 
         qos = CHAIN_QOS
         self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -210,9 +226,8 @@ class Driver(Node):
             ValveCommand, topics.VALVE_COMMAND, self._on_command, CHAIN_READER_QOS, raw=True
         )
         self._pub_safety = self.create_publisher(SafetyState, topics.SAFETY_STATE, SAFETY_QOS)
-        quiet = SubscriptionEventCallbacks(
-            incompatible_qos=lambda _event: None
-        )  # the best-effort one matches
+        # the reliable e-stop reader does not match a best-effort publisher, the best-effort one does: quiet
+        quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
         for qos, events in zip(ESTOP_QOS, (quiet, None), strict=True):
             self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos, event_callbacks=events)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
@@ -257,6 +272,7 @@ class Driver(Node):
         t_ns, u = command
         if self.mode == "lockstep":
             if t_ns == self._t_ns():
+                self._answered(self._step)
                 self._pending_command = u
                 self._lockstep_poll()
             elif t_ns > self._t_ns():  # an older stamp is a duplicate answer to a re-sent sample
@@ -270,12 +286,17 @@ class Driver(Node):
             )
             return
         self.safety.command(u, now)
+        self._answered(sample_index(t_ns, self.period))
+
+    def _answered(self, k: int) -> None:
+        chain = self._chain
+        if chain is not None and 0 <= k < len(chain) and chain[k, 1] < 0:
+            chain[k, 1] = time.monotonic_ns()
 
     def _on_estop(self, msg: Bool) -> None:
         # a reliable publisher's message arrives through both readers: latching is idempotent, and each
         # reader delivers in order, so the input's state is the last message either way
-        self.safety.estop_input(bool(msg.data), time.monotonic())
-        self._publish_safety()
+        self.safety.estop_input(bool(msg.data), time.monotonic())  # the valves close at the next period
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         response.success, response.message = self.safety.reset(time.monotonic())
@@ -283,7 +304,6 @@ class Driver(Node):
             self.get_logger().info(f"estop_reset {response.message}")
         else:
             self.get_logger().warning(f"estop_reset {response.message}")
-        self._publish_safety()
         return response
 
     # -- stepping -------------------------------------------------------------------------------------
@@ -330,9 +350,14 @@ class Driver(Node):
         now = time.monotonic()
         u = self.safety.applied(now, self._measurement.force)
         status = self.safety.status()
-        if status.valves_closed and status.cause != "no_command" and not self._valves_closed:
-            self._closed_at = (status.cause, int(now * 1e9))  # the first period with the valves closed
-        self._valves_closed = status.valves_closed
+        cause = status.cause if status.valves_closed else ""
+        if cause not in ("", "no_command", self._closed_cause):
+            # the first period the valves are closed for this cause (an e-stop while the watchdog has them
+            # closed already counts: its own stop starts here)
+            self._closed_at = (cause, int(now * 1e9))
+        self._closed_cause = cause
+        # at the sample boundary, before the next sample goes out: every controller holds (or resumes) from
+        # the same sample on, and the in-process loop with the same stops computes the same floats
         self._publish_safety()
         self._plate_events_due()
         self._plant.advance(u, self.period)
@@ -344,12 +369,29 @@ class Driver(Node):
             timing = self._timing()
             self._timing_values = timing_values(timing)
             self._write_step_times()
+            self._write_chain_times()
             self.get_logger().info(
                 f"scenario complete at t = {self._plant_time():.4f} s"
                 + (f"; stepping {timing['steady_real_time_factor']}x real time" if timing else "")
             )
             self._publish_diagnostics()
             self.finished = True
+
+    def _write_chain_times(self) -> None:
+        path, chain = str(self.params.values["chain_times_file"]), self._chain
+        if not path or chain is None or self._chain_written:
+            return
+        self._chain_written = True
+        last = min(self._step, len(chain) - 1)
+        rows = ((k, int(chain[k, 0]), int(chain[k, 1])) for k in range(last + 1) if chain[k, 0] >= 0)
+        try:
+            write_chain_times(Path(path), rows)
+        except OSError as exc:
+            self.get_logger().warning(f"chain_times_file {path!r} not written: {exc}")
+
+    def close(self) -> None:
+        """On the way out (spin_node calls it): the chain times of a run stopped before it completed."""
+        self._write_chain_times()
 
     def _write_step_times(self) -> None:
         path = str(self.params.values["step_times_file"])
@@ -388,6 +430,9 @@ class Driver(Node):
     def _publish(self) -> None:
         m, t_ns = self._measurement, self._t_ns()
         self._last_publish_wall = time.monotonic()
+        chain = self._chain
+        if chain is not None and self._step < len(chain) and chain[self._step, 0] < 0:
+            chain[self._step, 0] = time.monotonic_ns()  # the first time sample k goes out
         # what the chain waits for first (the controllers fire on joint_states), the rest after it
         self._pub_wrench.publish(wrench_msg(t_ns, m.force))
         self._pub_joint.publish(joint_state_msg(t_ns, m.q, m.qd, m.effort))
@@ -443,7 +488,11 @@ class Driver(Node):
                 "hydro_sim: watchdog",
                 WARN if s.watchdog_tripped else OK,
                 "no fresh valve command: valves closed" if s.watchdog_tripped else "commands fresh",
-                {"watchdog_timeout_s": c.watchdog_timeout, "trips": s.watchdog_trips},
+                {
+                    "watchdog_timeout_s": c.watchdog_timeout,
+                    "trips": s.watchdog_trips,
+                    "last_trip_after_ms": round(s.last_trip_after * 1e3, 3),
+                },
             ),
             diagnostic(
                 "hydro_sim: commands",

@@ -19,6 +19,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "hydro.impedance.cli",
     "hydro.scenario.cli",
     "hydro.graph.cli",
+    "hydro.graph.faults",
     "hydro.bag_cli",
 )
 

@@ -157,6 +157,7 @@ class SafetyState:
     commanded: bool = False  #: a command was accepted since the start
     watchdog_tripped: bool = True  #: no command yet
     watchdog_trips: int = 0  #: trips after commands had flowed
+    last_trip_after: float = math.nan  #: the last trip: time since the last accepted command [s]
     saturated: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=bool))
     estop_asserted: bool = False  #: the last e-stop message said true
     estop_heard: float = -math.inf  #: when the e-stop input was last heard [s, the loop's clock]
@@ -249,6 +250,7 @@ class Safety:
         tripped = now - s.last_command_time > c.watchdog_timeout
         if tripped and not s.watchdog_tripped and s.commanded:
             s.watchdog_trips += 1
+            s.last_trip_after = now - s.last_command_time
             if not s.latched:
                 s.stops += 1
         s.watchdog_tripped = tripped

@@ -56,8 +56,12 @@ def test_a_10_s_estop_in_contact_resets_without_a_transient_beyond_the_hunting_b
     scenario, hunting_band: float
 ) -> None:  # type: ignore[no-untyped-def]
     run = _estop_10_s(scenario, freeze=True)
-    held = run.window(8.0, 18.0)
-    assert run.valves_closed[held].all() and run.holding[held].all() and not run.applied[held].any()
+    T = scenario.control_period
+    # the valves close over the period the e-stop came in; the controllers hold from the next sample on (as
+    # in the graph: they hear the driver's safety_state at the sample boundary), the reset likewise
+    closed, held = run.window(8.0, 18.0), run.window(8.0 + T, 18.0 + T)
+    assert run.valves_closed[closed].all() and not run.applied[closed].any() and run.applied[held].any()
+    assert run.holding[held].all() and not run.holding[~held].any()
     # the values in force: integrators and the modifier's reference did not move during the hold
     assert np.array_equal(run.integral[held], np.repeat(run.integral[held][:1], held.sum(), axis=0))
     assert np.ptp(run.x_r[held]) == 0.0

@@ -6,10 +6,13 @@ driver node), :class:`hydro.safety.Freeze` keeps the impedance controller (modif
 controllers at the values in force while a stop holds, and :class:`hydro.safety.HoldClock` stops the task's
 profiles meanwhile (as the controller and task nodes). One control period k, t_k = k·T:
 
-1. the scripted inputs due at t_k (an e-stop, a reset, …) reach the safety layer;
-2. the controllers learn its state (a node hears ``safety_state`` before the next sample);
-3. ``m = plant.measure()``; plate events due; the set-point and command for sample k — or, while a stop
+1. the controllers learn the safety state the last period ended with (the driver publishes
+   ``safety_state`` at the sample boundary, before sample k goes out);
+2. ``m = plant.measure()``; plate events due; the set-point and command for sample k — or, while a stop
    holds, the ones in force;
+3. the scripted inputs due at t_k (an e-stop, a reset, …) reach the safety layer: as in the lockstep graph,
+   where an input that arrives while the chain computes sample k acts on the valves over period k and on
+   the controllers from sample k+1;
 4. the command reaches the safety layer (unless the commands are "lost"), which decides the applied
    voltages from it, the clock (the simulated time here) and the measured force;
 5. ``plant.advance(applied, T)``.
@@ -115,16 +118,6 @@ def run_with_stops(
     delivered = True
     for k in range(n):
         t_k = k * period  # t_k = k·T, as the runner and the nodes form it
-        while pending and pending[0].t <= t_k + 1e-12:
-            action = pending.pop(0).action
-            outcome = ""
-            if action in ("estop", "release"):
-                safety.estop_input(action == "estop", t_k)
-            elif action == "reset":
-                outcome = safety.reset(t_k)[1]
-            else:
-                delivered = action == "commands_back"
-            log.append((t_k, action, outcome))
         hold.update(safety.status())
         m = plant.measure()
         f = float(m.force)
@@ -141,6 +134,16 @@ def run_with_stops(
             return sp, u, float(controller.x_r)
 
         _, u, x_r = hold(step) if freeze else step()
+        while pending and pending[0].t <= t_k + 1e-12:
+            action = pending.pop(0).action
+            outcome = ""
+            if action in ("estop", "release"):
+                safety.estop_input(action == "estop", t_k)
+            elif action == "reset":
+                outcome = safety.reset(t_k)[1]
+            else:
+                delivered = action == "commands_back"
+            log.append((t_k, action, outcome))
         if delivered:
             safety.command(u, t_k)
         applied = safety.applied(t_k, f)
