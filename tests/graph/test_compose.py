@@ -77,12 +77,17 @@ def test_the_gate_follows_a_remap() -> None:
     assert gate["task_reference"] == "1" and "position_reference" not in gate  # the filter reads the task
 
 
-def test_the_critical_path_runs_at_realtime_priority_and_the_task_below_it() -> None:
+def test_the_critical_path_runs_at_realtime_priority_and_the_task_does_not() -> None:
     scenario = load_scenario(ROOT / "scenarios" / "benchmark.yaml")
     priority = {n.executable: n.parameters.get("realtime_priority", 0) for n in graph_for(scenario)}
     assert priority == {
-        "driver": 20, "task": 10, "indirect_adaptive": 20, "impedance_filter": 20, "npi_controller": 20,
+        "driver": 20, "task": 0, "indirect_adaptive": 20, "impedance_filter": 20, "npi_controller": 20,
     }  # fmt: skip
+    # realtime: the task runs below the chain, above every normal process (a starved task stalls the chain)
+    realtime = {
+        n.executable: n.parameters.get("realtime_priority", 0) for n in graph_for(scenario, "realtime")
+    }
+    assert realtime["task"] == 10 and realtime["npi_controller"] == 20
     off = {n.parameters.get("realtime_priority", 0) for n in graph_for(scenario, "lockstep", 0)}
     assert off == {0}
     with pytest.raises(ValueError, match="realtime_priority must be"):

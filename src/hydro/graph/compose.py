@@ -32,16 +32,20 @@ if TYPE_CHECKING:
 MODES: tuple[str, ...] = ("lockstep", "realtime")
 #: SCHED_FIFO priority the runner gives the nodes on the chain's critical path — driver, modifier,
 #: impedance filter, NPI controller (their ``realtime_priority``; 0: normal scheduling). The recorder keeps
-#: the normal scheduler and the task (it sends each reference a sample ahead) runs below the chain
-#: (:data:`TASK_PRIORITY_BELOW`): at the chain's priority they would take the CPU the next hop needs.
+#: the normal scheduler, and so does the task (it sends each reference a sample ahead) in lockstep; in
+#: realtime it runs below the chain (:data:`TASK_PRIORITY_BELOW`). At the chain's priority they would take
+#: the CPU the next hop needs.
 #: Measured on the 2-core VM (lockstep, benchmark, 10 s, steal ~20 %, 3 interleaved runs each): 0.79-0.97x
 #: real time; task at FIFO too 0.64-0.76x; all normal 0.56-0.62x.
 REALTIME_PRIORITY = 20
-#: How far below the chain the task runs at SCHED_FIFO (when the chain does): above every normal process, so
-#: a loaded machine cannot starve it — at normal scheduling it waited up to 0.8 s for a CPU under the test
-#: suite's busy loops, and the realtime chain, which needs its reference for every sample, stalled with it
-#: (hydro.graph.stalls: 134 stalls over 10 ms in 60 s, the longest 988 ms, every one during a wait of the
-#: task) — and below the chain, so it never takes the CPU the next hop needs.
+#: How far below the chain the task runs at SCHED_FIFO in realtime mode (when the chain does): above every
+#: normal process, so a loaded machine cannot starve it — at normal scheduling it waited up to 0.8 s for a
+#: CPU under the test suite's busy loops, and the realtime chain, which needs its reference for every
+#: sample, stalled with it (hydro.graph.stalls: 134 stalls over 10 ms in 60 s, the longest 988 ms, every one
+#: during a wait of the task) — and below the chain, so it never takes the CPU the next hop needs. In
+#: lockstep it stays normal: there a late task only slows the chain, and with the chain flat out at FIFO a
+#: FIFO task left too little of the second core for a node starting next to the graph (the modifier swap
+#: test's new modifier did not get through its start-up in 60 s).
 TASK_PRIORITY_BELOW = 10
 
 #: Modifiers with their own executable (they publish environment_estimate).
@@ -142,7 +146,7 @@ def graph_for(
 
     force, position = scenario.task.force, scenario.task.position
     origin = forward_kinematics(q0, params.a2)
-    task_priority = max(0, realtime_priority - TASK_PRIORITY_BELOW)
+    task_priority = max(0, realtime_priority - TASK_PRIORITY_BELOW) if mode == "realtime" else 0
     task = NodeSpec("hydro_control", "task", "task", {
         **common, "realtime_priority": task_priority, "stall_report": mode == "realtime",
         "mode": "cartesian", "a2": params.a2,
