@@ -4,6 +4,9 @@ The executable is looked up in the ament index (``<prefix>/lib/<pkg>/<exe>`` for
 ``AMENT_PREFIX_PATH`` that registers the package), parameters go in through a ``--params-file`` and remaps
 as ``-r from:=to``. Each process runs in its own session, so a terminal's Ctrl-C reaches only the
 supervisor, which then stops the graph in order: SIGINT, then SIGTERM, then SIGKILL; nothing outlives it.
+A supervisor that is killed itself cannot do that: each node is told its supervisor's pid
+(:data:`hydro.base.supervisor.SUPERVISOR_ENV`) and stops on its own, handing over what it published,
+once it is no longer that process's child (hydro_bringup.plumbing.spin_nodes).
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ from types import TracebackType
 from typing import IO, Any
 
 import yaml
+
+from hydro.base.supervisor import SUPERVISOR_ENV
 
 
 class NotInstalledError(LookupError):
@@ -176,7 +181,7 @@ class Graph:
             log = open(self.log_dir / f"{spec.name}.log", "wb")  # noqa: SIM115 (closed in stop())
             self._logs.append(log)
             self.processes[spec.name] = subprocess.Popen(
-                spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+                spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self._node_env(),
                 start_new_session=True,
             )  # fmt: skip
 
@@ -186,11 +191,15 @@ class Graph:
         log = open(self.log_dir / f"{spec.name}.log", "ab")  # noqa: SIM115
         self._logs.append(log)
         proc = subprocess.Popen(
-            spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+            spec.argv(self._params_dir), stdout=log, stderr=subprocess.STDOUT, env=self._node_env(),
             start_new_session=True,
         )  # fmt: skip
         self.processes[spec.name] = proc
         return proc
+
+    def _node_env(self) -> dict[str, str]:
+        """The nodes' environment: the graph's, and this process as their supervisor."""
+        return {**self.env, SUPERVISOR_ENV: str(os.getpid())}
 
     def failed(self) -> dict[str, int]:
         """Nodes that have exited, with their exit codes."""

@@ -1,4 +1,5 @@
-"""``hydro bench closed-loop``, ``hydro bench impedance``, ``hydro bench force``: the in-process loops' speed.
+"""``hydro bench closed-loop``, ``hydro bench impedance``, ``hydro bench force``: the in-process loops' speed;
+``hydro bench faults``: fault injection into a running graph (:mod:`hydro.studies.faults`).
 
 The loops and blocks are imported when a command runs, not when it is registered (a measured start-up
 cost: ``hydro --help`` imports every command module; the figures are in ``hydro.studies.cli``).
@@ -42,6 +43,22 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     force.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
     force.add_argument("--scenario", type=Path, default=None, help="scenario (default: the benchmark)")
     force.set_defaults(run=bench_force)
+    faults = groups["bench"].add_parser("faults", help="fault injection into a running graph, with figures")
+    faults.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
+    faults.add_argument(
+        "--period",
+        type=float,
+        default=None,
+        help="control period [s] (default: hydro.graph.bench.REALTIME_PERIOD_S, 5 ms)",
+    )
+    faults.add_argument("--hold-seconds", type=float, default=10.0, help="e-stop hold before the reset [s]")
+    faults.add_argument(
+        "--spurious-seconds", type=float, default=600.0, help="healthy realtime run for spurious trips [s]"
+    )
+    faults.add_argument("--recorder-kills", type=int, default=3, help="recorder SIGKILLs (bag seconds lost)")
+    faults.add_argument("--only", nargs="*", default=[], help="cases whose name starts with these")
+    faults.add_argument("--json", action="store_true", help="print JSON (default: the same, indented)")
+    faults.set_defaults(run=_bench_faults)
 
 
 def machine() -> dict[str, Any]:
@@ -216,3 +233,9 @@ def bench_force(args: argparse.Namespace) -> int:
               f"{result['cpu_time_factor']:.1f}x on CPU time; setup "
               f"{result['setup_wall_s_median']:.2f} s) on {result['machine']['cpu']}")  # fmt: skip
     return 0
+
+
+def _bench_faults(args: argparse.Namespace) -> int:
+    from hydro.studies.faults import run_bench
+
+    return run_bench(args)
