@@ -8,7 +8,6 @@ import json
 import os
 import signal
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -16,7 +15,6 @@ import yaml
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro.bag import FLUSH_PERIOD_S, bag_custom_data, raw_stamp_ns, read_bag, repair_bag
-from hydro.base.stalls import read_chain_times
 from hydro.graph.compose import graph_for
 from hydro.graph.processes import Graph, NodeSpec
 from hydro.scenario.spec import load_scenario
@@ -52,15 +50,7 @@ def test_a_sigkilled_recorder_is_reported_and_its_bag_repairs_to_everything_but_
     scenario_path = tmp_path / "benchmark.yaml"
     scenario_path.write_text(yaml.safe_dump(data))
     period_ns = round(data.get("control_period", 0.002) * 1e9)
-    # the driver lists every sample it published (its chain times, written when it stops): in realtime a
-    # period the driver's timer missed under load has no sample, so "gap-free" is against that list
-    chain_times = tmp_path / "chain.csv"
-    nodes = [
-        replace(n, parameters={**n.parameters, "chain_times_file": str(chain_times)})
-        if n.name == "hydro_sim"
-        else n
-        for n in graph_for(load_scenario(scenario_path), "realtime")
-    ]
+    nodes = graph_for(load_scenario(scenario_path), "realtime")
     bag = tmp_path / "bag"
     custom = {"scenario": scenario_path.read_text(), "purpose": "recorder kill"}
     recorder = NodeSpec(
@@ -123,10 +113,9 @@ def test_a_sigkilled_recorder_is_reported_and_its_bag_repairs_to_everything_but_
     assert ordered(ours) == ordered(theirs)
     joint = [raw_stamp_ns(raw) for topic, _t, raw in ours if topic == "/joint_states"]
     assert sorted(set(decoded)) == sorted(set(joint))
-    # gap-free: every sample the driver published, from the first to the newest the bag holds
+    # gap-free: every sample from the first to the newest the bag holds (the driver publishes each k)
     samples = sorted({s // period_ns for s in joint})
-    published = [int(k) for k in read_chain_times(chain_times)[0]]
-    assert samples[0] == 0 and samples == [k for k in published if k <= samples[-1]]
+    assert samples == list(range(samples[0], samples[-1] + 1)) and samples[0] == 0
     # and the bag runs up to at most a second before the kill (the writer flushes every FLUSH_PERIOD_S)
     lost_s = (killed_ns - max(t for _topic, t, _raw in ours)) / 1e9
     assert 0.0 <= lost_s <= MAX_LOST_S, (lost_s, FLUSH_PERIOD_S)
