@@ -361,10 +361,11 @@ class Driver(Node):
         return all(self.count_subscribers(topic) >= count for topic, count in self._gate)
 
     def _realtime_tick(self) -> None:
-        if not self._started:  # the clock starts once the graph is subscribed
+        if not self._started:  # the clock starts once the graph is subscribed, with sample 0
             self._started = self._graph_ready()
-            if not self._started:
-                return
+            if self._started:
+                self._publish()  # (before, the first tick stepped to sample 1: no bag had sample 0)
+            return
         self._advance()
 
     def _advance(self) -> None:

@@ -15,9 +15,8 @@ import yaml
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro.bag import FLUSH_PERIOD_S, bag_custom_data, raw_stamp_ns, read_bag, repair_bag
-from hydro.graph.compose import graph_for
-from hydro.graph.processes import Graph, NodeSpec
-from hydro.scenario.spec import load_scenario
+from hydro.graph.processes import Graph
+from hydro.graph.run import graph_nodes
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -50,12 +49,13 @@ def test_a_sigkilled_recorder_is_reported_and_its_bag_repairs_to_everything_but_
     scenario_path = tmp_path / "benchmark.yaml"
     scenario_path.write_text(yaml.safe_dump(data))
     period_ns = round(data.get("control_period", 0.002) * 1e9)
-    nodes = graph_for(load_scenario(scenario_path), "realtime")
     bag = tmp_path / "bag"
-    custom = {"scenario": scenario_path.read_text(), "purpose": "recorder kill"}
-    recorder = NodeSpec(
-        "hydro_bringup", "recorder", "recorder", {"output": str(bag), "custom_data": json.dumps(custom)}
-    )
+    # composed as `hydro run --graph` composes it: the driver's clock starts once the recorder hears every
+    # topic (graph_for alone started it on the chain's subscriptions; a recorder matching the driver's
+    # transient-local joint_states while it published then lacked samples 1-4 in a fresh-clone CI run at
+    # load 20)
+    recorder, nodes = graph_nodes(scenario_path, "realtime", bag)
+    custom = json.loads(str(recorder.parameters["custom_data"]))
     graph = Graph([recorder, *nodes], tmp_path / "logs")
     with graph:
         node = Node("recorder_kill_probe")
