@@ -1,1 +1,1 @@
-"""Graph plumbing: bag recorder, graph start-up and supervision."""
+"""What every hydro node shares, one concern per module (docs/graph.md, "Every node"); the recorder."""

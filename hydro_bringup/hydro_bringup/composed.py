@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 from rclpy.node import Node
 
-from hydro_bringup.plumbing import spin_nodes
+from hydro_bringup.spinning import spin_nodes
 
 #: The node class behind each executable (``package/executable`` → ``module:Class``).
 NODES: dict[str, str] = {

@@ -14,12 +14,14 @@ from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
+from hydro_msgs.msg import SafetyState
 from rclpy.node import Node
 
 from hydro import topics
 from hydro.safety import CAUSES, SafetyConfig, SafetyStatus
 from hydro_bringup import wire
-from hydro_bringup.plumbing import checked_array, warn_throttled
+from hydro_bringup.checked import checked_array, warn_throttled
+from hydro_bringup.stamp_sync import set_stamp
 
 Vector = np.ndarray
 _NAMES = tuple(topics.JOINT_NAMES)
@@ -258,10 +260,6 @@ def estimate_msg(t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, vali
 # -- the driver's safety state (on change only: typed messages, no per-sample cost) ------------------------
 def safety_state_msg(t_ns: int, status: SafetyStatus, config: SafetyConfig) -> Any:
     """The driver's :class:`hydro.safety.SafetyStatus` and its limits as a ``hydro_msgs/SafetyState``."""
-    from hydro_msgs.msg import SafetyState
-
-    from hydro_bringup.plumbing import set_stamp
-
     msg = SafetyState(
         valves_closed=status.valves_closed, hold=status.hold, cause=CAUSES.index(status.cause),
         reason=status.reason, latched=status.latched, estop_asserted=status.estop_asserted,

@@ -30,7 +30,8 @@ from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
 from hydro.bag import FLUSH_PERIOD_S, BagWriter, typestore_with
-from hydro_bringup.plumbing import CHAIN_DEPTH, process_threads, spin_node
+from hydro_bringup.qos import CHAIN_DEPTH
+from hydro_bringup.spinning import process_threads, spin_node
 
 IGNORED = frozenset({"/parameter_events"})
 DISCOVERY_PERIOD_S = 0.2

@@ -20,7 +20,7 @@ from typing import Any
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from hydro_bringup.plumbing import ERROR, OK, diagnostic, diagnostic_array
+from hydro_bringup.diagnostics import ERROR, OK, diagnostic, diagnostic_array
 
 #: Node name of the recorder (hydro_bringup's ``recorder``, as the graph runner names it).
 RECORDER_NODE = "recorder"

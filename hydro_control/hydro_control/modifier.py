@@ -35,6 +35,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     JointSample,
     estimate_msg,
@@ -43,19 +44,10 @@ from hydro_bringup.messages import (
     reference_from,
     reference_msg,
 )
-from hydro_bringup.plumbing import (
-    CHAIN_QOS,
-    CHAIN_READER_QOS,
-    Outputs,
-    Param,
-    Parameters,
-    Staleness,
-    StampSync,
-    spin_node,
-    stale_timeout_param,
-    subscribe_safety,
-    subscribe_to_sync,
-)
+from hydro_bringup.parameters import Param, Parameters
+from hydro_bringup.qos import CHAIN_QOS, CHAIN_READER_QOS
+from hydro_bringup.spinning import spin_node
+from hydro_bringup.stamp_sync import Outputs, StampSync
 from hydro_msgs.msg import CartesianReference, EnvironmentEstimate
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node

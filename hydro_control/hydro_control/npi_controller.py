@@ -23,24 +23,17 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     controller_diagnostics_msg,
     joint_sample_from,
     setpoint_from,
     valve_command_msg,
 )
-from hydro_bringup.plumbing import (
-    CHAIN_QOS,
-    Outputs,
-    Param,
-    Parameters,
-    Staleness,
-    StampSync,
-    spin_node,
-    stale_timeout_param,
-    subscribe_safety,
-    subscribe_to_sync,
-)
+from hydro_bringup.parameters import Param, Parameters
+from hydro_bringup.qos import CHAIN_QOS
+from hydro_bringup.spinning import spin_node
+from hydro_bringup.stamp_sync import Outputs, StampSync
 from hydro_msgs.msg import ControllerDiagnostics, JointSetpoint, ValveCommand
 from rclpy.node import Node
 from sensor_msgs.msg import JointState

@@ -6,7 +6,7 @@ The ``indirect_adaptive`` modifier node (``hydro_control.modifier``) that also p
 
 from __future__ import annotations
 
-from hydro_bringup.plumbing import spin_node
+from hydro_bringup.spinning import spin_node
 from hydro_control.modifier import ModifierNode
 
 

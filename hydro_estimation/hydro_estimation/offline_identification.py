@@ -18,7 +18,8 @@ from __future__ import annotations
 import math
 
 from hydro_bringup.messages import JointSample
-from hydro_bringup.plumbing import Param, spin_node
+from hydro_bringup.parameters import Param
+from hydro_bringup.spinning import spin_node
 from hydro_control.modifier import ModifierNode, Sample
 from hydro_msgs.srv import IdentifyEnvironment
 

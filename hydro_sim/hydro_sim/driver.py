@@ -29,6 +29,8 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from hydro_bringup.checked import warn_throttled
+from hydro_bringup.diagnostics import ERROR, OK, WARN, diagnostic, diagnostic_array
 from hydro_bringup.messages import (
     actuator_state_msg,
     clock_msg,
@@ -37,21 +39,10 @@ from hydro_bringup.messages import (
     valve_command_from,
     wrench_msg,
 )
-from hydro_bringup.plumbing import (
-    CHAIN_QOS,
-    CHAIN_READER_QOS,
-    ERROR,
-    OK,
-    SAFETY_QOS,
-    WARN,
-    Param,
-    Parameters,
-    diagnostic,
-    diagnostic_array,
-    spin_node,
-    warn_throttled,
-)
+from hydro_bringup.parameters import Param, Parameters
+from hydro_bringup.qos import CHAIN_QOS, CHAIN_READER_QOS, SAFETY_QOS
 from hydro_bringup.recorder_watch import RecorderWatch
+from hydro_bringup.spinning import spin_node
 from hydro_msgs.msg import ActuatorState, SafetyState, ValveCommand
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -74,7 +65,7 @@ from hydro.scenario.events import events_from_json
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
 #: Lockstep: samples between two waits for every reader's acknowledgements (driver parameter ``ack_window``).
-#: A fifth of the writers' history (hydro_bringup.plumbing.CHAIN_DEPTH = 10 000): a reader can never fall more
+#: A fifth of the writers' history (hydro_bringup.qos.CHAIN_DEPTH = 10 000): a reader can never fall more
 #: than ~2 000 samples behind, while a wait costs at most a heartbeat period (0.1 s, hydro's Fast DDS profile)
 #: per 2 000 samples (4 s simulated).
 ACK_WINDOW = 2000

@@ -61,7 +61,7 @@ def processes() -> Iterator[Callable[..., subprocess.Popen[bytes]]]:
 
 def stop(proc: subprocess.Popen[bytes], timeout: float = 15.0) -> int:
     """SIGINT, then SIGKILL after ``timeout`` [s] (a stopping node hands over what it published for at most
-    10 s: hydro_bringup.plumbing.FLUSH_TIMEOUT_S)."""
+    10 s: hydro_bringup.spinning.FLUSH_TIMEOUT_S)."""
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
         try:

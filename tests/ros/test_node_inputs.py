@@ -72,7 +72,7 @@ class Bench:
             )
 
     def publish(self, topic: str, msg: Any) -> None:
-        from hydro_bringup.plumbing import CHAIN_QOS
+        from hydro_bringup.qos import CHAIN_QOS
 
         if topic not in self._pubs:
             publisher = self.node.create_publisher(type(msg), topic, CHAIN_QOS)
@@ -87,7 +87,7 @@ class Bench:
         rclpy.spin_once(self.node, timeout_sec=0.02)
 
     def stamps(self, topic: str) -> list[int]:
-        from hydro_bringup.plumbing import stamp_ns
+        from hydro_bringup.stamp_sync import stamp_ns
 
         return [stamp_ns(m.header) for m in self.received[topic]]
 
@@ -127,7 +127,7 @@ def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Bench]:
 
 # -- message builders ---------------------------------------------------------------------------------------
 def joint_state(k: int, q: list[float] = Q) -> Any:
-    from hydro_bringup.plumbing import set_stamp
+    from hydro_bringup.stamp_sync import set_stamp
     from sensor_msgs.msg import JointState
 
     msg = JointState(
@@ -139,7 +139,7 @@ def joint_state(k: int, q: list[float] = Q) -> Any:
 
 def wrench(k: int, force: float) -> Any:
     from geometry_msgs.msg import WrenchStamped
-    from hydro_bringup.plumbing import set_stamp
+    from hydro_bringup.stamp_sync import set_stamp
 
     msg = WrenchStamped()
     set_stamp(msg.header, k * T_NS, "force_sensor")
@@ -150,7 +150,7 @@ def wrench(k: int, force: float) -> Any:
 def reference(k: int, position: list[float], f_r: float) -> Any:
     """A typed CartesianReference (the nodes read raw bytes: this checks they understand a typed peer)."""
     from geometry_msgs.msg import Vector3
-    from hydro_bringup.plumbing import set_stamp
+    from hydro_bringup.stamp_sync import set_stamp
     from hydro_msgs.msg import CartesianReference
 
     msg = CartesianReference(position=Vector3(x=position[0], y=position[1], z=position[2]))
@@ -160,7 +160,7 @@ def reference(k: int, position: list[float], f_r: float) -> Any:
 
 
 def setpoint(k: int, theta: list[float]) -> Any:
-    from hydro_bringup.plumbing import set_stamp
+    from hydro_bringup.stamp_sync import set_stamp
     from hydro_msgs.msg import JointSetpoint
 
     msg = JointSetpoint(
@@ -196,7 +196,7 @@ def test_npi_drops_a_non_finite_joint_state_and_answers_the_next_sample(bench: B
 
 
 def test_npi_reports_a_stale_set_point_and_closes_the_valves(bench: Bench) -> None:
-    from hydro_bringup.plumbing import WARN
+    from hydro_bringup.diagnostics import WARN
 
     first_stale = len(bench.received["npi/valve_command"])
     for k in range(5, 5 + 40):  # joint states keep coming, the set-point has stopped

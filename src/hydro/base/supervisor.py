@@ -2,7 +2,7 @@
 
 A graph's supervisor (:class:`hydro.graph.processes.Graph`) sets :data:`SUPERVISOR_ENV` for each node it
 starts; a node whose parent is no longer that process stops on its own, handing over what it published
-(hydro_bringup.plumbing).
+(hydro_bringup.spinning).
 """
 
 #: Environment variable naming the pid of the process that started a node: a node whose parent is no longer

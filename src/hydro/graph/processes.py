@@ -6,7 +6,7 @@ as ``-r from:=to``. Each process runs in its own session, so a terminal's Ctrl-C
 supervisor, which then stops the graph in order: SIGINT, then SIGTERM, then SIGKILL; nothing outlives it.
 A supervisor that is killed itself cannot do that: each node is told its supervisor's pid
 (:data:`hydro.base.supervisor.SUPERVISOR_ENV`) and stops on its own, handing over what it published,
-once it is no longer that process's child (hydro_bringup.plumbing.spin_nodes).
+once it is no longer that process's child (hydro_bringup.spinning.spin_nodes).
 """
 
 from __future__ import annotations
@@ -207,7 +207,7 @@ class Graph:
 
     def stop_node(self, name: str, timeout: float = 15.0) -> int:
         """SIGINT node ``name``; SIGTERM after ``timeout`` [s], SIGKILL after another. A stopping node hands
-        over what it published for at most ``FLUSH_TIMEOUT_S`` = 10 s (hydro_bringup.plumbing), so the
+        over what it published for at most ``FLUSH_TIMEOUT_S`` = 10 s (hydro_bringup.spinning), so the
         default leaves it that and more."""
         return _stop(self.processes[name], timeout)
 

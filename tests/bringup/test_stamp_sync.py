@@ -1,12 +1,16 @@
-"""One sample per stamp (docs/graph.md): the rule every chain node fires on (``plumbing.StampSync``)."""
+"""One sample per stamp (docs/graph.md): the rule every chain node fires on (``stamp_sync.StampSync``).
+
+Pure protocol logic: these tests need no ROS (no rclpy, no built workspace).
+"""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from typing import Any
 
-import pytest
-
-pytestmark = pytest.mark.ros
+from hydro_bringup.stamp_sync import StampSync
 
 
 class Recorder:
@@ -18,8 +22,6 @@ class Recorder:
 
 
 def _sync(outputs: Recorder, steps: list[int]) -> Any:
-    from hydro_bringup.plumbing import StampSync
-
     def compute(t_ns: int, values: dict[str, Any]) -> Any:
         steps.append(t_ns)
         return [(outputs, (t_ns, values["a"], values["b"]))]
@@ -72,8 +74,6 @@ def test_a_repeated_sample_republishes_the_cached_output_without_stepping() -> N
 
 
 def test_a_compute_that_declines_leaves_the_stamp_open() -> None:
-    from hydro_bringup.plumbing import StampSync
-
     answers: list[Any] = [None, [(Recorder(), "x")]]
     sync = StampSync(("a",), lambda t, v: answers.pop(0))
     sync.offer("a", 3, 0)
@@ -85,8 +85,6 @@ def test_a_compute_that_declines_leaves_the_stamp_open() -> None:
 def test_a_declined_stamp_keeps_its_inputs_so_a_partial_re_send_asks_again() -> None:
     """A listening modifier declines sample t_k; the task's reference for t_k came once (sent ahead), the
     driver then re-sends only its own sample: the stamp must complete again with the held reference."""
-    from hydro_bringup.plumbing import StampSync
-
     out = Recorder()
     answers: list[Any] = [None, [(out, "x")]]
     sync = StampSync(("task", "joints"), lambda t, v: answers.pop(0))
@@ -98,8 +96,6 @@ def test_a_declined_stamp_keeps_its_inputs_so_a_partial_re_send_asks_again() -> 
 
 
 def test_a_resend_hook_replaces_the_cached_outputs_on_a_repeated_sample() -> None:
-    from hydro_bringup.plumbing import StampSync
-
     out = Recorder()
     sync = StampSync(
         ("a",), lambda t, v: [(out, f"ahead {t + 1}")], lambda t: [(out, f"{t}"), (out, f"{t + 1}")]
@@ -110,11 +106,17 @@ def test_a_resend_hook_replaces_the_cached_outputs_on_a_repeated_sample() -> Non
 
 
 def test_a_deferred_message_is_built_after_the_ones_before_it_went_out_and_cached_as_built() -> None:
-    from hydro_bringup.plumbing import StampSync
-
     out = Recorder()
     sync = StampSync(("a",), lambda t, v: [(out, "command"), (out, lambda: f"diagnostics after {out.sent}")])
     sync.offer("a", 1, 0)
     sync.offer("a", 1, 0)  # re-sent: the cached, already built message again
     built = "diagnostics after ['command']"
     assert out.sent == ["command", built, "command", built]
+
+
+def test_the_stamp_rule_imports_no_rclpy() -> None:
+    """``hydro_bringup.stamp_sync`` runs where ROS is not installed: importing it imports no rclpy."""
+    code = "import sys, hydro_bringup.stamp_sync; sys.exit('rclpy' in sys.modules)"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}  # where this process found it
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr or "importing hydro_bringup.stamp_sync imported rclpy"

@@ -1,0 +1,119 @@
+"""A chain node's inputs over rclpy: raw subscriptions feeding a :class:`~hydro_bringup.stamp_sync.StampSync`,
+the driver's safety state holding the node's block, and inputs going stale.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from hydro_msgs.msg import SafetyState
+from rclpy.node import Node
+
+from hydro import topics
+from hydro_bringup.diagnostics import OK, WARN, diagnostic, diagnostic_array
+from hydro_bringup.messages import safety_status_from
+from hydro_bringup.parameters import Param
+from hydro_bringup.qos import CHAIN_READER_QOS, SAFETY_QOS
+from hydro_bringup.stamp_sync import StampSync
+
+
+def subscribe_to_sync(
+    node: Node,
+    sync: StampSync,
+    name: str,
+    msg_type: Any,
+    topic: str,
+    convert: Callable[[Node, bytes], tuple[int, Any] | None],
+) -> Any:
+    """Subscribe ``topic`` (raw CDR bytes, the chain QoS) as input ``name`` of ``sync``.
+
+    ``convert(node, data)`` gives ``(stamp [ns], value)`` or None for a message to drop (it warns).
+    """
+
+    def callback(data: bytes) -> None:
+        converted = convert(node, data)
+        if converted is not None:
+            sync.offer(name, converted[0], converted[1])
+
+    return node.create_subscription(msg_type, topic, callback, CHAIN_READER_QOS, raw=True)
+
+
+def subscribe_safety(node: Node, freeze: Any, on_change: Callable[[], None] | None = None) -> Any:
+    """Keep ``freeze`` (a :class:`hydro.safety.Freeze`) on the driver's ``safety_state``: the node holds its
+    block while a stop holds. Logs each start and end of a hold; ``on_change`` runs after them."""
+
+    def callback(msg: Any) -> None:
+        status = safety_status_from(node, msg)
+        if status is None:
+            return
+        if freeze.update(status):
+            if freeze.holding:
+                node.get_logger().warning(f"holding at the values in force: {status.reason}")
+            else:
+                node.get_logger().info(f"resuming from the values in force ({freeze.held} samples held)")
+            if on_change is not None:
+                on_change()
+
+    return node.create_subscription(SafetyState, topics.SAFETY_STATE, callback, SAFETY_QOS)
+
+
+class Staleness:
+    """Watches the inputs of a :class:`StampSync`: an input that has delivered no new stamp for
+    ``timeout()`` wall seconds is stale. Reports on ``diagnostics`` (WARN naming the inputs, OK when fresh
+    again, also once a second while nothing changes) and calls ``on_stale(names)`` at every check while any
+    input is stale, so the node can hold its safe output. Inputs never heard yet are reported as awaited,
+    not stale (a node that has not started has no output to make safe).
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        sync: StampSync,
+        timeout: Callable[[], float],
+        diagnostics: Any,
+        on_stale: Callable[[list[str]], None] | None = None,
+        check_period: float = 0.05,
+    ) -> None:
+        self._node, self._sync, self._timeout = node, sync, timeout
+        self._diagnostics, self._on_stale = diagnostics, on_stale
+        self.stale: list[str] = []
+        self._last_report = -math.inf
+        self._reported: tuple[str, ...] | None = None
+        node.create_timer(check_period, self.check)
+
+    def check(self) -> None:
+        now = time.monotonic()
+        timeout = self._timeout()
+        heard = self._sync.fresh_wall
+        self.stale = [n for n in self._sync.inputs if n in heard and now - heard[n] > timeout]
+        awaited = [n for n in self._sync.inputs if n not in heard]
+        if self.stale and self._on_stale is not None:
+            self._on_stale(self.stale)
+        state = (*self.stale, "|", *awaited)
+        if state != self._reported or now - self._last_report >= 1.0:
+            self._reported, self._last_report = state, now
+            self._diagnostics.publish(diagnostic_array([self.status(awaited, timeout)], self._sync.done_ns))
+
+    def status(self, awaited: Sequence[str], timeout: float) -> DiagnosticStatus:
+        name = f"{self._node.get_name()}: inputs"
+        values = {"last_sample_ns": self._sync.done_ns, "computed": self._sync.computed}
+        if self.stale:
+            return diagnostic(
+                name, WARN, f"stale (no new sample for {timeout} s): {', '.join(self.stale)}", values
+            )
+        if awaited:
+            return diagnostic(name, OK, f"waiting for {', '.join(awaited)}", values)
+        return diagnostic(name, OK, "inputs fresh", values)
+
+
+def stale_timeout_param() -> Param:
+    return Param(
+        "stale_timeout",
+        0.5,
+        "wall time without a new input sample before the input is stale [s]",
+        (0.01, 60.0),
+    )
