@@ -1,16 +1,23 @@
 """One sample per stamp (docs/graph.md): the rule every chain node fires on (``stamp_sync.StampSync``).
 
-Pure protocol logic: these tests need no ROS (no rclpy, no built workspace).
+Pure protocol logic: these tests need no ROS (no rclpy, no built workspace: without ``install/`` sourced the
+module comes from its source folder, which alone would be taken for a namespace package).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
+from pathlib import Path
 from typing import Any
 
-from hydro_bringup.stamp_sync import StampSync
+_SPEC = importlib.util.find_spec("hydro_bringup")
+if _SPEC is None or _SPEC.origin is None:
+    sys.path.append(str(Path(__file__).resolve().parents[2] / "hydro_bringup"))
+
+from hydro_bringup.stamp_sync import StampSync  # noqa: E402
 
 
 class Recorder:
