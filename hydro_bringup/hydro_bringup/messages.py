@@ -21,7 +21,7 @@ from hydro import topics
 from hydro.safety import CAUSES, SafetyConfig, SafetyStatus
 from hydro_bringup import wire
 from hydro_bringup.checked import checked_array, warn_throttled
-from hydro_bringup.stamp_sync import set_stamp
+from hydro_bringup.stamp_sync import set_stamp, stamp_ns
 
 Vector = np.ndarray
 _NAMES = tuple(topics.JOINT_NAMES)
@@ -50,26 +50,39 @@ class Setpoint(NamedTuple):
     theta_ddot: Vector
 
 
+def _per_joint(*fields: str, **strings: str) -> wire.Shape:
+    """The shape of a message naming the three joints, with one entry per joint in each of ``fields``."""
+    return {"name": _NAMES, **dict.fromkeys(fields, len(_NAMES)), **strings}
+
+
 # The shapes this chain publishes: one struct call each way (other shapes go through wire.decode).
-JOINT_STATE = wire.Layout(wire.JOINT_STATE, (0, "", _NAMES, _ZERO3, _ZERO3, _ZERO3))
-WRENCH = wire.Layout(wire.WRENCH_STAMPED, (0, SENSOR_FRAME, _ZERO3, _ZERO3))
-CARTESIAN_REFERENCE = wire.Layout(wire.CARTESIAN_REFERENCE, (0, "", _ZERO3, _ZERO3, _ZERO3, _ZERO3))
-JOINT_SETPOINT = wire.Layout(wire.JOINT_SETPOINT, (0, "", _NAMES, _ZERO3, _ZERO3, _ZERO3))
-VALVE_COMMAND = wire.Layout(wire.VALVE_COMMAND, (0, "", _NAMES, _ZERO3))
-ACTUATOR_STATE = wire.Layout(wire.ACTUATOR_STATE, (0, "", _NAMES, _ZERO3, _ZERO3, 0.0, _ZERO3, _ZERO3))
-CLOCK = wire.Layout(wire.CLOCK, (0,))
+JOINT_STATE = wire.Layout(wire.JOINT_STATE, _per_joint("position", "velocity", "effort"))
+WRENCH = wire.Layout(wire.WRENCH_STAMPED, {"header.frame_id": SENSOR_FRAME})
+CARTESIAN_REFERENCE = wire.Layout(wire.CARTESIAN_REFERENCE)
+JOINT_SETPOINT = wire.Layout(wire.JOINT_SETPOINT, _per_joint("position", "velocity", "acceleration"))
+VALVE_COMMAND = wire.Layout(wire.VALVE_COMMAND, _per_joint("voltage"))
+ACTUATOR_STATE = wire.Layout(
+    wire.ACTUATOR_STATE,
+    _per_joint("chamber_a_pressure", "chamber_b_pressure", "spool_position", "applied_voltage"),
+)
+CLOCK = wire.Layout(wire.CLOCK)
 
 
 def _warn(node: Node, topic: str, reason: str) -> None:
     warn_throttled(node, f"dropped {topic}", f"dropped {topic}: {reason}")
 
 
-def _decoded(node: Node, schema: wire.Schema, data: bytes, topic: str) -> tuple[object, ...] | None:
+def _decoded(node: Node, msgtype: str, data: bytes, topic: str) -> Any:
+    """The message object of another shape (:func:`hydro_bringup.wire.decode`), or None after a warning."""
     try:
-        return wire.decode(schema, data)
+        return wire.decode(msgtype, data)
     except wire.WireError as exc:
         _warn(node, topic, str(exc))
         return None
+
+
+def _xyz(*vectors: Any) -> list[float]:
+    return [float(getattr(v, axis)) for v in vectors for axis in "xyz"]
 
 
 def _finite(node: Node, topic: str, fields: Sequence[str], numbers: Sequence[float], width: int) -> bool:
@@ -109,12 +122,11 @@ def joint_sample_from(node: Node, data: bytes) -> tuple[int, JointSample] | None
         if not _finite(node, topic, ("position", "velocity", "effort"), numbers[1:], 3):
             return None
         return numbers[0], JointSample(np.array(numbers[1:4]), np.array(numbers[4:7]))
-    fields = _decoded(node, wire.JOINT_STATE, data, topic)
-    if fields is None:
+    msg = _decoded(node, wire.JOINT_STATE, data, topic)
+    if msg is None:
         return None
-    t_ns, _frame, names, position, velocity, _effort = fields
-    arrays = _arrays(node, topic, names, ("position", "velocity"), (position, velocity))  # type: ignore[arg-type]
-    return None if arrays is None else (int(t_ns), JointSample(*arrays))  # type: ignore[call-overload]
+    arrays = _arrays(node, topic, msg.name, ("position", "velocity"), (msg.position, msg.velocity))
+    return None if arrays is None else (stamp_ns(msg.header), JointSample(*arrays))
 
 
 def force_from(node: Node, data: bytes) -> tuple[int, float] | None:
@@ -122,10 +134,10 @@ def force_from(node: Node, data: bytes) -> tuple[int, float] | None:
     topic = topics.WRENCH
     numbers = WRENCH.unpack(data)
     if numbers is None:  # another frame id
-        fields = _decoded(node, wire.WRENCH_STAMPED, data, topic)
-        if fields is None:
+        msg = _decoded(node, wire.WRENCH_STAMPED, data, topic)
+        if msg is None:
             return None
-        numbers = [fields[0], *fields[2], *fields[3]]  # type: ignore[misc]
+        numbers = [stamp_ns(msg.header), *_xyz(msg.wrench.force, msg.wrench.torque)]
     if not _finite(node, topic, ("force", "torque"), numbers[1:], 3):
         return None
     return numbers[0], float(numbers[3])
@@ -134,10 +146,10 @@ def force_from(node: Node, data: bytes) -> tuple[int, float] | None:
 def reference_from(node: Node, data: bytes, topic: str) -> tuple[int, Reference] | None:
     numbers = CARTESIAN_REFERENCE.unpack(data)
     if numbers is None:  # a frame id
-        fields = _decoded(node, wire.CARTESIAN_REFERENCE, data, topic)
-        if fields is None:
+        msg = _decoded(node, wire.CARTESIAN_REFERENCE, data, topic)
+        if msg is None:
             return None
-        numbers = [fields[0], *(v for vector in fields[2:] for v in vector)]  # type: ignore[attr-defined]
+        numbers = [stamp_ns(msg.header), *_xyz(msg.position, msg.velocity, msg.acceleration, msg.force)]
     fields_ = ("position", "velocity", "acceleration", "force")
     if not _finite(node, topic, fields_, numbers[1:], 3):
         return None
@@ -154,11 +166,11 @@ def setpoint_from(node: Node, data: bytes) -> tuple[int, Setpoint] | None:
             return None
         a = np.array(numbers[1:], dtype=float).reshape(3, 3)
         return numbers[0], Setpoint(a[0], a[1], a[2])
-    fields = _decoded(node, wire.JOINT_SETPOINT, data, topic)
-    if fields is None:
+    msg = _decoded(node, wire.JOINT_SETPOINT, data, topic)
+    if msg is None:
         return None
-    arrays = _arrays(node, topic, fields[2], fields_, fields[3:])  # type: ignore[arg-type]
-    return None if arrays is None else (int(fields[0]), Setpoint(*arrays))  # type: ignore[call-overload]
+    arrays = _arrays(node, topic, msg.name, fields_, (msg.position, msg.velocity, msg.acceleration))
+    return None if arrays is None else (stamp_ns(msg.header), Setpoint(*arrays))
 
 
 def valve_command_from(node: Node, data: bytes) -> tuple[int, Vector] | None:
@@ -168,11 +180,11 @@ def valve_command_from(node: Node, data: bytes) -> tuple[int, Vector] | None:
         if not _finite(node, topic, ("voltage",), numbers[1:], 3):
             return None
         return numbers[0], np.array(numbers[1:])
-    fields = _decoded(node, wire.VALVE_COMMAND, data, topic)
-    if fields is None:
+    msg = _decoded(node, wire.VALVE_COMMAND, data, topic)
+    if msg is None:
         return None
-    arrays = _arrays(node, topic, fields[2], ("voltage",), fields[3:])  # type: ignore[arg-type]
-    return None if arrays is None else (int(fields[0]), arrays[0])  # type: ignore[call-overload]
+    arrays = _arrays(node, topic, msg.name, ("voltage",), (msg.voltage,))
+    return None if arrays is None else (stamp_ns(msg.header), arrays[0])
 
 
 def _v3(values: Vector | None) -> Sequence[float]:
@@ -234,8 +246,8 @@ def controller_diagnostics_msg(
 ) -> bytes:
     layout = _DIAGNOSTICS_LAYOUTS.get(law)
     if layout is None:  # one per law string (a node has one or two)
-        template = (0, "", law, _NAMES, _ZERO3, _ZERO3, _ZERO3, _ZERO3, (False,) * 3, (0,) * 3)
-        layout = _DIAGNOSTICS_LAYOUTS[law] = wire.Layout(wire.CONTROLLER_DIAGNOSTICS, template)
+        shape = _per_joint(*_DIAGNOSTICS_ARRAYS, law=law)
+        layout = _DIAGNOSTICS_LAYOUTS[law] = wire.Layout(wire.CONTROLLER_DIAGNOSTICS, shape)
     saturated = [bool(abs(u) >= s) for u, s in zip(voltage, u_sat, strict=True)]
     return layout.pack(
         t_ns,
@@ -248,13 +260,21 @@ def controller_diagnostics_msg(
     )
 
 
+_DIAGNOSTICS_ARRAYS = (
+    "position_error", "velocity_estimate", "integral", "control_voltage", "saturated", "augmentation_count",
+)  # fmt: skip
 _DIAGNOSTICS_LAYOUTS: dict[str, wire.Layout] = {}
 
 
 def estimate_msg(t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, valid: bool) -> bytes:
-    return wire.encode(
-        wire.ENVIRONMENT_ESTIMATE, (t_ns, "", estimator, float(x_e_hat), float(k_e_hat), bool(valid))
-    )
+    layout = _ESTIMATE_LAYOUTS.get(estimator)
+    if layout is None:  # one per estimator name (a node has one)
+        shape = {"estimator": estimator}
+        layout = _ESTIMATE_LAYOUTS[estimator] = wire.Layout(wire.ENVIRONMENT_ESTIMATE, shape)
+    return layout.pack(t_ns, float(x_e_hat), float(k_e_hat), bool(valid))
+
+
+_ESTIMATE_LAYOUTS: dict[str, wire.Layout] = {}
 
 
 # -- the driver's safety state (on change only: typed messages, no per-sample cost) ------------------------

@@ -1,424 +1,235 @@
-"""The chain's messages as the CDR bytes that cross the middleware, encoded and decoded with ``struct``.
+"""The chain's messages as the CDR bytes that cross the middleware, their layouts derived from the interface
+definitions.
 
 rclpy turns every message into a Python object field by field (a ``JointState`` costs ≈ 80 µs to receive and
 ≈ 80 µs to build and publish on this machine); the chain moves ten such messages per 2 ms period through
 six processes, which alone saturated two cores. The nodes therefore subscribe with ``raw=True`` and publish
-``bytes``: this module reads and writes exactly the serialized form rmw_fastrtps uses (XCDR1, the ROS 2
-encapsulation header ``00 01 00 00`` = little-endian CDR, fields aligned to their size relative to the start
-of the payload), so every other ROS 2 node — typed subscribers, ``ros2 topic echo``, bags — sees ordinary
-messages. Big-endian CDR (header ``00 00``) is read too; what is written is always little-endian.
+``bytes`` in exactly the serialized form rmw_fastrtps uses (XCDR1, the ROS 2 encapsulation header
+``00 01 00 00`` = little-endian CDR, fields aligned to their size relative to the start of the payload), so
+every other ROS 2 node — typed subscribers, ``ros2 topic echo``, bags — sees ordinary messages.
 
-A message layout is a :data:`Schema`, a string of field kinds, one character per field in ``.msg`` order:
+Every layout comes from the message definitions themselves: :data:`TYPESTORE` is rosbags' typestore of ROS 2
+Jazzy with ``hydro_msgs/msg/*.msg`` registered from the installed package, and nothing here spells a field.
 
-====  ==============================================  =====================================
-kind  ROS field                                       Python value
-====  ==============================================  =====================================
-``H`` ``std_msgs/Header``                             two values: stamp [ns] (int), frame_id
-``T`` ``builtin_interfaces/Time``                     stamp [ns] (int)
-``s`` ``string``                                      str
-``S`` ``string[]``                                    tuple of str
-``d`` ``float64``                                     float
-``D`` ``float64[]``                                   tuple of float
-``V`` ``geometry_msgs/Vector3``                       tuple of 3 floats
-``?`` ``bool``                                        bool
-``B`` ``bool[]``                                      tuple of bool
-``U`` ``uint32[]``                                    tuple of int
-====  ==============================================  =====================================
-
-:func:`decode` raises :class:`WireError` (a ``ValueError``) with the reason for bytes that do not hold the
-layout (truncated, wrong encapsulation, a string without its terminator); the tests check every schema
-against rclpy's own serializer and rosbags' in both directions.
+- :class:`Layout`, the fast path: a message type whose strings and sequence lengths are fixed (the chain's
+  joint names, 3-element arrays, its frame ids) has its numbers at fixed offsets, written and read with one
+  ``struct`` call; the layout is checked against rosbags' serializer when it is built.
+- :func:`decode`, every other shape (another driver's frame id or joint order, big-endian CDR): rosbags'
+  deserializer, its message object returned; bytes that do not hold the type raise :class:`WireError` (a
+  ``ValueError``) with the reason.
 """
 
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
-Schema = str
+from ament_index_python.packages import get_package_share_directory
+from rosbags.interfaces import Nodetype
+from rosbags.serde import SerdeError
 
-#: Layouts of the messages the chain moves (hydro_msgs/msg/*.msg and the standard ones the driver speaks).
-JOINT_STATE: Schema = "HSDDD"  # sensor_msgs/JointState
-WRENCH_STAMPED: Schema = "HVV"  # geometry_msgs/WrenchStamped: force, torque
-CLOCK: Schema = "T"  # rosgraph_msgs/Clock
-ACTUATOR_STATE: Schema = "HSDDdDD"  # hydro_msgs/ActuatorState
-#: hydro_msgs/CartesianReference: position, velocity, acceleration, force
-CARTESIAN_REFERENCE: Schema = "HVVVV"
-JOINT_SETPOINT: Schema = "HSDDD"  # hydro_msgs/JointSetpoint: name, position, velocity, acceleration
-VALVE_COMMAND: Schema = "HSD"  # hydro_msgs/ValveCommand: name, voltage
-CONTROLLER_DIAGNOSTICS: Schema = "HsSDDDDBU"  # hydro_msgs/ControllerDiagnostics
-#: hydro_msgs/EnvironmentEstimate: estimator, location, stiffness, valid
-ENVIRONMENT_ESTIMATE: Schema = "Hsdd?"
+from hydro.bag import typestore_with
+
+#: ROS 2 Jazzy's standard types and hydro_msgs, from their definitions (the installed ``msg/*.msg``).
+TYPESTORE = typestore_with({"hydro_msgs": Path(get_package_share_directory("hydro_msgs")) / "msg"})
+
+#: The message types the chain moves (hydro_msgs and the standard ones the driver speaks).
+JOINT_STATE = "sensor_msgs/msg/JointState"
+WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
+CLOCK = "rosgraph_msgs/msg/Clock"
+ACTUATOR_STATE = "hydro_msgs/msg/ActuatorState"
+CARTESIAN_REFERENCE = "hydro_msgs/msg/CartesianReference"
+JOINT_SETPOINT = "hydro_msgs/msg/JointSetpoint"
+VALVE_COMMAND = "hydro_msgs/msg/ValveCommand"
+CONTROLLER_DIAGNOSTICS = "hydro_msgs/msg/ControllerDiagnostics"
+ENVIRONMENT_ESTIMATE = "hydro_msgs/msg/EnvironmentEstimate"
+
+#: A nested message read as one number: a time, as int nanoseconds.
+TIME = "builtin_interfaces/msg/Time"
 
 _LITTLE = b"\x00\x01\x00\x00"
 _NS = 1_000_000_000
+_U32 = struct.Struct("<I")
+#: struct code and size of each fixed-size ROS base type (CDR aligns each to its size)
+_NUMBERS: dict[str, tuple[str, int]] = {
+    "bool": ("?", 1), "byte": ("B", 1), "char": ("B", 1), "int8": ("b", 1), "uint8": ("B", 1),
+    "int16": ("h", 2), "uint16": ("H", 2), "int32": ("i", 4), "uint32": ("I", 4),
+    "int64": ("q", 8), "uint64": ("Q", 8), "float32": ("f", 4), "float64": ("d", 8),
+}  # fmt: skip
+
+#: What a :class:`Layout` takes for a field of fixed shape: a string field's text, a string sequence's
+#: texts, a number sequence's length.
+Shape = Mapping[str, "str | int | Sequence[str]"]
 
 
 class WireError(ValueError):
-    """Bytes that do not hold the expected message layout."""
+    """Bytes that do not hold the expected message type."""
 
 
-class _Structs:
-    """Precompiled ``struct`` formats of one byte order."""
+def decode(msgtype: str, data: bytes) -> Any:
+    """The message ``data`` of type ``msgtype`` as rosbags' message object (big- or little-endian CDR).
 
-    def __init__(self, order: str) -> None:
-        self.u32 = struct.Struct(order + "I")
-        self.time = struct.Struct(order + "iI")
-        self.f64 = struct.Struct(order + "d")
-        self.vec3 = struct.Struct(order + "3d")
-        self.order = order
-        self._arrays: dict[tuple[str, int], struct.Struct] = {}
-
-    def array(self, code: str, n: int) -> struct.Struct:
-        key = (code, n)
-        compiled = self._arrays.get(key)
-        if compiled is None:
-            compiled = self._arrays[key] = struct.Struct(f"{self.order}{n}{code}")
-        return compiled
-
-
-_LE, _BE = _Structs("<"), _Structs(">")
-
-
-# -- decoding: one reader per field kind, (payload, pos, structs) → (value, next pos) ------------------------
-def _read_string(data: bytes, pos: int, s: _Structs) -> tuple[str, int]:
-    pos += -pos % 4
-    (n,) = s.u32.unpack_from(data, pos)
-    pos += 4
-    if n == 0:  # strictly CDR sends 1 (the terminator) for "", some writers send 0
-        return "", pos
-    if n > len(data) - pos or data[pos + n - 1] != 0:
-        raise WireError(f"malformed string (length {n}) at payload byte {pos - 4} of {len(data)}")
-    try:
-        return data[pos : pos + n - 1].decode(), pos + n
-    except UnicodeDecodeError as exc:
-        raise WireError(f"string at payload byte {pos - 4} is not UTF-8") from exc
-
-
-def _read_time(data: bytes, pos: int, s: _Structs) -> tuple[int, int]:
-    pos += -pos % 4
-    sec, nsec = s.time.unpack_from(data, pos)
-    return sec * _NS + nsec, pos + 8
-
-
-def _read_count(data: bytes, pos: int, s: _Structs, width: int, what: str) -> tuple[int, int]:
-    """A sequence's length (aligned uint32) → (n, pos after it); WireError if n entries of ``width``
-    bytes cannot fit in what is left."""
-    pos += -pos % 4
-    (n,) = s.u32.unpack_from(data, pos)
-    pos += 4
-    if width * n > len(data) - pos:
-        raise WireError(f"{what} sequence of {n} entries runs past the {len(data)}-byte message")
-    return n, pos
-
-
-def _read_strings(data: bytes, pos: int, s: _Structs) -> tuple[tuple[str, ...], int]:
-    n, pos = _read_count(data, pos, s, 1, "string")
-    items = []
-    for _ in range(n):
-        text, pos = _read_string(data, pos, s)
-        items.append(text)
-    return tuple(items), pos
-
-
-def _read_f64(data: bytes, pos: int, s: _Structs) -> tuple[float, int]:
-    pos += -pos % 8
-    return s.f64.unpack_from(data, pos)[0], pos + 8
-
-
-def _read_f64s(data: bytes, pos: int, s: _Structs) -> tuple[tuple[float, ...], int]:
-    n, pos = _read_count(data, pos, s, 8, "float64")
-    if n == 0:
-        return (), pos
-    pos += -pos % 8  # the elements are 8-aligned (a struct.error past the end becomes a WireError)
-    return s.array("d", n).unpack_from(data, pos), pos + 8 * n
-
-
-def _read_u32s(data: bytes, pos: int, s: _Structs) -> tuple[tuple[int, ...], int]:
-    n, pos = _read_count(data, pos, s, 4, "uint32")
-    return s.array("I", n).unpack_from(data, pos), pos + 4 * n
-
-
-def _read_bools(data: bytes, pos: int, s: _Structs) -> tuple[tuple[bool, ...], int]:
-    n, pos = _read_count(data, pos, s, 1, "bool")
-    return tuple(b != 0 for b in data[pos : pos + n]), pos + n
-
-
-def _read_vec3(data: bytes, pos: int, s: _Structs) -> tuple[tuple[float, float, float], int]:
-    pos += -pos % 8
-    return s.vec3.unpack_from(data, pos), pos + 24
-
-
-def _read_bool(data: bytes, pos: int, s: _Structs) -> tuple[bool, int]:
-    if pos >= len(data):
-        raise WireError("bool past the end of the message")
-    return data[pos] != 0, pos + 1
-
-
-_READERS = {
-    "T": _read_time,
-    "s": _read_string,
-    "S": _read_strings,
-    "d": _read_f64,
-    "D": _read_f64s,
-    "U": _read_u32s,
-    "B": _read_bools,
-    "V": _read_vec3,
-    "?": _read_bool,
-}
-
-
-def _compiled(schema: Schema, table: dict[str, Any], cache: dict[Schema, tuple[Any, ...]]) -> tuple[Any, ...]:
-    """The per-field functions of ``schema`` from ``table`` (kind → function), a Header (``H``) being its
-    Time and string; cached per schema."""
-    functions = cache.get(schema)
-    if functions is None:
-        unknown = set(schema) - set(table) - {"H"}
-        if unknown:
-            raise ValueError(f"unknown field kind(s) {sorted(unknown)} in schema {schema!r}")
-        functions = cache[schema] = tuple(table[k] for k in schema.replace("H", "Ts"))
-    return functions
-
-
-_COMPILED_READERS: dict[Schema, tuple[Any, ...]] = {}
-
-
-def decode(schema: Schema, data: bytes) -> tuple[Any, ...]:
-    """The field values (as :func:`encode` takes them) of the CDR message ``data`` of layout ``schema``."""
+    rosbags' own deserializer, without its check that nothing follows the message: rclpy's serializer (a
+    typed peer) leaves up to 8 uninitialised bytes after a message with empty sequences, which a bag
+    reader may refuse but a subscriber must read.
+    """
     if len(data) < 4 or data[0] != 0 or data[1] > 1:
-        raise WireError(f"not a CDR message (encapsulation header {bytes(data[:4]).hex()})")
-    s = _LE if data[1] == 1 else _BE
-    payload = bytes(data[4:])  # CDR aligns relative to the payload
-    out = []
-    pos = 0
+        raise WireError(f"not a {msgtype}: not CDR (encapsulation header {bytes(data[:4]).hex()})")
+    msgdef = TYPESTORE.get_msgdef(msgtype)
+    read = msgdef.deserialize_cdr_le if data[1] == 1 else msgdef.deserialize_cdr_be
     try:
-        for read in _compiled(schema, _READERS, _COMPILED_READERS):
-            value, pos = read(payload, pos, s)
-            out.append(value)
-    except struct.error as exc:
-        raise WireError(f"message truncated ({len(data)} bytes): {exc}") from exc
-    return tuple(out)
+        message, _end = read(data[4:], 0, msgdef.cls, TYPESTORE)  # CDR aligns relative to the payload
+    except (SerdeError, struct.error, UnicodeDecodeError, ValueError, IndexError) as exc:
+        raise WireError(f"not a {msgtype} ({len(data)} bytes): {exc}") from None
+    return message
 
 
-# -- encoding: one writer per field kind, (payload, value) appended in place ------------------------------
-def _pad(out: bytearray, size: int) -> None:
-    pad = -len(out) % size
-    if pad:
-        out += b"\x00" * pad
-
-
-def _write_string(out: bytearray, text: str) -> None:
-    raw = text.encode()
-    _pad(out, 4)
-    out += _LE.u32.pack(len(raw) + 1)
-    out += raw
-    out += b"\x00"
-
-
-def _write_time(out: bytearray, t_ns: int) -> None:
-    _pad(out, 4)
-    out += _LE.time.pack(*divmod(int(t_ns), _NS))
-
-
-def _write_strings(out: bytearray, items: Sequence[str]) -> None:
-    _pad(out, 4)
-    out += _LE.u32.pack(len(items))
-    for text in items:
-        _write_string(out, text)
-
-
-def _write_f64(out: bytearray, value: float) -> None:
-    _pad(out, 8)
-    out += _LE.f64.pack(value)
-
-
-def _write_f64s(out: bytearray, items: Sequence[float]) -> None:
-    n = len(items)
-    _pad(out, 4)
-    out += _LE.u32.pack(n)
-    if n:
-        _pad(out, 8)
-        out += _LE.array("d", n).pack(*items)
-
-
-def _write_u32s(out: bytearray, items: Sequence[int]) -> None:
-    _pad(out, 4)
-    out += _LE.u32.pack(len(items))
-    out += _LE.array("I", len(items)).pack(*items)
-
-
-def _write_bools(out: bytearray, items: Sequence[bool]) -> None:
-    _pad(out, 4)
-    out += _LE.u32.pack(len(items))
-    out += bytes(1 if b else 0 for b in items)
-
-
-def _write_vec3(out: bytearray, value: Sequence[float]) -> None:
-    _pad(out, 8)
-    out += _LE.vec3.pack(*value)
-
-
-def _write_bool(out: bytearray, value: bool) -> None:
-    out += b"\x01" if value else b"\x00"
-
-
-_WRITERS = {
-    "T": _write_time,
-    "s": _write_string,
-    "S": _write_strings,
-    "d": _write_f64,
-    "D": _write_f64s,
-    "U": _write_u32s,
-    "B": _write_bools,
-    "V": _write_vec3,
-    "?": _write_bool,
-}
-_COMPILED_WRITERS: dict[Schema, tuple[Any, ...]] = {}
-
-
-def encode(schema: Schema, values: Sequence[Any]) -> bytes:
-    """``values`` (one per field, two for ``H``) as the CDR bytes of a message of layout ``schema``."""
-    writers = _compiled(schema, _WRITERS, _COMPILED_WRITERS)
-    if len(values) != len(writers):
-        raise ValueError(f"schema {schema!r} takes {len(writers)} values, got {len(values)}")
-    out = bytearray()
-    for write, value in zip(writers, values, strict=True):
-        write(out, value)
-    return _LITTLE + out
-
-
-# -- fixed layouts: one struct call for a message whose strings and sequence lengths are known -------------
 class Layout:
-    """The byte layout of a ``schema`` message whose strings and sequence lengths are those of ``template``.
+    """The byte layout of a ``msgtype`` message whose strings and sequence lengths are fixed by ``shape``.
 
-    The chain's messages always have the same shape (joint names ``joint_1..3``, 3-element arrays, an empty
-    frame id), so their numbers sit at fixed offsets: :meth:`pack` writes one with a single ``struct`` call
-    and :meth:`unpack` reads one, returning ``None`` (use :func:`decode`) when the bytes have another shape —
-    another driver's frame id or joint order, big-endian CDR. Padding is ignored on reading (rclpy leaves it
-    uninitialised) and written as zeros.
-
-    Numbers are the template's time, float, bool and uint32 fields flattened in ``.msg`` order, a time as
-    one int [ns].
+    ``shape`` maps a field's dotted path (``name``, ``header.frame_id``, ``position``) to its fixed value:
+    the text of a string, the texts of a string sequence, the length of a number sequence. A string not
+    named is empty, a sequence not named has no entries. The numbers of a message are then its time and
+    number fields flattened in ``.msg`` order, a time as one int [ns]: :meth:`pack` writes a message with a
+    single ``struct`` call and :meth:`unpack` reads one, returning ``None`` (use :func:`decode`) when the
+    bytes have another shape — another driver's frame id or joint order, big-endian CDR. Padding is ignored
+    on reading (rclpy leaves it uninitialised) and written as zeros.
     """
 
-    def __init__(self, schema: Schema, template: Sequence[Any]) -> None:
-        writers = _compiled(schema, _WRITERS, _COMPILED_WRITERS)
-        if len(template) != len(writers):
-            raise ValueError(f"schema {schema!r} takes {len(writers)} values, got {len(template)}")
-        kinds = schema.replace("H", "Ts")  # a Header is its Time and its frame_id string
-        fmt: list[str] = []
-        constants: list[bytes] = []
-        args: list[tuple[str, int]] = []  # ("c", index of constant) | ("n", index of number) | ("t", number)
-        self._times: list[int] = []  # positions in the unpacked tuple of each time's seconds
-        size = 0  # payload bytes so far
-        n_numbers = 0
-        pending = bytearray()  # constant bytes not yet emitted
-
-        def flush() -> None:
-            if pending:
-                fmt.append(f"{len(pending)}s")
-                args.append(("c", len(constants)))
-                constants.append(bytes(pending))
-                pending.clear()
-
-        def pad(align: int) -> None:
-            nonlocal size
-            n = -size % align
-            if n:
-                flush()
-                fmt.append(f"{n}x")
-                size += n
-
-        def constant(raw: bytes) -> None:
-            nonlocal size
-            pending.extend(raw)
-            size += len(raw)
-
-        def numbers(code: str, count: int, width: int) -> None:
-            nonlocal size, n_numbers
-            flush()
-            if count:
-                fmt.append(f"{count}{code}")
-            for _ in range(count):
-                args.append(("n", n_numbers))
-                n_numbers += 1
-            size += count * width
-
-        for kind, value in zip(kinds, template, strict=True):
-            if kind == "T":
-                pad(4)
-                flush()
-                fmt.append("iI")
-                args.append(("t", n_numbers))
-                n_numbers += 1
-                size += 8
-            elif kind == "s":
-                pad(4)
-                raw = value.encode()
-                constant(_LE.u32.pack(len(raw) + 1) + raw + b"\x00")
-            elif kind == "S":
-                pad(4)
-                constant(_LE.u32.pack(len(value)))
-                for text in value:
-                    pad(4)
-                    raw = text.encode()
-                    constant(_LE.u32.pack(len(raw) + 1) + raw + b"\x00")
-            elif kind == "d":
-                pad(8)
-                numbers("d", 1, 8)
-            elif kind in "DUB":
-                pad(4)
-                constant(_LE.u32.pack(len(value)))
-                if kind == "D" and len(value):
-                    pad(8)
-                numbers({"D": "d", "U": "I", "B": "?"}[kind], len(value), {"D": 8, "U": 4, "B": 1}[kind])
-            elif kind == "V":
-                pad(8)
-                numbers("d", 3, 8)
-            elif kind == "?":
-                numbers("?", 1, 1)
-        flush()
-        self.schema = schema
-        self.n_numbers = n_numbers
-        self._struct = struct.Struct("<4s" + "".join(fmt))
+    def __init__(self, msgtype: str, shape: Shape | None = None) -> None:
+        if msgtype not in TYPESTORE.fielddefs:
+            raise ValueError(f"unknown message type {msgtype}")
+        self.msgtype = msgtype
+        self._shape = dict(shape or {})
+        self._used: set[str] = set()
+        self._fmt: list[str] = []
+        self._constants: list[bytes] = []
+        #: ("c", index of constant) | ("n", index of number) | ("t", index of number): the struct's arguments
+        self._args: list[tuple[str, int]] = []
+        self._size = 0  # payload bytes so far
+        self.n_numbers = 0
+        self._pending = bytearray()  # constant bytes not yet emitted
+        self._fields(msgtype, "")
+        self._flush()
+        unknown = sorted(set(self._shape) - self._used)
+        if unknown:
+            raise ValueError(f"{msgtype} has no string or sequence field {', '.join(unknown)}")
+        self._struct = struct.Struct("<4s" + "".join(self._fmt))
         self.size = self._struct.size
-        self._constants = tuple(constants)
-        # positions in the unpacked tuple (entry 0 is the encapsulation header)
+        self._pack, self._unpack = self._compile()
+        self._check()
+
+    # -- the layout, field by field from the definition --------------------------------------------------
+    def _fields(self, msgtype: str, prefix: str) -> None:
+        _consts, fields = TYPESTORE.fielddefs[msgtype]
+        for name, (kind, detail) in fields:
+            path = f"{prefix}{name}"
+            if kind == Nodetype.NAME:
+                if detail == TIME:
+                    self._pad(4)
+                    self._flush()
+                    self._fmt.append("iI")
+                    self._args.append(("t", self.n_numbers))
+                    self.n_numbers += 1
+                    self._size += 8
+                else:
+                    self._fields(str(detail), f"{path}.")
+            elif kind == Nodetype.BASE:
+                if detail[0] == "string":
+                    text = self._fixed(path, str, "")
+                    self._string(text)
+                else:
+                    self._numbers(path, detail[0], 1)
+            elif kind == Nodetype.ARRAY:
+                element, length = detail
+                if element[0] != Nodetype.BASE or element[1][0] == "string":
+                    raise ValueError(f"{msgtype}.{path}: only arrays of numbers have a fixed layout")
+                self._numbers(path, element[1][0], length)
+            elif kind == Nodetype.SEQUENCE:
+                element, _bound = detail
+                if element[0] != Nodetype.BASE:
+                    raise ValueError(f"{msgtype}.{path}: a sequence of messages has no fixed layout")
+                self._pad(4)
+                if element[1][0] == "string":
+                    texts = self._fixed(path, tuple, ())
+                    self._constant(_U32.pack(len(texts)))
+                    for text in texts:
+                        self._pad(4)
+                        self._string(str(text))
+                else:
+                    length = self._fixed(path, int, 0)
+                    self._constant(_U32.pack(length))
+                    if length:
+                        self._numbers(path, element[1][0], length)
+
+    def _fixed(self, path: str, kind: type, default: Any) -> Any:
+        value = self._shape.get(path, default)
+        if kind is tuple and isinstance(value, list | tuple) and all(isinstance(v, str) for v in value):
+            value = tuple(value)
+        if isinstance(value, bool) or not isinstance(value, kind):
+            raise ValueError(f"{self.msgtype}.{path} takes {kind.__name__}, got {value!r}")
+        if kind is int and value < 0:
+            raise ValueError(f"{self.msgtype}.{path}: a sequence length is >= 0, got {value}")
+        self._used.add(path)
+        return value
+
+    def _numbers(self, path: str, basename: str, count: int) -> None:
+        if basename not in _NUMBERS:
+            raise ValueError(f"{self.msgtype}.{path}: {basename} has no fixed layout")
+        code, width = _NUMBERS[basename]
+        self._pad(width)
+        self._flush()
+        self._fmt.append(f"{count}{code}")
+        for _ in range(count):
+            self._args.append(("n", self.n_numbers))
+            self.n_numbers += 1
+        self._size += count * width
+
+    def _string(self, text: str) -> None:
+        self._pad(4)
+        raw = text.encode()
+        self._constant(_U32.pack(len(raw) + 1) + raw + b"\x00")
+
+    def _pad(self, align: int) -> None:
+        n = -self._size % align
+        if n:
+            self._flush()
+            self._fmt.append(f"{n}x")
+            self._size += n
+
+    def _constant(self, raw: bytes) -> None:
+        self._pending.extend(raw)
+        self._size += len(raw)
+
+    def _flush(self) -> None:
+        if self._pending:
+            self._fmt.append(f"{len(self._pending)}s")
+            self._args.append(("c", len(self._constants)))
+            self._constants.append(bytes(self._pending))
+            self._pending.clear()
+
+    # -- straight-line pack/unpack -----------------------------------------------------------------------
+    def _compile(self) -> tuple[Callable[..., bytes], Callable[[bytes], list[Any] | None]]:
+        """Pack/unpack functions for this layout (one struct call each, no per-field loop)."""
         const_positions: list[int] = []
         number_positions: list[tuple[str, int]] = []
-        at = 1
-        for what, _index in args:
+        at = 1  # entry 0 of the unpacked tuple is the encapsulation header
+        for what, _index in self._args:
             if what == "c":
                 const_positions.append(at)
                 at += 1
-            elif what == "t":
-                number_positions.append(("t", at))
-                at += 2
             else:
-                number_positions.append(("n", at))
-                at += 1
-        self._const_positions = tuple(const_positions)
-        self._number_positions = tuple(number_positions)
-        self._template_args = args
-        self._pack, self._unpack = self._compile()
-
-    def _compile(self) -> tuple[Any, Any]:
-        """Straight-line pack/unpack functions for this layout (one struct call each, no per-field loop)."""
+                number_positions.append((what, at))
+                at += 2 if what == "t" else 1
         names = [f"n{i}" for i in range(self.n_numbers)]
-        args = ["LITTLE"]
-        for what, index in self._template_args:
-            args.append(
-                f"C[{index}]"
-                if what == "c"
-                else f"*divmod(int(n{index}), NS)"
-                if what == "t"
-                else f"n{index}"
-            )
-        checks = " or ".join(f"v[{p}] != C[{i}]" for i, p in enumerate(self._const_positions)) or "False"
-        picks = ", ".join(
-            f"v[{p}] * NS + v[{p + 1}]" if what == "t" else f"v[{p}]" for what, p in self._number_positions
-        )
+        args = ["LITTLE"] + [
+            f"C[{i}]" if what == "c" else f"*divmod(int(n{i}), NS)" if what == "t" else f"n{i}"
+            for what, i in self._args
+        ]
+        checks = " or ".join(f"v[{p}] != C[{i}]" for i, p in enumerate(const_positions)) or "False"
+        picks = ", ".join(f"v[{p}] * NS + v[{p + 1}]" if w == "t" else f"v[{p}]" for w, p in number_positions)
         source = (
             f"def pack({', '.join(names)}):\n"
             f"    return PACK({', '.join(args)})\n"
@@ -434,19 +245,51 @@ class Layout:
             "PACK": self._struct.pack,
             "UNPACK": self._struct.unpack_from,
             "LITTLE": _LITTLE,
-            "C": self._constants,
+            "C": tuple(self._constants),
             "NS": _NS,
             "SIZE": self.size,
         }
-        exec(compile(source, f"<wire.Layout {self.schema}>", "exec"), namespace)  # our own generated text
+        exec(compile(source, f"<wire.Layout {self.msgtype}>", "exec"), namespace)  # our own generated text
         return namespace["pack"], namespace["unpack"]
+
+    def _check(self) -> None:
+        """The layout is rosbags' serialization of the type: a message packed here reads back and
+        re-serializes to the same bytes there (distinct numbers, so a field out of place shows)."""
+        numbers = [_probe(i, code) for i, code in enumerate(self._codes())]
+        packed = self.pack(*numbers)
+        again = bytes(TYPESTORE.serialize_cdr(decode(self.msgtype, packed), self.msgtype, little_endian=True))
+        if again != packed or self.unpack(packed) != numbers:
+            raise AssertionError(f"wire.Layout of {self.msgtype} disagrees with its definition")
+
+    def _codes(self) -> list[str]:
+        """The struct code of each number ("t" for a time)."""
+        codes: list[str] = []
+        for entry in self._fmt:
+            if entry.endswith(("s", "x")):
+                continue
+            if entry == "iI":
+                codes.append("t")
+            else:
+                codes.extend(entry[-1] * int(entry[:-1]))
+        return codes
 
     def pack(self, *numbers: Any) -> bytes:
         """The message with these numbers (``n_numbers`` of them; a time as int ns)."""
         if len(numbers) != self.n_numbers:
-            raise ValueError(f"layout of {self.schema!r} takes {self.n_numbers} numbers, got {len(numbers)}")
-        return self._pack(*numbers)  # type: ignore[no-any-return]
+            raise ValueError(f"layout of {self.msgtype} takes {self.n_numbers} numbers, got {len(numbers)}")
+        return self._pack(*numbers)
 
     def unpack(self, data: bytes) -> list[Any] | None:
         """The numbers of ``data`` if it has this layout (little-endian, same strings, lengths), else None."""
-        return self._unpack(data)  # type: ignore[no-any-return]
+        return self._unpack(data)
+
+
+def _probe(i: int, code: str) -> Any:
+    """A distinct value of struct ``code`` for the ``i``-th number ("t": a time [ns])."""
+    if code == "t":
+        return (1_000 + i) * _NS + i
+    if code == "?":
+        return i % 2 == 1
+    if code in "fd":
+        return float(i) + 0.5
+    return i + 1

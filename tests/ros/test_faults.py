@@ -39,6 +39,7 @@ class Probe:
         from geometry_msgs.msg import WrenchStamped
         from hydro_bringup import wire
         from hydro_bringup.messages import force_from, reference_from
+        from hydro_bringup.stamp_sync import stamp_ns
         from hydro_msgs.msg import ActuatorState, CartesianReference, ControllerDiagnostics, SafetyState
         from rclpy.node import Node
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -62,12 +63,12 @@ class Probe:
                 self.reference.setdefault(got[0], float(got[1].position[2]))
 
         def on_diagnostics(data: bytes) -> None:
-            fields = wire.decode(wire.CONTROLLER_DIAGNOSTICS, data)
-            self.integral.setdefault(int(fields[0]), tuple(fields[6]))  # type: ignore[arg-type]
+            msg = wire.decode(wire.CONTROLLER_DIAGNOSTICS, data)
+            self.integral.setdefault(stamp_ns(msg.header), tuple(msg.integral.tolist()))
 
         def on_actuator(data: bytes) -> None:
-            fields = wire.decode(wire.ACTUATOR_STATE, data)
-            self.applied.setdefault(int(fields[0]), list(fields[7]))  # type: ignore[call-overload]
+            msg = wire.decode(wire.ACTUATOR_STATE, data)
+            self.applied.setdefault(stamp_ns(msg.header), msg.applied_voltage.tolist())
 
         latched = QoSProfile(
             depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL

@@ -103,6 +103,7 @@ class Probe:
         rclpy = _ros("rclpy")
         msgs = _ros("hydro_msgs.msg")
         wire, messages = _ros("hydro_bringup.wire"), _ros("hydro_bringup.messages")
+        stamp_ns = _ros("hydro_bringup.stamp_sync").stamp_ns
         self._context = rclpy.Context()
         rclpy.init(context=self._context)
         self.node = node = _ros("rclpy.node").Node("fault_bench", context=self._context)
@@ -112,8 +113,8 @@ class Probe:
             return messages.force_from(node, data)
 
         def applied(data: bytes) -> Any:
-            fields = wire.decode(wire.ACTUATOR_STATE, data)
-            return int(fields[0]), list(fields[7])
+            msg = wire.decode(wire.ACTUATOR_STATE, data)
+            return stamp_ns(msg.header), msg.applied_voltage.tolist()
 
         def command(data: bytes) -> Any:
             got = messages.valve_command_from(node, data)
@@ -124,8 +125,8 @@ class Probe:
             return None if got is None else (got[0], [float(got[1].position[2])])
 
         def integral(data: bytes) -> Any:
-            fields = wire.decode(wire.CONTROLLER_DIAGNOSTICS, data)
-            return int(fields[0]), list(fields[6])
+            msg = wire.decode(wire.CONTROLLER_DIAGNOSTICS, data)
+            return stamp_ns(msg.header), msg.integral.tolist()
 
         #: topic → (stamp ns, monotonic ns when heard, value or message)
         self.received: dict[str, list[tuple[int, int, Any]]] = {}
