@@ -27,6 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hydro.scenario",),
     ("hydro.loops", "hydro.graph"),
     ("hydro.studies",),
+    ("hydro.design",),
     ("hydro.cli",),
 )
 #: Modules that import inside functions, each for a start-up cost measured and stated in its docstring

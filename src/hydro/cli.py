@@ -21,6 +21,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "hydro.studies.cli",
     "hydro.graph.cli",
     "hydro.graph.bag_cli",
+    "hydro.design.cli",
 )
 
 #: Command groups (``hydro bench …``, ``hydro study …``) shared by several modules.

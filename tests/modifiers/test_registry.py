@@ -33,8 +33,16 @@ def test_every_default_has_value_unit_and_source() -> None:
         defaults = yaml.safe_load(stream)
     for name, entries in defaults.items():
         for key, entry in entries.items():
-            assert set(entry) == {"value", "unit", "source"}, (name, key)
+            assert {"value", "unit", "source"} <= set(entry) <= {"value", "unit", "source", "tune"}, key
             assert entry["source"].startswith(("thesis", "assumed")), (name, key)
+            if "tune" in entry:  # search bounds of hydro tune: they hold the thesis value, with their reason
+                tune = entry["tune"]
+                assert set(tune) == {"bounds", "scale", "source"}, (name, key)
+                low, high = tune["bounds"]
+                assert low <= entry["value"] <= high and low < high, (name, key)
+                assert tune["scale"] in ("log", "linear"), (name, key)
+                assert tune["scale"] == "linear" or low > 0, (name, key)
+                assert tune["source"].startswith(("thesis", "assumed")), (name, key)
 
 
 def test_thesis_gains_are_the_defaults() -> None:

@@ -1,0 +1,35 @@
+"""The one door of :mod:`hydro.design` into the scenario API.
+
+Everything the design tools use of the scenario layer (loading and validating a scenario mapping, running it
+in process, its force metrics, the start pose) is imported here and nowhere else in the package, so a move
+of those modules is a one-line change in this file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hydro.loops.core import run_scenario
+from hydro.scenario.metrics import CONTACT_THRESHOLD_N, SETTLING_BAND, final_window
+from hydro.scenario.result import ScenarioResult
+from hydro.scenario.spec import STARTS, Scenario, load_scenario, scenario_from_mapping
+from hydro.scenario.wiring import start_joints
+
+#: The repository's scenario files (``scenarios/``); the thesis benchmark is the default base.
+SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
+BENCHMARK = SCENARIOS / "benchmark.yaml"
+
+__all__ = [
+    "BENCHMARK",
+    "CONTACT_THRESHOLD_N",
+    "SCENARIOS",
+    "SETTLING_BAND",
+    "STARTS",
+    "Scenario",
+    "ScenarioResult",
+    "final_window",
+    "load_scenario",
+    "run_scenario",
+    "scenario_from_mapping",
+    "start_joints",
+]
