@@ -43,6 +43,7 @@ DEFERRED_IMPORTS: frozenset[str] = frozenset(
         "hydro.graph.bag_cli",
         "hydro.studies.cli",
         "hydro.studies.benches",
+        "hydro.design.cli",
     }
 )
 

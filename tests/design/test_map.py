@@ -10,37 +10,38 @@ from pathlib import Path
 import pytest
 
 from hydro.cli import main
+from hydro.design import grid
 from hydro.design import map as robustness
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def test_grids_parse_as_the_issue_writes_them() -> None:
-    k = robustness.parse_grid(robustness.DEFAULT_STIFFNESS, "stiffness", log=True)
+    k = grid.parse_grid(grid.DEFAULT_STIFFNESS, "stiffness", log=True)
     assert len(k) == 12 and k[0] == pytest.approx(1e3) and k[-1] == pytest.approx(1e6)
     assert k[1] / k[0] == pytest.approx(k[-1] / k[-2])  # log-spaced
-    assert robustness.parse_grid("100:1000:3", "force", log=False) == [100.0, 550.0, 1000.0]
-    assert robustness.parse_grid(robustness.DEFAULT_FORCE, "force", log=False) == [150.0, 500.0, 1000.0]
+    assert grid.parse_grid("100:1000:3", "force", log=False) == [100.0, 550.0, 1000.0]
+    assert grid.parse_grid(grid.DEFAULT_FORCE, "force", log=False) == [150.0, 500.0, 1000.0]
     for bad in ("1e3:1e6", "0:10:3", "1e6:1e3:4", "a,b", "5:6:0"):
         with pytest.raises(ValueError, match="--stiffness takes LO:HI:N"):
-            robustness.parse_grid(bad, "stiffness", log=True)
+            grid.parse_grid(bad, "stiffness", log=True)
     with pytest.raises(ValueError, match="--start takes a comma list"):
-        robustness.parse_starts("touching,floating")
+        grid.parse_starts("touching,floating")
 
 
 def test_the_thesis_points_are_the_thesis_s_stiffnesses_and_set_points() -> None:
     tested = {7_000.0, 7_200.0, 10_000.0, 42_000.0, 70_000.0, 140_000.0}
-    for modifier, points in robustness.THESIS_POINTS.items():
-        assert modifier in robustness.MODIFIER_NAMES
+    for modifier, points in grid.THESIS_POINTS.items():
+        assert modifier in grid.MODIFIER_NAMES
         for p in points:
             assert p.k_e in tested and p.f_r in (150.0, 500.0, 1000.0) and p.figure.startswith("Fig")
             assert (p.kind == "experiment") == (p.noise > 0)
 
 
 @pytest.fixture(scope="module")
-def small_map(tmp_path_factory: pytest.TempPathFactory) -> tuple[robustness.MapResult, dict[str, Path]]:
+def small_map(tmp_path_factory: pytest.TempPathFactory) -> tuple[grid.MapResult, dict[str, Path]]:
     out = tmp_path_factory.mktemp("map")
-    spec = robustness.default_spec(
+    spec = grid.default_spec(
         "integral", stiffness="7e3:1.4e5:2", force="1000", starts="touching,gap_7cm", duration=3.0
     )
     result = robustness.run_map(spec, out, workers=2, progress=False)
@@ -48,7 +49,7 @@ def small_map(tmp_path_factory: pytest.TempPathFactory) -> tuple[robustness.MapR
 
 
 def test_a_map_writes_its_table_figures_and_report(
-    small_map: tuple[robustness.MapResult, dict[str, Path]],
+    small_map: tuple[grid.MapResult, dict[str, Path]],
 ) -> None:
     result, paths = small_map
     assert len(result.cells) == 4  # 2 stiffnesses x 1 set-point x 2 starts
@@ -75,7 +76,7 @@ def test_a_map_writes_its_table_figures_and_report(
 
 
 def test_the_store_makes_a_second_map_free(
-    small_map: tuple[robustness.MapResult, dict[str, Path]], tmp_path: Path
+    small_map: tuple[grid.MapResult, dict[str, Path]], tmp_path: Path
 ) -> None:
     result, paths = small_map
     again = robustness.run_map(result.spec, paths["json"].parent, workers=2, progress=False)
@@ -85,7 +86,7 @@ def test_the_store_makes_a_second_map_free(
 
 def test_compare_draws_every_given_scheme(tmp_path: Path) -> None:
     specs = [
-        robustness.default_spec(m, stiffness="70000:70000:1", force="1000", starts="touching", duration=2.0)
+        grid.default_spec(m, stiffness="70000:70000:1", force="1000", starts="touching", duration=2.0)
         for m in ("integral", "direct_adaptive")
     ]
     results = robustness.run_compare(specs, tmp_path, workers=2, progress=False)

@@ -13,8 +13,8 @@ from typing import Any
 import pytest
 
 from hydro.design import _scenario as api
-from hydro.design import batch, tune
-from hydro.design.map import read_parameters
+from hydro.design import batch, objective, tune
+from hydro.design.grid import read_parameters
 
 
 def _row(verdict: str = "regulated", **changes: Any) -> dict[str, Any]:
@@ -33,50 +33,52 @@ def _row(verdict: str = "regulated", **changes: Any) -> dict[str, Any]:
 
 
 def test_the_objective_is_the_worst_weighted_case_and_constraints_dominate() -> None:
-    spec = tune.make_spec("integral", "7000:140000", force_limit=2500.0)
+    spec = objective.make_spec("integral", "7000:140000", force_limit=2500.0)
     ratio = 20.0 ** (1.0 / 3.0)  # 4 log-spaced points over 7 000-140 000 N/m
     assert spec.stiffness == pytest.approx((7000.0, 7000.0 * ratio, 7000.0 * ratio**2, 140000.0), rel=1e-9)
     # J = 1·3 s + 0.1·5 % + 0.2·2 % = 3.9 s
-    assert tune.case_cost(_row(), spec.weights, spec.duration) == pytest.approx(3.9)
+    assert objective.case_cost(_row(), spec.weights, spec.duration) == pytest.approx(3.9)
     unsettled = _row(
         settling_time_band_s=None,
         metrics={"steady_state_error_n": 100.0, "overshoot_n": 0.0, "hunting_amplitude_n": 0.0},
     )
-    assert tune.case_cost(unsettled, spec.weights, spec.duration) == pytest.approx(20.0 + 10.0)
-    value, broken = tune.score([_row(), unsettled], spec)
+    assert objective.case_cost(unsettled, spec.weights, spec.duration) == pytest.approx(20.0 + 10.0)
+    value, broken = objective.score([_row(), unsettled], spec)
     assert value == pytest.approx(30.0) and broken == []
     for bad, reason in (
         (_row("lost contact"), "lost contact"),
         (_row("diverged"), "diverged"),
         (_row(peak_after_setpoint_n=2600.0), "above the 2500 N limit"),
     ):
-        value, broken = tune.score([_row(), bad], spec)
-        assert value == pytest.approx(tune.VIOLATION_COST + 3.9) and reason in broken[0]
+        value, broken = objective.score([_row(), bad], spec)
+        assert value == pytest.approx(objective.VIOLATION_COST + 3.9) and reason in broken[0]
 
 
 def test_bounds_come_from_modifiers_yaml_with_their_reasons() -> None:
-    names = [b.name for b in tune.bounds("direct_adaptive")]
+    names = [b.name for b in objective.bounds("direct_adaptive")]
     assert "g_0" not in names and "beta_2" in names and len(names) == 10  # initial position: not a gain
     for modifier in ("indirect_adaptive", "direct_adaptive", "integral", "rate_varying_integral"):
-        gains = tune.thesis_gains(modifier)
-        for b in tune.bounds(modifier):
+        gains = objective.thesis_gains(modifier)
+        for b in objective.bounds(modifier):
             assert b.low <= gains[b.name] <= b.high and b.source.startswith(("thesis", "assumed"))
     with pytest.raises(ValueError, match="no gains to tune"):
-        tune.bounds("known_environment")
+        objective.bounds("known_environment")
 
 
 @pytest.fixture(scope="module")
-def tuned(tmp_path_factory: pytest.TempPathFactory) -> tuple[tune.TuneResult, Path]:
-    spec = tune.make_spec("integral", "7000:140000:2", starts="touching", trials=4, duration=2.0)
+def tuned(tmp_path_factory: pytest.TempPathFactory) -> tuple[objective.TuneResult, Path]:
+    spec = objective.make_spec("integral", "7000:140000:2", starts="touching", trials=4, duration=2.0)
     folder = tmp_path_factory.mktemp("tune")
     result = tune.tune(spec, folder / "a", workers=2, progress=False)
     paths = tune.save(result, folder / "gains.yaml", folder / "a", "hydro tune (test)")
     return result, paths["gains"]
 
 
-def test_the_same_command_gives_the_same_gains(tuned: tuple[tune.TuneResult, Path], tmp_path: Path) -> None:
+def test_the_same_command_gives_the_same_gains(
+    tuned: tuple[objective.TuneResult, Path], tmp_path: Path
+) -> None:
     first, _ = tuned
-    assert first.trials[0].parameters == tune.thesis_gains("integral")  # the thesis's gains go first
+    assert first.trials[0].parameters == objective.thesis_gains("integral")  # the thesis's gains go first
     again = tune.tune(first.spec, tmp_path, workers=1, progress=False)  # a fresh store, another pool size
     assert [t.parameters for t in again.trials] == [t.parameters for t in first.trials]
     assert [t.value for t in again.trials] == [t.value for t in first.trials]
@@ -84,7 +86,7 @@ def test_the_same_command_gives_the_same_gains(tuned: tuple[tune.TuneResult, Pat
     assert first.best_trial.value <= first.trials[0].value
 
 
-def test_gains_yaml_is_a_scenario_parameter_block(tuned: tuple[tune.TuneResult, Path]) -> None:
+def test_gains_yaml_is_a_scenario_parameter_block(tuned: tuple[objective.TuneResult, Path]) -> None:
     result, gains = tuned
     parameters = read_parameters(gains)
     assert parameters == result.best  # exact floats through YAML
@@ -105,7 +107,7 @@ def test_gains_yaml_is_a_scenario_parameter_block(tuned: tuple[tune.TuneResult, 
 
 
 def test_the_modifier_node_takes_gains_yaml_as_its_params_file(
-    tuned: tuple[tune.TuneResult, Path], tmp_path: Path, stop_process: Any
+    tuned: tuple[objective.TuneResult, Path], tmp_path: Path, stop_process: Any
 ) -> None:
     rclpy = pytest.importorskip("rclpy")
     from rcl_interfaces.srv import GetParameters
@@ -162,12 +164,12 @@ def test_the_modifier_node_takes_gains_yaml_as_its_params_file(
 
 
 def test_direct_adaptive_is_also_seeded_with_its_integral_corner() -> None:
-    ((_, seed),) = tune.seed_trials("direct_adaptive")
-    space = {b.name: b for b in tune.bounds("direct_adaptive")}
+    ((_, seed),) = objective.seed_trials("direct_adaptive")
+    space = {b.name: b for b in objective.bounds("direct_adaptive")}
     assert set(seed) == set(space)
     for name, value in seed.items():
         assert space[name].low <= value <= space[name].high, name
     # (5.61) with the k_p / k_v adaptation off is the integral law with Γ = α1·ω_p: the thesis's 7e-5 m/(N s)
     assert seed["alpha_1"] * seed["omega_p"] == pytest.approx(7e-5)
     assert seed["k_p_0"] == 0.0 and seed["beta_2"] == space["beta_2"].low
-    assert tune.seed_trials("integral") == []
+    assert objective.seed_trials("integral") == []

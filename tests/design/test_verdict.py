@@ -42,7 +42,10 @@ def _result(f: np.ndarray, *, noise: float = 0.0, **changes: Any) -> Any:
         "x_e_hat": np.full(n, np.nan),
         "k_e_hat": np.full(n, np.nan),
         "status": np.zeros(n, dtype=np.int64),
+        "x_e": 0.13,
+        "k_e": 70_000.0,
         "sensor_noise": noise,
+        "settle_from": 0.0,
     }
     values.update(changes)
     return api.ScenarioResult(**values)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import matplotlib
 
@@ -18,10 +18,8 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
-from hydro.design.verdict import VERDICTS
-
-if TYPE_CHECKING:
-    from hydro.design.map import MapResult
+from hydro.design.grid import MapResult
+from hydro.design.verdict import VERDICTS, is_stable
 
 VERDICT_COLOURS: dict[str, str] = {
     "regulated": "#2ca02c",
@@ -248,8 +246,6 @@ def compare_figure(
 ) -> Path:
     """Every scheme's regulated cells on one figure: one panel per start; per scheme a band of set-point
     rows over the stiffness axis, filled where regulated, hatched where it hunts in contact."""
-    from hydro.design.verdict import is_stable
-
     names = list(labels) if labels is not None else [r.spec.modifier for r in results]
     starts = results[0].spec.starts
     forces = results[0].spec.force

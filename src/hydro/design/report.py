@@ -6,12 +6,13 @@ import os
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from hydro.design._scenario import SCENARIOS
+from hydro.design.grid import MapResult, stable_intervals
+from hydro.design.objective import TuneResult, bounds, case_cost, score, seed_trials
 from hydro.design.verdict import VERDICTS
-
-if TYPE_CHECKING:
-    from hydro.design.map import MapResult
+from hydro.modifiers.registry import parameter_entries
 
 RULES: tuple[tuple[str, str], ...] = (
     ("infeasible", "the plant refuses the start (e.g. the shoulder cannot hold 3 cm into a stiff plate)"),
@@ -73,8 +74,6 @@ def _relative(path: Path, folder: Path) -> str:
 
 def base_text(path: Path) -> str:
     """A scenario path as the repository names it (``scenarios/…``) when it is one of its files."""
-    from hydro.design._scenario import SCENARIOS
-
     try:
         return str(path.resolve().relative_to(SCENARIOS.parent))
     except ValueError:
@@ -88,8 +87,6 @@ def parameters_text(parameters: Mapping[str, Any]) -> str:
 
 
 def stable_region_lines(result: MapResult) -> list[str]:
-    from hydro.design.map import stable_intervals
-
     spec = result.spec
     regulated = sum(1 for c in result.cells if c["verdict"] == "regulated")
     lines = [
@@ -172,8 +169,6 @@ def map_report(result: MapResult, paths: Mapping[str, Path]) -> str:
 
 
 def compare_report(results: Sequence[MapResult], chart: Path | None) -> str:
-    from hydro.design.map import stable_intervals
-
     first = results[0].spec
     lines = [
         "# Which scheme for which job",
@@ -208,10 +203,10 @@ def compare_report(results: Sequence[MapResult], chart: Path | None) -> str:
     return "\n".join(lines)
 
 
-def tune_report(result: Any, maps: Sequence[MapResult], paths: Mapping[str, Path], command: str) -> str:
+def tune_report(
+    result: TuneResult, maps: Sequence[MapResult], paths: Mapping[str, Path], command: str
+) -> str:
     """report.md of ``hydro tune``: tuned against thesis gains at the tuning cases and on the whole map."""
-    from hydro.design.tune import bounds, case_cost, score
-
     spec = result.spec
     folder = paths["report"].parent
     best = result.best_trial
@@ -235,22 +230,18 @@ def tune_report(result: Any, maps: Sequence[MapResult], paths: Mapping[str, Path
         "| gain | unit | thesis | tuned | search bounds | bounds' reason |",
         "|---|---|---|---|---|---|",
     ]
-    from hydro.modifiers.registry import _defaults_file
-
-    entries = _defaults_file()[spec.modifier]
+    entries = parameter_entries(spec.modifier)
     for b in bounds(spec.modifier):
         scale = "log" if b.log else "linear"
         lines.append(
             f"| {b.name} | {entries[b.name]['unit']} | {fmt(result.thesis[b.name], 4)} | "
             f"{fmt(result.best[b.name], 4)} | [{fmt(b.low, 3)}, {fmt(b.high, 3)}] {scale} | {b.source} |"
         )
-    from hydro.design.tune import seed_trials
-
     for i, (why, _) in enumerate(seed_trials(spec.modifier), 1):
         lines += [
             "",
             f"Trial 0 is the thesis's gains; trial {i} is seeded: {why} (`seed_trials` in "
-            "`src/hydro/design/tune.py` gives the reason).",
+            "`src/hydro/design/objective.py` gives the reason).",
         ]
     lines += [
         "",

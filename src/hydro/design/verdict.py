@@ -62,6 +62,8 @@ from hydro.design._scenario import (
     start_joints,
 )
 from hydro.impedance.joint_setpoint import JOINT_LIMIT, UNREACHABLE
+from hydro.plant.kinematics import jacobian
+from hydro.plant.params import load_params
 
 VERDICTS: tuple[str, ...] = (
     "regulated",
@@ -87,9 +89,6 @@ CLAMPED_BITS = UNREACHABLE | JOINT_LIMIT
 
 def count_at_tool(scenario: Scenario) -> float:
     """One joint-2 encoder count seen at the tool along the force axis at the start pose [m]."""
-    from hydro.plant import load_params
-    from hydro.plant.kinematics import jacobian
-
     params = load_params(scenario.plant.params)
     q0 = start_joints(scenario, params.a2)
     column = jacobian(np.ascontiguousarray(q0), params.a2)[:, 1]
@@ -118,8 +117,6 @@ def peak_after_setpoint(f: np.ndarray, f_r: float) -> float | None:
 
 def judge(scenario: Scenario, result: ScenarioResult, metrics: dict[str, Any]) -> dict[str, Any]:
     """Verdict, its reason and the derived values of one run (see the module docstring)."""
-    from hydro.plant import load_params
-
     params = load_params(scenario.plant.params)
     t, f = np.asarray(result.t), np.asarray(result.f)
     f_r = float(result.f_r[-1])

@@ -39,6 +39,13 @@ def _defaults_file() -> dict[str, dict[str, dict[str, Any]]]:
     return loaded
 
 
+def parameter_entries(name: str) -> dict[str, dict[str, Any]]:
+    """The ``modifiers.yaml`` entries of modifier ``name`` as written (value, unit, source, tune bounds)."""
+    if name not in MODIFIERS:
+        raise ValueError(f"unknown modifier {name!r}; known: {sorted(MODIFIERS)}")
+    return dict(_defaults_file().get(name, {}))
+
+
 def default_parameters(name: str) -> dict[str, Any]:
     """The YAML defaults of modifier ``name`` as plain values (units and sources stripped)."""
     if name not in MODIFIERS:
