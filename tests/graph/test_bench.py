@@ -9,13 +9,12 @@ import pytest
 
 from hydro import topics
 from hydro.bag import BagWriter, typestore_with
-from hydro.base.timing import read_step_times, steal_model, steal_windows, step_timing
+from hydro.base.timing import read_step_times, steal_model, steal_percent, steal_windows, step_timing
 from hydro.graph.bench import (
     DRIVER_STATUS,
     chain_timing,
     driver_timing,
     lockstep_rate,
-    steal_percent,
 )
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -7,11 +7,13 @@ from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from hydro.loops.core import run_scenario
+from hydro.modifiers.registry import MODIFIERS
 from hydro.scenario.events import EventSpec
 from hydro.scenario.result import ScenarioResult
-from hydro.scenario.spec import load_scenario
+from hydro.scenario.spec import ModifierSpec, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -42,3 +44,22 @@ def test_two_runs_with_sensor_noise_are_identical(tmp_path: Path) -> None:
     again = ScenarioResult.load_npz(run_scenario(scenario).save_npz(tmp_path / "run.npz"))
     assert _equal(first, again) == []
     assert np.ptp(first.f[first.f > 0]) > 0.0  # the noise is on, so identity is not trivial
+
+
+@pytest.mark.parametrize("name", sorted(MODIFIERS))
+def test_fused_loop_equals_runner_for_every_modifier(name: str) -> None:
+    """The compiled loop runs each modifier's compiled tick in place of its ``step``: the same floats,
+    with sensor noise and a plate event on (off-line identification shortened so that it identifies,
+    and regulates, within the run)."""
+    parameters = {"phase_duration": 0.2, "average_window": 0.1} if name == "offline_identification" else {}
+    if name == "known_environment":
+        parameters = {"x_e": 0.13, "k_e": 70_000.0}
+    scenario = load_scenario(SCENARIOS / "experiment_42k.yaml").with_(
+        duration=0.8,
+        modifier=ModifierSpec(name, parameters),
+        events=(EventSpec(t=0.5, k_e=60_000.0),),
+    )
+    fused, runner = run_scenario(scenario, "fused"), run_scenario(scenario, "runner")
+    assert _equal(fused, runner) == []
+    if name == "offline_identification":
+        assert np.isfinite(fused.k_e_hat[-1])  # identified within the run: the service path was taken

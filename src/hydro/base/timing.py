@@ -133,3 +133,19 @@ def steal_model(windows: Sequence[tuple[float, float]], period: float) -> dict[s
         "real_time_factor_at_no_steal": round(period_ms / intercept, 2) if intercept > 0 else None,
         "real_time_below_steal_percent": round((period_ms - intercept) / slope, 1) if slope > 0 else None,
     }
+
+
+def cpu_times() -> tuple[int, int]:
+    """(steal, total) jiffies of all CPUs so far (/proc/stat; zeros where there is none)."""
+    try:
+        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return 0, 0
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
+def steal_percent(before: tuple[int, int], after: tuple[int, int]) -> float:
+    """Share of CPU time the hypervisor gave to other guests meanwhile [%]: on a shared host this, not the
+    load average, is what makes the same graph run at different speeds from one minute to the next."""
+    total = after[1] - before[1]
+    return round(100.0 * (after[0] - before[0]) / total, 1) if total > 0 else 0.0

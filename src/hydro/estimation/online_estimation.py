@@ -7,18 +7,24 @@ update laws (5.35),
 
 integrated here with one explicit Euler step per control period T (the estimates of sample k−1 and the
 measurement of sample k give the estimates of sample k), then projected onto the compact sets
-k̂_e ∈ [k̂⁻, k̂⁺], x̂_e ∈ [x̂⁻, x̂⁺] (thesis 5.4.2, point 2). The laws are not translation invariant: x is the
-absolute force-axis coordinate (docs/conventions.md: x = −z of the base frame, positive into the plate).
+k̂_e ∈ [k̂⁻, k̂⁺], x̂_e ∈ [x̂⁻, x̂⁺] (thesis 5.4.2, point 2). The laws are not translation invariant: x is
+the absolute force-axis coordinate (docs/conventions.md: x = −z of the base frame, positive into the
+plate). Compiled (numba), so the indirect adaptive modifier's tick runs inside the compiled closed loop
+too; the bounds are (lower, upper) tuples.
 """
 
 from __future__ import annotations
 
+from numba import njit
 
+
+@njit(cache=True)
 def predicted_force(k_e_hat: float, x_e_hat: float, x: float) -> float:
     """(5.25): f̂ = k̂_e·(x − x̂_e) — the linear spring model, not clipped at zero (the laws need the sign)."""
     return k_e_hat * (x - x_e_hat)
 
 
+@njit(cache=True)
 def seraji_colbaugh_update(
     k_e_hat: float,
     x_e_hat: float,

@@ -24,7 +24,8 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 
 from hydro import topics
 from hydro.bag import BagWriter, raw_stamp_ns, read_bag, repair_bag, typestore_with
-from hydro.graph.bench import REALTIME_PERIOD_S, _scenario_copy, cpu_times, machine, steal_percent
+from hydro.base.timing import cpu_times, steal_percent
+from hydro.graph.bench import REALTIME_PERIOD_S, _scenario_copy, machine
 from hydro.graph.compose import graph_for
 from hydro.graph.processes import Graph, NodeSpec
 from hydro.scenario.spec import load_scenario

@@ -29,8 +29,10 @@ from hydro import topics
 from hydro.bag import header_stamp_ns, read_bag_decoded
 from hydro.base.clock import sample_stamp_ns
 from hydro.base.timing import (
+    cpu_times,
     read_step_times,
     steal_model,
+    steal_percent,
     steal_windows,
     step_timing,
     timing_from_values,
@@ -131,22 +133,6 @@ def driver_timing(bag: Path) -> dict[str, Any]:
 def machine() -> str:
     load = os.getloadavg()[0]
     return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, load average {load:.2f}"
-
-
-def cpu_times() -> tuple[int, int]:
-    """(steal, total) jiffies of all CPUs so far (/proc/stat; zeros where there is none)."""
-    try:
-        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
-    except (OSError, ValueError):
-        return 0, 0
-    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
-
-
-def steal_percent(before: tuple[int, int], after: tuple[int, int]) -> float:
-    """Share of CPU time the hypervisor gave to other guests meanwhile [%]: on a shared host this, not the
-    load average, is what makes the same graph run at different speeds from one minute to the next."""
-    total = after[1] - before[1]
-    return round(100.0 * (after[0] - before[0]) / total, 1) if total > 0 else 0.0
 
 
 class StealSampler:

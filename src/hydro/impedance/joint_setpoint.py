@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from hydro.plant.kinematics import inverse_kinematics, jacobian
+from hydro.plant.kinematics import inverse_kinematics, jacobian_into
 
 Vector = NDArray[np.float64]
 
@@ -36,25 +36,22 @@ SINGULAR_DETERMINANT = 1e-8
 
 
 @njit(cache=True)
-def _adjugate3(a: Vector) -> Vector:
-    """Adjugate of a 3×3 matrix (numba's linalg needs SciPy, absent here)."""
-    adj = np.empty((3, 3))
+def _adjugate3_into(a: Vector, adj: Vector) -> None:
+    """Adjugate of a 3×3 matrix into ``adj`` (numba's linalg needs SciPy, absent here)."""
     for i in range(3):
         for j in range(3):
             r0, r1 = (j + 1) % 3, (j + 2) % 3
             c0, c1 = (i + 1) % 3, (i + 2) % 3
             adj[i, j] = a[r0, c0] * a[r1, c1] - a[r0, c1] * a[r1, c0]
-    return adj
 
 
 @njit(cache=True)
-def _matvec3(a: Vector, v: Vector) -> Vector:
-    """a @ v without BLAS (numba's ``@`` on arrays needs SciPy)."""
-    out = np.zeros(3)
+def _matvec3_into(a: Vector, v: Vector, out: Vector) -> None:
+    """out = a @ v without BLAS (numba's ``@`` on arrays needs SciPy), summed from 0 in column order."""
     for i in range(3):
+        out[i] = 0.0
         for j in range(3):
             out[i] += a[i, j] * v[j]
-    return out
 
 
 @njit(cache=True)
@@ -66,36 +63,60 @@ def joint_setpoint_kernel(
     theta1_axis: float,
     joint_limits: Vector,
 ) -> tuple[Vector, int]:
-    """Return ([θ_d, θ̇_d, θ̈_d] as rows of a 3×3 array, status bits); ``joint_limits``: (3, 2)."""
+    """Return ([θ_d, θ̇_d, θ̈_d] as rows of a 3×3 array, status bits); ``joint_limits``: (3, 2).
+
+    θ̇_d = J⁻¹ Ẋ_d, θ̈_d = J⁻¹ (Ẍ_d − J̇ θ̇_d) with J⁻¹ = adj J / det J and J̇ θ̇_d by a central difference
+    of J over ±``JDOT_STEP`` along θ̇_d; the 3×3 products in one scratch array (one allocation, not one
+    per product: this runs every control period).
+    """
     out = np.zeros((3, 3))
     q, reachable = inverse_kinematics(x_d, a2, theta1_axis)
     status = 0 if reachable else UNREACHABLE
-    clamped = np.zeros(3, dtype=np.bool_)
+    clamped = False
+    free = np.ones(3)
     for i in range(3):
         if q[i] < joint_limits[i, 0]:
             q[i] = joint_limits[i, 0]
-            clamped[i] = True
+            free[i] = 0.0
+            clamped = True
         elif q[i] > joint_limits[i, 1]:
             q[i] = joint_limits[i, 1]
-            clamped[i] = True
-    if np.any(clamped):
+            free[i] = 0.0
+            clamped = True
+    if clamped:
         status |= JOINT_LIMIT
     out[0] = q
     if status & UNREACHABLE:
         return out, status
-    J = jacobian(q, a2)
-    adjugate = _adjugate3(J)
+    work = np.empty((17, 3))
+    J, adjugate, j_plus, j_minus = work[0:3], work[3:6], work[6:9], work[9:12]
+    qd, shifted, jdot_qd, rhs, qdd = work[12], work[13], work[14], work[15], work[16]
+    jacobian_into(q, a2, J)
+    _adjugate3_into(J, adjugate)
     determinant = J[0, 0] * adjugate[0, 0] + J[0, 1] * adjugate[1, 0] + J[0, 2] * adjugate[2, 0]
     if abs(determinant) < SINGULAR_DETERMINANT:
         return out, status | SINGULAR
-    qd = _matvec3(adjugate, xd_dot) / determinant
-    jacobian_change = jacobian(q + JDOT_STEP * qd, a2) - jacobian(q - JDOT_STEP * qd, a2)
-    jdot_qd = _matvec3(jacobian_change, qd) / (2.0 * JDOT_STEP)
-    qdd = _matvec3(adjugate, xd_ddot - jdot_qd) / determinant
+    _matvec3_into(adjugate, xd_dot, qd)
     for i in range(3):
-        if not clamped[i]:
+        qd[i] = qd[i] / determinant
+    for i in range(3):
+        shifted[i] = q[i] + JDOT_STEP * qd[i]
+    jacobian_into(shifted, a2, j_plus)
+    for i in range(3):
+        shifted[i] = q[i] - JDOT_STEP * qd[i]
+    jacobian_into(shifted, a2, j_minus)
+    for i in range(3):
+        for j in range(3):
+            j_plus[i, j] = j_plus[i, j] - j_minus[i, j]
+    _matvec3_into(j_plus, qd, jdot_qd)
+    for i in range(3):
+        jdot_qd[i] = jdot_qd[i] / (2.0 * JDOT_STEP)
+        rhs[i] = xd_ddot[i] - jdot_qd[i]
+    _matvec3_into(adjugate, rhs, qdd)
+    for i in range(3):
+        if free[i] != 0.0:
             out[1, i] = qd[i]
-            out[2, i] = qdd[i]
+            out[2, i] = qdd[i] / determinant
     return out, status
 
 

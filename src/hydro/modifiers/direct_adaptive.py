@@ -25,8 +25,34 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+from numba import njit
+
 from hydro.base import checks
-from hydro.modifiers.base import Modifier
+from hydro.modifiers.base import DIRECT_ADAPTIVE, OWN, Modifier
+
+#: Kernel layout: parameters [ω_p, ω_v, α1, α2, k_p(0), β1, β2, k_v(0), λ1, λ2, T];
+#: state [.., g(0), ∫q, ∫q·e, ∫q·ẋ, g, k_p, k_v].
+P_OMEGA_P, P_OMEGA_V, P_ALPHA_1, P_ALPHA_2, P_K_P_0, P_BETA_1, P_BETA_2 = range(7)
+P_K_V_0, P_LAMBDA_1, P_LAMBDA_2, P_PERIOD = range(7, 11)
+S_G_START, S_INT_Q, S_INT_QE, S_INT_QX, S_G, S_K_P, S_K_V = range(OWN, OWN + 7)
+
+
+@njit(cache=True)
+def direct_adaptive_step(
+    p: np.ndarray, s: np.ndarray, f_r: float, f: float, xdot: float
+) -> tuple[float, float]:
+    """(5.61) with rectangular sums that include the current sample (the module docstring)."""
+    period = p[P_PERIOD]
+    e = f_r - f
+    q = p[P_OMEGA_P] * e - p[P_OMEGA_V] * xdot
+    s[S_INT_Q] += q * period
+    s[S_INT_QE] += q * e * period
+    s[S_INT_QX] += q * xdot * period
+    s[S_G] = s[S_G_START] + p[P_ALPHA_1] * s[S_INT_Q] + p[P_ALPHA_2] * q
+    s[S_K_P] = p[P_K_P_0] + p[P_BETA_1] * s[S_INT_QE] + p[P_BETA_2] * q * e
+    s[S_K_V] = p[P_K_V_0] - p[P_LAMBDA_1] * s[S_INT_QX] - p[P_LAMBDA_2] * q * xdot
+    return s[S_G] + s[S_K_P] * e - s[S_K_V] * xdot, f_r
 
 
 class DirectAdaptive(Modifier):
@@ -38,6 +64,7 @@ class DirectAdaptive(Modifier):
     """
 
     name = "direct_adaptive"
+    code = DIRECT_ADAPTIVE
 
     def __init__(
         self,
@@ -55,7 +82,7 @@ class DirectAdaptive(Modifier):
         lambda_2: float,
         period: float,
     ) -> None:
-        super().__init__(period)
+        super().__init__(period, n_parameters=11, n_state=7)
         self.omega_p = checks.positive("omega_p", omega_p)
         self.omega_v = checks.nonnegative("omega_v", omega_v)
         self.g_0 = checks.finite("g_0", g_0)
@@ -67,42 +94,48 @@ class DirectAdaptive(Modifier):
         self.k_v_0 = checks.finite("k_v_0", k_v_0)
         self.lambda_1 = checks.positive("lambda_1", lambda_1)
         self.lambda_2 = checks.nonnegative("lambda_2", lambda_2)
-        self._g_start = float("nan")
-        self._int_q = 0.0
-        self._int_qe = 0.0
-        self._int_qx = 0.0
-        self.g = self.k_p = self.k_v = float("nan")
+        self.kernel_parameters[:] = (
+            self.omega_p, self.omega_v, self.alpha_1, self.alpha_2, self.k_p_0, self.beta_1, self.beta_2,
+            self.k_v_0, self.lambda_1, self.lambda_2, self.period,
+        )  # fmt: skip
+        self.kernel_state[S_G_START] = float("nan")
+        self.kernel_state[S_G : S_K_V + 1] = float("nan")
+
+    @property
+    def g(self) -> float:
+        return float(self.kernel_state[S_G])
+
+    @property
+    def k_p(self) -> float:
+        return float(self.kernel_state[S_K_P])
+
+    @property
+    def k_v(self) -> float:
+        return float(self.kernel_state[S_K_V])
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
         """g(0) = x + g_0; with ``x_r`` given, g(0) is chosen so that the first output equals x_r."""
-        self._int_q = self._int_qe = self._int_qx = 0.0
+        self.kernel_state[S_INT_Q : S_INT_QX + 1] = 0.0
         if x_r is None:
-            self._g_start = float(x) + self.g_0
+            self.kernel_state[S_G_START] = float(x) + self.g_0
         else:
             e = f_r - f
             q = self.omega_p * e - self.omega_v * xdot
             k_p = self.k_p_0 + self.beta_1 * q * e * self.period + self.beta_2 * q * e
             k_v = self.k_v_0 - self.lambda_1 * q * xdot * self.period - self.lambda_2 * q * xdot
-            self._g_start = (
+            self.kernel_state[S_G_START] = (
                 float(x_r) - (self.alpha_1 * q * self.period + self.alpha_2 * q) - k_p * e + k_v * xdot
             )
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
-        e = f_r - f
-        q = self.omega_p * e - self.omega_v * xdot
-        self._int_q += q * self.period
-        self._int_qe += q * e * self.period
-        self._int_qx += q * xdot * self.period
-        self.g = self._g_start + self.alpha_1 * self._int_q + self.alpha_2 * q
-        self.k_p = self.k_p_0 + self.beta_1 * self._int_qe + self.beta_2 * q * e
-        self.k_v = self.k_v_0 - self.lambda_1 * self._int_qx - self.lambda_2 * q * xdot
-        return self.g + self.k_p * e - self.k_v * xdot, f_r
+        return direct_adaptive_step(self.kernel_parameters, self.kernel_state, f_r, f, xdot)
 
     @property
     def state(self) -> Mapping[str, float]:
+        s = self.kernel_state
         return {
-            "g_start": self._g_start,
-            "int_q": self._int_q,
-            "int_qe": self._int_qe,
-            "int_qx": self._int_qx,
+            "g_start": float(s[S_G_START]),
+            "int_q": float(s[S_INT_Q]),
+            "int_qe": float(s[S_INT_QE]),
+            "int_qx": float(s[S_INT_QX]),
         }

@@ -8,9 +8,34 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+from numba import njit
+
 from hydro.base import checks
 from hydro.estimation.online_estimation import seraji_colbaugh_update
-from hydro.modifiers.base import Modifier
+from hydro.modifiers.base import INDIRECT_ADAPTIVE, K_E_HAT, X_E_HAT, Modifier
+
+#: Kernel layout: parameters [γ1, γ2, T, k̂⁻, k̂⁺, x̂⁻, x̂⁺]; state: the estimates in the shared slots.
+P_GAMMA_1, P_GAMMA_2, P_PERIOD, P_K_LOW, P_K_HIGH, P_X_LOW, P_X_HIGH = range(7)
+
+
+@njit(cache=True)
+def indirect_adaptive_step(
+    p: np.ndarray, s: np.ndarray, f_r: float, f: float, x: float
+) -> tuple[float, float]:
+    """(5.35) with projection, then (5.23): x_r = x̂_e + f_r/k̂_e with the updated estimates."""
+    s[K_E_HAT], s[X_E_HAT] = seraji_colbaugh_update(
+        s[K_E_HAT],
+        s[X_E_HAT],
+        x,
+        f,
+        p[P_GAMMA_1],
+        p[P_GAMMA_2],
+        p[P_PERIOD],
+        (p[P_K_LOW], p[P_K_HIGH]),
+        (p[P_X_LOW], p[P_X_HIGH]),
+    )
+    return s[X_E_HAT] + f_r / s[K_E_HAT], f_r
 
 
 class IndirectAdaptive(Modifier):
@@ -29,6 +54,7 @@ class IndirectAdaptive(Modifier):
     """
 
     name = "indirect_adaptive"
+    code = INDIRECT_ADAPTIVE
 
     def __init__(
         self,
@@ -41,7 +67,7 @@ class IndirectAdaptive(Modifier):
         x_e_bounds: tuple[float, float] | list[float],
         period: float,
     ) -> None:
-        super().__init__(period)
+        super().__init__(period, n_parameters=7, n_state=0)
         self.gamma_1 = checks.positive("gamma_1", gamma_1)
         self.gamma_2 = checks.nonnegative("gamma_2", gamma_2)
         self.k_e_bounds = checks.bounds("k_e_bounds", k_e_bounds, positive=True)
@@ -52,8 +78,27 @@ class IndirectAdaptive(Modifier):
             raise ValueError(f"k_e_hat_0 must lie in k_e_bounds {list(self.k_e_bounds)}, got {k_e_hat_0}")
         if not self.x_e_bounds[0] <= self.x_e_hat_0 <= self.x_e_bounds[1]:
             raise ValueError(f"x_e_hat_0 must lie in x_e_bounds {list(self.x_e_bounds)}, got {x_e_hat_0}")
+        self.kernel_parameters[:] = (
+            self.gamma_1, self.gamma_2, self.period, *self.k_e_bounds, *self.x_e_bounds
+        )  # fmt: skip
         self.k_e_hat = self.k_e_hat_0
         self.x_e_hat = self.x_e_hat_0
+
+    @property
+    def k_e_hat(self) -> float:
+        return float(self.kernel_state[K_E_HAT])
+
+    @k_e_hat.setter
+    def k_e_hat(self, value: float) -> None:
+        self.kernel_state[K_E_HAT] = value
+
+    @property
+    def x_e_hat(self) -> float:
+        return float(self.kernel_state[X_E_HAT])
+
+    @x_e_hat.setter
+    def x_e_hat(self, value: float) -> None:
+        self.kernel_state[X_E_HAT] = value
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
         """Fresh start from the initial estimates; with ``x_r``, x̂_e(0) is chosen so that (5.23) gives x_r.
@@ -68,18 +113,7 @@ class IndirectAdaptive(Modifier):
             self.x_e_hat = min(max(float(x_r) - f_r / self.k_e_hat, lower), upper)
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
-        self.k_e_hat, self.x_e_hat = seraji_colbaugh_update(
-            self.k_e_hat,
-            self.x_e_hat,
-            x,
-            f,
-            self.gamma_1,
-            self.gamma_2,
-            self.period,
-            self.k_e_bounds,
-            self.x_e_bounds,
-        )
-        return self.x_e_hat + f_r / self.k_e_hat, f_r
+        return indirect_adaptive_step(self.kernel_parameters, self.kernel_state, f_r, f, x)
 
     @property
     def state(self) -> Mapping[str, float]:

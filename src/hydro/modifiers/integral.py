@@ -19,31 +19,53 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+from numba import njit
+
 from hydro.base import checks
-from hydro.modifiers.base import Modifier
+from hydro.modifiers.base import INTEGRAL, OWN, Modifier
+
+#: Kernel layout: parameters [Γ, T, α (rate-varying) or 0 (plain)], state [.., x_r(0), Δx_r].
+P_GAMMA, P_PERIOD, P_ALPHA = 0, 1, 2
+S_X_R_0, S_DELTA = OWN, OWN + 1
+
+
+@njit(cache=True)
+def integral_step(p: np.ndarray, s: np.ndarray, f_r: float, f: float, xdot: float) -> tuple[float, float]:
+    """(5.69), or (5.70) when α > 0: Δx_r ← factor·(Δx_r + Γ·(f_r − f)·T), x_r = x_r(0) + Δx_r."""
+    alpha = p[P_ALPHA]
+    factor = alpha / (alpha + xdot * xdot) if alpha > 0.0 else 1.0
+    s[S_DELTA] = factor * (s[S_DELTA] + p[P_GAMMA] * (f_r - f) * p[P_PERIOD])
+    return s[S_X_R_0] + s[S_DELTA], f_r
 
 
 class Integral(Modifier):
     """(5.67)/(5.69). ``gamma``: Γ [m/(N·s)] ≥ 0."""
 
     name = "integral"
+    code = INTEGRAL
 
     def __init__(self, *, gamma: float, period: float) -> None:
-        super().__init__(period)
+        super().__init__(period, n_parameters=3, n_state=2)
         self.gamma = checks.nonnegative("gamma", gamma)
-        self.x_r_0 = float("nan")
-        self.delta_x_r = 0.0
+        self.kernel_parameters[P_GAMMA] = self.gamma
+        self.kernel_parameters[P_PERIOD] = self.period
+        self.kernel_state[S_X_R_0] = float("nan")
+
+    @property
+    def x_r_0(self) -> float:
+        return float(self.kernel_state[S_X_R_0])
+
+    @property
+    def delta_x_r(self) -> float:
+        return float(self.kernel_state[S_DELTA])
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
-        self.x_r_0 = float(x if x_r is None else x_r)
-        self.delta_x_r = 0.0
-
-    def _factor(self, xdot: float) -> float:
-        return 1.0
+        self.kernel_state[S_X_R_0] = float(x if x_r is None else x_r)
+        self.kernel_state[S_DELTA] = 0.0
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
-        self.delta_x_r = self._factor(xdot) * (self.delta_x_r + self.gamma * (f_r - f) * self.period)
-        return self.x_r_0 + self.delta_x_r, f_r
+        return integral_step(self.kernel_parameters, self.kernel_state, f_r, f, xdot)
 
     @property
     def state(self) -> Mapping[str, float]:
@@ -58,6 +80,4 @@ class RateVaryingIntegral(Integral):
     def __init__(self, *, alpha: float, gamma: float, period: float) -> None:
         super().__init__(gamma=gamma, period=period)
         self.alpha = checks.positive("alpha", alpha)
-
-    def _factor(self, xdot: float) -> float:
-        return self.alpha / (self.alpha + xdot * xdot)
+        self.kernel_parameters[P_ALPHA] = self.alpha

@@ -18,13 +18,53 @@ trailing window (assumed 5 s) is what makes that measurement robust to the ±10 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
+
+import numpy as np
+from numba import njit
 
 from hydro.base import checks
 from hydro.estimation.offline_identification import EnvironmentEstimate, identify_environment
-from hydro.modifiers.base import Modifier
+from hydro.modifiers.base import K_E_HAT, OFFLINE_IDENTIFICATION, OWN, REQUEST, X_E_HAT, Modifier
 
 PHASES: tuple[str, ...] = ("probe", "load", "regulate", "failed")
+#: Kernel layout: parameters [ticks per phase, window ticks, identification force (NaN: the running f_r)];
+#: state [.., stage, tick, x̂_ei, window sum, f_2, f_1 + f_2, f_r of step (ii)]. Stage: identifying,
+#: regulating with the estimates (in the shared slots), failed (holding x̂_ei).
+P_PHASE_TICKS, P_WINDOW_TICKS, P_ID_FORCE = 0, 1, 2
+S_STAGE, S_TICK, S_X_EI, S_SUM, S_F_2, S_F_TOTAL, S_F_ID = range(OWN, OWN + 7)
+IDENTIFYING, REGULATING, FAILED = 0.0, 1.0, 2.0
+
+
+@njit(cache=True)
+def offline_identification_step(p: np.ndarray, s: np.ndarray, f_r: float, f: float) -> tuple[float, float]:
+    """Steps (i)-(iii) of 5.3.1 (the module docstring). The tick that ends step (ii) sets the request:
+    (5.21)/(5.22) and their failure reasons are :meth:`OfflineIdentification.service`'s."""
+    if s[S_STAGE] == REGULATING:
+        return s[X_E_HAT] + f_r / s[K_E_HAT], f_r
+    if s[S_STAGE] == FAILED:
+        return s[S_X_EI], f_r
+    phase_ticks = p[P_PHASE_TICKS]
+    tick = s[S_TICK]
+    in_probe = tick < phase_ticks
+    ticks_into_phase = tick if in_probe else tick - phase_ticks
+    if ticks_into_phase == 0:
+        s[S_SUM] = 0.0
+        if not in_probe:
+            s[S_F_ID] = f_r if math.isnan(p[P_ID_FORCE]) else p[P_ID_FORCE]
+    if ticks_into_phase >= phase_ticks - p[P_WINDOW_TICKS]:
+        s[S_SUM] += f
+    s[S_TICK] = tick + 1.0
+    f_ref = 0.0 if in_probe else s[S_F_ID]
+    if ticks_into_phase == phase_ticks - 1:
+        mean = s[S_SUM] / p[P_WINDOW_TICKS]
+        if in_probe:
+            s[S_F_2] = mean
+        else:
+            s[S_F_TOTAL] = mean
+            s[REQUEST] = 1.0
+    return s[S_X_EI], f_ref
 
 
 class OfflineIdentification(Modifier):
@@ -48,6 +88,7 @@ class OfflineIdentification(Modifier):
     """
 
     name = "offline_identification"
+    code = OFFLINE_IDENTIFICATION
 
     def __init__(
         self,
@@ -60,7 +101,7 @@ class OfflineIdentification(Modifier):
         identification_force: float | None,
         period: float,
     ) -> None:
-        super().__init__(period)
+        super().__init__(period, n_parameters=3, n_state=7)
         self.target_stiffness = checks.positive("target_stiffness", target_stiffness)
         self.probe_depth = checks.finite("probe_depth", probe_depth)
         self.x_ei_fixed = None if x_ei is None else checks.finite("x_ei", x_ei)
@@ -73,14 +114,15 @@ class OfflineIdentification(Modifier):
             self.identification_force = checks.positive("identification_force", identification_force)
         self.phase_ticks = round(duration / self.period)
         self.window_ticks = max(1, round(window / self.period))
+        self.kernel_parameters[:] = (
+            self.phase_ticks,
+            self.window_ticks,
+            math.nan if self.identification_force is None else self.identification_force,
+        )
         self.failure = ""
         self.estimate: EnvironmentEstimate | None = None
-        self._tick = 0
-        self._x_ei = float("nan")
-        self._sum = 0.0
-        self._f_2 = float("nan")
-        self._f_total = float("nan")
-        self._f_id = float("nan")
+        self.kernel_state[S_X_EI] = float("nan")
+        self.kernel_state[S_F_2 : S_F_ID + 1] = float("nan")
 
     @property
     def phase(self) -> str:
@@ -88,58 +130,46 @@ class OfflineIdentification(Modifier):
             return "failed"
         if self.estimate is not None:
             return "regulate"
-        return "probe" if self._tick < self.phase_ticks else "load"
+        return "probe" if self.kernel_state[S_TICK] < self.phase_ticks else "load"
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
-        self._x_ei = self.x_ei_fixed if self.x_ei_fixed is not None else float(x) + self.probe_depth
-        self._tick = 0
-        self._sum = 0.0
-        self._f_2 = self._f_total = self._f_id = float("nan")
+        s = self.kernel_state
+        s[REQUEST] = s[S_STAGE] = s[S_TICK] = s[S_SUM] = 0.0
+        s[S_X_EI] = self.x_ei_fixed if self.x_ei_fixed is not None else float(x) + self.probe_depth
+        s[S_F_2] = s[S_F_TOTAL] = s[S_F_ID] = s[X_E_HAT] = s[K_E_HAT] = float("nan")
         self.failure = ""
         self.estimate = None
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
-        if self.estimate is not None:
-            return self.estimate.x_e_hat + f_r / self.estimate.k_e_hat, f_r
-        if self.failure:
-            return self._x_ei, f_r
-        tick = self._tick
-        in_probe = tick < self.phase_ticks
-        ticks_into_phase = tick if in_probe else tick - self.phase_ticks
-        if ticks_into_phase == 0:
-            self._sum = 0.0
-            if not in_probe:
-                self._f_id = self.identification_force if self.identification_force is not None else f_r
-        if ticks_into_phase >= self.phase_ticks - self.window_ticks:
-            self._sum += f
-        self._tick += 1
-        f_ref = 0.0 if in_probe else self._f_id
-        if ticks_into_phase == self.phase_ticks - 1:
-            mean = self._sum / self.window_ticks
-            if in_probe:
-                self._f_2 = mean
-            else:
-                self._f_total = mean
-                self._identify()
-        return self._x_ei, f_ref
+        out = offline_identification_step(self.kernel_parameters, self.kernel_state, f_r, f)
+        if self.kernel_state[REQUEST]:
+            self.service()
+        return out
 
-    def _identify(self) -> None:
+    def service(self) -> None:
+        """(5.21)/(5.22) at the end of step (ii): regulate with the estimates, or fail with the reason."""
+        s = self.kernel_state
+        s[REQUEST] = 0.0
         try:
-            self.estimate = identify_environment(
-                self._f_2, self._f_total, self._f_id, self._x_ei, self.target_stiffness
-            )
+            forces = float(s[S_F_2]), float(s[S_F_TOTAL]), float(s[S_F_ID])
+            self.estimate = identify_environment(*forces, float(s[S_X_EI]), self.target_stiffness)
         except ValueError as error:
             self.failure = str(error)
+            s[S_STAGE] = FAILED
+        else:
+            s[X_E_HAT], s[K_E_HAT] = self.estimate.x_e_hat, self.estimate.k_e_hat
+            s[S_STAGE] = REGULATING
 
     @property
     def state(self) -> Mapping[str, float]:
+        s = self.kernel_state
         return {
-            "tick": float(self._tick),
-            "x_ei": self._x_ei,
-            "force_sum": self._sum,
-            "f_2": self._f_2,
-            "f_total": self._f_total,
-            "f_id": self._f_id,
+            "tick": float(s[S_TICK]),
+            "x_ei": float(s[S_X_EI]),
+            "force_sum": float(s[S_SUM]),
+            "f_2": float(s[S_F_2]),
+            "f_total": float(s[S_F_TOTAL]),
+            "f_id": float(s[S_F_ID]),
         }
 
     def estimates(self) -> Mapping[str, float]:

@@ -4,8 +4,29 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+from numba import njit
+
 from hydro.base import checks
-from hydro.modifiers.base import Modifier
+from hydro.modifiers.base import K_E_HAT, KNOWN_ENVIRONMENT, OWN, PLAIN, X_E_HAT, Modifier
+
+#: Kernel layout of plain PBIC: parameters [gain], state [.., x_r held].
+P_GAIN = 0
+S_X_R = OWN
+#: Kernel layout of the known environment: parameters [x_e, k_e] (state: the estimates are them).
+P_X_E, P_K_E = 0, 1
+
+
+@njit(cache=True)
+def plain_step(p: np.ndarray, s: np.ndarray, f_r: float) -> tuple[float, float]:
+    """x_r held; f_ref = gain·f_r (the pre-amplification, or 1)."""
+    return s[S_X_R], p[P_GAIN] * f_r
+
+
+@njit(cache=True)
+def known_environment_step(p: np.ndarray, f_r: float) -> tuple[float, float]:
+    """(5.7): x_r = x_e + f_r/k_e."""
+    return p[P_X_E] + f_r / p[P_K_E], f_r
 
 
 class PlainPbic(Modifier):
@@ -27,6 +48,7 @@ class PlainPbic(Modifier):
     """
 
     name = "none"
+    code = PLAIN
 
     def __init__(
         self,
@@ -37,7 +59,7 @@ class PlainPbic(Modifier):
         x_ref: float | None,
         period: float,
     ) -> None:
-        super().__init__(period)
+        super().__init__(period, n_parameters=1, n_state=1)
         if not isinstance(pre_amplify, bool):
             raise ValueError(f"pre_amplify must be true or false, got {pre_amplify!r}")
         self.pre_amplify = pre_amplify
@@ -45,20 +67,21 @@ class PlainPbic(Modifier):
         self.target_stiffness = checks.positive("target_stiffness", target_stiffness)
         self.x_ref = None if x_ref is None else checks.finite("x_ref", x_ref)
         self.gain = (self.target_stiffness + self.k_e_hat) / self.k_e_hat if pre_amplify else 1.0
-        self._x_r = float("nan")
+        self.kernel_parameters[P_GAIN] = self.gain
+        self.kernel_state[S_X_R] = float("nan")
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
         if self.x_ref is not None:
-            self._x_r = self.x_ref
+            self.kernel_state[S_X_R] = self.x_ref
         else:
-            self._x_r = float(x if x_r is None else x_r)
+            self.kernel_state[S_X_R] = float(x if x_r is None else x_r)
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
-        return self._x_r, self.gain * f_r
+        return plain_step(self.kernel_parameters, self.kernel_state, f_r)
 
     @property
     def state(self) -> Mapping[str, float]:
-        return {"x_r": self._x_r}
+        return {"x_r": float(self.kernel_state[S_X_R])}
 
 
 class KnownEnvironment(Modifier):
@@ -68,17 +91,20 @@ class KnownEnvironment(Modifier):
     """
 
     name = "known_environment"
+    code = KNOWN_ENVIRONMENT
 
     def __init__(self, *, x_e: float, k_e: float, period: float) -> None:
-        super().__init__(period)
+        super().__init__(period, n_parameters=2, n_state=0)
         self.x_e = checks.finite("x_e", x_e)
         self.k_e = checks.positive("k_e", k_e)
+        self.kernel_parameters[P_X_E] = self.kernel_state[X_E_HAT] = self.x_e
+        self.kernel_parameters[P_K_E] = self.kernel_state[K_E_HAT] = self.k_e
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
         return None
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
-        return self.x_e + f_r / self.k_e, f_r
+        return known_environment_step(self.kernel_parameters, f_r)
 
     @property
     def state(self) -> Mapping[str, float]:

@@ -287,6 +287,21 @@ N_OUT_ROWS = 8
 def outputs(state: np.ndarray, g: np.ndarray, jp: np.ndarray) -> np.ndarray:
     """Everything the driver publishes at the current state, as (N_OUT_ROWS, 3) rows (noise-free)."""
     out = np.empty((N_OUT_ROWS, 3))
+    outputs_into(state, g, jp, out)
+    return out
+
+
+@kernel
+def sensor_force(reading: float, draw: float, noisy: bool, sensor_range: float) -> float:
+    """The force sensor's output: the reading plus the sample's noise ``draw`` (when ``noisy``), clipped to
+    [0, range]."""
+    force = reading + draw if noisy else reading
+    return min(max(force, 0.0), sensor_range)
+
+
+@kernel
+def outputs_into(state: np.ndarray, g: np.ndarray, jp: np.ndarray, out: np.ndarray) -> None:
+    """:func:`outputs` into ``out`` (N_OUT_ROWS, 3), allocating nothing."""
     q = state[S_Q : S_Q + 3]
     qd = state[S_QD : S_QD + 3]
     position = out[7]  # scratch until the last row is written
@@ -309,4 +324,3 @@ def outputs(state: np.ndarray, g: np.ndarray, jp: np.ndarray) -> np.ndarray:
     out[7, 0] = t
     out[7, 1] = reading
     out[7, 2] = g[G_PS] + g[G_RIPA] * math.sin(2.0 * math.pi * g[G_RIPF] * t)
-    return out

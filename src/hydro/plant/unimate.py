@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -157,11 +158,44 @@ class Plant:
     def measure(self) -> Measurement:
         """Sample the sensors (encoders, force sensor, pressures) at the current time."""
         rows = sim.outputs(self._state, self._globals, self._joints)
-        t, force, p_s = rows[7].tolist()
+        t, reading, p_s = rows[7].tolist()
         p = self.params
-        if p.sensor_noise > 0.0:
-            force += float(self._rng.uniform(-p.sensor_noise, p.sensor_noise))
-        return Measurement(rows, t, min(max(force, 0.0), p.sensor_range), p_s)
+        noisy = p.sensor_noise > 0.0
+        draw = float(self._rng.uniform(-p.sensor_noise, p.sensor_noise)) if noisy else 0.0
+        return Measurement(rows, t, sim.sensor_force(reading, draw, noisy, p.sensor_range), p_s)
+
+    def noise_draws(self, n: int) -> np.ndarray:
+        """The sensor-noise draws of the next ``n`` :meth:`measure` calls, drawn now (zeros without noise):
+        a compiled loop that samples the sensors itself adds draw k to its sample k, and the generator
+        ends where those ``n`` calls would have left it (numpy draws a batch as it draws one by one)."""
+        amplitude = self.params.sensor_noise
+        if amplitude > 0.0:
+            return np.asarray(self._rng.uniform(-amplitude, amplitude, size=n), dtype=np.float64)
+        return np.zeros(n)
+
+    def globals_after(self, changes: Sequence[Mapping[str, float]]) -> list[np.ndarray]:
+        """The packed plate parameters after each of ``changes`` (new ``x_e``, ``k_e``, ``c_e`` by key,
+        applied in order and validated as :meth:`set_environment` validates them), the plant left as it
+        was: for a compiled loop that switches the plate itself at the events' samples."""
+        start = self._globals
+        tables = []
+        try:
+            for change in changes:
+                self.set_environment(x_e=change.get("x_e"), k_e=change.get("k_e"), c_e=change.get("c_e"))
+                tables.append(self._globals)
+        finally:
+            self._globals = start
+        return tables
+
+    @property
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(state, globals, joints, links, work) as :func:`hydro.plant.simulator.advance_steps` reads them,
+        the live arrays (a compiled loop advances ``state`` in place)."""
+        return self._state, self._globals, self._joints, self._links, self._work
+
+    def set_globals(self, g: np.ndarray) -> None:
+        """Adopt a table of :meth:`globals_after` (what the compiled loop ended on)."""
+        self._globals = g
 
     def set_environment(
         self,

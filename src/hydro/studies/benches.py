@@ -40,7 +40,12 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     force.add_argument("--json", action="store_true", help="print the result as JSON")
     force.add_argument("--runs", type=int, default=5, help="runs (the median is reported)")
     force.add_argument("--duration", type=float, default=10.0, help="simulated seconds per run")
-    force.add_argument("--scenario", type=Path, default=None, help="scenario (default: the benchmark)")
+    force.add_argument(
+        "--scenario", type=Path, default=None, help="one scenario as is (default: benchmark per modifier)"
+    )
+    force.add_argument(
+        "--modifier", action="append", default=None, help="only this modifier (repeat; default: every one)"
+    )
     force.set_defaults(run=bench_force)
 
 
@@ -172,47 +177,83 @@ def bench_impedance(args: argparse.Namespace) -> int:
 
 
 def bench_force(args: argparse.Namespace) -> int:
+    """Plant + NPI + impedance filter + each modifier, in process (the compiled loop), per modifier: the
+    thesis benchmark cell (``scenarios/benchmark.yaml``, 1000 N on 70 000 N/m, touching) with the
+    modifier replaced (its defaults; ``known_environment`` given the true plate), or ``--scenario`` as it
+    is. Real-time factors in CPU time (the process's own: what a core gives it) and wall time, the median
+    of ``--runs`` runs, with the load average before and after and the CPU steal over the runs."""
+    import subprocess
+
+    from hydro.base.timing import cpu_times, steal_percent
     from hydro.loops.core import build
     from hydro.loops.force import run_force_loop
-    from hydro.scenario.spec import load_scenario, samples_in
+    from hydro.modifiers import MODIFIERS
+    from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario, samples_in
     from hydro.studies.cases import SCENARIOS
 
     checks.runs("--runs", args.runs)
-    scenario = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
-    n = samples_in("--duration", args.duration, scenario.control_period)
-    warm = scenario.with_(duration=0.1)
-    plant, controllers, source = build(warm)  # compile / load the numba caches outside the timing
-    run_force_loop(plant, controllers, source, warm.control_period)
-    scenario = scenario.with_(duration=n * scenario.control_period)
-    loop_s, cpu_s, build_s = [], [], []
-    for _ in range(args.runs):
-        start = time.perf_counter()
+    base = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
+    n = samples_in("--duration", args.duration, base.control_period)
+    base = base.with_(duration=n * base.control_period)
+    if args.scenario is not None:
+        cases = {base.modifier.name: base}
+    else:
+        cases = {}
+        for name in args.modifier or list(MODIFIERS):
+            if name not in MODIFIERS:
+                raise ValueError(f"--modifier must be one of {', '.join(MODIFIERS)}, got {name!r}")
+            parameters = {"x_e": base.plate.x_e, "k_e": base.plate.k_e} if name == "known_environment" else {}
+            cases[name] = base.with_(modifier=ModifierSpec(name, parameters))
+
+    def once(scenario: Scenario) -> tuple[float, float]:
         plant, controllers, source = build(scenario)
-        built, cpu = time.perf_counter(), time.process_time()
+        wall, cpu = time.perf_counter(), time.process_time()
         run_force_loop(plant, controllers, source, scenario.control_period)
-        loop_s.append(time.perf_counter() - built)
-        cpu_s.append(time.process_time() - cpu)
-        build_s.append(built - start)
-    median = statistics.median(loop_s)
+        return time.perf_counter() - wall, time.process_time() - cpu
+
+    def uptime() -> str:
+        return subprocess.run(["uptime"], capture_output=True, text=True, check=False).stdout.strip()
+
+    uptime_before = uptime()
+    load_before = os.getloadavg()[0]
+    steal_before = cpu_times()
+    results: dict[str, dict[str, Any]] = {}
+    for name, scenario in cases.items():
+        once(scenario.with_(duration=0.1))  # compile / load the numba caches outside the timing
+        times = [once(scenario) for _ in range(args.runs)]
+        walls, cpus = [w for w, _ in times], [c for _, c in times]
+        results[name] = {
+            "cpu_time_factor": scenario.duration / statistics.median(cpus),
+            "real_time_factor": scenario.duration / statistics.median(walls),
+            "cpu_us_per_period": 1e6 * statistics.median(cpus) / scenario.n_steps,
+            "wall_us_per_period": 1e6 * statistics.median(walls) / scenario.n_steps,
+            "cpu_time_factors": [round(scenario.duration / c, 1) for c in cpus],
+            "real_time_factors": [round(scenario.duration / w, 1) for w in walls],
+        }
+    steal = steal_percent(steal_before, cpu_times())
     result = {
-        "scenario": scenario.name,
-        "modifier": scenario.modifier.name,
-        "simulated_s": scenario.duration,
+        "scenario": base.name if args.scenario is not None else f"{base.name}, modifier replaced",
+        "simulated_s_per_run": base.duration,
         "runs": args.runs,
-        "loop_wall_s_median": median,
-        "real_time_factor": scenario.duration / median,
-        "real_time_factor_min": scenario.duration / max(loop_s),
-        "real_time_factor_max": scenario.duration / min(loop_s),
-        "us_per_period": 1e6 * median / scenario.n_steps,
-        "cpu_time_factor": scenario.duration / statistics.median(cpu_s),
-        "setup_wall_s_median": statistics.median(build_s),
+        "control_period_s": base.control_period,
+        "modifiers": results,
+        "slowest_cpu_time_factor": min(float(r["cpu_time_factor"]) for r in results.values()),
         "machine": machine(),
+        "uptime_before": uptime_before,
+        "uptime_after": uptime(),
+        "load_average_1min_before_after": [load_before, os.getloadavg()[0]],
+        "cpu_steal_percent": steal,
+        "engine": "hydro.loops.force.run_force_loop (one compiled call per run)",
+        "note": "median of the runs; CPU time is the process's own (excludes waiting for a core and steal)",
     }
     if args.json:
         print(json.dumps(result, indent=2))
     else:
-        print(f"{scenario.name} ({scenario.modifier.name}): {result['real_time_factor']:.1f}x real time "
-              f"(median of {args.runs}, {result['us_per_period']:.1f} us per period; "
-              f"{result['cpu_time_factor']:.1f}x on CPU time; setup "
-              f"{result['setup_wall_s_median']:.2f} s) on {result['machine']['cpu']}")  # fmt: skip
+        header = ("modifier", "x real time (CPU)", "x real time (wall)", "us/period (CPU)")
+        print(f"{header[0]:24s} {header[1]:>18s} {header[2]:>19s} {header[3]:>16s}")
+        for name, r in results.items():
+            print(f"{name:24s} {r['cpu_time_factor']:18.0f} {r['real_time_factor']:19.0f} "
+                  f"{r['cpu_us_per_period']:16.2f}")  # fmt: skip
+        print(f"median of {args.runs} runs of {base.duration:g} s; load {load_before:.1f} -> "
+              f"{os.getloadavg()[0]:.1f}, CPU steal {steal:.1f} %; {result['machine']['cpu']}")  # fmt: skip
     return 0
