@@ -7,6 +7,8 @@ prints as it is (no traceback).
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 import re
 from collections.abc import Mapping, Set
@@ -131,9 +133,17 @@ def yaml_file(path: str | Path, what: str = "file") -> object:
     except OSError as exc:
         raise ValueError(f"{file}: cannot be read: {exc.strerror}") from None
     try:
-        return yaml.load(text, Loader=_Loader)
+        return copy.deepcopy(_parsed(text))
     except yaml.YAMLError as exc:
         raise ValueError(f"{file}: not valid YAML: {_yaml_problem(exc)}") from None
+
+
+@functools.lru_cache(maxsize=64)
+def _parsed(text: str) -> object:
+    """``text`` parsed, once per distinct text: a batch of runs reads the same parameter files for every
+    case, and parsing them was a third of a 20 s case's CPU time (measured, cProfile); callers get a
+    deep copy, so none sees another's changes."""
+    return yaml.load(text, Loader=_Loader)
 
 
 def _yaml_problem(exc: yaml.YAMLError) -> str:

@@ -6,6 +6,8 @@ and why. Here every value becomes SI (angles in rad, velocities in rad/s, α in 
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from dataclasses import dataclass, fields, replace
 from functools import cache
@@ -106,10 +108,16 @@ _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 def _entries(path: Path | None) -> dict[str, Any]:
     with open(path or GAINS_FILE, encoding="utf-8") as stream:
-        data = yaml.load(stream, Loader=_LOADER)
+        data = copy.deepcopy(_parsed(stream.read()))
     if not isinstance(data, dict):
         raise ValueError(f"{path or GAINS_FILE}: expected a mapping of gain sets")
     return data
+
+
+@functools.lru_cache(maxsize=16)
+def _parsed(text: str) -> Any:
+    """A gains file's text parsed once per distinct text (every case of a batch reads the same file)."""
+    return yaml.load(text, Loader=_LOADER)
 
 
 def _si(key: str, entry: Any) -> float:

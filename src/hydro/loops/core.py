@@ -16,7 +16,7 @@ from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.loops.force import run_force_loop
 from hydro.loops.outer import ImpedanceController, ImpedanceSetpointSource
 from hydro.loops.runner import run
-from hydro.plant.kinematics import forward_kinematics
+from hydro.plant.kinematics import forward_kinematics_rows
 from hydro.plant.unimate import Plant
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import Scenario
@@ -63,7 +63,7 @@ def run_scenario(scenario: Scenario | Wiring, engine: str = "fused") -> Scenario
         joints = run_force_loop(plant, controllers, source, wiring.period)
     rec = source.record
     a2 = wiring.params.a2
-    p = np.array([forward_kinematics(np.ascontiguousarray(row), a2) for row in joints.q_true])
+    p = forward_kinematics_rows(np.ascontiguousarray(joints.q_true), a2)
     assert source.references is not None
     return ScenarioResult(
         t=joints.t, f=rec.f, f_r=source.f_r, f_ref=rec.f_ref, x=SIGN * p[:, AXIS], x_r=rec.x_r, x_d=rec.x_d,

@@ -84,6 +84,15 @@ def forward_kinematics(q: FloatArray, a2: float) -> FloatArray:
 
 
 @njit_cached
+def forward_kinematics_rows(q: FloatArray, a2: float) -> FloatArray:
+    """:func:`forward_kinematics` of every row of ``q`` (n, 3) → (n, 3), in one compiled call."""
+    out = np.empty((q.shape[0], 3))
+    for k in range(q.shape[0]):
+        forward_kinematics_into(q[k], a2, out[k])
+    return out
+
+
+@njit_cached
 def jacobian_into(q: FloatArray, a2: float, out: FloatArray) -> None:
     """Jacobian (3.10) written into ``out`` (shape (3, 3)); see :func:`jacobian`."""
     s1, c1 = np.sin(q[0]), np.cos(q[0])
