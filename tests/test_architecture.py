@@ -27,6 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hydro.scenario",),
     ("hydro.loops", "hydro.graph"),
     ("hydro.studies",),
+    ("hydro.design",),
     ("hydro.cli",),
 )
 #: Modules that import inside functions, each for a start-up cost measured and stated in its docstring
@@ -42,6 +43,7 @@ DEFERRED_IMPORTS: frozenset[str] = frozenset(
         "hydro.graph.bag_cli",
         "hydro.studies.cli",
         "hydro.studies.benches",
+        "hydro.design.cli",
     }
 )
 
