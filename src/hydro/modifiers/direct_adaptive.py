@@ -7,11 +7,19 @@
     q   = ω_p·e − ω_v·ẋ,          e = f_r − f
 
 The thesis derives (5.58) with the force-error rate ė and then, to avoid differentiating a noisy force
-signal, substitutes ė = −k_e·ẋ (5.60, valid for a constant f_r on a spring). The unknown k_e is not needed
-at run time: it is absorbed into the gains, k_v = k_e·k_d, ω_v = k_e·ω_d, and λ1, λ2 (the thesis writes
-λ = γ·k_e; carrying the substitution through the k_d law gives γ·k_e², which only rescales a gain that is
-tuned directly anyway). So the law uses only the measured force and the measured velocity along the force
-axis — ẋ in place of ė is the whole point of (5.61).
+signal, substitutes ė = −k_e·ẋ (5.60, valid for a constant f_r on a spring). Units of the gains: read with
+ẋ in m/s, the thesis's ω_v = 1e-7, k_v(0) = 5.5e-5, λ1 = 2e-6 and λ2 = 1.2e-8 cannot reach the law — k_v·ẋ
+is 16 µm at the saturated 0.3 m/s and ω_v·ẋ is 2e-6 of ω_p·e, so changing any of them changes nothing
+(measured: the same 139.1 N overshoot for every value of each), against the thesis's Figs 5.36/5.37 and
+5.42/5.43 ("affects the damping ratio"). They have the size of (5.58)'s ω_d, k_d(0), γ1, γ2 acting on the
+force rate ė [N/s]: the law here uses the velocity signal of (5.60) in force units,
+
+    v = k_ė·ẋ  (= −ė for a constant f_r on a plate of stiffness k_ė),
+
+in every place (5.61) has ẋ, with k_ė = ``rate_stiffness``: the stiffness the thesis's gains were tuned on
+(the 70 000 N/m benchmark, 5.5.2). It is a constant of the controller, not an estimate: the thesis keeps
+the same gains on the 7 000 and 140 000 N/m plates, so the k_e absorbed into them (λ = γ·k_e, ω_v = ω_d·k_e)
+stays the benchmark's. Only the measured force and the measured velocity along the force axis are used.
 
 Discretisation: the integrals are rectangular sums that include the current sample, I_k = I_{k−1} + q_k·T
 (as the thesis's own discrete form 5.69 does for the integral scheme).
@@ -32,9 +40,11 @@ from hydro.modifiers.base import Modifier
 class DirectAdaptive(Modifier):
     """(5.61). Gains and their units (q taken dimensionless):
 
-    ``omega_p`` [1/N] > 0, ``omega_v`` [s/m] ≥ 0, ``alpha_1`` [m/s] > 0, ``alpha_2`` [m] ≥ 0,
-    ``beta_1`` [m/(N²·s)] > 0, ``beta_2`` [m/N²] ≥ 0, ``lambda_1`` [s/m] > 0, ``lambda_2`` [s²/m] ≥ 0,
-    initial values ``g_0`` [m] (offset from the reset position), ``k_p_0`` [m/N], ``k_v_0`` [s].
+    ``omega_p`` [1/N] > 0, ``omega_v`` [s/N] ≥ 0, ``alpha_1`` [m/s] > 0, ``alpha_2`` [m] ≥ 0,
+    ``beta_1`` [m/(N²·s)] > 0, ``beta_2`` [m/N²] ≥ 0, ``lambda_1`` [m/N²] > 0, ``lambda_2`` [m·s/N²] ≥ 0,
+    initial values ``g_0`` [m] (offset from the reset position), ``k_p_0`` [m/N], ``k_v_0`` [m·s/N];
+    ``rate_stiffness`` k_ė [N/m] > 0 turns ẋ into the force-rate signal v = k_ė·ẋ (module docstring).
+    q is dimensionless.
     """
 
     name = "direct_adaptive"
@@ -53,6 +63,7 @@ class DirectAdaptive(Modifier):
         k_v_0: float,
         lambda_1: float,
         lambda_2: float,
+        rate_stiffness: float,
         period: float,
     ) -> None:
         super().__init__(period)
@@ -67,6 +78,7 @@ class DirectAdaptive(Modifier):
         self.k_v_0 = checks.finite("k_v_0", k_v_0)
         self.lambda_1 = checks.positive("lambda_1", lambda_1)
         self.lambda_2 = checks.nonnegative("lambda_2", lambda_2)
+        self.rate_stiffness = checks.positive("rate_stiffness", rate_stiffness)
         self._g_start = float("nan")
         self._int_q = 0.0
         self._int_qe = 0.0
@@ -80,23 +92,25 @@ class DirectAdaptive(Modifier):
             self._g_start = float(x) + self.g_0
         else:
             e = f_r - f
-            q = self.omega_p * e - self.omega_v * xdot
+            v = self.rate_stiffness * xdot
+            q = self.omega_p * e - self.omega_v * v
             k_p = self.k_p_0 + self.beta_1 * q * e * self.period + self.beta_2 * q * e
-            k_v = self.k_v_0 - self.lambda_1 * q * xdot * self.period - self.lambda_2 * q * xdot
+            k_v = self.k_v_0 - self.lambda_1 * q * v * self.period - self.lambda_2 * q * v
             self._g_start = (
-                float(x_r) - (self.alpha_1 * q * self.period + self.alpha_2 * q) - k_p * e + k_v * xdot
+                float(x_r) - (self.alpha_1 * q * self.period + self.alpha_2 * q) - k_p * e + k_v * v
             )
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
         e = f_r - f
-        q = self.omega_p * e - self.omega_v * xdot
+        v = self.rate_stiffness * xdot  # −ė of (5.60) on the plate the gains were tuned on [N/s]
+        q = self.omega_p * e - self.omega_v * v
         self._int_q += q * self.period
         self._int_qe += q * e * self.period
-        self._int_qx += q * xdot * self.period
+        self._int_qx += q * v * self.period
         self.g = self._g_start + self.alpha_1 * self._int_q + self.alpha_2 * q
         self.k_p = self.k_p_0 + self.beta_1 * self._int_qe + self.beta_2 * q * e
-        self.k_v = self.k_v_0 - self.lambda_1 * self._int_qx - self.lambda_2 * q * xdot
-        return self.g + self.k_p * e - self.k_v * xdot, f_r
+        self.k_v = self.k_v_0 - self.lambda_1 * self._int_qx - self.lambda_2 * q * v
+        return self.g + self.k_p * e - self.k_v * v, f_r
 
     @property
     def state(self) -> Mapping[str, float]:

@@ -27,16 +27,17 @@ indirect_adaptive:
   x_e_bounds: {value: [-0.5, 0.5], unit: m, source: "assumed: very conservative, covers the arm's reach below the base"}
 direct_adaptive:
   omega_p: {value: 5.0e-5, unit: 1/N, source: "thesis 5.5.2"}
-  omega_v: {value: 1.0e-7, unit: s/m, source: "thesis 5.5.2"}
+  omega_v: {value: 1.0e-7, unit: s/N, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot (the force rate of 5.60), see direct_adaptive.py"}
   g_0: {value: 0.0, unit: m, source: "thesis 5.5.2 g(0) = 0, read as an offset from the start position (Figs 5.38/5.39 call the nominal 0.13 m)"}
   alpha_1: {value: 2.0, unit: m/s, source: "thesis 5.5.2"}
   alpha_2: {value: 1.0e-3, unit: m, source: "thesis 5.5.2"}
   k_p_0: {value: 0.0, unit: m/N, source: "thesis 5.5.2"}
   beta_1: {value: 1.0e-5, unit: m/(N^2 s), source: "thesis 5.5.2"}
   beta_2: {value: 1.0e-5, unit: m/N^2, source: "thesis 5.5.2"}
-  k_v_0: {value: 5.5e-5, unit: s, source: "thesis 5.5.2"}
-  lambda_1: {value: 2.0e-6, unit: s/m, source: "thesis 5.5.2"}
-  lambda_2: {value: 1.2e-8, unit: s^2/m, source: "thesis 5.5.2"}
+  k_v_0: {value: 5.5e-5, unit: m s/N, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot"}
+  lambda_1: {value: 2.0e-6, unit: m/N^2, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot"}
+  lambda_2: {value: 1.2e-8, unit: m s/N^2, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot"}
+  rate_stiffness: {value: 70000.0, unit: N/m, source: "assumed: (5.60) e_dot = -k_e xdot with the benchmark's k_e (5.5.2), on which the thesis tuned the gains and kept them on every plate; the only reading under which omega_v, k_v(0), lambda_1, lambda_2 reach the law (with xdot in m/s they change nothing: direct_adaptive.py)"}
 integral:
   gamma: {value: 7.0e-5, unit: m/(N s), source: "thesis 5.6.2"}
 rate_varying_integral:
