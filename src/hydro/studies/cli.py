@@ -122,6 +122,12 @@ def register_studies(commands: Any, groups: dict[str, Any]) -> None:
         study.add_argument("--quick", action="store_true", help="reduced set, shortened runs")
         study.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
         study.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+        if name == "force":
+            study.add_argument(
+                "--thesis-axes", action="store_true",
+                help="thesis figures in the thesis's axes: positions in metres, positive up (mirrored about "
+                "the plate, so x_e stays 0.13 m)",
+            )  # fmt: skip
         study.set_defaults(run=study_impedance if name == "impedance" else study_force)
     identify = commands.add_parser("identify", help="off-line identification (5.16-5.22) on the benchmark")
     identify.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -170,7 +176,7 @@ def study_position(args: argparse.Namespace) -> int:
     held = sum(c.holds for c in summary["claims"])
     print(
         f"wrote {args.out / 'metrics.json'} and {args.out / 'report.md'}; "
-        f"ranking claims holding: {held}/{len(summary['claims'])}"
+        f"ranking claims holding: {held}/{len(summary['claims'])}; {claims_line(args.out)}"
     )
     return 0
 
@@ -183,6 +189,8 @@ def study_impedance(args: argparse.Namespace) -> int:
     print(
         f"wrote {args.out / 'metrics.json'}, {args.out / 'report.md'}"
         + (f"; failed: {failed}" if failed else "")
+        + "; "
+        + claims_line(args.out)
     )
     return 0
 
@@ -190,9 +198,18 @@ def study_impedance(args: argparse.Namespace) -> int:
 def study_force(args: argparse.Namespace) -> int:
     from hydro.studies.force import run_force_study
 
-    run_force_study(args.out, args.quick, args.workers, not args.no_figures)
-    print(f"wrote {args.out / 'metrics.json'}, {args.out / 'sweeps.json'}, {args.out / 'report.md'}")
+    run_force_study(args.out, args.quick, args.workers, not args.no_figures, args.thesis_axes)
+    print(f"wrote {args.out / 'metrics.json'}, {args.out / 'sweeps.json'}, {args.out / 'report.md'}; "
+          + claims_line(args.out))  # fmt: skip
     return 0
+
+
+def claims_line(out: Path) -> str:
+    """The thesis-claims tally of a study's ``claims.json``, in one line."""
+    tally = json.loads((out / "claims.json").read_text(encoding="utf-8"))["tally"]
+    return "thesis claims holding: " + ", ".join(
+        f"ch. {chapter} {row['holds']}/{row['total']}" for chapter, row in sorted(tally.items())
+    )
 
 
 def identify_command(args: argparse.Namespace) -> int:
