@@ -42,15 +42,16 @@ EXPERIMENT_STIFFNESSES: tuple[float, ...] = (10_000.0, 42_000.0)
 #: Steady-state error limit of the issue-5 target: 2 % of f_r.
 TARGET_FRACTION = 0.02
 
-#: Sweeps: name → (modifier, [(label, parameter overrides)]).
+#: Sweeps: name → (modifier, [(label, parameter overrides)]); a label is a plain file-name word (it names the
+#: case's files: hydro.studies.cases.case_name).
 _BENCHMARK_PLATE = load_params(None)  # the thesis's benchmark plate: unimate.yaml's plate section
 X_E, K_E = _BENCHMARK_PLATE.x_e, _BENCHMARK_PLATE.k_e
 #: The gain-sensitivity variants of the thesis's figures are the cases of ``claims_ch5.yaml`` (one figure
 #: each, ``figures/fig_5_NN.png``); this sweep compares the positioner's two gain sets (no thesis figure).
 SWEEPS: dict[str, tuple[str, list[tuple[str, dict[str, Any]]]]] = {
     "positioner_gains_10k_noise": ("indirect_adaptive", [
-        ("simulation gains, 500 N, 10 000 N per m, ±10 N", {}),
-        ("experiment gains, 500 N, 10 000 N per m, ±10 N", {}),
+        ("simulation_gains", {}),  # 500 N on 10 000 N/m, ±10 N sensor noise, touching
+        ("experiment_gains", {}),
     ]),
 }  # fmt: skip
 
@@ -186,7 +187,7 @@ def study_cases(quick: bool = False) -> tuple[list[Case], list[Case]]:
         chosen = values if not quick else values[:2]
         for label, overrides in chosen:
             if sweep == "positioner_gains_10k_noise":
-                gains = label.split()[0]
+                gains = label.split("_")[0]
                 scenario = variant(base, modifier, 10_000.0, "touching", f_r=500.0, noise=10.0, gains=gains,
                                    quick=quick)  # fmt: skip
             else:
