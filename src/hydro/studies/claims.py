@@ -47,6 +47,7 @@ import yaml
 from hydro.base import checks as rules
 from hydro.scenario.metrics import final_window
 from hydro.scenario.result import ScenarioResult
+from hydro.studies.cases import fmt
 
 HERE = Path(__file__).resolve().parent
 CHAPTER_FILES: dict[str, Path] = {"4": HERE / "claims_ch4.yaml", "5": HERE / "claims_ch5.yaml"}
@@ -253,16 +254,6 @@ class Measurements:
         self.metrics[name] = {"error": error}
 
 
-def _fmt(value: Any) -> str:
-    if value is None:
-        return "—"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
-
-
 def _value(m: Measurements, case: str, metric: str) -> Any:
     metrics = m.metrics.get(case)
     if metrics is None:
@@ -298,7 +289,7 @@ def _check_below_above(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str
     limit = float(c["limit"]) if "limit" in c else float(c["limit_fraction"]) * _f_r(m, case)
     holds = value < limit if c["kind"] == "below" else value > limit
     sign = "<" if c["kind"] == "below" else ">"
-    return holds, f"{case}: {metric} = {_fmt(raw)} (needs {sign} {limit:.4g})"
+    return holds, f"{case}: {metric} = {fmt(raw)} (needs {sign} {limit:.4g})"
 
 
 def _check_within(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
@@ -307,7 +298,7 @@ def _check_within(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
     expected = float(c["value"])
     tol = float(c["tolerance"]) if "tolerance" in c else float(c["rel_tolerance"]) * abs(expected)
     holds = raw is not None and abs(float(raw) - expected) <= tol
-    return holds, f"{case}: {metric} = {_fmt(raw)} (thesis {expected:.6g} ± {tol:.3g})"
+    return holds, f"{case}: {metric} = {fmt(raw)} (thesis {expected:.6g} ± {tol:.3g})"
 
 
 def _check_is(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
@@ -316,9 +307,9 @@ def _check_is(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
     extra = ""
     if metric == "loses_contact":
         extra = (
-            f", {_value(m, case, 'contact_losses')} losses, peak {_fmt(_value(m, case, 'peak_force_n'))} N"
+            f", {_value(m, case, 'contact_losses')} losses, peak {fmt(_value(m, case, 'peak_force_n'))} N"
         )
-    return raw == c["value"], f"{case}: {metric} = {_fmt(raw)}{extra} (needs {_fmt(c['value'])})"
+    return raw == c["value"], f"{case}: {metric} = {fmt(raw)}{extra} (needs {fmt(c['value'])})"
 
 
 def _check_compare(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
@@ -339,7 +330,7 @@ def _check_compare(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
         raise ValueError(f"compare op must be > or <, got {c['op']!r}")
     sign = "+" if c["op"] == ">" else "−"
     rhs = (f"{factor:g} × " if factor != 1.0 else "") + other + (f" {sign} {margin:.4g}" if margin else "")
-    return holds, f"{metric}: {case} {_fmt(a_raw)}, {other} {_fmt(b_raw)} (needs {case} {c['op']} {rhs})"
+    return holds, f"{metric}: {case} {fmt(a_raw)}, {other} {fmt(b_raw)} (needs {case} {c['op']} {rhs})"
 
 
 def _check_insensitive(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:

@@ -12,8 +12,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
 from hydro.scenario.result import ScenarioResult
+
+
+def save(fig: Figure, path: Path, title: str | None = None) -> Path:
+    """Write a figure as a PNG (with its title above the panels, if any) and close it."""
+    if title is not None:
+        fig.suptitle(title, fontsize=9)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def run_figure(result: ScenarioResult, title: str, path: Path) -> Path:
@@ -42,11 +53,7 @@ def run_figure(result: ScenarioResult, title: str, path: Path) -> Path:
     if has_estimates:
         estimates_panel(axes[3], result)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(title, fontsize=9)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path, title)
 
 
 def estimates_panel(ax: Axes, result: ScenarioResult, thesis_axes: bool = False) -> None:
@@ -106,11 +113,7 @@ def thesis_figure(
     if has_estimates:
         estimates_panel(axes[2], main, thesis_axes)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(title, fontsize=9)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path, title)
 
 
 def overlay_figure(
@@ -126,10 +129,7 @@ def overlay_figure(
     ax.set_ylabel("force (N)")
     ax.legend(loc="best", fontsize=7, framealpha=0.8)
     ax.set_title(title, fontsize=9)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def free_space_figure(result: ScenarioResult, target: np.ndarray, title: str, path: Path) -> Path:
@@ -151,11 +151,7 @@ def free_space_figure(result: ScenarioResult, target: np.ndarray, title: str, pa
     axes[1].set_ylabel("f_r (N)")
     axes[1].set_xlabel("time (s)")
     axes[1].legend(loc="lower right", fontsize=7, framealpha=0.8)
-    fig.suptitle(title, fontsize=9)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path, title)
 
 
 def circle_figure(result: ScenarioResult, title: str, path: Path) -> Path:
@@ -171,8 +167,4 @@ def circle_figure(result: ScenarioResult, title: str, path: Path) -> Path:
     axes[1].plot(result.t, result.f, "k-", lw=0.8)
     axes[1].set_xlabel("time (s)")
     axes[1].set_ylabel("force (N)")
-    fig.suptitle(title, fontsize=9)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path, title)
