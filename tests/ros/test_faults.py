@@ -116,6 +116,10 @@ class Probe:
         rclpy.shutdown()
 
 
+def _stamp(state: Any) -> int:
+    return int(state.header.stamp.sec * 1_000_000_000 + state.header.stamp.nanosec)
+
+
 @pytest.fixture
 def benchmark() -> Any:
     from hydro.scenario.spec import load_scenario
@@ -206,12 +210,22 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
         assert wait_until(lambda: any(np.any(v) for v in list(probe.applied.values())), STARTUP_S, probe.spin)
         graph.processes[killed].send_signal(signal.SIGKILL)
         killed_at = probe.newest()
-        assert wait_until(
-            lambda: probe.state("hold") and probe.safety[-1].cause == probe.safety[-1].CAUSE_WATCHDOG,
-            EVENT_S,
-            probe.spin,
+
+        def tripped_by_the_kill() -> bool:
+            """A watchdog hold stamped at or after the newest sample heard at the kill (the driver is at
+            that sample or later: a trip of a CPU stall before the kill — 97 per 10 min at load 15-30 —
+            is stamped earlier)."""
+            return any(
+                s.hold and s.cause == s.CAUSE_WATCHDOG and _stamp(s) >= killed_at for s in list(probe.safety)
+            )
+
+        states = lambda: [(s.cause, s.hold, _stamp(s)) for s in list(probe.safety)[-6:]]  # noqa: E731
+        assert wait_until(tripped_by_the_kill, EVENT_S, probe.spin), (killed_at, states())
+        held_from = min(
+            _stamp(s)
+            for s in probe.safety
+            if s.hold and s.cause == s.CAUSE_WATCHDOG and _stamp(s) >= killed_at
         )
-        held_from = probe.stamp_of_last_state()
         assert wait_until(lambda: probe.newest() >= held_from + 500_000_000, EVENT_S, probe.spin)
         late = [s for s in list(probe.applied) if s > held_from + T_NS]
         assert late and not any(np.any(probe.applied[s]) for s in late)  # the valves stay closed
