@@ -20,10 +20,12 @@ import signal
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.topic_endpoint_info import TopicEndpointInfo
@@ -148,8 +150,8 @@ def offered_qos(publishers: Sequence[TopicEndpointInfo]) -> list[Qos]:
 
 
 def _bag_qos(profile: QoSProfile) -> Qos:
-    def enum(kind: type, policy: object) -> object:
-        return kind.__members__.get(getattr(policy, "name", ""), kind.UNKNOWN)  # type: ignore[attr-defined]
+    def enum(kind: Any, policy: object) -> Any:  # a rosbags QoS enum (kind) member named as rclpy's policy
+        return kind.__members__.get(getattr(policy, "name", ""), kind.UNKNOWN)
 
     def duration(value: object) -> QosTime:
         sec, nsec = divmod(int(getattr(value, "nanoseconds", 0)), 1_000_000_000)
@@ -160,7 +162,7 @@ def _bag_qos(profile: QoSProfile) -> Qos:
         enum(QosDurability, profile.durability), duration(profile.deadline), duration(profile.lifespan),
         enum(QosLiveliness, profile.liveliness), duration(profile.liveliness_lease_duration),
         bool(profile.avoid_ros_namespace_conventions),
-    )  # type: ignore[arg-type]  # fmt: skip
+    )  # fmt: skip
 
 
 def _renice(increment: int) -> None:

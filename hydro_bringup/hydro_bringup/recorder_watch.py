@@ -17,7 +17,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.node import Node
 
 from hydro_bringup.diagnostics import ERROR, OK, diagnostic, diagnostic_array

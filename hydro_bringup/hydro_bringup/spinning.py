@@ -17,9 +17,10 @@ import rclpy
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
+from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import ok, try_shutdown
 
 from hydro.base.stalls import EVENT_THRESHOLD_NS, StallEvent
 from hydro.base.supervisor import SUPERVISOR_ENV
@@ -189,7 +190,9 @@ def _drain(executor: Any, nodes: Sequence[Node]) -> None:
     that do not wait and take nothing. Not "until idle for a while": a publisher that keeps publishing (a
     graph stopped out of order) never leaves a reader idle for long when its messages arrive jittered by a
     loaded machine, and held the stop up for the whole timeout (a recorder SIGKILLed after 5 s in a test)."""
-    counters = [n.progress for n in nodes if callable(getattr(n, "progress", None))]
+    counters: list[Callable[[], int]] = [
+        progress for n in nodes if callable(progress := getattr(n, "progress", None))
+    ]
     if not counters:
         return
     deadline = time.monotonic() + DRAIN_TIMEOUT_S
@@ -241,7 +244,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         rclpy.logging.get_logger("hydro").error(f"refusing to start: {exc}")
         for node in nodes:
             node.destroy_node()
-        rclpy.try_shutdown()
+        try_shutdown()
         raise SystemExit(2) from exc
     executor = EventsExecutor()
     for node in nodes:
@@ -255,7 +258,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         _realtime_scheduling(nodes[0], priority)
     try:
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
-        while not stop.requested and rclpy.ok() and not any(getattr(n, "finished", False) for n in nodes):
+        while not stop.requested and ok() and not any(getattr(n, "finished", False) for n in nodes):
             if monitor is None:
                 executor.spin_once(timeout_sec=0.1)
             else:
@@ -263,7 +266,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
             if supervisor_gone():
                 nodes[0].get_logger().warning("the supervisor of this graph is gone: stopping")
                 break
-        if rclpy.ok():
+        if ok():
             _drain(executor, nodes)
             _flush(nodes, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -286,4 +289,4 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
             if callable(close):
                 close()
             node.destroy_node()
-        rclpy.try_shutdown()
+        try_shutdown()

@@ -24,7 +24,7 @@ from __future__ import annotations
 import struct
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from ament_index_python.packages import get_package_share_directory
 from rosbags.interfaces import Nodetype
@@ -124,7 +124,8 @@ class Layout:
     # -- the layout, field by field from the definition --------------------------------------------------
     def _fields(self, msgtype: str, prefix: str) -> None:
         _consts, fields = TYPESTORE.fielddefs[msgtype]
-        for name, (kind, detail) in fields:
+        for name, desc in fields:
+            kind, detail = desc[0], cast(Any, desc[1])  # the shape of detail follows kind
             path = f"{prefix}{name}"
             if kind == Nodetype.NAME:
                 if detail == TIME:
@@ -165,12 +166,12 @@ class Layout:
                         self._numbers(path, element[1][0], length)
 
     def _fixed(self, path: str, kind: type, default: Any) -> Any:
-        value = self._shape.get(path, default)
+        value: Any = self._shape.get(path, default)
         if kind is tuple and isinstance(value, list | tuple) and all(isinstance(v, str) for v in value):
             value = tuple(value)
         if isinstance(value, bool) or not isinstance(value, kind):
             raise ValueError(f"{self.msgtype}.{path} takes {kind.__name__}, got {value!r}")
-        if kind is int and value < 0:
+        if kind is int and cast(int, value) < 0:
             raise ValueError(f"{self.msgtype}.{path}: a sequence length is >= 0, got {value}")
         self._used.add(path)
         return value

@@ -251,7 +251,7 @@ class ModifierNode(Node):
         task's)."""
         return f_r
 
-    def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
+    def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs | None:
         task, joints, f = inputs["task_reference"], inputs["joint_states"], inputs["wrench"]
         f_r = SIGN * float(task.force[AXIS])
         modifier = self.modifier

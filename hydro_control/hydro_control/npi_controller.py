@@ -138,7 +138,7 @@ class NpiController(Node):
         self.freeze: Freeze[_Step] = Freeze()
         self.params = Parameters(self, specs, self._configure)
         # the first call of the compiled laws loads them: on a scratch copy now, not on the first sample
-        copy.deepcopy(self.controllers).step(0.0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
+        self._warm_up()
         self._pub_command = self.create_publisher(ValveCommand, topics.VALVE_COMMAND, CHAIN_QOS)
         self._pub_diag = self.create_publisher(
             ControllerDiagnostics, topics.CONTROLLER_DIAGNOSTICS, CHAIN_QOS
@@ -154,6 +154,10 @@ class NpiController(Node):
         )
         subscribe_safety(self, self.freeze)
         self.get_logger().info(f"joint controllers {self.params.values['laws']}")
+
+    def _warm_up(self) -> None:
+        assert self.controllers is not None  # configured by Parameters (a bad value refused the start)
+        copy.deepcopy(self.controllers).step(0.0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
 
     def _configure(self, values: dict[str, Any]) -> None:
         laws = [str(law) for law in values["laws"]]

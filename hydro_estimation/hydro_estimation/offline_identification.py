@@ -92,15 +92,15 @@ class OfflineIdentificationNode(ModifierNode):
             modifier = self.build(self.params.values, {"x_ei": x_ei, "identification_force": force})
             self.install(modifier, Sample(joints, f, f_r, self.in_force()))
             self._identifying = True
-        modifier = self.modifier
-        if isinstance(modifier, OfflineIdentification) and modifier.phase != self._phase:
-            self._phase = modifier.phase
-            estimate = modifier.estimate
+        current = self.modifier
+        if isinstance(current, OfflineIdentification) and current.phase != self._phase:
+            self._phase = current.phase
+            estimate = current.estimate
             detail = (
                 f": x_e_hat = {estimate.x_e_hat:.5f} m, k_e_hat = {estimate.k_e_hat:.1f} N/m "
                 f"(f1 = {estimate.f_1:.2f} N, f2 = {estimate.f_2:.2f} N)"
                 if estimate
-                else (f": {modifier.failure}" if modifier.failure else "")
+                else (f": {current.failure}" if current.failure else "")
             )
             self.get_logger().info(f"t = {t_ns / 1e9:.3f} s: phase {self._phase}{detail}")
         return f_r if self._identifying else 0.0
