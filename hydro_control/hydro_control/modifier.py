@@ -58,7 +58,7 @@ from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE
 from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.modifiers import MODIFIERS, make_modifier
 from hydro.modifiers.base import Modifier
-from hydro.modifiers.registry import DEFAULTS_PATH
+from hydro.modifiers.registry import default_entries
 from hydro.modifiers.tick import modifier_step, reset_modifier
 from hydro.plant import load_params
 from hydro.safety import Freeze
@@ -79,10 +79,9 @@ _GAINS = {
 
 
 def modifier_specs(name: str) -> tuple[list[Param], set[str]]:
-    """ROS parameter specs of modifier ``name`` from ``modifiers.yaml``, and the names whose null is NaN."""
-    import yaml
-
-    entries = yaml.safe_load(DEFAULTS_PATH.read_text(encoding="utf-8")).get(name, {})
+    """ROS parameter specs of modifier ``name`` from ``modifiers.yaml`` (the core's defaults), and the names
+    whose null is NaN."""
+    entries = default_entries(name)
     specs, nullable = [], set()
     for key, entry in entries.items():
         value, text = entry["value"], f"[{entry['unit']}] {entry['source']}"

@@ -12,7 +12,7 @@ in force, so after the reset the arm resumes from where it stopped.
 Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hydro.control.gains.Gains``
 (SI; defaults: the thesis simulation set on joints 1-2, the extension set on joint 3), the encoder
 ``velocity_window``; a gain change keeps the controllers' state (integrals), a law change resets it. Gains are
-bounded by physics at start (``hydro.safety.gain_bounds``: k_p at most 3 V per encoder count, …) and while
+bounded by physics at start (``hydro.safety.gain_bounds``: k_p at most u_max per encoder count, …) and while
 running may move only within ``hydro.safety.RETUNE_FACTOR`` of their start value.
 """
 
@@ -44,7 +44,7 @@ from hydro.control.controller import JointControllers
 from hydro.control.gains import GAIN_NAMES, LAWS, Gains, load_gains, load_velocity_window
 from hydro.control.laws import S_INTEGRAL, S_N_FIRED
 from hydro.plant import load_params
-from hydro.safety import Freeze, gain_bounds
+from hydro.safety import Freeze, gain_bounds, gain_rule
 
 #: Gain set each joint's defaults come from (as the ch. 4 study holds joints 1 and 3).
 DEFAULT_GAIN_SETS = ("simulation", "simulation", "extension")
@@ -77,7 +77,7 @@ _Step = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 _UNBOUNDED = 1e9
 #: The control period the ranges ``ros2 param describe`` shows are computed for (the default; the check at
 #: start uses the node's own ``control_period``).
-_DESCRIBED_PERIOD = 0.002
+_DESCRIBED_PERIOD = CONTROL_PERIOD
 
 
 def _gain_specs() -> list[Param]:
@@ -106,15 +106,8 @@ def check_gain_bounds(gains: list[Gains], resolution: np.ndarray, period: float)
             if not low <= value <= high:
                 raise ValueError(
                     f"{joint}.{name} must be within [{low:g}, {high:g}] (hydro.safety.gain_bounds: "
-                    f"{_BOUND_RULE.get(name, 'at most the valves rated 3 V')}), got {value:g}"
+                    f"{gain_rule(name)}), got {value:g}"
                 )
-
-
-_BOUND_RULE = {
-    "k_p": "one encoder count of error may ask for at most 3 V",
-    "k_i": "one encoder count of error over one control period may move the output at most 3 V",
-    "k_i_pi": "one encoder count of error over one control period may move the output at most 3 V",
-}
 
 
 class NpiController(Node):

@@ -37,12 +37,27 @@ import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Generic, TypeVar
 
 import numpy as np
+import yaml
 
-#: The servo-valves' rated input: the controllers' output saturates at ±3 V (thesis ch. 3.1).
-U_RATED_V = 3.0
+#: The arm's parameter file, where the facts the limits are bounded by are written once with unit and
+#: source. Read here as data: the plant package that loads (and validates) it is a layer above this one.
+ARM_FILE = Path(__file__).with_name("plant") / "unimate.yaml"
+_ARM = yaml.safe_load(ARM_FILE.read_text(encoding="utf-8"))
+
+
+def _arm_fact(section: str, key: str) -> float:
+    return float(_ARM[section][key]["value"])
+
+
+#: The servo-valves' rated input [V]: the controllers' output saturates at ±u_max (``valve.u_max``, thesis
+#: ch. 3.1: the control signals saturate at 3 V).
+U_RATED_V = _arm_fact("valve", "u_max")
+#: The force sensor's range [N] (``sensor.range``): a force limit above it could never trip.
+SENSOR_RANGE_N = _arm_fact("sensor", "range")
 
 #: Causes of a stop, in the order of the constants of hydro_msgs/msg/SafetyState (a test checks it).
 CAUSES: tuple[str, ...] = ("", "estop", "estop_heartbeat", "force_limit", "watchdog", "no_command")
@@ -75,7 +90,7 @@ LIMITS: dict[str, Limit] = {
     for limit in (
         Limit(
             "u_max", U_RATED_V, 0.1, U_RATED_V, "V",
-            "valve voltage limit: commands are saturated here; at most the valves' rated 3 V "
+            f"valve voltage limit: commands are saturated here; at most the valves' rated {U_RATED_V:g} V "
             "(thesis ch. 3.1)",
         ),
         Limit(
@@ -87,8 +102,9 @@ LIMITS: dict[str, Limit] = {
             "0.1 m/s an unchecked arm travels 20 mm in 0.2 s (1400 N into the 70 kN/m plate)",
         ),
         Limit(
-            "force_limit", 2500.0, 1.0, 5000.0, "N",
-            "contact force that latches a stop; at most the force sensor's 5000 N range (unimate.yaml): a "
+            "force_limit", 2500.0, 1.0, SENSOR_RANGE_N, "N",
+            f"contact force that latches a stop; at most the force sensor's {SENSOR_RANGE_N:g} N range "
+            "(unimate.yaml): a "
             "limit the sensor cannot read never trips. 2500 N: the thesis's runs reach ~2100 N "
             "(3 cm into 70 kN/m)",
         ),
@@ -439,6 +455,8 @@ def gain_bounds(resolution: float, period: float, u_max: float = U_RATED_V) -> d
     - k_i, k_i_pi ≤ u_max / (one count · one period): above it one count of error held for one period swings
       the integral term over the valve's whole range (joint 2 at 2 ms: 3.1e6; the thesis runs 38 000);
     - voltages ≤ u_max.
+
+    :func:`gain_rule` says each rule in words.
     """
     count = float(resolution)
     return {
@@ -447,6 +465,14 @@ def gain_bounds(resolution: float, period: float, u_max: float = U_RATED_V) -> d
         "k_i_pi": (0.0, u_max / (count * period)),
         **{name: (0.0, u_max) for name in ("u_lower", "u_upper", "u_min", "u_0", "u_sat")},
     }
+
+
+def gain_rule(name: str, u_max: float = U_RATED_V) -> str:
+    """The physical rule behind :func:`gain_bounds`' bound of gain ``name``, in words."""
+    per_period = f"one encoder count of error over one control period may move the output at most {u_max:g} V"
+    rules = {"k_p": f"one encoder count of error may ask for at most {u_max:g} V", "k_i": per_period,
+             "k_i_pi": per_period}  # fmt: skip
+    return rules.get(name, f"at most the valves' rated {u_max:g} V")
 
 
 def config_from(values: dict[str, float]) -> SafetyConfig:

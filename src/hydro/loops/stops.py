@@ -18,7 +18,7 @@ profiles meanwhile (as the controller and task nodes). One control period k, t_k
 5. ``plant.advance(applied, T)``.
 
 Without stops the loop computes what :func:`hydro.loops.core.run_scenario` computes, bit for bit (the
-same block calls in the same order; the safety layer's ±3 V clip leaves a saturated command unchanged).
+same block calls in the same order; the safety layer's ±u_max clip leaves a saturated command unchanged).
 ``freeze=False`` runs the controllers on through the stop, as the graph did before they knew of stops: the
 reset then slams the arm (what the freeze is for).
 """

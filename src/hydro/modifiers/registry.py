@@ -39,11 +39,16 @@ def _defaults_file() -> dict[str, dict[str, dict[str, Any]]]:
     return loaded
 
 
-def default_parameters(name: str) -> dict[str, Any]:
-    """The YAML defaults of modifier ``name`` as plain values (units and sources stripped)."""
+def default_entries(name: str) -> dict[str, dict[str, Any]]:
+    """The YAML defaults of modifier ``name``: per parameter its entry (``value``, ``unit``, ``source``)."""
     if name not in MODIFIERS:
         raise ValueError(f"unknown modifier {name!r}; known: {sorted(MODIFIERS)}")
-    return {key: entry["value"] for key, entry in _defaults_file().get(name, {}).items()}
+    return {key: dict(entry) for key, entry in _defaults_file().get(name, {}).items()}
+
+
+def default_parameters(name: str) -> dict[str, Any]:
+    """The YAML defaults of modifier ``name`` as plain values (units and sources stripped)."""
+    return {key: entry["value"] for key, entry in default_entries(name).items()}
 
 
 def make_modifier(
