@@ -40,17 +40,16 @@ def _defaults_file() -> dict[str, dict[str, dict[str, Any]]]:
 
 
 def parameter_entries(name: str) -> dict[str, dict[str, Any]]:
-    """The ``modifiers.yaml`` entries of modifier ``name`` as written (value, unit, source, tune bounds)."""
+    """The ``modifiers.yaml`` entries of modifier ``name`` as written: per parameter its ``value``, ``unit``,
+    ``source`` and tune bounds (copies)."""
     if name not in MODIFIERS:
         raise ValueError(f"unknown modifier {name!r}; known: {sorted(MODIFIERS)}")
-    return dict(_defaults_file().get(name, {}))
+    return {key: dict(entry) for key, entry in _defaults_file().get(name, {}).items()}
 
 
 def default_parameters(name: str) -> dict[str, Any]:
     """The YAML defaults of modifier ``name`` as plain values (units and sources stripped)."""
-    if name not in MODIFIERS:
-        raise ValueError(f"unknown modifier {name!r}; known: {sorted(MODIFIERS)}")
-    return {key: entry["value"] for key, entry in _defaults_file().get(name, {}).items()}
+    return {key: entry["value"] for key, entry in parameter_entries(name).items()}
 
 
 def make_modifier(
