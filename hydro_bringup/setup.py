@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "recorder = hydro_bringup.recorder:main",
             "composed = hydro_bringup.composed:main",
+            "driver_watch = hydro_bringup.driver_watch:main",
         ],
     },
 )

@@ -353,13 +353,18 @@ def subscribe_safety(node: Node, freeze: Any, on_change: Callable[[], None] | No
     """Keep ``freeze`` (a :class:`hydro.safety.Freeze`) on the driver's ``safety_state``: the node holds its
     block while a stop holds. Logs each start and end of a hold; ``on_change`` runs after them."""
     from hydro_msgs.msg import SafetyState
+    from rclpy.event_handler import SubscriptionEventCallbacks
 
     from hydro import topics
+    from hydro.safety import NewestStates
+    from hydro_bringup.any_driver import SAFETY_READER_QOS
     from hydro_bringup.messages import safety_status_from
+
+    states = NewestStates()  # each state once, in order, whichever of the two readers brought it
 
     def callback(msg: Any) -> None:
         status = safety_status_from(node, msg)
-        if status is None:
+        if status is None or not states.fresh(stamp_ns(msg.header), status):
             return
         if freeze.update(status):
             if freeze.holding:
@@ -369,7 +374,13 @@ def subscribe_safety(node: Node, freeze: Any, on_change: Callable[[], None] | No
             if on_change is not None:
                 on_change()
 
-    return node.create_subscription(SafetyState, topics.SAFETY_STATE, callback, SAFETY_QOS)
+    # read twice, transient-local and volatile: a default-QoS driver reaches the second only (and says so
+    # to the first, quietly: hydro_bringup.any_driver)
+    quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
+    return [
+        node.create_subscription(SafetyState, topics.SAFETY_STATE, callback, qos, event_callbacks=quiet)
+        for qos in SAFETY_READER_QOS
+    ]
 
 
 def _publish(outputs: Outputs) -> Outputs:
@@ -418,7 +429,9 @@ class Staleness:
         state = (*self.stale, "|", *awaited)
         if state != self._reported or now - self._last_report >= 1.0:
             self._reported, self._last_report = state, now
-            self._diagnostics.publish(diagnostic_array([self.status(awaited, timeout)], self._sync.done_ns))
+            # stamped with the last sample answered; 0 (ROS: time unknown) before the first, never negative
+            stamp = max(self._sync.done_ns, 0)
+            self._diagnostics.publish(diagnostic_array([self.status(awaited, timeout)], stamp))
 
     def status(self, awaited: Sequence[str], timeout: float) -> DiagnosticStatus:
         name = f"{self._node.get_name()}: inputs"

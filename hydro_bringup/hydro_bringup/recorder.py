@@ -18,6 +18,7 @@ import json
 import os
 import signal
 import time
+from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -47,6 +48,19 @@ class Recorder(Node):
         )
         self.declare_parameter("storage", "mcap", ParameterDescriptor(description="mcap or sqlite3"))
         self.declare_parameter(
+            "expect",
+            [""],
+            ParameterDescriptor(
+                description="'topic=pkg/msg/Type' entries read from the start, volatile, before any "
+                "publisher is known (a driver not there yet: hydro run --driver external); empty: none"
+            ),
+        )
+        self.declare_parameter(
+            "namespace_only",
+            False,
+            ParameterDescriptor(description="record only the topics inside this node's namespace"),
+        )
+        self.declare_parameter(
             "custom_data", "{}", ParameterDescriptor(description="JSON object stored in metadata")
         )
         self.declare_parameter(
@@ -66,7 +80,19 @@ class Recorder(Node):
         if not isinstance(custom, dict):
             raise ValueError("parameter 'custom_data' must be a JSON object")
         self._wanted = {t for t in self.get_parameter("topics").value if t}
-        _renice(int(self.get_parameter("nice").value))
+        ns = self.get_namespace().rstrip("/")
+        self._within = ns + "/" if self.get_parameter("namespace_only").value and ns else ""
+        self.declare_parameter(
+            "nice_middleware",
+            True,
+            ParameterDescriptor(
+                description="nice the middleware's receive threads too (false: only the threads that write "
+                "the bag): a shallow writer (a default-QoS driver keeps 10 samples) loses what a niced "
+                "receive thread has not acknowledged in time; the chain's writers keep 10 000",
+                read_only=True,
+            ),
+        )
+        _renice(int(self.get_parameter("nice").value), bool(self.get_parameter("nice_middleware").value))
         msg_dir = Path(get_package_share_directory("hydro_msgs")) / "msg"
         self.writer = BagWriter(
             Path(output),
@@ -74,7 +100,16 @@ class Recorder(Node):
             storage=self.get_parameter("storage").value,
             custom_data={str(k): str(v) for k, v in custom.items()},
         )
-        self._recorded: dict[str, object] = {}
+        #: per recorded topic: its readers by durability ('' = not recorded), and the publishers known
+        self._recorded: dict[str, dict[str, object]] = {}
+        self._types: dict[str, str] = {}
+        #: topics read by two readers (a transient-local and a volatile one): the hashes of recent messages,
+        #: so a message that both bring is written once
+        self._recent: dict[str, _Recent] = {}
+        for entry in self.get_parameter("expect").value:
+            if entry:
+                topic, _, msgtype = entry.partition("=")
+                self._expect(self.resolve_topic_name(topic), msgtype)
         self.create_timer(DISCOVERY_PERIOD_S, self._discover)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(FLUSH_CHECK_S, self.writer.flush_if_due, clock=steady)
@@ -95,9 +130,12 @@ class Recorder(Node):
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._recorded or topic in IGNORED:
+            if topic in IGNORED or (self._wanted and topic not in self._wanted):
                 continue
-            if self._wanted and topic not in self._wanted:
+            if not topic.startswith(self._within):  # another graph's, beside this one
+                continue
+            if topic in self._recorded:
+                self._more_publishers(topic)
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
@@ -111,12 +149,39 @@ class Recorder(Node):
                 self.writer.add_topic(topic, msgtype, offered_qos(publishers))
             except ValueError as exc:
                 self.get_logger().warning(f"not recording {topic}: {exc}", once=True)
-                self._recorded[topic] = None
+                self._recorded[topic] = {}
                 continue
-            self._recorded[topic] = self.create_subscription(
-                self._message_class(msgtype), topic, self._writer_for(topic, msgtype), _qos_for(publishers),
-                raw=True,
-            )  # fmt: skip
+            self._types[topic] = msgtype
+            qos = _qos_for(publishers)
+            self._recorded[topic] = {qos.durability.name: self._reader(topic, msgtype, qos)}
+
+    def _expect(self, topic: str, msgtype: str) -> None:
+        """Read ``topic`` volatile from now on; it joins the bag with its first message (then its
+        publishers, whose QoS the bag stores, are known)."""
+        self._types[topic] = msgtype
+        qos = QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        self._recorded[topic] = {qos.durability.name: self._reader(topic, msgtype, qos)}
+
+    def _more_publishers(self, topic: str) -> None:
+        """Publishers that appeared since the topic's reader was made: a volatile one, which a
+        transient-local reader does not match (a default-QoS driver's ``diagnostics`` next to the nodes'
+        transient-local ones), gets a volatile reader beside it. (The bag keeps the offered QoS known when
+        the topic was added, as ``ros2 bag record`` does: the MCAP channel and ``metadata.yaml`` must name
+        the same profiles, or a reader does not match the two.)"""
+        readers = self._recorded[topic]
+        volatile = DurabilityPolicy.VOLATILE
+        if not readers or volatile.name in readers:  # not recorded, or volatile already (matches all)
+            return
+        if any(i.qos_profile.durability == volatile for i in self.get_publishers_info_by_topic(topic)):
+            qos = QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE, durability=volatile)
+            self._recent[topic] = _Recent()
+            readers[volatile.name] = self._reader(topic, self._types[topic], qos)
+            self.get_logger().info(f"{topic}: a volatile publisher joined; reading it volatile too")
+
+    def _reader(self, topic: str, msgtype: str, qos: QoSProfile) -> object:
+        return self.create_subscription(
+            self._message_class(msgtype), topic, self._writer_for(topic, msgtype), qos, raw=True
+        )
 
     @staticmethod
     def _message_class(msgtype: str) -> type:
@@ -125,9 +190,34 @@ class Recorder(Node):
 
     def _writer_for(self, topic: str, msgtype: str):  # type: ignore[no-untyped-def]
         def write(raw: bytes) -> None:
+            recent = self._recent.get(topic)
+            if recent is not None and not recent.first(raw):
+                return  # the same message through the topic's other reader
+            if topic not in self.writer.topics():  # an expected topic's first message
+                self.writer.add_topic(topic, msgtype, offered_qos(self.get_publishers_info_by_topic(topic)))
             self.writer.write(topic, msgtype, time.time_ns(), raw)  # receive time, the system clock
 
         return write
+
+
+class _Recent:
+    """Hashes of a topic's last :data:`WINDOW` messages: which of two readers brought a message first."""
+
+    WINDOW = 1024
+
+    def __init__(self) -> None:
+        self._order: deque[int] = deque()
+        self._seen: set[int] = set()
+
+    def first(self, raw: bytes) -> bool:
+        key = hash(bytes(raw))
+        if key in self._seen:
+            return False
+        self._seen.add(key)
+        self._order.append(key)
+        if len(self._order) > self.WINDOW:
+            self._seen.discard(self._order.popleft())
+        return True
 
 
 def _qos_for(publishers: Sequence[TopicEndpointInfo]) -> QoSProfile:
@@ -162,12 +252,15 @@ def _bag_qos(profile: QoSProfile) -> Qos:
     )  # type: ignore[arg-type]  # fmt: skip
 
 
-def _renice(increment: int) -> None:
+def _renice(increment: int, middleware: bool = True) -> None:
     """Lower the CPU priority of every thread of this process (the middleware's receive threads exist
-    already; ``os.nice`` would reach only the calling thread) and of the threads started later."""
+    already; ``os.nice`` would reach only the calling thread) and of the threads started later; with
+    ``middleware`` false only of the calling (the bag-writing) thread and those it starts."""
     if increment <= 0:
         return
     os.nice(increment)  # the main thread; threads created from now on inherit it
+    if not middleware:
+        return
     target = os.getpriority(os.PRIO_PROCESS, 0)
     for tid in process_threads():
         with contextlib.suppress(OSError):  # a thread that ended meanwhile

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from hydro_bringup.any_driver import time_base_param
 from hydro_bringup.messages import (
     controller_diagnostics_msg,
     joint_sample_from,
@@ -46,7 +47,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hydro import topics
-from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, sample_index, sample_time
+from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, StampClock
 from hydro.control.controller import JointControllers
 from hydro.control.gains import GAIN_NAMES, LAWS, Gains, load_gains, load_velocity_window
 from hydro.control.laws import S_INTEGRAL, S_N_FIRED
@@ -124,6 +125,18 @@ _BOUND_RULE = {
 }
 
 
+def resolution_from(given: list[float], plant_params: str) -> np.ndarray:
+    """The encoder resolution the controllers work with: the driver's (``encoder_resolution``), or where that
+    is NaN the plant parameter file's; ValueError unless 3 values > 0."""
+    res = np.asarray(given, dtype=np.float64)
+    if res.shape != (3,) or np.any(res <= 0.0) or np.any(np.isinf(res)):
+        raise ValueError(f"encoder_resolution must be 3 values > 0 (NaN: plant_params'), got {res.tolist()}")
+    if np.any(np.isnan(res)):
+        plant = np.asarray(load_params(plant_params or None).encoder_resolution, dtype=np.float64)
+        res = np.where(np.isnan(res), plant, res)
+    return res
+
+
 class NpiController(Node):
     def __init__(self) -> None:
         super().__init__("npi_controller")
@@ -131,10 +144,18 @@ class NpiController(Node):
         specs = [
             Param("laws", list(("npi",) * 3), f"control law per joint, one of {', '.join(LAWS)}"),
             Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
+            time_base_param(),
             Param(
                 "plant_params",
                 "",
                 "plant parameter YAML for the encoder resolutions ('' = packaged)",
+                read_only=True,
+            ),
+            Param(
+                "encoder_resolution",
+                [float("nan")] * 3,
+                "the driver's encoder resolution per joint [rad, rad, m] (NaN: plant_params'): the velocity "
+                "estimate's edges and the gain bounds",
                 read_only=True,
             ),
             Param("velocity_window", load_velocity_window(), "encoder-edge velocity window [s]", (1e-4, 1.0)),
@@ -144,6 +165,7 @@ class NpiController(Node):
         self._resolution: np.ndarray | None = None
         self.freeze: Freeze[_Step] = Freeze()
         self.params = Parameters(self, specs, self._configure)
+        self.clock = StampClock(float(self.params.values["control_period"]), self.params.values["time_base"])
         # the first call of the compiled laws loads them: on a scratch copy now, not on the first sample
         copy.deepcopy(self.controllers).step(0.0, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
         self._pub_command = self.create_publisher(ValveCommand, topics.VALVE_COMMAND, CHAIN_QOS)
@@ -169,9 +191,7 @@ class NpiController(Node):
             for joint in topics.JOINT_NAMES
         ]
         if self._resolution is None:
-            self._resolution = np.asarray(
-                load_params(values["plant_params"] or None).encoder_resolution, dtype=np.float64
-            )
+            self._resolution = resolution_from(values["encoder_resolution"], values["plant_params"])
         check_gain_bounds(gains, self._resolution, float(values["control_period"]))
         controllers = JointControllers(
             laws, float(values["control_period"]), gains, self._resolution, float(values["velocity_window"])
@@ -188,10 +208,9 @@ class NpiController(Node):
         assert controllers is not None
         q = inputs["joint_states"].q
         sp = inputs["joint_setpoint"]
-        period = controllers.dt
 
         def step() -> _Step:
-            t_k = sample_time(sample_index(t_ns, period), period)  # t_k = k·T, as the in-process runner
+            t_k = self.clock.time(t_ns)  # grid: t_k = k·T, as the in-process runner
             u = controllers.step(t_k, q, sp.theta, sp.theta_dot, sp.theta_ddot)
             state = controllers.law_state
             integral, fired = state[:, S_INTEGRAL].copy(), state[:, S_N_FIRED].copy()

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from hydro_bringup.any_driver import time_base_param
 from hydro_bringup.messages import JointSample, joint_sample_from, reference_msg, setpoint_msg
 from hydro_bringup.plumbing import (
     CHAIN_QOS,
@@ -45,7 +46,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hydro import topics
-from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, sample_index, sample_stamp_ns, sample_time
+from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, StampClock, sample_time
 from hydro.control.setpoints import INPUTS, Benchmark, benchmark
 from hydro.impedance.force_axis import AXIS, SIGN, tool_state
 from hydro.plant import load_params
@@ -129,6 +130,7 @@ class Task(Node):
                 "mode", "cartesian", "cartesian (task_reference) or joint (joint_setpoint)", read_only=True
             ),
             Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
+            time_base_param(),
             Param(
                 "a2", load_params(None).a2, "shoulder offset a2 of the arm [m] (plant parameter)", (0.0, 2.0)
             ),
@@ -143,6 +145,7 @@ class Task(Node):
         plant = load_params(None)
         tool_state((np.asarray(plant.q_min) + np.asarray(plant.q_max)) / 2.0, np.zeros(3), plant.a2)
         self.mode = self.params.values["mode"]
+        self.clock = StampClock(float(self.params.values["control_period"]), self.params.values["time_base"])
         self._start: JointSample | None = None
         self._ahead_ns = -1  # the stamp already published ahead of its sample
         if self.mode == "cartesian":
@@ -186,12 +189,15 @@ class Task(Node):
             p = tool_state(joints.q, joints.qd, float(self.params.values["a2"]))[0]
             self._first_position = (float(p[0]), float(p[1]), float(p[2]))
         outputs = [] if t_ns == self._ahead_ns else [(self._pub, self._reference(t_ns))]
-        period = float(self.params.values["control_period"])
-        self._ahead_ns = sample_stamp_ns(sample_index(t_ns, period) + 1, period)
+        if self.clock.base != "grid":
+            return outputs  # a driver's own clock: the next stamp is not known ahead
+        self._ahead_ns = self.clock.stamp(self.clock.index(t_ns) + 1)
         outputs.append((self._pub, self._reference(self._ahead_ns)))
         return outputs
 
     def _resend(self, t_ns: int) -> Outputs:
+        if self._ahead_ns < 0:
+            return [(self._pub, self._reference(t_ns))]
         return [(self._pub, self._reference(t_ns)), (self._pub, self._reference(self._ahead_ns))]
 
     def _reference(self, t_ns: int) -> bytes:
@@ -207,8 +213,7 @@ class Task(Node):
 
     def _k(self, t_ns: int) -> int:
         """The task's own sample index for stamp ``t_ns``: the sample's, less the samples held by stops."""
-        k = sample_index(t_ns, float(self.params.values["control_period"]))
-        return self._task_clock.index(k, self.stop.holding)
+        return self._task_clock.index(self.clock.index(t_ns), self.stop.holding)
 
     def _joint_setpoint(self, t_ns: int) -> bytes:
         assert self._bench is not None and self._start is not None

@@ -53,6 +53,7 @@ from hydro_bringup.plumbing import (
 )
 from hydro_bringup.recorder_watch import RecorderWatch
 from hydro_msgs.msg import ActuatorState, SafetyState, ValveCommand
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -96,6 +97,20 @@ def _limit_param(name: str) -> Param:
     limit = LIMITS[name]
     text = f"{limit.why} [{limit.unit}] (read-only: a safety limit cannot be changed while running)"
     return Param(name, limit.default, text, (limit.low, limit.high), read_only=True)
+
+
+def declare_resolution(node: Node, resolution: Any) -> None:
+    """The contract's ``encoder_resolution`` parameter (read-only): what one count of each joint's encoder
+    is, as ``joint_states`` quantises it — the plant file's; a different value given refuses the start."""
+    plant = [float(v) for v in resolution]
+    descriptor = ParameterDescriptor(
+        description="encoder resolution of joint_1..3 in joint_states [rad, rad, m] (the plant file's: "
+        "set it there)",
+        read_only=True,
+    )
+    given = [float(v) for v in node.declare_parameter("encoder_resolution", plant, descriptor).value]
+    if not np.allclose(given, plant, rtol=1e-12, atol=0.0):
+        raise ValueError(f"encoder_resolution is the plant file's {plant}, got {given}: change plant_params")
 
 
 class Driver(Node):
@@ -215,6 +230,7 @@ class Driver(Node):
         self._closed_at: tuple[str, int] | None = None
         self._closed_cause = ""  #: the cause the valves are closed for ("" while they are open)
         params = load_params(p["plant_params"] or None).replace(sensor_noise=float(p["sensor_noise"]))
+        declare_resolution(self, params.encoder_resolution)
         self._plant = Plant(params, seed=int(p["seed"]))
         self._apply_environment(p)  # before reset: the initial pressures hold any contact force
         self._plant.reset(np.asarray(p["initial_position"], dtype=float))

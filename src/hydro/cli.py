@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
 GROUPS: dict[str, str] = {
     "bench": "speed benchmarks (median of several runs)",
     "study": "rerun a thesis study and write metrics, report and figures",
+    "graph": "the node graph for bring-up: parameter files and command lines",
 }
 
 
@@ -47,7 +48,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.run(args) or 0)
-    except ValueError as exc:  # validation errors carry the reason; show it without a traceback
+    except (ValueError, TimeoutError) as exc:  # validation errors and waits carry the reason: one line
         print(f"hydro: error: {exc}", file=sys.stderr)
         return 2
 

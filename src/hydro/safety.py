@@ -452,3 +452,25 @@ def gain_bounds(resolution: float, period: float, u_max: float = U_RATED_V) -> d
 def config_from(values: dict[str, float]) -> SafetyConfig:
     """A :class:`SafetyConfig` from parameter ``values`` named as :data:`LIMITS` (others ignored)."""
     return replace(SafetyConfig(), **{k: float(values[k]) for k in LIMITS if k in values})
+
+
+class NewestStates:
+    """The safety states one node hears through more than one reader (a driver's ``safety_state`` read
+    transient-local and volatile: hydro_bringup.any_driver): each state once, and never one stamped before
+    the newest already taken — the second reader's copy of an old state would otherwise undo a newer one
+    (a hold heard again after its release)."""
+
+    def __init__(self) -> None:
+        self.stamp_ns = -1  #: stamp of the newest state taken [ns]
+        self._at_stamp: set[SafetyStatus] = set()
+
+    def fresh(self, stamp_ns: int, status: SafetyStatus) -> bool:
+        """True when ``status`` stamped ``stamp_ns`` is to be applied (newest so far, not yet heard)."""
+        if stamp_ns < self.stamp_ns:
+            return False
+        if stamp_ns > self.stamp_ns:
+            self.stamp_ns, self._at_stamp = stamp_ns, set()
+        if status in self._at_stamp:
+            return False
+        self._at_stamp.add(status)
+        return True

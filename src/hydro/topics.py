@@ -30,3 +30,13 @@ JOINT_SETPOINT: Final = "joint_setpoint"  # hydro_msgs/msg/JointSetpoint: impeda
 CONTROLLER_DIAGNOSTICS: Final = "controller_diagnostics"  # hydro_msgs/msg/ControllerDiagnostics
 ENVIRONMENT_ESTIMATE: Final = "environment_estimate"  # hydro_msgs/msg/EnvironmentEstimate
 IDENTIFY_ENVIRONMENT: Final = "identify_environment"  # hydro_msgs/srv/IdentifyEnvironment
+
+#: What a driver publishes by the contract (README.md), with the message types: the recorder reads these
+#: from its start, before any driver is there, so it matches a volatile driver as early as the controllers.
+DRIVER_OUTPUTS: Final = {
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    WRENCH: "geometry_msgs/msg/WrenchStamped",
+    ACTUATOR_STATES: "hydro_msgs/msg/ActuatorState",
+    DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    SAFETY_STATE: "hydro_msgs/msg/SafetyState",
+}

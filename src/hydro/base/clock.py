@@ -39,3 +39,50 @@ def sample_at(t: float, period: float) -> int:
     """The first sample k with t_k ≥ t (to round-off): the sample from which a change at time ``t`` [s]
     acts. A plate event at t is applied when the plant is advanced from this sample on."""
     return math.ceil(t / period - ROUND_OFF_PERIODS)
+
+
+#: How a node turns the stamps of the samples it receives into the scenario's time (its ``time_base``):
+#: ``grid`` — the stamp is t_k = k·T from t_0 = 0 (the simulator, in lockstep and in realtime: the
+#: bit-identity of the lockstep graph rests on it); ``first_sample`` — the stamp is the driver's own clock (a
+#: hardware driver stamps ROS time: neither counted from 0 nor on a k·T grid), and time runs from the first
+#: sample received.
+TIME_BASES: tuple[str, ...] = ("grid", "first_sample")
+
+
+class StampClock:
+    """The scenario time and sample index of a received stamp [ns], on one of :data:`TIME_BASES`.
+
+    ``grid``: t = k·T with k = :func:`sample_index` (exactly as the in-process runner forms it).
+    ``first_sample``: the first stamp seen is t = 0; later ones are their distance from it, the index the
+    nearest whole number of periods (``time`` is the distance itself, not rounded: a hardware driver's
+    timer jitters, and a velocity estimated from encoder edges wants the true interval).
+    """
+
+    def __init__(self, period: float, base: str = "grid") -> None:
+        if base not in TIME_BASES:
+            raise ValueError(f"time_base must be one of {TIME_BASES}, got {base!r}")
+        self.period = period
+        self.base = base
+        self.origin_ns: int | None = None if base == "first_sample" else 0
+
+    def _offset(self, t_ns: int) -> int:
+        if self.origin_ns is None:
+            self.origin_ns = t_ns
+        return t_ns - self.origin_ns
+
+    def index(self, t_ns: int) -> int:
+        """The sample index k of stamp ``t_ns`` (k = 0 at the first sample on ``first_sample``)."""
+        return sample_index(self._offset(t_ns), self.period)
+
+    def time(self, t_ns: int) -> float:
+        """The scenario time of stamp ``t_ns`` [s]: k·T on ``grid``, the time since the first sample else."""
+        if self.base == "grid":
+            return sample_time(self.index(t_ns), self.period)
+        return self._offset(t_ns) * 1e-9
+
+    def stamp(self, k: int) -> int:
+        """The stamp [ns] sample k carries (``first_sample``: the first stamp + k·T, a prediction)."""
+        return self._offset_origin() + sample_stamp_ns(k, self.period)
+
+    def _offset_origin(self) -> int:
+        return 0 if self.origin_ns is None else self.origin_ns

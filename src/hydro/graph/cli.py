@@ -1,4 +1,5 @@
-"""``hydro bench graph``: the node graph's speed (lockstep) and punctuality (realtime).
+"""``hydro bench graph``: the node graph's speed (lockstep) and punctuality (realtime); ``hydro graph
+params``: the nodes' parameter files and command lines for bring-up.
 
 The benchmark is imported when the command runs (``hydro --help`` imports every command module; a measured
 start-up cost of 1.0 s for ``hydro.graph.bench`` with rosbags and the graph runner, median of 5 on the
@@ -24,6 +25,26 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     parser.add_argument("--json", action="store_true", help="print JSON (default: the same, indented)")
     parser.set_defaults(run=run_bench)
 
+    params = groups["graph"].add_parser(
+        "params", help="one --params-file per node (keyed /**) and each node's ros2 run line"
+    )
+    params.add_argument("scenario", type=Path, help="scenario YAML file (format: scenarios/README.md)")
+    params.add_argument("--out", type=Path, required=True, help="folder for the parameter files")
+    params.add_argument("--mode", choices=("lockstep", "realtime"), default="realtime", help="clock mode")
+    params.add_argument(
+        "--driver",
+        choices=("external", "sim"),
+        default="external",
+        help="external (yours) or sim (hydro_sim)",
+    )
+    params.add_argument("--namespace", default="", help="ROS namespace of every node (default: the root)")
+    params.add_argument(
+        "--encoder-resolution", type=float, nargs=3, default=None, metavar=("J1", "J2", "J3"),
+        help="the driver's encoder resolution [rad rad m] (default: the plant file's)",
+    )  # fmt: skip
+    params.add_argument("--json", action="store_true", help="print the files and lines as JSON")
+    params.set_defaults(run=run_params)
+
 
 def run_bench(args: argparse.Namespace) -> int:
     from hydro.base import checks
@@ -38,4 +59,27 @@ def run_bench(args: argparse.Namespace) -> int:
     samples_in("--lockstep-seconds", args.lockstep_seconds, scenario.control_period)
     samples_in("--realtime-seconds", args.realtime_seconds, period)
     print(main_json(args.scenario, args.realtime_seconds, args.lockstep_seconds, period, args.runs))
+    return 0
+
+
+def run_params(args: argparse.Namespace) -> int:
+    import json
+
+    from hydro.graph.params import bring_up_nodes, write_params
+
+    nodes = bring_up_nodes(args.scenario, args.mode, args.driver, args.namespace, args.encoder_resolution)
+    lines = write_params(nodes, args.out)
+    if args.json:
+        print(json.dumps([
+            {"node": n.name, "params_file": str(n.params_file), "ros2_run": n.ros2_run, "install": n.install}
+            for n in lines
+        ], indent=2))  # fmt: skip
+        return 0
+    print(f"# parameter files in {args.out}; start the nodes in any order (each waits for its inputs)")
+    print("# on a ROS 2 install:")
+    for n in lines:
+        print(n.ros2_run)
+    print("# here, from install/:")
+    for n in lines:
+        print(n.install)
     return 0

@@ -77,6 +77,11 @@ _PUBLISHES: dict[str, tuple[str, ...]] = {
 }
 
 
+def subscribed(executable: str) -> tuple[str, ...]:
+    """The chain topics ``executable`` subscribes to (before remaps; docs/graph.md)."""
+    return _SUBSCRIBES.get(executable, ())
+
+
 def start_gate(nodes: list[NodeSpec], mode: str, recorder: bool = True) -> list[str]:
     """The driver's ``start_gate`` for the graph ``nodes``: every topic they publish per sample with the
     number of its subscribers (the nodes', remaps applied, plus the recorder's), as 'topic=count'.

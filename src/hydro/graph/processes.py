@@ -82,24 +82,34 @@ class NodeSpec:
     parameters: Mapping[str, Any] = field(default_factory=dict)
     remaps: Mapping[str, str] = field(default_factory=dict)
     use_sim_time: bool = False
+    #: ROS namespace of the node ('' = the root); its relative topics and ``clock`` resolve inside it
+    namespace: str = ""
 
-    def argv(self, params_dir: Path) -> list[str]:
-        argv = [
-            str(executable_path(self.package, self.executable)),
-            "--ros-args",
-            "-r",
-            f"__node:={self.name}",
-        ]
+    def ros_args(self, params_file: Path | None) -> list[str]:
+        """What follows the executable: ``--ros-args -r __node:=… [-r __ns:=…] [--params-file …] -r …``."""
+        args = ["--ros-args", "-r", f"__node:={self.name}"]
+        if self.namespace:
+            args += ["-r", f"__ns:={self.namespace}"]
+        if params_file is not None:
+            args += ["--params-file", str(params_file)]
+        for source, target in self.remaps.items():
+            args += ["-r", f"{source}:={target}"]
+        return args
+
+    def parameter_file(self) -> dict[str, Any]:
+        """The node's ``--params-file``, keyed ``/**`` so that it applies under any name and namespace (one
+        file per node: a key by bare node name matches only a node in the root namespace)."""
         parameters = dict(self.parameters)
         if self.use_sim_time:
             parameters["use_sim_time"] = True
-        if parameters:
+        return {"/**": {"ros__parameters": _plain(parameters)}}
+
+    def argv(self, params_dir: Path) -> list[str]:
+        path = None
+        if self.parameters or self.use_sim_time:
             path = params_dir / f"{self.name}.yaml"
-            path.write_text(yaml.safe_dump({self.name: {"ros__parameters": _plain(parameters)}}))
-            argv += ["--params-file", str(path)]
-        for source, target in self.remaps.items():
-            argv += ["-r", f"{source}:={target}"]
-        return argv
+            path.write_text(yaml.safe_dump(self.parameter_file()))
+        return [str(executable_path(self.package, self.executable)), *self.ros_args(path)]
 
 
 @dataclass(frozen=True)
@@ -118,7 +128,7 @@ class ComposedSpec:
             parameters = dict(m.parameters)
             if m.use_sim_time:
                 parameters["use_sim_time"] = True
-            sections[m.name] = {"ros__parameters": _plain(parameters)}
+            sections[f"/**/{m.name}"] = {"ros__parameters": _plain(parameters)}  # in any namespace
         path = params_dir / f"{self.name}.yaml"
         path.write_text(yaml.safe_dump(sections))
         argv += ["--params-file", str(path)]

@@ -22,8 +22,9 @@ import numpy as np
 from hydro import topics
 from hydro.bag import header_stamp_ns, raw_stamp_ns, read_bag, read_bag_decoded
 from hydro.base.clock import sample_index, sample_stamp_ns, sample_time
+from hydro.graph import external
 from hydro.graph.compose import MODES, REALTIME_PRIORITY, graph_for, start_gate
-from hydro.graph.processes import Graph, NodeSpec, composed
+from hydro.graph.processes import ComposedSpec, Graph, NodeSpec, composed
 from hydro.plant.kinematics import forward_kinematics
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import Scenario, load_scenario
@@ -42,6 +43,10 @@ class GraphRun:
     log_dir: Path
     #: lockstep: per-sample topics whose bag lacks samples the graph computed → those samples k (empty: none)
     missing: dict[str, list[int]] = field(default_factory=dict)
+    #: the namespace the graph ran in ('' = the root)
+    namespace: str = ""
+    #: an external driver: what the watch saw (first sample, the driver's node, samples heard); else None
+    driver: external.DriverReport | None = None
 
     @property
     def real_time_factor(self) -> float:
@@ -70,6 +75,10 @@ def run_graph(
     step_times: Path | None = None,
     driver_parameters: dict[str, Any] | None = None,
     chain_times: Path | None = None,
+    driver: str = "sim",
+    namespace: str = "",
+    driver_timeout: float = external.DRIVER_TIMEOUT_S,
+    encoder_resolution: list[float] | None = None,
 ) -> GraphRun:
     """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag.
 
@@ -80,9 +89,16 @@ def run_graph(
     ``driver_parameters``: more parameters of the driver node (e.g. ``ack_window``).
     ``chain_times``: CSV the driver writes per sample when it went out and was answered (its
     ``chain_times_file``, :mod:`hydro.graph.stalls`; default: none).
+    ``driver``: ``sim`` (hydro_sim, started here) or ``external`` (no driver started: the run waits up to
+    ``driver_timeout`` wall seconds for one and lasts the scenario's duration from its first sample;
+    :mod:`hydro.graph.external`; ``encoder_resolution``: the driver's, for the NPI controller).
+    ``namespace``: every node (and the lockstep ``clock``) in this ROS namespace.
     """
     if mode not in MODES:
         raise ValueError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
+    if driver not in external.DRIVERS:
+        raise ValueError(f"driver must be one of {external.DRIVERS}, got {driver!r}")
+    namespace = external.check_namespace(namespace)
     scenario = load_scenario(scenario_path)
     if bag is None:  # a folder of its own, kept: the caller is handed the bag in it
         bag = Path(tempfile.mkdtemp(prefix="hydro-run-")) / "bag"
@@ -90,49 +106,110 @@ def run_graph(
         raise ValueError(f"bag path {bag} exists already; refusing to overwrite a recording")
     # the logs (and the parameter files the nodes were started with) next to the bag they explain
     log_dir = log_dir if log_dir is not None else bag.parent / f"{bag.name}.logs"
-    recorder, nodes = graph_nodes(
-        scenario_path, mode, bag, realtime_priority,
-        {
-            **(driver_parameters or {}),
-            "step_times_file": "" if step_times is None else str(step_times),
-            "chain_times_file": "" if chain_times is None else str(chain_times),
-        },
-    )  # fmt: skip
+    say = progress or (lambda _text: None)
+    report = log_dir / "driver.json"
+    if driver == "sim":
+        recorder, nodes = graph_nodes(
+            scenario_path, mode, bag, realtime_priority,
+            {
+                **(driver_parameters or {}),
+                "step_times_file": "" if step_times is None else str(step_times),
+                "chain_times_file": "" if chain_times is None else str(chain_times),
+            },
+        )  # fmt: skip
+        ends = DRIVER_NAME
+    else:
+        log_dir.mkdir(parents=True, exist_ok=True)
+        recorder, nodes = external_graph_nodes(
+            scenario_path, mode, bag, realtime_priority, encoder_resolution, driver_timeout, report
+        )
+        ends = external.WATCH_NAME
+    recorder, nodes = in_namespace([recorder, *nodes], namespace, mode)
     limit = timeout if timeout is not None else 120.0 + 20.0 * scenario.duration
+    if driver == "external":
+        limit += driver_timeout
     started = time.monotonic()
-    processes = composed(nodes, "controllers", (DRIVER_NAME,)) if compose else nodes
+    keep_apart = (DRIVER_NAME, external.WATCH_NAME)
+    processes: list[NodeSpec | ComposedSpec] = (
+        composed(nodes, "controllers", keep_apart) if compose else list(nodes)
+    )
     graph = Graph([recorder, *processes], log_dir, stop_last=(RECORDER_NAME,))
+    wait = external.DriverWait(report, external.contract_topics(namespace), driver_timeout, say)
     with graph:
-        driver = graph.processes[DRIVER_NAME]
-        while driver.poll() is None:
-            failed = {k: v for k, v in graph.failed().items() if k != DRIVER_NAME}
+        end = graph.processes[ends]
+        while end.poll() is None:
+            failed = {k: v for k, v in graph.failed().items() if k != ends}
             if failed:
                 raise RuntimeError(
                     f"node(s) exited early {failed}; logs in {log_dir}: {_tails(graph, failed)}"
                 )
+            if driver == "external":
+                wait.poll()
             if time.monotonic() - started > limit:
                 raise TimeoutError(f"the graph did not finish within {limit:.0f} s; logs in {log_dir}")
             time.sleep(0.1)
         wall = time.monotonic() - started
         codes = graph.stop()
-    if codes.get(DRIVER_NAME) != 0:
-        raise RuntimeError(f"driver exited with {codes.get(DRIVER_NAME)}: {_tails(graph, {DRIVER_NAME: 1})}")
+    seen = wait.poll() if driver == "external" else None
+    if codes.get(ends) != 0:
+        raise RuntimeError(f"{ends} exited with {codes.get(ends)}: {_tails(graph, {ends: 1})}")
     if codes.get(RECORDER_NAME) != 0:
         raise RuntimeError(
             f"recorder exited with {codes.get(RECORDER_NAME)}: the bag {bag} may be incomplete; "
             f"{_tails(graph, {RECORDER_NAME: 1})}"
         )
     gaps: dict[str, list[int]] = {}
-    if mode == "lockstep":
+    if mode == "lockstep" and driver == "sim":
         period = scenario.control_period
-        gaps = missing_samples(bag, scenario.n_steps, period)
-    if progress:
-        progress(f"graph finished in {wall:.1f} s wall; bag {bag}")
-        if gaps:
-            progress(f"WARNING: the bag lacks samples the graph computed (topic: samples k): {_brief(gaps)}")
+        gaps = missing_samples(bag, scenario.n_steps, period, namespace)
+    say(f"graph finished in {wall:.1f} s wall; bag {bag}")
+    if gaps:
+        say(f"WARNING: the bag lacks samples the graph computed (topic: samples k): {_brief(gaps)}")
     return GraphRun(
-        bag=bag, exit_codes=codes, wall_s=wall, simulated_s=scenario.duration, log_dir=log_dir, missing=gaps
-    )
+        bag=bag, exit_codes=codes, wall_s=wall, simulated_s=scenario.duration, log_dir=log_dir, missing=gaps,
+        namespace=namespace, driver=seen,
+    )  # fmt: skip
+
+
+def in_namespace(nodes: list[NodeSpec], namespace: str, mode: str) -> tuple[NodeSpec, list[NodeSpec]]:
+    """``nodes`` (the recorder first) in ROS ``namespace``: each node's relative topics resolve inside it, the
+    lockstep ``/clock`` becomes ``<namespace>/clock`` (two graphs side by side each keep their own clock),
+    and the recorder records only its own namespace's topics."""
+    if not namespace:
+        return nodes[0], nodes[1:]
+    placed = []
+    for node in nodes:
+        remaps = dict(node.remaps)
+        if mode == "lockstep":
+            remaps[topics.CLOCK] = f"{namespace}{topics.CLOCK}"
+        parameters = dict(node.parameters)
+        if node.name == RECORDER_NAME:
+            parameters["namespace_only"] = True
+        if node.name == DRIVER_NAME and "start_gate" in parameters:  # counted without remaps: say it whole
+            gate = [str(e) for e in parameters["start_gate"]]
+            parameters["start_gate"] = [_resolved(e, namespace) if e.startswith("/") else e for e in gate]
+        placed.append(replace(node, namespace=namespace, remaps=remaps, parameters=parameters))
+    return placed[0], placed[1:]
+
+
+def external_graph_nodes(
+    scenario_path: Path,
+    mode: str,
+    bag: Path,
+    realtime_priority: int | None,
+    encoder_resolution: list[float] | None,
+    driver_timeout: float,
+    report: Path,
+) -> tuple[NodeSpec, list[NodeSpec]]:
+    """The recorder and the nodes of the scenario's graph for an external driver, with the watch that
+    waits for it and ends the run (:mod:`hydro.graph.external`)."""
+    scenario = load_scenario(scenario_path)
+    priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
+    nodes = external.controller_nodes(scenario, mode, priority, encoder_resolution)
+    nodes.append(external.watch_node(scenario.duration, driver_timeout, report, nodes))
+    recorder = _recorder(scenario_path, mode, bag, nodes, {"driver": "external"})
+    recorder = replace(recorder, parameters={**recorder.parameters, **external.RECORDER_PARAMETERS})
+    return recorder, nodes
 
 
 def graph_nodes(
@@ -161,6 +238,13 @@ def graph_nodes(
         replace(n, parameters={**n.parameters, **driver_parameters}) if n.name == DRIVER_NAME else n
         for n in nodes
     ]
+    return _recorder(scenario_path, mode, bag, nodes, {"driver": "sim"}), nodes
+
+
+def _recorder(
+    scenario_path: Path, mode: str, bag: Path, nodes: list[NodeSpec], more: dict[str, str]
+) -> NodeSpec:
+    """The recorder writing ``bag``, its custom data naming the scenario, mode, commit and every node."""
     custom = {
         "scenario": scenario_path.read_text(),
         "scenario_path": str(scenario_path),
@@ -174,11 +258,11 @@ def graph_nodes(
             sort_keys=True,
             default=str,
         ),
+        **more,
     }
-    recorder = NodeSpec(
+    return NodeSpec(
         "hydro_bringup", "recorder", RECORDER_NAME, {"output": str(bag), "custom_data": json.dumps(custom)}
     )
-    return recorder, nodes
 
 
 def _brief(gaps: dict[str, list[int]]) -> str:
@@ -194,10 +278,15 @@ PER_SAMPLE_TOPICS = (
 )  # fmt: skip
 
 
-def missing_samples(bag: Path, n_periods: int, period: float) -> dict[str, list[int]]:
+def _resolved(topic: str, namespace: str) -> str:
+    """``topic`` as a graph in ``namespace`` names it (absolute ones, ``/clock``, moved into it too)."""
+    return f"{namespace}/{topic.lstrip('/')}"
+
+
+def missing_samples(bag: Path, n_periods: int, period: float, namespace: str = "") -> dict[str, list[int]]:
     """Per recorded per-sample topic, the samples k of t_0 … t_{n−1} the bag lacks (only topics with a
     gap). What the graph does with the final sample t_n is a shutdown race and is not counted."""
-    wanted = {"/" + t for t in PER_SAMPLE_TOPICS}
+    wanted = {_resolved(t, namespace) for t in PER_SAMPLE_TOPICS}
     stamps: dict[str, set[int]] = {}
     for m in read_bag(bag):
         if m.topic in wanted:  # every per-sample message starts with a stamp
@@ -222,42 +311,46 @@ def _by_stamp(messages: list[tuple[int, Any]]) -> dict[int, Any]:
     return table
 
 
-def result_from_bag(bag: Path, scenario: Scenario) -> ScenarioResult:
+def result_from_bag(
+    bag: Path, scenario: Scenario, namespace: str = "", first_stamp_ns: int | None = None
+) -> ScenarioResult:
     """The bag's samples as a :class:`hydro.scenario.result.ScenarioResult` (rows = stamps of joint_states).
 
     Only what a graph observes is there: tool positions are the forward kinematics of the *encoder*
     positions (the in-process result uses the true ones), x_d that of the joint set-point.
+    ``first_stamp_ns``: the samples are a driver's own clock (an external driver), the run's time counted
+    from that stamp and its rows the samples of the scenario's duration from it; None: t_k = k·T.
     """
     wiring = resolve(scenario)
-    wanted: dict[str, list[tuple[int, Any]]] = {
-        topics.JOINT_STATES: [],
-        topics.WRENCH: [],
-        topics.TASK_REFERENCE: [],
-        topics.POSITION_REFERENCE: [],
-        topics.JOINT_SETPOINT: [],
-        topics.VALVE_COMMAND: [],
-        topics.ENVIRONMENT_ESTIMATE: [],
-    }
-    store: dict[str, list[tuple[int, Any]]] = {"/" + k: v for k, v in wanted.items()}
+    wanted = (
+        topics.JOINT_STATES, topics.WRENCH, topics.TASK_REFERENCE, topics.POSITION_REFERENCE,
+        topics.JOINT_SETPOINT, topics.VALVE_COMMAND, topics.ENVIRONMENT_ESTIMATE,
+    )  # fmt: skip
+    store: dict[str, list[tuple[int, Any]]] = {_resolved(k, namespace): [] for k in wanted}
     for topic, _t, msg in read_bag_decoded(bag, list(store)):
         store[topic].append((header_stamp_ns(msg.header), msg))
     tables = {k: _by_stamp(v) for k, v in store.items()}
-    joints = tables["/" + topics.JOINT_STATES]
-    commanded = tables["/" + topics.VALVE_COMMAND]
-    last = sample_stamp_ns(wiring.n_samples - 1, wiring.period)
-    # the samples the chain completed, k = 0 … N−1 as in process (the driver also shows sample N at the end)
-    stamps = sorted(s for s in joints if s in commanded and s <= last)
+    joints = tables[_resolved(topics.JOINT_STATES, namespace)]
+    commanded = tables[_resolved(topics.VALVE_COMMAND, namespace)]
+    if first_stamp_ns is None:
+        first, last = 0, sample_stamp_ns(wiring.n_samples - 1, wiring.period)
+    else:
+        first, last = first_stamp_ns, first_stamp_ns + sample_stamp_ns(wiring.n_samples - 1, wiring.period)
+    wrench = tables[_resolved(topics.WRENCH, namespace)]
+    # the samples the chain completed, k = 0 … N−1 as in process (the driver also shows sample N at the end);
+    # a sample the bag has no force for is no row (a realtime recorder can miss one: the bag check counts)
+    stamps = sorted(s for s in joints if s in commanded and s in wrench and first <= s <= last)
     if not stamps:
         raise ValueError(f"bag {bag} holds no sample with both joint_states and a valve_command")
     a2, period = wiring.params.a2, wiring.period
     nan = float("nan")
 
     def column(topic: str, get: Callable[[Any], float]) -> np.ndarray:
-        table = tables["/" + topic]
+        table = tables[_resolved(topic, namespace)]
         return np.array([get(table[s]) if s in table else nan for s in stamps])
 
     def rows(topic: str, get: Callable[[Any], Any], width: int = 3) -> np.ndarray:
-        table = tables["/" + topic]
+        table = tables[_resolved(topic, namespace)]
         return np.array(
             [np.asarray(get(table[s]), float) if s in table else np.full(width, nan) for s in stamps]
         )
@@ -270,7 +363,11 @@ def result_from_bag(bag: Path, scenario: Scenario) -> ScenarioResult:
     )
     reference = rows(topics.POSITION_REFERENCE, lambda m: (m.position.x, m.position.y, m.position.z))
     return ScenarioResult(
-        t=np.array([sample_time(sample_index(s, period), period) for s in stamps]),
+        t=np.array(
+            [sample_time(sample_index(s, period), period) for s in stamps]
+            if first_stamp_ns is None
+            else [(s - first_stamp_ns) * 1e-9 for s in stamps]
+        ),
         f=column(topics.WRENCH, lambda m: m.wrench.force.z),
         f_r=column(topics.TASK_REFERENCE, lambda m: -m.force.z),
         f_ref=column(topics.POSITION_REFERENCE, lambda m: -m.force.z),

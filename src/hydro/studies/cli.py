@@ -23,7 +23,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     where.add_argument("--core", action="store_true", help="run in process (plant + controllers, no ROS)")
     where.add_argument("--graph", action="store_true", help="run the ROS 2 node graph, one process per node")
     parser.add_argument(
-        "--mode", choices=("lockstep", "realtime"), default="lockstep", help="graph clock mode"
+        "--mode", choices=("lockstep", "realtime"), default=None, help="graph clock mode (default lockstep)"
     )
     parser.add_argument("--bag", type=Path, default=None, help="graph: record the run to this rosbag2 (MCAP)")
     parser.add_argument(
@@ -39,6 +39,30 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
         "(default 20; refused without CAP_SYS_NICE: normal scheduling, with a warning)",
     )
     parser.add_argument(
+        "--driver",
+        choices=("sim", "external"),
+        default=None,
+        help="graph: sim = start hydro_sim (default); external = start no driver, wait for one on the "
+        "contract topics (README: Bring up on hardware), run the scenario's duration from its first sample",
+    )
+    parser.add_argument(
+        "--namespace", default=None, help="graph: run every node in this ROS namespace (e.g. arm1)"
+    )
+    parser.add_argument(
+        "--driver-timeout",
+        type=float,
+        default=None,
+        help="graph, external driver: wall seconds to wait for the driver's first sample (default 120)",
+    )
+    parser.add_argument(
+        "--encoder-resolution",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("J1", "J2", "J3"),
+        help="graph, external driver: its encoder resolution [rad rad m] (default: the plant file's)",
+    )
+    parser.add_argument(
         "--plots", type=Path, default=None, help="write the run's figure (PNG) into this folder"
     )
     parser.add_argument("--json", action="store_true", help="print the metrics and duration_s as JSON")
@@ -47,26 +71,56 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     register_studies(commands, groups)
 
 
+#: ``hydro run`` options that only a graph run uses (refused with ``--core``).
+GRAPH_ONLY = (
+    "mode", "bag", "compose", "realtime_priority", "driver", "namespace", "driver_timeout",
+    "encoder_resolution",
+)  # fmt: skip
+
+
 def run_command(args: argparse.Namespace) -> int:
     from hydro.loops.core import run_scenario
     from hydro.scenario.spec import load_scenario
 
+    if args.core:
+        graph_only = [
+            f"--{name.replace('_', '-')}" for name in GRAPH_ONLY if getattr(args, name) not in (None, False)
+        ]
+        if graph_only:
+            raise ValueError(f"{', '.join(graph_only)}: graph options, not for --core (use --graph)")
+    args.mode = args.mode or "lockstep"
     scenario = load_scenario(args.scenario)
     extra: dict[str, Any] = {}
     if args.graph:
+        from hydro.graph.external import DRIVER_TIMEOUT_S
         from hydro.graph.run import result_from_bag, run_graph
 
+        driver = args.driver or "sim"
+        if driver == "sim" and (args.driver_timeout is not None or args.encoder_resolution is not None):
+            raise ValueError("--driver-timeout, --encoder-resolution: only with --driver external")
         graph_run = run_graph(  # node logs and parameter files in <bag>.logs, next to the bag
             args.scenario, mode=args.mode, bag=args.bag, compose=args.compose,
-            realtime_priority=args.realtime_priority,
+            realtime_priority=args.realtime_priority, driver=driver, namespace=args.namespace or "",
+            driver_timeout=DRIVER_TIMEOUT_S if args.driver_timeout is None else args.driver_timeout,
+            encoder_resolution=args.encoder_resolution,
+            progress=lambda text: print(text, file=sys.stderr, flush=True),
         )  # fmt: skip
-        result = result_from_bag(graph_run.bag, scenario)
+        seen = graph_run.driver
+        first = None if seen is None else seen.first_stamp_ns
+        result = result_from_bag(graph_run.bag, scenario, graph_run.namespace, first)
         extra = {
             "bag": str(graph_run.bag),
             "wall_s": round(graph_run.wall_s, 3),
             "mode": args.mode,
+            "driver": driver,
             "processes": len(graph_run.exit_codes),
         }
+        if graph_run.namespace:
+            extra["namespace"] = graph_run.namespace
+        if seen is not None:
+            extra.update(driver_nodes=", ".join(seen.driver), driver_samples=seen.samples,
+                         first_stamp_ns=first,
+                         bag_samples=len(result.t), first_joints=list(seen.first_position))  # fmt: skip
         if graph_run.missing:  # the figures then come from an incomplete record: say so, loudly
             extra["bag_missing_samples"] = {t: len(ks) for t, ks in graph_run.missing.items()}
             print(f"WARNING: the bag lacks samples the graph computed: {extra['bag_missing_samples']}",

@@ -1,0 +1,37 @@
+"""What lets the controller nodes run against any driver that keeps the README's topic contract, not only
+hydro_sim: the nodes' ``time_base`` (a driver's own clock) and the QoS they read its outputs with.
+
+- ``time_base`` (``hydro.base.clock.TIME_BASES``): ``grid`` reads a stamp as t_k = k·T from 0 (hydro_sim);
+  ``first_sample`` counts the scenario's time from the first sample the node receives (a hardware driver
+  stamps ROS time). ``hydro run --driver external`` and ``hydro graph params`` set it.
+- ``safety_state``: the contract's writer is reliable and transient-local, depth 1 (a controller that starts
+  after the last change still hears it), but a driver with ROS's default QoS (volatile) must reach the
+  controllers too: a transient-local reader never matches a volatile writer. The nodes read it twice,
+  transient-local and volatile (:data:`SAFETY_READER_QOS`); a transient-local writer reaches both, and a
+  state heard twice changes nothing (``hydro.safety.Freeze.update`` is idempotent).
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from hydro.base.clock import TIME_BASES
+from hydro_bringup.plumbing import Param
+
+#: The two ``safety_state`` readers of every controller: transient-local (the contract's writer hands its
+#: last state to a late reader) and volatile (matches a default-QoS driver, which a transient-local reader
+#: does not).
+SAFETY_READER_QOS = (
+    QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE),
+)
+
+
+def time_base_param() -> Param:
+    return Param(
+        "time_base",
+        "grid",
+        f"how sample stamps become the scenario's time, one of {', '.join(TIME_BASES)}: grid = t_k = k·T "
+        "from 0 (hydro_sim); first_sample = the driver's own clock, time counted from the first sample",
+        read_only=True,
+    )

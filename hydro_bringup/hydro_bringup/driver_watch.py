@@ -1,0 +1,173 @@
+"""Waits for a driver — any driver keeping the README's topic contract — and times a run from its first
+sample.
+
+``hydro run SCENARIO --graph --driver external`` starts the controllers, the recorder and this node, and no
+driver: this node says, every ``notice_period`` wall seconds, which topics it is waiting on (in its
+namespace); once ``joint_states`` and the wrench have both arrived it names the driver node and writes the
+first sample (stamp, joint positions) to ``report_file``; it ends when the driver's stamps have advanced
+``duration`` seconds past that first sample (the scenario's duration, counted on the driver's clock), or,
+when no driver came within ``timeout`` wall seconds, ends with the reason in the report. The runner
+(``hydro.graph.external``) reads the report. Readers: volatile, reliable — a default-QoS driver matches.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from hydro import topics
+from hydro_bringup.messages import force_from, joint_sample_from
+from hydro_bringup.plumbing import CHAIN_READER_QOS, Param, Parameters, spin_node
+
+
+class DriverWatch(Node):
+    def __init__(self) -> None:
+        super().__init__("driver_watch")
+        specs = [
+            Param(
+                "duration", 20.0, "run length after the first sample, on the driver's clock [s]", (0.0, 1e6)
+            ),
+            Param("timeout", 120.0, "wall time to wait for a driver before giving up [s]", (0.1, 1e6)),
+            Param(
+                "notice_period", 5.0, "wall time between 'waiting for a driver' messages [s]", (0.1, 600.0)
+            ),
+            Param("report_file", "", "JSON file the first sample and the end are written to", read_only=True),
+            Param(
+                "expected_subscribers",
+                0,
+                "joint_states readers (the controllers', the recorder's, this one's) to wait for before "
+                "asking for the driver: the graph is up, a driver started now is heard from its first sample",
+                (0, 1000),
+                read_only=True,
+            ),
+        ]
+        self.params = Parameters(self, specs, lambda _values: None)
+        self.finished = False
+        self._started = time.monotonic()
+        self._first: dict[str, Any] = {}  #: input → (stamp, value) of its first message
+        self._report: dict[str, Any] = {"state": "starting"}
+        self._newest = -1
+        self._samples = 0
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, CHAIN_READER_QOS, raw=True)
+        self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, CHAIN_READER_QOS, raw=True)
+        self.create_timer(float(self.params.values["notice_period"]), self._notice)
+        self.create_timer(0.1, self._check_timeout)
+        self._notice()
+
+    def _topics(self) -> str:
+        ns = self.get_namespace()
+        return ", ".join(self.resolve_topic_name(t) for t in (topics.JOINT_STATES, topics.WRENCH)) + (
+            "" if ns == "/" else f" (namespace {ns})"
+        )
+
+    def _ready(self) -> bool:
+        """The controllers are up (every expected joint_states reader is there); says so once."""
+        if self._report["state"] != "starting":
+            return True
+        wanted = int(self.params.values["expected_subscribers"])
+        if self.count_subscribers(topics.JOINT_STATES) < wanted:
+            return False
+        self._report["state"] = "waiting"
+        self._started = time.monotonic()  # the driver's timeout counts from here
+        self._write()
+        self._notice()
+        return True
+
+    def _notice(self) -> None:
+        if "first_stamp_ns" in self._report:
+            return
+        if self._report["state"] == "starting":
+            have = self.count_subscribers(topics.JOINT_STATES)
+            wanted = int(self.params.values["expected_subscribers"])
+            self.get_logger().info(f"starting the controllers: {have} of {wanted} joint_states readers up")
+            return
+        waited = time.monotonic() - self._started
+        limit = float(self.params.values["timeout"])
+        self.get_logger().info(
+            f"waiting for a driver on {self._topics()}: start it now ({waited:.0f} s of {limit:.0f} s)"
+        )
+
+    def _check_timeout(self) -> None:
+        if "first_stamp_ns" in self._report or self.finished or not self._ready():
+            return
+        limit = float(self.params.values["timeout"])
+        if time.monotonic() - self._started > limit:
+            missing = [t for t in (topics.JOINT_STATES, topics.WRENCH) if t not in self._first]
+            self._end(
+                "timeout",
+                f"no driver within {limit:g} s: nothing heard on {', '.join(missing)} "
+                f"({self._topics()}); is the driver running, in this ROS_DOMAIN_ID and namespace?",
+            )
+
+    def _on_joints(self, data: bytes) -> None:
+        sample = joint_sample_from(self, data)
+        if sample is None:
+            return
+        t_ns, joints = sample
+        if not self._ready():
+            return  # a sample before the graph is up is not the run's first
+        self._first.setdefault(topics.JOINT_STATES, (t_ns, [float(v) for v in joints.q]))
+        if "first_stamp_ns" not in self._report:
+            self._found()
+            if "first_stamp_ns" not in self._report:
+                return
+        self._samples += 1
+        self._newest = max(self._newest, t_ns)
+        first = int(self._report["first_stamp_ns"])
+        if self._newest - first >= round(float(self.params.values["duration"]) * 1e9) and not self.finished:
+            self._report.update(last_stamp_ns=self._newest, samples=self._samples)
+            self._end("done", "")
+
+    def _on_wrench(self, data: bytes) -> None:
+        reading = force_from(self, data)
+        if reading is not None and topics.WRENCH not in self._first and self._ready():
+            self._first[topics.WRENCH] = reading
+            self._found()
+
+    def _found(self) -> None:
+        if topics.JOINT_STATES not in self._first or topics.WRENCH not in self._first:
+            return
+        t_ns, q = self._first[topics.JOINT_STATES]
+        self._report.update(state="running", first_stamp_ns=t_ns, first_position=q, driver=self._drivers())
+        self._write()
+        self.get_logger().info(
+            f"driver found: first sample t = {t_ns * 1e-9:.3f} s, joints {q}; "
+            f"running {float(self.params.values['duration']):g} s from it"
+        )
+
+    def _drivers(self) -> list[str]:
+        """The nodes publishing ``joint_states`` (as far as discovery has told their names yet)."""
+        infos = self.get_publishers_info_by_topic(self.resolve_topic_name(topics.JOINT_STATES))
+        return sorted(
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos if "_UNKNOWN_" not in i.node_name
+        )
+
+    def _end(self, state: str, error: str) -> None:
+        self._report.update(state=state, error=error)
+        if state == "done":
+            self._report["driver"] = self._drivers()  # discovery has told the names by now
+        self._write()
+        if error:
+            self.get_logger().error(error)
+        self.finished = True
+
+    def _write(self) -> None:
+        path = str(self.params.values["report_file"])
+        if path:
+            tmp = Path(path + ".tmp")
+            tmp.write_text(json.dumps(self._report))
+            tmp.replace(path)
+
+
+def main(args: list[str] | None = None) -> None:
+    spin_node(DriverWatch, args)
+
+
+if __name__ == "__main__":
+    main()

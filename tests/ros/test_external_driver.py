@@ -1,0 +1,174 @@
+"""``hydro run … --graph --driver external --mode realtime`` on a driver that is not ours.
+
+The driver is tests/ros/reference_driver.py, written from the README's topic-contract table alone (typed
+messages, ROS default QoS on every topic, its own ROS-time stamps, wall-clock timer and crude plant). The
+controllers must regulate the benchmark's force on it, and the bag must hold every topic and the driver's
+samples. Everything is waited for as an event, with generous deadlines (conftest.DEADLINE_S).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from conftest import DEADLINE_S, python_script, stop
+
+from hydro import topics
+from hydro.bag import raw_stamp_ns, read_bag, read_bag_decoded
+from hydro.graph.run import result_from_bag
+from hydro.scenario.spec import load_scenario
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[2]
+#: The benchmark at T = 5 ms (realtime on two shared cores: docs/graph.md), 20 s as in the thesis.
+PERIOD_S = 0.005
+#: The issue's criterion: the mean force over the last 5 s within 3 % of the set-point.
+LAST_S, FORCE_TOLERANCE = 5.0, 0.03
+#: Share of the driver's samples (over the run) the bag must hold.
+SAMPLES_KEPT = 0.99
+
+
+def _scenario(tmp_path: Path, name: str = "benchmark") -> Path:
+    data = yaml.safe_load((ROOT / "scenarios" / "benchmark.yaml").read_text())
+    data["control_period"] = PERIOD_S
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+class Lines:
+    """A process's stderr lines, read by a thread (the pipe never fills); wait for one as an event."""
+
+    def __init__(self, proc: subprocess.Popen[str]) -> None:
+        self.lines: list[str] = []
+        self._event = threading.Condition()
+        assert proc.stderr is not None
+        self._thread = threading.Thread(target=self._read, args=(proc.stderr,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream: object) -> None:
+        for line in stream:  # type: ignore[attr-defined]
+            with self._event:
+                self.lines.append(line)
+                self._event.notify_all()
+
+    def wait_for(self, text: str, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        with self._event:
+            while not any(text in line for line in self.lines):
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._event.wait(left)
+            return True
+
+
+def hydro_run(*args: str | Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-m", "hydro.cli", "run", *map(str, args)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+
+
+def start_reference_driver(stamps: Path, *params: str, namespace: str = "") -> subprocess.Popen[bytes]:
+    """The reference driver (``name:=value`` parameters), in ``namespace``; its stamps go to ``stamps``."""
+    argv = [*python_script("reference_driver.py"), "--ros-args"]
+    if namespace:
+        argv += ["-r", f"__ns:={namespace}"]
+    for p in (f"stamps_file:={stamps}", f"control_period:={PERIOD_S}", *params):
+        argv += ["-p", p]
+    return subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+
+
+def run_on_reference_driver(
+    tmp_path: Path, scenario: Path, bag: Path, namespace: str = "", plate: tuple[float, float] | None = None
+) -> tuple[dict[str, object], list[int]]:
+    """``hydro run --driver external --mode realtime`` with the reference driver started once the graph
+    waits for it; the run's JSON and the stamps the driver published."""
+    extra = ["--namespace", namespace] if namespace else []
+    run = hydro_run(scenario, "--graph", "--driver", "external", "--mode", "realtime", "--bag", bag, "--json",
+                    *extra)  # fmt: skip
+    lines = Lines(run)
+    stamps = tmp_path / f"stamps-{bag.name}.txt"
+    driver = None
+    try:
+        assert lines.wait_for("waiting for a driver", DEADLINE_S), "".join(lines.lines)
+        params = [] if plate is None else [f"plate_location:={plate[0]}", f"plate_stiffness:={plate[1]}"]
+        driver = start_reference_driver(stamps, *params, namespace=namespace)
+        out, _ = run.communicate(timeout=DEADLINE_S + 60.0)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+        if driver is not None:
+            stop(driver)
+    assert run.returncode == 0, "".join(lines.lines[-30:])
+    return json.loads(out), [int(s) for s in stamps.read_text().split()]
+
+
+def check_run(report: dict[str, object], published: list[int], scenario: Path, namespace: str = "") -> float:
+    """The issue's criteria on one run; the mean force over the last 5 s."""
+    bag = Path(str(report["bag"]))
+    first = int(str(report["first_stamp_ns"]))
+    sc = load_scenario(scenario)
+    result = result_from_bag(bag, sc, namespace, first)
+    last = result.t >= result.t[-1] - LAST_S
+    mean = float(np.mean(result.f[last]))
+    f_r = float(result.f_r[-1])
+    assert abs(mean - f_r) <= FORCE_TOLERANCE * abs(f_r), f"mean force over the last {LAST_S} s: {mean} N"
+    assert result.t[-1] >= sc.duration - 0.1, f"the run covered {result.t[-1]} s of {sc.duration} s"
+    # every topic of the graph, the driver's and the controllers'
+    recorded: dict[str, int] = {}
+    negative = 0
+    for m in read_bag(bag):
+        recorded[m.topic] = recorded.get(m.topic, 0) + 1
+        if m.topic != "/rosout" and raw_stamp_ns(m.raw) < 0:
+            negative += 1
+    expected = [
+        topics.JOINT_STATES, topics.WRENCH, topics.ACTUATOR_STATES, topics.DIAGNOSTICS, topics.SAFETY_STATE,
+        topics.TASK_REFERENCE, topics.POSITION_REFERENCE, topics.JOINT_SETPOINT, topics.VALVE_COMMAND,
+        topics.CONTROLLER_DIAGNOSTICS, topics.ENVIRONMENT_ESTIMATE,
+    ]  # fmt: skip
+    missing = [t for t in expected if f"{namespace}/{t}" not in recorded]
+    assert missing == [], f"bag lacks {missing}; has {sorted(recorded)}"
+    assert negative == 0, f"{negative} messages stamped before 1970"
+    # the driver's samples over the run, in the bag
+    end = first + round(sc.duration * 1e9)
+    run = {s for s in published if first <= s <= end}
+    in_bag = {raw_stamp_ns(m.raw) for m in read_bag(bag, [f"{namespace}/{topics.JOINT_STATES}"])}
+    kept = len(run & in_bag) / len(run)
+    assert kept >= SAMPLES_KEPT, f"bag holds {kept:.2%} of the driver's {len(run)} samples of the run"
+    # the driver's diagnostics (volatile, beside the nodes' transient-local ones) were recorded
+    hardware = {
+        s.hardware_id
+        for _t, _ts, msg in read_bag_decoded(bag, [f"{namespace}/{topics.DIAGNOSTICS}"])
+        for s in msg.status
+    }
+    assert "reference-arm-0" in hardware, hardware
+    return mean
+
+
+def test_the_controllers_regulate_force_on_a_driver_written_from_the_contract(tmp_path: Path) -> None:
+    scenario = _scenario(tmp_path)
+    report, published = run_on_reference_driver(tmp_path, scenario, tmp_path / "bag")
+    assert report["driver"] == "external"
+    assert "/reference_driver" in str(report["driver_nodes"])
+    check_run(report, published, scenario)
+
+
+def test_no_driver_is_a_clear_error_after_the_timeout(tmp_path: Path) -> None:
+    run = hydro_run(_scenario(tmp_path), "--graph", "--driver", "external", "--mode", "realtime",
+                    "--driver-timeout", "2", "--bag", tmp_path / "bag")  # fmt: skip
+    _out, err = run.communicate(timeout=DEADLINE_S + 60.0)
+    assert run.returncode == 2, err
+    assert "waiting for a driver on /joint_states" in err
+    assert "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("hydro: error: no driver within 2 s"), last
