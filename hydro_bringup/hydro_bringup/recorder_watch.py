@@ -41,8 +41,10 @@ class RecorderWatch:
         stamp: Callable[[], int],
         recorder: str = RECORDER_NODE,
         period: float = CHECK_PERIOD_S,
+        hardware_id: str = "",
     ) -> None:
         self._node, self._publisher, self._stamp, self._recorder = node, publisher, stamp, recorder
+        self.hardware_id = hardware_id  #: the reporting driver's hardware, on every status
         self.name = f"{node.get_name()}: recorder"
         self.seen = False  #: a recorder was in the graph at some point
         self.present = False
@@ -67,7 +69,9 @@ class RecorderWatch:
             return
         if changed or (not present and now - self._reported >= REPEAT_S):
             self._reported = now
-            self._publisher.publish(diagnostic_array([self.status(now)], self._stamp()))
+            status = self.status(now)
+            status.hardware_id = self.hardware_id
+            self._publisher.publish(diagnostic_array([status], self._stamp()))
 
     def status(self, now: float | None = None) -> Any:
         if self.present:

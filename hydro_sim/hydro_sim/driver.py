@@ -72,6 +72,8 @@ from hydro.plant import Plant, load_params
 from hydro.safety import LIMITS, CommandAges, Safety, SafetyConfig, SafetyStatus, config_from
 from hydro.scenario.events import events_from_json
 
+#: The ``hardware_id`` of every status the driver sends on ``diagnostics``.
+HARDWARE_ID = "hydro_sim: simulated Unimate MK-II 2000"
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
 #: Lockstep: samples between two waits for every reader's acknowledgements (driver parameter ``ack_window``).
@@ -272,7 +274,7 @@ class Driver(Node):
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
         self._publish_safety()
         # the recorder's absence on diagnostics (a killed recorder says nothing itself)
-        self._recorder_watch = RecorderWatch(self, self._pub_diag, self._t_ns)
+        self._recorder_watch = RecorderWatch(self, self._pub_diag, self._t_ns, hardware_id=HARDWARE_ID)
         self._gate = _start_gate(p["start_gate"])
         self._started = self._graph_ready()
         if self.mode == "lockstep":
@@ -594,6 +596,8 @@ class Driver(Node):
                 {"force_n": f"{m.force:.2f}", "range_n": sensor_range},
             ),
         ]
+        for status in statuses:  # every status names the hardware (README: the topic contract)
+            status.hardware_id = HARDWARE_ID
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
 
 

@@ -20,9 +20,11 @@ from std_srvs.srv import Trigger
 from hydro import topics
 
 QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-#: safety_state is latched (transient-local): the probe is handed the state in force when it matches
-SAFETY_QOS = QoSProfile(
-    depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+#: safety_state is read as the controllers read it: transient-local (a latched writer hands the probe the
+#: state in force when it matches) and volatile (a default-QoS driver matches only that one)
+SAFETY_QOS = (
+    QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+    QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE),
 )
 
 
@@ -41,9 +43,10 @@ class DriverProbe:
         self.diagnostics: list[DiagnosticArray] = []
         self.clock: list[Clock] = []
         self.safety: list[SafetyState] = []
-        node.create_subscription(
-            SafetyState, topics.SAFETY_STATE, lambda m: _keep(self.safety, m), SAFETY_QOS
-        )
+        #: the driver's declared contract parameters (test_driver_conformance.declared)
+        self.declared: dict[str, object] = {}
+        for qos in SAFETY_QOS:  # a state heard twice, or an older one after a newer, is not kept again
+            node.create_subscription(SafetyState, topics.SAFETY_STATE, self._on_safety, qos)
         for msg_type, topic, store in (
             (JointState, topics.JOINT_STATES, self.joint),
             (WrenchStamped, topics.WRENCH, self.wrench),
@@ -54,6 +57,11 @@ class DriverProbe:
             node.create_subscription(msg_type, topic, lambda m, s=store: _keep(s, m), QOS)
         self.command_pub = node.create_publisher(ValveCommand, topics.VALVE_COMMAND, QOS)
         self.estop_pub = node.create_publisher(Bool, topics.ESTOP, QOS)
+
+    def _on_safety(self, msg: SafetyState) -> None:
+        if self.safety and (stamp_ns(msg) < stamp_ns(self.safety[-1]) or msg == self.safety[-1]):
+            return
+        _keep(self.safety, msg)
 
     def wait_inputs_matched(self, timeout: float) -> None:
         """Wait until the driver's ``valve_command`` and ``estop`` readers are matched: it subscribes them

@@ -1,20 +1,28 @@
 """Driver conformance: the topic contract any Unimate driver must keep (README, "the topic contract"),
-checked on real processes.
+checked on real processes — only what the contract says (no rule of the simulator's: exact k·T stamps only
+in lockstep, quantisation on the driver's declared ``encoder_resolution``, the reset's ``success``, not its
+text).
 
-Runs against ``hydro_sim driver`` by default; point ``HYDRO_DRIVER=package/executable`` at a hardware driver
-(``HYDRO_DRIVER_LOCKSTEP=0`` skips the simulated-time tests a hardware driver cannot offer).
+Runs against ``hydro_sim driver`` by default; ``hydro conformance --driver "COMMAND LINE"`` runs it against
+any command (``HYDRO_DRIVER_COMMAND``; or ``HYDRO_DRIVER=package/executable``); ``HYDRO_DRIVER_LOCKSTEP=0``
+skips the simulated-time tests a hardware driver cannot offer. Each check records its measured figure
+(``record_property``), which ``hydro conformance --json`` reports.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import shlex
+import signal
+import subprocess
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import call_service
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro import topics
@@ -23,15 +31,58 @@ from hydro.graph.processes import Graph, NodeSpec
 pytestmark = pytest.mark.ros
 
 DRIVER = os.environ.get("HYDRO_DRIVER", "hydro_sim/driver")
+#: a command line that starts the driver under test (``hydro conformance --driver``); wins over DRIVER
+COMMAND = os.environ.get("HYDRO_DRIVER_COMMAND", "")
 LOCKSTEP = os.environ.get("HYDRO_DRIVER_LOCKSTEP", "1") != "0"
 T = 0.002  # control period the driver is started with [s]
 WATCHDOG = 0.05  # [s]
 STARTUP_TIMEOUT = 90.0  # wall seconds: the numba kernels may compile on a cold cache
-U_MAX = 3.0  # V, thesis ch. 3.1
-SUPPLY = 7.0e6  # Pa, thesis ch. 3.1 (7000 ± 500 kPa)
+U_MAX = 3.0  # V, thesis ch. 3.1: no driver may apply more
+
+#: The contract's read-only driver parameters the checks use (README: the topic contract).
+DECLARED = ("encoder_resolution", "control_period", "u_max", "watchdog_timeout")
+#: How far the median sample interval may lie from the declared control period (timer jitter is the
+#: driver's; its rate is the contract's).
+RATE_TOLERANCE = 0.05
 
 
-def _driver(mode: str, log_dir: Path) -> Graph:
+class CommandDriver:
+    """The driver under test started from a command line, in a session of its own (stopped as a group)."""
+
+    def __init__(self, command: str, log_dir: Path) -> None:
+        self.argv = shlex.split(command)
+        self.log = log_dir / "driver_under_test.log"
+        self.proc: subprocess.Popen[bytes] | None = None
+
+    def __enter__(self) -> CommandDriver:
+        with open(self.log, "wb") as out:
+            self.proc = subprocess.Popen(
+                self.argv, stdout=out, stderr=subprocess.STDOUT, start_new_session=True
+            )
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        assert self.proc is not None
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if self.proc.poll() is not None:
+                break
+            os.killpg(self.proc.pid, sig)
+            try:
+                self.proc.wait(15.0)
+            except subprocess.TimeoutExpired:
+                continue
+
+    def failed(self) -> dict[str, int]:
+        code = None if self.proc is None else self.proc.poll()
+        return {} if code is None else {"driver_under_test": code}
+
+    def log_text(self, _name: str) -> str:
+        return self.log.read_text(errors="replace") if self.log.exists() else ""
+
+
+def _driver(mode: str, log_dir: Path) -> Graph | CommandDriver:
+    if COMMAND:
+        return CommandDriver(COMMAND, log_dir)
     package, executable = DRIVER.split("/")
     # command_max_age at its maximum: the test process answers samples late on a loaded machine (the age
     # rule has tests of its own, tests/ros/test_faults.py)
@@ -41,6 +92,34 @@ def _driver(mode: str, log_dir: Path) -> Graph:
         else {}
     )
     return Graph([NodeSpec(package, executable, "driver_under_test", params)], log_dir)
+
+
+def driver_node(probe: DriverProbe) -> tuple[str, str]:
+    """(namespace, name) of the node publishing joint_states (the driver under test)."""
+    infos = [
+        i
+        for i in probe.node.get_publishers_info_by_topic(topics.JOINT_STATES)
+        if "_UNKNOWN_" not in i.node_name
+    ]
+    assert infos, "no named publisher of joint_states"
+    return infos[0].node_namespace, infos[0].node_name
+
+
+def declared(probe: DriverProbe) -> dict[str, object]:
+    """The driver's declared contract parameters (:data:`DECLARED`) that it has, by name."""
+    from rcl_interfaces.msg import ParameterType
+    from rcl_interfaces.srv import GetParameters
+
+    namespace, name = driver_node(probe)
+    service = f"{namespace.rstrip('/')}/{name}/get_parameters"
+    result = call_service(probe.node, GetParameters, service, GetParameters.Request(names=list(DECLARED)))
+    values: dict[str, object] = {}
+    for key, value in zip(DECLARED, result.values, strict=True):
+        if value.type == ParameterType.PARAMETER_DOUBLE:
+            values[key] = value.double_value
+        elif value.type == ParameterType.PARAMETER_DOUBLE_ARRAY:
+            values[key] = list(value.double_array_value)
+    return values
 
 
 @pytest.fixture(scope="module")
@@ -53,10 +132,17 @@ def realtime(rclpy_session: None, tmp_path_factory: pytest.TempPathFactory) -> I
         try:
             probe.wait_for(lambda: len(probe.joint) > 5, STARTUP_TIMEOUT, "joint_states from the driver")
             probe.wait_inputs_matched(STARTUP_TIMEOUT)
+            probe.declared = declared(probe)
             yield probe
         finally:
             node.destroy_node()
             assert not graph.failed(), graph.log_text("driver_under_test")
+
+
+def _declared(probe: DriverProbe, name: str) -> object:
+    value = probe.declared.get(name)
+    assert value is not None, f"the driver declares no parameter {name!r} (README: the topic contract)"
+    return value
 
 
 def _latest_applied(probe: DriverProbe) -> np.ndarray:
@@ -108,8 +194,11 @@ def _applied_while_commanding(probe: DriverProbe, send: Callable[[], None]) -> l
     return list(seen.values())
 
 
-def test_driver_offers_every_topic_of_the_contract_with_its_type(realtime: DriverProbe) -> None:
+def test_driver_offers_every_topic_of_the_contract_with_its_type(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
     node = realtime.node
+    name = driver_node(realtime)[1]
     expected_pub = {
         topics.JOINT_STATES: "sensor_msgs/msg/JointState",
         topics.WRENCH: "geometry_msgs/msg/WrenchStamped",
@@ -123,11 +212,11 @@ def test_driver_offers_every_topic_of_the_contract_with_its_type(realtime: Drive
         seen = {}
         for topic in expected_pub:
             infos = node.get_publishers_info_by_topic(topic)
-            seen[topic] = [i.topic_type for i in infos if i.node_name == "driver_under_test"]
+            seen[topic] = [i.topic_type for i in infos if i.node_name == name]
         for topic in expected_sub:
             infos = node.get_subscriptions_info_by_topic(topic)
             # the types, once each (hydro_sim reads the e-stop twice: reliable and best effort)
-            seen[topic] = sorted({i.topic_type for i in infos if i.node_name == "driver_under_test"})
+            seen[topic] = sorted({i.topic_type for i in infos if i.node_name == name})
         seen[topics.ESTOP_RESET] = dict(node.get_service_names_and_types()).get("/" + topics.ESTOP_RESET, [])
         return seen
 
@@ -138,25 +227,75 @@ def test_driver_offers_every_topic_of_the_contract_with_its_type(realtime: Drive
         realtime.wait_for(lambda: offered() == expected, 10.0, "the driver's endpoints")
     except AssertionError:
         assert offered() == expected
+    record_property("driver_node", name)
 
 
-def test_joint_states_are_encoder_quantised_and_stamped_once_per_control_period(
-    realtime: DriverProbe,
+def test_driver_outputs_are_reliable_so_the_controllers_match_them(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
 ) -> None:
-    from hydro.plant import load_params
+    """The controllers read the driver's outputs reliable (any durability, any depth): a best-effort writer
+    would not match them. The QoS each output is offered with is the figure."""
+    from rclpy.qos import ReliabilityPolicy
 
-    resolution = load_params().encoder_resolution
+    name = driver_node(realtime)[1]
+    offered = {}
+    for topic in (topics.JOINT_STATES, topics.WRENCH, topics.ACTUATOR_STATES, topics.DIAGNOSTICS,
+                  topics.SAFETY_STATE):  # fmt: skip
+        for info in realtime.node.get_publishers_info_by_topic(topic):
+            if info.node_name == name:
+                q = info.qos_profile
+                offered[topic] = f"{q.reliability.name.lower()}, {q.durability.name.lower()}"
+                assert q.reliability == ReliabilityPolicy.RELIABLE, (topic, offered[topic])
+    record_property("offered_qos", offered)
+
+
+def test_joint_states_are_quantised_on_the_declared_encoder_resolution(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    resolution = np.asarray(_declared(realtime, "encoder_resolution"), dtype=float)
+    assert resolution.shape == (3,) and np.all(resolution > 0), resolution
     realtime.spin(0.3)
     recent = realtime.joint[-50:]
+    worst = 0.0
     for msg in recent:
-        assert list(msg.name) == list(topics.JOINT_NAMES)
-        counts = np.array(msg.position) / resolution
+        assert sorted(msg.name) == sorted(topics.JOINT_NAMES), msg.name
+        order = [list(msg.name).index(n) for n in topics.JOINT_NAMES]
+        counts = np.array(msg.position)[order] / resolution
         # an integer number of encoder counts, up to float64 rounding of count × resolution
-        assert np.allclose(counts, np.round(counts), rtol=0, atol=1e-6), counts
+        worst = max(worst, float(np.max(np.abs(counts - np.round(counts)))))
         assert len(msg.velocity) == 3 and len(msg.effort) == 3
-    stamps = np.array([stamp_ns(m) for m in recent])
-    steps = np.diff(stamps) / (T * 1e9)
-    assert np.allclose(steps, np.round(steps), atol=1e-6) and np.all(steps >= 1), steps
+        assert all(math.isfinite(v) for v in (*msg.position, *msg.velocity, *msg.effort))
+    record_property("resolution", resolution.tolist())
+    record_property("worst_off_count", worst)
+    assert worst <= 1e-6, f"positions {worst} counts off the declared resolution {resolution.tolist()}"
+
+
+def test_samples_come_once_per_declared_control_period(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """Realtime: stamps strictly increasing, the median interval the declared period (the driver's clock;
+    not an exact k·T grid: that is lockstep's rule, test_driver_lockstep.py)."""
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import JointState
+
+    period = float(_declared(realtime, "control_period"))  # type: ignore[arg-type]
+    # consecutive samples: a reader of its own with a deep cache (the probe's keeps 50, and the probe is
+    # spun between checks only: it drops samples meanwhile)
+    heard: list[int] = []
+    reader = realtime.node.create_subscription(
+        JointState, topics.JOINT_STATES, lambda m: heard.append(stamp_ns(m)), QoSProfile(depth=5000)
+    )
+    try:
+        realtime.wait_for(lambda: len(heard) >= 200, DEADLINE_S, "200 consecutive samples")
+    finally:
+        realtime.node.destroy_subscription(reader)
+    stamps = np.array(heard[-150:])
+    steps = np.diff(stamps) * 1e-9
+    assert np.all(steps > 0), "joint_states stamps must strictly increase"
+    median = float(np.median(steps))
+    record_property("median_period_s", median)
+    record_property("p99_period_s", float(np.percentile(steps, 99)))
+    assert abs(median - period) <= RATE_TOLERANCE * period, (median, period)
 
 
 def test_wrench_is_single_axis_compression_in_the_sensor_frame(realtime: DriverProbe) -> None:
@@ -168,22 +307,49 @@ def test_wrench_is_single_axis_compression_in_the_sensor_frame(realtime: DriverP
         assert w.force.z >= 0.0 and math.isfinite(w.force.z)
 
 
-def test_actuator_pressures_are_physical_pascals(realtime: DriverProbe) -> None:
+def test_actuator_states_are_complete_and_physical(realtime: DriverProbe) -> None:
     realtime.spin(0.2)
     for msg in realtime.actuator[-20:]:
-        assert list(msg.name) == list(topics.JOINT_NAMES)
-        # between return (≈ 0) and supply (7 MPa ± 0.5 MPa ripple) in Pa, not kPa or bar
-        for p in (*msg.chamber_a_pressure, *msg.chamber_b_pressure):
-            assert 0.0 <= p <= SUPPLY + 0.5e6
-        assert abs(msg.supply_pressure - SUPPLY) <= 0.5e6
+        assert sorted(msg.name) == sorted(topics.JOINT_NAMES)
+        # absolute pressures in Pa: finite, not negative (a driver without pressure sensors sends 0)
+        for p in (*msg.chamber_a_pressure, *msg.chamber_b_pressure, msg.supply_pressure):
+            assert math.isfinite(p) and p >= 0.0, p
+        assert len(msg.chamber_a_pressure) == 3 and len(msg.chamber_b_pressure) == 3
         assert len(msg.spool_position) == 3 and len(msg.applied_voltage) == 3
 
 
-def test_watchdog_closes_the_valves_when_commands_stop(realtime: DriverProbe) -> None:
+def test_every_diagnostics_status_carries_a_hardware_id(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    needed = ("watchdog", "safety", "commands", "e-stop", "saturation", "force sensor")
+    realtime.wait_for(
+        lambda: all(realtime.status(f": {n}") is not None for n in needed), DEADLINE_S, "every status"
+    )
+    # the contract's statuses ('…: watchdog', …; the prefix is the driver's), as the driver sends them
+    statuses = [
+        s for a in realtime.diagnostics[-20:] for s in a.status if s.name.rpartition(": ")[2] in needed
+    ]
+    record_property("hardware_ids", sorted({s.hardware_id for s in statuses}))
+    assert all(s.hardware_id for s in statuses), [s.name for s in statuses if not s.hardware_id]
+
+
+def test_watchdog_closes_the_valves_when_commands_stop(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    timeout = float(_declared(realtime, "watchdog_timeout"))  # type: ignore[arg-type]
     _command_until(realtime, [0.0, 0.5, 0.0], [0.0, 0.5, 0.0], "a fresh command")
+    last_open = stamp_ns(realtime.actuator[-1])
     realtime.wait_for(
         lambda: not _latest_applied(realtime).any(), DEADLINE_S, "valves closed after commands stopped"
     )
+    # on the driver's own clock, from the newest sample at the last command to the first with 0 V: the
+    # watchdog time plus the command's way to the driver (recorded, not bounded: the way is the machine's)
+    closed = [
+        stamp_ns(m) for m in realtime.actuator if not any(m.applied_voltage) and stamp_ns(m) > last_open
+    ]
+    if closed:
+        record_property("closed_after_s", (min(closed) - last_open) * 1e-9)
+    record_property("watchdog_timeout_s", timeout)
     realtime.wait_for(
         lambda: (s := realtime.status("watchdog")) is not None and s.level != b"\x00",
         DEADLINE_S,
@@ -191,10 +357,15 @@ def test_watchdog_closes_the_valves_when_commands_stop(realtime: DriverProbe) ->
     )
 
 
-def test_commands_are_saturated_at_three_volts_and_reported(realtime: DriverProbe) -> None:
-    _command_until(realtime, [5.0, -7.0, 0.25], [U_MAX, -U_MAX, 0.25], "the saturated command")
+def test_commands_are_saturated_at_u_max_and_reported(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    u_max = float(realtime.declared.get("u_max", U_MAX))  # type: ignore[arg-type]
+    assert 0.0 < u_max <= U_MAX, u_max
+    _command_until(realtime, [5.0, -7.0, 0.25], [u_max, -u_max, 0.25], "the saturated command")
+    record_property("applied_v", [u_max, -u_max, 0.25])
     _command_until(  # still commanding: the diagnostic reports the state of its time (10 Hz)
-        realtime, [5.0, -7.0, 0.25], [U_MAX, -U_MAX, 0.25], "saturation diagnostic",
+        realtime, [5.0, -7.0, 0.25], [u_max, -u_max, 0.25], "saturation diagnostic",
         until=lambda: (s := realtime.status("saturation")) is not None and s.level != b"\x00",
     )  # fmt: skip
     _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
@@ -220,7 +391,11 @@ def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> N
     held = [0.0, 0.4, 0.0]
     _command_until(realtime, held, held, "the command before the e-stop")
     realtime.estop_pub.publish(Bool(data=True))
-    _command_until(realtime, held, [0.0, 0.0, 0.0], "e-stop must close the valves whatever is commanded")
+    # latched, not a watchdog trip of a slow probe's commands (0 V too, but the next command reopens it)
+    _command_until(
+        realtime, held, [0.0, 0.0, 0.0], "e-stop must close the valves whatever is commanded",
+        until=lambda: bool(realtime.safety) and realtime.safety[-1].latched,
+    )  # fmt: skip
     closed = _applied_while_commanding(realtime, lambda: realtime.command(held))
     assert not np.any(closed)
     # the controllers are told to hold, with the cause and the limits in force
@@ -229,9 +404,11 @@ def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> N
     )
     state = realtime.safety[-1]
     assert state.latched and state.valves_closed and state.estop_asserted and state.cause == state.CAUSE_ESTOP
-    assert state.watchdog_timeout == WATCHDOG and state.voltage_limit == U_MAX
-    # a reset while the e-stop input is still asserted is refused, with the reason; the valves stay closed
-    assert "still asserted" in realtime.reset_estop(expect_success=False)
+    assert state.watchdog_timeout == realtime.declared.get("watchdog_timeout", state.watchdog_timeout)
+    assert 0.0 < state.voltage_limit <= U_MAX
+    # a reset while the e-stop input is still asserted is refused (the reply's text is the driver's);
+    # the valves stay closed
+    realtime.reset_estop(expect_success=False)
     assert not np.any(_applied_while_commanding(realtime, lambda: realtime.command(held)))
     realtime.estop_pub.publish(Bool(data=False))  # releasing the button does not un-latch
     closed = _applied_while_commanding(realtime, lambda: realtime.command(held))
@@ -240,7 +417,7 @@ def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> N
         realtime, held, [0.0, 0.0, 0.0], "a latched-stop ERROR",
         until=lambda: (s := realtime.status("safety")) is not None and s.level == b"\x02",
     )  # fmt: skip
-    assert "e-stop" in realtime.reset_estop()
+    realtime.reset_estop()
     _command_until(realtime, held, held, "commands applied again after the reset")
     realtime.wait_for(
         lambda: not realtime.safety[-1].hold and not realtime.safety[-1].valves_closed,
@@ -261,12 +438,15 @@ def test_a_best_effort_estop_publisher_reaches_the_driver(realtime: DriverProbe)
         held = [0.0, 0.4, 0.0]
         _command_until(realtime, held, held, "the command before the e-stop")
         button.publish(Bool(data=True))
-        _command_until(realtime, held, [0.0, 0.0, 0.0], "a best-effort e-stop must close the valves")
+        _command_until(
+            realtime, held, [0.0, 0.0, 0.0], "a best-effort e-stop must close the valves",
+            until=lambda: bool(realtime.safety) and realtime.safety[-1].latched,
+        )  # fmt: skip
         button.publish(Bool(data=False))
         realtime.wait_for(
             lambda: bool(realtime.safety) and not realtime.safety[-1].estop_asserted, DEADLINE_S, "release"
         )
-        assert "e-stop" in realtime.reset_estop()
+        realtime.reset_estop()
         _command_until(realtime, held, held, "commands applied again after the reset")
         _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
     finally:

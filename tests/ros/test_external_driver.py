@@ -172,3 +172,32 @@ def test_no_driver_is_a_clear_error_after_the_timeout(tmp_path: Path) -> None:
     assert "Traceback" not in err
     last = err.strip().splitlines()[-1]
     assert last.startswith("hydro: error: no driver within 2 s"), last
+
+
+@pytest.mark.parametrize(
+    "driver",
+    [
+        # the reference driver as a user would start a script; the test process answers samples late on
+        # a loaded machine, so the command age is at its maximum (as for hydro_sim in the module itself)
+        f"{sys.executable} {ROOT / 'tests/ros/reference_driver.py'} --ros-args -p command_max_age:=1.0",
+        f"{ROOT / 'install/hydro_sim/lib/hydro_sim/driver'} --ros-args -p mode:=realtime "
+        "-p watchdog_timeout:=0.05 -p command_max_age:=1.0",
+    ],
+    ids=["reference_driver", "hydro_sim"],
+)
+def test_hydro_conformance_passes_a_driver_that_keeps_the_contract(driver: str) -> None:
+    run = subprocess.run(
+        [sys.executable, "-m", "hydro.cli", "conformance", "--driver", driver, "--json"],
+        capture_output=True, text=True, timeout=30 * 60,
+    )  # fmt: skip
+    checks = json.loads(run.stdout)
+    failed = [c for c in checks if not c["passed"]]
+    assert run.returncode == 0 and not failed, failed or run.stderr
+    names = {c["check"] for c in checks}
+    for check in (
+        "joint_states_are_quantised_on_the_declared_encoder_resolution",
+        "watchdog_closes_the_valves_when_commands_stop",
+        "estop_latches_the_valves_closed_until_reset",
+        "every_diagnostics_status_carries_a_hardware_id",
+    ):
+        assert check in names, names

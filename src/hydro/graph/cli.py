@@ -45,6 +45,18 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     params.add_argument("--json", action="store_true", help="print the files and lines as JSON")
     params.set_defaults(run=run_params)
 
+    conformance = commands.add_parser(
+        "conformance", help="the driver conformance checks (README: the topic contract) against any command"
+    )
+    conformance.add_argument(
+        "--driver",
+        required=True,
+        help='the command line that starts the driver, e.g. "ros2 run my_arm driver"',
+    )
+    conformance.add_argument("--lockstep", action="store_true", help="also the simulated-time checks")
+    conformance.add_argument("--json", action="store_true", help="one entry per check with its figures")
+    conformance.set_defaults(run=run_conformance_command)
+
 
 def run_bench(args: argparse.Namespace) -> int:
     from hydro.base import checks
@@ -83,3 +95,23 @@ def run_params(args: argparse.Namespace) -> int:
     for n in lines:
         print(n.install)
     return 0
+
+
+def run_conformance_command(args: argparse.Namespace) -> int:
+    import json
+
+    from hydro.graph.conformance import run_conformance
+
+    checks = run_conformance(args.driver, args.lockstep)
+    if args.json:
+        print(json.dumps([c.as_dict() for c in checks], indent=2))
+    else:
+        for c in checks:
+            figures = ", ".join(f"{k} {v}" for k, v in c.figures.items())
+            print(
+                f"{c.outcome:7s} {c.name}"
+                + (f" ({figures})" if figures else "")
+                + (f": {c.message}" if c.message else "")
+            )
+        print(f"{sum(c.passed for c in checks)} of {len(checks)} checks passed")
+    return 0 if checks and all(c.outcome != "failed" for c in checks) else 1
