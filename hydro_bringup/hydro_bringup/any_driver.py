@@ -6,25 +6,14 @@ hydro_sim: the nodes' ``time_base`` (a driver's own clock) and the QoS they read
   stamps ROS time). ``hydro run --driver external`` and ``hydro graph params`` set it.
 - ``safety_state``: the contract's writer is reliable and transient-local, depth 1 (a controller that starts
   after the last change still hears it), but a driver with ROS's default QoS (volatile) must reach the
-  controllers too: a transient-local reader never matches a volatile writer. The nodes read it twice,
-  transient-local and volatile (:data:`SAFETY_READER_QOS`); a transient-local writer reaches both, and a
-  state heard twice changes nothing (``hydro.safety.Freeze.update`` is idempotent).
+  controllers too: a transient-local reader never matches a volatile writer. The nodes read it twice
+  (``hydro_bringup.qos.SAFETY_READER_QOS``, ``hydro_bringup.inputs.subscribe_safety``), each state once.
 """
 
 from __future__ import annotations
 
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
 from hydro.base.clock import TIME_BASES
-from hydro_bringup.plumbing import Param
-
-#: The two ``safety_state`` readers of every controller: transient-local (the contract's writer hands its
-#: last state to a late reader) and volatile (matches a default-QoS driver, which a transient-local reader
-#: does not).
-SAFETY_READER_QOS = (
-    QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL),
-    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE),
-)
+from hydro_bringup.parameters import Param
 
 
 def time_base_param() -> Param:

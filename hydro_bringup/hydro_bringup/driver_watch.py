@@ -23,7 +23,9 @@ from sensor_msgs.msg import JointState
 
 from hydro import topics
 from hydro_bringup.messages import force_from, joint_sample_from
-from hydro_bringup.plumbing import CHAIN_READER_QOS, Param, Parameters, spin_node
+from hydro_bringup.parameters import Param, Parameters
+from hydro_bringup.qos import CHAIN_READER_QOS
+from hydro_bringup.spinning import spin_node
 
 
 class DriverWatch(Node):
