@@ -95,10 +95,14 @@ def recorder_expects() -> list[str]:
 
 
 #: The recorder's parameters beside an external driver: it reads the driver's topics from its start, and
-#: only its bag-writing thread is niced — its middleware threads acknowledge at normal priority, as a
-#: default-QoS driver keeps only 10 samples for a reader that is slow to (measured: a fully niced recorder
-#: lost 3-9 of ~2600 samples per topic of the reference driver beside a loaded machine's test run).
-RECORDER_PARAMETERS: dict[str, object] = {"expect": recorder_expects(), "nice_middleware": False}
+#: only its bag-writing thread is niced — its middleware threads acknowledge at SCHED_FIFO 5 (below the
+#: task's 10 and the chain's 20, above every normal process), as a default-QoS driver keeps only 10 samples
+#: (50 ms at T = 5 ms) for a reader that is slow to. Measured on the reference driver: a fully niced recorder
+#: lost 3-9 of ~2600 samples per topic beside a loaded machine's test run; with normal-priority receive
+#: threads, 71 of 3020 in bursts of ~50 ms at load 22 (the chain at FIFO and other jobs took both CPUs).
+RECORDER_PARAMETERS: dict[str, object] = {
+    "expect": recorder_expects(), "nice_middleware": False, "middleware_priority": 5,
+}  # fmt: skip
 
 
 @dataclass(frozen=True)
