@@ -11,14 +11,16 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from hydro_msgs.msg import SafetyState
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from hydro import topics
+from hydro.safety import NewestStates
 from hydro_bringup.diagnostics import OK, WARN, diagnostic, diagnostic_array
 from hydro_bringup.messages import safety_status_from
 from hydro_bringup.parameters import Param
-from hydro_bringup.qos import CHAIN_READER_QOS, SAFETY_QOS
-from hydro_bringup.stamp_sync import StampSync
+from hydro_bringup.qos import CHAIN_READER_QOS, SAFETY_READER_QOS
+from hydro_bringup.stamp_sync import StampSync, stamp_ns
 
 
 def subscribe_to_sync(
@@ -44,11 +46,16 @@ def subscribe_to_sync(
 
 def subscribe_safety(node: Node, freeze: Any, on_change: Callable[[], None] | None = None) -> Any:
     """Keep ``freeze`` (a :class:`hydro.safety.Freeze`) on the driver's ``safety_state``: the node holds its
-    block while a stop holds. Logs each start and end of a hold; ``on_change`` runs after them."""
+    block while a stop holds. Logs each start and end of a hold; ``on_change`` runs after them.
+
+    Read twice, transient-local and volatile (:data:`hydro_bringup.qos.SAFETY_READER_QOS`: a default-QoS
+    driver reaches only the second, quietly refused by the first), each state once and never an older one
+    after a newer, whichever reader brought it (``hydro.safety.NewestStates``)."""
+    states = NewestStates()
 
     def callback(msg: Any) -> None:
         status = safety_status_from(node, msg)
-        if status is None:
+        if status is None or not states.fresh(stamp_ns(msg.header), status):
             return
         if freeze.update(status):
             if freeze.holding:
@@ -58,7 +65,11 @@ def subscribe_safety(node: Node, freeze: Any, on_change: Callable[[], None] | No
             if on_change is not None:
                 on_change()
 
-    return node.create_subscription(SafetyState, topics.SAFETY_STATE, callback, SAFETY_QOS)
+    quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
+    return [
+        node.create_subscription(SafetyState, topics.SAFETY_STATE, callback, qos, event_callbacks=quiet)
+        for qos in SAFETY_READER_QOS
+    ]
 
 
 class Staleness:
@@ -96,7 +107,9 @@ class Staleness:
         state = (*self.stale, "|", *awaited)
         if state != self._reported or now - self._last_report >= 1.0:
             self._reported, self._last_report = state, now
-            self._diagnostics.publish(diagnostic_array([self.status(awaited, timeout)], self._sync.done_ns))
+            # stamped with the last sample answered; 0 (ROS: time unknown) before the first, never negative
+            stamp = max(self._sync.done_ns, 0)
+            self._diagnostics.publish(diagnostic_array([self.status(awaited, timeout)], stamp))
 
     def status(self, awaited: Sequence[str], timeout: float) -> DiagnosticStatus:
         name = f"{self._node.get_name()}: inputs"

@@ -31,3 +31,10 @@ CHAIN_READER_QOS = QoSProfile(
 SAFETY_QOS = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
+#: The two ``safety_state`` readers of every controller: transient-local (:data:`SAFETY_QOS`'s writer hands
+#: its last state to a late reader) and volatile (matches a default-QoS driver, which a transient-local
+#: reader does not: README, the topic contract).
+SAFETY_READER_QOS = (
+    SAFETY_QOS,
+    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE),
+)

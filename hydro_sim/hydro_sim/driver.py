@@ -44,6 +44,7 @@ from hydro_bringup.qos import CHAIN_QOS, CHAIN_READER_QOS, SAFETY_QOS
 from hydro_bringup.recorder_watch import RecorderWatch
 from hydro_bringup.spinning import spin_node
 from hydro_msgs.msg import ActuatorState, SafetyState, ValveCommand
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -62,6 +63,8 @@ from hydro.plant import Plant, load_params
 from hydro.safety import LIMITS, CommandAges, Safety, SafetyConfig, SafetyStatus, config_from
 from hydro.scenario.events import events_from_json
 
+#: The ``hardware_id`` of every status the driver sends on ``diagnostics``.
+HARDWARE_ID = "hydro_sim: simulated Unimate MK-II 2000"
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
 TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
 #: Lockstep: samples between two waits for every reader's acknowledgements (driver parameter ``ack_window``).
@@ -87,6 +90,20 @@ def _limit_param(name: str) -> Param:
     limit = LIMITS[name]
     text = f"{limit.why} [{limit.unit}] (read-only: a safety limit cannot be changed while running)"
     return Param(name, limit.default, text, (limit.low, limit.high), read_only=True)
+
+
+def declare_resolution(node: Node, resolution: Any) -> None:
+    """The contract's ``encoder_resolution`` parameter (read-only): what one count of each joint's encoder
+    is, as ``joint_states`` quantises it — the plant file's; a different value given refuses the start."""
+    plant = [float(v) for v in resolution]
+    descriptor = ParameterDescriptor(
+        description="encoder resolution of joint_1..3 in joint_states [rad, rad, m] (the plant file's: "
+        "set it there)",
+        read_only=True,
+    )
+    given = [float(v) for v in node.declare_parameter("encoder_resolution", plant, descriptor).value]
+    if not np.allclose(given, plant, rtol=1e-12, atol=0.0):
+        raise ValueError(f"encoder_resolution is the plant file's {plant}, got {given}: change plant_params")
 
 
 class Driver(Node):
@@ -206,6 +223,7 @@ class Driver(Node):
         self._closed_at: tuple[str, int] | None = None
         self._closed_cause = ""  #: the cause the valves are closed for ("" while they are open)
         params = load_params(p["plant_params"] or None).replace(sensor_noise=float(p["sensor_noise"]))
+        declare_resolution(self, params.encoder_resolution)
         self._plant = Plant(params, seed=int(p["seed"]))
         self._apply_environment(p)  # before reset: the initial pressures hold any contact force
         self._plant.reset(np.asarray(p["initial_position"], dtype=float))
@@ -247,7 +265,7 @@ class Driver(Node):
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
         self._publish_safety()
         # the recorder's absence on diagnostics (a killed recorder says nothing itself)
-        self._recorder_watch = RecorderWatch(self, self._pub_diag, self._t_ns)
+        self._recorder_watch = RecorderWatch(self, self._pub_diag, self._t_ns, hardware_id=HARDWARE_ID)
         self._gate = _start_gate(p["start_gate"])
         self._started = self._graph_ready()
         if self.mode == "lockstep":
@@ -570,6 +588,8 @@ class Driver(Node):
                 {"force_n": f"{m.force:.2f}", "range_n": sensor_range},
             ),
         ]
+        for status in statuses:  # every status names the hardware (README: the topic contract)
+            status.hardware_id = HARDWARE_ID
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
 
 

@@ -1,5 +1,7 @@
 """``hydro bench graph``: the node graph's speed (lockstep) and punctuality (realtime); ``hydro bench wire``:
-one chain message's encoding and decoding, the nodes' codec beside rosbags' and rclpy's.
+one chain message's encoding and decoding, the nodes' codec beside rosbags' and rclpy's; ``hydro graph
+params`` and ``hydro conformance``: the nodes' parameter files and command lines for bring-up, the driver
+conformance checks against any command.
 
 The benchmark is imported when the command runs (``hydro --help`` imports every command module; a measured
 start-up cost of 1.0 s for ``hydro.graph.bench`` with rosbags and the graph runner, median of 5 on the
@@ -29,6 +31,38 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     wire.add_argument("--calls", type=int, default=5_000, help="calls per operation and run")
     wire.set_defaults(run=run_wire_bench)
 
+    params = groups["graph"].add_parser(
+        "params", help="one --params-file per node (keyed /**) and each node's ros2 run line"
+    )
+    params.add_argument("scenario", type=Path, help="scenario YAML file (format: scenarios/README.md)")
+    params.add_argument("--out", type=Path, required=True, help="folder for the parameter files")
+    params.add_argument("--mode", choices=("lockstep", "realtime"), default="realtime", help="clock mode")
+    params.add_argument(
+        "--driver",
+        choices=("external", "sim"),
+        default="external",
+        help="external (yours) or sim (hydro_sim)",
+    )
+    params.add_argument("--namespace", default="", help="ROS namespace of every node (default: the root)")
+    params.add_argument(
+        "--encoder-resolution", type=float, nargs=3, default=None, metavar=("J1", "J2", "J3"),
+        help="the driver's encoder resolution [rad rad m] (default: the plant file's)",
+    )  # fmt: skip
+    params.add_argument("--json", action="store_true", help="print the files and lines as JSON")
+    params.set_defaults(run=run_params)
+
+    conformance = commands.add_parser(
+        "conformance", help="the driver conformance checks (README: the topic contract) against any command"
+    )
+    conformance.add_argument(
+        "--driver",
+        required=True,
+        help='the command line that starts the driver, e.g. "ros2 run my_arm driver"',
+    )
+    conformance.add_argument("--lockstep", action="store_true", help="also the simulated-time checks")
+    conformance.add_argument("--json", action="store_true", help="one entry per check with its figures")
+    conformance.set_defaults(run=run_conformance_command)
+
 
 def run_bench(args: argparse.Namespace) -> int:
     from hydro.base import checks
@@ -44,6 +78,49 @@ def run_bench(args: argparse.Namespace) -> int:
     samples_in("--realtime-seconds", args.realtime_seconds, period)
     print(main_json(args.scenario, args.realtime_seconds, args.lockstep_seconds, period, args.runs))
     return 0
+
+
+def run_params(args: argparse.Namespace) -> int:
+    import json
+
+    from hydro.graph.params import bring_up_nodes, write_params
+
+    nodes = bring_up_nodes(args.scenario, args.mode, args.driver, args.namespace, args.encoder_resolution)
+    lines = write_params(nodes, args.out)
+    if args.json:
+        print(json.dumps([
+            {"node": n.name, "params_file": str(n.params_file), "ros2_run": n.ros2_run, "install": n.install}
+            for n in lines
+        ], indent=2))  # fmt: skip
+        return 0
+    print(f"# parameter files in {args.out}; start the nodes in any order (each waits for its inputs)")
+    print("# on a ROS 2 install:")
+    for n in lines:
+        print(n.ros2_run)
+    print("# here, from install/:")
+    for n in lines:
+        print(n.install)
+    return 0
+
+
+def run_conformance_command(args: argparse.Namespace) -> int:
+    import json
+
+    from hydro.graph.conformance import run_conformance
+
+    checks = run_conformance(args.driver, args.lockstep)
+    if args.json:
+        print(json.dumps([c.as_dict() for c in checks], indent=2))
+    else:
+        for c in checks:
+            figures = ", ".join(f"{k} {v}" for k, v in c.figures.items())
+            print(
+                f"{c.outcome:7s} {c.name}"
+                + (f" ({figures})" if figures else "")
+                + (f": {c.message}" if c.message else "")
+            )
+        print(f"{sum(c.passed for c in checks)} of {len(checks)} checks passed")
+    return 0 if checks and all(c.outcome != "failed" for c in checks) else 1
 
 
 def run_wire_bench(args: argparse.Namespace) -> int:
