@@ -28,7 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from hydro.graph.bench import cpu_times, machine, steal_percent
+from hydro.base.timing import cpu_times, steal_percent
+from hydro.graph.bench import machine
 
 MSGTYPE = "sensor_msgs/msg/JointState"
 NAMES = ("joint_1", "joint_2", "joint_3")

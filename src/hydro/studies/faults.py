@@ -49,15 +49,14 @@ from typing import Any
 import numpy as np
 
 from hydro import topics
+from hydro.base.timing import cpu_times, steal_percent
 from hydro.graph.bag_bench import recorder_kill_loss
 from hydro.graph.bench import (
     REALTIME_PERIOD_S,
     StealSampler,
     _scenario_copy,
-    cpu_times,
     machine,
     realtime_run,
-    steal_percent,
 )
 from hydro.graph.processes import Graph
 from hydro.graph.run import DRIVER_NAME, RECORDER_NAME, graph_nodes
