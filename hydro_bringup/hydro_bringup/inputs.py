@@ -41,7 +41,9 @@ def subscribe_to_sync(
         if converted is not None:
             sync.offer(name, converted[0], converted[1])
 
-    return node.create_subscription(msg_type, topic, callback, CHAIN_READER_QOS, raw=True)
+    subscription = node.create_subscription(msg_type, topic, callback, CHAIN_READER_QOS, raw=True)
+    sync.sources[name] = subscription
+    return subscription
 
 
 def subscribe_safety(node: Node, freeze: Any, on_change: Callable[[], None] | None = None) -> Any:
@@ -111,16 +113,33 @@ class Staleness:
             stamp = max(self._sync.done_ns, 0)
             self._diagnostics.publish(diagnostic_array([self.status(awaited, timeout)], stamp))
 
+    def _matched(self, name: str) -> int:
+        source = self._sync.sources.get(name)
+        return -1 if source is None else _matched_publishers(source)
+
     def status(self, awaited: Sequence[str], timeout: float) -> DiagnosticStatus:
         name = f"{self._node.get_name()}: inputs"
         values = {"last_sample_ns": self._sync.done_ns, "computed": self._sync.computed}
         if self.stale:
-            return diagnostic(
-                name, WARN, f"stale (no new sample for {timeout} s): {', '.join(self.stale)}", values
+            # how many publishers each stale input's reader is matched with: 0 while its writer is alive
+            # means the middleware lost the match (not a silent upstream node)
+            matched = {n: self._matched(n) for n in self.stale}
+            values.update({f"matched_publishers_{n}": m for n, m in matched.items() if m >= 0})
+            named = ", ".join(
+                n if matched[n] < 0 else f"{n} ({matched[n]} publishers matched)" for n in self.stale
             )
+            return diagnostic(name, WARN, f"stale (no new sample for {timeout} s): {named}", values)
         if awaited:
             return diagnostic(name, OK, f"waiting for {', '.join(awaited)}", values)
         return diagnostic(name, OK, "inputs fresh", values)
+
+
+def _matched_publishers(subscription: Any) -> int:
+    """Publishers matched with ``subscription`` (-1: not an rclpy subscription, or destroyed)."""
+    try:
+        return int(subscription.get_publisher_count())
+    except (AttributeError, RuntimeError):  # not a subscription; a destroyed one (rclpy's InvalidHandle)
+        return -1
 
 
 def stale_timeout_param() -> Param:

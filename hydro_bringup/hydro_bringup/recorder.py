@@ -17,7 +17,6 @@ import importlib
 import json
 import os
 import signal
-import threading
 import time
 from collections import deque
 from collections.abc import Sequence
@@ -96,22 +95,8 @@ class Recorder(Node):
                 read_only=True,
             ),
         )
-        self.declare_parameter(
-            "middleware_priority",
-            0,
-            ParameterDescriptor(
-                description="SCHED_FIFO priority of the middleware's receive threads (0: normal scheduling; "
-                "the bag-writing thread stays niced): beside a shallow writer they must acknowledge in time "
-                "also when the chain's real-time threads and a loaded machine take the CPUs",
-                read_only=True,
-                integer_range=[IntegerRange(from_value=0, to_value=99, step=1)],
-            ),
-        )
         middleware = bool(self.get_parameter("nice_middleware").value)
         _renice(int(self.get_parameter("nice").value), middleware)
-        priority = int(self.get_parameter("middleware_priority").value)
-        if priority > 0 and not middleware:
-            self._middleware_realtime(priority)
         msg_dir = Path(get_package_share_directory("hydro_msgs")) / "msg"
         self.writer = BagWriter(
             Path(output),
@@ -134,22 +119,6 @@ class Recorder(Node):
         self.create_timer(FLUSH_CHECK_S, self.writer.flush_if_due, clock=steady)
         self._discover()
         self.get_logger().info(f"recording to {output}")
-
-    def _middleware_realtime(self, priority: int) -> None:
-        """SCHED_FIFO ``priority`` for every thread but this (the bag-writing) one: the middleware's."""
-        own, changed = threading.get_native_id(), 0
-        try:
-            for tid in process_threads():
-                if tid != own:
-                    with contextlib.suppress(ProcessLookupError):
-                        os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
-                        changed += 1
-        except PermissionError:
-            self.get_logger().warning(
-                f"middleware_priority {priority} refused (needs CAP_SYS_NICE): normal scheduling"
-            )
-            return
-        self.get_logger().info(f"middleware threads at SCHED_FIFO {priority} ({changed} threads)")
 
     def progress(self) -> int:
         """Messages written so far (a stopping recorder spins until this stops moving)."""

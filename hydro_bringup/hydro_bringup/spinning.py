@@ -51,6 +51,70 @@ def _declare_realtime_priority(node: Node) -> int:
     return int(declare(node, REALTIME_PRIORITY, 0, descriptor))
 
 
+MIDDLEWARE_PRIORITY = "middleware_priority"
+#: Fast DDS (rmw_fastrtps_cpp, Jazzy's default middleware) names its threads ``dds.ev.N`` (timed events:
+#: participant announcements, heartbeats, lease checks), ``dds.udp.PORT`` and ``dds.shm.PORT`` (receive),
+#: ``dds.shm.wdog`` and ``dds.asyn.*`` (asynchronous sends). The Python threads keep their process's name.
+MIDDLEWARE_THREAD_PREFIX = "dds."
+MIDDLEWARE_CHECK_S = 1.0  #: how often a spinning process looks for middleware threads started later [s]
+
+
+def _declare_middleware_priority(node: Node) -> int:
+    """Every hydro node's ``middleware_priority`` (read-only): 0 leaves the middleware's threads as the rest
+    of the process; 1–99 runs them SCHED_FIFO at that priority (the highest of composed nodes)."""
+    descriptor = ParameterDescriptor(
+        description="0: the middleware's threads scheduled as the rest of the process; 1-99: SCHED_FIFO "
+        "priority of the middleware's threads (Fast DDS's dds.*: announcements, lease checks, receive, "
+        "acknowledgements) from start-up on. Above a SCHED_FIFO chain they keep this process in the graph "
+        "while the chain takes every CPU: a starved process misses its announcements and is dropped "
+        "from the graph while alive (hydro_bringup/config/fastdds.xml: gone 2 s after the last one)",
+        read_only=True,
+        integer_range=[IntegerRange(from_value=0, to_value=99, step=1)],
+    )
+    return int(declare(node, MIDDLEWARE_PRIORITY, 0, descriptor))
+
+
+class MiddlewareThreads:
+    """Keeps the middleware's threads (:data:`MIDDLEWARE_THREAD_PREFIX`) of this process at SCHED_FIFO
+    ``priority``: those there are now, and at each :meth:`apply` those started since."""
+
+    def __init__(self, node: Node, priority: int) -> None:
+        self._node, self.priority = node, priority
+        self._done: set[int] = set()
+        self.refused = priority <= 0
+
+    def apply(self) -> int:
+        """Promote the middleware threads not promoted yet; the number promoted now."""
+        if self.refused:
+            return 0
+        changed = 0
+        for tid in process_threads():
+            if tid in self._done or not _thread_name(tid).startswith(MIDDLEWARE_THREAD_PREFIX):
+                continue
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(self.priority))
+            except ProcessLookupError:  # a thread that ended meanwhile
+                continue
+            except PermissionError:
+                self.refused = True
+                self._node.get_logger().warning(
+                    f"{MIDDLEWARE_PRIORITY} {self.priority} refused (needs CAP_SYS_NICE or an rtprio limit, "
+                    "`ulimit -r`): the middleware's threads keep the process's scheduling"
+                )
+                return changed
+            self._done.add(tid)
+            changed += 1
+        return changed
+
+
+def _thread_name(tid: int) -> str:
+    try:
+        with open(f"/proc/self/task/{tid}/comm", encoding="utf-8") as comm:
+            return comm.read().strip()
+    except OSError:  # a thread that ended meanwhile
+        return ""
+
+
 STALL_REPORT = "stall_report"
 
 
@@ -239,6 +303,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         for factory in factories:
             nodes.append(factory())
         priority = max(_declare_realtime_priority(node) for node in nodes)
+        middleware = MiddlewareThreads(nodes[0], max(_declare_middleware_priority(node) for node in nodes))
         monitor = StallMonitor() if any([_declare_stall_report(node) for node in nodes]) else None
     except (ValueError, TypeError) as exc:
         rclpy.logging.get_logger("hydro").error(f"refusing to start: {exc}")
@@ -256,6 +321,12 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     gc.freeze()
     if priority > 0:  # after start-up: imports and compiling must not hold a CPU at real-time priority
         _realtime_scheduling(nodes[0], priority)
+    promoted = middleware.apply()  # after the line above, which sets every thread there is
+    if promoted:
+        nodes[0].get_logger().info(
+            f"{MIDDLEWARE_THREAD_PREFIX}* middleware threads at SCHED_FIFO {middleware.priority} ({promoted})"
+        )
+    checked = time.monotonic()
     try:
         # EventsExecutor.spin() does not return on SIGINT/SIGTERM (rclpy 7.1); spin_once() does.
         while not stop.requested and ok() and not any(getattr(n, "finished", False) for n in nodes):
@@ -263,6 +334,9 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
                 executor.spin_once(timeout_sec=0.1)
             else:
                 monitor.spin_once(executor, 0.1)
+            if not middleware.refused and time.monotonic() - checked >= MIDDLEWARE_CHECK_S:
+                middleware.apply()
+                checked = time.monotonic()
             if supervisor_gone():
                 nodes[0].get_logger().warning("the supervisor of this graph is gone: stopping")
                 break
@@ -275,7 +349,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         # The way out is not time-critical: normal scheduling, the nodes detached from the executor before
         # they go. (rclpy 7.1: a Ctrl-C within the first moments of spinning can still abort the process,
         # "Destroying callback manager with callbacks remaining" — 2 in 16 tries, none a second later.)
-        if priority > 0:
+        if priority > 0 or middleware.priority > 0:
             _normal_scheduling()
         if monitor is not None:
             monitor.report(nodes[0])

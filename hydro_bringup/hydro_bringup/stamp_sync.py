@@ -59,6 +59,8 @@ class StampSync:
         self.fresh_wall: dict[str, float] = {}  #: monotonic time the newest stamp arrived, per input
         self.done_ns = -1  #: stamp of the last computed sample [ns]
         self.cached: Outputs = ()
+        #: what feeds each input, by name (the rclpy side puts its subscriptions here; unused in this module)
+        self.sources: dict[str, Any] = {}
         self.computed = 0  #: number of samples computed
         self.republished = 0  #: number of cached re-publications
 

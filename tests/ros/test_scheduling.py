@@ -62,3 +62,41 @@ def test_a_realtime_priority_out_of_range_is_refused_at_start_with_the_reason() 
     )  # fmt: skip
     assert proc.returncode == 2
     assert "refusing to start: realtime_priority" in proc.stdout + proc.stderr
+
+
+MIDDLEWARE = 25  #: above the chain's priority, as the graph runner gives it (hydro.graph.compose)
+
+
+def _schedules(pid: int) -> dict[str, set[tuple[int, int]]]:
+    """The (policy, priority) pairs of the middleware's threads (Fast DDS: ``dds.*``) and of the others."""
+    found: dict[str, set[tuple[int, int]]] = {"middleware": set(), "other": set()}
+    for tid in (int(t) for t in os.listdir(f"/proc/{pid}/task")):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/comm", encoding="utf-8") as comm:
+                kind = "middleware" if comm.read().startswith("dds.") else "other"
+            found[kind].add((os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority))
+        except (FileNotFoundError, ProcessLookupError):  # a thread that ended meanwhile
+            continue
+    return found
+
+
+@pytest.mark.parametrize("chain", [0, PRIORITY], ids=["normal_process", "fifo_process"])
+def test_the_middleware_threads_run_above_the_process_at_middleware_priority(
+    processes: Callable[..., subprocess.Popen[bytes]], chain: int
+) -> None:
+    """The recorder, the task (chain 0) and the chain's nodes (chain > 0) keep their announcements and
+    acknowledgements going while a FIFO chain takes every CPU: their dds.* threads at middleware_priority."""
+    node = processes(
+        ros_run_path("hydro_control", "task"), "--ros-args",
+        "-p", f"realtime_priority:={chain}", "-p", f"middleware_priority:={MIDDLEWARE}",
+    )  # fmt: skip
+    line = _wait_for_line(node, ("middleware threads at SCHED_FIFO", "refused"), timeout=60.0)
+    found = _schedules(node.pid)
+    rest = (os.SCHED_FIFO, chain) if chain else (os.SCHED_OTHER, 0)
+    if _may_use_fifo(MIDDLEWARE):
+        assert f"at SCHED_FIFO {MIDDLEWARE}" in line, line
+        assert found["middleware"] == {(os.SCHED_FIFO, MIDDLEWARE)}, found
+        assert found["other"] == {rest}, found
+    else:  # refused by the kernel: said so, and every thread runs on with the normal scheduler
+        assert "refused" in line and found["middleware"] | found["other"] == {(os.SCHED_OTHER, 0)}, found
+    stop(node)  # (its clean exit from FIFO: the test above)

@@ -48,6 +48,20 @@ REALTIME_PRIORITY = 20
 #: FIFO task left too little of the second core for a node starting next to the graph (the modifier swap
 #: test's new modifier did not get through its start-up in 60 s).
 TASK_PRIORITY_BELOW = 10
+#: How far above the chain every node's middleware threads run at SCHED_FIFO (their ``middleware_priority``;
+#: when the chain does), the recorder's and the task's included. Two lockstep graphs flat out at FIFO take
+#: both CPUs of the two-core machine, and a process at normal scheduling then waited seconds for one: its
+#: participant missed four announcements, and the others dropped it from the graph while it was alive
+#: (measured, test_namespaces with cold compile caches: both recorders "left the graph" in 3 of 3 runs, and
+#: one graph stalled for good in 1 of 3 — a reader never matched again). The middleware's threads only
+#: announce, acknowledge and queue what arrives: above the chain they take little of its CPU.
+MIDDLEWARE_ABOVE = 5
+
+
+def middleware_priority(realtime_priority: int) -> int:
+    """The ``middleware_priority`` of every node of a graph whose chain runs at ``realtime_priority``."""
+    return min(99, realtime_priority + MIDDLEWARE_ABOVE) if realtime_priority > 0 else 0
+
 
 #: Modifiers with their own executable (they publish environment_estimate).
 ESTIMATION_NODES: dict[str, str] = {
@@ -131,9 +145,10 @@ def graph_for(
     w = resolve(scenario)
     period, a2 = w.period, w.params.a2
     plant_file = "" if w.plant_file is None else str(w.plant_file)
-    common = {"control_period": period}
+    common: dict[str, Any] = {"control_period": period}
     # realtime: every node records when it did not serve its inputs (hydro.graph.stalls), for the benchmark
     chain = {"realtime_priority": int(realtime_priority), "stall_report": mode == "realtime"}
+    common["middleware_priority"] = middleware_priority(realtime_priority)  # the task's too
 
     driver = NodeSpec("hydro_sim", "driver", "hydro_sim", {
         **common, **chain, "mode": mode, "plant_params": plant_file, "seed": w.seed,

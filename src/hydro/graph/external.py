@@ -83,9 +83,10 @@ def watch_node(duration: float, timeout: float, report: Path, nodes: Sequence[No
     """The watch of a graph of ``nodes`` (and a recorder): it asks for the driver once every node that
     reads ``joint_states`` is up."""
     readers = sum(topics.JOINT_STATES in subscribed(n.executable) for n in nodes) + 2  # + recorder, itself
+    middleware = max((int(n.parameters.get("middleware_priority", 0)) for n in nodes), default=0)
     return NodeSpec("hydro_bringup", "driver_watch", WATCH_NAME, {
         "duration": float(duration), "timeout": float(timeout), "report_file": str(report),
-        "expected_subscribers": readers,
+        "expected_subscribers": readers, "middleware_priority": middleware,
     })  # fmt: skip
 
 
@@ -95,14 +96,13 @@ def recorder_expects() -> list[str]:
 
 
 #: The recorder's parameters beside an external driver: it reads the driver's topics from its start, and
-#: only its bag-writing thread is niced — its middleware threads acknowledge at SCHED_FIFO 5 (below the
-#: task's 10 and the chain's 20, above every normal process), as a default-QoS driver keeps only 10 samples
-#: (50 ms at T = 5 ms) for a reader that is slow to. Measured on the reference driver: a fully niced recorder
-#: lost 3-9 of ~2600 samples per topic beside a loaded machine's test run; with normal-priority receive
-#: threads, 71 of 3020 in bursts of ~50 ms at load 22 (the chain at FIFO and other jobs took both CPUs).
-RECORDER_PARAMETERS: dict[str, object] = {
-    "expect": recorder_expects(), "nice_middleware": False, "middleware_priority": 5,
-}  # fmt: skip
+#: only its bag-writing thread is niced — its middleware threads acknowledge at the graph's
+#: ``middleware_priority`` (above the chain, hydro.graph.compose.MIDDLEWARE_ABOVE), as a default-QoS driver
+#: keeps only 10 samples (50 ms at T = 5 ms) for a reader that is slow to. Measured on the reference driver:
+#: a fully niced recorder lost 3-9 of ~2600 samples per topic beside a loaded machine's test run; with
+#: normal-priority receive threads, 71 of 3020 in bursts of ~50 ms at load 22 (the chain at FIFO and other
+#: jobs took both CPUs); at SCHED_FIFO 5, below the chain, 54 of 3929 once in CI (98.63 %).
+RECORDER_PARAMETERS: dict[str, object] = {"expect": recorder_expects(), "nice_middleware": False}
 
 
 @dataclass(frozen=True)

@@ -146,7 +146,10 @@ def run_graph(
             if driver == "external":
                 wait.poll()
             if time.monotonic() - started > limit:
-                raise TimeoutError(f"the graph did not finish within {limit:.0f} s; logs in {log_dir}")
+                raise TimeoutError(
+                    f"the graph did not finish within {limit:.0f} s; logs in {log_dir}: "
+                    f"{_tails(graph, dict.fromkeys(graph.processes, 0))}"
+                )
             time.sleep(0.1)
         wall = time.monotonic() - started
         codes = graph.stop()
@@ -260,9 +263,12 @@ def _recorder(
         ),
         **more,
     }
-    return NodeSpec(
-        "hydro_bringup", "recorder", RECORDER_NAME, {"output": str(bag), "custom_data": json.dumps(custom)}
-    )
+    # its middleware above the chain as every node's (hydro.graph.compose.MIDDLEWARE_ABOVE): a recorder
+    # dropped from the graph while alive misses what volatile writers sent meanwhile
+    middleware = max((int(n.parameters.get("middleware_priority", 0)) for n in nodes), default=0)
+    return NodeSpec("hydro_bringup", "recorder", RECORDER_NAME, {
+        "output": str(bag), "custom_data": json.dumps(custom), "middleware_priority": middleware,
+    })  # fmt: skip
 
 
 def _brief(gaps: dict[str, list[int]]) -> str:
