@@ -14,7 +14,9 @@ export ROS_LOG_DIR=${ROS_LOG_DIR:-$_hydro_root/log/ros}
 if [[ -z ${NUMBA_CACHE_DIR:-} ]]; then
   _hydro_src_hash=$(cd "$_hydro_root" && find src/hydro -name '*.py' -print0 | LC_ALL=C sort -z | xargs -0 cat | sha256sum | cut -c1-12)
   export NUMBA_CACHE_DIR=$_hydro_root/build/numba-cache/$_hydro_src_hash
-  find "$_hydro_root/build/numba-cache" -mindepth 1 -maxdepth 1 -type d ! -name "$_hydro_src_hash" -exec rm -rf {} + 2>/dev/null || true
+  # caches of other source versions are pruned once unused for a day: a process of another version may be
+  # running from its cache right now (deleting them at once broke a concurrent run)
+  find "$_hydro_root/build/numba-cache" -mindepth 1 -maxdepth 1 -type d ! -name "$_hydro_src_hash" -mmin +1440 -exec rm -rf {} + 2>/dev/null || true
   unset _hydro_src_hash
 fi
 # Fast DDS participant profile of every hydro process: a dead process leaves the graph 2 s after its last
