@@ -1,8 +1,9 @@
 """The ch. 4 targets of the NPI on the simulated Unimate (joint 2), on runs short enough for CI.
 
 Targets (thesis 4.2.8, issue 4): steady-state error after the steps ≤ 0.05° (two encoder counts); tracking
-error ≤ 0.2° on the ramps and on the sine while its peak-to-peak amplitude exceeds 0.2°; the qualitative
-ranking of ch. 4.
+error ≤ 0.2° on the ramps and on the sine while its peak-to-peak amplitude exceeds 0.2°; every claim of
+``claims_ch4.yaml`` on the positioner (the ranking of ch. 4.2 among them), a claim that does not hold being
+a strict expected failure with its measured reason from the YAML.
 
 They presuppose the plant property docs/assumptions.md demands: the position loop with the thesis's
 k_p = 950 V/rad is stable. The probe below measures it (peak-to-peak error of a P loop on a 2 °/s ramp).
@@ -18,11 +19,13 @@ import pytest
 
 from hydro.control.gains import LAWS, load_gains
 from hydro.control.setpoints import benchmark, shortened
+from hydro.studies import claims as thesis
 from hydro.studies.position import (
-    Claim,
     Metrics,
     PlantSetup,
+    claim_measurements,
     default_plant_setup,
+    extra_claim_metrics,
     joint_metrics,
     p_loop_oscillation_deg,
     ranking_claims,
@@ -78,12 +81,24 @@ def test_closed_loop_runs_are_bit_identical(setup: PlantSetup) -> None:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
+CLAIMS = thesis.load_claims("4", "position")
+
+
+def _param(claim: thesis.Claim) -> object:
+    marks = [pytest.mark.xfail(strict=True, reason=claim.measured_miss)] if claim.measured_miss else []
+    return pytest.param(claim, id=claim.id, marks=marks)
+
+
 @pytest.fixture(scope="module")
-def claims(setup: PlantSetup) -> dict[str, Claim]:
+def measured(setup: PlantSetup) -> thesis.Measurements:
+    """Every law on every input (cut as UNTIL says), the NPI without k_a on the sines and Fig. 4.35's
+    breakaway run: what ``claims_ch4.yaml``'s position claims read, with the ranking checks."""
     metrics: dict[str, dict[str, Metrics]] = {law: {} for law in LAWS}
     sine_rms = {}
+    benches = {}
     for name, until in UNTIL.items():
         bench = shortened(benchmark(name, DT), until)
+        benches[name] = bench
         if name.endswith("sine"):
             sine_rms[name] = setpoint_rms_deg(bench)
         for law in LAWS:
@@ -91,62 +106,18 @@ def claims(setup: PlantSetup) -> dict[str, Claim]:
                 run_one(setup, law, bench, load_gains("simulation"), DT), bench
             )
     assert all(math.isfinite(v) for v in sine_rms.values())
-    return {c.text: c for c in ranking_claims(metrics, sine_rms)}
+    ranking = ranking_claims(metrics, sine_rms)
+    assert len(ranking) == 14  # every ranking check was made (the deviations included)
+    return claim_measurements({**metrics, **extra_claim_metrics(setup, benches, DT)}, ranking)
 
 
-NPI_BEST = "NPI follows the small sine best (lowest RMS error)"
-MODIFIED_NO_OVERSHOOT = "the modified law (4.8, fixed α) steps with almost no overshoot"
-ALPHA_LESS_HUNTING = "α tied to the set-point velocity (4.9) reduces the fixed-α law's steady-state hunting"
-#: thesis claims that do not hold on our plant: each has its own strict expected failure below
-DEVIATIONS = (NPI_BEST, MODIFIED_NO_OVERSHOOT, ALPHA_LESS_HUNTING)
+@pytest.mark.parametrize("claim", [_param(c) for c in CLAIMS])
+def test_chapter_4_positioner_claim(claim: thesis.Claim, measured: thesis.Measurements) -> None:
+    holds, value = thesis.decide(measured, claim.check)
+    assert holds, f"{claim.source}: «{claim.thesis}» — {claim.metric}; measured: {value}"
 
 
-def claim(claims: dict[str, Claim], start: str) -> Claim:
-    (found,) = (c for text, c in claims.items() if text.startswith(start))
-    return found
-
-
-def test_the_qualitative_ranking_of_chapter_4_holds(claims: dict[str, Claim]) -> None:
-    failed = [
-        f"{c.text}: {c.evidence}"
-        for c in claims.values()
-        if not c.holds and not c.text.startswith(DEVIATIONS)
-    ]
-    assert not failed, failed
-    assert len(claims) == 14  # every claim was checked (the deviations included)
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="thesis claim does not hold on our plant (measured at 2765e910): the fixed-α modified law "
-    "overshoots the large step by 2.44° (small step 0.62°): at the ~11 °/s saturated return speed "
-    "α/(α + ė²) = 15000/15121 leaks the integral at only ~4 /s while the 10° error accumulates (wind-up); "
-    "α(θ̇_d) of (4.9) removes it (0.028°)",
-)
-def test_modified_law_steps_with_almost_no_overshoot(claims: dict[str, Claim]) -> None:
-    found = claim(claims, MODIFIED_NO_OVERSHOOT)
-    assert found.holds, found.evidence
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="thesis claim does not hold on our plant (measured at 2765e910): the fixed-α law does not hunt "
-    "after the small step (hunting amplitude 0.014°, a one-count flicker, the same as with α(θ̇_d)); "
-    "no stick-slip hunting as in the thesis's Figs 4.22–4.23 appears on our plant",
-)
-def test_setpoint_velocity_alpha_reduces_hunting(claims: dict[str, Claim]) -> None:
-    found = claim(claims, ALPHA_LESS_HUNTING)
-    assert found.holds, found.evidence
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="thesis claim does not hold on our plant (measured at 2765e910, small sine cut at 6 s): RMS error "
-    "deadband_comp 0.010°, deadband_hysteresis 0.010°, NPI 0.015° (uniform quantisation alone gives "
-    "0.028°/√12 = 0.008°); it stays so with a 5 ms valve lag (3.23) (0.0095° vs 0.015°) and with a 1.1 V "
-    "valve deadband against the 0.9 V compensation (0.010° vs 0.017°): the compensator's bang-bang "
-    "switching (11.7 jumps/s vs NPI 0) costs no accuracy here",
-)
-def test_npi_follows_the_small_sine_best(claims: dict[str, Claim]) -> None:
-    found = claim(claims, NPI_BEST)
-    assert found.holds, found.evidence
+def test_every_ranking_check_is_a_listed_claim(measured: thesis.Measurements) -> None:
+    listed = [str(c.check["text"]) for c in CLAIMS if c.check["kind"] == "ranking"]
+    for text in measured.ranking:
+        assert sum(text.startswith(prefix) for prefix in listed) == 1, text

@@ -105,8 +105,8 @@ def test_velocity_and_acceleration_are_the_target_derivatives() -> None:
 
 
 @pytest.mark.parametrize("form", ["a", "b", "c"])
-def test_switching_on_at_rest_does_not_jump_the_setpoint(form: str) -> None:
-    """Bumpless start: reset at the arm's position, first reference elsewhere (c would jump without care)."""
+def test_switching_on_at_rest_with_the_reference_at_the_arm_does_not_move_the_setpoint(form: str) -> None:
+    """Reset at the arm's position: its equilibrium with x_r there; other axes held exactly."""
     filter_ = ImpedanceFilter(TargetImpedance.from_zeta(form, 500.0, 1.2, 50_000.0), T)
     position = np.array([0.9, 0.2, -0.13])
     filter_.reset(position)
@@ -114,7 +114,6 @@ def test_switching_on_at_rest_does_not_jump_the_setpoint(form: str) -> None:
     for _ in range(100):
         x_d, _, _ = filter_.step(x_r, np.zeros(3))
         np.testing.assert_array_equal(x_d[:2], position[:2])
-    # Held reference and zero force error: the target stays at its rest deviation (no x_r jump applied).
     filter_ = ImpedanceFilter(TargetImpedance.from_zeta(form, 500.0, 1.2, 50_000.0), T)
     filter_.reset(position)
     x_d, xd_dot, _ = filter_.step(position, np.zeros(3))
@@ -122,11 +121,30 @@ def test_switching_on_at_rest_does_not_jump_the_setpoint(form: str) -> None:
     np.testing.assert_array_equal(xd_dot, np.zeros(3))
 
 
-def test_form_c_first_reference_after_reset_is_taken_as_current() -> None:
+def test_a_first_reference_elsewhere_is_a_step_each_form_takes_as_its_m_x() -> None:
+    """x_r(0⁻) = x(0): a reference step at switch-on passes through (2.4c, M_X = 1), kicks the velocity by
+    C/M·Δ (2.4b) or is filtered (2.4a) — the forms' transients differ (thesis 5.3.2, Figs 5.3/5.4)."""
+    step = np.array([0.0, 0.0, 0.05])
+    first = {}
+    for form in ("a", "b", "c"):
+        target = TargetImpedance.from_zeta(form, M, 1.0, K)
+        filter_ = ImpedanceFilter(target, T)
+        filter_.reset(np.zeros(3))
+        first[form] = filter_.step(step, np.zeros(3))
+    assert first["c"][0][2] == pytest.approx(0.05, abs=1e-15)  # passed straight through
+    # (2.4a): only the spring's pull over one period, |Δx| ≤ ½·(K/M)·0.05·T².
+    assert abs(first["a"][0][2]) <= 0.5 * K / M * 0.05 * T**2 * (1 + 1e-9)
+    c_over_m = 2.0 * math.sqrt(K / M)  # ζ = 1
+    assert first["b"][1][2] == pytest.approx(
+        c_over_m * 0.05, rel=0.05
+    )  # the velocity kick C/M·Δ, decayed over T
+
+
+def test_taking_over_with_the_reference_in_force_applies_no_jump() -> None:
     filter_ = ImpedanceFilter(TargetImpedance.from_zeta("c", M, 1.0, K), T)
-    filter_.reset(np.zeros(3))
+    filter_.reset(np.zeros(3), x_r=np.array([0.0, 0.0, 0.05]))
     x_d, _, _ = filter_.step(np.array([0.0, 0.0, 0.05]), np.zeros(3))
-    # Only the spring's pull over one period: |Δx| ≤ ½·(K/M)·0.05·T².
+    # The deviation x − x_r = −0.05 is held: only the spring's pull over one period.
     assert abs(x_d[2]) <= 0.5 * K / M * 0.05 * T**2 * (1 + 1e-9)
 
 

@@ -7,6 +7,7 @@ import pytest
 
 from hydro.estimation import seraji_colbaugh_update
 from hydro.modifiers import make_modifier
+from hydro.modifiers.registry import default_parameters
 
 T = 0.002
 
@@ -44,16 +45,17 @@ def test_projection_clamps_a_step_that_leaves_the_bounds() -> None:
 
 
 def test_direct_adaptive_first_step_is_equation_5_61() -> None:
-    """Thesis gains, from rest at x = 0.13 with ẋ = 0.1 m/s, f = 200 N, f_r = 1000 N (e = 800 N)."""
+    """Thesis gains, from rest at x = 0.13 with ẋ = 0.1 m/s, f = 200 N, f_r = 1000 N (e = 800 N); the
+    velocity acts as the force-rate signal v = k_ė·ẋ with k_ė = 70 000 N/m (the benchmark's, 5.60)."""
     modifier = make_modifier("direct_adaptive")
     modifier.reset(0.13, 0.1, 200.0, 1000.0)
     x_r, f_ref = modifier.step(1000.0, 200.0, 0.13, 0.1)
-    e, xdot = 800.0, 0.1
-    q = 5e-5 * e - 1e-7 * xdot
+    e, v = 800.0, 70_000.0 * 0.1
+    q = 5e-5 * e - 1e-7 * v
     g = 0.13 + 2.0 * q * T + 1e-3 * q
     k_p = 0.0 + 1e-5 * q * e * T + 1e-5 * q * e
-    k_v = 5.5e-5 - 2e-6 * q * xdot * T - 1.2e-8 * q * xdot
-    assert x_r == pytest.approx(g + k_p * e - k_v * xdot, rel=1e-14)
+    k_v = 5.5e-5 - 2e-6 * q * v * T - 1.2e-8 * q * v
+    assert x_r == pytest.approx(g + k_p * e - k_v * v, rel=1e-14)
     assert f_ref == 1000.0
     # Second step: the integrals accumulate, the proportional adaptation terms are re-evaluated.
     x_r, _ = modifier.step(1000.0, 300.0, 0.131, 0.0)
@@ -62,6 +64,20 @@ def test_direct_adaptive_first_step_is_equation_5_61() -> None:
     g = 0.13 + 2.0 * (q + q2) * T + 1e-3 * q2
     k_p = 1e-5 * (q * e + q2 * e2) * T + 1e-5 * q2 * e2
     assert x_r == pytest.approx(g + k_p * e2, rel=1e-14)
+
+
+@pytest.mark.parametrize("gain", ["omega_v", "k_v_0", "lambda_1", "lambda_2"])
+def test_every_direct_adaptive_velocity_gain_reaches_the_law(gain: str) -> None:
+    """The thesis's ω_v, k_v(0), λ1, λ2 ×10 each move the first reference by more than a millimetre at
+    ẋ = 0.1 m/s (read with ẋ in m/s they moved it by less than 20 µm: they changed nothing)."""
+
+    def first_x_r(overrides: dict[str, float]) -> float:
+        modifier = make_modifier("direct_adaptive", overrides)
+        modifier.reset(0.13, 0.1, 200.0, 1000.0)
+        return modifier.step(1000.0, 200.0, 0.13, 0.1)[0]
+
+    nominal = default_parameters("direct_adaptive")[gain]
+    assert abs(first_x_r({gain: 10.0 * nominal}) - first_x_r({})) > 1e-3
 
 
 def test_direct_adaptive_g0_is_an_offset_from_the_start() -> None:

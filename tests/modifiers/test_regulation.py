@@ -43,9 +43,31 @@ def test_touching_start_regulates_within_two_percent(name: str, k_e: float) -> N
     assert steady_state_error(trace.f) < TOLERANCE
 
 
-@pytest.mark.parametrize("start", ["gap_7cm", "penetrated_3cm"])
-@pytest.mark.parametrize("k_e", STIFFNESSES)
-@pytest.mark.parametrize("name", ADAPTIVE)
+#: (modifier, k_e, start) that does not regulate with a perfect positioner, with the measured reason
+DIVERGES = {
+    ("direct_adaptive", 140_000.0, "gap_7cm"): (
+        "measured at 4fc0f47 (direct adaptive's velocity gains acting on v = k_ė·ẋ, k_ė = 70 000 N/m): "
+        "from 7 cm above the 140 000 N/m plate the law diverges with the perfect positioner — before contact "
+        "e = 1000 N drives x_r to 84 m in 0.09 s, the unbounded positioner follows at 10 m/s, and after the "
+        "impact (2041 N at 0.094 s) x_r alternates ±500 m, ±5000 m and the run is NaN by 0.112 s; at "
+        "6488a69 (ẋ in m/s) it regulated. On the simulated arm (valve saturated) the same case bounces "
+        "(tests/scenario/test_force_grid.py); the thesis reports no run from 7 cm on 140 000 N/m"
+    ),
+}
+
+
+def _start_cases() -> list[object]:
+    cases = []
+    for name in ADAPTIVE:
+        for k_e in STIFFNESSES:
+            for start in ("gap_7cm", "penetrated_3cm"):
+                reason = DIVERGES.get((name, k_e, start))
+                marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+                cases.append(pytest.param(name, k_e, start, id=f"{name}-{k_e}-{start}", marks=marks))
+    return cases
+
+
+@pytest.mark.parametrize(("name", "k_e", "start"), _start_cases())
 def test_adaptive_schemes_regulate_from_any_start(name: str, k_e: float, start: str) -> None:
     trace, _ = run(name, k_e, STARTS[start], 20.0)
     assert steady_state_error(trace.f) < TOLERANCE

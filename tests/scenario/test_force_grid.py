@@ -11,6 +11,10 @@ between the classes (integral-70000-touching sits at the edge: overshoot 44.8 N,
   expects hunting there);
 - ``misses``: |mean error| ≥ 2 % (identification from 7 cm away never touches; direct adaptive bouncing from
   7 cm away; the rate-varying integral leaking its correction).
+
+Issue 15 moved the direct adaptive cases (its velocity gains now reach the law, acting on v = k_ė·ẋ with the
+benchmark's k_ė = 70 000 N/m): on 70 000 N/m it now regulates from touching and from 3 cm in; on 7 000 N/m,
+where v is ten times the true force rate, it overshoots by ≈ 1.1–2.1 kN and ends 35–56 N short in 20 s.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ EXPECTED: dict[str, dict[float, tuple[str, str, str]]] = {
     "known_environment": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
     "offline_identification": {7_000: (R, X, R), 70_000: (R, X, R), 140_000: (H, X, H)},
     "indirect_adaptive": {7_000: (R, R, R), 70_000: (H, H, H), 140_000: (H, H, H)},
-    "direct_adaptive": {7_000: (R, R, R), 70_000: (H, X, H), 140_000: (H, X, X)},
+    "direct_adaptive": {7_000: (X, X, X), 70_000: (R, H, R), 140_000: (H, X, X)},
     "integral": {7_000: (R, R, R), 70_000: (R, R, H), 140_000: (H, H, H)},
     "rate_varying_integral": {7_000: (X, X, X), 70_000: (R, X, H), 140_000: (H, X, X)},
 }

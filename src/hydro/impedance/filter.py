@@ -8,9 +8,13 @@ period, left-hand derivatives) — the set-point the positioner should reach by 
 (2.4c) x_r reaches X_d directly, as a staircase; its mean rate Δx_r/T is added to the reported velocity
 (not to the acceleration, where a second difference of x_r would only add noise).
 
-Bumpless start: :meth:`ImpedanceFilter.reset` puts the target at the arm's current position and velocity;
-the first reference after a reset is taken as the one already in force (no jump of x_r is applied), so
-switching the filter on at rest does not move the set-point until the inputs ask for it.
+Initial condition: :meth:`ImpedanceFilter.reset` puts the target at the arm's current position and velocity
+in its equilibrium with the reference at that position (x_r(0⁻) = x(0), the state before switch-on of the
+transfer functions (4.2)–(4.4)). A first reference elsewhere is a step of x_r at t = 0 and acts per form as
+its M_X says: (2.4a) filters it, (2.4b) adds C/M·Δx_r to the velocity, (2.4c) passes it straight through
+(M_X = 1) — so the forms give different transients on the same inputs (thesis 5.3.2, Figs 5.3/5.4). Switching
+on with the reference at the arm's position and no force error does not move the set-point; taking over a
+running loop passes the reference already in force (``x_r``), so nothing jumps then either.
 """
 
 from __future__ import annotations
@@ -31,8 +35,9 @@ Vector = NDArray[np.float64]
 def impedance_step(state: Vector, coefficients: Vector, form: int, x_r: Vector, e_f: Vector) -> Vector:
     """Advance the filter one period in place; return [[x_d], [ẋ_d], [ẍ_d]] (3×3, a column per axis).
 
-    ``state`` is (3, 3): rows x_d, ẋ_d and the x_r held over the previous period (NaN right after a reset:
-    no jump is applied then). ``coefficients`` is (3, 10), per axis [Φ00, Φ01, Φ10, Φ11, Γ0, Γ1, M, C, K, 1/T]
+    ``state`` is (3, 3): rows x_d, ẋ_d and the x_r held over the previous period (NaN: no jump is applied,
+    for a state restored without one). ``coefficients`` is (3, 10), per axis
+    [Φ00, Φ01, Φ10, Φ11, Γ0, Γ1, M, C, K, 1/T]
     (:func:`filter_coefficients`). ``form`` is 0, 1, 2 for (2.4a), (2.4b), (2.4c).
     """
     out = np.empty((3, 3))
@@ -94,12 +99,13 @@ class ImpedanceFilter:
     ) -> None:
         """Start the target at ``position`` [m] (and ``velocity`` [m/s], default rest).
 
-        ``x_r``: the reference already in force (e.g. when re-initialising mid-run); by default the first
-        reference passed to :meth:`step` is taken as that one, so no x_r jump is applied at switch-on.
+        ``x_r``: the reference already in force (e.g. when re-initialising mid-run); by default the reference
+        in force is ``position`` itself (the filter at rest in its equilibrium), so a first reference
+        elsewhere is a step of x_r that each form takes as its M_X prescribes (module docstring).
         """
         self._state[0] = _vector("position", position)
         self._state[1] = 0.0 if velocity is None else _vector("velocity", velocity)
-        self._state[2] = np.nan if x_r is None else _vector("x_r", x_r)
+        self._state[2] = self._state[0] if x_r is None else _vector("x_r", x_r)
 
     def step(self, x_r: ArrayLike, e_f: ArrayLike) -> tuple[Vector, Vector, Vector]:
         """One tick: reference X_r [m], force error E_f = F_r − F [N] of sample k → (X_d, Ẋ_d, Ẍ_d) at k+1."""

@@ -7,11 +7,19 @@
     q   = ω_p·e − ω_v·ẋ,          e = f_r − f
 
 The thesis derives (5.58) with the force-error rate ė and then, to avoid differentiating a noisy force
-signal, substitutes ė = −k_e·ẋ (5.60, valid for a constant f_r on a spring). The unknown k_e is not needed
-at run time: it is absorbed into the gains, k_v = k_e·k_d, ω_v = k_e·ω_d, and λ1, λ2 (the thesis writes
-λ = γ·k_e; carrying the substitution through the k_d law gives γ·k_e², which only rescales a gain that is
-tuned directly anyway). So the law uses only the measured force and the measured velocity along the force
-axis — ẋ in place of ė is the whole point of (5.61).
+signal, substitutes ė = −k_e·ẋ (5.60, valid for a constant f_r on a spring). Units of the gains: read with
+ẋ in m/s, the thesis's ω_v = 1e-7, k_v(0) = 5.5e-5, λ1 = 2e-6 and λ2 = 1.2e-8 cannot reach the law — k_v·ẋ
+is 16 µm at the saturated 0.3 m/s and ω_v·ẋ is 2e-6 of ω_p·e, so changing any of them changes nothing
+(measured: the same 139.1 N overshoot for every value of each), against the thesis's Figs 5.36/5.37 and
+5.42/5.43 ("affects the damping ratio"). They have the size of (5.58)'s ω_d, k_d(0), γ1, γ2 acting on the
+force rate ė [N/s]: the law here uses the velocity signal of (5.60) in force units,
+
+    v = k_ė·ẋ  (= −ė for a constant f_r on a plate of stiffness k_ė),
+
+in every place (5.61) has ẋ, with k_ė = ``rate_stiffness``: the stiffness the thesis's gains were tuned on
+(the 70 000 N/m benchmark, 5.5.2). It is a constant of the controller, not an estimate: the thesis keeps
+the same gains on the 7 000 and 140 000 N/m plates, so the k_e absorbed into them (λ = γ·k_e, ω_v = ω_d·k_e)
+stays the benchmark's. Only the measured force and the measured velocity along the force axis are used.
 
 Discretisation: the integrals are rectangular sums that include the current sample, I_k = I_{k−1} + q_k·T
 (as the thesis's own discrete form 5.69 does for the integral scheme).
@@ -31,10 +39,10 @@ from numba import njit
 from hydro.base import checks
 from hydro.modifiers.base import DIRECT_ADAPTIVE, OWN, Modifier
 
-#: Kernel layout: parameters [ω_p, ω_v, α1, α2, k_p(0), β1, β2, k_v(0), λ1, λ2, T];
-#: state [.., g(0), ∫q, ∫q·e, ∫q·ẋ, g, k_p, k_v].
+#: Kernel layout: parameters [ω_p, ω_v, α1, α2, k_p(0), β1, β2, k_v(0), λ1, λ2, T, k_ė];
+#: state [.., g(0), ∫q, ∫q·v, ∫q·v, g, k_p, k_v] with v = k_ė·ẋ (the module docstring).
 P_OMEGA_P, P_OMEGA_V, P_ALPHA_1, P_ALPHA_2, P_K_P_0, P_BETA_1, P_BETA_2 = range(7)
-P_K_V_0, P_LAMBDA_1, P_LAMBDA_2, P_PERIOD = range(7, 11)
+P_K_V_0, P_LAMBDA_1, P_LAMBDA_2, P_PERIOD, P_RATE_STIFFNESS = range(7, 12)
 S_G_START, S_INT_Q, S_INT_QE, S_INT_QX, S_G, S_K_P, S_K_V = range(OWN, OWN + 7)
 
 
@@ -45,22 +53,25 @@ def direct_adaptive_step(
     """(5.61) with rectangular sums that include the current sample (the module docstring)."""
     period = p[P_PERIOD]
     e = f_r - f
-    q = p[P_OMEGA_P] * e - p[P_OMEGA_V] * xdot
+    v = p[P_RATE_STIFFNESS] * xdot  # −ė of (5.60) on the plate the gains were tuned on [N/s]
+    q = p[P_OMEGA_P] * e - p[P_OMEGA_V] * v
     s[S_INT_Q] += q * period
     s[S_INT_QE] += q * e * period
-    s[S_INT_QX] += q * xdot * period
+    s[S_INT_QX] += q * v * period
     s[S_G] = s[S_G_START] + p[P_ALPHA_1] * s[S_INT_Q] + p[P_ALPHA_2] * q
     s[S_K_P] = p[P_K_P_0] + p[P_BETA_1] * s[S_INT_QE] + p[P_BETA_2] * q * e
-    s[S_K_V] = p[P_K_V_0] - p[P_LAMBDA_1] * s[S_INT_QX] - p[P_LAMBDA_2] * q * xdot
-    return s[S_G] + s[S_K_P] * e - s[S_K_V] * xdot, f_r
+    s[S_K_V] = p[P_K_V_0] - p[P_LAMBDA_1] * s[S_INT_QX] - p[P_LAMBDA_2] * q * v
+    return s[S_G] + s[S_K_P] * e - s[S_K_V] * v, f_r
 
 
 class DirectAdaptive(Modifier):
     """(5.61). Gains and their units (q taken dimensionless):
 
-    ``omega_p`` [1/N] > 0, ``omega_v`` [s/m] ≥ 0, ``alpha_1`` [m/s] > 0, ``alpha_2`` [m] ≥ 0,
-    ``beta_1`` [m/(N²·s)] > 0, ``beta_2`` [m/N²] ≥ 0, ``lambda_1`` [s/m] > 0, ``lambda_2`` [s²/m] ≥ 0,
-    initial values ``g_0`` [m] (offset from the reset position), ``k_p_0`` [m/N], ``k_v_0`` [s].
+    ``omega_p`` [1/N] > 0, ``omega_v`` [s/N] ≥ 0, ``alpha_1`` [m/s] > 0, ``alpha_2`` [m] ≥ 0,
+    ``beta_1`` [m/(N²·s)] > 0, ``beta_2`` [m/N²] ≥ 0, ``lambda_1`` [m/N²] > 0, ``lambda_2`` [m·s/N²] ≥ 0,
+    initial values ``g_0`` [m] (offset from the reset position), ``k_p_0`` [m/N], ``k_v_0`` [m·s/N];
+    ``rate_stiffness`` k_ė [N/m] > 0 turns ẋ into the force-rate signal v = k_ė·ẋ (module docstring).
+    q is dimensionless.
     """
 
     name = "direct_adaptive"
@@ -80,9 +91,10 @@ class DirectAdaptive(Modifier):
         k_v_0: float,
         lambda_1: float,
         lambda_2: float,
+        rate_stiffness: float,
         period: float,
     ) -> None:
-        super().__init__(period, n_parameters=11, n_state=7)
+        super().__init__(period, n_parameters=12, n_state=7)
         self.omega_p = checks.positive("omega_p", omega_p)
         self.omega_v = checks.nonnegative("omega_v", omega_v)
         self.g_0 = checks.finite("g_0", g_0)
@@ -94,9 +106,10 @@ class DirectAdaptive(Modifier):
         self.k_v_0 = checks.finite("k_v_0", k_v_0)
         self.lambda_1 = checks.positive("lambda_1", lambda_1)
         self.lambda_2 = checks.nonnegative("lambda_2", lambda_2)
+        self.rate_stiffness = checks.positive("rate_stiffness", rate_stiffness)
         self.kernel_parameters[:] = (
             self.omega_p, self.omega_v, self.alpha_1, self.alpha_2, self.k_p_0, self.beta_1, self.beta_2,
-            self.k_v_0, self.lambda_1, self.lambda_2, self.period,
+            self.k_v_0, self.lambda_1, self.lambda_2, self.period, self.rate_stiffness,
         )  # fmt: skip
         self.kernel_state[S_G_START] = float("nan")
         self.kernel_state[S_G : S_K_V + 1] = float("nan")
@@ -120,11 +133,12 @@ class DirectAdaptive(Modifier):
             self.kernel_state[S_G_START] = float(x) + self.g_0
         else:
             e = f_r - f
-            q = self.omega_p * e - self.omega_v * xdot
+            v = self.rate_stiffness * xdot
+            q = self.omega_p * e - self.omega_v * v
             k_p = self.k_p_0 + self.beta_1 * q * e * self.period + self.beta_2 * q * e
-            k_v = self.k_v_0 - self.lambda_1 * q * xdot * self.period - self.lambda_2 * q * xdot
+            k_v = self.k_v_0 - self.lambda_1 * q * v * self.period - self.lambda_2 * q * v
             self.kernel_state[S_G_START] = (
-                float(x_r) - (self.alpha_1 * q * self.period + self.alpha_2 * q) - k_p * e + k_v * xdot
+                float(x_r) - (self.alpha_1 * q * self.period + self.alpha_2 * q) - k_p * e + k_v * v
             )
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:

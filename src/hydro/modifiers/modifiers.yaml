@@ -27,16 +27,17 @@ indirect_adaptive:
   x_e_bounds: {value: [-0.5, 0.5], unit: m, source: "assumed: very conservative, covers the arm's reach below the base"}
 direct_adaptive:
   omega_p: {value: 5.0e-5, unit: 1/N, source: "thesis 5.5.2", tune: {bounds: [5.0e-6, 5.0e-4], scale: log, source: "assumed: a decade either side of 5e-5 (Figs 5.34/5.35 tried +-20 %)"}}
-  omega_v: {value: 1.0e-7, unit: s/m, source: "thesis 5.5.2", tune: {bounds: [1.0e-9, 1.0e-5], scale: log, source: "assumed: two decades either side of 1e-7 (Figs 5.36/5.37 tried 10x and 0.1x)"}}
+  omega_v: {value: 1.0e-7, unit: s/N, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot (the force rate of 5.60), see direct_adaptive.py", tune: {bounds: [1.0e-9, 1.0e-5], scale: log, source: "assumed: two decades either side of 1e-7 (Figs 5.36/5.37 tried 10x and 0.1x)"}}
   g_0: {value: 0.0, unit: m, source: "thesis 5.5.2 g(0) = 0, read as an offset from the start position (Figs 5.38/5.39 call the nominal 0.13 m)"}
   alpha_1: {value: 2.0, unit: m/s, source: "thesis 5.5.2", tune: {bounds: [0.02, 200.0], scale: log, source: "assumed: two decades either side of 2 (Figs 5.44/5.45 tried 10x and 0.1x)"}}
   alpha_2: {value: 1.0e-3, unit: m, source: "thesis 5.5.2", tune: {bounds: [1.0e-5, 10.0], scale: log, source: "thesis Figs 5.46/5.47 tried 1000x and 10000x the 1e-3 (1 and 10 m); 1e-5 two decades below"}}
   k_p_0: {value: 0.0, unit: m/N, source: "thesis 5.5.2", tune: {bounds: [0.0, 0.004], scale: linear, source: "thesis Figs 5.40/5.41 tried 0.002 and 0.004 m/N"}}
   beta_1: {value: 1.0e-5, unit: m/(N^2 s), source: "thesis 5.5.2", tune: {bounds: [1.0e-7, 1.0e-3], scale: log, source: "assumed: two decades either side of 1e-5 (Figs 5.48/5.49 tried 10x and 0.1x)"}}
   beta_2: {value: 1.0e-5, unit: m/N^2, source: "thesis 5.5.2", tune: {bounds: [1.0e-9, 1.0e-4], scale: log, source: "assumed: up to 10x the 1e-5 of 5.5.2; down to 1e-9, where k_p e = beta_2 omega_p e^3 before contact (e = 1000 N) is 0.05 mm instead of the 0.5 m that makes the thesis gains bounce from 7 cm"}}
-  k_v_0: {value: 5.5e-5, unit: s, source: "thesis 5.5.2", tune: {bounds: [5.5e-6, 5.5e-4], scale: log, source: "assumed: a decade either side of 5.5e-5 (Figs 5.42/5.43 tried +-20 %)"}}
-  lambda_1: {value: 2.0e-6, unit: s/m, source: "thesis 5.5.2", tune: {bounds: [2.0e-8, 2.0e-4], scale: log, source: "assumed: two decades either side of 2e-6 (Figs 5.52/5.53 tried 10x and 0.1x)"}}
-  lambda_2: {value: 1.2e-8, unit: s^2/m, source: "thesis 5.5.2", tune: {bounds: [1.2e-10, 1.2e-6], scale: log, source: "assumed: two decades either side of 1.2e-8 (Figs 5.54/5.55 tried 10x and 0.1x)"}}
+  k_v_0: {value: 5.5e-5, unit: m s/N, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot", tune: {bounds: [5.5e-6, 5.5e-4], scale: log, source: "assumed: a decade either side of 5.5e-5 (Figs 5.42/5.43 tried +-20 %)"}}
+  lambda_1: {value: 2.0e-6, unit: m/N^2, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot", tune: {bounds: [2.0e-8, 2.0e-4], scale: log, source: "assumed: two decades either side of 2e-6 (Figs 5.52/5.53 tried 10x and 0.1x)"}}
+  lambda_2: {value: 1.2e-8, unit: m s/N^2, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot", tune: {bounds: [1.2e-10, 1.2e-6], scale: log, source: "assumed: two decades either side of 1.2e-8 (Figs 5.54/5.55 tried 10x and 0.1x)"}}
+  rate_stiffness: {value: 70000.0, unit: N/m, source: "assumed: (5.60) e_dot = -k_e xdot with the benchmark's k_e (5.5.2), on which the thesis tuned the gains and kept them on every plate; the only reading under which omega_v, k_v(0), lambda_1, lambda_2 reach the law (with xdot in m/s they change nothing: direct_adaptive.py)"}
 integral:
   gamma: {value: 7.0e-5, unit: m/(N s), source: "thesis 5.6.2", tune: {bounds: [1.0e-6, 1.0e-3], scale: log, source: "assumed: from below the 5e-6 of the experiments (5.6.3) to 1e-3, where a 1000 N error moves x_r at 1 m/s, about 3x the tool speed of the saturated arm (0.3 m/s)"}}
 rate_varying_integral:

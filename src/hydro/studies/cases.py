@@ -10,6 +10,7 @@ reported, never dropped.
 from __future__ import annotations
 
 import multiprocessing
+import re
 import sys
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -38,7 +39,16 @@ class Case:
     analysis: Callable[[ScenarioResult], Metrics] | None = None  #: extra metrics (module-level function)
 
 
+#: what a part of a case key may hold: it names the case's files (runs/<name>.npz, figures/<name>.png)
+SAFE_NAME = re.compile(r"[\w.+=-]+")
+
+
 def case_name(key: Key) -> str:
+    """The file name of a case: its key's parts joined by ``__`` (each a plain file-name word: no '/',
+    no spaces, so that a label never becomes a folder)."""
+    for part in key:
+        if not SAFE_NAME.fullmatch(part):
+            raise ValueError(f"case key part {part!r} must be letters, digits, '_', '.', '+', '=' or '-'")
     return "__".join(key)
 
 

@@ -1,4 +1,4 @@
-"""``hydro run SCENARIO --core|--graph``, ``hydro study position|impedance|force`` and ``hydro identify``.
+"""``hydro run SCENARIO --core|--graph``, ``hydro study position|impedance|force|all`` and ``hydro identify``.
 
 Each command imports what it runs when it runs, not when it is registered: ``hydro --help`` imports every
 command module, and the loops pull in numba, the compiled kernels, rosbags and matplotlib — a measured
@@ -176,7 +176,22 @@ def register_studies(commands: Any, groups: dict[str, Any]) -> None:
         study.add_argument("--quick", action="store_true", help="reduced set, shortened runs")
         study.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
         study.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+        if name == "force":
+            study.add_argument(
+                "--thesis-axes", action="store_true",
+                help="thesis figures in the thesis's axes: positions in metres, positive up (mirrored about "
+                "the plate, so x_e stays 0.13 m)",
+            )  # fmt: skip
         study.set_defaults(run=study_impedance if name == "impedance" else study_force)
+    every = groups["study"].add_parser(
+        "all", help="every study (position, impedance, force) into DIR/<study>, one index report.md in DIR"
+    )
+    every.add_argument("--out", type=Path, required=True, help="output directory")
+    every.add_argument("--quick", action="store_true", help="impedance/force: reduced set, shortened runs")
+    every.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    every.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+    every.add_argument("--thesis-axes", action="store_true", help="force study: thesis figures in metres, up")
+    every.set_defaults(run=study_all)
     identify = commands.add_parser("identify", help="off-line identification (5.16-5.22) on the benchmark")
     identify.add_argument("--json", action="store_true", help="print the result as JSON")
     identify.add_argument("--scenario", type=Path, default=None, help="plate/plant from this scenario file")
@@ -224,7 +239,7 @@ def study_position(args: argparse.Namespace) -> int:
     held = sum(c.holds for c in summary["claims"])
     print(
         f"wrote {args.out / 'metrics.json'} and {args.out / 'report.md'}; "
-        f"ranking claims holding: {held}/{len(summary['claims'])}"
+        f"ranking claims holding: {held}/{len(summary['claims'])}; {claims_line(args.out)}"
     )
     return 0
 
@@ -237,6 +252,8 @@ def study_impedance(args: argparse.Namespace) -> int:
     print(
         f"wrote {args.out / 'metrics.json'}, {args.out / 'report.md'}"
         + (f"; failed: {failed}" if failed else "")
+        + "; "
+        + claims_line(args.out)
     )
     return 0
 
@@ -244,9 +261,53 @@ def study_impedance(args: argparse.Namespace) -> int:
 def study_force(args: argparse.Namespace) -> int:
     from hydro.studies.force import run_force_study
 
-    run_force_study(args.out, args.quick, args.workers, not args.no_figures)
-    print(f"wrote {args.out / 'metrics.json'}, {args.out / 'sweeps.json'}, {args.out / 'report.md'}")
+    run_force_study(args.out, args.quick, args.workers, not args.no_figures, args.thesis_axes)
+    print(f"wrote {args.out / 'metrics.json'}, {args.out / 'sweeps.json'}, {args.out / 'report.md'}; "
+          + claims_line(args.out))  # fmt: skip
     return 0
+
+
+def study_all(args: argparse.Namespace) -> int:
+    import time
+
+    from hydro.base.timing import cpu_times, steal_percent
+    from hydro.graph.bench import machine
+    from hydro.studies.index import STUDIES, write_index
+
+    out: Path = args.out
+    elapsed: dict[str, float] = {}
+    before = cpu_times()
+    runners = {
+        "position": lambda: study_position(argparse.Namespace(
+            out=out / "position", laws=None, inputs=None, until=None, no_figures=args.no_figures,
+            gain_set="simulation", params=None, set=[])),
+        "impedance": lambda: study_impedance(argparse.Namespace(
+            out=out / "impedance", quick=args.quick, workers=args.workers, no_figures=args.no_figures)),
+        "force": lambda: study_force(argparse.Namespace(
+            out=out / "force", quick=args.quick, workers=args.workers, no_figures=args.no_figures,
+            thesis_axes=args.thesis_axes)),
+    }  # fmt: skip
+    for study in STUDIES:
+        started = time.perf_counter()
+        runners[study]()
+        elapsed[study] = time.perf_counter() - started
+    flags = [flag for flag in ("quick", "no_figures", "thesis_axes") if getattr(args, flag)]
+    command = "hydro study all --out DIR" + "".join(f" --{flag.replace('_', '-')}" for flag in flags)
+    where = f"Measured on {machine()}, CPU steal {steal_percent(before, cpu_times())} % over the studies."
+    tally = write_index(out, elapsed, command, where)
+    print(f"wrote {out / 'report.md'}, {out / 'claims.json'}; " + ", ".join(
+        f"ch. {chapter}: {row['hold']}/{row['listed']} hold, {row['known_miss']} known misses"
+        for chapter, row in sorted(tally.items())
+    ))  # fmt: skip
+    return 0
+
+
+def claims_line(out: Path) -> str:
+    """The thesis-claims tally of a study's ``claims.json``, in one line."""
+    tally = json.loads((out / "claims.json").read_text(encoding="utf-8"))["tally"]
+    return "thesis claims holding: " + ", ".join(
+        f"ch. {chapter} {row['holds']}/{row['total']}" for chapter, row in sorted(tally.items())
+    )
 
 
 def identify_command(args: argparse.Namespace) -> int:

@@ -7,15 +7,18 @@ Cases (each a variant of ``scenarios/benchmark.yaml``: plant + NPI + impedance f
 - experiment-like: every modifier at 500 N on 10 000 / 42 000 N/m, touching, ±10 N sensor noise
   (positioner: the simulation gains as everywhere, so that only plate, set-point and noise change; the
   sweep ``positioner_gains_10k_noise`` compares the experiment gain set);
-- the gain-sensitivity sweeps on the benchmark (70 000 N/m, touching): Figs 5.16–5.25 (indirect adaptive:
-  initial estimates, γ1, γ2), 5.34–5.55 (direct adaptive: each gain ×/÷), 5.64–5.65 (integral gain).
+- the thesis's cases (``cases:`` of ``claims_ch5.yaml``, keyed ``("thesis", name)``): every run a ch. 5
+  figure shows, Figs 5.2–5.72 with the gain-sensitivity sweeps among them (indirect adaptive: initial
+  estimates, γ1, γ2; direct adaptive: each gain ×/÷; integral gain), measured against the chapter's claims.
 
 ``known_environment`` is given the true plate (it is the "known" case); the thesis's location values are
 mirrored here (x positive into the plate, docs/conventions.md), so "10 cm away" is x_e − 0.10.
 
 Outputs: ``metrics.json`` keyed ``{modifier: {stiffness: {start: metrics}}}`` (grid and experiment-like
 runs; every entry carries ``f_r_n`` and ``sensor_noise_n``), ``sweeps.json`` keyed
-``{sweep: {value: metrics}}``, ``report.md``, ``figures/`` and ``runs/`` (npz time series).
+``{sweep: {value: metrics}}`` (the thesis's cases under ``thesis``), ``claims.json`` (every ch. 5 claim,
+measured), ``report.md`` (with the claims table), ``figures/`` (``fig_5_NN.png`` per thesis figure) and
+``runs/`` (npz time series).
 """
 
 from __future__ import annotations
@@ -28,8 +31,9 @@ from typing import Any
 from hydro.modifiers.registry import MODIFIERS
 from hydro.plant.params import load_params
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
+from hydro.studies import claims as thesis_claims
 from hydro.studies.cases import SCENARIOS, Case, Key, Metrics, fmt, load_result, nest, run_cases
-from hydro.studies.figures import overlay_figure
+from hydro.studies.figures import overlay_figure, thesis_figure
 
 MODIFIER_NAMES: tuple[str, ...] = tuple(MODIFIERS)  #: every modifier, in the registry's (thesis's) order
 STIFFNESSES: tuple[float, ...] = (7_000.0, 70_000.0, 140_000.0)
@@ -38,63 +42,16 @@ EXPERIMENT_STIFFNESSES: tuple[float, ...] = (10_000.0, 42_000.0)
 #: Steady-state error limit of the issue-5 target: 2 % of f_r.
 TARGET_FRACTION = 0.02
 
-#: Sweeps on the benchmark: name → (modifier, [(label, parameter overrides)]). Thesis figure numbers in the
-#: labels; location values mirrored (x into the plate).
+#: Sweeps: name → (modifier, [(label, parameter overrides)]); a label is a plain file-name word (it names the
+#: case's files: hydro.studies.cases.case_name).
 _BENCHMARK_PLATE = load_params(None)  # the thesis's benchmark plate: unimate.yaml's plate section
 X_E, K_E = _BENCHMARK_PLATE.x_e, _BENCHMARK_PLATE.k_e
+#: The gain-sensitivity variants of the thesis's figures are the cases of ``claims_ch5.yaml`` (one figure
+#: each, ``figures/fig_5_NN.png``); this sweep compares the positioner's two gain sets (no thesis figure).
 SWEEPS: dict[str, tuple[str, list[tuple[str, dict[str, Any]]]]] = {
-    "indirect_initial_estimates": ("indirect_adaptive", [
-        ("nominal", {}),
-        ("k_e_hat_0 = 10 k_e (Fig 5.16)", {"k_e_hat_0": 10 * K_E}),
-        ("k_e_hat_0 = 0.1 k_e (Fig 5.17)", {"k_e_hat_0": 0.1 * K_E}),
-        ("x_e_hat_0 = x_e - 0.1 m, above (Fig 5.18)", {"x_e_hat_0": X_E - 0.10}),
-        ("x_e_hat_0 = x_e + 0.1 m, beyond (Fig 5.19)", {"x_e_hat_0": X_E + 0.10}),
-    ]),
-    "indirect_gamma_1": ("indirect_adaptive", [
-        ("gamma_1 = 2", {}),
-        ("gamma_1 = 2 x 0.01 (Fig 5.20)", {"gamma_1": 0.02}),
-        ("gamma_1 = 2 x 100 (Fig 5.21)", {"gamma_1": 200.0}),
-    ]),
-    "indirect_gamma_2": ("indirect_adaptive", [
-        ("gamma_2 = 1", {}),
-        ("gamma_2 = 0 (Fig 5.22)", {"gamma_2": 0.0}),
-        ("gamma_2 = 0.025 (Fig 5.23)", {"gamma_2": 0.025}),
-        ("gamma_2 = 40 (Fig 5.24)", {"gamma_2": 40.0}),
-        ("gamma_2 = 100 (Fig 5.25)", {"gamma_2": 100.0}),
-    ]),
-    "direct_gains": ("direct_adaptive", [
-        ("nominal", {}),
-        ("omega_p x 1.2 (Fig 5.34)", {"omega_p": 1.2 * 5e-5}),
-        ("omega_p x 0.8 (Fig 5.35)", {"omega_p": 0.8 * 5e-5}),
-        ("omega_v x 10 (Fig 5.36)", {"omega_v": 10 * 1e-7}),
-        ("omega_v x 0.1 (Fig 5.37)", {"omega_v": 0.1 * 1e-7}),
-        ("g(0) 7 cm above (Fig 5.38)", {"g_0": -0.07}),
-        ("g(0) 7 cm into (Fig 5.39)", {"g_0": 0.07}),
-        ("k_p(0) = 0.002 (Fig 5.40)", {"k_p_0": 0.002}),
-        ("k_p(0) = 0.004 (Fig 5.41)", {"k_p_0": 0.004}),
-        ("k_v(0) x 1.2 (Fig 5.42)", {"k_v_0": 1.2 * 5.5e-5}),
-        ("k_v(0) x 0.8 (Fig 5.43)", {"k_v_0": 0.8 * 5.5e-5}),
-        ("alpha_1 x 10 (Fig 5.44)", {"alpha_1": 20.0}),
-        ("alpha_1 x 0.1 (Fig 5.45)", {"alpha_1": 0.2}),
-        ("alpha_2 x 1000 (Fig 5.46)", {"alpha_2": 1.0}),
-        ("alpha_2 x 10000 (Fig 5.47)", {"alpha_2": 10.0}),
-        ("beta_1 x 10 (Fig 5.48)", {"beta_1": 1e-4}),
-        ("beta_1 x 0.1 (Fig 5.49)", {"beta_1": 1e-6}),
-        ("beta_2 x 5 (Fig 5.50)", {"beta_2": 5e-5}),
-        ("beta_2 / 5 (Fig 5.51)", {"beta_2": 2e-6}),
-        ("lambda_1 x 10 (Fig 5.52)", {"lambda_1": 2e-5}),
-        ("lambda_1 x 0.1 (Fig 5.53)", {"lambda_1": 2e-7}),
-        ("lambda_2 x 10 (Fig 5.54)", {"lambda_2": 1.2e-7}),
-        ("lambda_2 x 0.1 (Fig 5.55)", {"lambda_2": 1.2e-9}),
-    ]),
     "positioner_gains_10k_noise": ("indirect_adaptive", [
-        ("simulation gains, 500 N, 10 000 N/m, ±10 N", {}),
-        ("experiment gains, 500 N, 10 000 N/m, ±10 N", {}),
-    ]),
-    "integral_gain": ("integral", [
-        ("Gamma = 7e-5", {}),
-        ("Gamma x 10 (Fig 5.64)", {"gamma": 7e-4}),
-        ("Gamma x 0.1 (Fig 5.65)", {"gamma": 7e-6}),
+        ("simulation_gains", {}),  # 500 N on 10 000 N/m, ±10 N sensor noise, touching
+        ("experiment_gains", {}),
     ]),
 }  # fmt: skip
 
@@ -150,6 +107,65 @@ def variant(
     ).with_()
 
 
+def thesis_scenario(base: Scenario, spec: dict[str, Any], quick: bool = False) -> Scenario:
+    """A case of ``claims_ch5.yaml`` (modifier, k_e, start, f_r, parameters, form) as a benchmark variant."""
+    scenario = variant(
+        base,
+        str(spec["modifier"]),
+        float(spec.get("k_e", K_E)),
+        str(spec.get("start", "touching")),
+        f_r=float(spec.get("f_r", 1000.0)),
+        parameters=dict(spec.get("parameters", {})),
+        quick=quick,
+    )
+    if "form" in spec:
+        impedance = dataclasses.replace(scenario.impedance, form=str(spec["form"]))
+        scenario = dataclasses.replace(scenario, impedance=impedance).with_()
+    return scenario
+
+
+def thesis_cases(names: list[str] | None = None, quick: bool = False) -> list[Case]:
+    """The cases the ch. 5 claims are measured on (all, or those named), keyed ``("thesis", name)``."""
+    base = load_scenario(SCENARIOS / "benchmark.yaml")
+    specs = thesis_claims.case_specs("5")
+    chosen = list(specs) if names is None else names
+    return [
+        Case(("thesis", name), thesis_scenario(base, specs[name], quick), name, figure="none")
+        for name in chosen
+    ]
+
+
+def measure_thesis_cases(
+    out: Path, workers: int = 2, names: list[str] | None = None, flat: dict[Key, Metrics] | None = None
+) -> thesis_claims.Measurements:
+    """Run the thesis cases (unless ``flat`` holds their metrics already) and read back their runs."""
+    cases = thesis_cases(names)
+    if flat is None:
+        flat = run_cases(cases, out, workers=workers, figures=False)
+    measured = thesis_claims.Measurements()
+    for case in cases:
+        result = load_result(out, case.key)
+        if result is None:
+            measured.add_error(case.key[1], str(flat.get(case.key, {}).get("error", "no run")))
+        else:
+            measured.add(case.key[1], result)
+    return measured
+
+
+def thesis_figures(out: Path, measured: thesis_claims.Measurements, thesis_axes: bool = False) -> list[Path]:
+    """One figure per thesis figure of ch. 5 (``figures:`` of ``claims_ch5.yaml``), fig_5_NN.png."""
+    written = []
+    for number, names in thesis_claims.figure_cases("5").items():
+        runs = [(name, measured.results[name]) for name in names if name in measured.results]
+        if runs and runs[0][0] == names[0]:
+            path = out / "figures" / f"fig_{number.replace('.', '_')}.png"
+            title = f"thesis Fig. {number}: {names[0]}" + (
+                f" (dashed: {', '.join(names[1:])})" if names[1:] else ""
+            )
+            written.append(thesis_figure(runs, title, path, thesis_axes))
+    return written
+
+
 def study_cases(quick: bool = False) -> tuple[list[Case], list[Case]]:
     """(grid and experiment-like cases, sweep cases)."""
     base = load_scenario(SCENARIOS / "benchmark.yaml")
@@ -171,7 +187,7 @@ def study_cases(quick: bool = False) -> tuple[list[Case], list[Case]]:
         chosen = values if not quick else values[:2]
         for label, overrides in chosen:
             if sweep == "positioner_gains_10k_noise":
-                gains = label.split()[0]
+                gains = label.split("_")[0]
                 scenario = variant(base, modifier, 10_000.0, "touching", f_r=500.0, noise=10.0, gains=gains,
                                    quick=quick)  # fmt: skip
             else:
@@ -180,12 +196,18 @@ def study_cases(quick: bool = False) -> tuple[list[Case], list[Case]]:
     return grid, sweeps
 
 
-def run_force_study(out: Path, quick: bool = False, workers: int = 2, figures: bool = True) -> dict[str, Any]:
+def run_force_study(
+    out: Path, quick: bool = False, workers: int = 2, figures: bool = True, thesis_axes: bool = False
+) -> dict[str, Any]:
     grid, sweeps = study_cases(quick)
+    thesis = thesis_cases(quick=quick)
     out.mkdir(parents=True, exist_ok=True)
-    flat = run_cases(grid + sweeps, out, workers=workers, figures=figures)
+    flat = run_cases(grid + sweeps + thesis, out, workers=workers, figures=figures)
     grid_metrics = nest({c.key: flat[c.key] for c in grid})
-    sweep_metrics = nest({c.key: flat[c.key] for c in sweeps})
+    sweep_metrics = nest({c.key: flat[c.key] for c in sweeps + thesis})
+    measured = measure_thesis_cases(out, flat=flat)
+    verdicts = thesis_claims.judge(thesis_claims.load_claims("5", "force"), measured)
+    thesis_claims.write_claims_json(verdicts, out / "claims.json")
     (out / "metrics.json").write_text(json.dumps(grid_metrics, indent=2, sort_keys=False) + "\n")
     (out / "sweeps.json").write_text(json.dumps(sweep_metrics, indent=2, sort_keys=False) + "\n")
     if figures:
@@ -199,7 +221,10 @@ def run_force_study(out: Path, quick: bool = False, workers: int = 2, figures: b
             if runs:
                 path = out / "figures" / f"sweep__{sweep}.png"
                 overlay_figure(runs, f"{sweep} ({modifier}, touching)", path, float(runs[0][1].f_r[-1]))
-    (out / "report.md").write_text(report(grid, sweeps, flat, quick))
+        thesis_figures(out, measured, thesis_axes)
+    text = report(grid, sweeps + thesis, flat, quick)
+    text += "\n" + "\n".join(thesis_claims.claims_section(verdicts, "Thesis claims of chapter 5"))
+    (out / "report.md").write_text(text)
     return grid_metrics
 
 

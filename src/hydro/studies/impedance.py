@@ -22,11 +22,14 @@ from typing import Any
 
 import numpy as np
 
+from hydro.impedance.filter import ImpedanceFilter
+from hydro.impedance.target import TargetImpedance
 from hydro.impedance.targets import study_target
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
+from hydro.studies import claims as thesis_claims
 from hydro.studies.cases import SCENARIOS, Case, Metrics, fmt, load_result, run_cases
-from hydro.studies.figures import run_figure
+from hydro.studies.figures import free_space_figure, run_figure
 
 TOLERANCE = 0.10  #: issue 5: apparent overshoot and period within 10 % of the target's
 
@@ -57,9 +60,43 @@ def step_shape(t: np.ndarray, y: np.ndarray, final: float, start: float) -> tupl
     return overshoot, float(2.0 * (times[trough] - times[peak]))
 
 
-def free_space_analysis(result: ScenarioResult) -> Metrics:
+def target_response(result: ScenarioResult, zeta: float | None = None) -> np.ndarray:
+    """The free-space target impedance's own response to the run's force set-point (perfect positioner,
+    f = 0): the displacement along the force axis from rest, one value per sample (x − x0, m)."""
     target = study_target("free_space")
-    m, k, zeta = float(target.M[2]), float(target.K[2]), float(target.zeta[2])
+    if zeta is not None:
+        target = TargetImpedance.from_zeta(target.form, target.M, zeta, target.K)
+    impedance_filter = ImpedanceFilter(target, float(result.t[1] - result.t[0]))
+    impedance_filter.reset(np.zeros(3))
+    out = np.zeros(result.t.size)
+    x_r = np.zeros(3)
+    for k in range(result.t.size - 1):
+        x_d, _, _ = impedance_filter.step(x_r, np.array([0.0, 0.0, float(result.f_ref[k])]))
+        out[k + 1] = x_d[2]
+    return out
+
+
+def free_space_analysis(result: ScenarioResult, zeta: float | None = None) -> Metrics:
+    """Apparent impedance against the target's (ζ of ``free_space``, or ``zeta``): overshoot and period
+    for an under-damped target, and for every ζ the RMS difference of the tool's displacement from the
+    target's own response, as a fraction of the final displacement."""
+    target = study_target("free_space")
+    m, k = float(target.M[2]), float(target.K[2])
+    zeta = float(target.zeta[2]) if zeta is None else zeta
+    step = float(result.f_r[-1] - result.f_r[0])
+    start = float(result.settle_from)
+    final = step / k
+    response = target_response(result, zeta)
+    after = result.t >= start
+    rms = float(np.sqrt(np.mean(((result.x - result.x[0]) - response)[after] ** 2))) / abs(final)
+    if zeta >= 1.0:
+        return {
+            "target_zeta": zeta,
+            "response_rms_error": rms,
+            "response_within_10_percent": rms <= TOLERANCE,
+            "final_displacement_m": float(np.mean((result.x - result.x[0])[result.t >= result.t[-1] - 1.0])),
+            "target_displacement_m": final,
+        }
     os_target, period_target = second_order_step(zeta, math.sqrt(k / m))
     step = float(result.f_r[-1] - result.f_r[0])
     start = float(result.settle_from)
@@ -82,7 +119,18 @@ def free_space_analysis(result: ScenarioResult) -> Metrics:
         ),
         "final_displacement_m": float(np.mean((result.x - result.x[0])[result.t >= result.t[-1] - 1.0])),
         "target_displacement_m": final,
+        "target_zeta": zeta,
+        "response_rms_error": rms,
+        "response_within_10_percent": rms <= TOLERANCE,
     }
+
+
+def free_space_analysis_zeta_1(result: ScenarioResult) -> Metrics:
+    return free_space_analysis(result, 1.0)
+
+
+def free_space_analysis_zeta_2(result: ScenarioResult) -> Metrics:
+    return free_space_analysis(result, 2.0)
 
 
 def _filter_gain(result: ScenarioResult) -> float:
@@ -120,6 +168,7 @@ def tracking_analysis(result: ScenarioResult) -> Metrics:
         "phase_deg": math.degrees(cmath.phase(ratio)),
         "predicted_amplitude_ratio_4_14": abs(predicted),
         "predicted_phase_deg_4_14": math.degrees(cmath.phase(predicted)),
+        "gain_error_vs_4_14": (abs(ratio) - abs(predicted)) / abs(predicted),
         "mean_force_n": float(mean_f),
         "mean_set_point_n": float(mean_r),
     }
@@ -147,12 +196,23 @@ def study_cases(quick: bool = False) -> list[Case]:
             scenario = scenario.with_(duration=min(scenario.duration, 8.0 if "circle" not in name else 12.0))
         return scenario
 
+    def damped(zeta: float) -> Scenario:
+        scenario = load("free_space_step")
+        impedance = dataclasses.replace(scenario.impedance, zeta=zeta)
+        return dataclasses.replace(
+            scenario, name=f"free_space_step_zeta_{zeta:g}", impedance=impedance
+        ).with_()
+
     plain_sine = load("tracking_sine")
     plain_sine = dataclasses.replace(plain_sine, name="tracking_sine_plain",
                                      modifier=ModifierSpec("none", {})).with_()  # fmt: skip
     return [
         Case(("free_space_step",), load("free_space_step"), "free-space force step (Fig. 4.52)",
-             analysis=free_space_analysis),
+             analysis=free_space_analysis, figure="none"),
+        Case(("free_space_step_zeta_1",), damped(1.0), "free-space step, critically damped target (4.3.1)",
+             analysis=free_space_analysis_zeta_1, figure="none"),
+        Case(("free_space_step_zeta_2",), damped(2.0), "free-space step, over-damped target (4.3.1)",
+             analysis=free_space_analysis_zeta_2, figure="none"),
         Case(("regulation_step",), load("regulation_step"), "150 N step, no pre-amplification (Fig. 4.54)",
              analysis=regulation_analysis),
         Case(("regulation_step_preamplified",), load("regulation_step_preamplified"),
@@ -175,12 +235,33 @@ def run_impedance_study(
     metrics = {case.key[0]: flat[case.key] for case in cases}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     if figures:
+        for case in cases:
+            if case.key[0].startswith("free_space_step") and "error" not in flat[case.key]:
+                run = load_result(out, case.key)
+                if run is not None:
+                    zeta = float(flat[case.key]["target_zeta"])
+                    free_space_figure(run, target_response(run, zeta), f"{case.title}, ζ = {zeta:g}",
+                                      out / "figures" / f"{case.key[0]}.png")  # fmt: skip
         result = load_result(out, ("interrupted_circle",))
         if result is not None:
             run_figure(result, "interrupted circle: force axis (Fig. 4.56)",
                        out / "figures" / "interrupted_circle__force_axis.png")  # fmt: skip
-    (out / "report.md").write_text(report(metrics, quick))
+    verdicts = thesis_claims.judge(thesis_claims.load_claims("4", "impedance"), claim_measurements(metrics))
+    thesis_claims.write_claims_json(verdicts, out / "claims.json")
+    text = (
+        report(metrics, quick)
+        + "\n"
+        + "\n".join(thesis_claims.claims_section(verdicts, "Thesis claims of chapter 4.3"))
+    )
+    (out / "report.md").write_text(text)
     return metrics
+
+
+def claim_measurements(metrics: dict[str, Metrics]) -> thesis_claims.Measurements:
+    """The study's metrics by case name, as ``claims_ch4.yaml``'s impedance claims read them."""
+    measured = thesis_claims.Measurements()
+    measured.metrics.update(metrics)
+    return measured
 
 
 def report(metrics: dict[str, Metrics], quick: bool) -> str:

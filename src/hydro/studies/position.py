@@ -26,6 +26,7 @@ from hydro.loops.position import run_position_loop
 from hydro.loops.runner import PlantLike, RunResult, Trajectory
 from hydro.plant.params import load_params
 from hydro.plant.unimate import Plant
+from hydro.studies import claims as thesis_claims
 from hydro.studies import position_figures as fig
 from hydro.studies.position_metrics import METRICS, SETTLING_BAND_DEG, all_metrics, control_jumps_per_s
 from hydro.studies.position_report import report_markdown
@@ -260,6 +261,65 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
     return claims
 
 
+# --- the runs some ch. 4 claims need beyond the grid ---------------------------------------------------
+
+#: Fig. 4.35: the law in use before the stiction compensation of 4.2.6 (the modified law with α(θ̇_d))
+BREAKAWAY_LAW = "modified_rate_varying_alpha"
+#: the arm has broken free once the true angle moved this far [deg] (far below a count, far above round-off)
+BREAKAWAY_DEG = 1e-3
+
+
+def cosine_bench(dt: float = CONTROL_PERIOD, duration: float = 2.0) -> Benchmark:
+    """Fig. 4.35's input: θ_d(t) = 0.1 − 0.1·cos t (degrees), from rest."""
+    t = np.arange(round(duration / dt) + 1) * dt
+    amplitude = math.radians(0.1)
+    return Benchmark(
+        name="cosine_0_1_deg",
+        t=t,
+        q_d=amplitude * (1.0 - np.cos(t)),
+        qd_d=amplitude * np.sin(t),
+        qdd_d=amplitude * np.cos(t),
+        tracking=((0.0, duration),),
+        regulation=(),
+    )
+
+
+def breakaway_time_s(setup: PlantSetup, dt: float = CONTROL_PERIOD) -> float | None:
+    """When the arm first moves (true angle > :data:`BREAKAWAY_DEG` from its start) following Fig. 4.35's
+    θ_d = 0.1 − 0.1 cos t under :data:`BREAKAWAY_LAW` (None: not within the 2 s)."""
+    bench = cosine_bench(dt)
+    result = run_one(setup, BREAKAWAY_LAW, bench, load_gains("simulation"), dt)
+    moved = np.abs(np.degrees(result.q_true[:, JOINT] - result.q_true[0, JOINT])) > BREAKAWAY_DEG
+    return float(bench.t[np.argmax(moved)]) if moved.any() else None
+
+
+def extra_claim_metrics(
+    setup: PlantSetup, benches: dict[str, Benchmark], dt: float = CONTROL_PERIOD
+) -> dict[str, dict[str, Metrics]]:
+    """The NPI without its braking term (k_a = 0, the law of Figs 4.37–4.40) on the sines, and the
+    breakaway time of Fig. 4.35 — what the ch. 4 claims read beyond the study's grid."""
+    no_k_a = load_gains("simulation").with_(k_a=0.0)
+    extra: dict[str, dict[str, Metrics]] = {"npi_without_k_a": {}}
+    for name, bench in benches.items():
+        if name.endswith("sine"):
+            extra["npi_without_k_a"][name] = joint_metrics(run_one(setup, "npi", bench, no_k_a, dt), bench)
+    extra["fig_4_35"] = {"cosine": {"breakaway_s": breakaway_time_s(setup, dt)}}
+    return extra
+
+
+def claim_measurements(
+    metrics: dict[str, dict[str, Metrics]], claims: Sequence[Claim]
+) -> thesis_claims.Measurements:
+    """The position study's metrics and ranking checks as what ``claims_ch4.yaml`` reads: case
+    ``"<law>:<input>"``, and ``"ranking"`` (claim text → holds, evidence)."""
+    measured = thesis_claims.Measurements()
+    for law, by_input in metrics.items():
+        for name, values in by_input.items():
+            measured.metrics[f"{law}:{name}"] = values
+    measured.ranking = {c.text: (c.holds, c.evidence) for c in claims}
+    return measured
+
+
 def setpoint_rms_deg(bench: Benchmark) -> float:
     """RMS of the set-point over its tracking windows (what a response stuck at rest would score)."""
     mask = np.zeros(bench.t.shape, dtype=bool)
@@ -310,6 +370,11 @@ def write_study(
     (out / "metrics.json").write_text(to_json(metrics), encoding="utf-8")
     sine_rms = {name: setpoint_rms_deg(b) for name, b in benches.items() if name.endswith("sine")}
     claims = ranking_claims(metrics, sine_rms)
+    metrics_for_claims = {**metrics, **extra_claim_metrics(setup, benches)} if "npi" in laws else metrics
+    verdicts = thesis_claims.judge(
+        thesis_claims.load_claims("4", "position"), claim_measurements(metrics_for_claims, claims)
+    )
+    thesis_claims.write_claims_json(verdicts, out / "claims.json")
     if figures:
         fig.summary_figure(metrics, out / "summary.png")
     simulated = sum(b.duration for b in benches.values()) * len(laws)
@@ -324,8 +389,10 @@ def write_study(
     )
     extra = "\n\n".join(part for part in (plant_check, extra_report) if part)
     text = report_markdown(metrics, claims, benches, simulated, elapsed, extra)
+    text += "\n" + "\n".join(thesis_claims.claims_section(verdicts, "Thesis claims of chapter 4.2"))
     (out / "report.md").write_text(text, encoding="utf-8")
-    return {"metrics": metrics, "claims": claims, "elapsed_s": elapsed, "simulated_s": simulated}
+    return {"metrics": metrics, "claims": claims, "elapsed_s": elapsed, "simulated_s": simulated,
+            "verdicts": verdicts}  # fmt: skip
 
 
 __all__ = ["METRICS", "PlantSetup", "default_plant_setup", "run_one", "run_study", "write_study"]
