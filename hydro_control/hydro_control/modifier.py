@@ -67,7 +67,7 @@ from hydro.safety import Freeze
 _POSITIVE = {
     "gamma", "gamma_1", "gamma_2", "k_e", "k_e_hat", "k_e_hat_0", "target_stiffness", "phase_duration",
     "average_window", "omega_p", "omega_v", "alpha", "alpha_1", "alpha_2", "beta_1", "beta_2",
-    "lambda_1", "lambda_2", "identification_force",
+    "lambda_1", "lambda_2", "identification_force", "rate_stiffness",
 }  # fmt: skip
 #: Modifier parameters that are gains (adaptation rates, filter constants): retuned at run time only within
 #: ``hydro.safety.RETUNE_FACTOR`` of their start value. Environment knowledge (k_e, x_e, initial estimates)
