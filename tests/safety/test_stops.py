@@ -93,11 +93,19 @@ def test_lost_commands_close_the_valves_within_the_watchdog_and_resume_bumplessl
 
 def test_the_force_limit_trips_within_one_period_and_the_peak_stays_within_one_periods_rise(scenario) -> None:  # type: ignore[no-untyped-def]
     limit = 800.0  # below the benchmark's 1000 N set-point: it must trip while loading
-    run = run_with_stops(
-        scenario.with_(duration=2.0), [StopInput(1.5, "reset")], SafetyConfig(force_limit=limit)
-    )
+    config, short = SafetyConfig(force_limit=limit), scenario.with_(duration=2.0)
+    run = run_with_stops(short, [StopInput(1.5, "reset")], config)
     k = int(np.argmax(run.f > limit))
     assert run.valves_closed[k] and not run.valves_closed[k - 1]  # closed over the very period it was seen
     rise = float(np.max(np.diff(run.f[: k + 1])))  # the largest force rise per period until then
     assert run.f[k:].max() <= limit + rise
-    assert "still above the limit 800 N" in run.log[-1][2]  # the reset refused: the force is still there
+    # a reset while the force is still above the limit is refused (the period after the trip; the force
+    # then relaxes below the limit with the valves closed, 797.5 N, and the reset at 1.5 s clears — the
+    # loop, pushing on towards 1000 N, trips the limit again)
+    assert run.f[k + 1] > limit
+    early = run_with_stops(short, [StopInput(float(run.t[k + 1]), "reset")], config)
+    assert "still above the limit 800 N" in early.log[-1][2], early.log
+    assert early.valves_closed[k:].all()
+    assert run.log[-1][2].startswith("cleared") and run.f[run.t <= 1.5][-1] <= limit
+    after = run.t > 1.5
+    assert (~run.valves_closed & after).any() and run.valves_closed[-1]  # reopened, then tripped again

@@ -50,12 +50,14 @@ def test_two_runs_with_sensor_noise_are_identical(tmp_path: Path) -> None:
 def test_fused_loop_equals_runner_for_every_modifier(name: str) -> None:
     """The compiled loop runs each modifier's compiled tick in place of its ``step``: the same floats,
     with sensor noise and a plate event on (off-line identification shortened so that it identifies,
-    and regulates, within the run)."""
-    parameters = {"phase_duration": 0.2, "average_window": 0.1} if name == "offline_identification" else {}
+    and regulates, within the run: 0.4 s phases, identified at 0.8 s; with 0.2 s phases the probe's force
+    has not settled from the filter's switch-on step of x_r, the load phase reads less force than the
+    probe, and the identification fails — held on the probe reference, no estimate)."""
+    parameters = {"phase_duration": 0.4, "average_window": 0.1} if name == "offline_identification" else {}
     if name == "known_environment":
         parameters = {"x_e": 0.13, "k_e": 70_000.0}
     scenario = load_scenario(SCENARIOS / "experiment_42k.yaml").with_(
-        duration=0.8,
+        duration=1.1 if name == "offline_identification" else 0.8,
         modifier=ModifierSpec(name, parameters),
         events=(EventSpec(t=0.5, k_e=60_000.0),),
     )
