@@ -218,6 +218,7 @@ class Driver(Node):
         self.period = float(p["control_period"])
         self.safety = Safety(self._safety_config, now=time.monotonic())
         self._ages = CommandAges(self._safety_config.command_max_age, self.period)
+        self._newest_command_ns = -1  #: realtime: the stamp of the newest command accepted [ns]
         self._published_status: SafetyStatus | None = None
         #: (cause, monotonic ns) of the last time the valves closed, and of the stop's latch / trip
         self._closed_at: tuple[str, int] | None = None
@@ -318,7 +319,10 @@ class Driver(Node):
                 self, "refused command", lambda: f"refused valve_command t = {t_ns * 1e-9:.4f} s: {refused}"
             )
             return
-        self.safety.command(u, now)
+        # only a command answering a newer sample than the last feeds the watchdog (hydro.safety)
+        fresh = t_ns > self._newest_command_ns
+        self._newest_command_ns = max(self._newest_command_ns, t_ns)
+        self.safety.command(u, now, fresh)
         self._answered(sample_index(t_ns, self.period))
 
     def _answered(self, k: int) -> None:

@@ -198,10 +198,16 @@ class Safety:
             self._latch("estop_heartbeat", "no e-stop heartbeat heard yet")
 
     # -- inputs ----------------------------------------------------------------------------------------
-    def command(self, u: np.ndarray, now: float) -> None:
-        """An accepted valve command (validated finite and 3-long by the caller) arrived at ``now``."""
+    def command(self, u: np.ndarray, now: float, fresh: bool = True) -> None:
+        """An accepted valve command (validated finite and 3-long by the caller) arrived at ``now``.
+
+        ``fresh`` false: it answers no newer sample than the last accepted one (a controller repeating its
+        last stamp, as the NPI does with 0 V while its inputs are stale). It is applied, but does not feed
+        the watchdog: a chain that stopped answering new samples cannot keep the valves open — nor, with
+        its 0 V, make the safety state flicker between hold and running every watchdog period."""
         self.state.last_command = np.asarray(u, dtype=float).copy()
-        self.state.last_command_time = now
+        if fresh:
+            self.state.last_command_time = now
         self.state.commanded = True
 
     def estop_input(self, asserted: bool, now: float) -> None:

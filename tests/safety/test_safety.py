@@ -55,6 +55,21 @@ def test_the_watchdog_runs_on_the_loop_clock_and_a_fresh_command_reopens() -> No
     assert safety.applied(1.2, 0.0).any() and not safety.status().hold
 
 
+def test_a_command_repeating_its_last_sample_is_applied_but_does_not_feed_the_watchdog() -> None:
+    """The NPI repeats 0 V stamped with its last answered sample while its inputs are stale: the valves
+    stay closed through the watchdog instead of the state flickering between hold and running."""
+    safety = Safety(SafetyConfig(watchdog_timeout=0.05))
+    safety.command(U, 1.0)
+    for now in np.arange(1.01, 1.2, 0.01):  # a repeat every 10 ms, none fresh
+        safety.command(np.zeros(3), float(now), fresh=False)
+        applied = safety.applied(float(now), 0.0)
+        assert not applied.any()  # the repeat's 0 V, then the watchdog's
+        assert safety.status().hold == (now - 1.0 > 0.05), now  # tripped 50 ms after the last fresh one
+    assert safety.state.watchdog_trips == 1  # one trip, no flicker
+    safety.command(U, 1.2)  # a fresh command reopens
+    assert safety.applied(1.2, 0.0).any() and not safety.status().hold
+
+
 def test_force_above_the_limit_latches_and_a_reset_is_refused_while_it_lasts() -> None:
     safety = Safety(SafetyConfig(force_limit=2500.0))
     safety.command(U, 0.0)
