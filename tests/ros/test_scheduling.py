@@ -18,18 +18,29 @@ PRIORITY = 15
 
 
 def _wait_for_line(proc: subprocess.Popen[bytes], needles: tuple[str, ...], timeout: float) -> str:
-    """The first output line holding one of ``needles`` (AssertionError with the output after ``timeout``)."""
+    """The first output line holding one of ``needles`` (AssertionError with the output after ``timeout``).
+
+    Reads the pipe's bytes directly: a buffered ``readline`` after ``select`` leaves a second line that came
+    in the same chunk in Python's buffer, where ``select`` no longer sees it (the FIFO node's two lines)."""
     assert proc.stdout is not None
-    seen: list[str] = []
+    fd = proc.stdout.fileno()
+    pending, seen = b"", []
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and proc.poll() is None:
-        ready, _, _ = select.select([proc.stdout], [], [], 0.2)
-        if ready:
-            line = proc.stdout.readline().decode(errors="replace")
+        ready, _, _ = select.select([fd], [], [], 0.2)
+        if not ready:
+            continue
+        chunk = os.read(fd, 65536)
+        if not chunk:
+            break
+        pending += chunk
+        *lines, pending = pending.split(b"\n")
+        for raw in lines:
+            line = raw.decode(errors="replace")
             seen.append(line)
             if any(n in line for n in needles):
                 return line
-    raise AssertionError(f"none of {needles} within {timeout} s; output:\n{''.join(seen)}")
+    raise AssertionError(f"none of {needles} within {timeout} s; output:\n{chr(10).join(seen)}")
 
 
 def _may_use_fifo(priority: int) -> bool:
