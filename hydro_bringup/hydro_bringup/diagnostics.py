@@ -8,6 +8,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from hydro_bringup.stamp_sync import set_stamp
 
+#: The recorder's status naming, per topic it expects (the driver's), the stamp of the first message it
+#: recorded [ns]: the driver watch counts an external driver's run from the first sample both have heard,
+#: so the bag holds the run from its start (discovery between the recorder and a newly started driver can
+#: finish after the watch's: the recorder then missed the first samples of the run, 40 of 3734 once).
+RECORDER_FIRST_SAMPLES = "recorder: first samples"
+
 
 def diagnostic(
     name: str, level: bytes, message: str, values: Mapping[str, object] | None = None, hardware_id: str = ""

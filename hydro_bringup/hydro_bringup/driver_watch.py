@@ -8,6 +8,12 @@ first sample (stamp, joint positions) to ``report_file``; it ends when the drive
 ``duration`` seconds past that first sample (the scenario's duration, counted on the driver's clock), or,
 when no driver came within ``timeout`` wall seconds, ends with the reason in the report. The runner
 (``hydro.graph.external``) reads the report. Readers: volatile, reliable — a default-QoS driver matches.
+
+The run counts from the first sample the recorder has too: the recorder says on ``diagnostics`` which stamp
+it records the driver's ``joint_states`` from (:data:`hydro_bringup.diagnostics.RECORDER_FIRST_SAMPLES`),
+and when that is later than this node's own first sample — discovery between the recorder and a driver
+started a moment ago can finish after this node's — the run starts there (``first_stamp_ns``; this node's
+own is ``watch_first_stamp_ns``), so the bag holds the whole run.
 """
 
 from __future__ import annotations
@@ -17,14 +23,17 @@ import time
 from pathlib import Path
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hydro import topics
+from hydro_bringup.diagnostics import RECORDER_FIRST_SAMPLES
 from hydro_bringup.messages import force_from, joint_sample_from
 from hydro_bringup.parameters import Param, Parameters
-from hydro_bringup.qos import CHAIN_READER_QOS
+from hydro_bringup.qos import CHAIN_QOS, CHAIN_READER_QOS
 from hydro_bringup.spinning import spin_node
 
 
@@ -58,6 +67,13 @@ class DriverWatch(Node):
         self._samples = 0
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, CHAIN_READER_QOS, raw=True)
         self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, CHAIN_READER_QOS, raw=True)
+        self._recorder_first: int | None = None  #: the stamp the recorder records joint_states from [ns]
+        # transient-local: the recorder's status even when said before this reader matched; a volatile
+        # (default-QoS) driver's diagnostics do not match it, quietly
+        quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
+        self.create_subscription(
+            DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, CHAIN_QOS, event_callbacks=quiet
+        )
         self.create_timer(float(self.params.values["notice_period"]), self._notice)
         self.create_timer(0.1, self._check_timeout)
         self._notice()
@@ -126,6 +142,32 @@ class DriverWatch(Node):
             self._report.update(last_stamp_ns=self._newest, samples=self._samples)
             self._end("done", "")
 
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        if self._recorder_first is not None:
+            return
+        wanted = self.resolve_topic_name(topics.JOINT_STATES)
+        for status in msg.status:
+            if status.name != RECORDER_FIRST_SAMPLES:
+                continue
+            for kv in status.values:
+                if kv.key == wanted and kv.value.lstrip("-").isdigit():
+                    self._recorder_first = int(kv.value)
+                    self._start_at_the_recorder()
+                    return
+
+    def _start_at_the_recorder(self) -> None:
+        """The run starts at the recorder's first sample when that is the later one (module docstring)."""
+        first, recorder = self._report.get("first_stamp_ns"), self._recorder_first
+        if first is None or recorder is None or recorder <= int(first) or self.finished:
+            return
+        self._report.update(first_stamp_ns=recorder, recorder_first_stamp_ns=recorder)
+        self._write()
+        self.get_logger().info(
+            f"the recorder records the driver from t = {recorder * 1e-9:.3f} s "
+            f"({(recorder - int(self._report['watch_first_stamp_ns'])) * 1e-9:.3f} s after the first sample "
+            "heard here): the run counts from there"
+        )
+
     def _on_wrench(self, data: bytes) -> None:
         reading = force_from(self, data)
         if reading is not None and topics.WRENCH not in self._first and self._ready():
@@ -136,8 +178,12 @@ class DriverWatch(Node):
         if topics.JOINT_STATES not in self._first or topics.WRENCH not in self._first:
             return
         t_ns, q = self._first[topics.JOINT_STATES]
-        self._report.update(state="running", first_stamp_ns=t_ns, first_position=q, driver=self._drivers())
+        self._report.update(
+            state="running", first_stamp_ns=t_ns, watch_first_stamp_ns=t_ns, first_position=q,
+            driver=self._drivers(),
+        )  # fmt: skip
         self._write()
+        self._start_at_the_recorder()
         self.get_logger().info(
             f"driver found: first sample t = {t_ns * 1e-9:.3f} s, joints {q}; "
             f"running {float(self.params.values['duration']):g} s from it"

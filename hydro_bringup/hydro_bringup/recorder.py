@@ -17,6 +17,7 @@ import importlib
 import json
 import os
 import signal
+import struct
 import time
 from collections import deque
 from collections.abc import Sequence
@@ -24,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ament_index_python.packages import get_package_share_directory
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
@@ -32,8 +34,10 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
-from hydro.bag import FLUSH_PERIOD_S, BagWriter, typestore_with
-from hydro_bringup.qos import CHAIN_DEPTH
+from hydro import topics as hydro_topics
+from hydro.bag import FLUSH_PERIOD_S, BagWriter, raw_stamp_ns, typestore_with
+from hydro_bringup.diagnostics import OK, RECORDER_FIRST_SAMPLES, diagnostic, diagnostic_array
+from hydro_bringup.qos import CHAIN_DEPTH, CHAIN_QOS
 from hydro_bringup.spinning import process_threads, spin_node
 
 IGNORED = frozenset({"/parameter_events"})
@@ -110,6 +114,9 @@ class Recorder(Node):
         #: topics read by two readers (a transient-local and a volatile one): the hashes of recent messages,
         #: so a message that both bring is written once
         self._recent: dict[str, _Recent] = {}
+        #: the expected topics' first recorded stamps [ns], published on diagnostics as they come
+        self._first_stamps: dict[str, int] = {}
+        self._pub_status = self.create_publisher(DiagnosticArray, hydro_topics.DIAGNOSTICS, CHAIN_QOS)
         for entry in self.get_parameter("expect").value:
             if entry:
                 topic, _, msgtype = entry.partition("=")
@@ -199,9 +206,20 @@ class Recorder(Node):
                 return  # the same message through the topic's other reader
             if topic not in self.writer.topics():  # an expected topic's first message
                 self.writer.add_topic(topic, msgtype, offered_qos(self.get_publishers_info_by_topic(topic)))
+                self._first_recorded(topic, raw)
             self.writer.write(topic, msgtype, time.time_ns(), raw)  # receive time, the system clock
 
         return write
+
+    def _first_recorded(self, topic: str, raw: bytes) -> None:
+        """Say on ``diagnostics`` which stamp an expected (the driver's) topic is recorded from."""
+        try:
+            stamp = raw_stamp_ns(raw)
+        except (struct.error, IndexError):  # not a stamped message: nothing to time a run by
+            return
+        self._first_stamps[topic] = stamp
+        status = diagnostic(RECORDER_FIRST_SAMPLES, OK, "driver's topics recorded from", self._first_stamps)
+        self._pub_status.publish(diagnostic_array([status], max(stamp, 0)))
 
 
 class _Recent:

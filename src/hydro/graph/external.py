@@ -101,8 +101,11 @@ def recorder_expects() -> list[str]:
 #: keeps only 10 samples (50 ms at T = 5 ms) for a reader that is slow to. Measured on the reference driver:
 #: a fully niced recorder lost 3-9 of ~2600 samples per topic beside a loaded machine's test run; with
 #: normal-priority receive threads, 71 of 3020 in bursts of ~50 ms at load 22 (the chain at FIFO and other
-#: jobs took both CPUs); at SCHED_FIFO 5, below the chain, 54 of 3929 once in CI (98.63 %).
-RECORDER_PARAMETERS: dict[str, object] = {"expect": recorder_expects(), "nice_middleware": False}
+#: jobs took both CPUs); at SCHED_FIFO 5, below the chain, 54 of 3929 once in CI (98.63 %). Its bag-writing
+#: thread is not niced either: it takes each message from the middleware's reader under the reader's lock,
+#: and a niced thread preempted there held the FIFO receive thread out — 44 samples (220 ms) of all three
+#: driver topics lost at once in 1 of 3 runs under the stress script, none in 4 runs at nice 0.
+RECORDER_PARAMETERS: dict[str, object] = {"expect": recorder_expects(), "nice_middleware": False, "nice": 0}
 
 
 @dataclass(frozen=True)
