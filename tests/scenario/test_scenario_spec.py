@@ -5,11 +5,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
+from hydro.impedance.force_axis import AXIS, SIGN
+from hydro.plant.kinematics import forward_kinematics
+from hydro.plant.params import load_params
 from hydro.scenario.profiles import ForceProfile, PositionProfile, force_setpoint, position_reference
 from hydro.scenario.spec import load_scenario, scenario_from_mapping
+from hydro.scenario.wiring import start_joints
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -47,6 +52,10 @@ def test_benchmark_is_the_thesis_benchmark() -> None:
         (("duration",), 1.0005, "duration must be a whole number"),
         (("control_period",), "fast", "control_period must be a number"),
         (("plant", "start"), "hovering", "plant.start must be one of"),
+        (("plant", "start"), {"gap": -0.01}, "plant.start.gap must be in [0, 1] m"),
+        (("plant", "start"), {"gap": 2.0}, "plant.start.gap must be in [0, 1] m"),
+        (("plant", "start"), {"gap": "1cm"}, "plant.start.gap must be a number"),
+        (("plant", "start"), {"gap": 0.01, "q": [0, 0, 1]}, "exactly one of q, xyz, gap"),
         (("plant", "sensor_noise"), -1.0, "plant.sensor_noise must be >= 0"),
         (("controller", "law"), "pid", "controller.law must be one of"),
         (("controller", "gains"), "lab", "controller.gains must be one of"),
@@ -75,6 +84,16 @@ def test_loader_refuses_bad_values_naming_the_key(path: tuple[str, ...], value: 
     node[path[-1]] = value
     with pytest.raises(ValueError, match=message.replace("[", r"\[").replace(".", r"\.")):
         scenario_from_mapping(raw)
+
+
+def test_a_gap_start_puts_the_tool_that_far_above_the_plate() -> None:
+    raw = _benchmark()
+    raw["plant"] = {"start": {"gap": 0.015}}
+    scenario = scenario_from_mapping(raw)
+    assert (scenario.plant.start, scenario.plant.start_gap) == ("gap", 0.015)
+    a2 = load_params(None).a2
+    x = SIGN * forward_kinematics(np.array(start_joints(scenario, a2)), a2)[AXIS]
+    assert scenario.plate.x_e - x == pytest.approx(0.015, abs=1e-12)
 
 
 def test_loader_requires_name_and_duration() -> None:

@@ -33,6 +33,9 @@ from hydro.scenario.profiles import FORCE_PROFILES, POSITION_PROFILES, ForceProf
 #: Named starts relative to the plate: the force-axis offset x − x_e of the tool [m] (x positive into the
 #: plate): just touching, 7 cm away, 3 cm into the surface (thesis 5.3.2).
 STARTS: dict[str, float] = {"touching": 0.0, "gap_7cm": -0.07, "penetrated_3cm": 0.03}
+#: Largest ``plant.start: {gap: d}`` [m] (assumed: 1 m is far more than any thesis test asks for — 7 cm,
+#: 5.6.2 — and catches a value written in cm; not a limit of the plant: IK refuses an unreachable start).
+MAX_START_GAP = 1.0
 GAIN_SETS: tuple[str, ...] = ("simulation", "experiment")
 #: Horizontal distance of the tool from the waist axis for the named starts [m] (assumed: the arm
 #: extended as in the thesis's force tests, d3 ≈ 1.25 m; docs/assumptions.md).
@@ -49,10 +52,11 @@ class PlantSpec:
 
     params: Path | None
     sensor_noise: float | None
-    start: str  #: a key of STARTS, "q" or "xyz"
+    start: str  #: a key of STARTS, "q", "xyz" or "gap"
     start_q: tuple[float, float, float] | None  #: joints (rad, rad, m) when start == "q"
     start_xyz: tuple[float, float, float] | None  #: tool position [m] when start == "xyz"
     reach: float
+    start_gap: float | None = None  #: distance of the tool above the plate [m] when start == "gap"
 
 
 @dataclass(frozen=True)
@@ -279,7 +283,8 @@ def _plant(node: object, base: Path | None) -> PlantSpec:
     if isinstance(start, str):
         if start not in STARTS:
             raise ValueError(
-                f"plant.start must be one of {sorted(STARTS)} or {{q: [..]}} / {{xyz: [..]}}, got {start!r}"
+                f"plant.start must be one of {sorted(STARTS)} or {{q: [..]}} / {{xyz: [..]}} / {{gap: m}}, "
+                f"got {start!r}"
             )
         return PlantSpec(params, noise, start, None, None, reach)
     s = checks.mapping("plant.start", start)
@@ -287,7 +292,21 @@ def _plant(node: object, base: Path | None) -> PlantSpec:
         return PlantSpec(params, noise, "q", checks.triple("plant.start.q", s["q"]), None, reach)
     if set(s) == {"xyz"}:
         return PlantSpec(params, noise, "xyz", None, checks.triple("plant.start.xyz", s["xyz"]), reach)
-    raise ValueError(f"plant.start must be a named start or exactly one of q, xyz, got keys {sorted(s)}")
+    if set(s) == {"gap"}:
+        return PlantSpec(params, noise, "gap", None, None, reach, _start_gap(s["gap"]))
+    raise ValueError(f"plant.start must be a named start or exactly one of q, xyz, gap, got keys {sorted(s)}")
+
+
+def _start_gap(value: object) -> float:
+    """``plant.start.gap``: the tool this far above the plate surface along the force axis [m], ≥ 0 and at
+    most :data:`MAX_START_GAP` (a start inside the plate is ``penetrated_3cm``, or ``q`` / ``xyz``)."""
+    gap = checks.finite("plant.start.gap", value)
+    if not 0.0 <= gap <= MAX_START_GAP:
+        raise ValueError(
+            f"plant.start.gap must be in [0, {MAX_START_GAP:g}] m (the tool's distance above the plate), "
+            f"got {gap:g}"
+        )
+    return gap
 
 
 def _plate(node: object, plant_file: Path | None) -> PlateSpec:

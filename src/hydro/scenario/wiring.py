@@ -156,7 +156,8 @@ def resolve(scenario: Scenario) -> Wiring:
 
 
 def start_joints(scenario: Scenario, a2: float) -> Triple:
-    """Start joint vector: explicit, or the IK (3.9) of the named start / tool position."""
+    """Start joint vector: explicit, or the IK (3.9) of the named start / the gap above the plate / the tool
+    position."""
     plant = scenario.plant
     if plant.start == "q":
         assert plant.start_q is not None
@@ -165,7 +166,11 @@ def start_joints(scenario: Scenario, a2: float) -> Triple:
         assert plant.start_xyz is not None
         p = np.array(plant.start_xyz, dtype=np.float64)
     else:
-        x = scenario.plate.x_e + STARTS[plant.start]
+        if plant.start == "gap":
+            assert plant.start_gap is not None
+            x = scenario.plate.x_e - plant.start_gap  # x positive into the plate: above it is x < x_e
+        else:
+            x = scenario.plate.x_e + STARTS[plant.start]
         p = np.array([plant.reach, 0.0, -x])
     q, reachable = inverse_kinematics(p, a2, 0.0)
     if not reachable:
