@@ -3,7 +3,7 @@ and a scenario run is deterministic (same file → bit-identical time series).""
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -13,9 +13,17 @@ from hydro.loops.core import run_scenario
 from hydro.modifiers.registry import MODIFIERS
 from hydro.scenario.events import EventSpec
 from hydro.scenario.result import ScenarioResult
-from hydro.scenario.spec import ModifierSpec, load_scenario
+from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _noisy_stiff_plate_touching() -> Scenario:
+    """The indirect adaptive experiment on 42 000 N/m (±10 N noise, experiment gains), started touching the
+    plate as these tests were written for (the experiment starts 0.5 cm above it): the short runs below
+    need contact from the first sample."""
+    scenario = load_scenario(SCENARIOS / "experiment_indirect_adaptive_42k.yaml")
+    return scenario.with_(plant=replace(scenario.plant, start="touching", start_gap=None))
 
 
 def _equal(a: ScenarioResult, b: ScenarioResult) -> list[str]:
@@ -39,7 +47,7 @@ def test_fused_loop_equals_runner_on_a_moving_reference() -> None:
 
 
 def test_two_runs_with_sensor_noise_are_identical(tmp_path: Path) -> None:
-    scenario = load_scenario(SCENARIOS / "experiment_42k.yaml").with_(duration=0.3)
+    scenario = _noisy_stiff_plate_touching().with_(duration=0.3)
     first = run_scenario(scenario)
     again = ScenarioResult.load_npz(run_scenario(scenario).save_npz(tmp_path / "run.npz"))
     assert _equal(first, again) == []
@@ -56,7 +64,7 @@ def test_fused_loop_equals_runner_for_every_modifier(name: str) -> None:
     parameters = {"phase_duration": 0.4, "average_window": 0.1} if name == "offline_identification" else {}
     if name == "known_environment":
         parameters = {"x_e": 0.13, "k_e": 70_000.0}
-    scenario = load_scenario(SCENARIOS / "experiment_42k.yaml").with_(
+    scenario = _noisy_stiff_plate_touching().with_(
         duration=1.1 if name == "offline_identification" else 0.8,
         modifier=ModifierSpec(name, parameters),
         events=(EventSpec(t=0.5, k_e=60_000.0),),

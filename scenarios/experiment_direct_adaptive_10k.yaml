@@ -1,0 +1,51 @@
+# Thesis 5.5.3, Fig. 5.56 (experiment): direct adaptive (5.61), 500 N on the low stiffness plate (~10 000 N/m)
+# from 2 cm above it, with the thesis's experimental gains.
+# Every constant and its source (thesis section/equation, or 'assumed: why'):
+#   duration 20.0 s: assumed: as the ch. 5 simulation runs (claims_ch5.yaml cases); the figures' time axes are
+#     not in the thesis text
+#   f_r = 500 N: thesis 5.3.3 'apply a 500N force', the benchmark test 5.4.4, 5.5.3, 5.6.3 and 5.6.4 repeat
+#   plate k_e = 10 000 N/m, c_e = 0: thesis 3.5 / 5.3.3, the low stiffness plate '~10 000 N/m' (a simply supported
+#     aluminium plate: pure stiffness, Fig. 3.6)
+#   plate x_e = 0.13 m: assumed: the simulations' location (5.3.2); the experiments give none and only x - x_e matters
+#   start.gap = 0.02 m: thesis 5.3.3 'initially placed approximately 0.5 to 2 cm away'; 2 cm on this plate, whose
+#     probe x_ei = -0.050 m is '3 cm into the environment' (assumed: the experiments' coordinate is up-positive
+#     from the start; docs/assumptions.md, 'The experiment scenarios')
+#   sensor_noise 10 N: thesis 3.1, the sensor reads 0-700 N 'with +/- 10 N of noise' (uniform: docs/assumptions.md)
+#   seed 1: assumed: the noise seed of the experiment-like runs these files replace
+#   controller.gains experiment: thesis 4.2.8 (src/hydro/control/gains.yaml, set 'experiment')
+#   impedance force_regulation: assumed: the thesis gives no target impedance for its experiments; the ch. 5 target
+#     (src/hydro/impedance/impedance.yaml: M = 500 kg, K = 10 000 N/m, C = 12 649 N s/m), in the scheme's form
+#   modifier parameters: beside each below (the rest: src/hydro/modifiers/modifiers.yaml, each with its source)
+name: experiment_direct_adaptive_10k
+description: "direct adaptive, 500 N on 10 000 N/m from 2 cm above, +/- 10 N noise, experiment gains (thesis 5.5.3, Fig. 5.56)"
+duration: 20.0
+seed: 1
+plant:
+  start: {gap: 0.02}
+  sensor_noise: 10.0
+plate: {x_e: 0.13, k_e: 10000.0, c_e: 0.0}
+controller: {law: npi, gains: experiment}
+impedance: {target: force_regulation}
+modifier:
+  name: direct_adaptive
+  parameters:
+    omega_p: 7.0e-6  # thesis 5.5.3
+    omega_v: 1.0e-7  # thesis 5.5.3; acts on v = rate_stiffness * xdot (direct_adaptive.py)
+    # thesis 5.5.3: g(0) = 0.02 m, up-positive from the start (assumed, as start.gap; 5.5.2 'the positive
+    #   direction is assumed to be upward'): g starts 2 cm above the start, -0.02 m here (x positive down)
+    g_0: -0.02
+    alpha_1: 9.0  # thesis 5.5.3
+    alpha_2: 1.0e-2  # thesis 5.5.3
+    k_p_0: 1.0e-4  # thesis 5.5.3
+    beta_1: 1.0e-4  # thesis 5.5.3
+    beta_2: 1.0e-6  # thesis 5.5.3
+    k_v_0: 1.0e-4  # thesis 5.5.3; acts on v = rate_stiffness * xdot
+    lambda_1: 5.0e-6  # thesis 5.5.3; acts on v = rate_stiffness * xdot
+    lambda_2: 7.0e-7  # thesis 5.5.3; acts on v = rate_stiffness * xdot
+    # assumed: (5.60) e_dot = -k_e xdot on the plate the experimental gains were tuned on (5.5.3: 'adjusted
+    #   ... for the low stiffness environment', kept on 42 000 N/m), as modifiers.yaml takes the 70 000 N/m
+    #   benchmark for the simulation gains
+    rate_stiffness: 10000.0
+task:
+  force: {profile: constant, value: 500.0}
+  position: {profile: hold}
