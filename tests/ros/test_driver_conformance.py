@@ -418,12 +418,15 @@ def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> N
         until=lambda: (s := realtime.status("safety")) is not None and s.level == b"\x02",
     )  # fmt: skip
     realtime.reset_estop()
-    _command_until(realtime, held, held, "commands applied again after the reset")
-    realtime.wait_for(
-        lambda: not realtime.safety[-1].hold and not realtime.safety[-1].valves_closed,
-        DEADLINE_S,
-        "safety_state running again",
-    )
+    # still commanding while waiting for the state: without fresh commands the watchdog closes the valves
+    # again within its timeout, and a state "running" followed by "watchdog" before the probe looked was
+    # missed (CI, load 13: "timed out waiting for safety_state running again")
+    _command_until(
+        realtime, held, held, "commands applied again and safety_state running after the reset",
+        until=lambda: bool(realtime.safety)
+        and not realtime.safety[-1].hold
+        and not realtime.safety[-1].valves_closed,
+    )  # fmt: skip
     _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
 
 
