@@ -220,7 +220,8 @@ def heatmap_figure(result: MapResult, stem: str, path: Path) -> Path:
                 v = grid[i, j]
                 text = "—" if not math.isfinite(v) else (f"{v:.0f}" if abs(v) >= 10 else f"{v:.1f}")
                 colour = "k" if not math.isfinite(v) or v > 0.6 * vmax else "w"
-                ax.text(x, i, text, ha="center", va="center", fontsize=5.5, color=colour)
+                # inside its cell: left out of the layout, which measured every one of them
+                ax.text(x, i, text, ha="center", va="center", fontsize=5.5, color=colour, in_layout=False)
         _axes_style(ax, result, start)
         _mark_thesis(ax, result, start, annotate=False)
     if mesh is not None:
@@ -326,7 +327,10 @@ def traces_figure(traces: Sequence[tuple[str, Sequence[tuple[str, Any]]]], path:
 
 
 def _save(fig: Any, path: Path) -> Path:
+    """``fig`` as a PNG. Every figure here is laid out by constrained layout, which already keeps titles,
+    labels and outside legends in the figure: ``bbox_inches="tight"`` only trimmed a few pixels of margin
+    at the price of laying out the whole figure once more."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
+    fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
