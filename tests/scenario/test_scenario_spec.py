@@ -5,10 +5,19 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
-from hydro.scenario.profiles import ForceProfile, PositionProfile, force_setpoint, position_reference
+from hydro.base.clock import sample_time
+from hydro.scenario.profiles import (
+    ForceProfile,
+    PositionProfile,
+    force_series,
+    force_setpoint,
+    position_reference,
+    position_series,
+)
 from hydro.scenario.spec import load_scenario, scenario_from_mapping
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
@@ -104,3 +113,31 @@ def test_circle_starts_at_its_phase_and_returns_after_one_period() -> None:
     assert position_reference(11.0, circle, (0.0, 0.0, 0.0)) == pytest.approx(start, abs=1e-12)
     bottom = position_reference(6.0, circle, (0.0, 0.0, 0.0))
     assert bottom == pytest.approx((1.25, 0.0, -0.18), abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "force",
+    [
+        ForceProfile("constant", value=1000.0),
+        ForceProfile("step", value=10.0, amplitude=150.0, start_time=0.5),
+        ForceProfile("sine", value=150.0, amplitude=100.0, frequency=0.1, start_time=2.0),
+    ],
+)
+@pytest.mark.parametrize(
+    "position",
+    [
+        PositionProfile("hold"),
+        PositionProfile("fixed", xyz=(1.2, 0.1, -0.13)),
+        PositionProfile("circle", center=(1.25, 0.0, -0.13), radius=0.05, period=10.0, start_time=1.0),
+    ],
+)
+def test_the_series_of_a_run_are_the_set_points_of_each_sample_bit_for_bit(
+    force: ForceProfile, position: PositionProfile
+) -> None:
+    n, period, origin = 1500, 0.002, (1.1, 0.05, -0.12)
+    times = [sample_time(k, period) for k in range(n)]
+    forces = force_series(force, n, period)
+    assert forces.dtype == np.float64 and forces.tolist() == [force_setpoint(t, force) for t in times]
+    rows = position_series(position, origin, n, period)
+    assert rows.shape == (n, 3) and rows.flags.c_contiguous
+    assert rows.tolist() == [list(position_reference(t, position, origin)) for t in times]

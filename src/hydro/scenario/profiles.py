@@ -93,12 +93,17 @@ def position_reference(
 
 def force_series(profile: ForceProfile, n: int, period: float) -> np.ndarray:
     """f_r(t_k) for k = 0 … n−1, element for element what :func:`force_setpoint` returns."""
+    if profile.kind == "constant":  # the same value at every sample: n calls cost ~2 ms of a 20 s run
+        return np.full(n, force_setpoint(0.0, profile), dtype=np.float64)
     return np.array([force_setpoint(sample_time(k, period), profile) for k in range(n)], dtype=np.float64)
 
 
 def position_series(
     profile: PositionProfile, origin: tuple[float, float, float], n: int, period: float
 ) -> np.ndarray:
-    """Position reference rows (n, 3) at t_k = k·T."""
+    """Position reference rows (n, 3) at t_k = k·T, each what :func:`position_reference` returns."""
+    if profile.kind in ("hold", "fixed"):  # one row for every sample: n calls cost ~5 ms of a 20 s run
+        row = np.array(position_reference(0.0, profile, origin), dtype=np.float64)
+        return np.tile(row, (n, 1))
     rows = [position_reference(sample_time(k, period), profile, origin) for k in range(n)]
     return np.array(rows, dtype=np.float64).reshape(n, 3)
