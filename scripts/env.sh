@@ -10,9 +10,11 @@ source "$_hydro_root/.venv/bin/activate"
 source "$_hydro_root/install/setup.bash"
 export ROS_LOG_DIR=${ROS_LOG_DIR:-$_hydro_root/log/ros}
 # numba's cache=True does not notice a change in a jitted callee defined in another module, so the cache
-# directory is keyed by the hash of the whole core's source: any change starts from a fresh cache.
+# directory is keyed by the hash of the core's source: any change starts from a fresh cache (~25 s of CPU
+# to compile again). Less the design tools (src/hydro/design, the top layer: no compiled code, and nothing
+# compiled imports it), so an edit of a map's figures or reports does not recompile the loop.
 if [[ -z ${NUMBA_CACHE_DIR:-} ]]; then
-  _hydro_src_hash=$(cd "$_hydro_root" && find src/hydro -name '*.py' -print0 | LC_ALL=C sort -z | xargs -0 cat | sha256sum | cut -c1-12)
+  _hydro_src_hash=$(cd "$_hydro_root" && find src/hydro -path src/hydro/design -prune -o -name '*.py' -print0 | LC_ALL=C sort -z | xargs -0 cat | sha256sum | cut -c1-12)
   export NUMBA_CACHE_DIR=$_hydro_root/build/numba-cache/$_hydro_src_hash
   # caches of other source versions are pruned once unused for a day: a process of another version may be
   # running from its cache right now (deleting them at once broke a concurrent run)
