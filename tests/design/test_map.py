@@ -12,6 +12,8 @@ import pytest
 from hydro.cli import main
 from hydro.design import grid
 from hydro.design import map as robustness
+from hydro.design.batch import without_timing
+from hydro.design.phases import Phases
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -79,9 +81,13 @@ def test_the_store_makes_a_second_map_free(
     small_map: tuple[grid.MapResult, dict[str, Path]], tmp_path: Path
 ) -> None:
     result, paths = small_map
-    again = robustness.run_map(result.spec, paths["json"].parent, workers=2, progress=False)
+    store = paths["json"].parent / "results.jsonl"
+    stored = store.read_bytes()
+    phases = Phases()
+    again = robustness.run_map(result.spec, paths["json"].parent, workers=2, progress=False, phases=phases)
     assert [c["key"] for c in again.cells] == [c["key"] for c in result.cells]
-    assert again.wall_s < 0.5 * max(result.wall_s, 1.0)  # nothing ran: only the store was read
+    assert store.read_bytes() == stored  # nothing ran: only the store was read
+    assert [p.name for p in phases.phases][-1].startswith("runs: 0 cases run")
 
 
 def test_compare_draws_every_given_scheme(tmp_path: Path) -> None:
@@ -94,6 +100,12 @@ def test_compare_draws_every_given_scheme(tmp_path: Path) -> None:
     report = (tmp_path / "report.md").read_text()
     assert "| integral | thesis |" in report and "| direct_adaptive | thesis |" in report
     assert (tmp_path / "integral" / "map.json").is_file() and len(results) == 2
+    assert "## Timing" in report and "| figures (11 PNGs) |" in report
+    # every scheme's cases ran as one batch: each map holds the rows a map of its own computes
+    for result in results:
+        alone = robustness.run_map(result.spec, tmp_path / "alone", workers=1, progress=False)
+        assert without_timing(alone.cells) == without_timing(result.cells)
+        assert without_timing(alone.thesis) == without_timing(result.thesis)
 
 
 def test_bad_arguments_are_one_line_errors(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:

@@ -32,7 +32,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from pathlib import Path
 from typing import Any
 
@@ -59,7 +59,7 @@ class Case:
     mapping: Mapping[str, Any]
     overrides: Mapping[str, Any] = field(default_factory=dict)
 
-    @property
+    @cached_property
     def key(self) -> str:
         return case_key(self.mapping)
 
@@ -160,7 +160,7 @@ def fingerprint() -> str:
     """SHA-256 over the core's source and parameter files (``src/hydro/**/*.py|yaml``) that compute a row:
     everything but the design package's own maps, tuning, figures, reports and command line."""
     root = Path(__file__).resolve().parents[1]
-    skip = {"map.py", "grid.py", "tune.py", "objective.py", "figures.py", "report.py", "cli.py"}
+    skip = {"map.py", "grid.py", "tune.py", "objective.py", "figures.py", "report.py", "cli.py", "phases.py"}
     digest = hashlib.sha256(f"row format {ROW_FORMAT}".encode())
     for path in sorted(root.rglob("*")):
         if path.suffix not in (".py", ".yaml") or "__pycache__" in path.parts:
@@ -277,6 +277,28 @@ def warm_up(mappings: Iterable[Mapping[str, Any]]) -> None:
             api.run_scenario(scenario.with_(duration=scenario.control_period))
 
 
+def pending(cases: Iterable[Case], out: str | Path) -> list[Case]:
+    """The cases not yet in ``out``'s store (each once)."""
+    store = ResultStore(out)
+    todo: dict[str, Case] = {}
+    for case in cases:
+        if case.key not in store:
+            todo.setdefault(case.key, case)
+    return list(todo.values())
+
+
+def prepare(mappings: Sequence[Mapping[str, Any]], workers: int) -> None:
+    """Make ready to run ``mappings`` locally now, not at the first case: the pool of ``workers`` processes
+    started (the compiled kernels loaded, or compiled, once here and inherited), or with one worker the
+    kernels loaded in this process."""
+    if not mappings:
+        return
+    if workers <= 1:
+        warm_up(mappings)
+    else:
+        _pool(workers, list(mappings))
+
+
 def _pool(workers: int, mappings: list[Mapping[str, Any]]) -> ProcessPoolExecutor:
     pool = _POOLS.get(workers)
     if pool is None:
@@ -285,6 +307,16 @@ def _pool(workers: int, mappings: list[Mapping[str, Any]]) -> ProcessPoolExecuto
         atexit.register(pool.shutdown, wait=True, cancel_futures=True)
         _POOLS[workers] = pool
     return pool
+
+
+def in_pool(function: Callable[[Any], Any], items: Sequence[Any], workers: int = 2) -> list[Any]:
+    """``[function(item) for item in items]``, spread over the local pool of ``workers`` processes (the one
+    the cases run in; here when ``workers`` is 1). ``function`` must be a module-level function and the
+    items picklable. For work other than cases: a map's figures are drawn by the same processes."""
+    if workers <= 1 or len(items) <= 1:
+        return [function(item) for item in items]
+    pool = _pool(workers, [])
+    return [future.result() for future in [pool.submit(function, item) for item in items]]
 
 
 def _local(mappings: list[Mapping[str, Any]], workers: int) -> Iterator[Row]:

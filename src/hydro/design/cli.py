@@ -71,6 +71,11 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     _sets(robustness)
     robustness.add_argument("--out", type=Path, required=True, help="output folder")
     robustness.add_argument("--no-figures", action="store_true", help="skip the PNGs")
+    robustness.add_argument(
+        "--profile",
+        action="store_true",
+        help="print the wall and CPU time of each phase (always in report.md, 'Timing')",
+    )
     _common(robustness)
     robustness.set_defaults(run=map_command)
 
@@ -164,9 +169,13 @@ def _spec_args(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def map_command(args: argparse.Namespace) -> int:
-    from hydro.design import grid
-    from hydro.design import map as robustness
-    from hydro.design.report import intervals_text
+    from hydro.design.phases import Phases
+
+    phases = Phases()
+    with phases("imports: the design tools, the compiled loop, matplotlib"):
+        from hydro.design import grid
+        from hydro.design import map as robustness
+        from hydro.design.report import intervals_text
 
     workers = _workers(args)
     progress = not args.no_progress
@@ -184,23 +193,42 @@ def map_command(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             figures=not args.no_figures,
             progress=progress,
+            phases=phases,
         )
         for result in results:
             regulated = sum(1 for c in result.cells if c["verdict"] == "regulated")
             print(f"{result.spec.modifier:24s} regulated in {regulated:3d} of {len(result.cells)} cells")
-        print(f"wall time {sum(r.wall_s for r in results):.1f} s; wrote {args.out / 'report.md'}")
+        _timing(args, phases, results[0].wall_s)
+        print(f"wrote {args.out / 'report.md'}")
         return 0
     if not args.modifier:
         raise ValueError("--modifier NAME is required (or --compare)")
     spec = grid.default_spec(args.modifier, parameters=parameters, **_spec_args(args))
-    result = robustness.run_map(spec, args.out, workers=workers, scheduler=args.scheduler, progress=progress)
-    paths = robustness.write_map(result, args.out, figures=not args.no_figures)
+    result = robustness.run_map(
+        spec, args.out, workers=workers, scheduler=args.scheduler, progress=progress, phases=phases
+    )
+    paths = robustness.write_map(
+        result, args.out, figures=not args.no_figures, workers=workers, phases=phases
+    )
     for start in spec.starts:
         for f_r in spec.force:
             stable = intervals_text(grid.stable_intervals(result, f_r, start))
             print(f"{start:15s} {f_r:6g} N: regulated on {stable} N/m")
-    print(f"wall time {result.wall_s:.1f} s; wrote {paths['json']}, {paths['csv']}, {paths['report']}")
+    _timing(args, phases, result.wall_s)
+    print(f"wrote {paths['json']}, {paths['csv']}, {paths['report']}")
     return 0
+
+
+def _timing(args: argparse.Namespace, phases: Any, runs_wall: float) -> None:
+    """One line of wall and CPU time; with ``--profile`` the report's whole timing table."""
+    if args.profile:
+        print("\n".join(phases.lines()))
+    total = phases.summary()
+    print(
+        f"wall time {total['wall_s']:.1f} s (runs {runs_wall:.1f} s), CPU {total['cpu_s']:.1f} s here + "
+        f"{total['worker_cpu_s']:.1f} s in workers; load {total['load_start']:.1f} → "
+        f"{total['load_end']:.1f}, steal {total['steal_percent']:.1f} %"
+    )
 
 
 def tune_command(args: argparse.Namespace) -> int:
@@ -251,7 +279,7 @@ def tune_command(args: argparse.Namespace) -> int:
                 store=report_dir,
                 progress=not args.no_progress,
             )
-            robustness.write_map(m, folder, figures=not args.no_figures)
+            robustness.write_map(m, folder, figures=not args.no_figures, workers=workers)
             paths[label] = folder
             maps.append(m)
     if not args.no_figures:

@@ -234,12 +234,22 @@ def _nan(value: float | None) -> float:
     return float("nan") if value is None else float(value)
 
 
-def map_figures(result: MapResult, folder: Path) -> dict[str, Path]:
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = {"verdict": verdict_figure(result, folder / "verdict.png")}
+#: A figure to draw: (figure function, its arguments).
+FigureJob = tuple[Callable[..., Path], tuple[Any, ...]]
+
+
+def map_figure_jobs(result: MapResult, folder: Path) -> dict[str, FigureJob]:
+    """The figures of a map as jobs, name → (figure function, its arguments): each can be drawn in any
+    process (:func:`hydro.design.phases.timed_call`)."""
+    jobs: dict[str, FigureJob] = {"verdict": (verdict_figure, (result, folder / "verdict.png"))}
     for stem in HEATMAPS:
-        paths[stem] = heatmap_figure(result, stem, folder / f"{stem}.png")
-    return paths
+        jobs[stem] = (heatmap_figure, (result, stem, folder / f"{stem}.png"))
+    return jobs
+
+
+def map_figures(result: MapResult, folder: Path) -> dict[str, Path]:
+    """The verdict map and the heat maps of ``result`` in ``folder``, drawn here."""
+    return {name: function(*args) for name, (function, args) in map_figure_jobs(result, folder).items()}
 
 
 def compare_figure(

@@ -11,6 +11,7 @@ from typing import Any
 from hydro.design._scenario import SCENARIOS
 from hydro.design.grid import MapResult, stable_intervals
 from hydro.design.objective import TuneResult, bounds, case_cost, score, seed_trials
+from hydro.design.phases import Phases
 from hydro.design.verdict import VERDICTS
 from hydro.modifiers.registry import parameter_entries
 
@@ -123,8 +124,8 @@ def map_report(result: MapResult, paths: Mapping[str, Path]) -> str:
         f"{k_text(spec.stiffness[0])}–{k_text(spec.stiffness[-1])} N/m "
         f"(log) × set-points {', '.join(f'{f:g}' for f in spec.force)} N × starts {', '.join(spec.starts)}: "
         f"{len(result.cells)} cells, plus {len(result.thesis)} thesis points; "
-        f"wall time {result.wall_s:.0f} s "
-        "(cases already in the store are not rerun).",
+        f"wall time of the batch of runs it was part of {result.wall_s:.0f} s "
+        "(cases already in the store are not rerun; `--compare` runs every scheme's cases as one batch).",
         "",
         "## Stable region",
         "",
@@ -198,9 +199,17 @@ def compare_report(results: Sequence[MapResult], chart: Path | None) -> str:
                 f"| {result.spec.modifier} | {gains} | " + " | ".join(cells) + f" | {count}/{total} |"
             )
         lines.append("")
-    total_wall = sum(r.wall_s for r in results)
-    lines += [f"Wall time of the runs: {total_wall:.0f} s.", "", VERDICT_RULES]
+    lines += [
+        f"Wall time of the runs (every scheme's cases in one batch): {max(r.wall_s for r in results):.0f} s.",
+        "",
+        VERDICT_RULES,
+    ]
     return "\n".join(lines)
+
+
+def timing_section(phases: Phases) -> str:
+    """The "Timing" section of a report: wall and CPU time of each phase of the command so far."""
+    return "\n".join(["", "## Timing", "", *phases.lines(), ""])
 
 
 def tune_report(
