@@ -63,6 +63,11 @@ def middleware_priority(realtime_priority: int) -> int:
     return min(99, realtime_priority + MIDDLEWARE_ABOVE) if realtime_priority > 0 else 0
 
 
+def graph_middleware_priority(nodes: Iterable[NodeSpec]) -> int:
+    """The ``middleware_priority`` the graph's nodes run at, for a node beside them (recorder, watch)."""
+    return max((int(n.parameters.get("middleware_priority", 0)) for n in nodes), default=0)
+
+
 #: Modifiers with their own executable (they publish environment_estimate).
 ESTIMATION_NODES: dict[str, str] = {
     "indirect_adaptive": "indirect_adaptive",

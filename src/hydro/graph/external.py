@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from hydro import topics
-from hydro.graph.compose import REALTIME_PRIORITY, graph_for, subscribed
+from hydro.graph.compose import REALTIME_PRIORITY, graph_for, graph_middleware_priority, subscribed
 from hydro.graph.processes import NodeSpec
 from hydro.scenario.spec import Scenario
 
@@ -83,7 +83,7 @@ def watch_node(duration: float, timeout: float, report: Path, nodes: Sequence[No
     """The watch of a graph of ``nodes`` (and a recorder): it asks for the driver once every node that
     reads ``joint_states`` is up."""
     readers = sum(topics.JOINT_STATES in subscribed(n.executable) for n in nodes) + 2  # + recorder, itself
-    middleware = max((int(n.parameters.get("middleware_priority", 0)) for n in nodes), default=0)
+    middleware = graph_middleware_priority(nodes)
     return NodeSpec("hydro_bringup", "driver_watch", WATCH_NAME, {
         "duration": float(duration), "timeout": float(timeout), "report_file": str(report),
         "expected_subscribers": readers, "middleware_priority": middleware,
