@@ -19,6 +19,7 @@ import subprocess
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -95,13 +96,18 @@ def _driver(mode: str, log_dir: Path) -> Graph | CommandDriver:
 
 
 def driver_node(probe: DriverProbe) -> tuple[str, str]:
-    """(namespace, name) of the node publishing joint_states (the driver under test)."""
-    infos = [
-        i
-        for i in probe.node.get_publishers_info_by_topic(topics.JOINT_STATES)
-        if "_UNKNOWN_" not in i.node_name
-    ]
-    assert infos, "no named publisher of joint_states"
+    """(namespace, name) of the node publishing joint_states (the driver under test). Waited for: discovery
+    tells a publisher's node name after the publisher itself ("_UNKNOWN_" once in CI under load)."""
+
+    def named() -> list[Any]:
+        return [
+            i
+            for i in probe.node.get_publishers_info_by_topic(topics.JOINT_STATES)
+            if "_UNKNOWN_" not in i.node_name
+        ]
+
+    probe.wait_for(lambda: bool(named()), DEADLINE_S, "a named publisher of joint_states")
+    infos = named()
     return infos[0].node_namespace, infos[0].node_name
 
 
