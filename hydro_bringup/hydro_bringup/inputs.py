@@ -46,26 +46,40 @@ def subscribe_to_sync(
     return subscription
 
 
-def subscribe_safety(node: Node, freeze: Any, on_change: Callable[[], None] | None = None) -> Any:
+def subscribe_safety(
+    node: Node, freeze: Any, period: float, on_change: Callable[[], None] | None = None
+) -> Any:
     """Keep ``freeze`` (a :class:`hydro.safety.Freeze`) on the driver's ``safety_state``: the node holds its
-    block while a stop holds. Logs each start and end of a hold; ``on_change`` runs after them.
+    block while a stop holds, and while the valves are closed before any command was applied (from
+    ``hydro.safety.CLOSED_HOLD_AFTER_SAMPLES`` periods of ``period`` [s] after that state's stamp). Logs
+    each start and end of a hold, and the first applied commands after samples held unpowered;
+    ``on_change`` runs after them.
 
     Read twice, transient-local and volatile (:data:`hydro_bringup.qos.SAFETY_READER_QOS`: a default-QoS
     driver reaches only the second, quietly refused by the first), each state once and never an older one
     after a newer, whichever reader brought it (``hydro.safety.NewestStates``)."""
     states = NewestStates()
+    freeze.period_ns = round(period * 1e9)
 
     def callback(msg: Any) -> None:
         status = safety_status_from(node, msg)
-        if status is None or not states.fresh(stamp_ns(msg.header), status):
+        stamp = stamp_ns(msg.header)
+        if status is None or not states.fresh(stamp, status):
             return
-        if freeze.update(status):
+        unpowered, held = freeze.unpowered, freeze.held
+        changed = freeze.update(status, stamp)
+        if changed:
             if freeze.holding:
                 node.get_logger().warning(f"holding at the values in force: {status.reason}")
             else:
                 node.get_logger().info(f"resuming from the values in force ({freeze.held} samples held)")
-            if on_change is not None:
-                on_change()
+        elif unpowered and not freeze.unpowered and not freeze.holding and held:
+            node.get_logger().info(
+                f"valve commands applied: stepping on from the values in force ({held} samples held "
+                "while the valves were closed)"
+            )
+        if changed and on_change is not None:
+            on_change()
 
     quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
     return [

@@ -101,7 +101,7 @@ class ImpedanceFilterNode(Node):
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
         )
-        subscribe_safety(self, self.freeze)
+        subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
         target = self.filter.target if self.filter is not None else None
         self.get_logger().info(f"impedance filter form {target.form if target else '?'}")
 
@@ -149,7 +149,8 @@ class ImpedanceFilterNode(Node):
         setpoint = self.freeze(
             lambda: filter_step(
                 impedance_filter, joint_setpoints, reference.position, f_ref, inputs["wrench"]
-            )[0]
+            )[0],
+            t_ns,
         )
         if setpoint.status & (UNREACHABLE | JOINT_LIMIT):
             warn_throttled(

@@ -176,7 +176,7 @@ class ModifierNode(Node):
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
         )
-        subscribe_safety(self, self.freeze)
+        subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
         self.get_logger().info(f"modifier {fixed}")
 
     def _warm_up(self) -> None:
@@ -275,7 +275,7 @@ class ModifierNode(Node):
             return x_r, f_ref
 
         # while a stop holds: the reference in force, the modifier's state untouched (hydro.safety.Freeze)
-        x_r, f_ref = self.freeze(step)
+        x_r, f_ref = self.freeze(step, t_ns)
         force = np.zeros(3)
         force[AXIS] = SIGN * f_ref
         outputs: list[tuple[Any, Any]] = [(self._pub, reference_msg(t_ns, x_r, force))]

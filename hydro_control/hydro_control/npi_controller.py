@@ -167,7 +167,7 @@ class NpiController(Node):
         self.staleness = Staleness(
             self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics, self._hold_safe
         )
-        subscribe_safety(self, self.freeze)
+        subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
         self.get_logger().info(f"joint controllers {self.params.values['laws']}")
 
     def _warm_up(self) -> None:
@@ -207,7 +207,7 @@ class NpiController(Node):
             return u, sp.theta - q, controllers.velocity_estimate, integral, fired
 
         # while a stop holds: the command in force, the controllers' state untouched (hydro.safety.Freeze)
-        u, error, velocity, integral, fired = self.freeze(step)
+        u, error, velocity, integral, fired = self.freeze(step, t_ns)
 
         def diagnostics() -> bytes:  # built right after the command went out, in this same callback
             return controller_diagnostics_msg(

@@ -155,7 +155,7 @@ class Task(Node):
         #: the driver's safety state (only its hold is used: the task has no state to freeze but its clock)
         self.stop: Freeze[None] = Freeze()
         self._task_clock = HoldClock()
-        subscribe_safety(self, self.stop)
+        subscribe_safety(self, self.stop, float(self.params.values["control_period"]))
 
     def _configure(self, values: dict[str, Any]) -> None:
         if values["mode"] not in ("cartesian", "joint"):
@@ -206,7 +206,7 @@ class Task(Node):
 
     def _k(self, t_ns: int) -> int:
         """The task's own sample index for stamp ``t_ns``: the sample's, less the samples held by stops."""
-        return self._task_clock.index(self.clock.index(t_ns), self.stop.holding)
+        return self._task_clock.index(self.clock.index(t_ns), self.stop.holds_at(t_ns))
 
     def _joint_setpoint(self, t_ns: int) -> bytes:
         assert self._bench is not None and self._start is not None

@@ -365,6 +365,17 @@ class CommandAges:
 T = TypeVar("T")
 
 
+#: Samples after the stamp of a state that reports the valves closed without a hold (no valve command
+#: applied yet: ``no_command``) from which a controller block holds too (:meth:`Freeze.holds_at`). In
+#: realtime the driver's clock runs whether or not the joint controllers command: a filter or modifier that
+#: steps meanwhile integrates against an arm that does not move (measured: an NPI controller that started
+#: 30 s after the impedance filter found its set-point 10 cm into the plate, and its first commands pushed
+#: 2513 N, past the 2500 N force limit, in 0.15 s). In lockstep no sample after t_0 exists before the first
+#: command is applied, so the margin only has to cover a state message that arrives after the next sample
+#: or two (the task computes one sample ahead): 5 samples.
+CLOSED_HOLD_AFTER_SAMPLES = 5
+
+
 class Freeze(Generic[T]):
     """A controller block's side of a stop: its step runs while no stop holds; while one holds it answers
     with the output in force and its state stays untouched (integrators, references, adaptation, filter
@@ -372,28 +383,57 @@ class Freeze(Generic[T]):
 
     ``status`` is the driver's latest :class:`SafetyStatus` (in a node: as heard on ``safety_state``).
     A block that has no output yet (started during a stop) steps once to have one.
+
+    Given the control period (``period_ns``) and the state's stamp (:meth:`update`), a block also holds
+    while the driver reports its valves closed without a hold — no command applied yet — for samples more
+    than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after that stamp (:meth:`holds_at`): the arm is not
+    moving, so nothing may integrate towards it. The joint controllers hold then too: they answer every
+    sample with the command in force (the first they computed), which the driver applies, and the state
+    that says so ends the hold. Without ``period_ns`` (the in-process loops, which have no unpowered
+    samples) only a hold holds.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, period_ns: int | None = None) -> None:
         self.status: SafetyStatus | None = None
         self.output: T | None = None
         self.held = 0  #: samples answered from the hold
         self.holds = 0  #: hold episodes seen
+        self.stamp_ns: int | None = None  #: stamp of the state in force
+        self.period_ns = period_ns  #: the control period [ns] (None: only a hold holds)
 
     @property
     def holding(self) -> bool:
         return self.status is not None and self.status.hold
 
-    def update(self, status: SafetyStatus) -> bool:
-        """A new safety state; True when it starts or ends a hold."""
+    @property
+    def unpowered(self) -> bool:
+        """The driver applies 0 V without a hold: no valve command applied yet."""
+        return self.status is not None and self.status.valves_closed and not self.status.hold
+
+    def holds_at(self, t_ns: int | None) -> bool:
+        """Whether the block holds at sample ``t_ns``: a hold, or (given ``period_ns``) unpowered valves
+        for more than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after the state's stamp."""
+        if self.holding:
+            return True
+        return (
+            self.unpowered
+            and self.period_ns is not None
+            and t_ns is not None
+            and self.stamp_ns is not None
+            and t_ns - self.stamp_ns > CLOSED_HOLD_AFTER_SAMPLES * self.period_ns
+        )
+
+    def update(self, status: SafetyStatus, stamp_ns: int | None = None) -> bool:
+        """A new safety state (stamped ``stamp_ns``: the newest sample the driver had published when it
+        changed); True when it starts or ends a hold."""
         was = self.holding
-        self.status = status
+        self.status, self.stamp_ns = status, stamp_ns
         if self.holding and not was:
             self.holds += 1
         return self.holding != was
 
-    def __call__(self, step: Callable[[], T]) -> T:
-        if self.holding and self.output is not None:
+    def __call__(self, step: Callable[[], T], t_ns: int | None = None) -> T:
+        if self.output is not None and self.holds_at(t_ns):
             self.held += 1
             return self.output
         self.output = step()

@@ -244,6 +244,60 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
         assert graph.failed() == {killed: -signal.SIGKILL}
 
 
+#: Simulated seconds the driver runs with the modifier and the filter up but no joint controller.
+LATE_S = 3.0
+#: Simulated seconds compared after the first applied command: the benchmark's approach and first hunt.
+START_S = 3.0
+#: How far the graph's peak force may exceed the in-process run's over the same start [N]: a tenth of the
+#: set-point, for the realtime chain's commands that apply a sample or two late on a loaded machine (the
+#: same benchmark realtime hunts within ±45 N: hydro bench faults). A filter that integrated while the arm
+#: stood still pushed 2513 N (CI, the NPI 30 s late; the in-process peak is 1044 N).
+START_MARGIN_N = 100.0
+
+
+def test_a_late_joint_controller_starts_the_arm_as_from_rest(
+    benchmark: Any, probe: Probe, tmp_path: Path
+) -> None:
+    """Realtime, the driver's clock runs before the NPI controller is up (a hardware driver runs on its
+    own; the nodes start in any order): the filter and the modifier must not integrate meanwhile. Once the
+    NPI commands, the force rises as the in-process run's from its start, not from a wound-up set-point."""
+    from hydro.graph.compose import graph_for
+    from hydro.graph.processes import Graph
+    from hydro.loops.core import run_scenario
+
+    scenario = benchmark.with_(duration=600.0)
+    nodes = graph_for(scenario, "realtime")
+    first = [n for n in nodes if n.name != "npi_controller"]
+    npi = [n for n in nodes if n.name == "npi_controller"]
+    with Graph(first, tmp_path / "first"):
+        assert wait_until(lambda: probe.reference, STARTUP_S, probe.spin), "no position_reference"
+        since = min(probe.reference)
+        assert wait_until(lambda: probe.newest() >= since + round(LATE_S * 1e9), EVENT_S, probe.spin)
+        held = probe.reference[max(list(probe.reference))]
+        with Graph(npi, tmp_path / "npi") as late:
+            applied = lambda: [s for s, v in list(probe.applied.items()) if np.any(v)]  # noqa: E731
+            assert wait_until(lambda: bool(applied()), STARTUP_S, probe.spin), late.failed()
+            started = min(applied())
+            end = started + round(START_S * 1e9)
+            assert wait_until(lambda: probe.newest() >= end, EVENT_S, probe.spin)
+    force = [f for s, f in list(probe.force.items()) if started <= s <= end]
+    stops = [s.reason for s in list(probe.safety) if s.latched]
+    loop = run_scenario(benchmark.with_(duration=START_S))
+    peak, loop_peak = max(force), float(np.max(loop.f))
+    assert stops == [], stops
+    # the modifier held its reference while nothing was commanded: one value from the margin's end on
+    # (hydro.safety.CLOSED_HOLD_AFTER_SAMPLES) until the NPI's commands were applied
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES
+
+    waited = [
+        x
+        for s, x in list(probe.reference.items())
+        if since + (CLOSED_HOLD_AFTER_SAMPLES + 1) * T_NS < s < started - T_NS
+    ]
+    assert waited and len(set(waited)) == 1 and waited[-1] == held, sorted(set(waited))[:5]
+    assert peak <= loop_peak + START_MARGIN_N, (peak, loop_peak)
+
+
 def test_a_killed_driver_leaves_the_npi_commanding_closed_valves(
     benchmark: Any, probe: Probe, tmp_path: Path
 ) -> None:

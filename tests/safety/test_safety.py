@@ -149,6 +149,40 @@ def test_a_frozen_block_answers_with_the_output_in_force_and_steps_on_after_the_
     assert freeze(step) == 2  # the state stepped once more: from where the hold found it
 
 
+def test_a_block_holds_while_the_valves_stay_closed_before_any_command_after_the_margin() -> None:
+    """Realtime: the driver's samples run on while no command is applied; a block steps for the first
+    CLOSED_HOLD_AFTER_SAMPLES periods after the state's stamp (in lockstep no later sample exists before
+    the first command), then holds until the valves open; a hold holds from its first sample."""
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+
+    period = 2_000_000
+    freeze: Freeze[int] = Freeze(period)
+    calls = []
+
+    def step() -> int:
+        calls.append(1)
+        return len(calls)
+
+    t0 = 7 * period  # a realtime driver's clock: not from 0
+    freeze.update(SafetyStatus(), t0)  # the driver's first state: no command yet, valves closed, no hold
+    assert freeze.unpowered and not freeze.holding
+    margin = CLOSED_HOLD_AFTER_SAMPLES
+    outputs = [freeze(step, t0 + k * period) for k in range(margin + 4)]
+    assert outputs == [*range(1, margin + 2), *[margin + 1] * 3]  # stepped through the margin, then held
+    assert freeze.held == 3
+    # the first command applied: the valves open, the block steps on from the value in force
+    freeze.update(SafetyStatus(valves_closed=False, cause="", reason=""), t0 + (margin + 3) * period)
+    assert not freeze.unpowered and freeze(step, t0 + (margin + 4) * period) == margin + 2
+    # without a period (the in-process loops) closed valves alone never hold
+    plain: Freeze[int] = Freeze()
+    plain.update(SafetyStatus(), 0)
+    assert [plain(step, k * period) for k in range(20)] == list(range(margin + 3, margin + 23))
+    # a block that has no output yet steps once even when it starts late
+    late: Freeze[int] = Freeze(period)
+    late.update(SafetyStatus(), 0)
+    assert late(lambda: 41, 1000 * period) == 41 and late(lambda: 42, 1001 * period) == 41
+
+
 def test_the_task_clock_stands_still_while_held_and_repeats_a_sample_identically() -> None:
     clock = HoldClock()
     seen = [clock.index(k, holding=3 <= k < 6) for k in range(10)]
