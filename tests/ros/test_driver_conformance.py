@@ -41,7 +41,7 @@ STARTUP_TIMEOUT = 90.0  # wall seconds: the numba kernels may compile on a cold 
 U_MAX = 3.0  # V, thesis ch. 3.1: no driver may apply more
 
 #: The contract's read-only driver parameters the checks use (README: the topic contract).
-DECLARED = ("encoder_resolution", "control_period", "u_max", "watchdog_timeout")
+DECLARED = ("encoder_resolution", "control_period", "u_max", "watchdog_timeout", "force_limit")
 #: How far the median sample interval may lie from the declared control period (timer jitter is the
 #: driver's; its rate is the contract's).
 RATE_TOLERANCE = 0.05
@@ -81,17 +81,20 @@ class CommandDriver:
         return self.log.read_text(errors="replace") if self.log.exists() else ""
 
 
-def _driver(mode: str, log_dir: Path) -> Graph | CommandDriver:
+def _driver(mode: str, log_dir: Path, sim: dict[str, object] | None = None) -> Graph | CommandDriver:
+    """The driver under test: ``COMMAND`` as given, else ``DRIVER`` (hydro_sim with ``sim`` parameters)."""
     if COMMAND:
         return CommandDriver(COMMAND, log_dir)
     package, executable = DRIVER.split("/")
     # command_max_age at its maximum: the test process answers samples late on a loaded machine (the age
     # rule has tests of its own, tests/ros/test_faults.py)
-    params = (
+    params: dict[str, object] = (
         {"mode": mode, "control_period": T, "watchdog_timeout": WATCHDOG, "command_max_age": 1.0}
         if DRIVER == "hydro_sim/driver"
         else {}
     )
+    if DRIVER == "hydro_sim/driver":
+        params.update(sim or {})
     return Graph([NodeSpec(package, executable, "driver_under_test", params)], log_dir)
 
 

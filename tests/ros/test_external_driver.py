@@ -178,10 +178,12 @@ def test_no_driver_is_a_clear_error_after_the_timeout(tmp_path: Path) -> None:
     "driver",
     [
         # the reference driver as a user would start a script; the test process answers samples late on
-        # a loaded machine, so the command age is at its maximum (as for hydro_sim in the module itself)
-        f"{sys.executable} {ROOT / 'tests/ros/reference_driver.py'} --ros-args -p command_max_age:=1.0",
+        # a loaded machine, so the command age is at its maximum (as for hydro_sim in the module itself);
+        # the force limit at 800 N: the force-limit check pushes 1.25 x it, the benchmark's 1000 N
+        f"{sys.executable} {ROOT / 'tests/ros/reference_driver.py'} --ros-args -p command_max_age:=1.0 "
+        "-p force_limit:=800.0",
         f"{ROOT / 'install/hydro_sim/lib/hydro_sim/driver'} --ros-args -p mode:=realtime "
-        "-p watchdog_timeout:=0.05 -p command_max_age:=1.0",
+        "-p watchdog_timeout:=0.05 -p command_max_age:=1.0 -p force_limit:=800.0",
     ],
     ids=["reference_driver", "hydro_sim"],
 )
@@ -199,5 +201,6 @@ def test_hydro_conformance_passes_a_driver_that_keeps_the_contract(driver: str) 
         "watchdog_closes_the_valves_when_commands_stop",
         "estop_latches_the_valves_closed_until_reset",
         "every_diagnostics_status_carries_a_hardware_id",
+        "force_limit_latches_within_a_sample_and_holds_the_valves_closed",
     ):
         assert check in names, names

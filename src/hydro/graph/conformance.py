@@ -1,11 +1,12 @@
 """``hydro conformance --driver "COMMAND LINE" [--lockstep] [--json]``: the driver conformance checks against
 any command that starts a driver (an installed executable, a script, a container wrapper).
 
-The checks are the conformance tests of this repository (``tests/ros/test_driver_conformance.py``, and
-``test_driver_lockstep.py`` with ``--lockstep``), which check only what the README's topic contract says;
-they run in a pytest process of their own against ``COMMAND LINE`` (``HYDRO_DRIVER_COMMAND``), in the
-caller's ``ROS_DOMAIN_ID`` when it is set. Each check is one entry: passed, skipped or failed, the measured
-figures it recorded, and the reason of a failure (the first line of the assertion).
+The checks are the conformance tests of this repository (``tests/ros/test_driver_conformance.py``,
+``test_driver_force_limit.py``, and ``test_driver_lockstep.py`` with ``--lockstep``), which check only what
+the README's topic contract says; they run in a pytest process of their own against ``COMMAND LINE``
+(``HYDRO_DRIVER_COMMAND``), in the caller's ``ROS_DOMAIN_ID`` when it is set. Each check is one entry:
+passed, skipped or failed, the measured figures it recorded, and the reason of a failure (the first line
+of the assertion).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 
 #: The repository's ROS tests (the checks live there; a source tree is needed to run them).
 ROS_TESTS = Path(__file__).resolve().parents[3] / "tests" / "ros"
-MODULES = ("test_driver_conformance.py",)
+MODULES = ("test_driver_conformance.py", "test_driver_force_limit.py")
 LOCKSTEP_MODULES = ("test_driver_lockstep.py",)
 
 
