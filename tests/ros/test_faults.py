@@ -208,12 +208,11 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
     graph = _graph(benchmark.with_(duration=600.0), "realtime", tmp_path)
     with graph:
         assert wait_until(lambda: any(np.any(v) for v in list(probe.applied.values())), STARTUP_S, probe.spin)
-        # killed in regulation, not in the approach: the driver applies the last command until its watchdog
-        # trips, and the approach's first commands are saturated (3 V toward the plate; the in-process run
-        # is at 841 N 0.1 s after its start). A kill 54 ms into the approach let the held 3 V and the chain's
-        # latency reach the 2500 N force limit before the watchdog (CI, load 2 cores busy): a latched stop,
-        # not the watchdog this test is about. One second after the first command the benchmark regulates
-        # within 45 N of 1000 N with commands of at most 1.3 V.
+        # killed in regulation, one second after the first command (the benchmark within 45 N of 1000 N,
+        # commands of at most 1.3 V): the driver applies the last command until its watchdog trips. The CI
+        # failures of 9ed09fe here (a force-limit stop at 2513 N instead of the watchdog) were the start,
+        # not the kill: this graph has no start gate, the NPI came up last and its set-point had wound up
+        # meanwhile (test_a_late_joint_controller_starts_the_arm_as_from_rest)
         started = min(s for s, v in list(probe.applied.items()) if np.any(v))
         assert wait_until(lambda: probe.newest() >= started + 1_000_000_000, EVENT_S, probe.spin)
         graph.processes[killed].send_signal(signal.SIGKILL)
