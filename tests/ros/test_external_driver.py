@@ -163,6 +163,55 @@ def test_the_controllers_regulate_force_on_a_driver_written_from_the_contract(tm
     check_run(report, published, scenario)
 
 
+#: Simulated seconds of the lockstep external run: the benchmark's approach, contact and first hunts.
+LOCKSTEP_S = 3.0
+
+
+def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_start(tmp_path: Path) -> None:
+    """``--driver external --mode lockstep`` on hydro_sim started apart, as a user starts a driver with
+    simulated time: the graph computes, bit for bit, what the in-process loop computes from the start the
+    driver measured — the hold reference at the tool position of the first ``joint_states`` (encoder
+    counts), not the simulator's exact start (they differ by up to half a count: 0.07 mm here), which the
+    controllers cannot know on an arm."""
+    from hydro.graph.compose import graph_for
+    from hydro.graph.processes import Graph
+    from hydro.impedance.force_axis import tool_state
+    from hydro.loops.core import run_scenario
+    from hydro.scenario.wiring import resolve
+
+    data = yaml.safe_load((ROOT / "scenarios" / "benchmark.yaml").read_text())
+    data["duration"] = LOCKSTEP_S
+    path = tmp_path / "benchmark.yaml"
+    path.write_text(yaml.safe_dump(data))
+    scenario = load_scenario(path)
+    run = hydro_run(path, "--graph", "--driver", "external", "--mode", "lockstep", "--bag", tmp_path / "bag",
+                    "--json")  # fmt: skip
+    lines = Lines(run)
+    # the simulator as any lockstep driver: its own process, the scenario's plate and start, nothing else
+    driver = [n for n in graph_for(scenario, "lockstep") if n.name == "hydro_sim"]
+    try:
+        assert lines.wait_for("waiting for a driver", DEADLINE_S), "".join(lines.lines)
+        with Graph(driver, tmp_path / "driver"):
+            out, _ = run.communicate(timeout=DEADLINE_S + 60.0)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+    assert run.returncode == 0, "".join(lines.lines[-30:])
+    report = json.loads(out)
+    assert report["mode"] == "lockstep" and report["driver"] == "external"
+    graph = result_from_bag(Path(str(report["bag"])), scenario, "", int(str(report["first_stamp_ns"])))
+    # the in-process loop with the hold at the measured start ("fixed" at the first sample's tool position)
+    measured = tool_state(np.array(report["first_joints"]), np.zeros(3), resolve(scenario).params.a2)[0]
+    data["task"]["position"] = {"profile": "fixed", "xyz": [float(v) for v in measured]}
+    path.write_text(yaml.safe_dump(data))
+    loop = run_scenario(load_scenario(path))
+    assert len(graph.f) == len(loop.f) == scenario.n_steps, (len(graph.f), len(loop.f))
+    assert np.array_equal(graph.f, loop.f), float(np.max(np.abs(graph.f - loop.f)))
+    # and it is not the simulator's own start: the external graph was not handed the simulator's pose
+    assert not np.array_equal(measured, np.array(resolve(scenario).origin))
+
+
 def test_no_driver_is_a_clear_error_after_the_timeout(tmp_path: Path) -> None:
     run = hydro_run(_scenario(tmp_path), "--graph", "--driver", "external", "--mode", "realtime",
                     "--driver-timeout", "2", "--bag", tmp_path / "bag")  # fmt: skip
