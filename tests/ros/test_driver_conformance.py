@@ -366,6 +366,23 @@ def test_watchdog_closes_the_valves_when_commands_stop(
     )
 
 
+def test_safety_state_says_whether_the_valves_apply_commands(realtime: DriverProbe) -> None:
+    """``valves_closed`` is false while the driver applies commands and true once its watchdog has closed
+    them: the controllers hold while the valves are closed without a stop (no command applied yet,
+    hydro.safety.Freeze.holds_at), so a driver that reported them closed while applying would leave the
+    joint controllers repeating their first command."""
+    held = [0.0, 0.4, 0.0]
+    _command_until(
+        realtime, held, held, "safety_state valves open while commands apply",
+        until=lambda: bool(realtime.safety) and not realtime.safety[-1].valves_closed,
+    )  # fmt: skip
+    realtime.wait_for(
+        lambda: not _latest_applied(realtime).any() and realtime.safety[-1].valves_closed,
+        DEADLINE_S,
+        "safety_state valves closed after the watchdog closed them",
+    )
+
+
 def test_commands_are_saturated_at_u_max_and_reported(
     realtime: DriverProbe, record_property: Callable[[str, object], None]
 ) -> None:
