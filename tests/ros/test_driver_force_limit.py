@@ -97,7 +97,7 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
             resolution = params.get("encoder_resolution")
             assert limit > 0.0, "the driver declares no force_limit (README: the topic contract)"
             assert period > 0.0, "the driver declares no control_period (README: the topic contract)"
-            assert max(list(force.values()), default=0.0) <= limit, (
+            assert max(force.copy().values(), default=0.0) <= limit, (
                 "the force is above the limit before the push"
             )
             record_property("force_limit_n", limit)
@@ -110,14 +110,14 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
                     assert not chain.failed(), chain.failed()
                     return s is not None and s.latched and s.cause == s.CAUSE_FORCE_LIMIT
 
-                over = lambda: [t for t, f in list(force.items()) if f > limit]  # noqa: E731
+                over = lambda: [t for t, f in force.copy().items() if f > limit]  # noqa: E731
                 try:
                     probe.wait_for(latched, PUSH_S, "a force-limit stop")
                 except AssertionError:
+                    reached = max(force.copy().values(), default=0.0)
                     raise AssertionError(
                         f"no force-limit stop within {PUSH_S} s: the controllers pushed for "
-                        f"{OVER * limit:g} N, "
-                        f"the force reached {max(list(force.values()), default=0.0):.1f} N against the limit "
+                        f"{OVER * limit:g} N, the force reached {reached:.1f} N against the limit "
                         f"{limit:g} N; driver's state: {probe.safety[-1].reason!r}"
                     ) from None
                 state = probe.safety[-1]
@@ -126,7 +126,7 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
                 assert state.force_limit == limit, (state.force_limit, limit)  # the limit in force
                 # the controllers go on answering every sample while they hold: nothing may open a valve
                 probe.wait_for(
-                    lambda: max(list(applied), default=0) >= latched_at + round(50 * period * 1e9),
+                    lambda: max(applied.copy(), default=0) >= latched_at + round(50 * period * 1e9),
                     DEADLINE_S,
                     "50 actuator_states samples after the stop",
                 )
@@ -141,13 +141,13 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
                 f"latched {delay:.2f} samples after the first force over the limit "
                 f"({force[first_over]:.1f} N at {first_over} ns): the contract latches within one sample"
             )
-            after = {t: v for t, v in list(applied.items()) if t > latched_at + round(1.5 * period * 1e9)}
+            after = {t: v for t, v in applied.copy().items() if t > latched_at + round(1.5 * period * 1e9)}
             opened = [t for t, v in after.items() if np.any(v)]
             record_property("samples_checked_closed", len(after))
             assert after and not opened, f"valves open after the force-limit stop at {opened[:5]} ns"
             # the reset is refused while the force is above the limit (the valves closed hold the arm in the
             # plate; a driver whose force relaxes below it may accept the reset: not checked then)
-            newest = force[max(list(force))]
+            newest = force[max(force.copy())]
             record_property("force_at_reset_n", newest)
             if newest > limit:
                 probe.reset_estop(expect_success=False)

@@ -207,38 +207,45 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
 ) -> None:
     graph = _graph(benchmark.with_(duration=600.0), "realtime", tmp_path)
     with graph:
-        assert wait_until(lambda: any(np.any(v) for v in list(probe.applied.values())), STARTUP_S, probe.spin)
+        assert wait_until(
+            lambda: any(np.any(v) for v in probe.applied.copy().values()), STARTUP_S, probe.spin
+        )
         # killed in regulation, one second after the first command (the benchmark within 45 N of 1000 N,
         # commands of at most 1.3 V): the driver applies the last command until its watchdog trips. The CI
         # failures of 9ed09fe here (a force-limit stop at 2513 N instead of the watchdog) were the start,
         # not the kill: this graph has no start gate, the NPI came up last and its set-point had wound up
         # meanwhile (test_a_late_joint_controller_starts_the_arm_as_from_rest)
-        started = min(s for s, v in list(probe.applied.items()) if np.any(v))
+        started = min(s for s, v in probe.applied.copy().items() if np.any(v))
         assert wait_until(lambda: probe.newest() >= started + 1_000_000_000, EVENT_S, probe.spin)
         graph.processes[killed].send_signal(signal.SIGKILL)
         killed_at = probe.newest()
 
-        def tripped_by_the_kill() -> bool:
-            """A watchdog hold stamped at or after the newest sample heard at the kill (the driver is at
-            that sample or later: a trip of a CPU stall before the kill — 97 per 10 min at load 15-30 —
-            is stamped earlier)."""
-            return any(
-                s.hold and s.cause == s.CAUSE_WATCHDOG and _stamp(s) >= killed_at for s in list(probe.safety)
-            )
+        def final_hold() -> Any:
+            """The state in force if it is a watchdog hold stamped at or after the newest sample heard at
+            the kill (the driver is at that sample or later). Under load the watchdog also trips on CPU
+            stalls and reopens with the next fresh command (97 per 10 min at load 15-30; about one a second
+            in CI at load 8 with a 83 ms chain latency): such a trip just before the kill, stamped after the
+            probe's newest sample, is followed by a running state — only the last hold is the kill's."""
+            states = list(probe.safety)
+            last = states[-1] if states else None
+            if last is None or not (last.hold and last.cause == last.CAUSE_WATCHDOG):
+                return None
+            return last if _stamp(last) >= killed_at else None
+
+        def held_half_a_second() -> bool:
+            hold = final_hold()
+            return hold is not None and probe.newest() >= _stamp(hold) + 500_000_000
 
         states = lambda: [(s.cause, s.hold, _stamp(s)) for s in list(probe.safety)[-6:]]  # noqa: E731
-        assert wait_until(tripped_by_the_kill, EVENT_S, probe.spin), (killed_at, states())
-        held_from = min(
-            _stamp(s)
-            for s in probe.safety
-            if s.hold and s.cause == s.CAUSE_WATCHDOG and _stamp(s) >= killed_at
-        )
-        assert wait_until(lambda: probe.newest() >= held_from + 500_000_000, EVENT_S, probe.spin)
-        late = [s for s in list(probe.applied) if s > held_from + T_NS]
+        assert wait_until(held_half_a_second, EVENT_S, probe.spin), (killed_at, states())
+        hold = final_hold()
+        assert hold is not None, (killed_at, states())  # no state after the kill's hold
+        held_from = _stamp(hold)
+        late = [s for s in probe.applied.copy() if s > held_from + T_NS]
         assert late and not any(np.any(probe.applied[s]) for s in late)  # the valves stay closed
         assert held_from > killed_at - 500_000_000
         if killed == "impedance_filter":  # the modifier still runs: it holds its reference
-            held = [v for s, v in list(probe.reference.items()) if s > held_from + 2 * T_NS]
+            held = [v for s, v in probe.reference.copy().items() if s > held_from + 2 * T_NS]
             assert held and len(set(held)) == 1
         assert graph.failed() == {killed: -signal.SIGKILL}
 
@@ -270,16 +277,16 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     npi = [n for n in nodes if n.name == "npi_controller"]
     with Graph(first, tmp_path / "first"):
         assert wait_until(lambda: probe.reference, STARTUP_S, probe.spin), "no position_reference"
-        since = min(probe.reference)
+        since = min(probe.reference.copy())
         assert wait_until(lambda: probe.newest() >= since + round(LATE_S * 1e9), EVENT_S, probe.spin)
-        held = probe.reference[max(list(probe.reference))]
+        held = probe.reference[max(probe.reference.copy())]
         with Graph(npi, tmp_path / "npi") as late:
-            applied = lambda: [s for s, v in list(probe.applied.items()) if np.any(v)]  # noqa: E731
+            applied = lambda: [s for s, v in probe.applied.copy().items() if np.any(v)]  # noqa: E731
             assert wait_until(lambda: bool(applied()), STARTUP_S, probe.spin), late.failed()
             started = min(applied())
             end = started + round(START_S * 1e9)
             assert wait_until(lambda: probe.newest() >= end, EVENT_S, probe.spin)
-    force = [f for s, f in list(probe.force.items()) if started <= s <= end]
+    force = [f for s, f in probe.force.copy().items() if started <= s <= end]
     stops = [s.reason for s in list(probe.safety) if s.latched]
     loop = run_scenario(benchmark.with_(duration=START_S))
     peak, loop_peak = max(force), float(np.max(loop.f))
@@ -290,7 +297,7 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
 
     waited = [
         x
-        for s, x in list(probe.reference.items())
+        for s, x in probe.reference.copy().items()
         if since + (CLOSED_HOLD_AFTER_SAMPLES + 1) * T_NS < s < started - T_NS
     ]
     assert waited and len(set(waited)) == 1 and waited[-1] == held, sorted(set(waited))[:5]
