@@ -6,8 +6,11 @@
 # Position cases are "<law>:<input>" of the position study (inputs: large/small_step_ramp, large/small_sine),
 # plus "npi_without_k_a:<sine>" (the law of Figs 4.37–4.40: NPI with k_a = 0) and "fig_4_35:cosine".
 # Tolerances: one joint-2 encoder count (0.028°) where the thesis speaks of hunting or of an improvement one
-# can see; the thesis's own numbers (0.05°, 0.2°, "an order of magnitude"); the impedance study's 10 % of the
-# target's figures (issue 5).
+# can see (a hunting amplitude is half the peak-to-peak of the encoder reading, a multiple of half a count,
+# 0.0140000003°: "more than one count" is read as > 0.0281 and "at most one count" as < 0.0281, so that a
+# ±1-count flicker is not hunting by the 5e-10° that the plant's 4.886922e-4 rad lies above 0.028°); the
+# thesis's own numbers (0.05°, 0.2°, "an order of magnitude"); the impedance study's 10 % of the target's
+# figures (issue 5).
 #
 # measured_miss: the claim does not hold on this plant as measured (commit named), the reason measured;
 # its test is a strict expected failure.
@@ -49,7 +52,7 @@ claims:
     source: "4.2.3, Figs 4.14/4.15"
     thesis: "The slight oscillations about the set-point in steady-state (also called hunting) is due to high integral gain combined with the joint stick-slip friction"
     metric: "anti-wind-up hunting after the small step (half peak-to-peak, regulation window) > one encoder count (0.028°)"
-    check: {kind: above, case: "pi_antiwindup:small_step_ramp", metric: hunting_amplitude_deg, limit: 0.028}
+    check: {kind: above, case: "pi_antiwindup:small_step_ramp", metric: hunting_amplitude_deg, limit: 0.0281}
     measured_miss: "measured at 4fc0f47 (small step cut at 11 s): the anti-wind-up law's hunting after the small step is 0.014°, half an encoder count, like every law's: the simulated joint does not stick and slip around the set-point (issue 15 item 3, the plant's friction against ch. 4's stick-slip evidence, was not done in this change)"
   - id: c4.rv.regulates_large
     study: position

@@ -32,7 +32,11 @@ from hydro.studies.position_metrics import METRICS, SETTLING_BAND_DEG, all_metri
 from hydro.studies.position_report import report_markdown
 
 JOINT = 1  #: joint 2 (shoulder, up/down link) — index in q
-ENCODER_DEG = 0.028  #: joint 2's encoder resolution (thesis ch. 3), for the ranking's "hunts" threshold
+#: a law "hunts" when its hunting amplitude (half the peak-to-peak of the encoder reading, a multiple of
+#: half a count) is more than one joint-2 encoder count (0.028°, thesis ch. 3), i.e. ≥ 1.5 counts. Not
+#: ``> 0.028``: the count is 4.886922e-4 rad = 0.0280000005°, so a ±1-count flicker would pass that by
+#: round-off (claims_ch4.yaml reads "more than one count" as > 0.0281 too)
+HUNTS_ABOVE_DEG = 0.0281
 Metrics = dict[str, float | None]
 
 
@@ -236,7 +240,7 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
         add(
             "α tied to the set-point velocity (4.9) reduces the fixed-α law's steady-state hunting "
             "(Figs 4.22–4.27; small step: the fixed-α law hunts, half peak-to-peak > one count, α(θ̇_d) less)",
-            hunt["modified_rate_varying"] > ENCODER_DEG
+            hunt["modified_rate_varying"] > HUNTS_ABOVE_DEG
             and hunt["modified_rate_varying_alpha"] < hunt["modified_rate_varying"],
             f"hunting amplitude fixed α {hunt['modified_rate_varying']:.3f}°, "
             f"α(θ̇_d) {hunt['modified_rate_varying_alpha']:.3f}°",
