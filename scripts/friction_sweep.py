@@ -70,6 +70,50 @@ CANDIDATES: dict[str, dict[str, float]] = {
     "s3000_c300": {J2 + "static_friction": 3000.0, J2 + "coulomb_friction": 300.0},
     "s3000_c1500": {J2 + "static_friction": 3000.0, J2 + "coulomb_friction": 1500.0},
     "s4000_c400": {J2 + "static_friction": 4000.0, J2 + "coulomb_friction": 400.0},
+    # the rest of the exploration: near the first hunting sets, Coulomb ratios, Stribeck, viscous, deadband
+    **{
+        f"s{f:.0f}_c{c:.0f}": {J2 + "static_friction": f, J2 + "coulomb_friction": c}
+        for f, c in (
+            (300.0, 150.0),
+            (400.0, 200.0),
+            (500.0, 100.0),
+            (2000.0, 200.0),
+            (2200.0, 110.0),
+            (2200.0, 440.0),
+            (2500.0, 500.0),
+            (2500.0, 1250.0),
+            (2800.0, 700.0),
+            (3500.0, 350.0),
+        )
+    },
+    "s500_c250_viscous_1750": {
+        J2 + "static_friction": 500.0,
+        J2 + "coulomb_friction": 250.0,
+        J2 + "viscous_friction": 1750.0,
+    },
+    "s1000_c200_vs_0.02": {
+        J2 + "static_friction": 1000.0,
+        J2 + "coulomb_friction": 200.0,
+        J2 + "stribeck_velocity": 0.02,
+    },
+    "s2200_c220_vs_0.002": {
+        J2 + "static_friction": 2200.0,
+        J2 + "coulomb_friction": 220.0,
+        J2 + "stribeck_velocity": 0.002,
+    },
+    "s3000_c300_vs_0.02": {
+        J2 + "static_friction": 3000.0,
+        J2 + "coulomb_friction": 300.0,
+        J2 + "stribeck_velocity": 0.02,
+    },
+    **{
+        f"s{f:.0f}_c{c:.0f}_overlap_1.1V": {
+            J2 + "static_friction": f,
+            J2 + "coulomb_friction": c,
+            "valve.overlap": 2.772e-4,
+        }
+        for f, c in ((1500.0, 300.0), (2000.0, 200.0), (2500.0, 250.0))
+    },
 }
 #: joint 2 held: stiction far above the ≈ 6 kN·m stall torque (7 MPa × A_a × r)
 HELD = {J2 + "static_friction": 1.0e6}
