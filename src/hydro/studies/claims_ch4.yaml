@@ -53,7 +53,7 @@ claims:
     thesis: "The slight oscillations about the set-point in steady-state (also called hunting) is due to high integral gain combined with the joint stick-slip friction"
     metric: "anti-wind-up hunting after the small step (half peak-to-peak, regulation window) > one encoder count (0.028°)"
     check: {kind: above, case: "pi_antiwindup:small_step_ramp", metric: hunting_amplitude_deg, limit: 0.0281}
-    measured_miss: "measured at 4fc0f47 (small step cut at 11 s): the anti-wind-up law's hunting after the small step is 0.014°, half an encoder count, like every law's: the simulated joint does not stick and slip around the set-point (issue 15 item 3, the plant's friction against ch. 4's stick-slip evidence, was not done in this change)"
+    measured_miss: "measured at 018294e (small step cut at 11 s): the anti-wind-up law's hunting after the small step is 0.014°, half an encoder count, like every law's: the simulated joint does not stick and slip around the set-point. In the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md) it hunts more than one count only from ≈ 2200 N·m of joint-2 static friction (37 % of the 6.0 kN·m stall torque; 200 N·m packaged), erratically (0.056°, 0.028°, 0.042° at static 2200, 2100, 2300 N·m with Coulomb = static/10), and in all 12 such sets the modified law stops tracking the small ramp better than Morse's (c4.mrv.tracks_small, holding today); at 2200/220 N·m the NPI hunts 0.042° itself and regulates to 0.048° (bound 0.05°), and 8 ch. 5 claims that hold today stop holding (43 of 61 hold, under the 80 % bar); at 2500/250 N·m the NPI's 0.05° (0.052°) and the k_p = 950 V/rad probe (0.094° > 0.084°) fail too. The NPI targets and k_p stability win; the friction stays (unimate.yaml, joint_2.static_friction)"
   - id: c4.rv.regulates_large
     study: position
     source: "4.2.4, Figs 4.18/4.19"
@@ -102,14 +102,14 @@ claims:
     thesis: "Figs. 4.22 and 4.23 show a fast step response with almost no overshoot"
     metric: "overshoot of the fixed-α modified law on the large step < 0.2°"
     check: {kind: ranking, text: "the modified law (4.8, fixed α) steps with almost no overshoot"}
-    measured_miss: "measured at 2765e910 and again after this issue's fixes: the fixed-α modified law overshoots the large step by 2.44° (small step 0.62°): at the ~11 °/s saturated return speed α/(α + ė²) = 15000/15121 leaks the integral at only ~4 /s while the 10° error accumulates (wind-up); α(θ̇_d) of (4.9) removes it (0.028°)"
+    measured_miss: "measured at 2765e910 and again at 018294e: the fixed-α modified law overshoots the large step by 2.44° (small step 0.62°): at the ~11 °/s saturated return speed α/(α + ė²) = 15000/15121 leaks the integral at only ~4 /s while the 10° error accumulates (wind-up); α(θ̇_d) of (4.9) removes it (0.028°). Not friction: it fails under every set of the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md)"
   - id: c4.mrv_alpha.less_hunting
     study: position
     source: "4.2.5, Figs 4.22–4.27"
     thesis: "the larger α incorporated in modified method leads to a stronger integral during the steady-state which leads to hunting due to stick-slip friction ... this modification reduces the hunting effect seen in the steady state portions of Figs. 4.22 and 4.23"
     metric: "small step: the fixed-α law hunts (> one count) and α(θ̇_d) less"
     check: {kind: ranking, text: "α tied to the set-point velocity (4.9) reduces"}
-    measured_miss: "measured at 2765e910: the fixed-α law does not hunt after the small step (hunting amplitude 0.014°, a one-count flicker, the same as with α(θ̇_d)); no stick-slip hunting as in the thesis's Figs 4.22–4.23 appears on this plant (its friction was not revisited in issue 15)"
+    measured_miss: "measured at 018294e: the fixed-α law does not hunt after the small step (0.014°, a one-count flicker, the same as with α(θ̇_d)). In the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md) the fixed-α law hunts more than one count only where the NPI misses its 0.05°, and α(θ̇_d) hunts as much there (0.042° both at static 2200 / Coulomb 220 N·m, 0.056° both at 4000/400); it hunts less only at 3000/300 N·m (0.042° vs 0.056°), where the NPI regulates to 0.056° and the k_p = 950 V/rad probe shows 0.104°"
   - id: c4.dbc.bang_bang
     study: position
     source: "4.2.6, Fig. 4.31"
@@ -122,7 +122,7 @@ claims:
     thesis: "the first second of tracking a θ_d(t) = 0.1 − 0.1 cos(t) function ... (static friction broken at t ≈ 0.84 s)"
     metric: "first time the true joint-2 angle moved 0.001° under the modified law with α(θ̇_d), θ_d in degrees; within ±0.1 s of 0.84 s"
     check: {kind: within, case: "fig_4_35:cosine", metric: breakaway_s, value: 0.84, tolerance: 0.1}
-    measured_miss: "measured at 4fc0f47: following θ_d = 0.1 − 0.1 cos t (degrees) under the modified law with α(θ̇_d), joint 2 first moves (0.001°) at 0.446 s, not ≈ 0.84 s: the simulated stiction (static = 2 × Coulomb, 0.95 V breakaway) is overcome when the set-point has moved 0.01°; the thesis's later breakaway asks for a stronger static friction or a larger valve deadband (plant friction not revisited here)"
+    measured_miss: "measured at 018294e: following θ_d = 0.1 − 0.1 cos t (degrees) under the modified law with α(θ̇_d), joint 2 first moves (0.001°) at 0.446 s, not ≈ 0.84 s. No friction or deadband reaches the window (scripts/friction_sweep.py): with joint 2 held, the law's command (k_p = 950 V/rad, k_i = 38 000 V/(rad·s)) passes 0.9 V at 0.412 s and reaches the 3 V rail at 0.628 s, and an open valve builds the chamber pressure in tens of ms; breakaway comes at 0.468/0.498/0.522/0.548 s with static friction 1000/3000/5000/6300 N·m (from 6400 N·m, above the stall torque plus gravity, the joint never moves) and at 0.522/0.572/0.614/0.664 s with a 1.5/2.0/2.5/2.9 V valve deadband. 0.84 s needs an integral slower than this law's with the gains as gains.yaml reads them, or another law (the thesis does not name the one of Fig. 4.35)"
   - id: c4.fig4_37_40.augmentation
     study: position
     source: "4.2.6, Figs 4.37–4.40"
@@ -135,21 +135,21 @@ claims:
     thesis: "Fig. 4.44 gives the most striking illustration of the improvement in set-point tracking. The manipulator can now follow the sine wave closely"
     metric: "max tracking error on the small sine with k_a = 150 below the law without k_a by more than one encoder count (0.028°)"
     check: {kind: compare, case: "npi:small_sine", other: "npi_without_k_a:small_sine", metric: max_tracking_error_deg, op: "<", margin: 0.028}
-    measured_miss: "measured at 4fc0f47 (small sine cut at 6 s): max tracking error 0.0472° with k_a = 150 ms² and 0.0480° without k_a — no visible effect of the braking term; on this plant the NPI without k_a already follows the small sine within two counts, so there is no overshoot for (4.12) to remove"
+    measured_miss: "measured at 018294e (small sine cut at 6 s): max tracking error 0.0472° with k_a = 150 ms² and 0.0480° without k_a — no visible effect; on this plant the NPI without k_a already follows the small sine within two counts, so there is no overshoot for (4.12) to remove. In the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md) the braking term's gain grows with the stiction but stays under one count: 0.026° at static 2500 / Coulomb 1250 N·m (NPI regulation 0.036°), 0.0279° at 2500/250 N·m with a 1.1 V deadband, where the NPI regulates to 0.056°"
   - id: c4.npi.best_small_sine
     study: position
     source: "4.2.7/4.4, Fig. 4.44"
     thesis: "Three nonlinear modifications to a conventional linear PI controller ... increased its high-frequency low-amplitude tracking capability"
     metric: "NPI has the lowest RMS error of every law on the small sine"
     check: {kind: ranking, text: "NPI follows the small sine best"}
-    measured_miss: "measured at 2765e910 (small sine cut at 6 s): RMS error deadband_comp 0.010°, deadband_hysteresis 0.010°, NPI 0.015° (uniform quantisation alone gives 0.028°/√12 = 0.008°); it stays so with a 5 ms valve lag (3.23) (0.0095° vs 0.015°) and with a 1.1 V valve deadband against the 0.9 V compensation (0.010° vs 0.017°): the compensator's bang-bang switching (11.7 jumps/s vs NPI 0) costs no accuracy here"
+    measured_miss: "measured at 018294e (small sine cut at 6 s): RMS error deadband_comp 0.0097°, deadband_hysteresis 0.0097°, NPI 0.0148° (uniform quantisation alone gives 0.028°/√12 = 0.008°); it stays so with a 5 ms valve lag (3.23) (0.0095° vs 0.015°, at 2765e910) and with a 1.1 V valve deadband against the 0.9 V compensation (0.010° vs 0.017°): the compensator's bang-bang switching (11.7 jumps/s vs NPI 0) costs no accuracy here. In the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md) the NPI is best only at static friction 2500 and 4000 N·m, where it misses its own 0.05° regulation (0.052°, 0.064°)"
   - id: c4.npi.order_of_magnitude
     study: position
     source: "4.4"
     thesis: "Three nonlinear modifications to a conventional linear PI controller ... increased its high-frequency low-amplitude tracking capability by an order of magnitude"
     metric: "RMS error on the small sine: PI's at least 10 × the NPI's"
     check: {kind: compare, case: "pi:small_sine", other: "npi:small_sine", metric: rms_tracking_error_deg, op: ">", factor: 10.0}
-    measured_miss: "measured at 4fc0f47 (small sine cut at 6 s): RMS error on the small sine PI 0.046°, NPI 0.0148°: 3.1 ×, not 10 ×; PI follows the small sine far better here than in the thesis's Fig. 4.12 (the plant's stiction does not stall it)"
+    measured_miss: "measured at 018294e (small sine cut at 6 s): RMS error on the small sine PI 0.046°, NPI 0.0148°: 3.1 ×, not 10 ×; PI follows the small sine far better here than in the thesis's Fig. 4.12 (the plant's stiction does not stall it). More stiction narrows the gap rather than widening it (the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md)): 2.0 × at static 2500 / Coulomb 250 N·m, 1.3 × at 4000/400 N·m — the NPI's error grows faster than PI's"
   - id: c4.npi.regulates_large
     study: position
     source: "4.2.8/4.4"
