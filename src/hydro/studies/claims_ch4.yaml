@@ -142,7 +142,7 @@ claims:
     thesis: "Three nonlinear modifications to a conventional linear PI controller ... increased its high-frequency low-amplitude tracking capability"
     metric: "NPI has the lowest RMS error of every law on the small sine"
     check: {kind: ranking, text: "NPI follows the small sine best"}
-    measured_miss: "measured at 018294e (small sine cut at 6 s): RMS error deadband_comp 0.0097°, deadband_hysteresis 0.0097°, NPI 0.0148° (uniform quantisation alone gives 0.028°/√12 = 0.008°); it stays so with a 5 ms valve lag (3.23) (0.0095° vs 0.015°, at 2765e910) and with a 1.1 V valve deadband against the 0.9 V compensation (0.010° vs 0.017°): the compensator's bang-bang switching (11.7 jumps/s vs NPI 0) costs no accuracy here. In the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md) the NPI is best only at static friction 2500 and 4000 N·m, where it misses its own 0.05° regulation (0.052°, 0.064°)"
+    measured_miss: "measured at 018294e (small sine cut at 6 s): RMS error deadband_comp 0.0097°, deadband_hysteresis 0.0097°, NPI 0.0148° (uniform quantisation alone gives 0.028°/√12 = 0.008°); it stays so with a 5 ms valve lag (3.23) (0.0095° vs 0.015°, at 2765e910) and with a 1.1 V valve deadband against the 0.9 V compensation (0.010° vs 0.017°): the compensator's bang-bang switching (11.7 jumps/s vs NPI 0) costs no accuracy here. In the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md) the NPI is best on the small sine only from 2200 N·m of static friction (7 of 37 sets), and each of those sets loses claims that hold today (the NPI's 0.05° regulation or the augmentation of Figs 4.37–4.40 among them)"
   - id: c4.npi.order_of_magnitude
     study: position
     source: "4.4"
