@@ -13,17 +13,23 @@ from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from hydro.control.gains import LAWS, load_gains
 from hydro.control.setpoints import benchmark, shortened
+from hydro.plant.params import DEFAULT_PATH, load_params
 from hydro.studies import claims as thesis
 from hydro.studies.position import (
+    BREAKAWAY_LAW,
+    JOINT,
     Metrics,
     PlantSetup,
     claim_measurements,
+    cosine_bench,
     default_plant_setup,
     extra_claim_metrics,
     joint_metrics,
@@ -121,3 +127,23 @@ def test_every_ranking_check_is_a_listed_claim(measured: thesis.Measurements) ->
     listed = [str(c.check["text"]) for c in CLAIMS if c.check["kind"] == "ranking"]
     for text in measured.ranking:
         assert sum(text.startswith(prefix) for prefix in listed) == 1, text
+
+
+def test_fig_4_35_window_is_out_of_reach_of_the_plant_friction(tmp_path: Path) -> None:
+    """Why c4.fig4_35.breakaway misses (docs/assumptions.md): with joint 2 held by a stiction far above its
+    ≈ 6 kN·m stall torque, the breakaway law's command on θ_d = 0.1 − 0.1 cos t reaches the 3 V rail before
+    the claim's window opens (0.84 − 0.1 s), so on any friction that lets the arm move at all the valve is
+    wide open, and the arm away, before it. Fails (and the miss's reason is to be revisited) if the law or
+    its gains ever build the command more slowly."""
+    base = Path(os.environ.get("HYDRO_PLANT_PARAMS") or DEFAULT_PATH)  # as the setup fixture
+    tree = yaml.safe_load(base.read_text())
+    tree["joints"]["joint_2"]["static_friction"]["value"] = 1.0e6
+    held = tmp_path / "held.yaml"
+    held.write_text(yaml.safe_dump(tree, allow_unicode=True))
+    bench = cosine_bench(DT)
+    setup = default_plant_setup(params_path=held)
+    result = run_one(setup, BREAKAWAY_LAW, bench, load_gains("simulation"), DT)
+    assert np.all(result.q_true[:, JOINT] == result.q_true[0, JOINT])  # held throughout
+    at_rail = result.u[:, JOINT] >= load_params(held).u_max - 1e-9
+    assert at_rail.any()
+    assert bench.t[np.argmax(at_rail)] < 0.84 - 0.1
