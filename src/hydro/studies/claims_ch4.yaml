@@ -109,7 +109,7 @@ claims:
     thesis: "the larger α incorporated in modified method leads to a stronger integral during the steady-state which leads to hunting due to stick-slip friction ... this modification reduces the hunting effect seen in the steady state portions of Figs. 4.22 and 4.23"
     metric: "small step: the fixed-α law hunts (> one count) and α(θ̇_d) less"
     check: {kind: ranking, text: "α tied to the set-point velocity (4.9) reduces"}
-    measured_miss: "measured at 018294e: the fixed-α law does not hunt after the small step (0.014°, a one-count flicker, the same as with α(θ̇_d)). In the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md) the fixed-α law hunts more than one count only where the NPI misses its 0.05°, and α(θ̇_d) hunts as much there (0.042° both at static 2200 / Coulomb 220 N·m, 0.056° both at 4000/400); it hunts less only at 3000/300 N·m (0.042° vs 0.056°), where the NPI regulates to 0.056° and the k_p = 950 V/rad probe shows 0.104°"
+    measured_miss: "measured at 018294e: the fixed-α law does not hunt after the small step (0.014°, a one-count flicker, the same as with α(θ̇_d)). In the friction sweep of issue 15 item 3 (scripts/friction_sweep.py, docs/assumptions.md) the fixed-α law hunts more than one count in 10 of 37 sets, all from 2200 N·m of static friction, where the NPI regulates to 0.048–0.064° (bound 0.05°), and α(θ̇_d) hunts as much in 8 of them (0.042° both at static 2200 / Coulomb 220 N·m, 0.056° both at 4000/400); it hunts less only at 3000/300 N·m (Stribeck 0.005 or 0.02 rad/s: 0.042° vs 0.056°), where the NPI regulates to 0.056° and the k_p = 950 V/rad probe shows 0.10°"
   - id: c4.dbc.bang_bang
     study: position
     source: "4.2.6, Fig. 4.31"
