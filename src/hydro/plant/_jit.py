@@ -23,6 +23,32 @@ def kernel(function: _F) -> _F:
     return cast(_F, numba.njit(cache=True, error_model="numpy")(function))
 
 
+def inline_kernel(function: _F) -> _F:
+    """:func:`kernel` inlined into its compiled callers (``inline="always"``, numba's IR inlining).
+
+    For the helpers of the step loop: a call that is not inlined costs the reference counting of every
+    array it is passed (an atomic increment and decrement each) and stops LLVM from sharing work across it;
+    inlined, :func:`hydro.plant.simulator.advance_steps` is one function. The arithmetic is the same
+    (no fast-math; LLVM does not reorder floating-point operations without it), so are the floats.
+    The callers here are ``error_model="numpy"`` kernels too, so division semantics do not change.
+    """
+    return cast(_F, numba.njit(cache=True, error_model="numpy", inline="always")(function))
+
+
+def step_kernel(function: _F) -> _F:
+    """:func:`kernel` without numba's reference counting (``_nrt=False``), for a loop that allocates nothing.
+
+    numba counts references to every array a compiled function binds, with an atomic increment and
+    decrement (``NRT_incref``/``NRT_decref``) each time an array is passed to an inlined helper: in the
+    plant's step loop, dozens per step, as much as its hydraulics. Without the runtime the function cannot
+    allocate (compilation fails if it tries) nor return an array; it reads and writes the caller's arrays,
+    whose references the caller holds. Its helpers must be inlined (:func:`inline_kernel`) to be compiled
+    the same way. ``_nrt`` is a numba compiler option (``numba.core.options``), not in its documented API.
+    """
+    options: dict[str, Any] = {"cache": True, "error_model": "numpy", "_nrt": False}
+    return cast(_F, numba.njit(**options)(function))
+
+
 def drop_stale_cache(module: Path, sources: Sequence[Path]) -> None:
     """Delete ``module``'s numba cache when one of ``sources`` (every file its kernels compile in) changed.
 

@@ -75,6 +75,7 @@ __all__ = [
     "potential_energy",
     "pseudo_inertia_matrix",
     "rigid_body_terms_into",
+    "rigid_body_terms_sc_into",
     "velocity_terms",
     "velocity_terms_into",
     "velocity_terms_reference",
@@ -93,7 +94,14 @@ def _rigid_body_terms(
 
     Returns ``(D11, D12, D13, D22, D23, D33, h1, h2, h3, D1, D2, D3)`` with ``h_i = Σ_jk D_ijk q̇_j q̇_k``.
     """
-    s2, c2 = np.sin(q[1]), np.cos(q[1])
+    return _rigid_body_terms_sc(np.sin(q[1]), np.cos(q[1]), q, qd, a2, d2, links, g)
+
+
+@njit_cached
+def _rigid_body_terms_sc(
+    s2: float, c2: float, q: FloatArray, qd: FloatArray, a2: float, d2: float, links: FloatArray, g: float
+) -> Terms:
+    """:func:`_rigid_body_terms` given ``s2, c2 = sin θ2, cos θ2`` (an integrator that has them already)."""
     d3 = q[2]
     # Second moments S = ∫u uᵀ dm and first moments H = ∫u dm of links 2 and 3 about the shoulder centre,
     # in the frame-2 axes: a point at r in link p's frame is at u = r + (−a2, d2, δ_p), δ_2 = 0, δ_3 = d3.
@@ -268,7 +276,42 @@ def rigid_body_terms_into(
     For an integrator that solves (3.11) itself (e.g. together with stick-slip friction): one evaluation
     of the shared sines and link moments instead of three.
     """
-    d11, d12, d13, d22, d23, d33, h1, h2, h3, g1, g2, g3 = _rigid_body_terms(q, qd, a2, d2, links, g)
+    s2, c2 = np.sin(q[1]), np.cos(q[1])
+    rigid_body_terms_sc_into(
+        s2,
+        c2,
+        q,
+        qd,
+        a2,
+        d2,
+        links,
+        actuator_inertia,
+        g,
+        mass_out,
+        velocity_out,
+        gravity_out,
+    )
+
+
+@njit_cached
+def rigid_body_terms_sc_into(
+    s2: float,
+    c2: float,
+    q: FloatArray,
+    qd: FloatArray,
+    a2: float,
+    d2: float,
+    links: FloatArray,
+    actuator_inertia: FloatArray,
+    g: float,
+    mass_out: FloatArray,
+    velocity_out: FloatArray,
+    gravity_out: FloatArray,
+) -> None:
+    """:func:`rigid_body_terms_into` given ``s2, c2 = sin θ2, cos θ2`` (computed once per step by the
+    integrator for the kinematics too: the same floats, one sine and cosine fewer)."""
+    terms = _rigid_body_terms_sc(s2, c2, q, qd, a2, d2, links, g)
+    d11, d12, d13, d22, d23, d33, h1, h2, h3, g1, g2, g3 = terms
     mass_out[0, 0] = d11 + actuator_inertia[0]
     mass_out[1, 1] = d22 + actuator_inertia[1]
     mass_out[2, 2] = d33 + actuator_inertia[2]

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from hydro.plant._jit import kernel
+from hydro.plant._jit import inline_kernel, kernel
 
 
 @kernel
@@ -33,7 +33,7 @@ def slip_friction(
     return -math.copysign(level, velocity) - viscous * velocity
 
 
-@kernel
+@inline_kernel
 def _solve_free(M: np.ndarray, rhs: np.ndarray, stuck: np.ndarray, accel: np.ndarray) -> None:
     """accel[free] = M[free, free]⁻¹ rhs[free], accel[stuck] = 0.
 
@@ -59,7 +59,7 @@ def _solve_free(M: np.ndarray, rhs: np.ndarray, stuck: np.ndarray, accel: np.nda
     accel[2] = (c02 * b0 + (m01 * m02 - m00 * m12) * b1 + (m00 * m11 - m01 * m01) * b2) / det
 
 
-@kernel
+@inline_kernel
 def joint_accelerations_with_friction(
     M: np.ndarray,
     tau: np.ndarray,

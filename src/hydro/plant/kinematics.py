@@ -135,8 +135,9 @@ def jacobian(q: FloatArray, a2: float) -> FloatArray:
 @njit_cached
 def forward_kinematics_and_jacobian_into(
     q: FloatArray, a2: float, p_out: FloatArray, j_out: FloatArray
-) -> None:
-    """Tool position (3.8) into ``p_out`` and Jacobian (3.10) into ``j_out``, sharing one set of sines.
+) -> tuple[float, float]:
+    """Tool position (3.8) into ``p_out`` and Jacobian (3.10) into ``j_out``, sharing one set of sines;
+    returns ``(sin θ2, cos θ2)`` for the dynamics of the same step.
 
     For an integrator that needs both at every step (contact penetration and ``Jᵀ F``).
     """
@@ -156,6 +157,7 @@ def forward_kinematics_and_jacobian_into(
     j_out[0, 2] = c1 * c2
     j_out[1, 2] = s1 * c2
     j_out[2, 2] = -s2
+    return s2, c2
 
 
 @njit_cached

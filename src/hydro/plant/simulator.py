@@ -21,11 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from hydro.plant._jit import drop_stale_cache, kernel
-from hydro.plant.dynamics import rigid_body_terms_into
+from hydro.plant._jit import drop_stale_cache, inline_kernel, kernel, step_kernel
+from hydro.plant.dynamics import rigid_body_terms_sc_into
 from hydro.plant.friction import joint_accelerations_with_friction
 from hydro.plant.hydraulics import chamber_volumes, port_area, pressure_step, valve_flows
-from hydro.plant.kinematics import forward_kinematics_and_jacobian_into, forward_kinematics_into, jacobian
+from hydro.plant.kinematics import forward_kinematics_and_jacobian_into
 from hydro.plant.params import PlantParams
 
 #: Every file the step loop compiles in (numba notices changes of this one only): see drop_stale_cache.
@@ -118,7 +118,7 @@ def quantise(value: float, resolution: float) -> float:
     return math.floor(value / resolution + 0.5) * resolution
 
 
-@kernel
+@inline_kernel
 def contact(
     state: np.ndarray, g: np.ndarray, position: np.ndarray, velocity: np.ndarray
 ) -> tuple[float, float, float]:
@@ -143,7 +143,7 @@ def contact(
     return force, g[G_KS] * squeeze, pen
 
 
-@kernel
+@inline_kernel
 def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, force: float) -> None:
     """Advance the plate deflection w (3.14b) when the sensor is compliant."""
     dt = g[G_DT]
@@ -164,7 +164,7 @@ def _plate_step(state: np.ndarray, g: np.ndarray, pen: float, pen_rate: float, f
     state[S_W] = w_new
 
 
-@kernel
+@step_kernel
 def advance_steps(
     state: np.ndarray,
     u: np.ndarray,
@@ -205,9 +205,10 @@ def advance_steps(
     have_area = False
     for _ in range(n_steps):
         t = state[S_STEP] * dt
-        p_s = g[G_PS] + g[G_RIPA] * math.sin(two_pi_f * t)
+        # without ripple (the default) p_s + 0·sin(…) is p_s itself: the sine is skipped, not the float
+        p_s = g[G_PS] + g[G_RIPA] * math.sin(two_pi_f * t) if g[G_RIPA] != 0.0 else g[G_PS]
         p_relief = g[G_PS] + g[G_RIPA]  # port relief valves: at the highest supply pressure
-        forward_kinematics_and_jacobian_into(q, g[G_A2], position, jac)
+        s2, c2 = forward_kinematics_and_jacobian_into(q, g[G_A2], position, jac)
         for i in range(3):
             velocity[i] = jac[i, 0] * qd[0] + jac[i, 1] * qd[1] + jac[i, 2] * qd[2]
         f_n, _, pen = contact(state, g, position, velocity)
@@ -237,7 +238,7 @@ def advance_steps(
             p_b = pressure_step(p_b, dt, g[G_BETA] / v_b, q_b + leak, s_b - jp[i, J_LEAK], g[G_PR], p_relief)
             state[S_PA + i], state[S_PB + i] = p_a, p_b
             tau[i] = arm * (p_a * jp[i, J_AA] - p_b * jp[i, J_AB])
-        rigid_body_terms_into(q, qd, g[G_A2], g[G_D2], links, ia, g[G_G], M, h, grav)
+        rigid_body_terms_sc_into(s2, c2, q, qd, g[G_A2], g[G_D2], links, ia, g[G_G], M, h, grav)
         for i in range(3):
             # M q̈ = τ - h - D - Jᵀ F with F = -f·n the force the tool exerts on the plate (3.11)
             tau[i] += (
@@ -299,14 +300,14 @@ def sensor_force(reading: float, draw: float, noisy: bool, sensor_range: float) 
     return min(max(force, 0.0), sensor_range)
 
 
-@kernel
+@step_kernel
 def outputs_into(state: np.ndarray, g: np.ndarray, jp: np.ndarray, out: np.ndarray) -> None:
     """:func:`outputs` into ``out`` (N_OUT_ROWS, 3), allocating nothing."""
     q = state[S_Q : S_Q + 3]
     qd = state[S_QD : S_QD + 3]
     position = out[7]  # scratch until the last row is written
-    forward_kinematics_into(q, g[G_A2], position)
-    jac = jacobian(q, g[G_A2])
+    jac = out[2:5]  # scratch until rows 2-4 are written (no allocation: this runs every control period)
+    forward_kinematics_and_jacobian_into(q, g[G_A2], position, jac)
     velocity = out[6]  # scratch
     for i in range(3):
         velocity[i] = jac[i, 0] * qd[0] + jac[i, 1] * qd[1] + jac[i, 2] * qd[2]
@@ -323,4 +324,4 @@ def outputs_into(state: np.ndarray, g: np.ndarray, jp: np.ndarray, out: np.ndarr
     t = state[S_STEP] * g[G_DT]
     out[7, 0] = t
     out[7, 1] = reading
-    out[7, 2] = g[G_PS] + g[G_RIPA] * math.sin(2.0 * math.pi * g[G_RIPF] * t)
+    out[7, 2] = g[G_PS] + g[G_RIPA] * math.sin(2.0 * math.pi * g[G_RIPF] * t) if g[G_RIPA] != 0.0 else g[G_PS]
