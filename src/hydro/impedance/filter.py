@@ -41,6 +41,15 @@ def impedance_step(state: Vector, coefficients: Vector, form: int, x_r: Vector, 
     (:func:`filter_coefficients`). ``form`` is 0, 1, 2 for (2.4a), (2.4b), (2.4c).
     """
     out = np.empty((3, 3))
+    impedance_step_into(state, coefficients, form, x_r, e_f, out)
+    return out
+
+
+@njit(cache=True)
+def impedance_step_into(
+    state: Vector, coefficients: Vector, form: int, x_r: Vector, e_f: Vector, out: Vector
+) -> None:
+    """:func:`impedance_step` into ``out`` (3, 3), allocating nothing (the compiled loop's form)."""
     for i in range(3):
         p00, p01, p10, p11, g0, g1, m, c, k, rate = coefficients[i]
         x = state[0, i]
@@ -62,7 +71,6 @@ def impedance_step(state: Vector, coefficients: Vector, form: int, x_r: Vector, 
         # so the set-point velocity includes its mean rate Δ/T (the state's ẏ alone would omit it).
         out[1, i] = v_next + delta * rate if form == 2 else v_next
         out[2, i] = (e_f[i] - c * v_next - k * y_next) / m
-    return out
 
 
 def filter_coefficients(target: TargetImpedance, period: float) -> Vector:

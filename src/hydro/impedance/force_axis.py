@@ -24,11 +24,17 @@ SIGN = -1.0
 
 @njit(cache=True)
 def force_axis_state(q: Vector, qd: Vector, a2: float) -> tuple[float, float]:
-    """Tool position x = −p_z [m] and velocity ẋ = −ṗ_z [m/s] along the force axis, p = FK(q), ṗ = J q̇."""
-    p = forward_kinematics(q, a2)
-    J = jacobian(q, a2)
-    p_dot = J[AXIS, 0] * qd[0] + J[AXIS, 1] * qd[1] + J[AXIS, 2] * qd[2]
-    return SIGN * p[AXIS], SIGN * p_dot
+    """Tool position x = −p_z [m] and velocity ẋ = −ṗ_z [m/s] along the force axis, p = FK(q), ṗ = J q̇.
+
+    Row z (= :data:`AXIS`) of :func:`~hydro.plant.kinematics.forward_kinematics` and
+    :func:`~hydro.plant.kinematics.jacobian` written out, term for term as they compute it: the same
+    floats without allocating the two arrays (this runs every control period)."""
+    s2, c2 = np.sin(q[1]), np.cos(q[1])
+    rho = a2 * s2 + q[2] * c2
+    p_z = a2 * c2 - q[2] * s2
+    j_z0, j_z1, j_z2 = 0.0, -rho, -s2
+    p_dot = j_z0 * qd[0] + j_z1 * qd[1] + j_z2 * qd[2]
+    return SIGN * p_z, SIGN * p_dot
 
 
 def tool_state(q: ArrayLike, qd: ArrayLike, a2: float) -> tuple[Vector, Vector]:

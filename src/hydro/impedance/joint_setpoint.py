@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from hydro.plant.kinematics import inverse_kinematics, jacobian_into
+from hydro.plant.kinematics import inverse_kinematics_scalars, jacobian_into
 
 Vector = NDArray[np.float64]
 
@@ -54,6 +54,10 @@ def _matvec3_into(a: Vector, v: Vector, out: Vector) -> None:
             out[i] += a[i, j] * v[j]
 
 
+#: Rows of the scratch array of :func:`joint_setpoint_into`.
+N_SETPOINT_WORK = 19
+
+
 @njit(cache=True)
 def joint_setpoint_kernel(
     x_d: Vector,
@@ -66,15 +70,38 @@ def joint_setpoint_kernel(
     """Return ([θ_d, θ̇_d, θ̈_d] as rows of a 3×3 array, status bits); ``joint_limits``: (3, 2).
 
     θ̇_d = J⁻¹ Ẋ_d, θ̈_d = J⁻¹ (Ẍ_d − J̇ θ̇_d) with J⁻¹ = adj J / det J and J̇ θ̇_d by a central difference
-    of J over ±``JDOT_STEP`` along θ̇_d; the 3×3 products in one scratch array (one allocation, not one
-    per product: this runs every control period).
+    of J over ±``JDOT_STEP`` along θ̇_d (:func:`joint_setpoint_into` with fresh arrays).
     """
-    out = np.zeros((3, 3))
-    q, reachable = inverse_kinematics(x_d, a2, theta1_axis)
+    out = np.empty((3, 3))
+    status = joint_setpoint_into(
+        x_d, xd_dot, xd_ddot, a2, theta1_axis, joint_limits, out, np.empty((N_SETPOINT_WORK, 3))
+    )
+    return out, status
+
+
+@njit(cache=True)
+def joint_setpoint_into(
+    x_d: Vector,
+    xd_dot: Vector,
+    xd_ddot: Vector,
+    a2: float,
+    theta1_axis: float,
+    joint_limits: Vector,
+    out: Vector,
+    work: Vector,
+) -> int:
+    """:func:`joint_setpoint_kernel` into ``out`` (3, 3) with the scratch ``work`` (``N_SETPOINT_WORK``, 3),
+    allocating nothing (it runs every control period); returns the status bits."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 0.0
+    q, free = work[17], work[18]
+    theta1, theta2, d3, reachable = inverse_kinematics_scalars(x_d, a2, theta1_axis)
+    q[0], q[1], q[2] = theta1, theta2, d3
     status = 0 if reachable else UNREACHABLE
     clamped = False
-    free = np.ones(3)
     for i in range(3):
+        free[i] = 1.0
         if q[i] < joint_limits[i, 0]:
             q[i] = joint_limits[i, 0]
             free[i] = 0.0
@@ -87,15 +114,14 @@ def joint_setpoint_kernel(
         status |= JOINT_LIMIT
     out[0] = q
     if status & UNREACHABLE:
-        return out, status
-    work = np.empty((17, 3))
+        return status
     J, adjugate, j_plus, j_minus = work[0:3], work[3:6], work[6:9], work[9:12]
     qd, shifted, jdot_qd, rhs, qdd = work[12], work[13], work[14], work[15], work[16]
     jacobian_into(q, a2, J)
     _adjugate3_into(J, adjugate)
     determinant = J[0, 0] * adjugate[0, 0] + J[0, 1] * adjugate[1, 0] + J[0, 2] * adjugate[2, 0]
     if abs(determinant) < SINGULAR_DETERMINANT:
-        return out, status | SINGULAR
+        return status | SINGULAR
     _matvec3_into(adjugate, xd_dot, qd)
     for i in range(3):
         qd[i] = qd[i] / determinant
@@ -117,7 +143,7 @@ def joint_setpoint_kernel(
         if free[i] != 0.0:
             out[1, i] = qd[i]
             out[2, i] = qdd[i] / determinant
-    return out, status
+    return status
 
 
 def _float_array(value: ArrayLike) -> Vector:

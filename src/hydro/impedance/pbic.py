@@ -15,17 +15,22 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from hydro.impedance.filter import ImpedanceFilter, impedance_step
+from hydro.impedance.filter import ImpedanceFilter, impedance_step_into
 from hydro.impedance.force_axis import AXIS, SIGN, tool_state
 from hydro.impedance.joint_setpoint import (
     JOINT_LIMIT,
+    N_SETPOINT_WORK,
     UNREACHABLE,
     JointSetpoint,
     JointSetpoints,
-    joint_setpoint_kernel,
+    joint_setpoint_into,
 )
 
 Vector = NDArray[np.float64]
+
+#: Rows of the scratch array of :func:`outer_loop_into`: joint set-points, desired motion, force error,
+#: the set-point converter's scratch.
+N_OUTER_WORK = 7 + N_SETPOINT_WORK
 
 
 @njit(cache=True)
@@ -42,11 +47,35 @@ def outer_loop_kernel(
 ) -> tuple[Vector, int, Vector]:
     """Filter step on base-frame reference ``x_r`` and force error f_ref − f along the force axis, then the
     joint set-points: returns ([θ_d, θ̇_d, θ̈_d] rows, status, [X_d, Ẋ_d, Ẍ_d] rows)."""
-    e_f = np.zeros(3)
+    scratch = np.empty((N_OUTER_WORK, 3))
+    status = outer_loop_into(
+        filter_state, coefficients, form, x_r, f_ref, f, a2, theta1, joint_limits, scratch
+    )
+    return scratch[0:3], status, scratch[3:6]
+
+
+@njit(cache=True)
+def outer_loop_into(
+    filter_state: Vector,
+    coefficients: Vector,
+    form: int,
+    x_r: Vector,
+    f_ref: float,
+    f: float,
+    a2: float,
+    theta1: float,
+    joint_limits: Vector,
+    scratch: Vector,
+) -> int:
+    """:func:`outer_loop_kernel` into ``scratch`` (``N_OUTER_WORK``, 3), allocating nothing (the compiled
+    loop calls it every period): rows 0-2 the joint set-points, 3-5 X_d, Ẋ_d, Ẍ_d; returns the status."""
+    joints, desired, e_f = scratch[0:3], scratch[3:6], scratch[6]
+    e_f[0], e_f[1], e_f[2] = 0.0, 0.0, 0.0
     e_f[AXIS] = SIGN * (f_ref - f)
-    desired = impedance_step(filter_state, coefficients, form, x_r, e_f)
-    joints, status = joint_setpoint_kernel(desired[0], desired[1], desired[2], a2, theta1, joint_limits)
-    return joints, status, desired
+    impedance_step_into(filter_state, coefficients, form, x_r, e_f, desired)
+    return joint_setpoint_into(
+        desired[0], desired[1], desired[2], a2, theta1, joint_limits, joints, scratch[7:]
+    )
 
 
 def reset_filter(

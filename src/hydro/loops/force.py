@@ -29,7 +29,7 @@ from hydro.base.clock import sample_time
 from hydro.control.controller import LOG_FIELDS, JointControllers, controller_tick_logged
 from hydro.impedance.force_axis import AXIS, SIGN, force_axis_state
 from hydro.impedance.joint_setpoint import JOINT_LIMIT, UNREACHABLE
-from hydro.impedance.pbic import outer_loop_kernel
+from hydro.impedance.pbic import N_OUTER_WORK, outer_loop_into
 from hydro.loops.outer import ImpedanceSetpointSource
 from hydro.loops.runner import RunResult
 from hydro.modifiers.base import K_E_HAT, REQUEST, X_E_HAT, reports_estimates
@@ -62,14 +62,18 @@ def outer_and_joint_tick(
     q: np.ndarray,
     out: np.ndarray,
     log_row: np.ndarray,
+    scratch: np.ndarray,
 ) -> int:
-    """Filter + joint set-points (``outer_loop_kernel``) then the positioners (``controller_tick_logged``).
+    """Filter + joint set-points (``outer_loop_into``, the body of ``outer_loop_kernel``) then the
+    positioners (``controller_tick_logged``).
 
-    ``aux`` = [θ1 of the set-point converter, force-axis x_d (out), clamp count]; returns the status bits.
+    ``aux`` = [θ1 of the set-point converter, force-axis x_d (out), clamp count]; ``scratch``
+    (``N_OUTER_WORK``, 3); returns the status bits.
     """
-    joints, status, desired = outer_loop_kernel(
-        filter_state, coefficients, form, x_r, f_ref, f, a2, aux[0], joint_limits
+    status = outer_loop_into(
+        filter_state, coefficients, form, x_r, f_ref, f, a2, aux[0], joint_limits, scratch
     )
+    joints, desired = scratch[0:3], scratch[3:6]
     aux[0] = joints[0, 0]
     aux[1] = SIGN * desired[0, AXIS]
     if status & (UNREACHABLE | JOINT_LIMIT):
@@ -134,6 +138,7 @@ def force_loop_kernel(
     noise draw ``noise[k − 1]``. ``code`` < 0: no modifier (x_r from ``x_r_row``, f_ref = f_r).
     """
     n = f_r.size
+    scratch = np.empty((N_OUTER_WORK, 3))  # the outer loop's, once a run
     plate = 0
     while plate < event_samples.size and event_samples[plate] < k_start:
         plate += 1
@@ -160,7 +165,7 @@ def force_loop_kernel(
         t_k = compiled_sample_time(k, dt)  # as the runner and the graph nodes form it
         rec_status[k] = outer_and_joint_tick(
             filter_state, coefficients, form, x_r_row, f_ref, f, a2, aux, joint_limits,
-            laws, config, joint_state, t_k, dt, q, out, log[k],
+            laws, config, joint_state, t_k, dt, q, out, log[k], scratch,
         )  # fmt: skip
         t[k], rec_f[k], rec_f_ref[k], rec_x_r[k], rec_x_d[k] = t_k, f, f_ref, x_r, aux[1]
         q_true[k] = state[:3]

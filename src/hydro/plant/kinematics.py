@@ -26,6 +26,7 @@ __all__ = [
     "forward_kinematics_into",
     "inverse_kinematics",
     "inverse_kinematics_nb",
+    "inverse_kinematics_scalars",
     "jacobian",
     "jacobian_into",
 ]
@@ -187,6 +188,19 @@ def inverse_kinematics(p: FloatArray, a2: float, theta1_axis: float = 0.0) -> tu
         False when p is inside the sphere of radius a2 or within :data:`AXIS_TOLERANCE` of the waist axis
         (θ1 undefined, ``theta1_axis`` used); True otherwise.
     """
+    theta1, theta2, d3, reachable = inverse_kinematics_scalars(p, a2, theta1_axis)
+    q = np.empty(3)
+    q[0] = theta1
+    q[1] = theta2
+    q[2] = d3
+    return q, reachable
+
+
+@njit_cached
+def inverse_kinematics_scalars(
+    p: FloatArray, a2: float, theta1_axis: float = 0.0
+) -> tuple[float, float, float, bool]:
+    """:func:`inverse_kinematics` as scalars ``(θ1, θ2, d3, reachable)``, allocating nothing."""
     x, y, z = p[0], p[1], p[2]
     rho = np.hypot(x, y)
     r = np.hypot(rho, z)
@@ -205,11 +219,7 @@ def inverse_kinematics(p: FloatArray, a2: float, theta1_axis: float = 0.0) -> tu
     else:
         d3 = np.sqrt(d3_squared)
     theta2 = np.arctan2(a2 * rho - d3 * z, d3 * rho + a2 * z)  # atan2(0, 0) = 0: the neutral pose at p = 0
-    q = np.empty(3)
-    q[0] = theta1
-    q[1] = theta2
-    q[2] = d3
-    return q, reachable
+    return theta1, theta2, d3, reachable
 
 
 #: The jitted inverse kinematics under the contract's second name (:func:`inverse_kinematics` is jitted).
