@@ -32,7 +32,7 @@ X_EDGE_Q = X_EDGE_T + N_EDGES
 N_STATE = X_EDGE_Q + N_EDGES
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def controller_tick(
     laws: np.ndarray,
     config: np.ndarray,
@@ -66,7 +66,7 @@ def controller_tick(
 LOG_FIELDS: tuple[str, ...] = ("q_d", "qd_d", "q", "u", "qd_est", "integral", "n_fired")
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def controller_tick_logged(
     laws: np.ndarray,
     config: np.ndarray,

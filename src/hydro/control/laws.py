@@ -73,7 +73,7 @@ S_V = 7  #: last unsaturated output (V) (diagnostic)
 N_LAW_STATE = 8
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def saturate(v: float, limit: float) -> float:
     """Clip ``v`` to ±``limit``."""
     if v > limit:
@@ -83,13 +83,13 @@ def saturate(v: float, limit: float) -> float:
     return v
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rate_factor(alpha: float, velocity: float) -> float:
     """The rate-varying factor α/(α + v²) of (4.7)/(4.8): 1 at v = 0, falling continuously towards 0."""
     return alpha / (alpha + velocity * velocity)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def alpha_of_setpoint_velocity(
     alpha_max: float, gamma: float, theta_dot_max: float, theta_dot_d: float
 ) -> float:
@@ -97,7 +97,7 @@ def alpha_of_setpoint_velocity(
     return alpha_max * (gamma + abs(theta_dot_d) / theta_dot_max)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stiction_velocity_error(theta_dot_d: float, theta_dot: float, beta: float) -> float:
     """ė_stiction = (θ̇_d − θ̇)/(1 + β(θ̇/θ̇_d)²) (4.10), written as (θ̇_d − θ̇)θ̇_d²/(θ̇_d² + βθ̇²).
 
@@ -109,7 +109,7 @@ def stiction_velocity_error(theta_dot_d: float, theta_dot: float, beta: float) -
     return float((theta_dot_d - theta_dot) * theta_dot_d * theta_dot_d / denominator)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def braking_acceleration(theta_dot_d: float, theta_ddot_d: float) -> float:
     """θ̈_braking = θ̈_d when θ̈_d·θ̇_d < 0 (the set-point is slowing down), else 0 (4.13)."""
     if theta_ddot_d * theta_dot_d < 0.0:
@@ -117,7 +117,7 @@ def braking_acceleration(theta_dot_d: float, theta_ddot_d: float) -> float:
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _modified_alpha_u(
     g: np.ndarray, s: np.ndarray, e: float, theta_dot: float, theta_dot_d: float, dt: float
 ) -> float:
@@ -129,7 +129,7 @@ def _modified_alpha_u(
     return float(g[G_K_P] * e + g[G_K_I] * s[S_INTEGRAL])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _npi_u(
     g: np.ndarray,
     s: np.ndarray,
@@ -173,7 +173,7 @@ def _npi_u(
     return float(u)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def law_step(
     law: int,
     g: np.ndarray,

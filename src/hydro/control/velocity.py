@@ -45,7 +45,7 @@ def new_estimator_state(n_joints: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def estimate_velocity(
     state: np.ndarray,
     edge_t: np.ndarray,

@@ -18,13 +18,13 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def predicted_force(k_e_hat: float, x_e_hat: float, x: float) -> float:
     """(5.25): f̂ = k̂_e·(x − x̂_e) — the linear spring model, not clipped at zero (the laws need the sign)."""
     return k_e_hat * (x - x_e_hat)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def seraji_colbaugh_update(
     k_e_hat: float,
     x_e_hat: float,

@@ -45,7 +45,7 @@ def impedance_step(state: Vector, coefficients: Vector, form: int, x_r: Vector, 
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def impedance_step_into(
     state: Vector, coefficients: Vector, form: int, x_r: Vector, e_f: Vector, out: Vector
 ) -> None:

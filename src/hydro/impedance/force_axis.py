@@ -22,7 +22,7 @@ AXIS = 2
 SIGN = -1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def force_axis_state(q: Vector, qd: Vector, a2: float) -> tuple[float, float]:
     """Tool position x = −p_z [m] and velocity ẋ = −ṗ_z [m/s] along the force axis, p = FK(q), ṗ = J q̇.
 

@@ -35,7 +35,7 @@ JDOT_STEP = 1e-4
 SINGULAR_DETERMINANT = 1e-8
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _adjugate3_into(a: Vector, adj: Vector) -> None:
     """Adjugate of a 3×3 matrix into ``adj`` (numba's linalg needs SciPy, absent here)."""
     for i in range(3):
@@ -45,7 +45,7 @@ def _adjugate3_into(a: Vector, adj: Vector) -> None:
             adj[i, j] = a[r0, c0] * a[r1, c1] - a[r0, c1] * a[r1, c0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _matvec3_into(a: Vector, v: Vector, out: Vector) -> None:
     """out = a @ v without BLAS (numba's ``@`` on arrays needs SciPy), summed from 0 in column order."""
     for i in range(3):
@@ -79,7 +79,7 @@ def joint_setpoint_kernel(
     return out, status
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def joint_setpoint_into(
     x_d: Vector,
     xd_dot: Vector,
@@ -112,7 +112,8 @@ def joint_setpoint_into(
             clamped = True
     if clamped:
         status |= JOINT_LIMIT
-    out[0] = q
+    for i in range(3):  # element by element: a slice copy may allocate (the compiled loop cannot)
+        out[0, i] = q[i]
     if status & UNREACHABLE:
         return status
     J, adjugate, j_plus, j_minus = work[0:3], work[3:6], work[6:9], work[9:12]

@@ -54,7 +54,7 @@ def outer_loop_kernel(
     return scratch[0:3], status, scratch[3:6]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def outer_loop_into(
     filter_state: Vector,
     coefficients: Vector,

@@ -22,6 +22,8 @@ finite. Measured per period, before → after (``hydro bench force``, README): s
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from numba import njit
 
@@ -34,16 +36,36 @@ from hydro.loops.outer import ImpedanceSetpointSource
 from hydro.loops.runner import RunResult
 from hydro.modifiers.base import K_E_HAT, REQUEST, X_E_HAT, reports_estimates
 from hydro.modifiers.kernels import modifier_kernel_step
+from hydro.plant._jit import drop_stale_cache, loop_kernel
 from hydro.plant.simulator import N_OUT_ROWS, advance_steps, outputs_into, sensor_force
 from hydro.plant.unimate import Plant
+
+
+def _kernel_sources() -> list[Path]:
+    """Every file compiled into :func:`force_loop_kernel` (numba notices changes of this one only)."""
+    package = Path(__file__).parent.parent
+    files = {
+        "loops": ["force.py"],
+        "base": ["clock.py"],
+        "control": ["controller.py", "laws.py", "velocity.py"],
+        "estimation": ["online_estimation.py"],
+        "impedance": ["filter.py", "force_axis.py", "joint_setpoint.py", "pbic.py"],
+        "modifiers": ["base.py", "kernels.py", "direct_adaptive.py", "indirect_adaptive.py", "integral.py",
+                      "offline_identification.py", "static.py"],
+        "plant": ["simulator.py", "friction.py", "hydraulics.py", "kinematics.py", "dynamics.py", "_jit.py"],
+    }  # fmt: skip
+    return [package / folder / name for folder, names in files.items() for name in names]
+
+
+drop_stale_cache(Path(__file__), _kernel_sources())
 
 #: Why :func:`force_loop_kernel` returned.
 DONE, SERVICE, BAD_COMMAND = 0, 1, 2
 #: t_k = k·T of :mod:`hydro.base.clock`, compiled from the same function for the compiled loop.
-compiled_sample_time = njit(cache=True)(sample_time)
+compiled_sample_time = njit(cache=True, inline="always")(sample_time)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def outer_and_joint_tick(
     filter_state: np.ndarray,
     coefficients: np.ndarray,
@@ -82,7 +104,7 @@ def outer_and_joint_tick(
     return int(status)
 
 
-@njit(cache=True)
+@loop_kernel
 def force_loop_kernel(
     k_start: int,
     dt: float,
@@ -130,6 +152,7 @@ def force_loop_kernel(
     rec_x_e_hat: np.ndarray,
     rec_k_e_hat: np.ndarray,
     rec_status: np.ndarray,
+    scratch: np.ndarray,
 ) -> tuple[int, int]:
     """Periods ``k_start`` … n − 1 of the closed loop (n = ``f_r.size``) → (next period, why it returned).
 
@@ -138,7 +161,6 @@ def force_loop_kernel(
     noise draw ``noise[k − 1]``. ``code`` < 0: no modifier (x_r from ``x_r_row``, f_ref = f_r).
     """
     n = f_r.size
-    scratch = np.empty((N_OUTER_WORK, 3))  # the outer loop's, once a run
     plate = 0
     while plate < event_samples.size and event_samples[plate] < k_start:
         plate += 1
@@ -151,7 +173,8 @@ def force_loop_kernel(
             f = force_0
         q = rows[0]
         if moving:
-            x_r_row[:] = references[k]
+            for i in range(3):  # element by element: a slice copy may allocate a temporary
+                x_r_row[i] = references[k, i]
         f_set = f_r[k]
         if code >= 0:
             x, xdot = force_axis_state(q, rows[1], a2)
@@ -168,7 +191,8 @@ def force_loop_kernel(
             laws, config, joint_state, t_k, dt, q, out, log[k], scratch,
         )  # fmt: skip
         t[k], rec_f[k], rec_f_ref[k], rec_x_r[k], rec_x_d[k] = t_k, f, f_ref, x_r, aux[1]
-        q_true[k] = state[:3]
+        for i in range(3):
+            q_true[k, i] = state[i]
         while plate < event_samples.size and event_samples[plate] <= k:
             plate += 1
             g = plates[plate]
@@ -220,6 +244,7 @@ def run_force_loop(
         code, parameters, modifier_state = modifier.code, modifier.kernel_parameters, modifier.kernel_state
     moving = source.moving and references is not None
     rows_of_references = references if moving and references is not None else np.zeros((1, 3))
+    scratch = np.empty((N_OUTER_WORK, 3))  # the outer tick's work rows (the kernel cannot allocate)
     k, why = 0, SERVICE
     while why == SERVICE:
         k, why = force_loop_kernel(
@@ -230,6 +255,7 @@ def run_force_loop(
             filt.live_state, filt.coefficients, filt.form_code, a2, aux, converter.joint_limits,
             controllers._law_ids, controllers._config, controllers.state, controllers._out,
             t, q_true, log, rec.f, rec.f_ref, rec.x_r, rec.x_d, rec.x_e_hat, rec.k_e_hat, rec.status,
+            scratch,
         )  # fmt: skip
         if why == SERVICE and modifier is not None:
             modifier.service()

@@ -46,7 +46,7 @@ P_K_V_0, P_LAMBDA_1, P_LAMBDA_2, P_PERIOD, P_RATE_STIFFNESS = range(7, 12)
 S_G_START, S_INT_Q, S_INT_QE, S_INT_QX, S_G, S_K_P, S_K_V = range(OWN, OWN + 7)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def direct_adaptive_step(
     p: np.ndarray, s: np.ndarray, f_r: float, f: float, xdot: float
 ) -> tuple[float, float]:

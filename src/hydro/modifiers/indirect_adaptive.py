@@ -19,7 +19,7 @@ from hydro.modifiers.base import INDIRECT_ADAPTIVE, K_E_HAT, X_E_HAT, Modifier
 P_GAMMA_1, P_GAMMA_2, P_PERIOD, P_K_LOW, P_K_HIGH, P_X_LOW, P_X_HIGH = range(7)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def indirect_adaptive_step(
     p: np.ndarray, s: np.ndarray, f_r: float, f: float, x: float
 ) -> tuple[float, float]:

@@ -30,7 +30,7 @@ P_GAMMA, P_PERIOD, P_ALPHA = 0, 1, 2
 S_X_R_0, S_DELTA = OWN, OWN + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def integral_step(p: np.ndarray, s: np.ndarray, f_r: float, f: float, xdot: float) -> tuple[float, float]:
     """(5.69), or (5.70) when α > 0: Δx_r ← factor·(Δx_r + Γ·(f_r − f)·T), x_r = x_r(0) + Δx_r."""
     alpha = p[P_ALPHA]

@@ -25,7 +25,7 @@ from hydro.modifiers.offline_identification import offline_identification_step
 from hydro.modifiers.static import known_environment_step, plain_step
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def modifier_kernel_step(
     code: int, p: np.ndarray, s: np.ndarray, f_r: float, f: float, x: float, xdot: float
 ) -> tuple[float, float]:

@@ -37,7 +37,7 @@ S_STAGE, S_TICK, S_X_EI, S_SUM, S_F_2, S_F_TOTAL, S_F_ID = range(OWN, OWN + 7)
 IDENTIFYING, REGULATING, FAILED = 0.0, 1.0, 2.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def offline_identification_step(p: np.ndarray, s: np.ndarray, f_r: float, f: float) -> tuple[float, float]:
     """Steps (i)-(iii) of 5.3.1 (the module docstring). The tick that ends step (ii) sets the request:
     (5.21)/(5.22) and their failure reasons are :meth:`OfflineIdentification.service`'s."""

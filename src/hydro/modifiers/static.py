@@ -17,13 +17,13 @@ S_X_R = OWN
 P_X_E, P_K_E = 0, 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def plain_step(p: np.ndarray, s: np.ndarray, f_r: float) -> tuple[float, float]:
     """x_r held; f_ref = gain·f_r (the pre-amplification, or 1)."""
     return s[S_X_R], p[P_GAIN] * f_r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def known_environment_step(p: np.ndarray, f_r: float) -> tuple[float, float]:
     """(5.7): x_r = x_e + f_r/k_e."""
     return p[P_X_E] + f_r / p[P_K_E], f_r

@@ -49,6 +49,16 @@ def step_kernel(function: _F) -> _F:
     return cast(_F, numba.njit(**options)(function))
 
 
+def loop_kernel(function: _F) -> _F:
+    """A compiled closed loop without numba's reference counting (``_nrt=False``, as :func:`step_kernel`),
+    with numba's default error model (a division by zero raises, as in the blocks it runs; they are
+    inlined into it, ``inline="always"``, and compiled with the loop's options). It allocates nothing:
+    the caller passes every array, scratch included.
+    """
+    options: dict[str, Any] = {"cache": True, "_nrt": False}
+    return cast(_F, numba.njit(**options)(function))
+
+
 def drop_stale_cache(module: Path, sources: Sequence[Path]) -> None:
     """Delete ``module``'s numba cache when one of ``sources`` (every file its kernels compile in) changed.
 
