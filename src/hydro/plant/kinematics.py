@@ -26,6 +26,7 @@ __all__ = [
     "forward_kinematics_into",
     "inverse_kinematics",
     "inverse_kinematics_nb",
+    "inverse_kinematics_scalars",
     "jacobian",
     "jacobian_into",
 ]
@@ -135,8 +136,9 @@ def jacobian(q: FloatArray, a2: float) -> FloatArray:
 @njit_cached
 def forward_kinematics_and_jacobian_into(
     q: FloatArray, a2: float, p_out: FloatArray, j_out: FloatArray
-) -> None:
-    """Tool position (3.8) into ``p_out`` and Jacobian (3.10) into ``j_out``, sharing one set of sines.
+) -> tuple[float, float]:
+    """Tool position (3.8) into ``p_out`` and Jacobian (3.10) into ``j_out``, sharing one set of sines;
+    returns ``(sin θ2, cos θ2)`` for the dynamics of the same step.
 
     For an integrator that needs both at every step (contact penetration and ``Jᵀ F``).
     """
@@ -156,6 +158,7 @@ def forward_kinematics_and_jacobian_into(
     j_out[0, 2] = c1 * c2
     j_out[1, 2] = s1 * c2
     j_out[2, 2] = -s2
+    return s2, c2
 
 
 @njit_cached
@@ -185,6 +188,19 @@ def inverse_kinematics(p: FloatArray, a2: float, theta1_axis: float = 0.0) -> tu
         False when p is inside the sphere of radius a2 or within :data:`AXIS_TOLERANCE` of the waist axis
         (θ1 undefined, ``theta1_axis`` used); True otherwise.
     """
+    theta1, theta2, d3, reachable = inverse_kinematics_scalars(p, a2, theta1_axis)
+    q = np.empty(3)
+    q[0] = theta1
+    q[1] = theta2
+    q[2] = d3
+    return q, reachable
+
+
+@njit_cached
+def inverse_kinematics_scalars(
+    p: FloatArray, a2: float, theta1_axis: float = 0.0
+) -> tuple[float, float, float, bool]:
+    """:func:`inverse_kinematics` as scalars ``(θ1, θ2, d3, reachable)``, allocating nothing."""
     x, y, z = p[0], p[1], p[2]
     rho = np.hypot(x, y)
     r = np.hypot(rho, z)
@@ -203,11 +219,7 @@ def inverse_kinematics(p: FloatArray, a2: float, theta1_axis: float = 0.0) -> tu
     else:
         d3 = np.sqrt(d3_squared)
     theta2 = np.arctan2(a2 * rho - d3 * z, d3 * rho + a2 * z)  # atan2(0, 0) = 0: the neutral pose at p = 0
-    q = np.empty(3)
-    q[0] = theta1
-    q[1] = theta2
-    q[2] = d3
-    return q, reachable
+    return theta1, theta2, d3, reachable
 
 
 #: The jitted inverse kinematics under the contract's second name (:func:`inverse_kinematics` is jitted).
