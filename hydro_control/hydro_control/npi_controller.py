@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from hydro_bringup.any_driver import time_base_param
+from hydro_bringup.checked import warn_throttled
 from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     controller_diagnostics_msg,
@@ -206,8 +207,22 @@ class NpiController(Node):
             integral, fired = state[:, S_INTEGRAL].copy(), state[:, S_N_FIRED].copy()
             return u, sp.theta - q, controllers.velocity_estimate, integral, fired
 
-        # while a stop holds: the command in force, the controllers' state untouched (hydro.safety.Freeze)
-        u, error, velocity, integral, fired = self.freeze(step, t_ns)
+        # while a stop holds: the command in force, the controllers' state untouched (hydro.safety.Freeze);
+        # while the driver says its valves are closed before any command applied: 0 V, the state untouched
+        freeze = self.freeze
+        unpowered = freeze.output is not None and not freeze.holding and freeze.holds_at(t_ns)
+        u, error, velocity, integral, fired = freeze(step, t_ns)
+        if unpowered:
+            # not the command in force: a driver that applied it but never said so (safety_state unchanged
+            # after the first command; a reference driver did) would be driven on by it for good — 4052 N
+            # against a 1000 N set-point under the stress script. 0 V leaves such an arm where it is.
+            u = np.zeros(3)
+            warn_throttled(
+                self,
+                "unpowered",
+                "the driver's safety_state says its valves are closed and no command applied yet: answering "
+                "0 V, the controllers held, until it says they apply commands",
+            )
 
         def diagnostics() -> bytes:  # built right after the command went out, in this same callback
             return controller_diagnostics_msg(

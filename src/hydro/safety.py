@@ -387,10 +387,10 @@ class Freeze(Generic[T]):
     Given the control period (``period_ns``) and the state's stamp (:meth:`update`), a block also holds
     while the driver reports its valves closed without a hold — no command applied yet — for samples more
     than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after that stamp (:meth:`holds_at`): the arm is not
-    moving, so nothing may integrate towards it. The joint controllers hold then too: they answer every
-    sample with the command in force (the first they computed), which the driver applies, and the state
-    that says so ends the hold. Without ``period_ns`` (the in-process loops, which have no unpowered
-    samples) only a hold holds.
+    moving, so nothing may integrate towards it. The joint controllers hold then too and answer every
+    sample with 0 V (the NPI node): the driver applies it, and the state that says its valves apply commands
+    ends the hold — a driver that never says so leaves the arm where it is. Without ``period_ns`` (the
+    in-process loops, which have no unpowered samples) only a hold holds.
     """
 
     def __init__(self, period_ns: int | None = None) -> None:

@@ -121,6 +121,8 @@ class ReferenceDriver(Node):
         limit = float(self.p["u_max"])
         self.u = [max(-limit, min(limit, v)) for v in u]
         self.last_accepted = now
+        if not self.commanded:  # the valves open: a change of safety_state (valves_closed)
+            self.safety_changed = True
         self.commanded = True
 
     def on_estop(self, msg: Bool) -> None:

@@ -184,7 +184,10 @@ def _command_until(
             and (until is None or until())
         ):
             return
-    raise AssertionError(f"{what}: applied {_latest_applied(probe).tolist()}, not {applied}")
+    now = _latest_applied(probe).tolist() if probe.actuator else None
+    if applied is None or now == applied:
+        raise AssertionError(f"{what}: applied {now} as commanded, but it did not hold within {DEADLINE_S} s")
+    raise AssertionError(f"{what}: applied {now}, not {applied}")
 
 
 def _applied_while_commanding(probe: DriverProbe, send: Callable[[], None]) -> list[list[float]]:
@@ -342,6 +345,25 @@ def test_every_diagnostics_status_carries_a_hardware_id(
     assert all(s.hardware_id for s in statuses), [s.name for s in statuses if not s.hardware_id]
 
 
+def test_safety_state_says_whether_the_valves_apply_commands(realtime: DriverProbe) -> None:
+    """``valves_closed`` is false while the driver applies commands and true once its watchdog has closed
+    them; the first check that commands, so the first command after the driver's start is the one whose
+    state is checked. The controllers hold while the valves are closed without a stop (no command applied
+    yet, hydro.safety.Freeze.holds_at): a driver that applied commands but still said closed (the reference
+    driver did, until it published the change of its first command) would leave them held, the NPI
+    answering 0 V."""
+    held = [0.0, 0.4, 0.0]
+    _command_until(
+        realtime, held, held, "safety_state valves open while commands apply",
+        until=lambda: bool(realtime.safety) and not realtime.safety[-1].valves_closed,
+    )  # fmt: skip
+    realtime.wait_for(
+        lambda: not _latest_applied(realtime).any() and realtime.safety[-1].valves_closed,
+        DEADLINE_S,
+        "safety_state valves closed after the watchdog closed them",
+    )
+
+
 def test_watchdog_closes_the_valves_when_commands_stop(
     realtime: DriverProbe, record_property: Callable[[str, object], None]
 ) -> None:
@@ -363,23 +385,6 @@ def test_watchdog_closes_the_valves_when_commands_stop(
         lambda: (s := realtime.status("watchdog")) is not None and s.level != b"\x00",
         DEADLINE_S,
         "a watchdog diagnostic",
-    )
-
-
-def test_safety_state_says_whether_the_valves_apply_commands(realtime: DriverProbe) -> None:
-    """``valves_closed`` is false while the driver applies commands and true once its watchdog has closed
-    them: the controllers hold while the valves are closed without a stop (no command applied yet,
-    hydro.safety.Freeze.holds_at), so a driver that reported them closed while applying would leave the
-    joint controllers repeating their first command."""
-    held = [0.0, 0.4, 0.0]
-    _command_until(
-        realtime, held, held, "safety_state valves open while commands apply",
-        until=lambda: bool(realtime.safety) and not realtime.safety[-1].valves_closed,
-    )  # fmt: skip
-    realtime.wait_for(
-        lambda: not _latest_applied(realtime).any() and realtime.safety[-1].valves_closed,
-        DEADLINE_S,
-        "safety_state valves closed after the watchdog closed them",
     )
 
 

@@ -173,7 +173,10 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     driver measured — the hold reference at the tool position of the first ``joint_states`` (encoder
     counts), not the simulator's exact start (they differ by up to half a count: 0.07 mm here), which the
     controllers cannot know on an arm."""
-    from hydro.graph.compose import graph_for
+    from dataclasses import replace
+
+    from hydro.graph.compose import graph_for, subscribed
+    from hydro.graph.external import controller_nodes
     from hydro.graph.processes import Graph
     from hydro.impedance.force_axis import tool_state
     from hydro.loops.core import run_scenario
@@ -187,8 +190,26 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     run = hydro_run(path, "--graph", "--driver", "external", "--mode", "lockstep", "--bag", tmp_path / "bag",
                     "--json")  # fmt: skip
     lines = Lines(run)
-    # the simulator as any lockstep driver: its own process, the scenario's plate and start, nothing else
-    driver = [n for n in graph_for(scenario, "lockstep") if n.name == "hydro_sim"]
+    # the simulator as any lockstep driver: its own process, the scenario's plate and start, and holding
+    # sample t_0 until the graph reads its topics (`expected_subscribers` of joint_states, `start_gate`
+    # for the others: the controllers that read each, the recorder, the watch) — else the chain answers the
+    # first samples before the recorder has matched, the run counts from the recorder's first sample (0.1 s
+    # in, measured under the stress script) and the bag lacks the start the task took its hold from
+    controllers = controller_nodes(scenario, "lockstep")
+
+    def readers(topic: str, watch: int) -> int:
+        return sum(topic in subscribed(n.executable) for n in controllers) + 1 + watch  # + the recorder
+
+    gate = [
+        f"{topics.WRENCH}={readers(topics.WRENCH, 1)}",
+        f"{topics.ACTUATOR_STATES}={readers(topics.ACTUATOR_STATES, 0)}",
+    ]
+    gated = {"expected_subscribers": readers(topics.JOINT_STATES, 1), "start_gate": gate}
+    driver = [
+        replace(n, parameters={**n.parameters, **gated})
+        for n in graph_for(scenario, "lockstep")
+        if n.name == "hydro_sim"
+    ]
     try:
         assert lines.wait_for("waiting for a driver", DEADLINE_S), "".join(lines.lines)
         with Graph(driver, tmp_path / "driver"):
@@ -200,14 +221,15 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     assert run.returncode == 0, "".join(lines.lines[-30:])
     report = json.loads(out)
     assert report["mode"] == "lockstep" and report["driver"] == "external"
-    graph = result_from_bag(Path(str(report["bag"])), scenario, "", int(str(report["first_stamp_ns"])))
+    assert report["first_stamp_ns"] == 0, report["first_stamp_ns"]  # the run and the bag from t_0
+    graph = result_from_bag(Path(str(report["bag"])), scenario, "", 0)
     # the in-process loop with the hold at the measured start ("fixed" at the first sample's tool position)
     measured = tool_state(np.array(report["first_joints"]), np.zeros(3), resolve(scenario).params.a2)[0]
     data["task"]["position"] = {"profile": "fixed", "xyz": [float(v) for v in measured]}
     path.write_text(yaml.safe_dump(data))
-    loop = run_scenario(load_scenario(path))
-    assert len(graph.f) == len(loop.f) == scenario.n_steps, (len(graph.f), len(loop.f))
-    assert np.array_equal(graph.f, loop.f), float(np.max(np.abs(graph.f - loop.f)))
+    loop = run_scenario(load_scenario(path)).f
+    assert len(graph.f) == len(loop) == scenario.n_steps, (len(graph.f), len(loop))
+    assert np.array_equal(graph.f, loop), float(np.max(np.abs(graph.f - loop)))
     # and it is not the simulator's own start: the external graph was not handed the simulator's pose
     assert not np.array_equal(measured, np.array(resolve(scenario).origin))
 
