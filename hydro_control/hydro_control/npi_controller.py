@@ -209,9 +209,8 @@ class NpiController(Node):
 
         # while a stop holds: the command in force, the controllers' state untouched (hydro.safety.Freeze);
         # while the driver says its valves are closed before any command applied: 0 V, the state untouched
-        freeze = self.freeze
-        unpowered = freeze.output is not None and not freeze.holding and freeze.holds_at(t_ns)
-        u, error, velocity, integral, fired = freeze(step, t_ns)
+        unpowered = self.freeze.held_unpowered(t_ns)
+        u, error, velocity, integral, fired = self.freeze(step, t_ns)
         if unpowered:
             # not the command in force: a driver that applied it but never said so (safety_state unchanged
             # after the first command; a reference driver did) would be driven on by it for good — 4052 N

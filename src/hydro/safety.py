@@ -423,6 +423,11 @@ class Freeze(Generic[T]):
             and t_ns - self.stamp_ns > CLOSED_HOLD_AFTER_SAMPLES * self.period_ns
         )
 
+    def held_unpowered(self, t_ns: int | None) -> bool:
+        """Whether sample ``t_ns`` is answered from the hold of unpowered valves (not from a stop's hold):
+        the joint controllers answer it with 0 V instead of their output in force."""
+        return self.output is not None and not self.holding and self.holds_at(t_ns)
+
     def update(self, status: SafetyStatus, stamp_ns: int | None = None) -> bool:
         """A new safety state (stamped ``stamp_ns``: the newest sample the driver had published when it
         changed); True when it starts or ends a hold."""
