@@ -3,11 +3,16 @@ and node events."""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
 
 from hydro.base.stalls import StallEvent, parse_events, read_chain_times, write_chain_times
+from hydro.graph.hostprobe import HostProbes, host_events
 from hydro.graph.stalls import Stall, attribute, chain_stalls
 
 T = 0.005
@@ -53,3 +58,48 @@ def test_a_stall_is_attributed_to_the_node_events_that_overlap_it() -> None:
     stall = Stall(90 * MS, 150 * MS, 5.0)
     assert attribute(stall, [gc, wait]).startswith("indirect_adaptive: gc 40.0 ms")
     assert "no node recorded" in attribute(Stall(200 * MS, 250 * MS, 5.0), [gc, wait])
+
+
+def test_a_stall_during_a_host_gap_is_attributed_to_that_cpu(tmp_path: Path) -> None:
+    # a probe's file as hydro.graph.hostprobe writes it: a 14 ms late wake-up on cpu1 with 10 ms of steal
+    path = tmp_path / "hostprobe-cpu1.json"
+    path.write_text(
+        json.dumps({"cpu": 1, "fifo": True, "wakes": 5000, "gaps": [[100 * MS, 14 * MS, 10 * MS]]})
+    )
+    events, summary = host_events([path])
+    assert summary == {
+        "cpu1": {"fifo": True, "wakes": 5000, "gaps_over_ms": 2.0, "gaps": 1, "longest_gap_ms": 14.0}
+    }
+    cause = attribute(Stall(98 * MS, 118 * MS, 5.0), events)
+    assert cause.startswith("host cpu1: host 14.0 ms (a SCHED_FIFO 90 probe pinned to cpu1 woke late")
+    assert cause.endswith("steal 10 ms around it)")
+    assert "no node recorded" in attribute(Stall(200 * MS, 250 * MS, 5.0), events)
+
+
+def test_the_host_probe_process_records_until_it_is_stopped(tmp_path: Path) -> None:
+    with HostProbes(tmp_path) as probes:
+        # wait for every probe to pin itself (its last start-up step, after its stop handler): an event
+        deadline = time.monotonic() + 60.0
+        pinned = {}
+        while time.monotonic() < deadline and len(pinned) < len(probes.files):
+            pinned = {p.pid: _scheduler(p) for p in probes._processes if _pinned(p)}
+            time.sleep(0.01)
+    assert len(pinned) == len(probes.files), "the probes did not start within 60 s"
+    events, summary = probes.events()
+    assert sorted(summary) == [f"cpu{c}" for c in sorted(os.sched_getaffinity(0))]
+    for figures in summary.values():
+        assert isinstance(figures, dict) and figures["wakes"] >= 1  # a pinned probe has entered its loop
+        # it says whether it had real-time scheduling, as the kernel gave it
+        assert figures["fifo"] == all(policy == os.SCHED_FIFO for policy in pinned.values())
+    assert all(e.kind == "host" and e.node.startswith("host cpu") for e in events)
+
+
+def _pinned(process: subprocess.Popen[bytes]) -> bool:
+    try:
+        return len(os.sched_getaffinity(process.pid)) == 1
+    except OSError:
+        return False
+
+
+def _scheduler(process: subprocess.Popen[bytes]) -> int:
+    return os.sched_getscheduler(process.pid)

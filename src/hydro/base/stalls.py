@@ -22,7 +22,7 @@ import numpy as np
 #: Node events shorter than this are not recorded [ns] (a period is 2-5 ms).
 EVENT_THRESHOLD_NS = 2_000_000
 STALL_TAG = "[hydro-stall]"
-KINDS = ("gc", "callback", "cpu_wait")
+KINDS = ("gc", "callback", "cpu_wait", "host")  #: host: hydro.graph.hostprobe
 
 _LINE = re.compile(re.escape(STALL_TAG) + r" kind=(\w+) start_ns=(\d+) duration_ms=([0-9.]+) detail=(.*)$")
 

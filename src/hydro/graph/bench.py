@@ -38,6 +38,7 @@ from hydro.base.timing import (
     timing_from_values,
 )
 from hydro.graph.compose import REALTIME_PRIORITY
+from hydro.graph.hostprobe import HostProbes
 from hydro.graph.run import run_graph
 from hydro.graph.stalls import stall_report
 from hydro.scenario.spec import load_scenario
@@ -246,18 +247,21 @@ def realtime_run(scenario: Path, seconds: float, period: float, folder: Path) ->
     """One realtime run of ``seconds`` at ``period``: rate and chain latency as the recorder saw them
     (:func:`chain_timing`), and on the driver's own clock the chain's latency, missed periods and stalls
     with what the nodes were doing meanwhile (:func:`hydro.graph.stalls.stall_report`), with the host's
-    load and CPU steal over the run."""
+    load and CPU steal over the run, and the moments a CPU ran none of the machine's threads
+    (:mod:`hydro.graph.hostprobe`: ``host_probes``, and ``host cpuN`` among the stalls' causes)."""
     copy = _scenario_copy(scenario, seconds, folder, period)
     chain_times = folder / f"realtime-{seconds:g}s.chain.csv"
-    with StealSampler() as sampler:
+    with StealSampler() as sampler, HostProbes(folder) as probes:
         real = run_graph(copy, "realtime", bag=folder / f"realtime-{seconds:g}s", chain_times=chain_times)
+    host, host_summary = probes.events()
     return {
         "control_period_s": period,
         "simulated_s": real.simulated_s,
         "watchdog_trips": watchdog_trips(real.bag),
         **chain_timing(real.bag, period),
         "driver_period_ms": driver_timing(real.bag)["wall_per_period_ms"],
-        "driver_clock": stall_report(chain_times, real.log_dir, period),
+        "driver_clock": stall_report(chain_times, real.log_dir, period, host=host),
+        "host_probes": host_summary,
         "cpu_steal_percent": sampler.steal_percent(),
         "load_average": round(os.getloadavg()[0], 2),
     }

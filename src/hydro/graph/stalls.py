@@ -120,12 +120,18 @@ def attribute(stall: Stall, events: Sequence[StallEvent], margin_ns: int = 2_000
 
 
 def stall_report(
-    chain_times: Path, log_dir: Path, period: float, stall_ms: float = STALL_MS, listed: int = 5
+    chain_times: Path,
+    log_dir: Path,
+    period: float,
+    stall_ms: float = STALL_MS,
+    listed: int = 5,
+    host: Sequence[StallEvent] = (),
 ) -> dict[str, Any]:
     """:func:`chain_stalls` of a driver's chain-times file with the longest stalls attributed to the
-    nodes' events (:func:`events_in` ``log_dir``)."""
+    nodes' events (:func:`events_in` ``log_dir``) and the ``host`` events of the same run
+    (:mod:`hydro.graph.hostprobe`: the moments a CPU ran none of the machine's threads)."""
     figures, stalls = chain_stalls(*read_chain_times(chain_times), period, stall_ms)
-    events = events_in(log_dir)
+    events = [*events_in(log_dir), *host]
     start = int(read_chain_times(chain_times)[1][0])
     figures["longest"] = [
         {
