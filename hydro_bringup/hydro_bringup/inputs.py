@@ -91,9 +91,11 @@ def subscribe_safety(
 class Staleness:
     """Watches the inputs of a :class:`StampSync`: an input that has delivered no new stamp for
     ``timeout()`` wall seconds is stale. Reports on ``diagnostics`` (WARN naming the inputs, OK when fresh
-    again, also once a second while nothing changes) and calls ``on_stale(names)`` at every check while any
-    input is stale, so the node can hold its safe output. Inputs never heard yet are reported as awaited,
-    not stale (a node that has not started has no output to make safe).
+    again, also once a second while nothing changes; given the node's ``freeze``, a second status
+    ``<node>: hold``, WARN while a stop or unpowered valves hold the node: ``hydro.safety.Freeze.report``)
+    and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold its safe
+    output. Inputs never heard yet are reported as awaited, not stale (a node that has not started has no
+    output to make safe).
     """
 
     def __init__(
@@ -104,12 +106,14 @@ class Staleness:
         diagnostics: Any,
         on_stale: Callable[[list[str]], None] | None = None,
         check_period: float = 0.05,
+        freeze: Any = None,
     ) -> None:
         self._node, self._sync, self._timeout = node, sync, timeout
         self._diagnostics, self._on_stale = diagnostics, on_stale
+        self._freeze = freeze  #: a hydro.safety.Freeze: its hold is reported beside the inputs
         self.stale: list[str] = []
         self._last_report = -math.inf
-        self._reported: tuple[str, ...] | None = None
+        self._reported: tuple[object, ...] | None = None
         node.create_timer(check_period, self.check)
 
     def check(self) -> None:
@@ -120,12 +124,19 @@ class Staleness:
         awaited = [n for n in self._sync.inputs if n not in heard]
         if self.stale and self._on_stale is not None:
             self._on_stale(self.stale)
-        state = (*self.stale, "|", *awaited)
+        hold = None if self._freeze is None else self._freeze.report(self._sync.done_ns)
+        state = (*self.stale, "|", *awaited, "|", hold is not None and hold[0])
         if state != self._reported or now - self._last_report >= 1.0:
             self._reported, self._last_report = state, now
             # stamped with the last sample answered; 0 (ROS: time unknown) before the first, never negative
             stamp = max(self._sync.done_ns, 0)
-            self._diagnostics.publish(diagnostic_array([self.status(awaited, timeout)], stamp))
+            statuses = [self.status(awaited, timeout)]
+            if hold is not None:
+                holding, message = hold
+                statuses.append(
+                    diagnostic(f"{self._node.get_name()}: hold", WARN if holding else OK, message)
+                )
+            self._diagnostics.publish(diagnostic_array(statuses, stamp))
 
     def _matched(self, name: str) -> int:
         source = self._sync.sources.get(name)

@@ -99,7 +99,11 @@ class ImpedanceFilterNode(Node):
         )
         subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from)
         self.staleness = Staleness(
-            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
+            self,
+            self.sync,
+            lambda: float(self.params.values["stale_timeout"]),
+            diagnostics,
+            freeze=self.freeze,
         )
         subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
         target = self.filter.target if self.filter is not None else None

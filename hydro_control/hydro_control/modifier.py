@@ -174,7 +174,11 @@ class ModifierNode(Node):
         subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
         subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from)
         self.staleness = Staleness(
-            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
+            self,
+            self.sync,
+            lambda: float(self.params.values["stale_timeout"]),
+            diagnostics,
+            freeze=self.freeze,
         )
         subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
         self.get_logger().info(f"modifier {fixed}")

@@ -166,7 +166,12 @@ class NpiController(Node):
             self, self.sync, "joint_setpoint", JointSetpoint, topics.JOINT_SETPOINT, setpoint_from
         )
         self.staleness = Staleness(
-            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics, self._hold_safe
+            self,
+            self.sync,
+            lambda: float(self.params.values["stale_timeout"]),
+            diagnostics,
+            self._hold_safe,
+            freeze=self.freeze,
         )
         subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
         self.get_logger().info(f"joint controllers {self.params.values['laws']}")

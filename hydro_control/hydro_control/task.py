@@ -149,11 +149,11 @@ class Task(Node):
         # a re-sent sample (lockstep: a late joiner, a swapped modifier) gets its own reference again too
         self.sync = StampSync(("joint_states",), self._compute, self._resend)
         subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
-        self.staleness = Staleness(
-            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics
-        )
         #: the driver's safety state (only its hold is used: the task has no state to freeze but its clock)
         self.stop: Freeze[None] = Freeze()
+        self.staleness = Staleness(
+            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics, freeze=self.stop
+        )
         self._task_clock = HoldClock()
         subscribe_safety(self, self.stop, float(self.params.values["control_period"]))
 

@@ -428,6 +428,21 @@ class Freeze(Generic[T]):
         the joint controllers answer it with 0 V instead of their output in force."""
         return self.output is not None and not self.holding and self.holds_at(t_ns)
 
+    def report(self, t_ns: int | None) -> tuple[bool, str]:
+        """(holding, what to say) at sample ``t_ns`` — a node's ``diagnostics`` line for its hold."""
+        if self.status is None:
+            return False, "no safety_state heard yet: stepping"
+        if self.holding:
+            return True, f"holding at the values in force: {self.status.reason}"
+        if self.holds_at(t_ns):
+            return True, (
+                "held unpowered: the driver's safety_state says its valves are closed and no command "
+                f"applied yet ({self.status.reason}); holding at the values in force, the joint controllers "
+                "answer 0 V"
+            )
+        valves = "closed" if self.status.valves_closed else "open"
+        return False, f"stepping (valves {valves}, {self.holds} holds so far)"
+
     def update(self, status: SafetyStatus, stamp_ns: int | None = None) -> bool:
         """A new safety state (stamped ``stamp_ns``: the newest sample the driver had published when it
         changed); True when it starts or ends a hold."""

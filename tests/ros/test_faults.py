@@ -36,6 +36,7 @@ class Probe:
 
     def __init__(self, name: str, chain: bool = True) -> None:
         import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import WrenchStamped
         from hydro_bringup import wire
         from hydro_bringup.messages import force_from, reference_from
@@ -53,6 +54,14 @@ class Probe:
         self.integral: dict[int, tuple[float, ...]] = {}
         self.applied: dict[int, list[float]] = {}
         self.safety: list[Any] = []
+        self.holds: list[tuple[str, bool, str]] = []  #: every controller's ``<node>: hold`` status
+
+        def on_status(msg: Any) -> None:
+            for status in msg.status:
+                if status.name.endswith(": hold"):
+                    self.holds.append(
+                        (status.name.removesuffix(": hold"), status.level != b"\x00", status.message)
+                    )
 
         def on_wrench(data: bytes) -> None:
             if (got := force_from(self.node, data)) is not None:
@@ -76,6 +85,7 @@ class Probe:
         n = self.node
         n.create_subscription(WrenchStamped, topics.WRENCH, on_wrench, probe_qos(), raw=True)
         n.create_subscription(SafetyState, topics.SAFETY_STATE, self.safety.append, latched)
+        n.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_status, latched)
         if chain:  # more per-sample topics than a probe takes from a lockstep chain that holds (kHz)
             n.create_subscription(
                 CartesianReference, topics.POSITION_REFERENCE, on_reference, probe_qos(), raw=True
@@ -280,12 +290,24 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
         since = min(probe.reference.copy())
         assert wait_until(lambda: probe.newest() >= since + round(LATE_S * 1e9), EVENT_S, probe.spin)
         held = probe.reference[max(probe.reference.copy())]
+        # each controller says so on diagnostics (its "<node>: hold" status, WARN with the reason)
+        controllers = {n.name for n in first} - {"hydro_sim", "recorder"}
+        said = lambda warn, text: {n for n, w, m in list(probe.holds) if w == warn and text in m}  # noqa: E731
+        assert wait_until(lambda: said(True, "held unpowered") >= controllers, EVENT_S, probe.spin), (
+            controllers,
+            probe.holds[-10:],
+        )
         with Graph(npi, tmp_path / "npi") as late:
             applied = lambda: [s for s, v in probe.applied.copy().items() if np.any(v)]  # noqa: E731
             assert wait_until(lambda: bool(applied()), STARTUP_S, probe.spin), late.failed()
             started = min(applied())
             end = started + round(START_S * 1e9)
             assert wait_until(lambda: probe.newest() >= end, EVENT_S, probe.spin)
+            # and that they step again once the valves apply commands
+            everyone = controllers | {"npi_controller"}
+            assert wait_until(
+                lambda: said(False, "stepping (valves open") >= everyone, EVENT_S, probe.spin
+            ), probe.holds[-10:]
     force = [f for s, f in probe.force.copy().items() if started <= s <= end]
     stops = [s.reason for s in list(probe.safety) if s.latched]
     loop = run_scenario(benchmark.with_(duration=START_S))

@@ -183,6 +183,31 @@ def test_a_block_holds_while_the_valves_stay_closed_before_any_command_after_the
     assert late(lambda: 41, 1000 * period) == 41 and late(lambda: 42, 1001 * period) == 41
 
 
+def test_a_block_says_on_diagnostics_whether_and_why_it_holds() -> None:
+    """Freeze.report, the controllers' ``<node>: hold`` status: holding exactly when the block answers
+    from its hold (a stop; unpowered valves after the margin), with the driver's reason."""
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+
+    period = 2_000_000
+    freeze: Freeze[int] = Freeze(period)
+    assert freeze.report(0) == (False, "no safety_state heard yet: stepping")
+    freeze.update(SafetyStatus(), 0)
+    after = (CLOSED_HOLD_AFTER_SAMPLES + 1) * period
+    for t in (0, CLOSED_HOLD_AFTER_SAMPLES * period, after):
+        holding, message = freeze.report(t)
+        assert holding == freeze.holds_at(t) == (t == after)
+    assert "held unpowered" in message and "no valve command yet" in message
+    freeze.update(SafetyStatus(valves_closed=False, cause="", reason=""), after)
+    assert freeze.report(after + period) == (False, "stepping (valves open, 0 holds so far)")
+    freeze.update(SafetyStatus(hold=True, cause="estop", reason="e-stop asserted by /estop"), after + period)
+    assert freeze.report(after + 2 * period) == (
+        True,
+        "holding at the values in force: e-stop asserted by /estop",
+    )
+    freeze.update(SafetyStatus(valves_closed=False, cause="", reason=""), after + 3 * period)
+    assert freeze.report(after + 4 * period) == (False, "stepping (valves open, 1 holds so far)")
+
+
 def test_the_task_clock_stands_still_while_held_and_repeats_a_sample_identically() -> None:
     clock = HoldClock()
     seen = [clock.index(k, holding=3 <= k < 6) for k in range(10)]

@@ -13,7 +13,7 @@ import numpy as np
 
 from hydro.base.stalls import StallEvent, parse_events, read_chain_times, write_chain_times
 from hydro.graph.hostprobe import HostProbes, host_events
-from hydro.graph.stalls import Stall, attribute, chain_stalls
+from hydro.graph.stalls import Stall, attribute, beyond_host, chain_stalls, stall_report
 
 T = 0.005
 MS = 1_000_000
@@ -103,3 +103,25 @@ def _pinned(process: subprocess.Popen[bytes]) -> bool:
 
 def _scheduler(process: subprocess.Popen[bytes]) -> int:
     return os.sched_getscheduler(process.pid)
+
+
+def test_a_stall_beyond_the_host_is_what_the_host_gap_beside_it_does_not_explain(tmp_path: Path) -> None:
+    # three stalls on a 5 ms chain: 11 ms during an 11.7 ms pause of the machine, 12 ms beside a 2.5 ms
+    # one, 4 ms with none; the chain's own are 0, 9.5 and 4 ms
+    k, published, answered = _chain(1000)
+    for at, stall in ((200, 11), (500, 12), (800, 4)):
+        answered[at:] += stall * MS
+    chain = tmp_path / "chain.csv"
+    write_chain_times(chain, zip(k.tolist(), published.tolist(), answered.tolist(), strict=True))
+    start = int(answered[199])
+    host = [
+        StallEvent("host cpu0", "host", start + 2 * MS, 11.7, "paused"),
+        StallEvent("host cpu1", "host", int(answered[499]) + 1 * MS, 2.5, "paused"),
+    ]
+    stalls = sorted(chain_stalls(k, published, answered, T, 0.0)[1], key=lambda s: s.start_ns)
+    assert [round(s.stall_ms, 6) for s in stalls] == [11.0, 12.0, 4.0]
+    assert [round(beyond_host(s, host), 6) for s in stalls] == [0.0, 9.5, 4.0]
+    report = stall_report(chain, tmp_path, T, host=host)
+    assert report["stalls"] == 2 and report["longest_stall_ms"] == 12.0
+    assert report["stalls_beyond_host"] == 0 and report["longest_stall_beyond_host_ms"] == 9.5
+    assert "longest_stall_beyond_host_ms" not in stall_report(chain, tmp_path, T)  # no probes: not known

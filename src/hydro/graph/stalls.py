@@ -98,6 +98,15 @@ def _quantiles(values: np.ndarray) -> dict[str, float]:
     }
 
 
+def beyond_host(stall: Stall, host: Sequence[StallEvent], margin_ns: int = 2_000_000) -> float:
+    """How much of ``stall`` [ms] the host does not explain: the stall less the longest host gap
+    (:mod:`hydro.graph.hostprobe`) overlapping it (widened by ``margin_ns``); what the chain would have
+    stalled had every CPU run on time."""
+    lo, hi = stall.start_ns - margin_ns, stall.end_ns + margin_ns
+    paused = max((e.duration_ms for e in host if min(hi, e.end_ns) > max(lo, e.start_ns)), default=0.0)
+    return max(0.0, stall.stall_ms - paused)
+
+
 def attribute(stall: Stall, events: Sequence[StallEvent], margin_ns: int = 2_000_000) -> str:
     """What the nodes were doing during ``stall``: the events overlapping it (widened by ``margin_ns``),
     longest overlap first; or that no node recorded anything (then the middleware or the host: another
@@ -125,14 +134,26 @@ def stall_report(
     period: float,
     stall_ms: float = STALL_MS,
     listed: int = 5,
-    host: Sequence[StallEvent] = (),
+    host: Sequence[StallEvent] | None = None,
 ) -> dict[str, Any]:
     """:func:`chain_stalls` of a driver's chain-times file with the longest stalls attributed to the
-    nodes' events (:func:`events_in` ``log_dir``) and the ``host`` events of the same run
-    (:mod:`hydro.graph.hostprobe`: the moments a CPU ran none of the machine's threads)."""
-    figures, stalls = chain_stalls(*read_chain_times(chain_times), period, stall_ms)
-    events = [*events_in(log_dir), *host]
-    start = int(read_chain_times(chain_times)[1][0])
+    nodes' events (:func:`events_in` ``log_dir``) and, given the ``host`` events of the same run
+    (:mod:`hydro.graph.hostprobe`: the moments a CPU ran none of the machine's threads), the stalls that
+    are the chain's own: each stall less the longest host gap beside it (:func:`beyond_host`) —
+    ``longest_stall_beyond_host_ms`` and ``stalls_beyond_host``, those still over ``stall_ms``."""
+    times = read_chain_times(chain_times)
+    figures, stalls = chain_stalls(*times, period, stall_ms)
+    events = [*events_in(log_dir), *(host or ())]
+    if host is not None:
+        _, gaps = chain_stalls(*times, period, 0.0)  # every gap beyond a period, longest first
+        longest = 0.0
+        for gap in gaps:
+            if gap.stall_ms <= longest:
+                break  # longest first: no later one can beat it
+            longest = max(longest, beyond_host(gap, host))
+        figures["stalls_beyond_host"] = sum(1 for s in stalls if beyond_host(s, host) > stall_ms)
+        figures["longest_stall_beyond_host_ms"] = round(longest, 3)
+    start = int(times[1][0])
     figures["longest"] = [
         {
             "at_s": round((s.start_ns - start) * 1e-9, 3),
