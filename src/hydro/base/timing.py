@@ -135,11 +135,13 @@ def steal_model(windows: Sequence[tuple[float, float]], period: float) -> dict[s
     }
 
 
-def cpu_times() -> tuple[int, int]:
-    """(steal, total) jiffies of all CPUs so far (/proc/stat; zeros where there is none)."""
+def cpu_times(cpu: int | None = None) -> tuple[int, int]:
+    """(steal, total) jiffies of all CPUs so far, or of ``cpu`` (/proc/stat; zeros where there is none)."""
+    label = "cpu" if cpu is None else f"cpu{cpu}"
     try:
-        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
-    except (OSError, ValueError):
+        lines = Path("/proc/stat").read_text().splitlines()
+        fields = next([int(v) for v in line.split()[1:]] for line in lines if line.split()[0] == label)
+    except (OSError, ValueError, StopIteration, IndexError):
         return 0, 0
     return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
 

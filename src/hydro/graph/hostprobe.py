@@ -30,6 +30,7 @@ from pathlib import Path
 from types import FrameType
 
 from hydro.base.stalls import StallEvent
+from hydro.base.timing import cpu_times
 
 #: SCHED_FIFO priority of the probe (above the graph's chain 20 and middleware 25; below the kernel's 99).
 PRIORITY = 90
@@ -44,12 +45,8 @@ _USER_HZ = os.sysconf("SC_CLK_TCK")
 
 
 def cpu_steal_ns(cpu: int) -> int:
-    """The steal time of ``cpu`` so far (``/proc/stat``) [ns]."""
-    with open("/proc/stat") as stat:
-        for line in stat:
-            if line.startswith(f"cpu{cpu} "):
-                return int(line.split()[8]) * 1_000_000_000 // _USER_HZ
-    raise ValueError(f"/proc/stat has no line for cpu{cpu}")
+    """The steal time of ``cpu`` so far (``/proc/stat``, :func:`hydro.base.timing.cpu_times`) [ns]."""
+    return cpu_times(cpu)[0] * 1_000_000_000 // _USER_HZ
 
 
 def probe(cpu: int, out: Path, parent: int | None = None) -> None:
