@@ -244,10 +244,7 @@ def controller_diagnostics_msg(
     u_sat: Vector,
     augmentations: Vector,
 ) -> bytes:
-    layout = _DIAGNOSTICS_LAYOUTS.get(law)
-    if layout is None:  # one per law string (a node has one or two)
-        shape = _per_joint(*_DIAGNOSTICS_ARRAYS, law=law)
-        layout = _DIAGNOSTICS_LAYOUTS[law] = wire.Layout(wire.CONTROLLER_DIAGNOSTICS, shape)
+    layout = diagnostics_layout(law)
     saturated = [bool(abs(u) >= s) for u, s in zip(voltage, u_sat, strict=True)]
     return layout.pack(
         t_ns,
@@ -266,15 +263,33 @@ _DIAGNOSTICS_ARRAYS = (
 _DIAGNOSTICS_LAYOUTS: dict[str, wire.Layout] = {}
 
 
+def diagnostics_layout(law: str) -> wire.Layout:
+    """The ``controller_diagnostics`` layout for the law string ``law``, built once per string (a node has
+    one or two). Building one checks it against rosbags' serializer, whose code it generates first: 18 ms
+    of CPU on this machine — a node calls this when it configures its laws, not on a sample (the first
+    sample's command of an NPI controller that built it there answered a sample 40 ms old)."""
+    layout = _DIAGNOSTICS_LAYOUTS.get(law)
+    if layout is None:
+        shape = _per_joint(*_DIAGNOSTICS_ARRAYS, law=law)
+        layout = _DIAGNOSTICS_LAYOUTS[law] = wire.Layout(wire.CONTROLLER_DIAGNOSTICS, shape)
+    return layout
+
+
 def estimate_msg(t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, valid: bool) -> bytes:
-    layout = _ESTIMATE_LAYOUTS.get(estimator)
-    if layout is None:  # one per estimator name (a node has one)
-        shape = {"estimator": estimator}
-        layout = _ESTIMATE_LAYOUTS[estimator] = wire.Layout(wire.ENVIRONMENT_ESTIMATE, shape)
-    return layout.pack(t_ns, float(x_e_hat), float(k_e_hat), bool(valid))
+    return estimate_layout(estimator).pack(t_ns, float(x_e_hat), float(k_e_hat), bool(valid))
 
 
 _ESTIMATE_LAYOUTS: dict[str, wire.Layout] = {}
+
+
+def estimate_layout(estimator: str) -> wire.Layout:
+    """The ``environment_estimate`` layout for ``estimator``, built once per name (a node has one); a node
+    calls this when it installs its modifier, not on a sample (:func:`diagnostics_layout`)."""
+    layout = _ESTIMATE_LAYOUTS.get(estimator)
+    if layout is None:
+        shape = {"estimator": estimator}
+        layout = _ESTIMATE_LAYOUTS[estimator] = wire.Layout(wire.ENVIRONMENT_ESTIMATE, shape)
+    return layout
 
 
 # -- the driver's safety state (on change only: typed messages, no per-sample cost) ------------------------

@@ -299,6 +299,11 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         raise SystemExit(2) from None
     stop = _StopRequest()
     nodes: list[Node] = []
+    # The imports' garbage, collected before any node exists: a node's subscriptions are matched as soon
+    # as it is built (a realtime driver's clock starts on them), so nothing slow may come between building
+    # and spinning — a full collection there (80-340 ms per process with six starting on two cores) left
+    # every node a backlog of samples, the first commands tens of milliseconds old, the arm stepped on them.
+    gc.collect()
     try:
         for factory in factories:
             nodes.append(factory())
@@ -316,8 +321,9 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
         executor.add_node(node)
     # Everything allocated so far (rclpy, numba, numpy, the nodes) lives for the whole run: move it out of
     # the cyclic collector's reach, so the collections that still happen in callbacks scan only the few
-    # objects made since, not the whole heap (a full collection here takes milliseconds: a missed period).
-    gc.collect()
+    # objects made since, not the whole heap (a full collection takes milliseconds: a missed period). Not
+    # collected first (the imports' garbage was, above): building the nodes leaves next to none (0-7 objects
+    # found by a collection here), and scanning everything for it took 30-80 ms per process.
     gc.freeze()
     if priority > 0:  # after start-up: imports and compiling must not hold a CPU at real-time priority
         _realtime_scheduling(nodes[0], priority)

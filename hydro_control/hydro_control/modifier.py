@@ -38,6 +38,7 @@ from geometry_msgs.msg import WrenchStamped
 from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     JointSample,
+    estimate_layout,
     estimate_msg,
     force_from,
     joint_sample_from,
@@ -218,6 +219,7 @@ class ModifierNode(Node):
     def install(self, modifier: Modifier, sample: Sample | None = None) -> None:
         """Run ``modifier`` from now on; mid-run it takes over bumplessly from ``sample`` (default: the last
         sample and output)."""
+        estimate_layout(modifier.name)  # built here, not on the first sample
         sample = sample or self.last
         if sample is not None:
             j = sample.joints

@@ -21,6 +21,7 @@ All physics is ``hydro.plant``; the valve-side safety rules are ``hydro.safety``
 
 from __future__ import annotations
 
+import copy
 import time
 from collections import deque
 from pathlib import Path
@@ -230,6 +231,9 @@ class Driver(Node):
         self._plant.reset(np.asarray(p["initial_position"], dtype=float))
         self._step = 0  # sample index k; t_k = k * period
         self._measurement = self._plant.measure()
+        # the first advance loads the compiled integrator from numba's cache (19 ms of CPU here): on a
+        # scratch copy now, not on the realtime clock's first tick (which then stepped on late commands)
+        copy.deepcopy(self._plant).advance(np.zeros(3), self.period)
         self._pending_command: np.ndarray | None = None
         self._last_publish_wall = 0.0
         self._waiting_since = time.monotonic()
