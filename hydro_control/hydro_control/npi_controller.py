@@ -7,7 +7,11 @@ or the joint states are stale it publishes 0 V (valves closed), stamped with the
 
 While the driver's ``safety_state`` says a stop holds, the controllers do not step: the integrators and the
 output stay at the values in force (``hydro.safety.Freeze``) and every sample is answered with the command
-in force, so after the reset the arm resumes from where it stopped.
+in force, so after the reset the arm resumes from where it stopped. While it says the valves are closed
+because no command was applied yet (``Freeze.held_unpowered``), every sample is answered with a trial step
+(``JointControllers.trial``: the integrators untouched): the filter before them holds its set-point, their
+first applied command opens the valves, and every block steps on from the sample after the state that says
+so — the arm starts as the in-process run's from rest.
 
 Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hydro.control.gains.Gains``
 (SI; defaults: the thesis simulation set on joints 1-2, the extension set on joint 3), the encoder
@@ -24,10 +28,10 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from hydro_bringup.any_driver import time_base_param
-from hydro_bringup.checked import warn_throttled
 from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     controller_diagnostics_msg,
+    diagnostics_layout,
     joint_sample_from,
     setpoint_from,
     valve_command_msg,
@@ -197,6 +201,7 @@ class NpiController(Node):
             controllers.state[:] = old.state  # a retuned law continues from its integrals
         self.controllers = controllers
         self._law_text = ",".join(controllers.laws)
+        diagnostics_layout(self._law_text)  # built here, not on the first sample
         self._u_sat = np.array([g.u_sat for g in controllers.gains])
 
     def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs:
@@ -213,20 +218,13 @@ class NpiController(Node):
             return u, sp.theta - q, controllers.velocity_estimate, integral, fired
 
         # while a stop holds: the command in force, the controllers' state untouched (hydro.safety.Freeze);
-        # while the driver says its valves are closed before any command applied: 0 V, the state untouched
-        unpowered = self.freeze.held_unpowered(t_ns)
-        u, error, velocity, integral, fired = self.freeze(step, t_ns)
-        if unpowered:
-            # not the command in force: a driver that applied it but never said so (safety_state unchanged
-            # after the first command; a reference driver did) would be driven on by it for good — 4052 N
-            # against a 1000 N set-point under the stress script. 0 V leaves such an arm where it is.
-            u = np.zeros(3)
-            warn_throttled(
-                self,
-                "unpowered",
-                "the driver's safety_state says its valves are closed and no command applied yet: answering "
-                "0 V, the controllers held, until it says they apply commands",
-            )
+        # while the driver says its valves are closed before any command applied: a trial step, the state
+        # untouched — the arm's joints against the held set-point, whose first applied command opens them
+        if self.freeze.held_unpowered(t_ns):
+            with controllers.trial():
+                u, error, velocity, integral, fired = step()
+        else:
+            u, error, velocity, integral, fired = self.freeze(step, t_ns)
 
         def diagnostics() -> bytes:  # built right after the command went out, in this same callback
             return controller_diagnostics_msg(

@@ -372,8 +372,11 @@ T = TypeVar("T")
 #: 30 s after the impedance filter found its set-point 10 cm into the plate, and its first commands pushed
 #: 2513 N, past the 2500 N force limit, in 0.15 s). In lockstep no sample after t_0 exists before the first
 #: command is applied, so the margin only has to cover a state message that arrives after the next sample
-#: or two (the task computes one sample ahead): 5 samples.
-CLOSED_HOLD_AFTER_SAMPLES = 5
+#: (the task computes one sample ahead: its reference for t_2 at t_1): 2 samples. Every sample of margin
+#: is one a realtime block may step before the arm moves: with 5, a graph at T = 5 ms that started all at
+#: once stepped its modifier 3 samples ahead of the arm (0.2 mm on the benchmark), and its first
+#: contact peaked 1156-1296 N against the in-process start's 1042 N.
+CLOSED_HOLD_AFTER_SAMPLES = 2
 
 
 class Freeze(Generic[T]):
@@ -382,15 +385,26 @@ class Freeze(Generic[T]):
     state), so after the reset it steps on from where the stop found it.
 
     ``status`` is the driver's latest :class:`SafetyStatus` (in a node: as heard on ``safety_state``).
-    A block that has no output yet (started during a stop) steps once to have one.
+    A block that has no output yet (started during a stop) steps once to have one. A state stamped t_k (the
+    newest sample the driver had published when it changed) is in force from sample t_k+1 on; a block that
+    answers sample t_k or an older one after hearing it (a realtime node behind the driver) answers it under
+    the state before (:meth:`in_force`), so every block holds and resumes from the same sample whenever
+    it hears of it — the lockstep chain, which computes t_k before the driver can change state, the same.
 
     Given the control period (``period_ns``) and the state's stamp (:meth:`update`), a block also holds
     while the driver reports its valves closed without a hold — no command applied yet — for samples more
     than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after that stamp (:meth:`holds_at`): the arm is not
-    moving, so nothing may integrate towards it. The joint controllers hold then too and answer every
-    sample with 0 V (the NPI node): the driver applies it, and the state that says its valves apply commands
-    ends the hold — a driver that never says so leaves the arm where it is. Without ``period_ns`` (the
-    in-process loops, which have no unpowered samples) only a hold holds.
+    moving, so nothing may integrate towards it. The state that says its valves apply commands ends the
+    hold. The joint controllers, whose commands open the valves, answer such samples with a trial step
+    from their state in force (:meth:`held_unpowered`; the NPI node): the arm's measured joints against
+    the held set-point, the integrators untouched however long it lasts, so the first command the driver
+    applies is the in-process run's first and the blocks step on together from the sample after the state
+    that says so. (Until this was measured, they answered 0 V: the 0 V opened the valves, the filter and
+    the modifier stepped on while the NPI's first real command came one to three samples later, and a
+    late NPI at T = 5 ms peaked 1195-1424 N against the in-process start's 1042 N.) A driver that never
+    says its valves apply commands leaves the set-point where it is held, and the joint controllers'
+    trial steps hold the arm there. Without ``period_ns`` (the in-process loops, which have no unpowered
+    samples) only a hold holds.
     """
 
     def __init__(self, period_ns: int | None = None) -> None:
@@ -400,53 +414,70 @@ class Freeze(Generic[T]):
         self.holds = 0  #: hold episodes seen
         self.stamp_ns: int | None = None  #: stamp of the state in force
         self.period_ns = period_ns  #: the control period [ns] (None: only a hold holds)
+        #: the state before the newest and its stamp: in force up to the newest's stamp
+        self._before: tuple[SafetyStatus | None, int | None] = (None, None)
 
     @property
     def holding(self) -> bool:
+        """The newest state holds (a stop)."""
         return self.status is not None and self.status.hold
 
     @property
     def unpowered(self) -> bool:
-        """The driver applies 0 V without a hold: no valve command applied yet."""
+        """The newest state: the driver applies 0 V without a hold, no valve command applied yet."""
         return self.status is not None and self.status.valves_closed and not self.status.hold
+
+    def in_force(self, t_ns: int | None) -> tuple[SafetyStatus | None, int | None]:
+        """(state, its stamp) in force at sample ``t_ns``: the newest from the sample after its stamp on,
+        the one before it up to that stamp."""
+        before = self._before
+        if t_ns is not None and self.stamp_ns is not None and t_ns <= self.stamp_ns and before[0] is not None:
+            return before
+        return self.status, self.stamp_ns
 
     def holds_at(self, t_ns: int | None) -> bool:
         """Whether the block holds at sample ``t_ns``: a hold, or (given ``period_ns``) unpowered valves
         for more than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after the state's stamp."""
-        if self.holding:
+        status, stamp = self.in_force(t_ns)
+        if status is None:
+            return False
+        if status.hold:
             return True
         return (
-            self.unpowered
+            status.valves_closed
             and self.period_ns is not None
             and t_ns is not None
-            and self.stamp_ns is not None
-            and t_ns - self.stamp_ns > CLOSED_HOLD_AFTER_SAMPLES * self.period_ns
+            and stamp is not None
+            and t_ns - stamp > CLOSED_HOLD_AFTER_SAMPLES * self.period_ns
         )
 
     def held_unpowered(self, t_ns: int | None) -> bool:
-        """Whether sample ``t_ns`` is answered from the hold of unpowered valves (not from a stop's hold):
-        the joint controllers answer it with 0 V instead of their output in force."""
-        return self.output is not None and not self.holding and self.holds_at(t_ns)
+        """Whether sample ``t_ns`` is held for unpowered valves (not for a stop): the joint controllers
+        answer it with a trial step from their state in force."""
+        status, _stamp = self.in_force(t_ns)
+        return status is not None and not status.hold and self.holds_at(t_ns)
 
     def report(self, t_ns: int | None) -> tuple[bool, str]:
         """(holding, what to say) at sample ``t_ns`` — a node's ``diagnostics`` line for its hold."""
-        if self.status is None:
+        status, _stamp = self.in_force(t_ns)
+        if status is None:
             return False, "no safety_state heard yet: stepping"
-        if self.holding:
-            return True, f"holding at the values in force: {self.status.reason}"
+        if status.hold:
+            return True, f"holding at the values in force: {status.reason}"
         if self.holds_at(t_ns):
             return True, (
                 "held unpowered: the driver's safety_state says its valves are closed and no command "
-                f"applied yet ({self.status.reason}); holding at the values in force, the joint controllers "
-                "answer 0 V"
+                f"applied yet ({status.reason}); holding at the values in force (the joint controllers "
+                "answer with trial steps from theirs) until it says they apply commands"
             )
-        valves = "closed" if self.status.valves_closed else "open"
+        valves = "closed" if status.valves_closed else "open"
         return False, f"stepping (valves {valves}, {self.holds} holds so far)"
 
     def update(self, status: SafetyStatus, stamp_ns: int | None = None) -> bool:
         """A new safety state (stamped ``stamp_ns``: the newest sample the driver had published when it
         changed); True when it starts or ends a hold."""
         was = self.holding
+        self._before = (self.status, self.stamp_ns)
         self.status, self.stamp_ns = status, stamp_ns
         if self.holding and not was:
             self.holds += 1

@@ -351,7 +351,7 @@ def test_safety_state_says_whether_the_valves_apply_commands(realtime: DriverPro
     state is checked. The controllers hold while the valves are closed without a stop (no command applied
     yet, hydro.safety.Freeze.holds_at): a driver that applied commands but still said closed (the reference
     driver did, until it published the change of its first command) would leave them held, the NPI
-    answering 0 V."""
+    answering with trial steps towards the held set-point."""
     held = [0.0, 0.4, 0.0]
     _command_until(
         realtime, held, held, "safety_state valves open while commands apply",

@@ -265,9 +265,11 @@ LATE_S = 3.0
 #: Simulated seconds compared after the first applied command: the benchmark's approach and first hunt.
 START_S = 3.0
 #: How far the graph's peak force may exceed the in-process run's over the same start [N]: a tenth of the
-#: set-point, for the realtime chain's commands that apply a sample or two late on a loaded machine (the
-#: same benchmark realtime hunts within ±45 N: hydro bench faults). A filter that integrated while the arm
-#: stood still pushed 2513 N (CI, the NPI 30 s late; the in-process peak is 1044 N).
+#: set-point, for the realtime chain's commands that apply a sample late on a loaded machine (at T = 5 ms
+#: the benchmark's first contact rises ~120 N per period; the same benchmark realtime hunts within ±45 N:
+#: hydro bench faults). A filter that integrated while the arm stood still pushed 2513 N (CI, the NPI 30 s
+#: late; the in-process peak is 1044 N); an NPI answering 0 V while held, whose first real command came
+#: 1-3 samples after the filter stepped on, 1195-1424 N at 5 ms (idle; with trial steps: 1042-1045 N).
 START_MARGIN_N = 100.0
 
 
@@ -275,13 +277,20 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     benchmark: Any, probe: Probe, tmp_path: Path
 ) -> None:
     """Realtime, the driver's clock runs before the NPI controller is up (a hardware driver runs on its
-    own; the nodes start in any order): the filter and the modifier must not integrate meanwhile. Once the
-    NPI commands, the force rises as the in-process run's from its start, not from a wound-up set-point."""
+    own; the nodes start in any order): the filter and the modifier must not integrate meanwhile, nor the
+    NPI while its first commands are not yet applied. Once the NPI commands, the force rises as the
+    in-process run's from its start, not from a wound-up set-point.
+
+    At the realtime bench's T = 5 ms (hydro.graph.bench.REALTIME_PERIOD_S): at 2 ms the chain with its
+    middleware threads reaches the kernel's real-time budget under load (docs/graph.md), every process of
+    it stopped for up to 50 ms and this test failed on the watchdog's stops, not on the start."""
+    from hydro.graph.bench import REALTIME_PERIOD_S
     from hydro.graph.compose import graph_for
     from hydro.graph.processes import Graph
     from hydro.loops.core import run_scenario
 
-    scenario = benchmark.with_(duration=600.0)
+    scenario = benchmark.with_(duration=600.0, control_period=REALTIME_PERIOD_S)
+    period_ns = round(REALTIME_PERIOD_S * 1e9)
     nodes = graph_for(scenario, "realtime")
     first = [n for n in nodes if n.name != "npi_controller"]
     npi = [n for n in nodes if n.name == "npi_controller"]
@@ -310,17 +319,19 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
             ), probe.holds[-10:]
     force = [f for s, f in probe.force.copy().items() if started <= s <= end]
     stops = [s.reason for s in list(probe.safety) if s.latched]
-    loop = run_scenario(benchmark.with_(duration=START_S))
+    loop = run_scenario(benchmark.with_(duration=START_S, control_period=REALTIME_PERIOD_S))
     peak, loop_peak = max(force), float(np.max(loop.f))
     assert stops == [], stops
     # the modifier held its reference while nothing was commanded: one value from the margin's end on
-    # (hydro.safety.CLOSED_HOLD_AFTER_SAMPLES) until the NPI's commands were applied
+    # (hydro.safety.CLOSED_HOLD_AFTER_SAMPLES) through the stamp of the driver's state that says its valves
+    # apply commands (in force from the sample after it: hydro.safety.Freeze.in_force)
     from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES
 
+    opened = min(_stamp(s) for s in list(probe.safety) if not s.valves_closed)
     waited = [
         x
         for s, x in probe.reference.copy().items()
-        if since + (CLOSED_HOLD_AFTER_SAMPLES + 1) * T_NS < s < started - T_NS
+        if since + (CLOSED_HOLD_AFTER_SAMPLES + 1) * period_ns < s <= opened
     ]
     assert waited and len(set(waited)) == 1 and waited[-1] == held, sorted(set(waited))[:5]
     assert peak <= loop_peak + START_MARGIN_N, (peak, loop_peak)

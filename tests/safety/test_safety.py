@@ -183,6 +183,62 @@ def test_a_block_holds_while_the_valves_stay_closed_before_any_command_after_the
     assert late(lambda: 41, 1000 * period) == 41 and late(lambda: 42, 1001 * period) == 41
 
 
+def test_a_state_is_in_force_from_the_sample_after_its_stamp() -> None:
+    """A state stamped t_k governs samples after t_k; a block behind the driver that answers t_k or older
+    after hearing it answers them under the state before (a realtime modifier stepped sample t_k - T on
+    hearing the 'valves apply commands' state stamped t_k: two samples ahead of the arm)."""
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+
+    period = 5_000_000
+    freeze: Freeze[int] = Freeze(period)
+    running = SafetyStatus(valves_closed=False, cause="", reason="running")
+    freeze.update(running, 0)
+    freeze.update(SafetyStatus(valves_closed=True, hold=True, cause="estop", reason="e-stop"), 10 * period)
+    assert freeze.holding  # the newest state
+    assert [freeze.holds_at(k * period) for k in (9, 10, 11)] == [False, False, True]
+    freeze.update(running, 20 * period)
+    assert [freeze.holds_at(k * period) for k in (19, 20, 21)] == [True, True, False]
+    # unpowered valves: held from the margin's end through the stamp of the state that opens them
+    start: Freeze[int] = Freeze(period)
+    start.update(SafetyStatus(), 0)
+    opened = 40 * period
+    start.update(running, opened)
+    late = CLOSED_HOLD_AFTER_SAMPLES + 1
+    assert [start.holds_at(k * period) for k in (late - 1, late, 40, 41)] == [False, True, True, False]
+
+
+def test_the_joint_controllers_answer_unpowered_samples_with_a_trial_step_that_integrates_nothing() -> None:
+    """Freeze.held_unpowered marks the samples held for unpowered valves, not a stop's; a trial step
+    (JointControllers.trial) gives a step's voltages and leaves the integrals as they were, however many."""
+    from hydro.control.controller import JointControllers
+    from hydro.control.gains import load_gains
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+
+    period = 5_000_000
+    freeze: Freeze[int] = Freeze(period)
+    freeze.update(SafetyStatus(), 0)
+    after = (CLOSED_HOLD_AFTER_SAMPLES + 1) * period
+    assert not freeze.held_unpowered(CLOSED_HOLD_AFTER_SAMPLES * period) and freeze.held_unpowered(after)
+    freeze.update(SafetyStatus(valves_closed=True, hold=True, cause="estop", reason="e-stop"), after)
+    assert freeze.holds_at(after + period) and not freeze.held_unpowered(after + period)
+
+    gains = [load_gains(s) for s in ("simulation", "simulation", "extension")]
+    controllers = JointControllers(["npi"] * 3, 0.005, gains, resolution=np.array([1e-4, 1e-4, 1e-5]))
+    q, q_d, zero = np.array([0.1, 0.5, 0.3]), np.array([0.1, 0.501, 0.3002]), np.zeros(3)
+    before = controllers.state.copy()
+    tried = []
+    for k in range(50):  # one trial per sample, as the NPI node answers them
+        with controllers.trial():
+            tried.append(controllers.step(k * 0.005, q, q_d, zero, zero))
+    assert np.array_equal(controllers.state, before)
+    assert np.array_equal(tried[0], tried[-1])  # nothing integrated between the trials
+    with controllers.trial():  # steps inside integrate as usual
+        first, second = (controllers.step(k * 0.005, q, q_d, zero, zero) for k in range(2))
+        assert not np.array_equal(first, second)
+    stepped = controllers.step(0.0, q, q_d, zero, zero)
+    assert np.array_equal(stepped, tried[0]) and not np.array_equal(controllers.state, before)
+
+
 def test_a_block_says_on_diagnostics_whether_and_why_it_holds() -> None:
     """Freeze.report, the controllers' ``<node>: hold`` status: holding exactly when the block answers
     from its hold (a stop; unpowered valves after the margin), with the driver's reason."""

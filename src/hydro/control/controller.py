@@ -7,7 +7,8 @@ velocity estimate of each joint, and their state. ``step`` is a single compiled 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 
 import numpy as np
 from numba import njit
@@ -189,6 +190,18 @@ class JointControllers:
         )  # fmt: skip
         u: np.ndarray = self._out[0]
         return u
+
+    @contextmanager
+    def trial(self) -> Iterator[None]:
+        """Steps inside run as usual and are then undone: the state (integrals, augmentations, velocity
+        history) is as before on leaving. The joint controllers' answer while the driver applies no command
+        yet (``hydro.safety.Freeze.held_unpowered``): the voltages a step would give now, with nothing
+        integrated against an arm that cannot move."""
+        kept = self.state.copy()
+        try:
+            yield
+        finally:
+            self.state[:] = kept
 
     @property
     def law_state(self) -> np.ndarray:
