@@ -66,8 +66,14 @@ def subscribe_safety(
         stamp = stamp_ns(msg.header)
         if status is None or not states.fresh(stamp, status):
             return
-        unpowered, held = freeze.unpowered, freeze.held
+        unpowered, held, undone = freeze.unpowered, freeze.held, freeze.undone
         changed = freeze.update(status, stamp)
+        if freeze.undone > undone:
+            node.get_logger().warning(
+                f"undid {freeze.undone - undone} steps taken before the driver's safety_state was heard: it "
+                f"says no command was applied yet ({status.reason}), so they integrated against an arm "
+                "that could not move"
+            )
         if changed:
             if freeze.holding:
                 node.get_logger().warning(f"holding at the values in force: {status.reason}")

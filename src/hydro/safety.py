@@ -38,7 +38,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 import yaml
@@ -379,6 +379,10 @@ T = TypeVar("T")
 CLOSED_HOLD_AFTER_SAMPLES = 2
 
 
+#: What a block assumes while it has heard no safety state: the valves closed, no command applied yet.
+_UNHEARD = SafetyStatus(reason="no safety_state heard yet")
+
+
 class Freeze(Generic[T]):
     """A controller block's side of a stop: its step runs while no stop holds; while one holds it answers
     with the output in force and its state stays untouched (integrators, references, adaptation, filter
@@ -405,9 +409,19 @@ class Freeze(Generic[T]):
     says its valves apply commands leaves the set-point where it is held, and the joint controllers'
     trial steps hold the arm there. Without ``period_ns`` (the in-process loops, which have no unpowered
     samples) only a hold holds.
+
+    A block that has heard no state yet assumes that one (valves closed, no command applied) from its first
+    sample: it steps :data:`CLOSED_HOLD_AFTER_SAMPLES` more periods, then holds until it hears one — a node
+    can hear the driver's samples before its transient-local state (a late modifier stepped 6 samples so
+    while the arm stood still). The steps it took meanwhile are undone (``keep``: the NPI's integrators)
+    if the first state heard says no command was applied.
     """
 
-    def __init__(self, period_ns: int | None = None) -> None:
+    def __init__(
+        self,
+        period_ns: int | None = None,
+        keep: tuple[Callable[[], Any], Callable[[Any], None]] | None = None,
+    ) -> None:
         self.status: SafetyStatus | None = None
         self.output: T | None = None
         self.held = 0  #: samples answered from the hold
@@ -416,6 +430,12 @@ class Freeze(Generic[T]):
         self.period_ns = period_ns  #: the control period [ns] (None: only a hold holds)
         #: the state before the newest and its stamp: in force up to the newest's stamp
         self._before: tuple[SafetyStatus | None, int | None] = (None, None)
+        #: (copy of the block's state, restore it): steps taken before any state was heard are undone if
+        #: the first state heard says nothing was applied meanwhile (:meth:`update`)
+        self._keep = keep
+        self._unheard: list[tuple[int, Any, T | None]] = []  #: (sample, state before its step, output)
+        self.first_ns: int | None = None  #: the first sample asked about while no state was heard
+        self.undone = 0  #: steps undone so far
 
     @property
     def holding(self) -> bool:
@@ -439,8 +459,10 @@ class Freeze(Generic[T]):
         """Whether the block holds at sample ``t_ns``: a hold, or (given ``period_ns``) unpowered valves
         for more than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after the state's stamp."""
         status, stamp = self.in_force(t_ns)
-        if status is None:
-            return False
+        if status is None:  # no state heard yet: as unpowered valves, the margin from the first sample
+            if self.first_ns is None and t_ns is not None and t_ns >= 0:
+                self.first_ns = t_ns
+            status, stamp = _UNHEARD, self.first_ns
         if status.hold:
             return True
         return (
@@ -455,12 +477,17 @@ class Freeze(Generic[T]):
         """Whether sample ``t_ns`` is held for unpowered valves (not for a stop): the joint controllers
         answer it with a trial step from their state in force."""
         status, _stamp = self.in_force(t_ns)
-        return status is not None and not status.hold and self.holds_at(t_ns)
+        return (status is None or not status.hold) and self.holds_at(t_ns)
 
     def report(self, t_ns: int | None) -> tuple[bool, str]:
         """(holding, what to say) at sample ``t_ns`` — a node's ``diagnostics`` line for its hold."""
         status, _stamp = self.in_force(t_ns)
         if status is None:
+            if self.holds_at(t_ns):
+                return True, (
+                    "held: no safety_state heard yet; holding at the values in force (the joint controllers "
+                    "answer with trial steps from theirs) until the driver says its valves apply commands"
+                )
             return False, "no safety_state heard yet: stepping"
         if status.hold:
             return True, f"holding at the values in force: {status.reason}"
@@ -476,17 +503,40 @@ class Freeze(Generic[T]):
     def update(self, status: SafetyStatus, stamp_ns: int | None = None) -> bool:
         """A new safety state (stamped ``stamp_ns``: the newest sample the driver had published when it
         changed); True when it starts or ends a hold."""
-        was = self.holding
+        was, first = self.holding, self.status is None
         self._before = (self.status, self.stamp_ns)
         self.status, self.stamp_ns = status, stamp_ns
         if self.holding and not was:
             self.holds += 1
+        if first:
+            self._undo_unheard()
         return self.holding != was
 
+    def _undo_unheard(self) -> None:
+        """The first state heard says no command was applied yet: the steps this block took before it, for
+        samples it now holds (:meth:`holds_at`), integrated against an arm that could not move — undone
+        (its state and output as before the first of them). A node that starts while the driver's clock
+        runs can hear samples before the driver's transient-local state: under load a late NPI stepped 9
+        samples so and its first applied command pushed 1294 N against the in-process start's 1042 N."""
+        unheard, self._unheard = self._unheard, []
+        if self._keep is None or not self.unpowered:
+            return
+        for n, (t_ns, kept, output) in enumerate(unheard):
+            if self.holds_at(t_ns):
+                self._keep[1](kept)
+                self.output = output
+                self.undone += len(unheard) - n
+                return
+
     def __call__(self, step: Callable[[], T], t_ns: int | None = None) -> T:
-        if self.output is not None and self.holds_at(t_ns):
+        holds = self.holds_at(t_ns)  # (also the first sample of a block that has heard no state yet)
+        if self.output is not None and holds:
             self.held += 1
             return self.output
+        keep = self._keep
+        # the first ones are kept (the earliest step undone is the one wanted)
+        if keep is not None and self.status is None and t_ns is not None and len(self._unheard) < 1000:
+            self._unheard.append((t_ns, keep[0](), self.output))
         self.output = step()
         return self.output
 

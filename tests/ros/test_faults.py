@@ -334,7 +334,12 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
         if since + (CLOSED_HOLD_AFTER_SAMPLES + 1) * period_ns < s <= opened
     ]
     assert waited and len(set(waited)) == 1 and waited[-1] == held, sorted(set(waited))[:5]
-    assert peak <= loop_peak + START_MARGIN_N, (peak, loop_peak)
+
+    def timeline() -> list[tuple[int, Any, Any, Any]]:  # what the driver applied, the reference, the force
+        stamps = range(opened - 3 * period_ns, opened + 12 * period_ns, period_ns)
+        return [(s, probe.applied.get(s), probe.reference.get(s), probe.force.get(s)) for s in stamps]
+
+    assert peak <= loop_peak + START_MARGIN_N, (peak, loop_peak, timeline())
 
 
 def test_a_killed_driver_leaves_the_npi_commanding_closed_valves(
