@@ -379,10 +379,6 @@ T = TypeVar("T")
 CLOSED_HOLD_AFTER_SAMPLES = 2
 
 
-#: What a block assumes while it has heard no safety state: the valves closed, no command applied yet.
-_UNHEARD = SafetyStatus(reason="no safety_state heard yet")
-
-
 class Freeze(Generic[T]):
     """A controller block's side of a stop: its step runs while no stop holds; while one holds it answers
     with the output in force and its state stays untouched (integrators, references, adaptation, filter
@@ -410,11 +406,9 @@ class Freeze(Generic[T]):
     trial steps hold the arm there. Without ``period_ns`` (the in-process loops, which have no unpowered
     samples) only a hold holds.
 
-    A block that has heard no state yet assumes that one (valves closed, no command applied) from its first
-    sample: it steps :data:`CLOSED_HOLD_AFTER_SAMPLES` more periods, then holds until it hears one — a node
-    can hear the driver's samples before its transient-local state (a late modifier stepped 6 samples so
-    while the arm stood still). The steps it took meanwhile are undone (``keep``: the NPI's integrators)
-    if the first state heard says no command was applied.
+    A block that has heard no state yet steps (a node can hear the driver's samples before its
+    transient-local state: a late modifier stepped 6 samples so, a late NPI 9). Given ``keep`` (the NPI's
+    integrators), the steps it took so are undone if the first state heard says no command was applied.
     """
 
     def __init__(
@@ -434,7 +428,6 @@ class Freeze(Generic[T]):
         #: the first state heard says nothing was applied meanwhile (:meth:`update`)
         self._keep = keep
         self._unheard: list[tuple[int, Any, T | None]] = []  #: (sample, state before its step, output)
-        self.first_ns: int | None = None  #: the first sample asked about while no state was heard
         self.undone = 0  #: steps undone so far
 
     @property
@@ -459,10 +452,8 @@ class Freeze(Generic[T]):
         """Whether the block holds at sample ``t_ns``: a hold, or (given ``period_ns``) unpowered valves
         for more than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after the state's stamp."""
         status, stamp = self.in_force(t_ns)
-        if status is None:  # no state heard yet: as unpowered valves, the margin from the first sample
-            if self.first_ns is None and t_ns is not None and t_ns >= 0:
-                self.first_ns = t_ns
-            status, stamp = _UNHEARD, self.first_ns
+        if status is None:
+            return False
         if status.hold:
             return True
         return (
@@ -477,17 +468,12 @@ class Freeze(Generic[T]):
         """Whether sample ``t_ns`` is held for unpowered valves (not for a stop): the joint controllers
         answer it with a trial step from their state in force."""
         status, _stamp = self.in_force(t_ns)
-        return (status is None or not status.hold) and self.holds_at(t_ns)
+        return status is not None and not status.hold and self.holds_at(t_ns)
 
     def report(self, t_ns: int | None) -> tuple[bool, str]:
         """(holding, what to say) at sample ``t_ns`` — a node's ``diagnostics`` line for its hold."""
         status, _stamp = self.in_force(t_ns)
         if status is None:
-            if self.holds_at(t_ns):
-                return True, (
-                    "held: no safety_state heard yet; holding at the values in force (the joint controllers "
-                    "answer with trial steps from theirs) until the driver says its valves apply commands"
-                )
             return False, "no safety_state heard yet: stepping"
         if status.hold:
             return True, f"holding at the values in force: {status.reason}"
@@ -529,8 +515,7 @@ class Freeze(Generic[T]):
                 return
 
     def __call__(self, step: Callable[[], T], t_ns: int | None = None) -> T:
-        holds = self.holds_at(t_ns)  # (also the first sample of a block that has heard no state yet)
-        if self.output is not None and holds:
+        if self.output is not None and self.holds_at(t_ns):
             self.held += 1
             return self.output
         keep = self._keep

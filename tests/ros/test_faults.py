@@ -54,14 +54,14 @@ class Probe:
         self.integral: dict[int, tuple[float, ...]] = {}
         self.applied: dict[int, list[float]] = {}
         self.safety: list[Any] = []
-        self.holds: list[tuple[str, bool, str]] = []  #: every controller's ``<node>: hold`` status
+        #: every controller's ``<node>: hold`` status: node, WARN, message, stamp (its last sample answered)
+        self.holds: list[tuple[str, bool, str, int]] = []
 
         def on_status(msg: Any) -> None:
             for status in msg.status:
                 if status.name.endswith(": hold"):
-                    self.holds.append(
-                        (status.name.removesuffix(": hold"), status.level != b"\x00", status.message)
-                    )
+                    name, warn = status.name.removesuffix(": hold"), status.level != b"\x00"
+                    self.holds.append((name, warn, status.message, stamp_ns(msg.header)))
 
         def on_wrench(data: bytes) -> None:
             if (got := force_from(self.node, data)) is not None:
@@ -301,7 +301,7 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
         held = probe.reference[max(probe.reference.copy())]
         # each controller says so on diagnostics (its "<node>: hold" status, WARN with the reason)
         controllers = {n.name for n in first} - {"hydro_sim", "recorder"}
-        said = lambda warn, text: {n for n, w, m in list(probe.holds) if w == warn and text in m}  # noqa: E731
+        said = lambda warn, text: {n for n, w, m, _ in list(probe.holds) if w == warn and text in m}  # noqa: E731
         assert wait_until(lambda: said(True, "held unpowered") >= controllers, EVENT_S, probe.spin), (
             controllers,
             probe.holds[-10:],
@@ -322,17 +322,16 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     loop = run_scenario(benchmark.with_(duration=START_S, control_period=REALTIME_PERIOD_S))
     peak, loop_peak = max(force), float(np.max(loop.f))
     assert stops == [], stops
-    # the modifier held its reference while nothing was commanded: one value from the margin's end on
-    # (hydro.safety.CLOSED_HOLD_AFTER_SAMPLES) through the stamp of the driver's state that says its valves
+    # the modifier held its reference while nothing was commanded: one value from its first "held
+    # unpowered" status on (stamped with the last sample it had answered; a node can hear samples before
+    # the driver's state, and steps on them) through the stamp of the driver's state that says its valves
     # apply commands (in force from the sample after it: hydro.safety.Freeze.in_force)
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES
-
+    modifier = next(iter(controllers - {"task", "impedance_filter"}))
+    holding_from = min(
+        t for n, warn, m, t in list(probe.holds) if n == modifier and warn and "held unpowered" in m
+    )
     opened = min(_stamp(s) for s in list(probe.safety) if not s.valves_closed)
-    waited = [
-        x
-        for s, x in probe.reference.copy().items()
-        if since + (CLOSED_HOLD_AFTER_SAMPLES + 1) * period_ns < s <= opened
-    ]
+    waited = [x for s, x in probe.reference.copy().items() if holding_from < s <= opened]
     assert waited and len(set(waited)) == 1 and waited[-1] == held, sorted(set(waited))[:5]
 
     def timeline() -> list[tuple[int, Any, Any, Any]]:  # what the driver applied, the reference, the force

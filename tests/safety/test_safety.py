@@ -261,41 +261,25 @@ def test_steps_before_the_first_state_are_undone_when_it_says_no_command_was_app
         return integral[0]
 
     late, integral = block()  # the driver's clock ran from 0; this node's first samples are at 1 s on
-    for k in range(200, 209):  # steps through the margin from its first sample, then holds (no state)
+    for k in range(200, 209):
         late(lambda: step(integral), k * period)
-    assert integral == [margin + 1]
+    assert integral == [9]
     late.update(SafetyStatus(), 0)  # no command yet, stamped 0: every one was against a still arm
-    assert integral == [0] and late.output is None and late.undone == margin + 1
+    assert integral == [0] and late.output is None and late.undone == 9
     assert late(lambda: step(integral), 209 * period) == 1  # steps once to have an output, then holds
     assert late(lambda: step(integral), 210 * period) == 1
 
     start, integral = block()  # lockstep: t_0 (and the margin) answered before the state is heard
-    for k in range(margin + 1):
+    for k in range(margin + 3):
         start(lambda: step(integral), k * period)
-    start.update(SafetyStatus(), 0)
-    assert integral == [margin + 1] and start.undone == 0 and start.output == margin + 1
+    start.update(SafetyStatus(), 0)  # the two samples after the margin are undone, the margin's kept
+    assert integral == [margin + 1] and start.undone == 2 and start.output == margin + 1
     running, integral = block()
     for k in range(200, 209):
         running(lambda: step(integral), k * period)
     running.update(SafetyStatus(valves_closed=False, cause="", reason="running"), 0)
-    assert integral == [margin + 1] and running.undone == 0
-    assert running(lambda: step(integral), 209 * period) == margin + 2
-
-
-def test_a_block_that_has_heard_no_state_holds_after_the_margin_from_its_first_sample() -> None:
-    """Fail closed: no state heard is taken as valves closed with no command applied yet, from the block's
-    first sample on; the first state heard decides from then on."""
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
-
-    period, first = 5_000_000, 9 * 5_000_000
-    freeze: Freeze[int] = Freeze(period)
-    outputs = [freeze(lambda k=k: k, first + k * period) for k in range(CLOSED_HOLD_AFTER_SAMPLES + 4)]
-    assert outputs == [*range(CLOSED_HOLD_AFTER_SAMPLES + 1), *[CLOSED_HOLD_AFTER_SAMPLES] * 3]
-    holding, message = freeze.report(first + (CLOSED_HOLD_AFTER_SAMPLES + 3) * period)
-    assert holding and "no safety_state heard yet" in message
-    assert freeze.held_unpowered(first + 10 * period)  # the joint controllers: trial steps
-    freeze.update(SafetyStatus(valves_closed=False, cause="", reason="running"), first)
-    assert freeze(lambda: 99, first + 20 * period) == 99
+    assert integral == [9] and running.undone == 0
+    assert running(lambda: step(integral), 209 * period) == 10
 
 
 def test_a_block_says_on_diagnostics_whether_and_why_it_holds() -> None:
