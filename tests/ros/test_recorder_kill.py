@@ -15,6 +15,7 @@ import yaml
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro.bag import FLUSH_PERIOD_S, bag_custom_data, raw_stamp_ns, read_bag, repair_bag
+from hydro.graph.bench import REALTIME_PERIOD_S
 from hydro.graph.processes import Graph
 from hydro.graph.run import graph_nodes
 
@@ -46,9 +47,13 @@ def test_a_sigkilled_recorder_is_reported_and_its_bag_repairs_to_everything_but_
 
     data = yaml.safe_load((ROOT / "scenarios" / "benchmark.yaml").read_text())
     data["duration"] = 600.0
+    # at the realtime bench's period: at 2 ms, under the stress script's busy loops, the chain with its
+    # middleware threads reached the kernel's real-time budget (docs/graph.md) and the graph livelocked —
+    # driver and task at 90 % CPU, their dds.asyn threads at 86 %, commands 60-190 ms old, nothing else ran
+    data["control_period"] = REALTIME_PERIOD_S
     scenario_path = tmp_path / "benchmark.yaml"
     scenario_path.write_text(yaml.safe_dump(data))
-    period_ns = round(data.get("control_period", 0.002) * 1e9)
+    period_ns = round(data["control_period"] * 1e9)
     bag = tmp_path / "bag"
     # composed as `hydro run --graph` composes it: the driver's clock starts once the recorder hears every
     # topic (graph_for alone started it on the chain's subscriptions; a recorder matching the driver's
