@@ -251,8 +251,10 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
         hold = final_hold()
         assert hold is not None, (killed_at, states())  # no state after the kill's hold
         held_from = _stamp(hold)
-        late = [s for s in probe.applied.copy() if s > held_from + T_NS]
-        assert late and not any(np.any(probe.applied[s]) for s in late)  # the valves stay closed
+        # the probe hears each topic at its own pace under load: wait for the applied voltages too
+        late = lambda: [s for s in probe.applied.copy() if s > held_from + T_NS]  # noqa: E731
+        assert wait_until(lambda: bool(late()), EVENT_S, probe.spin), (held_from, max(probe.applied.copy(), default=None))
+        assert not any(np.any(probe.applied[s]) for s in late())  # the valves stay closed
         assert held_from > killed_at - 500_000_000
         if killed == "impedance_filter":  # the modifier still runs: it holds its reference
             held = [v for s, v in probe.reference.copy().items() if s > held_from + 2 * T_NS]
