@@ -253,7 +253,8 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
         held_from = _stamp(hold)
         # the probe hears each topic at its own pace under load: wait for the applied voltages too
         late = lambda: [s for s in probe.applied.copy() if s > held_from + T_NS]  # noqa: E731
-        assert wait_until(lambda: bool(late()), EVENT_S, probe.spin), (held_from, max(probe.applied.copy(), default=None))
+        heard = lambda: max(probe.applied.copy(), default=None)  # noqa: E731
+        assert wait_until(lambda: bool(late()), EVENT_S, probe.spin), (held_from, heard())
         assert not any(np.any(probe.applied[s]) for s in late())  # the valves stay closed
         assert held_from > killed_at - 500_000_000
         if killed == "impedance_filter":  # the modifier still runs: it holds its reference
