@@ -154,7 +154,7 @@ class NpiController(Node):
             *_gain_specs(),
         ]
         self._resolution: np.ndarray | None = None
-        self.freeze: Freeze[_Step] = Freeze(keep=(self._state, self._restore))
+        self.freeze: Freeze[_Step] = Freeze(keep=(self._snapshot, self._restore))
         self.params = Parameters(self, specs, self._configure)
         self.clock = StampClock(float(self.params.values["control_period"]), self.params.values["time_base"])
         # the first call of the compiled laws loads them: on a scratch copy now, not on the first sample
@@ -180,13 +180,13 @@ class NpiController(Node):
         subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
         self.get_logger().info(f"joint controllers {self.params.values['laws']}")
 
-    def _state(self) -> np.ndarray:
+    def _snapshot(self) -> np.ndarray:
         assert self.controllers is not None
-        return self.controllers.state.copy()
+        return self.controllers.snapshot()
 
-    def _restore(self, state: np.ndarray) -> None:
+    def _restore(self, kept: np.ndarray) -> None:
         assert self.controllers is not None
-        self.controllers.state[:] = state
+        self.controllers.restore(kept)
 
     def _warm_up(self) -> None:
         assert self.controllers is not None  # configured by Parameters (a bad value refused the start)

@@ -378,6 +378,12 @@ T = TypeVar("T")
 #: contact peaked 1156-1296 N against the in-process start's 1042 N.
 CLOSED_HOLD_AFTER_SAMPLES = 2
 
+#: Steps a block keeps for undoing while it has heard no safety state (:class:`Freeze`): the earliest
+#: ones, which are the ones an undo goes back to; later ones are not kept, so a node whose driver never
+#: publishes ``safety_state`` holds a bounded copy of its state, not one per sample. Measured need: a
+#: late NPI stepped 9 samples before it heard the state (assumed: 1000, 100x that, 5 s at T = 5 ms).
+UNHEARD_KEPT = 1000
+
 
 class Freeze(Generic[T]):
     """A controller block's side of a stop: its step runs while no stop holds; while one holds it answers
@@ -427,7 +433,9 @@ class Freeze(Generic[T]):
         #: (copy of the block's state, restore it): steps taken before any state was heard are undone if
         #: the first state heard says nothing was applied meanwhile (:meth:`update`)
         self._keep = keep
-        self._unheard: list[tuple[int, Any, T | None]] = []  #: (sample, state before its step, output)
+        #: (sample, state before its step, output) of the first :data:`UNHEARD_KEPT` steps taken so
+        self._unheard: list[tuple[int, Any, T | None]] = []
+        self._steps_unheard = 0  #: steps taken before any state was heard (kept or not)
         self.undone = 0  #: steps undone so far
 
     @property
@@ -451,7 +459,9 @@ class Freeze(Generic[T]):
     def holds_at(self, t_ns: int | None) -> bool:
         """Whether the block holds at sample ``t_ns``: a hold, or (given ``period_ns``) unpowered valves
         for more than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after the state's stamp."""
-        status, stamp = self.in_force(t_ns)
+        return self._holds(*self.in_force(t_ns), t_ns)
+
+    def _holds(self, status: SafetyStatus | None, stamp: int | None, t_ns: int | None) -> bool:
         if status is None:
             return False
         if status.hold:
@@ -467,8 +477,8 @@ class Freeze(Generic[T]):
     def held_unpowered(self, t_ns: int | None) -> bool:
         """Whether sample ``t_ns`` is held for unpowered valves (not for a stop): the joint controllers
         answer it with a trial step from their state in force."""
-        status, _stamp = self.in_force(t_ns)
-        return status is not None and not status.hold and self.holds_at(t_ns)
+        status, stamp = self.in_force(t_ns)
+        return status is not None and not status.hold and self._holds(status, stamp, t_ns)
 
     def report(self, t_ns: int | None) -> tuple[bool, str]:
         """(holding, what to say) at sample ``t_ns`` — a node's ``diagnostics`` line for its hold."""
@@ -505,23 +515,25 @@ class Freeze(Generic[T]):
         runs can hear samples before the driver's transient-local state: under load a late NPI stepped 9
         samples so and its first applied command pushed 1294 N against the in-process start's 1042 N."""
         unheard, self._unheard = self._unheard, []
+        steps, self._steps_unheard = self._steps_unheard, 0
         if self._keep is None or not self.unpowered:
             return
         for n, (t_ns, kept, output) in enumerate(unheard):
             if self.holds_at(t_ns):
                 self._keep[1](kept)
                 self.output = output
-                self.undone += len(unheard) - n
+                self.undone += steps - n
                 return
 
     def __call__(self, step: Callable[[], T], t_ns: int | None = None) -> T:
         if self.output is not None and self.holds_at(t_ns):
             self.held += 1
             return self.output
-        keep = self._keep
-        # the first ones are kept (the earliest step undone is the one wanted)
-        if keep is not None and self.status is None and t_ns is not None and len(self._unheard) < 1000:
-            self._unheard.append((t_ns, keep[0](), self.output))
+        keep, unheard = self._keep, self._unheard
+        if keep is not None and self.status is None and t_ns is not None:
+            self._steps_unheard += 1
+            if len(unheard) < UNHEARD_KEPT:  # the first ones: the earliest step undone is the one wanted
+                unheard.append((t_ns, keep[0](), self.output))
         self.output = step()
         return self.output
 

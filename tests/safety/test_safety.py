@@ -243,7 +243,7 @@ def test_steps_before_the_first_state_are_undone_when_it_says_no_command_was_app
     """A late node can hear samples before the driver's transient-local state: its steps for samples the
     first state (no command applied yet) holds are undone, state and output; steps the state does not
     hold (lockstep's t_0 within the margin), or any before a state that says commands apply, stay."""
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, UNHEARD_KEPT, SafetyStatus
 
     period = 5_000_000
     margin = CLOSED_HOLD_AFTER_SAMPLES
@@ -280,6 +280,14 @@ def test_steps_before_the_first_state_are_undone_when_it_says_no_command_was_app
     running.update(SafetyStatus(valves_closed=False, cause="", reason="running"), 0)
     assert integral == [9] and running.undone == 0
     assert running(lambda: step(integral), 209 * period) == 10
+
+    silent, integral = block()  # a driver that says nothing for long: a bounded copy kept, all undone
+    steps = UNHEARD_KEPT + 50
+    for k in range(200, 200 + steps):
+        silent(lambda: step(integral), k * period)
+    assert len(silent._unheard) == UNHEARD_KEPT
+    silent.update(SafetyStatus(), 0)
+    assert integral == [0] and silent.undone == steps
 
 
 def test_a_block_says_on_diagnostics_whether_and_why_it_holds() -> None:

@@ -197,11 +197,19 @@ class JointControllers:
         history) is as before on leaving. The joint controllers' answer while the driver applies no command
         yet (``hydro.safety.Freeze.held_unpowered``): the voltages a step would give now, with nothing
         integrated against an arm that cannot move."""
-        kept = self.state.copy()
+        kept = self.snapshot()
         try:
             yield
         finally:
-            self.state[:] = kept
+            self.restore(kept)
+
+    def snapshot(self) -> np.ndarray:
+        """A copy of the state (integrals, augmentations, velocity history), for :meth:`restore`."""
+        return self.state.copy()
+
+    def restore(self, kept: np.ndarray) -> None:
+        """The state as it was at :meth:`snapshot` (``hydro.safety.Freeze`` undoing steps)."""
+        self.state[:] = kept
 
     @property
     def law_state(self) -> np.ndarray:
