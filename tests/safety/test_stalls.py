@@ -6,13 +6,14 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
 from hydro.base.stalls import StallEvent, parse_events, read_chain_times, write_chain_times
-from hydro.graph.hostprobe import HostProbes, host_events
+from hydro.graph.hostprobe import HOLDER_MIN_NS, HostProbes, holders_during, host_events, sample_holders
 from hydro.graph.stalls import Stall, attribute, beyond_host, chain_stalls, stall_report
 
 T = 0.005
@@ -78,11 +79,14 @@ def test_a_stall_during_a_host_gap_is_attributed_to_that_cpu(tmp_path: Path) -> 
 
 def test_the_host_probe_process_records_until_it_is_stopped(tmp_path: Path) -> None:
     with HostProbes(tmp_path) as probes:
-        # wait for every probe to pin itself (its last start-up step, after its stop handler): an event
+        # wait for every probe to pin itself (its last start-up step, after its stop handler) and for the
+        # holders' sampler to catch SIGTERM (its handler in place, /proc/PID/status SigCgt): events
         deadline = time.monotonic() + 60.0
-        pinned = {}
-        while time.monotonic() < deadline and len(pinned) < len(probes.files):
+        pinned: dict[int, int] = {}
+        pinned_sampler = False
+        while time.monotonic() < deadline and (len(pinned) < len(probes.files) or not pinned_sampler):
             pinned = {p.pid: _scheduler(p) for p in probes._processes if _pinned(p)}
+            pinned_sampler = _catches_sigterm(probes._processes[-1])
             time.sleep(0.01)
     assert len(pinned) == len(probes.files), "the probes did not start within 60 s"
     events, summary = probes.events()
@@ -92,6 +96,10 @@ def test_the_host_probe_process_records_until_it_is_stopped(tmp_path: Path) -> N
         # it says whether it had real-time scheduling, as the kernel gave it
         assert figures["fifo"] == all(policy == os.SCHED_FIFO for policy in pinned.values())
     assert all(e.kind == "host" and e.node.startswith("host cpu") for e in events)
+    holders = probes.holders  # the sampler was stopped after its handler was in place: it wrote its file
+    assert holders is not None and pinned_sampler
+    data = json.loads(holders.read_text())
+    assert data["samples"] and all(end >= start for end, start, _ in data["samples"])
 
 
 def _pinned(process: subprocess.Popen[bytes]) -> bool:
@@ -103,6 +111,78 @@ def _pinned(process: subprocess.Popen[bytes]) -> bool:
 
 def _scheduler(process: subprocess.Popen[bytes]) -> int:
     return os.sched_getscheduler(process.pid)
+
+
+def _catches_sigterm(process: subprocess.Popen[bytes]) -> bool:
+    try:
+        status = Path(f"/proc/{process.pid}/status").read_text()
+    except OSError:
+        return False
+    caught = next(int(line.split()[1], 16) for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(caught >> (15 - 1) & 1)  # SIGTERM is signal 15: bit 14
+
+
+def test_the_holders_sampler_counts_the_cpu_time_of_a_thread_that_ran(tmp_path: Path) -> None:
+    """A thread that burns 300 ms of CPU between the sampler's first reading and its last is counted
+    with its whole time (the kernel's schedstat, the same clock as the thread's own CPU time), less at
+    most the two partial samples under HOLDER_MIN_NS that are not kept. (It lives on past the last
+    reading: a thread that exits between two readings takes its last interval with it.)"""
+    out = tmp_path / "holders.json"
+    started, done, release = threading.Event(), threading.Event(), threading.Event()
+    burned: dict[str, float] = {}
+
+    def burn() -> None:
+        started.wait()
+        burned["tid"] = threading.get_native_id()
+        begin = time.thread_time()
+        while time.thread_time() - begin < 0.3:
+            pass
+        burned["s"] = time.thread_time()
+        done.set()
+        release.wait(120.0)
+
+    sampler = threading.Thread(
+        target=sample_holders, args=(out, lambda: not done.is_set(), 0.05, started.set)
+    )
+    spinner = threading.Thread(target=burn)
+    spinner.start()
+    sampler.start()
+    sampler.join(120.0)
+    release.set()
+    spinner.join(120.0)
+    assert not sampler.is_alive() and not spinner.is_alive()
+    data = json.loads(out.read_text())
+    tid = str(burned["tid"])
+    counted = sum(gained.get(tid, 0) for _, _, gained in data["samples"]) / 1e9
+    assert burned["s"] - 2 * HOLDER_MIN_NS / 1e9 <= counted <= burned["s"] + 0.01
+    assert data["names"][tid].startswith(Path(f"/proc/{os.getpid()}/comm").read_text().strip())
+
+
+def test_a_stall_names_the_threads_that_held_the_cpus_meanwhile(tmp_path: Path) -> None:
+    path = tmp_path / "cpu-holders.json"
+    samples = [  # three 100 ms samples; the stall at 150-260 ms overlaps the last two
+        [100 * MS, 0, {"11": 30 * MS, "12": 5 * MS}],
+        [200 * MS, 100 * MS, {"11": 90 * MS, "13": 40 * MS}],
+        [300 * MS, 200 * MS, {"11": 80 * MS, "12": 60 * MS}],
+    ]
+    names = {"11": "hydro_sim/dds.recv", "12": "npi_controller", "13": "task"}
+    path.write_text(json.dumps({"interval_s": 0.1, "names": names, "samples": samples}))
+    said = holders_during(path, 150 * MS, 260 * MS)
+    assert (
+        said
+        == "the CPUs ran in the 0.20 s around it: hydro_sim/dds.recv 170 ms, npi_controller 60 ms, task 40 ms"
+    )
+    assert holders_during(path, 400 * MS, 500 * MS) == ""
+    k, published, answered = _chain(100)
+    answered[30:] += 100 * MS  # a 100 ms stall right after the answer to sample 29
+    chain = tmp_path / "chain.csv"
+    write_chain_times(chain, zip(k.tolist(), published.tolist(), answered.tolist(), strict=True))
+    shift = int(answered[29]) - 150 * MS  # put the samples around the stall
+    for sample in samples:
+        sample[0], sample[1] = int(sample[0]) + shift, int(sample[1]) + shift
+    path.write_text(json.dumps({"interval_s": 0.1, "names": names, "samples": samples}))
+    (cause,) = (s["cause"] for s in stall_report(chain, tmp_path, T, holders=path)["longest"])
+    assert cause.startswith("no node recorded") and cause.endswith("npi_controller 60 ms, task 40 ms")
 
 
 def test_a_stall_beyond_the_host_is_what_the_host_gap_beside_it_does_not_explain(tmp_path: Path) -> None:

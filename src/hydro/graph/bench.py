@@ -260,7 +260,7 @@ def realtime_run(scenario: Path, seconds: float, period: float, folder: Path) ->
         "watchdog_trips": watchdog_trips(real.bag),
         **chain_timing(real.bag, period),
         "driver_period_ms": driver_timing(real.bag)["wall_per_period_ms"],
-        "driver_clock": stall_report(chain_times, real.log_dir, period, host=host),
+        "driver_clock": stall_report(chain_times, real.log_dir, period, host=host, holders=probes.holders),
         "host_probes": host_summary,
         "cpu_steal_percent": sampler.steal_percent(),
         "load_average": round(os.getloadavg()[0], 2),

@@ -14,6 +14,15 @@ guest's own load.
 
 ``python -m hydro.graph.hostprobe CPU OUT`` runs until SIGTERM/SIGINT (or its parent is gone), then writes
 OUT (JSON: cpu, fifo, wakes, gaps as [start ns CLOCK_MONOTONIC, gap ns, steal ns]).
+
+A node that waited for a CPU (``cpu_wait``) says that it did not run, not what ran instead. The holders'
+sampler (:func:`sample_holders`, ``python -m hydro.graph.hostprobe holders OUT``) says that: every
+:data:`HOLDERS_S` it reads the CPU time of every thread of the machine (``/proc/PID/task/TID/schedstat``)
+and keeps each one's growth of :data:`HOLDER_MIN_NS` or more; :func:`holders_during` sums them over the
+samples around a stall. It runs at normal priority, so it never delays the chain: while real-time
+threads hold both CPUs it waits too, and its next sample then covers the whole wait (the kernel runs
+normal threads at least 50 ms a second). Costs ≈ 4 ms of CPU per sample (250 threads), 4 % of a CPU.
+A thread that exits between two samples takes its last interval with it.
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
@@ -42,6 +51,10 @@ GAP_NS = 2_000_000
 STEAL_READ_S = 0.1
 #: Ticks per second of ``/proc/stat`` (USER_HZ).
 _USER_HZ = os.sysconf("SC_CLK_TCK")
+#: The holders' sampler's interval [s] (a 10 ms stall lies within one or two samples).
+HOLDERS_S = 0.1
+#: CPU time a thread must have gained within a sample to be kept [ns].
+HOLDER_MIN_NS = 1_000_000
 
 
 def cpu_steal_ns(cpu: int) -> int:
@@ -95,6 +108,111 @@ def probe(cpu: int, out: Path, parent: int | None = None) -> None:
     os.replace(part, out)
 
 
+def _thread_times() -> dict[int, tuple[int, int]]:
+    """tid → (pid, CPU time so far [ns]) of every thread of the machine."""
+    times: dict[int, tuple[int, int]] = {}
+    for pid_name in os.listdir("/proc"):
+        if not pid_name.isdigit():
+            continue
+        pid = int(pid_name)
+        try:
+            tids = os.listdir(f"/proc/{pid}/task")
+        except OSError:
+            continue  # exited meanwhile
+        for tid_name in tids:
+            try:
+                with open(f"/proc/{pid}/task/{tid_name}/schedstat", "rb") as f:
+                    times[int(tid_name)] = (pid, int(f.read().split(maxsplit=1)[0]))
+            except (OSError, ValueError, IndexError):
+                continue
+    return times
+
+
+def _thread_name(pid: int, tid: int) -> str:
+    """``process/thread`` as the kernel names them (``comm``: their first 15 characters)."""
+    names = []
+    for path in (f"/proc/{pid}/comm", f"/proc/{pid}/task/{tid}/comm"):
+        try:
+            with open(path) as f:
+                names.append(f.read().strip())
+        except OSError:
+            names.append("?")
+    return names[0] if tid == pid else "/".join(names)
+
+
+def sample_holders(
+    out: Path,
+    running: Callable[[], bool],
+    interval_s: float = HOLDERS_S,
+    started: Callable[[], None] | None = None,
+) -> None:
+    """Every ``interval_s`` while ``running()``, and once more after: the CPU time each thread of the
+    machine gained (all of it for a thread started meanwhile), those of :data:`HOLDER_MIN_NS` or more;
+    then writes ``out`` (JSON: ``names`` tid → process/thread, ``samples`` [end ns CLOCK_MONOTONIC,
+    start ns, {tid: ns}]). ``started`` is called once the first reading is taken."""
+    names: dict[int, str] = {}
+    samples: list[list[object]] = []
+    before, at = _thread_times(), time.monotonic_ns()
+    if started is not None:
+        started()
+    while True:
+        go_on = running()
+        if go_on:
+            time.sleep(interval_s)
+        now, now_at = _thread_times(), time.monotonic_ns()
+        gained = {}
+        for tid, (pid, ns) in now.items():
+            prev = before.get(tid)
+            grew = ns - (prev[1] if prev is not None else 0)
+            if grew >= HOLDER_MIN_NS:
+                gained[tid] = grew
+                if tid not in names:
+                    names[tid] = _thread_name(pid, tid)
+        samples.append([now_at, at, gained])
+        before, at = now, now_at
+        if not go_on:
+            break
+    part = out.with_name(out.name + ".part")
+    part.write_text(json.dumps({"interval_s": interval_s, "names": names, "samples": samples}))
+    os.replace(part, out)
+
+
+def _holders_main(out: Path, parent: int | None) -> None:
+    """:func:`sample_holders` until SIGTERM/SIGINT or the parent is gone."""
+    stop = False
+
+    def _stop(_signum: int, _frame: FrameType | None) -> None:
+        nonlocal stop
+        stop = True
+
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, _stop)
+    gc.disable()  # nothing here is cyclic
+    sample_holders(out, lambda: not stop and (parent is None or os.getppid() == parent))
+
+
+def holders_during(path: Path, start_ns: int, end_ns: int, listed: int = 4) -> str:
+    """The threads that ran most in the samples of the holders' file ``path`` overlapping
+    [``start_ns``, ``end_ns``], as ``"the CPUs ran in the 1.2 s around it: driver 610 ms, …"``; "" if
+    no sample overlaps (the sampler was not running)."""
+    data = json.loads(path.read_text())
+    names = {int(tid): name for tid, name in data["names"].items()}
+    total: dict[str, int] = {}
+    lo, hi = None, None
+    for end, start, gained in data["samples"]:
+        if end <= start_ns or start >= end_ns:
+            continue
+        lo, hi = start if lo is None else min(lo, start), end if hi is None else max(hi, end)
+        for tid, ns in gained.items():
+            name = names.get(int(tid), f"thread {tid}")
+            total[name] = total.get(name, 0) + int(ns)
+    if lo is None or hi is None:
+        return ""
+    top = sorted(total.items(), key=lambda kv: -kv[1])[:listed]
+    ran = ", ".join(f"{name} {ns / 1e6:.0f} ms" for name, ns in top) or "no thread over 1 ms"
+    return f"the CPUs ran in the {(hi - lo) / 1e9:.2f} s around it: {ran}"
+
+
 def host_events(files: Sequence[Path]) -> tuple[list[StallEvent], dict[str, object]]:
     """The probes' gaps as stall events (node ``host cpuN``, kind ``host``) and a summary per CPU."""
     events: list[StallEvent] = []
@@ -130,20 +248,23 @@ def host_events(files: Sequence[Path]) -> tuple[list[StallEvent], dict[str, obje
 
 
 class HostProbes:
-    """One probe process per CPU while the ``with`` block runs; :meth:`events` after it."""
+    """One probe process per CPU and the holders' sampler while the ``with`` block runs; :meth:`events`
+    and :attr:`holders` (the sampler's file, once it exists) after it."""
 
     def __init__(self, folder: Path) -> None:
         self.folder = folder
         self.files = [folder / f"hostprobe-cpu{cpu}.json" for cpu in sorted(os.sched_getaffinity(0))]
+        self.holders_file = folder / "cpu-holders.json"
         self._processes: list[subprocess.Popen[bytes]] = []
 
     def __enter__(self) -> HostProbes:
-        for path in self.files:
-            cpu = path.stem.removeprefix("hostprobe-cpu")
+        parent = str(os.getpid())
+        for what, path in [
+            *((p.stem.removeprefix("hostprobe-cpu"), p) for p in self.files),
+            ("holders", self.holders_file),
+        ]:
             self._processes.append(
-                subprocess.Popen(
-                    [sys.executable, "-m", "hydro.graph.hostprobe", cpu, str(path), str(os.getpid())]
-                )
+                subprocess.Popen([sys.executable, "-m", "hydro.graph.hostprobe", what, str(path), parent])
             )
         return self
 
@@ -160,13 +281,22 @@ class HostProbes:
     def events(self) -> tuple[list[StallEvent], dict[str, object]]:
         return host_events([path for path in self.files if path.exists()])
 
+    @property
+    def holders(self) -> Path | None:
+        """The holders' sampler's file (:func:`holders_during`), None if it wrote none."""
+        return self.holders_file if self.holders_file.exists() else None
+
 
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
-    if len(args) not in (2, 3) or not args[0].isdigit():
-        print("usage: python -m hydro.graph.hostprobe CPU OUT [PARENT_PID]", file=sys.stderr)
+    if len(args) not in (2, 3) or not (args[0].isdigit() or args[0] == "holders"):
+        print("usage: python -m hydro.graph.hostprobe CPU|holders OUT [PARENT_PID]", file=sys.stderr)
         raise SystemExit(2)
-    probe(int(args[0]), Path(args[1]), int(args[2]) if len(args) == 3 else None)
+    parent = int(args[2]) if len(args) == 3 else None
+    if args[0] == "holders":
+        _holders_main(Path(args[1]), parent)
+    else:
+        probe(int(args[0]), Path(args[1]), parent)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from hydro.base.stalls import StallEvent, events_in, read_chain_times
+from hydro.graph.hostprobe import holders_during
 
 #: A gap between accepted commands longer than one period by this much is a stall [ms] (the issue's
 #: target: none over 10 ms in 10 min on a quiet machine).
@@ -135,12 +136,15 @@ def stall_report(
     stall_ms: float = STALL_MS,
     listed: int = 5,
     host: Sequence[StallEvent] | None = None,
+    holders: Path | None = None,
 ) -> dict[str, Any]:
     """:func:`chain_stalls` of a driver's chain-times file with the longest stalls attributed to the
     nodes' events (:func:`events_in` ``log_dir``) and, given the ``host`` events of the same run
     (:mod:`hydro.graph.hostprobe`: the moments a CPU ran none of the machine's threads), the stalls that
     are the chain's own: each stall less the longest host gap beside it (:func:`beyond_host`) —
-    ``longest_stall_beyond_host_ms`` and ``stalls_beyond_host``, those still over ``stall_ms``."""
+    ``longest_stall_beyond_host_ms`` and ``stalls_beyond_host``, those still over ``stall_ms``. Given the
+    holders' file of the same run (:func:`hydro.graph.hostprobe.holders_during`), each listed stall's
+    cause also names the threads that ran most meanwhile: who held the CPUs a node waited for."""
     times = read_chain_times(chain_times)
     figures, stalls = chain_stalls(*times, period, stall_ms)
     events = [*events_in(log_dir), *(host or ())]
@@ -158,7 +162,11 @@ def stall_report(
         {
             "at_s": round((s.start_ns - start) * 1e-9, 3),
             "stall_ms": round(s.stall_ms, 3),
-            "cause": attribute(s, events),
+            "cause": "; ".join(
+                c
+                for c in (attribute(s, events), holders and holders_during(holders, s.start_ns, s.end_ns))
+                if c
+            ),
         }
         for s in stalls[:listed]
     ]
