@@ -129,7 +129,8 @@ def _thread_times() -> dict[int, tuple[int, int]]:
 
 
 def _thread_name(pid: int, tid: int) -> str:
-    """``process/thread`` as the kernel names them (``comm``: their first 15 characters)."""
+    """``process/thread`` as the kernel names them (``comm``: their first 15 characters); a Python
+    process by what it runs (``python -m hydro.graph.hostprobe`` → ``python:hostprobe``)."""
     names = []
     for path in (f"/proc/{pid}/comm", f"/proc/{pid}/task/{tid}/comm"):
         try:
@@ -137,6 +138,18 @@ def _thread_name(pid: int, tid: int) -> str:
                 names.append(f.read().strip())
         except OSError:
             names.append("?")
+    if names[0].startswith("python"):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                args = f.read().decode(errors="replace").split("\0")
+        except OSError:
+            args = []
+        if "-m" in args[:-1]:
+            what = args[args.index("-m") + 1].rsplit(".", 1)[-1]  # a module: its last name
+        else:
+            what = args[1].rsplit("/", 1)[-1] if len(args) > 1 else ""  # a script: its file name
+        if what:
+            names = [f"python:{what}" if n == names[0] else n for n in names]
     return names[0] if tid == pid else "/".join(names)
 
 
