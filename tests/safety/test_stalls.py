@@ -165,12 +165,12 @@ def test_a_stall_names_the_threads_that_held_the_cpus_meanwhile(tmp_path: Path) 
         [200 * MS, 100 * MS, {"11": 90 * MS, "13": 40 * MS}],
         [300 * MS, 200 * MS, {"11": 80 * MS, "12": 60 * MS}],
     ]
-    names = {"11": "hydro_sim/dds.recv", "12": "npi_controller", "13": "task"}
+    names = {"11": "driver/dds.recv", "12": "npi_controller", "13": "task"}
     path.write_text(json.dumps({"interval_s": 0.1, "names": names, "samples": samples}))
     said = holders_during(path, 150 * MS, 260 * MS)
     assert (
         said
-        == "the CPUs ran in the 0.20 s around it: hydro_sim/dds.recv 170 ms, npi_controller 60 ms, task 40 ms"
+        == "the CPUs ran in the 0.20 s around it: driver/dds.recv 170 ms, npi_controller 60 ms, task 40 ms"
     )
     assert holders_during(path, 400 * MS, 500 * MS) == ""
     k, published, answered = _chain(100)
