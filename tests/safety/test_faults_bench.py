@@ -10,7 +10,7 @@ from hydro.studies.faults import reset_within_band
 
 def _reset(transient: float, **changes: Any) -> dict[str, Any]:
     case = {
-        "hunting_band_of_the_scenario_n": 44.8,  # the benchmark in process at T = 5 ms
+        "hunting_band_of_the_scenario_n": 44.8,  # the benchmark in process at T = 5 ms, 4-30 s
         "hunting_band_before_the_stop_n": 42.6,
         "reset_transient_n": transient,
         "reset_accepted": True,

@@ -14,10 +14,10 @@ safety state):
   still asserted (refused, with the reason);
 - ``reset_under_windup``: after ``hold_s`` of e-stop in contact, release and reset: the force transient (max
   |f − f_r| over the first second, and when in it) against the hunting band — the largest of the
-  scenario's in process, the run's own over the 4 s before the stop and, when the ``watchdog`` case runs
-  too, the healthy realtime graph's over its whole run (:func:`reset_within_band`) — contact lost, how far
-  the modifier's reference and the NPI's integrals moved during the hold; the force around it in
-  ``estop/force.csv``;
+  scenario's in process over 4-120 s, the run's own over the 4 s before the stop and, when the
+  ``watchdog`` case runs too, the healthy realtime graph's over its whole run (:func:`reset_within_band`) —
+  contact lost, how far the modifier's reference and the NPI's integrals moved during the hold; the force
+  around it in ``estop/force.csv``;
 - ``force_limit``: the force limit below the set-point: peak force against the limit plus the largest rise in
   one period before the trip; the reset refused while the force stays above;
 - ``stale_and_future_commands``: commands stamped 1 h old, 1 h ahead and at the latest time a ROS stamp can
@@ -466,10 +466,18 @@ def _moved(probe: Probe, topic: str, window: tuple[int, int]) -> float:
     return float(np.max(np.ptp(np.asarray(rows, dtype=float), axis=0)))
 
 
+#: Simulated time of the undisturbed in-process run whose hunting band judges a reset [s]. The hunting
+#: comes in bursts: the benchmark at T = 5 ms hunts to 44.8 N over 4-30 s but to 59.3 N over 4-120 s
+#: (its largest error of a second passes 44.8 N in 3.5 % of the seconds, first at 51 s) — the band of
+#: 4-30 s, used until a reset that added nothing "failed" at 57.0 N, was too short a sample of it.
+SCENARIO_BAND_S = 120.0
+
+
 def _scenario_band(scenario: Path, period: float) -> float:
-    """The scenario's hunting band at ``period``: max |f − f_r| of the undisturbed run in process, 4-30 s."""
-    run = run_with_stops(load_scenario(scenario).with_(duration=30.0, control_period=period))
-    return force_band(run, SETTLE_S, 30.0)
+    """The scenario's hunting band at ``period``: max |f − f_r| of the undisturbed run in process, from the
+    settling to :data:`SCENARIO_BAND_S`."""
+    run = run_with_stops(load_scenario(scenario).with_(duration=SCENARIO_BAND_S, control_period=period))
+    return force_band(run, SETTLE_S, SCENARIO_BAND_S)
 
 
 def _safety(probe: Probe, field: str) -> bool:
@@ -669,12 +677,10 @@ def watchdog_case(scenario: Path, folder: Path, seconds: float, kill_npi: dict[s
 
 def reset_within_band(reset: dict[str, Any], healthy_band: float | None) -> dict[str, Any]:
     """The ``reset_under_windup`` case judged against the hunting band (``hunting_band_n``): the largest of
-    the scenario's in process, the run's own before the stop and, given ``healthy_band``, the healthy
-    realtime graph's over its whole run. The realtime graph hunts wider than the loop in process (timing
-    jitter at the encoder count's stick-slip): in three healthy 120 s runs at T = 5 ms the largest
-    |f − f_r| of a second exceeded the in-process band (44.8 N) in 3-9 % of the seconds, up to 64 N, with no
-    stop or reset at all; judged against the 4 s before the stop alone, a reset that adds nothing fails now
-    and then (it did, once in 11 runs: 57.0 N with 42.6 N before the stop)."""
+    the scenario's in process (:data:`SCENARIO_BAND_S`), the run's own over the 4 s before the stop and,
+    given ``healthy_band``, the healthy realtime graph's over its whole run — the same scenario, whose
+    timing jitter moves the bursts of its hunting: in three healthy 120 s runs at T = 5 ms its largest
+    |f − f_r| was 56.7, 59.3 and 64.1 N (in process 59.3 N), with no stop or reset at all."""
     bands = [reset["hunting_band_of_the_scenario_n"], reset["hunting_band_before_the_stop_n"]]
     if healthy_band is not None and math.isfinite(healthy_band):
         reset = {**reset, "hunting_band_of_the_healthy_realtime_graph_n": healthy_band}
