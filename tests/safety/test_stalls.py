@@ -13,7 +13,14 @@ from pathlib import Path
 import numpy as np
 
 from hydro.base.stalls import StallEvent, parse_events, read_chain_times, write_chain_times
-from hydro.graph.hostprobe import HOLDER_MIN_NS, HostProbes, holders_during, host_events, sample_holders
+from hydro.graph.hostprobe import (
+    HOLDER_MIN_NS,
+    HostProbes,
+    holders_during,
+    host_events,
+    read_holders,
+    sample_holders,
+)
 from hydro.graph.stalls import Stall, attribute, beyond_host, chain_stalls, stall_report
 
 T = 0.005
@@ -167,12 +174,12 @@ def test_a_stall_names_the_threads_that_held_the_cpus_meanwhile(tmp_path: Path) 
     ]
     names = {"11": "driver/dds.recv", "12": "npi_controller", "13": "task"}
     path.write_text(json.dumps({"interval_s": 0.1, "names": names, "samples": samples}))
-    said = holders_during(path, 150 * MS, 260 * MS)
+    said = holders_during(read_holders(path), 150 * MS, 260 * MS)
     assert (
         said
         == "the CPUs ran in the 0.20 s around it: driver/dds.recv 170 ms, npi_controller 60 ms, task 40 ms"
     )
-    assert holders_during(path, 400 * MS, 500 * MS) == ""
+    assert holders_during(read_holders(path), 400 * MS, 500 * MS) == ""
     k, published, answered = _chain(100)
     answered[30:] += 100 * MS  # a 100 ms stall right after the answer to sample 29
     chain = tmp_path / "chain.csv"

@@ -37,6 +37,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 from hydro.base.stalls import StallEvent
 from hydro.base.timing import cpu_times
@@ -204,11 +205,16 @@ def _holders_main(out: Path, parent: int | None) -> None:
     sample_holders(out, lambda: not stop and (parent is None or os.getppid() == parent))
 
 
-def holders_during(path: Path, start_ns: int, end_ns: int, listed: int = 4) -> str:
-    """The threads that ran most in the samples of the holders' file ``path`` overlapping
+def read_holders(path: Path) -> dict[str, Any]:
+    """The holders' sampler's file (:func:`sample_holders`), read once for every stall of a run."""
+    data: dict[str, Any] = json.loads(path.read_text())
+    return data
+
+
+def holders_during(data: dict[str, Any], start_ns: int, end_ns: int, listed: int = 4) -> str:
+    """The threads that ran most in the samples of the holders' file (:func:`read_holders`) overlapping
     [``start_ns``, ``end_ns``], as ``"the CPUs ran in the 1.2 s around it: driver 610 ms, …"``; "" if
     no sample overlaps (the sampler was not running)."""
-    data = json.loads(path.read_text())
     names = {int(tid): name for tid, name in data["names"].items()}
     total: dict[str, int] = {}
     lo, hi = None, None

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from hydro.base.stalls import StallEvent, events_in, read_chain_times
-from hydro.graph.hostprobe import holders_during
+from hydro.graph.hostprobe import holders_during, read_holders
 
 #: A gap between accepted commands longer than one period by this much is a stall [ms] (the issue's
 #: target: none over 10 ms in 10 min on a quiet machine).
@@ -147,6 +147,7 @@ def stall_report(
     cause also names the threads that ran most meanwhile: who held the CPUs a node waited for."""
     times = read_chain_times(chain_times)
     figures, stalls = chain_stalls(*times, period, stall_ms)
+    ran = read_holders(holders) if holders is not None else None
     events = [*events_in(log_dir), *(host or ())]
     if host is not None:
         _, gaps = chain_stalls(*times, period, 0.0)  # every gap beyond a period, longest first
@@ -163,9 +164,7 @@ def stall_report(
             "at_s": round((s.start_ns - start) * 1e-9, 3),
             "stall_ms": round(s.stall_ms, 3),
             "cause": "; ".join(
-                c
-                for c in (attribute(s, events), holders and holders_during(holders, s.start_ns, s.end_ns))
-                if c
+                c for c in (attribute(s, events), ran and holders_during(ran, s.start_ns, s.end_ns)) if c
             ),
         }
         for s in stalls[:listed]

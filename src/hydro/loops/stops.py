@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -76,13 +76,29 @@ class StopRun:
 
     def window(self, t0: float, t1: float) -> np.ndarray:
         """Boolean mask of the samples with t0 ≤ t < t1."""
-        mask: np.ndarray = (self.t >= t0 - 1e-12) & (self.t < t1 - 1e-12)
-        return mask
+        return _window(self.t, t0, t1)
 
 
-def force_band(run: StopRun, t0: float, t1: float) -> float:
+def _window(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    mask: np.ndarray = (t >= t0 - 1e-12) & (t < t1 - 1e-12)
+    return mask
+
+
+class ForceSeries(Protocol):
+    """Anything with a run's sample times, forces and force set-points (a :class:`StopRun`, a
+    ``hydro.scenario.result.ScenarioResult`` read back from a graph's bag)."""
+
+    @property
+    def t(self) -> np.ndarray: ...
+    @property
+    def f(self) -> np.ndarray: ...
+    @property
+    def f_r(self) -> np.ndarray: ...
+
+
+def force_band(run: ForceSeries, t0: float, t1: float) -> float:
     """max |f − f_r| over t0 ≤ t < t1 [N]: the hunting band of a steady window, or a transient."""
-    mask = run.window(t0, t1)
+    mask = _window(run.t, t0, t1)
     return float(np.max(np.abs(run.f[mask] - run.f_r[mask]))) if mask.any() else float("nan")
 
 

@@ -417,20 +417,21 @@ def estop_and_windup_cases(scenario: Path, folder: Path, hold_s: float) -> dict[
         probe.wait(
             lambda: probe.newest_stamp() > reset_stamp + round(3.0 * 1e9), EVENT_S, "3 s after the reset"
         )
-        stamps, f = probe.force(reset_stamp)
-        first = stamps <= reset_stamp + round(TRANSIENT_S * 1e9)
-        transient = float(np.max(np.abs(f[first] - f_r)))
-        transient_at = float((stamps[first][np.argmax(np.abs(f[first] - f_r))] - reset_stamp) * 1e-9)
-        after = float(np.max(np.abs(f[~first] - f_r)))
-        all_stamps, all_f = probe.force()
+        heard, forces = probe.force()
         np.savetxt(
             g.folder / "force.csv",
-            np.column_stack(((all_stamps - reset_stamp) * 1e-9, all_f)),
+            np.column_stack(((heard - reset_stamp) * 1e-9, forces)),
             "%.4f",
             ",",
             header="t_after_reset_s,force_n",
             comments="",
         )
+        since = heard > reset_stamp
+        stamps, f = heard[since], forces[since]
+        first = stamps <= reset_stamp + round(TRANSIENT_S * 1e9)
+        transient = float(np.max(np.abs(f[first] - f_r)))
+        transient_at = float((stamps[first][np.argmax(np.abs(f[first] - f_r))] - reset_stamp) * 1e-9)
+        after = float(np.max(np.abs(f[~first] - f_r)))
         lost = int(np.sum(f <= 0.0))
         # the samples the controllers held: from the first they answered after hearing the stop (two periods
         # after the stop's sample at most) to the reset's
@@ -451,7 +452,8 @@ def estop_and_windup_cases(scenario: Path, folder: Path, hold_s: float) -> dict[
             "reference_moved_during_hold_m": reference_moved,
             "integrals_moved_during_hold": integral_moved,
             "note": "transient: max |f - f_r| over the first second after the reset; the scenario's hunting "
-            "band: max |f - f_r| of the undisturbed scenario in process at this period from 4 s to 30 s "
+            f"band: max |f - f_r| of the undisturbed scenario in process at this period from 4 s to "
+            f"{SCENARIO_BAND_S:g} s "
             "(hydro.loops.stops.force_band); the band before the stop: the same over the 4 s before it",
         }
         out["reset_under_windup"] = reset_within_band(out["reset_under_windup"], None)
@@ -652,8 +654,7 @@ def watchdog_case(scenario: Path, folder: Path, seconds: float, kill_npi: dict[s
         run_folder / f"realtime-{seconds:g}s",
         load_scenario(scenario).with_(duration=seconds, control_period=REALTIME_PERIOD_S),
     )
-    steady = run.t >= SETTLE_S
-    band = float(np.max(np.abs(run.f[steady] - run.f_r[steady]))) if steady.any() else float("nan")
+    band = force_band(run, SETTLE_S, math.inf)
     return {
         "watchdog_timeout_s": LIMITS["watchdog_timeout"].default,
         "trip_after_kill_s": kill_npi.get("time_to_valves_closed_s"),
