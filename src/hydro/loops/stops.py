@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from hydro.control.laws import S_INTEGRAL
 from hydro.loops.core import build
 from hydro.plant.kinematics import forward_kinematics
 from hydro.safety import Freeze, HoldClock, Safety, SafetyConfig
+from hydro.scenario.metrics import ForceSeries
 from hydro.scenario.spec import Scenario
 from hydro.scenario.wiring import Wiring, resolve
 
@@ -82,18 +83,6 @@ class StopRun:
 def _window(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
     mask: np.ndarray = (t >= t0 - 1e-12) & (t < t1 - 1e-12)
     return mask
-
-
-class ForceSeries(Protocol):
-    """Anything with a run's sample times, forces and force set-points (a :class:`StopRun`, a
-    ``hydro.scenario.result.ScenarioResult`` read back from a graph's bag)."""
-
-    @property
-    def t(self) -> np.ndarray: ...
-    @property
-    def f(self) -> np.ndarray: ...
-    @property
-    def f_r(self) -> np.ndarray: ...
 
 
 def force_band(run: ForceSeries, t0: float, t1: float) -> float:

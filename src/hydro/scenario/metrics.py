@@ -36,8 +36,9 @@ CONTACT_THRESHOLD_N = 1.0
 Metrics = dict[str, float | None]
 
 
-class ForceRun(Protocol):
-    """What the metrics read of a run (``hydro.scenario.result.ScenarioResult``)."""
+class ForceSeries(Protocol):
+    """A run's sample times, forces and force set-points (a ``hydro.scenario.result.ScenarioResult``, a
+    ``hydro.loops.stops.StopRun``)."""
 
     @property
     def t(self) -> np.ndarray: ...
@@ -45,6 +46,11 @@ class ForceRun(Protocol):
     def f(self) -> np.ndarray: ...
     @property
     def f_r(self) -> np.ndarray: ...
+
+
+class ForceRun(ForceSeries, Protocol):
+    """What the metrics read of a run (``hydro.scenario.result.ScenarioResult``)."""
+
     @property
     def x_e_hat(self) -> np.ndarray: ...
     @property
