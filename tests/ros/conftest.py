@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from rclpy_guard import keep_for_context
 
 from hydro.graph.processes import dds_environment
 
@@ -92,7 +93,22 @@ def rclpy_session() -> Iterator[None]:
 
     rclpy.init()
     yield
-    rclpy.shutdown()
+    shutdown_rclpy()
+
+
+def shutdown_rclpy(context: Any = None) -> None:
+    """Shut ``context`` down (the default one when None) after destroying what this module keeps in it
+    (:func:`call_service`'s caller): nothing rclpy is left to the garbage collector (tests/rclpy_guard.py)."""
+    import rclpy
+    from rclpy.utilities import get_default_context
+
+    default = context is None or context is get_default_context()
+    context = get_default_context() if default else context
+    if _CALLER.get("context") is context:
+        _CALLER["executor"].shutdown()
+        _CALLER["caller"].destroy_node()
+        _CALLER.clear()
+    rclpy.shutdown(context=None if default else context)  # None: a fresh default context for rclpy.init()
 
 
 @pytest.fixture
@@ -159,14 +175,17 @@ _CALLER: dict[str, Any] = {}
 
 def _caller(context: Any) -> tuple[Any, Any]:
     """The service-calling node of ``context`` and its executor (made on first use, kept while the context
-    lives)."""
+    lives: :func:`shutdown_rclpy` destroys them)."""
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
     if _CALLER.get("context") is not context or not context.ok():
+        assert not _CALLER or not _CALLER["context"].ok(), "shut the other context down with shutdown_rclpy()"
         caller = Node(f"service_caller_{os.getpid()}_{next(_CALLERS)}", context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(caller)
+        keep_for_context(caller)  # outlives the test: destroyed by shutdown_rclpy() before its context goes
+        keep_for_context(executor)
         _CALLER.update(context=context, caller=caller, executor=executor)
     return _CALLER["caller"], _CALLER["executor"]
 

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import Spinner, call_service, probe_qos, wait_until
+from conftest import Spinner, call_service, probe_qos, shutdown_rclpy, wait_until
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -97,11 +97,10 @@ class Probe:
         return call_service(self.node, service_type, name, request, timeout)
 
     def close(self) -> None:
-        import rclpy
 
         self.spinner.stop()
         self.node.destroy_node()
-        rclpy.shutdown()
+        shutdown_rclpy()
 
 
 @pytest.fixture(scope="module")

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import Spinner, call_service, probe_qos, ros_run_path, wait_matched, wait_until
+from conftest import Spinner, call_service, probe_qos, ros_run_path, shutdown_rclpy, wait_matched, wait_until
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -119,11 +119,10 @@ class Probe:
         return call_service(self.node, Trigger, topics.ESTOP_RESET, Trigger.Request())
 
     def close(self) -> None:
-        import rclpy
 
         self.spinner.stop()
         self.node.destroy_node()
-        rclpy.shutdown()
+        shutdown_rclpy()
 
 
 def _stamp(state: Any) -> int:

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
-from conftest import Spinner, wait_until
+from conftest import Spinner, shutdown_rclpy, wait_until
 
 from hydro.base.timing import read_step_times
 from hydro.graph.run import GraphRun, run_graph
@@ -91,7 +91,7 @@ def test_a_stopped_recorder_holds_the_lockstep_chain_up_and_the_bag_keeps_every_
         runner.join(timeout=600.0)
         spinner.stop()
         probe.destroy_node()
-        rclpy.shutdown()
+        shutdown_rclpy()
     assert "error" not in result, result.get("error")
     graph_run: GraphRun = result["run"]
     assert graph_run.missing == {}  # every sample of every per-sample topic is in the bag

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import Spinner, probe_qos, wait_until
+from conftest import Spinner, probe_qos, shutdown_rclpy, wait_until
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -125,7 +125,7 @@ def _swap(tmp_path: Path, kill: bool) -> Swap:
         graph.stop()
         spinner.stop()
         probe.destroy_node()
-        rclpy.shutdown()
+        shutdown_rclpy()
     return Swap(x_r, force, k_takeover, in_force, took_over_wall)
 
 

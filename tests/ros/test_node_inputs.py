@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import DEADLINE_S, call_service, probe_qos, wait_matched, wait_until
+from conftest import DEADLINE_S, call_service, probe_qos, shutdown_rclpy, wait_matched, wait_until
 
 pytestmark = pytest.mark.ros
 STARTUP_S = 90.0
@@ -101,10 +101,9 @@ class Bench:
         return call_service(self.node, service_type, name, request, timeout)
 
     def close(self) -> None:
-        import rclpy
 
         self.node.destroy_node()
-        rclpy.shutdown()
+        shutdown_rclpy()
 
 
 @pytest.fixture(scope="module")
