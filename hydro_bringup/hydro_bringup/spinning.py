@@ -288,6 +288,29 @@ def _flush(nodes: Sequence[Node], stop: _StopRequest | None = None) -> None:
         node.get_logger().warning(f"{publisher.topic_name}: not every subscriber acknowledged")
 
 
+def _build(factory: Callable[[], Node]) -> Node:
+    """``factory()``; a node whose constructor raised after ``Node.__init__`` is destroyed before the
+    exception goes on, never left to the garbage collector.
+
+    Such a half-built node is unreachable but for the traceback's frames: finalized by whatever collection
+    or reference drop frees it, its parameter services' Fast DDS readers are torn down in the middle of
+    unrelated code, holding the GIL — the path that hung a test process for 18 minutes (docs/graph.md,
+    "Shutting down").
+    """
+    try:
+        return factory()
+    except BaseException as exc:
+        tb = exc.__traceback__
+        while tb is not None:
+            half_built = tb.tb_frame.f_locals.get("self")
+            if isinstance(half_built, Node):
+                with contextlib.suppress(Exception):  # Node.__init__ itself failed: nothing to destroy
+                    half_built.destroy_node()
+                break
+            tb = tb.tb_next
+        raise
+
+
 def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> None:
     """:func:`spin_node` for several nodes composed in one process, on one executor."""
     # Ctrl-C / SIGTERM end the spin, not the context: a stopped node still hands over what it published
@@ -306,7 +329,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     gc.collect()
     try:
         for factory in factories:
-            nodes.append(factory())
+            nodes.append(_build(factory))
         priority = max(_declare_realtime_priority(node) for node in nodes)
         middleware = MiddlewareThreads(nodes[0], max(_declare_middleware_priority(node) for node in nodes))
         monitor = StallMonitor() if any([_declare_stall_report(node) for node in nodes]) else None
