@@ -1,4 +1,4 @@
-"""What lets the controller nodes run against any driver that keeps the README's topic contract, not only
+"""What lets the controller nodes run against any driver that keeps docs/driver.md's topic contract, not only
 hydro_sim: the nodes' ``time_base`` (a driver's own clock) and the QoS they read its outputs with.
 
 - ``time_base`` (``hydro.base.clock.TIME_BASES``): ``grid`` reads a stamp as t_k = k·T from 0 (hydro_sim);

@@ -1,4 +1,4 @@
-"""Waits for a driver — any driver keeping the README's topic contract — and times a run from its first
+"""Waits for a driver — any driver keeping docs/driver.md's contract — and times a run from its first
 sample.
 
 ``hydro run SCENARIO --graph --driver external`` starts the controllers, the recorder and this node, and no

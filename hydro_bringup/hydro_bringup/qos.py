@@ -33,7 +33,7 @@ SAFETY_QOS = QoSProfile(
 )
 #: The two ``safety_state`` readers of every controller: transient-local (:data:`SAFETY_QOS`'s writer hands
 #: its last state to a late reader) and volatile (matches a default-QoS driver, which a transient-local
-#: reader does not: README, the topic contract).
+#: reader does not: docs/driver.md, the topic contract).
 SAFETY_READER_QOS = (
     SAFETY_QOS,
     QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE),

@@ -1,4 +1,4 @@
-"""The simulated Unimate MK-II 2000 driver: the topic contract a hardware driver would speak (README.md).
+"""The simulated Unimate MK-II 2000 driver: the topic contract a hardware driver would speak (docs/driver.md).
 
 Publishes ``joint_states``, ``force_torque_sensor_broadcaster/wrench``, ``actuator_states``,
 ``diagnostics``, ``safety_state`` (on change; and ``/clock`` in lockstep); subscribes to ``valve_command``
@@ -596,7 +596,7 @@ class Driver(Node):
                 {"force_n": f"{m.force:.2f}", "range_n": sensor_range},
             ),
         ]
-        for status in statuses:  # every status names the hardware (README: the topic contract)
+        for status in statuses:  # every status names the hardware (docs/driver.md: the topic contract)
             status.hardware_id = HARDWARE_ID
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
 

@@ -1,4 +1,4 @@
-"""Topic and service names of the hydro graph (README.md, docs/graph.md): the one place they are spelled.
+"""Topic and service names of the hydro graph (docs/driver.md, docs/graph.md): the one place they are spelled.
 
 Every name is relative, so a node's namespace and ``--ros-args -r old:=new`` remaps apply to it.
 """
@@ -31,7 +31,7 @@ CONTROLLER_DIAGNOSTICS: Final = "controller_diagnostics"  # hydro_msgs/msg/Contr
 ENVIRONMENT_ESTIMATE: Final = "environment_estimate"  # hydro_msgs/msg/EnvironmentEstimate
 IDENTIFY_ENVIRONMENT: Final = "identify_environment"  # hydro_msgs/srv/IdentifyEnvironment
 
-#: What a driver publishes by the contract (README.md), with the message types: the recorder reads these
+#: What a driver publishes by the contract (docs/driver.md), with the message types: the recorder reads these
 #: from its start, before any driver is there, so it matches a volatile driver as early as the controllers.
 DRIVER_OUTPUTS: Final = {
     JOINT_STATES: "sensor_msgs/msg/JointState",

@@ -1,4 +1,4 @@
-"""A test-side rclpy node that talks to a driver the way the controllers do (README.md topic contract)."""
+"""A test-side rclpy node that talks to a driver the way the controllers do (docs/driver.md's contract)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""A small independent hardware driver, written from the README's topic-contract table alone.
+"""A small independent hardware driver, written from docs/driver.md's topic-contract table alone.
 
 It stands in for "somebody else's driver" in the tests: typed rclpy messages (no hydro wire codec), ROS's
 default QoS — reliable, volatile, depth 10 — on every topic it publishes and reads (``safety_state`` and

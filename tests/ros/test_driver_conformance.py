@@ -1,4 +1,4 @@
-"""Driver conformance: the topic contract any Unimate driver must keep (README, "the topic contract"),
+"""Driver conformance: the topic contract any Unimate driver must keep (docs/driver.md, "the topic contract"),
 checked on real processes — only what the contract says (no rule of the simulator's: exact k·T stamps only
 in lockstep, quantisation on the driver's declared ``encoder_resolution``, the reset's ``success``, not its
 text).
@@ -40,7 +40,7 @@ WATCHDOG = 0.05  # [s]
 STARTUP_TIMEOUT = 90.0  # wall seconds: the numba kernels may compile on a cold cache
 U_MAX = 3.0  # V, thesis ch. 3.1: no driver may apply more
 
-#: The contract's read-only driver parameters the checks use (README: the topic contract).
+#: The contract's read-only driver parameters the checks use (docs/driver.md: the topic contract).
 DECLARED = ("encoder_resolution", "control_period", "u_max", "watchdog_timeout", "force_limit")
 #: How far the median sample interval may lie from the declared control period (timer jitter is the
 #: driver's; its rate is the contract's).
@@ -150,7 +150,7 @@ def realtime(rclpy_session: None, tmp_path_factory: pytest.TempPathFactory) -> I
 
 def _declared(probe: DriverProbe, name: str) -> object:
     value = probe.declared.get(name)
-    assert value is not None, f"the driver declares no parameter {name!r} (README: the topic contract)"
+    assert value is not None, f"the driver declares no parameter {name!r} (docs/driver.md: the contract)"
     return value
 
 

@@ -1,7 +1,7 @@
 """Driver conformance, the force limit: a contact force above ``force_limit`` latches a stop within one
 sample, the valves stay closed whatever is commanded, and the reset is refused while the force is above it.
 
-Only the contract decides (README, "the topic contract": the read-only ``force_limit`` parameter, which
+Only the contract decides (docs/driver.md, the topic contract: the read-only ``force_limit`` parameter, which
 ``safety_state`` carries as the limit in force; the ``estop_reset`` row; CAUSE_FORCE_LIMIT of
 hydro_msgs/msg/SafetyState). The force is produced the way it will be on the arm: this repository's
 controllers (hydro.graph.external.controller_nodes: task, modifier, impedance filter, NPI) regulate a
@@ -95,8 +95,8 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
             limit = float(params.get("force_limit", 0.0))  # type: ignore[arg-type]
             period = float(params.get("control_period", 0.0))  # type: ignore[arg-type]
             resolution = params.get("encoder_resolution")
-            assert limit > 0.0, "the driver declares no force_limit (README: the topic contract)"
-            assert period > 0.0, "the driver declares no control_period (README: the topic contract)"
+            assert limit > 0.0, "the driver declares no force_limit (docs/driver.md: the topic contract)"
+            assert period > 0.0, "the driver declares no control_period (docs/driver.md: the topic contract)"
             assert max(force.copy().values(), default=0.0) <= limit, (
                 "the force is above the limit before the push"
             )

@@ -1,6 +1,6 @@
 """``hydro run … --graph --driver external --mode realtime`` on a driver that is not ours.
 
-The driver is tests/ros/reference_driver.py, written from the README's topic-contract table alone (typed
+The driver is tests/ros/reference_driver.py, written from docs/driver.md's topic-contract table alone (typed
 messages, ROS default QoS on every topic, its own ROS-time stamps, wall-clock timer and crude plant). The
 controllers must regulate the benchmark's force on it, and the bag must hold every topic and the driver's
 samples. Everything is waited for as an event, with generous deadlines (conftest.DEADLINE_S).

@@ -2,7 +2,7 @@
 stop holds, so the arm resumes from where it stopped; without stops the loop is the core run bit for bit.
 
 The benchmark (indirect adaptive, 1000 N on 70 000 N/m) hunts by about ±45 N: one joint-2 encoder count is
-0.63 mm at the tool, 44 N on this plate (README). Its hunting band is measured on the undisturbed run
+0.63 mm at the tool, 44 N on this plate (docs/design.md). Its hunting band is measured on the undisturbed run
 (max |f − f_r| from 2 s, when it regulates, to the end); a reset transient is max |f − f_r| over the first
 second after the reset (without the hold, the slam peaks within 0.1 s of the reset).
 """

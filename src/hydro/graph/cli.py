@@ -52,7 +52,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     params.set_defaults(run=run_params)
 
     conformance = commands.add_parser(
-        "conformance", help="the driver conformance checks (README: the topic contract) against any command"
+        "conformance", help="the driver conformance checks (docs/driver.md) against any command"
     )
     conformance.add_argument(
         "--driver",

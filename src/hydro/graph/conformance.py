@@ -3,7 +3,7 @@ any command that starts a driver (an installed executable, a script, a container
 
 The checks are the conformance tests of this repository (``tests/ros/test_driver_conformance.py``,
 ``test_driver_force_limit.py``, and ``test_driver_lockstep.py`` with ``--lockstep``), which check only what
-the README's topic contract says; they run in a pytest process of their own against ``COMMAND LINE``
+docs/driver.md's topic contract says; they run in a pytest process of their own against ``COMMAND LINE``
 (``HYDRO_DRIVER_COMMAND``), in the caller's ``ROS_DOMAIN_ID`` when it is set. Each check is one entry:
 passed, skipped or failed, the measured figures it recorded, and the reason of a failure (the first line
 of the assertion).

@@ -17,7 +17,7 @@ modifier), with no Python between the blocks:
 
 :func:`force_loop_kernel` returns to Python only when the run ends, when a modifier's tick asks for
 Python (off-line identification's (5.21)/(5.22), once a run: ``Modifier.service``) or when u is not
-finite. Measured per period, before → after (``hydro bench force``, README): see the README's figures.
+finite. Measured per period, before → after (``hydro bench force``): docs/measurements.md.
 """
 
 from __future__ import annotations

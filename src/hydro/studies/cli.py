@@ -43,7 +43,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
         choices=("sim", "external"),
         default=None,
         help="graph: sim = start hydro_sim (default); external = start no driver, wait for one on the "
-        "contract topics (README: Bring up on hardware), run the scenario's duration from its first sample",
+        "contract topics (docs/driver.md), run the scenario's duration from its first sample",
     )
     parser.add_argument(
         "--namespace", default=None, help="graph: run every node in this ROS namespace (e.g. arm1)"
