@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import signal
 import subprocess
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -276,7 +276,7 @@ START_MARGIN_N = 100.0
 
 
 def test_a_late_joint_controller_starts_the_arm_as_from_rest(
-    benchmark: Any, probe: Probe, tmp_path: Path
+    benchmark: Any, probe: Probe, tmp_path: Path, record_property: Callable[[str, object], None]
 ) -> None:
     """Realtime, the driver's clock runs before the NPI controller is up (a hardware driver runs on its
     own; the nodes start in any order): the filter and the modifier must not integrate meanwhile, nor the
@@ -323,6 +323,8 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     stops = [s.reason for s in list(probe.safety) if s.latched]
     loop = run_scenario(benchmark.with_(duration=START_S, control_period=REALTIME_PERIOD_S))
     peak, loop_peak = max(force), float(np.max(loop.f))
+    record_property("peak_force_n", round(peak, 1))
+    record_property("in_process_peak_force_n", round(loop_peak, 1))
     assert stops == [], stops
     # the modifier held its reference while nothing was commanded: one value from its first "held
     # unpowered" status on (stamped with the last sample it had answered; a node can hear samples before
@@ -336,11 +338,19 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     waited = [x for s, x in probe.reference.copy().items() if holding_from < s <= opened]
     assert waited and len(set(waited)) == 1 and waited[-1] == held, sorted(set(waited))[:5]
 
-    def timeline() -> list[tuple[int, Any, Any, Any]]:  # what the driver applied, the reference, the force
-        stamps = range(opened - 3 * period_ns, opened + 12 * period_ns, period_ns)
-        return [(s, probe.applied.get(s), probe.reference.get(s), probe.force.get(s)) for s in stamps]
+    def timeline() -> str:  # the driver's applied volts, the reference, the force: at the opening, the peak
+        at_peak = next(s for s, f in probe.force.copy().items() if started <= s <= end and f == peak)
+        lines = []
+        for around in (opened, at_peak):
+            for s in range(around - 3 * period_ns, around + 12 * period_ns, period_ns):
+                volts = probe.applied.get(s)
+                shown = "-" if volts is None else " ".join(f"{v:+.3f}" for v in volts)
+                x_r, f = probe.reference.get(s), probe.force.get(s)
+                lines.append(f"{s / 1e9:.3f} s  applied [{shown}] V  x_r {x_r}  f {f}")
+            lines.append("")
+        return "\n".join(lines)
 
-    assert peak <= loop_peak + START_MARGIN_N, (peak, loop_peak, timeline())
+    assert peak <= loop_peak + START_MARGIN_N, f"peak {peak:.1f} N, in process {loop_peak:.1f}\n{timeline()}"
 
 
 def test_a_killed_driver_leaves_the_npi_commanding_closed_valves(

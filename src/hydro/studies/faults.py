@@ -278,7 +278,11 @@ class FaultGraph:
 
     def __enter__(self) -> FaultGraph:
         self.probe = Probe()
-        self.graph.start()
+        try:
+            self.graph.start()
+        except BaseException:
+            self.probe.close()  # destroyed, never left to the garbage collector (docs/conventions.md)
+            raise
         return self
 
     def __exit__(self, *_exc: object) -> None:
