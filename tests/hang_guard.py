@@ -65,11 +65,14 @@ while True:
     write(f"HUNG: {test}: aborting pid {pid}\n")
     try:
         os.kill(pid, signal.SIGABRT)
-        for _ in range(100):
+        for _ in range(100):  # gone, or a zombie its parent has not reaped yet
             time.sleep(0.1)
-            os.kill(pid, 0)
-        os.kill(pid, signal.SIGKILL)
-    except ProcessLookupError:
+            with open(f"/proc/{pid}/stat") as f:
+                if f.read().rsplit(")", 1)[1].split()[0] in "ZX":
+                    break
+        else:
+            os.kill(pid, signal.SIGKILL)
+    except (ProcessLookupError, FileNotFoundError):
         pass
     break
 '''
