@@ -12,9 +12,13 @@ priority order:
 
 A realtime command is accepted only when it answers a sample the driver published at most
 ``command_max_age`` seconds ago (on the driver's clock, from that sample's publication) and not a sample it
-has not published yet; every other one is refused and counted (:class:`CommandAges`). A reset is refused
-while the cause of the stop is still there (the e-stop input asserted, the heartbeat silent, the force above
-the limit), with the reason.
+has not published yet, nor one stamped before the newest command accepted (reordered); every other one is
+refused and counted (:class:`CommandAges`). Commands come from one publisher at a time (:class:`Commander`:
+the first whose command is applied holds the claim until it has been silent for ``watchdog_timeout`` or a
+stop latches; any other's are refused and counted). The e-stop input is per source (each publisher's last
+message: :class:`EStopSources`): the input is asserted while any source says true, a false from one never
+clears another's true. A reset is refused while the cause of the stop is still there (a source asserting,
+the heartbeat silent, the force above the limit), with the reason and the source.
 
 Closed valves are the hydraulic arm's safe state: a closed-centre valve at 0 V holds the actuator
 (thesis ch. 3.3).
@@ -35,7 +39,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Generic, TypeVar
@@ -175,7 +179,7 @@ class SafetyState:
     watchdog_trips: int = 0  #: trips after commands had flowed
     last_trip_after: float = math.nan  #: the last trip: time since the last accepted command [s]
     saturated: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=bool))
-    estop_asserted: bool = False  #: the last e-stop message said true
+    estop_asserted: bool = False  #: a source of the e-stop input asserts it (its last message said true)
     estop_heard: float = -math.inf  #: when the e-stop input was last heard [s, the loop's clock]
     estop_true_heard: float = -math.inf  #: when it last said true
     estops: int = 0  #: e-stop messages that said true
@@ -194,6 +198,10 @@ class Safety:
         self.config = config
         self.state = SafetyState()
         self._started = now
+        #: who commands: one publisher at a time, its claim lapsing after ``watchdog_timeout`` of silence
+        self.commander = Commander(config.watchdog_timeout)
+        #: the e-stop input's sources, each publisher's last message
+        self.estop_sources = EStopSources(config.estop_heartbeat)
         if config.estop_heartbeat > 0.0:
             self._latch("estop_heartbeat", "no e-stop heartbeat heard yet")
 
@@ -210,21 +218,32 @@ class Safety:
             self.state.last_command_time = now
         self.state.commanded = True
 
-    def estop_input(self, asserted: bool, now: float) -> None:
-        """A message on the e-stop input: ``True`` latches a stop; any message is a heartbeat."""
+    def estop_input(self, asserted: bool, now: float, source: bytes = b"", name: str = "") -> None:
+        """A message on the e-stop input from publisher ``source`` (its GID; ``name``: its node, when the
+        graph knows it): ``True`` latches a stop; any message is that source's heartbeat. A ``False``
+        releases only its own source's ``True``: the input stays asserted while any source asserts."""
         s = self.state
         s.estop_heard = now
-        s.estop_asserted = bool(asserted)
+        self.estop_sources.heard(source, bool(asserted), now, name)
+        s.estop_asserted = self.estop_sources.asserted
         if asserted:
             s.estop_true_heard = now
             s.estops += 1
-            self._latch("estop", "e-stop input")
+            by = f" ({self.estop_sources.label(source)})" if source else ""
+            self._latch("estop", f"e-stop input{by}")
+
+    def estop_sources_present(self, present: Collection[bytes], now: float) -> None:
+        """The e-stop publishers the graph has now (GIDs): a source gone from it is forgotten — its stop
+        stays latched until a reset, which it no longer blocks (no remaining source may assert)."""
+        self.estop_sources.present(present, now)
+        self.state.estop_asserted = self.estop_sources.asserted
 
     def estop(self, reason: str = "e-stop input") -> None:
         """Latch an e-stop (e.g. from a program); cleared by :meth:`reset`."""
         self._latch("estop", reason)
 
     def _latch(self, cause: str, reason: str) -> None:
+        self.commander.release()  # a stop ends the claim: after the reset, the first to command holds it
         if not self.state.latched:
             self.state.latched, self.state.reason = cause, reason
             self.state.stops += 1
@@ -232,16 +251,27 @@ class Safety:
     def reset_refusal(self, now: float) -> str:
         """Why a reset is refused now ("" if it would be accepted)."""
         s, c = self.state, self.config
-        if s.estop_asserted:
-            return "the e-stop input is still asserted (last message: true): release it first"
+        asserting = self.estop_sources.asserting()
+        if asserting:
+            return (
+                f"the e-stop input is still asserted by {', '.join(asserting)} (its last message: true): "
+                "release it first"
+            )
         if c.estop_heartbeat > 0.0:
             if now - s.estop_heard > c.estop_heartbeat:
                 return (
                     f"the e-stop heartbeat is silent (none for {_ms(now - s.estop_heard)}, "
                     f"expected every {c.estop_heartbeat * 1e3:g} ms)"
                 )
-            if now - s.estop_true_heard <= c.estop_heartbeat:
-                return "the e-stop input said true within the last heartbeat period: release it first"
+            silent = self.estop_sources.silent(now)
+            if silent:
+                return f"the e-stop heartbeat of {', '.join(silent)} is silent"
+            recent = self.estop_sources.recently_true(now)
+            if recent:
+                return (
+                    f"the e-stop input said true within the last heartbeat period ({', '.join(recent)}): "
+                    "release it first"
+                )
         if s.force > c.force_limit:
             return f"contact force {s.force:.0f} N is still above the limit {c.force_limit:.0f} N"
         return ""
@@ -268,6 +298,13 @@ class Safety:
                 "estop_heartbeat",
                 f"e-stop heartbeat lost (none for {_ms(now - s.estop_heard)}, "
                 f"expected every {c.estop_heartbeat * 1e3:g} ms)",
+            )
+        silent = self.estop_sources.silent(now) if c.estop_heartbeat > 0.0 else []
+        if silent:
+            self._latch(
+                "estop_heartbeat",
+                f"e-stop heartbeat of {', '.join(silent)} lost "
+                f"(expected every {c.estop_heartbeat * 1e3:g} ms)",
             )
         tripped = now - s.last_command_time > c.watchdog_timeout
         if tripped and not s.watchdog_tripped and s.commanded:
@@ -313,10 +350,14 @@ def _ms(seconds: float) -> str:
 
 class CommandAges:
     """Which realtime commands a driver accepts: those answering a sample it published at most
-    ``max_age`` seconds ago on its clock, never one stamped ahead of its newest sample.
+    ``max_age`` seconds ago on its clock, never one stamped ahead of its newest sample, nor one stamped
+    before the newest command already accepted (a command overtaken on the way: the newer one holds the
+    newer state of the arm; applying the older after it would step the valves back in time).
 
-    The driver reports each sample it publishes (:meth:`published`); :meth:`check` classifies a command by
-    its stamp. Samples are kept for ``max_age`` plus a margin, so the memory is bounded.
+    The driver reports each sample it publishes (:meth:`published`) and each command it applies
+    (:meth:`accepted`); :meth:`check` classifies a command by its stamp. Samples are kept for ``max_age``
+    plus a margin, so the memory is bounded. A command stamped as the newest accepted one (a controller
+    repeating its last sample, as the NPI does with 0 V while an input is stale) is accepted, not fresh.
     """
 
     def __init__(self, max_age: float, period: float) -> None:
@@ -324,10 +365,21 @@ class CommandAges:
         self._samples: deque[tuple[int, float]] = deque(maxlen=max(16, int(2 * max_age / period) + 16))
         self.refused_old = 0
         self.refused_future = 0
+        self.refused_reordered = 0  #: stamped before the newest command accepted
         self.newest_refused_ns = 0  #: stamp of the last refused command [ns]
+        self.newest_accepted_ns: int | None = None  #: stamp of the newest command accepted [ns]
 
     def published(self, t_ns: int, now: float) -> None:
         self._samples.append((int(t_ns), float(now)))
+
+    def accepted(self, t_ns: int) -> bool:
+        """A command stamped ``t_ns`` was applied; True when it answers a newer sample than any before
+        (only such a one feeds the watchdog: :meth:`Safety.command`)."""
+        newest = self.newest_accepted_ns
+        if newest is not None and t_ns <= newest:
+            return False
+        self.newest_accepted_ns = int(t_ns)
+        return True
 
     def check(self, t_ns: int, now: float) -> str:
         """'' if a command stamped ``t_ns`` arriving at ``now`` is accepted, else why not (and counted)."""
@@ -338,6 +390,12 @@ class CommandAges:
             return self._refuse(
                 "future", t_ns, f"stamped {(t_ns - newest_ns) * 1e-9:.3f} s ahead of the newest sample"
             )
+        newest_accepted = self.newest_accepted_ns
+        if newest_accepted is not None and t_ns < newest_accepted:
+            return self._refuse(
+                "reordered", t_ns,
+                f"stamped {(newest_accepted - t_ns) * 1e-9:.3f} s before the newest command accepted",
+            )  # fmt: skip
         published = None
         for stamp, when in reversed(self._samples):  # the newest sample at or before the stamp
             if stamp <= t_ns:
@@ -356,10 +414,155 @@ class CommandAges:
     def _refuse(self, kind: str, t_ns: int, why: str) -> str:
         if kind == "old":
             self.refused_old += 1
+        elif kind == "reordered":
+            self.refused_reordered += 1
         else:
             self.refused_future += 1
         self.newest_refused_ns = int(t_ns)
         return f"{why} (limit {self.max_age * 1e3:g} ms)" if kind == "old" else why
+
+
+def gid_hex(gid: bytes) -> str:
+    """A publisher's GID as people read it (hex, as ``ros2 topic info -v`` prints it)."""
+    return gid.hex(".") if gid else "unknown publisher"
+
+
+class Commander:
+    """One commander at a time on ``valve_command``: the first publisher whose command is applied holds the
+    claim until it has been silent for ``silence_s`` (the driver's ``watchdog_timeout``, on its monotonic
+    clock in both modes) or a stop latches (:meth:`release`); commands from any other publisher meanwhile
+    are refused and counted. A publisher is its GID (16 bytes, the middleware's writer identity).
+
+    Why: every other participant of the DDS domain can publish on ``valve_command`` (a second graph started
+    by mistake, a teleop or test node left running). A rogue node at ~400 Hz had its commands applied in
+    92-98 % of the samples and took the force from 1006 N to 2213 N in 1 s. The claim's silence is the
+    watchdog's: a commander that has said nothing for that long has stopped commanding (its valves are
+    closed by then in realtime), and a restarted controller takes over without a reset.
+    """
+
+    def __init__(self, silence_s: float) -> None:
+        self.silence_s = float(silence_s)
+        self.claim: bytes | None = None  #: the GID holding the claim (None: nobody)
+        self.claim_name = ""  #: its node's name, when the graph knew it
+        self.heard_at = -math.inf  #: when the claimant was last heard [s]
+        self.claims = 0  #: claims taken so far
+        self.refused_foreign = 0  #: commands refused: another publisher held the claim
+        self.foreign: dict[bytes, int] = {}  #: refused commands per foreign GID
+        self.foreign_names: dict[bytes, str] = {}  #: their node names, when known
+        self.last_refused_at = -math.inf  #: when a foreign command was last refused [s]
+
+    def holds(self, now: float) -> bool:
+        """A claim is held at ``now`` (its holder heard within ``silence_s``)."""
+        return self.claim is not None and now - self.heard_at <= self.silence_s
+
+    def check(self, gid: bytes, now: float, name: str = "") -> str:
+        """'' if a command from ``gid`` (node ``name`` if known) may be applied at ``now``, else why not
+        (and counted). A command from the claimant keeps its claim alive, applied or not."""
+        if gid == self.claim:
+            self.heard_at = now
+            return ""
+        if not self.holds(now):
+            return ""
+        self.refused_foreign += 1
+        self.foreign[gid] = self.foreign.get(gid, 0) + 1
+        if name:
+            self.foreign_names[gid] = name
+        self.last_refused_at = now
+        return f"from {self._label(gid)}: {self.claim_label()} holds the claim on valve_command"
+
+    def applied(self, gid: bytes, now: float, name: str = "") -> None:
+        """A command from ``gid`` was applied at ``now``: it holds the claim (taking it if free)."""
+        if gid != self.claim:
+            self.claim, self.claim_name, self.claims = gid, name, self.claims + 1
+        elif name:
+            self.claim_name = name
+        self.heard_at = now
+
+    def release(self) -> None:
+        """A stop latched: the claim ends (after the reset, the first publisher to command takes it)."""
+        self.claim, self.claim_name = None, ""
+
+    def claim_label(self) -> str:
+        return "nobody" if self.claim is None else self._label(self.claim, self.claim_name)
+
+    def _label(self, gid: bytes, name: str = "") -> str:
+        name = name or self.foreign_names.get(gid, "")
+        return f"{name} ({gid_hex(gid)})" if name else gid_hex(gid)
+
+    def foreign_labels(self) -> list[str]:
+        """Each foreign publisher refused so far, with its count: 'node (gid): n'."""
+        return [f"{self._label(g)}: {n}" for g, n in sorted(self.foreign.items(), key=lambda i: -i[1])]
+
+
+@dataclass
+class EStopSource:
+    asserted: bool = False  #: its last message said true
+    heard: float = -math.inf  #: when it was last heard [s]
+    true_heard: float = -math.inf  #: when it last said true [s]
+    name: str = ""  #: its node's name, when the graph knew it
+
+
+class EStopSources:
+    """The e-stop input per publisher (GID): asserted while the latest message of *any* source says true; a
+    false from one source never clears another's true. In heartbeat mode (``heartbeat`` > 0) every source
+    heard must go on being heard that often. A source that leaves the graph (:meth:`present`) is
+    forgotten: the stop it latched stays latched, but it no longer blocks the reset.
+
+    Why: with the input "the last message from anyone", a second node's ``false`` and ``estop_reset``
+    cleared the operator's e-stop while the button was still pressed (valves open in 402 of 466 samples).
+    """
+
+    def __init__(self, heartbeat: float = 0.0) -> None:
+        self.heartbeat = float(heartbeat)
+        self.sources: dict[bytes, EStopSource] = {}
+        self.forgotten_asserting = 0  #: sources that left the graph while asserting
+
+    def heard(self, gid: bytes, asserted: bool, now: float, name: str = "") -> None:
+        source = self.sources.setdefault(gid, EStopSource())
+        source.asserted, source.heard = bool(asserted), now
+        if asserted:
+            source.true_heard = now
+        if name:
+            source.name = name
+
+    def present(self, gids: Collection[bytes], now: float) -> None:
+        """The publishers the graph has now: the others are forgotten. A source heard within the last
+        second is kept even if the graph does not list it yet (discovery may lag its first message)."""
+        for gid in [g for g in self.sources if g not in gids and now - self.sources[g].heard > 1.0]:
+            if self.sources[gid].asserted:
+                self.forgotten_asserting += 1
+            del self.sources[gid]
+
+    def names(self, names: Mapping[bytes, str]) -> None:
+        """Node names the graph knows for sources' GIDs."""
+        for gid, name in names.items():
+            if gid in self.sources and name:
+                self.sources[gid].name = name
+
+    @property
+    def asserted(self) -> bool:
+        return any(s.asserted for s in self.sources.values())
+
+    def label(self, gid: bytes) -> str:
+        source = self.sources.get(gid)
+        name = source.name if source is not None else ""
+        return f"{name} ({gid_hex(gid)})" if name else gid_hex(gid)
+
+    def asserting(self) -> list[str]:
+        """The sources asserting now, as people read them."""
+        return [self.label(g) for g, s in self.sources.items() if s.asserted]
+
+    def silent(self, now: float) -> list[str]:
+        """Heartbeat mode: the sources not heard within the heartbeat period."""
+        if self.heartbeat <= 0.0:
+            return []
+        return [self.label(g) for g, s in self.sources.items() if now - s.heard > self.heartbeat]
+
+    def recently_true(self, now: float) -> list[str]:
+        """Heartbeat mode: the sources that said true within the last heartbeat period."""
+        if self.heartbeat <= 0.0:
+            return []
+        return [self.label(g) for g, s in self.sources.items() if now - s.true_heard <= self.heartbeat]
 
 
 T = TypeVar("T")
