@@ -183,6 +183,9 @@ def valve_command_from(node: Node, data: bytes) -> tuple[int, Vector] | None:
     msg = _decoded(node, wire.VALVE_COMMAND, data, topic)
     if msg is None:
         return None
+    if not msg.name:  # a voltage goes to the valve it names: an unnamed list could drive the wrong joint
+        _warn(node, topic, "no joint names: a valve command must name the joint of each voltage")
+        return None
     arrays = _arrays(node, topic, msg.name, ("voltage",), (msg.voltage,))
     return None if arrays is None else (stamp_ns(msg.header), arrays[0])
 

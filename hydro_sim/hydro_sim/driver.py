@@ -2,9 +2,11 @@
 
 Publishes ``joint_states``, ``force_torque_sensor_broadcaster/wrench``, ``actuator_states``,
 ``diagnostics``, ``safety_state`` (on change; and ``/clock`` in lockstep); subscribes to ``valve_command``
-and ``estop`` (from publishers of any QoS: one reliable and one best-effort reader); serves ``estop_reset``
-(refused while the cause of the stop is still there). The safety limits are read-only parameters, bounded
-at start (``hydro.safety.LIMITS``).
+(from one publisher at a time: ``hydro.safety.Commander``) and ``estop`` (from publishers of any QoS: one
+reliable and one best-effort reader; per publisher: ``hydro.safety.EStopSources``), each message with the
+GID of its publisher (``hydro_bringup.attributed``); serves ``estop_reset`` (refused while the cause of the
+stop is still there). The safety limits are read-only parameters, bounded at start
+(``hydro.safety.LIMITS``).
 
 Clock modes:
 
@@ -30,6 +32,7 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from hydro_bringup.attributed import AttributedReader, destroy_shadow_node
 from hydro_bringup.checked import warn_throttled
 from hydro_bringup.diagnostics import ERROR, OK, WARN, diagnostic, diagnostic_array
 from hydro_bringup.messages import (
@@ -51,6 +54,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -75,6 +79,11 @@ TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its
 ACK_WINDOW = 2000
 ACK_SLICE_S = 0.1  #: each wait for acknowledgements is this long, so signals are handled in between
 CHAIN_TIMES_MAX = 400_000  # samples the chain-times file can hold (33 min at 5 ms)
+#: Foreign commands are reported on diagnostics at most this often [s, wall] (a WARN status out of turn).
+FOREIGN_REPORT_S = 1.0
+#: How often the driver looks up the e-stop's publishers in the graph [s, wall]: a source gone from it no
+#: longer blocks the reset (hydro.safety.EStopSources.present).
+ESTOP_GRAPH_S = 0.5
 
 #: The e-stop readers: any publisher must reach the driver. A best-effort reader matches every publisher
 #: (reliable or best effort, volatile or transient-local; a reliable one does not match a best-effort
@@ -219,7 +228,7 @@ class Driver(Node):
         self.period = float(p["control_period"])
         self.safety = Safety(self._safety_config, now=time.monotonic())
         self._ages = CommandAges(self._safety_config.command_max_age, self.period)
-        self._newest_command_ns = -1  #: realtime: the stamp of the newest command accepted [ns]
+        self._foreign_reported = -1e9  #: when foreign commands were last reported out of turn [monotonic s]
         self._published_status: SafetyStatus | None = None
         #: (cause, monotonic ns) of the last time the valves closed, and of the stop's latch / trip
         self._closed_at: tuple[str, int] | None = None
@@ -259,14 +268,18 @@ class Driver(Node):
         self._pub_actuator = self.create_publisher(ActuatorState, topics.ACTUATOR_STATES, qos)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos)
         self._pub_clock = self.create_publisher(Clock, topics.CLOCK, qos) if self.mode == "lockstep" else None
-        self.create_subscription(
-            ValveCommand, topics.VALVE_COMMAND, self._on_command, CHAIN_READER_QOS, raw=True
+        # every command and e-stop message with its publisher's GID: one commander, e-stop per source
+        self._commands = AttributedReader(
+            self, ValveCommand, topics.VALVE_COMMAND, CHAIN_READER_QOS, self._on_command
         )
         self._pub_safety = self.create_publisher(SafetyState, topics.SAFETY_STATE, SAFETY_QOS)
         # the reliable e-stop reader does not match a best-effort publisher, the best-effort one does: quiet
         quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
-        for qos, events in zip(ESTOP_QOS, (quiet, None), strict=True):
-            self.create_subscription(Bool, topics.ESTOP, self._on_estop, qos, event_callbacks=events)
+        self._estops = [
+            AttributedReader(self, Bool, topics.ESTOP, qos, self._on_estop, event_callbacks=events)
+            for qos, events in zip(ESTOP_QOS, (quiet, None), strict=True)
+        ]
+        self.create_timer(ESTOP_GRAPH_S, self._estop_graph)
         self.create_service(Trigger, topics.ESTOP_RESET, self._on_reset)
         self._publish_safety()
         # the recorder's absence on diagnostics (a killed recorder says nothing itself)
@@ -302,7 +315,14 @@ class Driver(Node):
         )
 
     # -- inputs ----------------------------------------------------------------------------------------
-    def _on_command(self, data: bytes) -> None:
+    def _on_command(self, data: bytes, gid: bytes) -> None:
+        now = time.monotonic()
+        commander = self.safety.commander
+        name = self._commands.name_of(gid)
+        foreign = commander.check(gid, now, name)
+        if foreign:  # before anything else: a rogue's command is never applied, whatever its stamp
+            self._report_foreign(foreign, now)
+            return
         command = valve_command_from(self, data)
         if command is None:
             self._dropped += 1
@@ -310,13 +330,13 @@ class Driver(Node):
         t_ns, u = command
         if self.mode == "lockstep":
             if t_ns == self._t_ns():
+                commander.applied(gid, now, name)
                 self._answered(self._step)
                 self._pending_command = u
                 self._lockstep_poll()
             elif t_ns > self._t_ns():  # an older stamp is a duplicate answer to a re-sent sample
-                self._ages.check(t_ns, time.monotonic())  # counted as stamped ahead
+                self._ages.check(t_ns, now)  # counted as stamped ahead
             return
-        now = time.monotonic()
         refused = self._ages.check(t_ns, now)
         if refused:
             warn_throttled(
@@ -324,22 +344,46 @@ class Driver(Node):
             )
             return
         # only a command answering a newer sample than the last feeds the watchdog (hydro.safety)
-        fresh = t_ns > self._newest_command_ns
-        self._newest_command_ns = max(self._newest_command_ns, t_ns)
-        self.safety.command(u, now, fresh)
+        self.safety.command(u, now, self._ages.accepted(t_ns))
+        commander.applied(gid, now, name)
         self._answered(sample_index(t_ns, self.period))
+
+    def _report_foreign(self, refusal: str, now: float) -> None:
+        """A foreign publisher's command was refused: logged and reported on diagnostics (WARN) at most
+        once per :data:`FOREIGN_REPORT_S`."""
+        warn_throttled(self, "foreign command", lambda: f"refused valve_command {refusal}")
+        if now - self._foreign_reported >= FOREIGN_REPORT_S:
+            self._foreign_reported = now
+            self._publish_diagnostics()
 
     def _answered(self, k: int) -> None:
         chain = self._chain
         if chain is not None and 0 <= k < len(chain) and chain[k, 1] < 0:
             chain[k, 1] = time.monotonic_ns()
 
-    def _on_estop(self, msg: Bool) -> None:
+    def _on_estop(self, data: bytes, gid: bytes) -> None:
         # a reliable publisher's message arrives through both readers: latching is idempotent, and each
-        # reader delivers in order, so the input's state is the last message either way
-        self.safety.estop_input(bool(msg.data), time.monotonic())  # the valves close at the next period
+        # reader delivers in order, so each source's state is its last message either way
+        try:
+            asserted = bool(deserialize_message(data, Bool).data)
+        except Exception:  # not a Bool: a broken e-stop message asserts (fail closed)
+            asserted = True
+        name = self._estops[0].name_of(gid) or self._estops[1].name_of(gid)
+        # the valves close at the next period
+        self.safety.estop_input(asserted, time.monotonic(), gid, name)
+
+    def _estop_graph(self) -> None:
+        """The e-stop's publishers in the graph: a source gone from it no longer blocks the reset."""
+        present: dict[bytes, str] = {}
+        for reader in self._estops:
+            present.update(reader.publishers())
+        self.safety.estop_sources.names(present)
+        self.safety.estop_sources_present(present, time.monotonic())
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        for reader in self._estops:
+            reader.drain()  # every e-stop message heard so far counts
+        self._estop_graph()
         response.success, response.message = self.safety.reset(time.monotonic())
         if response.success:
             self.get_logger().info(f"estop_reset {response.message}")
@@ -355,6 +399,7 @@ class Driver(Node):
             self._started = True
             self._publish()
             return
+        self._commands.drain()  # a command whose doorbell rang before its sample reached the shadow
         if self._pending_command is not None:
             u, self._pending_command = self._pending_command, None
             self.safety.command(u, time.monotonic())
@@ -378,6 +423,9 @@ class Driver(Node):
         return all(self.count_subscribers(topic) >= count for topic, count in self._gate)
 
     def _realtime_tick(self) -> None:
+        self._commands.drain()  # the commands to decide this period with (see hydro_bringup.attributed)
+        for reader in self._estops:
+            reader.drain()
         if not self._started:  # the clock starts once the graph is subscribed, with sample 0
             self._started = self._graph_ready()
             if self._started:
@@ -456,8 +504,12 @@ class Driver(Node):
             self.get_logger().warning(f"chain_times_file {path!r} not written: {exc}")
 
     def close(self) -> None:
-        """On the way out (spin_node calls it): the chain times of a run stopped before it completed."""
+        """On the way out (spin_node calls it): the chain times of a run stopped before it completed; the
+        publisher-attributed readers and their hidden node."""
         self._write_chain_times()
+        for reader in (self._commands, *self._estops):
+            reader.destroy()
+        destroy_shadow_node(self)
 
     def _write_step_times(self) -> None:
         path = str(self.params.values["step_times_file"])
@@ -532,7 +584,8 @@ class Driver(Node):
         closed = {} if self._closed_at is None else {
             "valves_closed_cause": self._closed_at[0], "valves_closed_at_monotonic_ns": self._closed_at[1],
         }  # fmt: skip
-        ages = self._ages
+        ages, commander = self._ages, self.safety.commander
+        asserting = self.safety.estop_sources.asserting()
         statuses = [
             diagnostic(
                 "hydro_sim: driver",
@@ -565,11 +618,19 @@ class Driver(Node):
             ),
             diagnostic(
                 "hydro_sim: commands",
-                WARN if ages.refused_old or ages.refused_future else OK,
-                f"refused {ages.refused_old} too old, {ages.refused_future} stamped ahead",
+                WARN if ages.refused_old or ages.refused_future or ages.refused_reordered or commander.foreign
+                else OK,
+                f"refused {ages.refused_old} too old, {ages.refused_future} stamped ahead, "
+                f"{ages.refused_reordered} reordered, {commander.refused_foreign} from other publishers"
+                + (f" ({'; '.join(commander.foreign_labels())})" if commander.foreign else ""),
                 {
                     "refused_old": ages.refused_old,
                     "refused_future": ages.refused_future,
+                    "refused_reordered": ages.refused_reordered,
+                    "refused_foreign": commander.refused_foreign,
+                    "foreign_publishers": "; ".join(commander.foreign_labels()),
+                    "commander": commander.claim_label(),
+                    "claims": commander.claims,
                     "command_max_age_s": c.command_max_age,
                     "last_refused_stamp_ns": ages.newest_refused_ns,
                 },
@@ -579,7 +640,11 @@ class Driver(Node):
                 ERROR if status.estop_asserted or status.cause == "estop_heartbeat" else OK,
                 ("asserted" if status.estop_asserted else "released")
                 + (f"; heartbeat every {c.estop_heartbeat * 1e3:g} ms" if c.estop_heartbeat else ""),
-                {"publishers": self.count_publishers(topics.ESTOP)},
+                {
+                    "publishers": self.count_publishers(topics.ESTOP),
+                    "asserting": "; ".join(asserting),
+                    "forgotten_asserting": self.safety.estop_sources.forgotten_asserting,
+                },
             ),
             diagnostic(
                 "hydro_sim: saturation",

@@ -13,10 +13,14 @@ encoders of the declared ``encoder_resolution``; the tool meets a plate (a sprin
 close the loop on: a hydraulic arm is, to first order, a velocity source.
 
 Safety as the contract states it: commands saturated at ±``u_max``; a command whose stamp names a sample
-published more than ``command_max_age`` ago, or not published, is refused and counted; no accepted command
-for ``watchdog_timeout`` → 0 V; ``estop`` true latches the valves closed, as does a contact force above
-``force_limit``, until ``estop_reset`` (refused while the cause is still there); non-finite and
-wrong-sized commands are dropped.
+published more than ``command_max_age`` ago, or not published, or stamped before the newest command
+accepted, is refused and counted; commands come from one publisher at a time (the first whose command is
+applied holds the claim until it has been silent for ``watchdog_timeout`` or a stop latches; the others'
+are refused and counted); no accepted command for ``watchdog_timeout`` → 0 V; ``estop`` true latches the
+valves closed, as does a contact force above ``force_limit``, until ``estop_reset`` (refused while the
+cause is still there: any e-stop publisher whose last message said true); non-finite, wrong-sized and
+unnamed commands are dropped. Who published a message is its publisher's GID (:class:`GidReader`: rclpy
+7.1 does not hand it to a callback).
 
 Run it like any ROS 2 executable: ``python tests/ros/reference_driver.py --ros-args -p plate_stiffness:=…``.
 With ``stamps_file`` set it writes the stamp of every sample it published (one per line, ns) on exit.
@@ -24,11 +28,14 @@ With ``stamps_file`` set it writes the stamp of every sample it published (one p
 
 from __future__ import annotations
 
+import ctypes
 import math
 import signal
 import sys
 import time
 from collections import OrderedDict
+from collections.abc import Callable
+from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -38,6 +45,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
@@ -46,6 +54,54 @@ JOINTS = ["joint_1", "joint_2", "joint_3"]
 DEFAULT_QOS = QoSProfile(depth=10)  # reliable, volatile, keep last 10: ROS's default
 HARDWARE_ID = "reference-arm-0"
 A2 = 0.15  # this arm's shoulder offset [m]
+
+
+class _Allocator(ctypes.Structure):  # rcutils_allocator_t
+    _fields_ = [(n, ctypes.c_void_p) for n in ("allocate", "deallocate", "reallocate", "zero_allocate",
+                                                "state")]
+
+
+class _Buffer(ctypes.Structure):  # rcl_serialized_message_t
+    _fields_ = [("buffer", ctypes.POINTER(ctypes.c_uint8)), ("length", ctypes.c_size_t),
+                ("capacity", ctypes.c_size_t), ("allocator", _Allocator)]  # fmt: skip
+
+
+class _Info(ctypes.Structure):  # rmw_message_info_t of rmw Jazzy (a 16-byte GID)
+    _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
+                ("publication_sequence_number", ctypes.c_uint64),
+                ("reception_sequence_number", ctypes.c_uint64),
+                ("implementation", ctypes.c_char_p), ("gid", ctypes.c_uint8 * 16),
+                ("from_intra_process", ctypes.c_bool)]  # fmt: skip
+
+
+class GidReader:
+    """Messages of a topic with their publisher's GID: rclpy 7.1 passes no GID to a callback, so a typed
+    subscription on the node rings the bell, and a twin subscription on a node no executor spins is taken
+    through rcl (ctypes) with its message info. ``on_message(msg, gid)``."""
+
+    def __init__(self, node: Node, hidden: Node, msg_type: Any, topic: str, qos: QoSProfile,
+                 on_message: Callable[[Any, bytes], None]) -> None:  # fmt: skip
+        self.rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
+        self.rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p] * 4
+        rcutils.rcutils_get_default_allocator.restype = _Allocator
+        self.buffer, self.info, allocator = _Buffer(), _Info(), rcutils.rcutils_get_default_allocator()
+        rcutils.rcutils_uint8_array_init(
+            ctypes.byref(self.buffer), ctypes.c_size_t(256), ctypes.byref(allocator)
+        )
+        self.msg_type, self.on_message = msg_type, on_message
+        self.bell = node.create_subscription(msg_type, topic, lambda _m: self.drain(), qos)
+        self.twin = hidden.create_subscription(msg_type, self.bell.topic_name, lambda _m: None, qos)
+
+    def drain(self) -> None:
+        while True:
+            with self.twin.handle:
+                ret = self.rcl.rcl_take_serialized_message(
+                    self.twin.handle.pointer, ctypes.byref(self.buffer), ctypes.byref(self.info), None
+                )
+            if ret != 0:
+                return
+            data = ctypes.string_at(self.buffer.buffer, self.buffer.length)
+            self.on_message(deserialize_message(data, self.msg_type), bytes(self.info.gid))
 
 
 class ReferenceDriver(Node):
@@ -78,6 +134,11 @@ class ReferenceDriver(Node):
         self.commanded = False
         self.latched = ""  # the cause of a latched stop ("" = none)
         self.stops = self.trips = self.refused_old = self.refused_future = self.dropped = 0
+        self.refused_reordered = self.refused_foreign = 0
+        self.newest_accepted = -1  # stamp of the newest command accepted [ns]
+        self.commander: bytes | None = None  # the GID holding the claim on valve_command
+        self.commander_heard = -math.inf
+        self.estops: dict[bytes, bool] = {}  # each e-stop publisher's last message
         self.estop_asserted = False
         self.watchdog_open = False
         self.force = 0.0
@@ -90,10 +151,13 @@ class ReferenceDriver(Node):
         self.pub_actuators = self.create_publisher(ActuatorState, "actuator_states", DEFAULT_QOS)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", DEFAULT_QOS)
         self.pub_safety = self.create_publisher(SafetyState, "safety_state", DEFAULT_QOS)
-        self.create_subscription(ValveCommand, "valve_command", self.on_command, DEFAULT_QOS)
+        self.hidden = Node(f"_{self.get_name()}_gids", context=self.context, start_parameter_services=False)
+        self.readers = [
+            GidReader(self, self.hidden, ValveCommand, "valve_command", DEFAULT_QOS, self.on_command)
+        ]
         best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         for qos in (DEFAULT_QOS, best_effort):
-            self.create_subscription(Bool, "estop", self.on_estop, qos)
+            self.readers.append(GidReader(self, self.hidden, Bool, "estop", qos, self.on_estop))
         self.create_service(Trigger, "estop_reset", self.on_reset)
         self._last_tick = time.monotonic()
         self.create_timer(self.T, self.tick)
@@ -101,14 +165,23 @@ class ReferenceDriver(Node):
         self.safety_changed = True
 
     # -- inputs --------------------------------------------------------------------------------------
-    def on_command(self, msg: ValveCommand) -> None:
+    def on_command(self, msg: ValveCommand, gid: bytes) -> None:
+        now = time.monotonic()
+        if gid == self.commander:
+            self.commander_heard = now
+        elif self.commander is not None and now - self.commander_heard <= float(self.p["watchdog_timeout"]):
+            self.refused_foreign += 1  # another publisher holds the claim
+            return
         u = list(msg.voltage)
-        if len(u) != 3 or not all(math.isfinite(v) for v in u):
+        if len(u) != 3 or not all(math.isfinite(v) for v in u) or sorted(msg.name) != JOINTS:
             self.dropped += 1
             return
+        u = [u[list(msg.name).index(j)] for j in JOINTS]
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if stamp < self.newest_accepted:
+            self.refused_reordered += 1
+            return
         sent = self.published.get(stamp)
-        now = time.monotonic()
         if sent is None:
             if self.published and stamp > next(reversed(self.published)):
                 self.refused_future += 1
@@ -121,18 +194,27 @@ class ReferenceDriver(Node):
         limit = float(self.p["u_max"])
         self.u = [max(-limit, min(limit, v)) for v in u]
         self.last_accepted = now
+        self.newest_accepted = stamp
+        self.commander, self.commander_heard = gid, now
         if not self.commanded:  # the valves open: a change of safety_state (valves_closed)
             self.safety_changed = True
         self.commanded = True
 
-    def on_estop(self, msg: Bool) -> None:
-        self.estop_asserted = bool(msg.data)
+    def on_estop(self, msg: Bool, gid: bytes) -> None:
+        self.estops[gid] = bool(msg.data)  # a false releases only its own publisher's true
+        self.estop_asserted = any(self.estops.values())
         if msg.data and self.latched != "e-stop":
             self.latch("e-stop")
 
     def on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        for reader in self.readers:
+            reader.drain()
+        present = {bytes(i.endpoint_gid)[:16] for i in self.get_publishers_info_by_topic("estop")}
+        self.estops = {g: v for g, v in self.estops.items() if g in present}  # gone: no longer blocks
+        self.estop_asserted = any(self.estops.values())
         if self.estop_asserted:
-            response.success, response.message = False, "the stop button is still pressed"
+            pressed = [g.hex(".") for g, v in self.estops.items() if v]
+            response.success, response.message = False, f"the stop button is still pressed: {pressed}"
         elif self.force > float(self.p["force_limit"]):
             response.success, response.message = False, f"contact force {self.force:.0f} N over the limit"
         else:
@@ -143,12 +225,15 @@ class ReferenceDriver(Node):
         return response
 
     def latch(self, cause: str) -> None:
+        self.commander = None  # a stop ends the claim
         self.latched = cause
         self.stops += 1
         self.safety_changed = True
 
     # -- the period ----------------------------------------------------------------------------------
     def tick(self) -> None:
+        for reader in self.readers:
+            reader.drain()  # a message whose bell rang before it reached the twin
         now = time.monotonic()
         # the arm moves in real time: over the time since the last tick (a late timer is late, not slower)
         dt = min(now - self._last_tick, 5 * self.T)
@@ -235,8 +320,9 @@ class ReferenceDriver(Node):
                 status("watchdog", 1 if self.watchdog_open else 0, "tripped" if self.watchdog_open else "ok",
                        trips=self.trips),
                 status("safety", 2 if self.latched else 0, self.latched or "ok", stops=self.stops),
-                status("commands", 0, "ok", refused_old=self.refused_old, refused_future=self.refused_future,
-                       dropped=self.dropped),
+                status("commands", 1 if self.refused_foreign else 0, "ok", refused_old=self.refused_old,
+                       refused_future=self.refused_future, refused_reordered=self.refused_reordered,
+                       refused_foreign=self.refused_foreign, dropped=self.dropped),
                 status("e-stop", 2 if self.estop_asserted else 0, "asserted" if self.estop_asserted else ""),
                 status("saturation", 1 if saturated else 0, "saturated" if saturated else "ok"),
                 status("force sensor", 1 if self.force > float(self.p["force_range"]) else 0, "ok"),
@@ -265,6 +351,7 @@ def main() -> None:
         for sig in (signal.SIGINT, signal.SIGTERM):  # a second signal must not cut the stamps file short
             signal.signal(sig, signal.SIG_IGN)
         node.write_stamps()
+        node.hidden.destroy_node()
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -485,3 +485,180 @@ def test_a_best_effort_estop_publisher_reaches_the_driver(realtime: DriverProbe)
         _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
     finally:
         realtime.node.destroy_publisher(button)
+
+
+def _command_value(probe: DriverProbe, part: str, key: str) -> int:
+    """An integer value of the driver's '…: commands'-like status ``part`` (-1 while it has none)."""
+    status = probe.status(part)
+    values = {} if status is None else {kv.key: kv.value for kv in status.values}
+    return int(values.get(key, -1))
+
+
+def test_commands_from_a_second_publisher_are_refused_and_counted(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """One commander (README: the topic contract, ``valve_command``): the publisher whose commands the
+    driver applies holds the claim while it keeps commanding; a second node's commands — correctly stamped,
+    twice as often — are never applied, and the driver counts them (``refused_foreign`` on its
+    ``…: commands`` status). Once the commander has been silent for the watchdog time the claim lapses: the
+    second node may take over (a restarted controller does). Issue 23: such a node at ~400 Hz had its
+    commands applied in 92-98 % of the samples."""
+    from driver_probe import QOS
+    from hydro_msgs.msg import ValveCommand
+    from rclpy.node import Node
+
+    held, foreign = [0.0, 0.4, 0.0], [0.0, 1.5, 0.0]
+    rogue = Node("conformance_rogue_commander", context=realtime.node.context)
+    rogue_pub = rogue.create_publisher(ValveCommand, topics.VALVE_COMMAND, QOS)
+    sent = 0
+
+    def rogue_command() -> None:
+        nonlocal sent
+        msg = ValveCommand()
+        newest = stamp_ns(realtime.joint[-1]) if realtime.joint else 0
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(newest, 1_000_000_000)
+        msg.name, msg.voltage = list(topics.JOINT_NAMES), foreign
+        rogue_pub.publish(msg)
+        sent += 1
+
+    try:
+        realtime.wait_for(lambda: rogue_pub.get_subscription_count() >= 1, DEADLINE_S, "the rogue matched")
+        _command_until(realtime, held, held, "the commander's command")
+        before = _command_value(realtime, ": commands", "refused_foreign")
+
+        def both() -> None:  # the rogue twice per commander command, right after it: its would be newest
+            realtime.command(held)
+            rogue_command()
+            rogue_command()
+
+        applied = [a for _ in range(4) for a in _applied_while_commanding(realtime, both)]
+        assert foreign not in applied, f"a second publisher's command was applied in {applied.count(foreign)}"
+        assert all(a in (held, [0.0, 0.0, 0.0]) for a in applied), applied
+        realtime.wait_for(
+            lambda: _command_value(realtime, ": commands", "refused_foreign") > max(before, 0),
+            DEADLINE_S, "refused_foreign counting the second publisher's commands",
+        )  # fmt: skip
+        refused = _command_value(realtime, ": commands", "refused_foreign")
+        record_property("foreign_sent", sent)
+        record_property("foreign_applied_samples", applied.count(foreign))
+        record_property("refused_foreign", refused)
+        status = realtime.status(": commands")
+        assert status is not None and status.level != b"\x00", "refused foreign commands must WARN"
+        # the commander goes silent: after the watchdog time the claim lapses and the other may command
+        _command_until(
+            realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "the commander's last command"
+        )
+        deadline = time.monotonic() + DEADLINE_S
+        while time.monotonic() < deadline and _latest_applied(realtime).tolist() != foreign:
+            rogue_command()
+            realtime.spin(0.005)
+        assert _latest_applied(realtime).tolist() == foreign, "the claim did not lapse after the silence"
+        values = {kv.key: kv.value for kv in status.values}
+        record_property("foreign_publishers", values.get("foreign_publishers", ""))
+        if not COMMAND and DRIVER == "hydro_sim/driver":  # hydro_sim names them (the contract does not ask)
+            assert rogue.get_name() in values.get("foreign_publishers", ""), values
+    finally:
+        rogue.destroy_publisher(rogue_pub)
+        rogue.destroy_node()
+    # the rogue gone and silent: the probe takes the claim back (the next checks command through it)
+    _command_until(realtime, held, held, "the probe's commands applied again after the rogue left")
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
+
+
+def test_a_command_older_than_the_newest_accepted_is_refused_and_counted(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """A command that overtook an older one on the way: the older, arriving after it, is refused and
+    counted (``refused_reordered``), never applied (issue 23: 290 of 290 such samples were applied)."""
+    held, older = [0.0, 0.4, 0.0], [0.0, -0.6, 0.0]
+    _command_until(realtime, held, held, "the newer command")
+    before = _command_value(realtime, ": commands", "refused_reordered")
+
+    def reordered() -> None:  # the answer to the newest sample, then an answer to the one before it
+        if len(realtime.joint) < 2:
+            return
+        realtime.command(held, stamp_ns(realtime.joint[-1]))
+        realtime.command(older, stamp_ns(realtime.joint[-2]))
+
+    applied = [a for _ in range(2) for a in _applied_while_commanding(realtime, reordered)]
+    assert older not in applied, f"an older command applied after a newer one: {applied.count(older)} samples"
+    realtime.wait_for(
+        lambda: _command_value(realtime, ": commands", "refused_reordered") > max(before, 0),
+        DEADLINE_S, "refused_reordered counting the older commands",
+    )  # fmt: skip
+    record_property("refused_reordered", _command_value(realtime, ": commands", "refused_reordered"))
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
+
+
+def test_a_command_without_joint_names_is_dropped(realtime: DriverProbe) -> None:
+    """``name`` says which valve each voltage is for; an empty list could drive the wrong joint."""
+    good, unnamed = [0.0, 0.3, 0.0], [0.0, 0.7, 0.0]
+    _command_until(realtime, good, good, "the good command")
+    for applied in _applied_while_commanding(realtime, lambda: realtime.command(unnamed, names=[])):
+        assert applied in (good, [0.0, 0.0, 0.0]), applied
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
+
+
+def test_an_estop_is_cleared_only_by_its_own_publisher(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """The e-stop per publisher: a second node's ``false`` does not release the button's ``true`` and its
+    ``estop_reset`` is refused while the button asserts; the button's node gone while asserting leaves the
+    stop latched until a reset, which it no longer blocks. Issue 23: a second node's false and reset
+    cleared the stop, valves open in 402 of 466 samples while the button was still pressed."""
+    from driver_probe import QOS
+    from rclpy.node import Node
+    from std_msgs.msg import Bool
+    from std_srvs.srv import Trigger
+
+    context = realtime.node.context
+    button_node = Node("conformance_estop_button", context=context)
+    other_node = Node("conformance_estop_other", context=context)
+    button = button_node.create_publisher(Bool, topics.ESTOP, QOS)
+    other = other_node.create_publisher(Bool, topics.ESTOP, QOS)
+    held = [0.0, 0.4, 0.0]
+
+    def reset() -> Any:
+        return call_service(realtime.node, Trigger, topics.ESTOP_RESET, Trigger.Request())
+
+    try:
+        for pub in (button, other):
+            realtime.wait_for(lambda p=pub: p.get_subscription_count() >= 1, DEADLINE_S, "an e-stop match")
+        _command_until(realtime, held, held, "the command before the e-stop")
+        button.publish(Bool(data=True))
+        _command_until(
+            realtime, held, [0.0, 0.0, 0.0], "the button's e-stop closes the valves",
+            until=lambda: bool(realtime.safety) and realtime.safety[-1].latched,
+        )  # fmt: skip
+
+        def released_by_the_other() -> None:
+            other.publish(Bool(data=False))
+            realtime.command(held)
+
+        closed = _applied_while_commanding(realtime, released_by_the_other)
+        assert not np.any(closed), "another publisher's false opened the valves"
+        assert realtime.safety[-1].estop_asserted, "another publisher's false released the button's true"
+        refused = reset()
+        assert not refused.success, f"the reset was accepted while the button asserts: {refused.message}"
+        record_property("reset_refused", refused.message)
+        if not COMMAND and DRIVER == "hydro_sim/driver":  # hydro_sim names the source
+            assert button_node.get_name() in refused.message, refused.message
+        assert not np.any(_applied_while_commanding(realtime, released_by_the_other))
+        # the button's node leaves the graph while asserting: latched until a reset, which it no longer blocks
+        button_node.destroy_publisher(button)
+        button_node.destroy_node()
+        button_node = None
+        assert not np.any(_applied_while_commanding(realtime, lambda: realtime.command(held)))
+        deadline = time.monotonic() + DEADLINE_S
+        while not (answer := reset()).success and time.monotonic() < deadline:
+            realtime.command(held)
+            realtime.spin(0.05)
+        assert answer.success, f"the reset stayed refused after the asserting node left: {answer.message}"
+        _command_until(realtime, held, held, "commands applied again after the reset")
+        _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
+    finally:
+        other_node.destroy_publisher(other)
+        other_node.destroy_node()
+        if button_node is not None:
+            button_node.destroy_publisher(button)
+            button_node.destroy_node()
