@@ -50,7 +50,7 @@ from hydro.control.controller import JointControllers
 from hydro.control.gains import GAIN_NAMES, LAWS, Gains, load_gains, load_velocity_window
 from hydro.control.laws import S_INTEGRAL, S_N_FIRED
 from hydro.plant import load_params
-from hydro.safety import Freeze, gain_bounds, gain_rule
+from hydro.safety import Freeze, check_encoder_resolution, gain_bounds, gain_rule
 
 #: Gain set each joint's defaults come from (as the ch. 4 study holds joints 1 and 3).
 DEFAULT_GAIN_SETS = ("simulation", "simulation", "extension")
@@ -125,7 +125,7 @@ def resolution_from(given: list[float], plant_params: str) -> np.ndarray:
     if np.any(np.isnan(res)):
         plant = np.asarray(load_params(plant_params or None).encoder_resolution, dtype=np.float64)
         res = np.where(np.isnan(res), plant, res)
-    return res
+    return check_encoder_resolution("encoder_resolution", res)
 
 
 class NpiController(Node):

@@ -49,6 +49,7 @@ from hydro.scenario.profiles import (
     POSITION_PROFILES,
     ForceProfile,
     PositionProfile,
+    check_force_profile,
     force_setpoint,
     position_reference,
 )
@@ -94,6 +95,7 @@ def profiles_from(values: dict[str, Any]) -> tuple[ForceProfile, PositionProfile
     )  # fmt: skip
     if force.kind not in FORCE_PROFILES:
         raise ValueError(f"force.profile must be one of {FORCE_PROFILES}, got {force.kind!r}")
+    check_force_profile(force, "force.")
     kind = str(values["position.profile"])
     if kind not in POSITION_PROFILES:
         raise ValueError(f"position.profile must be one of {POSITION_PROFILES}, got {kind!r}")

@@ -822,6 +822,61 @@ def gain_rule(name: str, u_max: float = U_RATED_V) -> str:
     return rules.get(name, f"at most the valves' rated {u_max:g} V")
 
 
+#: The boom's extension stroke [m] (joint_3 ``q_max`` − ``q_min`` of unimate.yaml): the farthest a
+#: reference can sensibly move along the force axis.
+_BOOM = _ARM["joints"]["joint_3"]
+EXTENSION_STROKE_M = float(_BOOM["q_max"]["value"]) - float(_BOOM["q_min"]["value"])
+#: An encoder's resolution [rad or m]: at least 1e-9 — finer than any encoder (a 32-bit count per
+#: revolution is 1.5e-9 rad; a 1 nm linear scale) and the gain bounds divide by it (1e-300 accepted a
+#: k_p of 3e300 V/rad) — and at most 1e-2: one count of 0.57° or 1 cm cannot resolve the thesis's 0.05°
+#: steady-state target (the Unimate's are 4.9e-4 rad and 1.05e-4 m).
+ENCODER_RESOLUTION_RANGE = (1e-9, 1e-2)
+
+
+def check_force_setpoint(key: str, peak: float) -> None:
+    """ValueError unless the largest force set-point ``peak`` [N] is within the force sensor's range."""
+    if not (math.isfinite(peak) and abs(peak) <= SENSOR_RANGE_N):
+        raise ValueError(
+            f"{key} must be within ±{SENSOR_RANGE_N:g} N, the force sensor's range (unimate.yaml "
+            f"sensor.range: a force the sensor cannot read cannot be regulated), got {peak:g}"
+        )
+
+
+def check_reference_rate_gain(key: str, gamma: float, period: float) -> None:
+    """ValueError unless Γ [m/(N·s)] moves the reference, in one control period ``period`` of a force
+    error as large as the sensor's range, by at most the boom's extension stroke."""
+    high = EXTENSION_STROKE_M / (SENSOR_RANGE_N * period)
+    if not (math.isfinite(gamma) and gamma <= high):
+        raise ValueError(
+            f"{key} must be <= {high:.3g} m/(N s) (one control period of a {SENSOR_RANGE_N:g} N force error "
+            f"may move the reference at most the boom's {EXTENSION_STROKE_M:g} m stroke), got {gamma:g}"
+        )
+
+
+def check_adaptation_rate(key: str, rate: float, period: float, unit: str, lever: str = "") -> None:
+    """ValueError unless an estimator's gain ``rate`` [1/s, at a unit lever] makes one Euler step per
+    control period of at most 2: beyond it the discrete update (5.35) diverges whatever the error."""
+    high = 2.0 / period
+    if not (math.isfinite(rate) and rate <= high):
+        raise ValueError(
+            f"{key} must be <= {high:g} {unit} (rate × control period <= 2{lever}: beyond it the Euler step "
+            f"of the estimate's update overshoots and diverges), got {rate:g}"
+        )
+
+
+def check_encoder_resolution(key: str, values: Any) -> np.ndarray:
+    """The 3 encoder resolutions [rad, rad, m] within :data:`ENCODER_RESOLUTION_RANGE` (ValueError)."""
+    low, high = ENCODER_RESOLUTION_RANGE
+    res = np.asarray(values, dtype=np.float64)
+    if res.shape != (3,) or not np.all((res >= low) & (res <= high)):
+        raise ValueError(
+            f"{key} must be 3 values in [{low:g}, {high:g}] rad or m (finer than any encoder is a unit "
+            f"mistake, and the gain bounds divide by it; coarser cannot resolve the thesis's 0.05°), "
+            f"got {res.tolist()}"
+        )
+    return res
+
+
 def config_from(values: dict[str, float]) -> SafetyConfig:
     """A :class:`SafetyConfig` from parameter ``values`` named as :data:`LIMITS` (others ignored)."""
     return replace(SafetyConfig(), **{k: float(values[k]) for k in LIMITS if k in values})

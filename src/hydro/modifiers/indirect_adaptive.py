@@ -14,6 +14,7 @@ from numba import njit
 from hydro.base import checks
 from hydro.estimation.online_estimation import seraji_colbaugh_update
 from hydro.modifiers.base import INDIRECT_ADAPTIVE, K_E_HAT, X_E_HAT, Modifier
+from hydro.safety import check_adaptation_rate
 
 #: Kernel layout: parameters [γ1, γ2, T, k̂⁻, k̂⁺, x̂⁻, x̂⁺]; state: the estimates in the shared slots.
 P_GAMMA_1, P_GAMMA_2, P_PERIOD, P_K_LOW, P_K_HIGH, P_X_LOW, P_X_HIGH = range(7)
@@ -70,6 +71,10 @@ class IndirectAdaptive(Modifier):
         super().__init__(period, n_parameters=7, n_state=0)
         self.gamma_1 = checks.positive("gamma_1", gamma_1)
         self.gamma_2 = checks.nonnegative("gamma_2", gamma_2)
+        # (5.35)'s steps per period: γ2·T for x̂_e; γ1·x·(x − x_e)·T for k̂_e, at most γ1·T at the force
+        # axis's lever of at most 1 m on this arm (the plate at 0.13 m)
+        check_adaptation_rate("gamma_1", self.gamma_1, self.period, "1/(m^2 s)", " at a 1 m lever")
+        check_adaptation_rate("gamma_2", self.gamma_2, self.period, "1/s")
         self.k_e_bounds = checks.bounds("k_e_bounds", k_e_bounds, positive=True)
         self.x_e_bounds = checks.bounds("x_e_bounds", x_e_bounds)
         self.k_e_hat_0 = checks.positive("k_e_hat_0", k_e_hat_0)

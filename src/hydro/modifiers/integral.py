@@ -24,6 +24,7 @@ from numba import njit
 
 from hydro.base import checks
 from hydro.modifiers.base import INTEGRAL, OWN, Modifier
+from hydro.safety import check_reference_rate_gain
 
 #: Kernel layout: parameters [Γ, T, α (rate-varying) or 0 (plain)], state [.., x_r(0), Δx_r].
 P_GAMMA, P_PERIOD, P_ALPHA = 0, 1, 2
@@ -48,6 +49,7 @@ class Integral(Modifier):
     def __init__(self, *, gamma: float, period: float) -> None:
         super().__init__(period, n_parameters=3, n_state=2)
         self.gamma = checks.nonnegative("gamma", gamma)
+        check_reference_rate_gain("gamma", self.gamma, self.period)
         self.kernel_parameters[P_GAMMA] = self.gamma
         self.kernel_parameters[P_PERIOD] = self.period
         self.kernel_state[S_X_R_0] = float("nan")

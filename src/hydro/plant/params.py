@@ -19,6 +19,7 @@ import numpy as np
 
 from hydro.base import checks
 from hydro.plant.dynamics import LINK_FIELDS
+from hydro.safety import ENCODER_RESOLUTION_RANGE
 
 DEFAULT_PATH = Path(__file__).with_name("unimate.yaml")
 
@@ -27,6 +28,12 @@ LINKS = ("link_1", "link_2", "link_3")
 
 Rule = Callable[[float], bool]
 _POS: tuple[str, Rule] = ("> 0", lambda v: v > 0.0)
+#: hydro.safety.ENCODER_RESOLUTION_RANGE, with its reason
+_ENCODER: tuple[str, Rule] = (
+    f"in [{ENCODER_RESOLUTION_RANGE[0]:g}, {ENCODER_RESOLUTION_RANGE[1]:g}] (finer than any encoder is a "
+    "unit mistake and the gain bounds divide by it; coarser cannot resolve the thesis's 0.05°)",
+    lambda v: ENCODER_RESOLUTION_RANGE[0] <= v <= ENCODER_RESOLUTION_RANGE[1],
+)
 _NONNEG: tuple[str, Rule] = (">= 0", lambda v: v >= 0.0)
 _ANY: tuple[str, Rule] = ("finite", lambda v: True)
 
@@ -85,7 +92,7 @@ _JOINT_SCHEMA: dict[str, tuple[str, str, tuple[str, Rule]]] = {
     "viscous_friction": ("N*m*s/rad", "N*s/m", _NONNEG),
     "stribeck_velocity": ("rad/s", "m/s", _POS),
     "leakage": ("m^3/(s*Pa)", "m^3/(s*Pa)", _NONNEG),
-    "encoder_resolution": ("rad", "m", _POS),
+    "encoder_resolution": ("rad", "m", _ENCODER),
 }
 
 

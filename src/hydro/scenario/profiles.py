@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hydro.base.clock import sample_time
+from hydro.safety import check_force_setpoint
 
 FORCE_PROFILES: tuple[str, ...] = ("constant", "step", "sine")
 POSITION_PROFILES: tuple[str, ...] = ("hold", "fixed", "circle")
@@ -55,6 +56,23 @@ class PositionProfile:
     period: float = 1.0
     phase: float = 0.5 * math.pi
     start_time: float = 0.0
+
+
+def force_peak(profile: ForceProfile) -> float:
+    """The largest |f_r| [N] the profile asks for."""
+    if profile.kind == "step":
+        return max(abs(profile.value), abs(profile.value + profile.amplitude))
+    if profile.kind == "sine":
+        return abs(profile.value) + abs(profile.amplitude)
+    return abs(profile.value)
+
+
+def check_force_profile(profile: ForceProfile, prefix: str) -> ForceProfile:
+    """The profile, refused (ValueError naming ``<prefix>value``) when its largest set-point is beyond the
+    force sensor's range (:func:`hydro.safety.check_force_setpoint`)."""
+    key = f"{prefix}value" if profile.kind == "constant" else f"{prefix}value + {prefix}amplitude"
+    check_force_setpoint(key, force_peak(profile))
+    return profile
 
 
 def force_setpoint(t: float, profile: ForceProfile) -> float:

@@ -28,7 +28,13 @@ from hydro.impedance.targets import regulation_form, target_names, target_values
 from hydro.modifiers.registry import MODIFIERS, default_parameters, make_modifier
 from hydro.plant.params import load_params
 from hydro.scenario.events import EventSpec, parse_events
-from hydro.scenario.profiles import FORCE_PROFILES, POSITION_PROFILES, ForceProfile, PositionProfile
+from hydro.scenario.profiles import (
+    FORCE_PROFILES,
+    POSITION_PROFILES,
+    ForceProfile,
+    PositionProfile,
+    check_force_profile,
+)
 
 #: Named starts relative to the plate: the force-axis offset x − x_e of the tool [m] (x positive into the
 #: plate): just touching, 7 cm away, 3 cm into the surface (thesis 5.3.2).
@@ -394,6 +400,7 @@ def _task(node: object) -> TaskSpec:
     )
     if kind == "sine" and not force.frequency > 0.0:
         raise ValueError("task.force.frequency must be > 0 for a sine profile")
+    check_force_profile(force, "task.force.")
     p = checks.mapping("task.position", d.get("position", {}))
     checks.known_keys(
         p, {"profile", "xyz", "center", "radius", "period", "phase_deg", "start_time"}, "task.position."
