@@ -82,8 +82,11 @@ def shadow_node(node: Node) -> Node:
     destroyed by :func:`destroy_shadow_node` (the owner's close)."""
     shadow = getattr(node, "_hydro_shadow_node", None)
     if shadow is None:
+        # not the process's global arguments: a `-r __node:=name` among them would give it the node's name
+        # (the topics are given resolved, the namespace as the node's)
         shadow = Node(f"_{node.get_name()}_publishers", namespace=node.get_namespace(), context=node.context,
-                      start_parameter_services=False, enable_rosout=False)  # fmt: skip
+                      use_global_arguments=False, start_parameter_services=False,
+                      enable_rosout=False)  # fmt: skip
         node._hydro_shadow_node = shadow  # type: ignore[attr-defined]
     return shadow
 
@@ -97,7 +100,12 @@ def destroy_shadow_node(node: Node) -> None:
 
 class AttributedReader:
     """``on_message(data, gid)`` for every message of ``topic`` (raw CDR bytes, the publisher's 16-byte
-    GID), in arrival order, from the node's executor thread."""
+    GID), in arrival order, from the node's executor thread.
+
+    The two subscriptions are matched with a new publisher one after the other: a sample that reaches the
+    doorbell only (the twin not matched yet) has no GID and is not passed to ``on_message``; given
+    ``on_bell(data)``, the doorbell's copy of every sample is passed there (the driver latches an e-stop's
+    true from it: a stop must not wait for the twin's match)."""
 
     def __init__(
         self,
@@ -106,12 +114,14 @@ class AttributedReader:
         topic: str,
         qos: QoSProfile,
         on_message: Callable[[bytes, bytes], None],
+        on_bell: Callable[[bytes], None] | None = None,
         **subscription: Any,
     ) -> None:
         rcl, rcutils = _libs()
         self._rcl, self._rcutils = rcl, rcutils
         self.node = node
         self._on_message = on_message
+        self._on_bell = on_bell
         self._doorbell = node.create_subscription(msg_type, topic, self._ring, qos, raw=True, **subscription)
         self.topic_name: str = self._doorbell.topic_name  # resolved: the shadow reads exactly this topic
         self._shadow_node = shadow_node(node)
@@ -126,8 +136,10 @@ class AttributedReader:
         self._names: dict[bytes, str] = {}
         self._names_at = -1e9
 
-    def _ring(self, _data: bytes) -> None:
+    def _ring(self, data: bytes) -> None:
         self.drain()
+        if self._on_bell is not None:  # after the drain: the sample's attributed copy has been taken
+            self._on_bell(data)
 
     def drain(self) -> int:
         """Take every sample the shadow holds; the number taken."""

@@ -276,7 +276,9 @@ class Driver(Node):
         # the reliable e-stop reader does not match a best-effort publisher, the best-effort one does: quiet
         quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
         self._estops = [
-            AttributedReader(self, Bool, topics.ESTOP, qos, self._on_estop, event_callbacks=events)
+            AttributedReader(
+                self, Bool, topics.ESTOP, qos, self._on_estop, self._on_estop_bell, event_callbacks=events
+            )
             for qos, events in zip(ESTOP_QOS, (quiet, None), strict=True)
         ]
         self.create_timer(ESTOP_GRAPH_S, self._estop_graph)
@@ -364,13 +366,15 @@ class Driver(Node):
     def _on_estop(self, data: bytes, gid: bytes) -> None:
         # a reliable publisher's message arrives through both readers: latching is idempotent, and each
         # reader delivers in order, so each source's state is its last message either way
-        try:
-            asserted = bool(deserialize_message(data, Bool).data)
-        except Exception:  # not a Bool: a broken e-stop message asserts (fail closed)
-            asserted = True
         name = self._estops[0].name_of(gid) or self._estops[1].name_of(gid)
         # the valves close at the next period
-        self.safety.estop_input(asserted, time.monotonic(), gid, name)
+        self.safety.estop_input(_asserted(data), time.monotonic(), gid, name)
+
+    def _on_estop_bell(self, data: bytes) -> None:
+        """Every e-stop message as the doorbell heard it, attributed or not: a true latches the stop even
+        when its attributed copy is missing (the twin reader not matched with that publisher yet)."""
+        if _asserted(data):
+            self.safety.estop("e-stop input")
 
     def _estop_graph(self) -> None:
         """The e-stop's publishers in the graph: a source gone from it no longer blocks the reset."""
@@ -664,6 +668,14 @@ class Driver(Node):
         for status in statuses:  # every status names the hardware (README: the topic contract)
             status.hardware_id = HARDWARE_ID
         self._pub_diag.publish(diagnostic_array(statuses, self._t_ns()))
+
+
+def _asserted(data: bytes) -> bool:
+    """An e-stop message's value; a message that is not a Bool asserts (fail closed)."""
+    try:
+        return bool(deserialize_message(data, Bool).data)
+    except Exception:
+        return True
 
 
 def _start_gate(entries: list[str]) -> list[tuple[str, int]]:

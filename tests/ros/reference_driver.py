@@ -80,7 +80,8 @@ class GidReader:
     through rcl (ctypes) with its message info. ``on_message(msg, gid)``."""
 
     def __init__(self, node: Node, hidden: Node, msg_type: Any, topic: str, qos: QoSProfile,
-                 on_message: Callable[[Any, bytes], None]) -> None:  # fmt: skip
+                 on_message: Callable[[Any, bytes], None],
+                 on_bell: Callable[[Any], None] = lambda _m: None) -> None:  # fmt: skip
         self.rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
         self.rcl.rcl_take_serialized_message.argtypes = [ctypes.c_void_p] * 4
         rcutils.rcutils_get_default_allocator.restype = _Allocator
@@ -89,7 +90,8 @@ class GidReader:
             ctypes.byref(self.buffer), ctypes.c_size_t(256), ctypes.byref(allocator)
         )
         self.msg_type, self.on_message = msg_type, on_message
-        self.bell = node.create_subscription(msg_type, topic, lambda _m: self.drain(), qos)
+        # the bell's own copy goes to on_bell too: a message that reached it before the twin matched
+        self.bell = node.create_subscription(msg_type, topic, lambda m: (self.drain(), on_bell(m)), qos)
         self.twin = hidden.create_subscription(msg_type, self.bell.topic_name, lambda _m: None, qos)
 
     def drain(self) -> None:
@@ -151,13 +153,14 @@ class ReferenceDriver(Node):
         self.pub_actuators = self.create_publisher(ActuatorState, "actuator_states", DEFAULT_QOS)
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", DEFAULT_QOS)
         self.pub_safety = self.create_publisher(SafetyState, "safety_state", DEFAULT_QOS)
-        self.hidden = Node(f"_{self.get_name()}_gids", context=self.context, start_parameter_services=False)
+        self.hidden = Node(f"_{self.get_name()}_gids", namespace=self.get_namespace(), context=self.context,
+                           use_global_arguments=False, start_parameter_services=False)  # fmt: skip
         self.readers = [
             GidReader(self, self.hidden, ValveCommand, "valve_command", DEFAULT_QOS, self.on_command)
         ]
         best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         for qos in (DEFAULT_QOS, best_effort):
-            self.readers.append(GidReader(self, self.hidden, Bool, "estop", qos, self.on_estop))
+            self.readers.append(GidReader(self, self.hidden, Bool, "estop", qos, self.on_estop, self.on_bell))
         self.create_service(Trigger, "estop_reset", self.on_reset)
         self._last_tick = time.monotonic()
         self.create_timer(self.T, self.tick)
@@ -203,6 +206,10 @@ class ReferenceDriver(Node):
     def on_estop(self, msg: Bool, gid: bytes) -> None:
         self.estops[gid] = bool(msg.data)  # a false releases only its own publisher's true
         self.estop_asserted = any(self.estops.values())
+        if msg.data and self.latched != "e-stop":
+            self.latch("e-stop")
+
+    def on_bell(self, msg: Bool) -> None:  # any e-stop true latches, attributed or not
         if msg.data and self.latched != "e-stop":
             self.latch("e-stop")
 
