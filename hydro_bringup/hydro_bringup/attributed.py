@@ -122,12 +122,14 @@ class AttributedReader:
         self.node = node
         self._on_message = on_message
         self._on_bell = on_bell
-        self._doorbell = node.create_subscription(msg_type, topic, self._ring, qos, raw=True, **subscription)
-        self.topic_name: str = self._doorbell.topic_name  # resolved: the shadow reads exactly this topic
+        # the twin first: a publisher is then matched with it first as a rule, so its first samples are
+        # attributed (a sample the doorbell alone hears is not: see the class docstring)
+        self.topic_name: str = node.resolve_topic_name(topic)  # the twin reads exactly this topic
         self._shadow_node = shadow_node(node)
         self._shadow = self._shadow_node.create_subscription(
             msg_type, self.topic_name, lambda _data: None, qos, raw=True, **subscription
         )
+        self._doorbell = node.create_subscription(msg_type, topic, self._ring, qos, raw=True, **subscription)
         self._buffer = _Uint8Array()
         allocator = rcutils.rcutils_get_default_allocator()
         if rcutils.rcutils_uint8_array_init(ctypes.byref(self._buffer), 256, ctypes.byref(allocator)) != 0:
