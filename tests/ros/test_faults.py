@@ -435,6 +435,13 @@ def test_heartbeat_mode_latches_on_a_silent_button_and_refuses_the_reset_until_i
             "joint_2.k_p must be within [0, 6138.83]",
         ),
         ("hydro_control/impedance_filter", "K:=[0.0,0.0,0.0]", "K must be > 0 on every axis (K = 0 leaves"),
+        # issue 23: set-points and resolutions bounded physically (hydro.safety)
+        ("hydro_control/task", "force.value:=6000.0", "force.value must be within ±5000 N, the force sensor"),
+        (
+            "hydro_control/npi_controller",
+            "encoder_resolution:=[1.0e-300,4.887e-4,1.05e-4]",
+            "encoder_resolution must be 3 values in [1e-09, 0.01] rad or m",
+        ),
     ],
 )
 def test_a_bad_start_up_parameter_is_refused_in_one_line(
