@@ -20,7 +20,39 @@ from hydro_bringup.diagnostics import OK, WARN, diagnostic, diagnostic_array
 from hydro_bringup.messages import safety_status_from
 from hydro_bringup.parameters import Param
 from hydro_bringup.qos import CHAIN_READER_QOS, SAFETY_READER_QOS
+from hydro_bringup.restart import OLD, RESTART, DriverEpoch
 from hydro_bringup.stamp_sync import StampSync, stamp_ns
+
+
+class Restarts:
+    """A node's watch for a restarted driver (:class:`hydro_bringup.restart.DriverEpoch`: what counts as
+    one): on a restart it logs why, runs ``on_restart`` — the node re-initialises its block exactly as at
+    its first sample — and applies the new driver's safety states to the node's ``Freeze``. The driver's
+    inputs (:func:`subscribe_to_sync` with ``restarts``) and ``safety_state`` (:func:`subscribe_safety`)
+    report here."""
+
+    def __init__(self, node: Node, period: float, on_restart: Callable[[], None]) -> None:
+        self.epoch = DriverEpoch(round(period * 1e9))
+        self._node, self._on_restart = node, on_restart
+        #: applies one safety state (stamp, status) to the node's Freeze (set by subscribe_safety)
+        self.apply_state: Callable[[int, Any], None] | None = None
+
+    def sample(self, name: str, t_ns: int) -> bool:
+        """Whether to use a sample of driver input ``name`` (after the restart it shows, if it does)."""
+        verdict, states = self.epoch.sample(name, t_ns)
+        if verdict == RESTART:
+            self.restart(states)
+        return verdict != OLD
+
+    def restart(self, states: Sequence[tuple[int, Any]]) -> None:
+        self._node.get_logger().warning(
+            f"the driver restarted ({self.epoch.reason}): a new start, re-initialised as at the first "
+            f"sample ({self.epoch.restarts} restarts so far)"
+        )
+        self._on_restart()
+        if self.apply_state is not None:
+            for stamp, status in states:
+                self.apply_state(stamp, status)
 
 
 def subscribe_to_sync(
@@ -30,16 +62,21 @@ def subscribe_to_sync(
     msg_type: Any,
     topic: str,
     convert: Callable[[Node, bytes], tuple[int, Any] | None],
+    restarts: Restarts | None = None,
 ) -> Any:
     """Subscribe ``topic`` (raw CDR bytes, the chain QoS) as input ``name`` of ``sync``.
 
-    ``convert(node, data)`` gives ``(stamp [ns], value)`` or None for a message to drop (it warns).
+    ``convert(node, data)`` gives ``(stamp [ns], value)`` or None for a message to drop (it warns). Given
+    ``restarts``, the input is the driver's: its stamps show a restarted driver (:class:`Restarts`).
     """
 
     def callback(data: bytes) -> None:
         converted = convert(node, data)
-        if converted is not None:
-            sync.offer(name, converted[0], converted[1])
+        if converted is None:
+            return
+        if restarts is not None and not restarts.sample(name, converted[0]):
+            return  # the driver before a restart, arriving late
+        sync.offer(name, converted[0], converted[1])
 
     subscription = node.create_subscription(msg_type, topic, callback, CHAIN_READER_QOS, raw=True)
     sync.sources[name] = subscription
@@ -47,7 +84,11 @@ def subscribe_to_sync(
 
 
 def subscribe_safety(
-    node: Node, freeze: Any, period: float, on_change: Callable[[], None] | None = None
+    node: Node,
+    freeze: Any,
+    period: float,
+    on_change: Callable[[], None] | None = None,
+    restarts: Restarts | None = None,
 ) -> Any:
     """Keep ``freeze`` (a :class:`hydro.safety.Freeze`) on the driver's ``safety_state``: the node holds its
     block while a stop holds, and while the valves are closed before any command was applied (from
@@ -57,15 +98,28 @@ def subscribe_safety(
 
     Read twice, transient-local and volatile (:data:`hydro_bringup.qos.SAFETY_READER_QOS`: a default-QoS
     driver reaches only the second, quietly refused by the first), each state once and never an older one
-    after a newer, whichever reader brought it (``hydro.safety.NewestStates``)."""
+    after a newer, whichever reader brought it (``hydro.safety.NewestStates``). Given ``restarts``, a state
+    that shows a restarted driver re-initialises the node first (:class:`Restarts`)."""
     states = NewestStates()
     freeze.period_ns = round(period * 1e9)
 
     def callback(msg: Any) -> None:
         status = safety_status_from(node, msg)
-        stamp = stamp_ns(msg.header)
-        if status is None or not states.fresh(stamp, status):
+        if status is None:
             return
+        stamp = stamp_ns(msg.header)
+        if restarts is None:
+            if states.fresh(stamp, status):
+                apply(stamp, status)
+            return
+        restart, taken = restarts.epoch.state(stamp, status)
+        if restart:
+            restarts.restart(taken)
+        else:
+            for state in taken:
+                apply(*state)
+
+    def apply(stamp: int, status: Any) -> None:
         unpowered, held, undone = freeze.unpowered, freeze.held, freeze.undone
         changed = freeze.update(status, stamp)
         if freeze.undone > undone:
@@ -86,6 +140,9 @@ def subscribe_safety(
             )
         if changed and on_change is not None:
             on_change()
+
+    if restarts is not None:
+        restarts.apply_state = apply
 
     quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
     return [

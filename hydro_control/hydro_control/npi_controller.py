@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from hydro_bringup.any_driver import time_base_param
-from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
+from hydro_bringup.inputs import Restarts, Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     controller_diagnostics_msg,
     diagnostics_layout,
@@ -165,7 +165,12 @@ class NpiController(Node):
         )
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("joint_states", "joint_setpoint"), self._compute)
-        subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
+        period = float(self.params.values["control_period"])
+        #: a restarted driver is a new start (docs/graph.md, "Driver restart")
+        self.restarts = Restarts(self, period, self._restart)
+        subscribe_to_sync(
+            self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from, self.restarts
+        )
         subscribe_to_sync(
             self, self.sync, "joint_setpoint", JointSetpoint, topics.JOINT_SETPOINT, setpoint_from
         )
@@ -177,8 +182,16 @@ class NpiController(Node):
             self._hold_safe,
             freeze=self.freeze,
         )
-        subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
+        subscribe_safety(self, self.freeze, period, restarts=self.restarts)
         self.get_logger().info(f"joint controllers {self.params.values['laws']}")
+
+    def _restart(self) -> None:
+        """A restarted driver: as at the first sample — no integrals, no velocity estimate, a new clock."""
+        self.sync.restart()
+        self.freeze.restart()
+        self.controllers = None  # built again from the parameters in force: a fresh state
+        self._configure(self.params.values)
+        self.clock = StampClock(float(self.params.values["control_period"]), self.params.values["time_base"])
 
     def _snapshot(self) -> np.ndarray:
         assert self.controllers is not None
