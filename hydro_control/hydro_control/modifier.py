@@ -21,7 +21,9 @@ modifier and resets it the same way from the last sample and output.
 
 While the driver's ``safety_state`` says a stop holds, the modifier does not step: its reference and
 adaptation stay at the values in force and every sample is answered with the reference in force
-(``hydro.safety.Freeze``); after the reset it steps on from there.
+(``hydro.safety.Freeze``); after the reset it steps on from there. A restarted driver
+(``hydro_bringup.restart``) is a new start: the modifier is built again and reset from the new driver's
+first sample, with no reference in force (its own output is the only one on the topic).
 """
 
 from __future__ import annotations

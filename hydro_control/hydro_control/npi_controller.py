@@ -11,7 +11,9 @@ in force, so after the reset the arm resumes from where it stopped. While it say
 because no command was applied yet (``Freeze.held_unpowered``), every sample is answered with a trial step
 (``JointControllers.trial``: the integrators untouched): the filter before them holds its set-point, their
 first applied command opens the valves, and every block steps on from the sample after the state that says
-so — the arm starts as the in-process run's from rest.
+so — the arm starts as the in-process run's from rest. A restarted driver (``hydro_bringup.restart``) is
+a new start: the controllers are built again (no integrals, no velocity estimate) and its first sample is
+their first.
 
 Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hydro.control.gains.Gains``
 (SI; defaults: the thesis simulation set on joints 1-2, the extension set on joint 3), the encoder

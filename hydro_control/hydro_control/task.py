@@ -18,6 +18,9 @@ chain's critical path. The references are
 While the driver's ``safety_state`` says a stop holds, the task's clock stands still (``hydro.safety.
 HoldClock``): it sends the references in force, and after the reset the profiles go on from where they
 stopped, not from where the clock has gone meanwhile. Without stops the task's index is the sample's own.
+
+A restarted driver (``hydro_bringup.restart``) is a new start: the task takes its next sample as its first
+(the start posture, the clock, the hold origin when it is the first sample's).
 """
 
 from __future__ import annotations
