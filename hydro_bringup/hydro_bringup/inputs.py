@@ -155,10 +155,11 @@ class Staleness:
     """Watches the inputs of a :class:`StampSync`: an input that has delivered no new stamp for
     ``timeout()`` wall seconds is stale. Reports on ``diagnostics`` (WARN naming the inputs, OK when fresh
     again, also once a second while nothing changes; given the node's ``freeze``, a second status
-    ``<node>: hold``, WARN while a stop or unpowered valves hold the node: ``hydro.safety.Freeze.report``)
-    and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold its safe
-    output. Inputs never heard yet are reported as awaited, not stale (a node that has not started has no
-    output to make safe).
+    ``<node>: hold``, WARN while a stop or unpowered valves hold the node: ``hydro.safety.Freeze.report``;
+    given the node's ``restarts``, the driver restarts it took as new starts and why the last, as values
+    ``driver_restarts`` and ``last_driver_restart`` of the inputs status) and calls ``on_stale(names)`` at
+    every check while any input is stale, so the node can hold its safe output. Inputs never heard yet are
+    reported as awaited, not stale (a node that has not started has no output to make safe).
     """
 
     def __init__(
@@ -170,8 +171,10 @@ class Staleness:
         on_stale: Callable[[list[str]], None] | None = None,
         check_period: float = 0.05,
         freeze: Any = None,
+        restarts: Restarts | None = None,
     ) -> None:
         self._node, self._sync, self._timeout = node, sync, timeout
+        self._restarts = restarts
         self._diagnostics, self._on_stale = diagnostics, on_stale
         self._freeze = freeze  #: a hydro.safety.Freeze: its hold is reported beside the inputs
         self.stale: list[str] = []
@@ -207,7 +210,10 @@ class Staleness:
 
     def status(self, awaited: Sequence[str], timeout: float) -> DiagnosticStatus:
         name = f"{self._node.get_name()}: inputs"
-        values = {"last_sample_ns": self._sync.done_ns, "computed": self._sync.computed}
+        values: dict[str, object] = {"last_sample_ns": self._sync.done_ns, "computed": self._sync.computed}
+        if self._restarts is not None and self._restarts.epoch.restarts:
+            values["driver_restarts"] = self._restarts.epoch.restarts
+            values["last_driver_restart"] = self._restarts.epoch.reason
         if self.stale:
             # how many publishers each stale input's reader is matched with: 0 while its writer is alive
             # means the middleware lost the match (not a silent upstream node)

@@ -107,6 +107,7 @@ class ImpedanceFilterNode(Node):
             lambda: float(self.params.values["stale_timeout"]),
             diagnostics,
             freeze=self.freeze,
+            restarts=self.restarts,
         )
         subscribe_safety(self, self.freeze, period, restarts=self.restarts)
         target = self.filter.target if self.filter is not None else None

@@ -187,6 +187,7 @@ class ModifierNode(Node):
             lambda: float(self.params.values["stale_timeout"]),
             diagnostics,
             freeze=self.freeze,
+            restarts=self.restarts,
         )
         subscribe_safety(self, self.freeze, period, restarts=self.restarts)
         self.get_logger().info(f"modifier {fixed}")

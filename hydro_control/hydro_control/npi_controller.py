@@ -183,6 +183,7 @@ class NpiController(Node):
             diagnostics,
             self._hold_safe,
             freeze=self.freeze,
+            restarts=self.restarts,
         )
         subscribe_safety(self, self.freeze, period, restarts=self.restarts)
         self.get_logger().info(f"joint controllers {self.params.values['laws']}")

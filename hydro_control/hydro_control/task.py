@@ -160,7 +160,12 @@ class Task(Node):
         #: the driver's safety state (only its hold is used: the task has no state to freeze but its clock)
         self.stop: Freeze[None] = Freeze()
         self.staleness = Staleness(
-            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics, freeze=self.stop
+            self,
+            self.sync,
+            lambda: float(self.params.values["stale_timeout"]),
+            diagnostics,
+            freeze=self.stop,
+            restarts=self.restarts,
         )
         self._task_clock = HoldClock()
         subscribe_safety(self, self.stop, period, restarts=self.restarts)
