@@ -190,10 +190,13 @@ def _command_until(
     raise AssertionError(f"{what}: applied {now}, not {applied}")
 
 
-def _applied_while_commanding(probe: DriverProbe, send: Callable[[], None]) -> list[list[float]]:
-    """``send()`` every 5 ms until the driver has published :data:`WATCHED_SAMPLES` new samples; the
-    voltages it applied in them."""
-    newest = stamp_ns(probe.actuator[-1])
+def _applied_while_commanding(
+    probe: DriverProbe, send: Callable[[], None], after_ns: int = -1
+) -> list[list[float]]:
+    """``send()`` every 5 ms until the driver has published :data:`WATCHED_SAMPLES` samples newer than the
+    newest heard and than ``after_ns`` (a state's stamp: on a loaded machine its samples can be heard
+    after the state); the voltages it applied in them."""
+    newest = max(stamp_ns(probe.actuator[-1]), after_ns)
     seen: dict[int, list[float]] = {}
     deadline = time.monotonic() + DEADLINE_S
     while len(seen) < WATCHED_SAMPLES and time.monotonic() < deadline:
@@ -427,8 +430,9 @@ def test_estop_latches_the_valves_closed_until_reset(realtime: DriverProbe) -> N
         realtime, held, [0.0, 0.0, 0.0], "e-stop must close the valves whatever is commanded",
         until=lambda: bool(realtime.safety) and realtime.safety[-1].latched,
     )  # fmt: skip
-    closed = _applied_while_commanding(realtime, lambda: realtime.command(held))
-    assert not np.any(closed)
+    latched_at = stamp_ns(realtime.safety[-1])  # the first sample whose period has the stop
+    closed = _applied_while_commanding(realtime, lambda: realtime.command(held), latched_at)
+    assert not np.any(closed), f"applied after the e-stop latched at {latched_at / 1e9:.3f} s: {closed}"
     # the controllers are told to hold, with the cause and the limits in force
     realtime.wait_for(
         lambda: bool(realtime.safety) and realtime.safety[-1].hold, DEADLINE_S, "safety_state hold"

@@ -257,8 +257,10 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
         assert not any(np.any(probe.applied[s]) for s in late())  # the valves stay closed
         assert held_from > killed_at - 500_000_000
         if killed == "impedance_filter":  # the modifier still runs: it holds its reference
-            held = [v for s, v in probe.reference.copy().items() if s > held_from + 2 * T_NS]
-            assert held and len(set(held)) == 1
+            # heard at the reference's own pace too (under the stress script's busy loops none had come yet)
+            held = lambda: [v for s, v in probe.reference.copy().items() if s > held_from + 2 * T_NS]  # noqa: E731
+            assert wait_until(lambda: bool(held()), EVENT_S, probe.spin), (held_from, max(probe.reference))
+            assert len(set(held())) == 1, sorted(set(held()))[:5]
         assert graph.failed() == {killed: -signal.SIGKILL}
 
 
