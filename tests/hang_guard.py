@@ -47,18 +47,31 @@ def dump():
         except (OSError, subprocess.SubprocessError) as exc:
             return f"$ {' '.join(argv)}: {exc}\n"
     return "(neither py-spy nor gdb found: the Python stacks follow from faulthandler)\n"
+pending = b""
 while True:
-    wait = None if deadline is None else max(0.0, deadline - time.monotonic())
+    # the pipe is read unbuffered (a buffered readline after select hid lines already read) and the test
+    # process is looked at every second: a child it forked may hold the pipe open after it is gone
+    wait = 1.0 if deadline is None else max(0.0, min(1.0, deadline - time.monotonic()))
     ready, _, _ = select.select([sys.stdin], [], [], wait)
     if ready:
-        line = sys.stdin.readline()
-        if not line:
-            break  # the test process is gone
-        words = line.rstrip("\n").split(" ", 2)
-        if words[0] == "arm":
+        chunk = os.read(sys.stdin.fileno(), 65536)
+        if not chunk:
+            break  # the test process closed the pipe
+        pending += chunk
+        *lines, pending = pending.split(b"\n")
+        words = lines[-1].decode().split(" ", 2) if lines else [""]
+        if words[0] == "quit":
+            break
+        if words[0] == "arm":  # the newest line decides: an arm, or a disarm
             limit = float(words[1]); deadline, test = time.monotonic() + limit, words[2]
-        else:
+        elif lines:
             deadline = None
+        continue
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        break
+    if deadline is None or time.monotonic() < deadline:
         continue
     write(f"\nHUNG: {test} did not end within {limit:.0f} s (pid {pid}); every thread's stack:\n")
     write(dump())
@@ -100,8 +113,12 @@ def pytest_configure(config: pytest.Config) -> None:
 def pytest_unconfigure(config: pytest.Config) -> None:
     proc = _watcher.pop("proc", None)
     if proc is not None:
+        _send_to(proc, "quit")
         proc.stdin.close()
-        proc.wait(timeout=30)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
 
 
 def limit_s(item: pytest.Item) -> float:
@@ -117,7 +134,12 @@ def limit_s(item: pytest.Item) -> float:
 
 def _send(line: str) -> None:
     proc = _watcher.get("proc")
-    if proc is not None and proc.poll() is None:
+    if proc is not None:
+        _send_to(proc, line)
+
+
+def _send_to(proc: subprocess.Popen[str], line: str) -> None:
+    if proc.poll() is None and proc.stdin is not None:
         proc.stdin.write(line + "\n")
         proc.stdin.flush()
 
