@@ -27,6 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hydro.scenario",),
     ("hydro.loops", "hydro.graph"),
     ("hydro.studies",),
+    ("hydro.bench",),
     ("hydro.design",),
     ("hydro.cli",),
 )
@@ -42,7 +43,7 @@ DEFERRED_IMPORTS: frozenset[str] = frozenset(
         "hydro.graph.cli",
         "hydro.graph.bag_cli",
         "hydro.studies.cli",
-        "hydro.studies.benches",
+        "hydro.bench.cli",
         "hydro.design.cli",
     }
 )

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 #: Modules that add sub-commands; each defines ``register(commands, groups) -> None``.
 COMMAND_MODULES: tuple[str, ...] = (
     "hydro.plant.cli",
-    "hydro.studies.benches",
+    "hydro.bench.cli",
     "hydro.studies.cli",
     "hydro.graph.cli",
     "hydro.graph.bag_cli",

@@ -10,7 +10,7 @@ import pytest
 from hydro import topics
 from hydro.bag import BagWriter, typestore_with
 from hydro.base.timing import read_step_times, steal_model, steal_percent, steal_windows, step_timing
-from hydro.graph.bench import (
+from hydro.bench.graph import (
     DRIVER_STATUS,
     chain_timing,
     driver_timing,

@@ -283,10 +283,10 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     NPI while its first commands are not yet applied. Once the NPI commands, the force rises as the
     in-process run's from its start, not from a wound-up set-point.
 
-    At the realtime bench's T = 5 ms (hydro.graph.bench.REALTIME_PERIOD_S): at 2 ms the chain with its
+    At the realtime bench's T = 5 ms (hydro.bench.graph.REALTIME_PERIOD_S): at 2 ms the chain with its
     middleware threads reaches the kernel's real-time budget under load (docs/graph.md), every process of
     it stopped for up to 50 ms and this test failed on the watchdog's stops, not on the start."""
-    from hydro.graph.bench import REALTIME_PERIOD_S
+    from hydro.bench.graph import REALTIME_PERIOD_S
     from hydro.graph.compose import graph_for
     from hydro.graph.processes import Graph
     from hydro.loops.core import run_scenario

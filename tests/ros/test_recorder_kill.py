@@ -15,7 +15,7 @@ import yaml
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro.bag import FLUSH_PERIOD_S, bag_custom_data, raw_stamp_ns, read_bag, repair_bag
-from hydro.graph.bench import REALTIME_PERIOD_S
+from hydro.bench.graph import REALTIME_PERIOD_S
 from hydro.graph.processes import Graph
 from hydro.graph.run import graph_nodes
 

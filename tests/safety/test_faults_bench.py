@@ -1,11 +1,11 @@
-"""How ``hydro bench faults`` judges a reset (hydro.studies.faults.reset_within_band): against the largest
+"""How ``hydro bench faults`` judges a reset (hydro.bench.faults.reset_within_band): against the largest
 hunting band it knows, never without the reset's other rules."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from hydro.studies.faults import reset_within_band
+from hydro.bench.faults import reset_within_band
 
 
 def _reset(transient: float, **changes: Any) -> dict[str, Any]:

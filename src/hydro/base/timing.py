@@ -7,6 +7,7 @@ scenario completes) and from a bag's receive times (``hydro bench graph`` cross-
 from __future__ import annotations
 
 import os
+import platform
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -133,6 +134,12 @@ def steal_model(windows: Sequence[tuple[float, float]], period: float) -> dict[s
         "real_time_factor_at_no_steal": round(period_ms / intercept, 2) if intercept > 0 else None,
         "real_time_below_steal_percent": round((period_ms - intercept) / slope, 1) if slope > 0 else None,
     }
+
+
+def machine() -> str:
+    """The machine a figure was measured on, in one line: architecture, system, cores, load average."""
+    load = os.getloadavg()[0]
+    return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, load average {load:.2f}"
 
 
 def cpu_times(cpu: int | None = None) -> tuple[int, int]:

@@ -270,8 +270,7 @@ def study_force(args: argparse.Namespace) -> int:
 def study_all(args: argparse.Namespace) -> int:
     import time
 
-    from hydro.base.timing import cpu_times, steal_percent
-    from hydro.graph.bench import machine
+    from hydro.base.timing import cpu_times, machine, steal_percent
     from hydro.studies.index import STUDIES, write_index
 
     out: Path = args.out

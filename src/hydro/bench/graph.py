@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import tempfile
 import threading
 import time
@@ -30,6 +29,7 @@ from hydro.bag import header_stamp_ns, read_bag_decoded
 from hydro.base.clock import sample_stamp_ns
 from hydro.base.timing import (
     cpu_times,
+    machine,
     read_step_times,
     steal_model,
     steal_percent,
@@ -142,11 +142,6 @@ def watchdog_trips(bag: Path) -> int | None:
                 if "trips" in values:
                     trips = int(values["trips"])
     return trips
-
-
-def machine() -> str:
-    load = os.getloadavg()[0]
-    return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, load average {load:.2f}"
 
 
 class StealSampler:

@@ -28,8 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from hydro.base.timing import cpu_times, steal_percent
-from hydro.graph.bench import machine
+from hydro.base.timing import cpu_times, machine, steal_percent
 
 MSGTYPE = "sensor_msgs/msg/JointState"
 NAMES = ("joint_1", "joint_2", "joint_3")

@@ -1,7 +1,7 @@
 """``hydro bench faults --json``: every fault the graph must survive, injected into a running graph.
 
 Each case starts the benchmark scenario's graph in realtime at ``period`` (5 ms: what a realtime graph runs at
-on two cores; ``hydro.graph.bench.REALTIME_PERIOD_S``), waits until it regulates, injects the fault and
+on two cores; ``hydro.bench.graph.REALTIME_PERIOD_S``), waits until it regulates, injects the fault and
 measures how the graph handled it, on one clock (CLOCK_MONOTONIC: the driver reports when its valves closed on
 ``diagnostics``) and from the samples themselves (stamps of the force, the valve commands, the driver's
 safety state):
@@ -9,7 +9,8 @@ safety state):
 - ``kill_<node>``: SIGKILL of each node of the chain (NPI, filter, modifier, task, the driver): time from the
   kill to the valves closed (the driver's watchdog; for the driver itself, to the NPI commanding 0 V), peak
   force after the kill;
-- ``kill_recorder``: bag seconds lost on a recorder SIGKILL (``hydro.graph.bag_bench.recorder_kill_loss``);
+- ``kill_recorder``: bag seconds lost on a recorder SIGKILL
+  (``hydro.bench.recorder_kill.recorder_kill_loss``);
 - ``estop_best_effort``: an e-stop from a best-effort publisher: time to valves closed; a reset while it is
   still asserted (refused, with the reason);
 - ``reset_under_windup``: after ``hold_s`` of e-stop in contact, release and reset: the force transient (max
@@ -53,15 +54,9 @@ from typing import Any
 import numpy as np
 
 from hydro import topics
-from hydro.base.timing import cpu_times, steal_percent
-from hydro.graph.bag_bench import recorder_kill_loss
-from hydro.graph.bench import (
-    REALTIME_PERIOD_S,
-    StealSampler,
-    _scenario_copy,
-    machine,
-    realtime_run,
-)
+from hydro.base.timing import cpu_times, machine, steal_percent
+from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler, _scenario_copy, realtime_run
+from hydro.bench.recorder_kill import recorder_kill_loss
 from hydro.graph.processes import Graph
 from hydro.graph.run import DRIVER_NAME, RECORDER_NAME, graph_nodes, result_from_bag
 from hydro.loops.stops import force_band, run_with_stops
@@ -786,7 +781,7 @@ def _recorder_kill(scenario: Path, kills: int, period: float) -> dict[str, Any]:
 
 
 def run_bench(args: Any) -> int:
-    """``hydro bench faults`` (registered by :mod:`hydro.studies.benches`)."""
+    """``hydro bench faults`` (registered by :mod:`hydro.bench.cli`)."""
     if args.period is None:
         args.period = REALTIME_PERIOD_S
     if not 0.0 < args.period <= 0.1 or args.hold_seconds <= 0 or args.spurious_seconds <= 0:
