@@ -26,6 +26,8 @@ setup(
             "recorder = hydro_bringup.recorder:main",
             "composed = hydro_bringup.composed:main",
             "driver_watch = hydro_bringup.driver_watch:main",
+            "fault_bench = hydro_bringup.fault_bench:main",
+            "wire_bench = hydro_bringup.wire_bench:main",
         ],
     },
 )

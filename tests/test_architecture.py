@@ -13,6 +13,10 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src"
+#: The node packages (each folder holds the package of its name): above the core, which imports none of
+#: them (docs/architecture.md); with ``hydro_msgs``, the interfaces they are built with.
+NODE_PACKAGES = ("hydro_sim", "hydro_control", "hydro_estimation", "hydro_bringup")
+REPOSITORY_PACKAGES = ("hydro", *NODE_PACKAGES, "hydro_msgs")
 
 #: The layers of the core, lowest first (docs/architecture.md). A module may import its own package and
 #: the packages of lower layers; top-level modules of ``hydro`` (``topics``, ``bag``, ``safety``) sit
@@ -30,7 +34,12 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hydro.bench",),
     ("hydro.design",),
     ("hydro.cli",),
+    NODE_PACKAGES,
 )
+#: Modules of the node packages that are tools, not nodes of the graph: what ``hydro bench`` runs as an
+#: executable of its own (``hydro.bench.cli``) may import the core up to its benchmarks, the nodes only
+#: layers 0-6.
+NODE_TOOLS: frozenset[str] = frozenset({"hydro_bringup.fault_bench"})
 #: Modules that import inside functions, each for a start-up cost measured and stated in its docstring
 #: or comment: the command modules (``hydro --help`` imports them all) and the packages whose names load
 #: lazily (importing ``hydro.plant`` must not import numba).
@@ -59,7 +68,8 @@ def modules(root: Path = SRC) -> dict[str, Path]:
 
 
 def imports(name: str, path: Path, known: Mapping[str, Path]) -> Iterator[tuple[str, int, bool]]:
-    """(imported module, line, inside a function) for every import of ``hydro`` in ``path``."""
+    """(imported module, line, inside a function) for every import of ``hydro`` or a node package in
+    ``path``."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
 
@@ -68,14 +78,14 @@ def imports(name: str, path: Path, known: Mapping[str, Path]) -> Iterator[tuple[
             inner = in_function or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef)
             if isinstance(child, ast.Import):
                 for alias in child.names:
-                    if alias.name.split(".")[0] == "hydro":
+                    if alias.name.split(".")[0] in ("hydro", *NODE_PACKAGES):
                         yield alias.name, child.lineno, in_function
             elif isinstance(child, ast.ImportFrom):
                 base = child.module or ""
                 if child.level:
                     parents = package.split(".")[: len(package.split(".")) - child.level + 1]
                     base = ".".join([*parents, base] if base else parents)
-                if base.split(".")[0] != "hydro":
+                if base.split(".")[0] not in ("hydro", *NODE_PACKAGES):
                     continue
                 for alias in child.names:  # ``from package import module`` imports the module
                     target = f"{base}.{alias.name}"
@@ -83,6 +93,38 @@ def imports(name: str, path: Path, known: Mapping[str, Path]) -> Iterator[tuple[
             yield from walk(child, inner)
 
     yield from walk(tree, False)
+
+
+IMPORTERS = ("import_module", "__import__")
+
+
+def imports_by_name(path: Path) -> Iterator[tuple[str, int]]:
+    """(module, line) for every module of the repository's packages that ``path`` imports by a literal name
+    at run time: ``importlib.import_module("…")``, ``__import__("…")``, or a function of the module that
+    passes its argument on to one of them, called with a literal (``_ros("hydro_bringup.wire")``)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+
+    def called(call: ast.Call) -> str:
+        func = call.func
+        return func.attr if isinstance(func, ast.Attribute) else func.id if isinstance(func, ast.Name) else ""
+
+    wrappers = {
+        function.name
+        for function in ast.walk(tree)
+        if isinstance(function, ast.FunctionDef | ast.AsyncFunctionDef)
+        for call in ast.walk(function)
+        if isinstance(call, ast.Call) and called(call) in IMPORTERS and call.args
+        and isinstance(call.args[0], ast.Name)
+        and call.args[0].id in {a.arg for a in function.args.args}
+    }  # fmt: skip
+    for call in ast.walk(tree):
+        if not (isinstance(call, ast.Call) and called(call) in (*IMPORTERS, *wrappers) and call.args):
+            continue
+        name = call.args[0]
+        if not (isinstance(name, ast.Constant) and isinstance(name.value, str)):
+            continue
+        if name.value.split(".")[0] in REPOSITORY_PACKAGES:
+            yield name.value, call.lineno
 
 
 def import_graph(known: Mapping[str, Path]) -> dict[str, set[str]]:
@@ -188,15 +230,67 @@ def test_a_deferred_import_says_why(name: str) -> None:
     assert "measured start-up cost" in " ".join(text.split()), f"{name} defers imports without saying why"
 
 
+def test_no_module_of_src_hydro_imports_a_repository_package_by_its_name_at_run_time() -> None:
+    """An import by name is an import the layer rules cannot see (and a node package loaded by the core
+    is a cycle between the core and the nodes)."""
+    by_name = [
+        f"{path.relative_to(SRC)}:{line} imports {target} by name"
+        for path in modules().values()
+        for target, line in imports_by_name(path)
+    ]
+    assert by_name == []
+
+
+def test_the_by_name_finder_finds_an_import_by_name(tmp_path: Path) -> None:
+    source = (
+        "import importlib\nfrom importlib import import_module\n"
+        "def _ros(module):\n    return importlib.import_module(module)\n"
+        "wire = _ros('hydro_bringup.wire')\nrclpy = _ros('rclpy')\n"
+        "core = import_module('hydro.loops')\nnode = __import__('hydro_sim.driver')\n"
+        "for name in ('hydro.cli',):\n    importlib.import_module(name)\n"
+    )
+    path = tmp_path / "by_name.py"
+    path.write_text(source, encoding="utf-8")
+    found = sorted(imports_by_name(path))
+    assert found == [("hydro.loops", 7), ("hydro_bringup.wire", 5), ("hydro_sim.driver", 8)]
+
+
+def test_the_core_imports_no_node_package() -> None:
+    known = modules()
+    into_nodes = [
+        f"{name}:{line} imports {target}"
+        for name, path in known.items()
+        for target, line, _ in imports(name, path, known)
+        if target.split(".")[0] in NODE_PACKAGES
+    ]
+    assert into_nodes == []
+
+
 def test_nodes_import_blocks_and_the_sample_clock_never_loops_graph_or_studies() -> None:
     root = SRC.parent
     known = modules()
     top = layer("hydro.scenario")
     above = [
         f"{path.relative_to(root)}:{line} imports {target}"
-        for package in ("hydro_sim", "hydro_control", "hydro_estimation", "hydro_bringup")
+        for package in NODE_PACKAGES
         for path in sorted((root / package / package).glob("*.py"))
+        if f"{package}.{path.stem}" not in NODE_TOOLS
         for target, line, _ in imports(f"{package}.{path.stem}", path, known)
-        if layer(target) > top
+        if target.split(".")[0] == "hydro" and layer(target) > top
+    ]
+    assert above == []
+
+
+def test_node_tools_import_the_core_up_to_its_benchmarks() -> None:
+    root = SRC.parent
+    known = modules()
+    top = layer("hydro.bench")
+    above = [
+        f"{tool}:{line} imports {target}"
+        for tool in sorted(NODE_TOOLS)
+        for target, line, _ in imports(
+            tool, root / tool.split(".")[0] / f"{tool.replace('.', '/')}.py", known
+        )
+        if target.split(".")[0] == "hydro" and layer(target) > top
     ]
     assert above == []

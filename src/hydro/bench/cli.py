@@ -53,20 +53,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     )
     force.set_defaults(run=_force)
     faults = groups["bench"].add_parser("faults", help="fault injection into a running graph, with figures")
-    faults.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
-    faults.add_argument(
-        "--period",
-        type=float,
-        default=None,
-        help="control period [s] (default: hydro.bench.graph.REALTIME_PERIOD_S, 5 ms)",
-    )
-    faults.add_argument("--hold-seconds", type=float, default=10.0, help="e-stop hold before the reset [s]")
-    faults.add_argument(
-        "--spurious-seconds", type=float, default=600.0, help="healthy realtime run for spurious trips [s]"
-    )
-    faults.add_argument("--recorder-kills", type=int, default=3, help="recorder SIGKILLs (bag seconds lost)")
-    faults.add_argument("--only", nargs="*", default=[], help="cases whose name starts with these")
-    faults.add_argument("--json", action="store_true", help="print JSON (default: the same, indented)")
+    faults_arguments(faults)
     faults.set_defaults(run=_faults)
     parser = groups["bench"].add_parser("graph", help="node graph: lockstep speed, realtime rate and latency")
     parser.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
@@ -100,6 +87,25 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     kill.add_argument("--seed", type=int, default=None, help="seed of the kill moments")
     kill.add_argument("--json", action="store_true", help="print JSON (default: the same, indented)")
     kill.set_defaults(run=_recorder_kill)
+
+
+def faults_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``hydro bench faults``, here and in the executable that runs its cases
+    (:mod:`hydro_bringup.fault_bench`)."""
+    parser.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
+    parser.add_argument(
+        "--period",
+        type=float,
+        default=None,
+        help="control period [s] (default: hydro.bench.graph.REALTIME_PERIOD_S, 5 ms)",
+    )
+    parser.add_argument("--hold-seconds", type=float, default=10.0, help="e-stop hold before the reset [s]")
+    parser.add_argument(
+        "--spurious-seconds", type=float, default=600.0, help="healthy realtime run for spurious trips [s]"
+    )
+    parser.add_argument("--recorder-kills", type=int, default=3, help="recorder SIGKILLs (bag seconds lost)")
+    parser.add_argument("--only", nargs="*", default=[], help="cases whose name starts with these")
+    parser.add_argument("--json", action="store_true", help="print JSON (default: the same, indented)")
 
 
 def _plant(args: argparse.Namespace) -> int:
@@ -153,16 +159,14 @@ def _graph(args: argparse.Namespace) -> int:
 
 
 def _wire(args: argparse.Namespace) -> int:
-    import json
 
     from hydro.base import checks
-    from hydro.bench.wire import bench_wire
+    from hydro.bench.wire import run_bench
 
     checks.runs("--runs", args.runs)
     if checks.count("--calls", args.calls) < 1:
         raise ValueError(f"--calls must be at least 1, got {args.calls}")
-    print(json.dumps(bench_wire(args.runs, args.calls), indent=2))
-    return 0
+    return run_bench(args.runs, args.calls)
 
 
 def _bag_write(args: argparse.Namespace) -> int:

@@ -1,137 +1,16 @@
-"""``hydro bench wire``: what one chain message costs to encode and decode, the nodes' codec
-(``hydro_bringup.wire`` through ``hydro_bringup.messages``) beside rosbags' and rclpy's.
+"""``hydro bench wire``: what one chain message costs to encode and decode, the nodes' codec beside rosbags'
+and rclpy's.
 
-Per message of the chain's most frequent shape, a ``sensor_msgs/JointState`` of three joints (the driver
-publishes one per period, three nodes read it):
-
-- ``fast_pack`` / ``fast_unpack``: the fixed-shape layout, core arrays ↔ bytes, as the nodes call it
-  (``messages.joint_state_msg`` / ``messages.joint_sample_from``);
-- ``general_decode``: the same call on another driver's shape (a frame id, another joint order), which the
-  fixed layout hands to the general decoder;
-- ``rosbags_serialize`` / ``rosbags_deserialize``: rosbags' CDR of a message object;
-- ``rclpy_publish`` / ``rclpy_receive``: what a typed rclpy node spends beside the transport: the message
-  object built from arrays and serialized / deserialized and read into arrays.
-
-Each operation runs ``calls`` times per run, the runs interleaved; the median of ``runs`` runs is reported,
-per call in µs of wall and of this thread's CPU time, with the machine, its load and the host's CPU steal
-meanwhile (``/proc/stat``). The ROS modules are imported when the bench runs: they need the built workspace
-(``source scripts/env.sh``) and carry no type information here.
+The bench times the nodes' own codec and rclpy, so it runs in ``hydro_bringup``, as its ``wire_bench``
+executable (:mod:`hydro_bringup.wire_bench`: what is timed and how), started by :func:`run_bench`
+(:mod:`hydro.bench.tools`); the core imports no node package.
 """
 
 from __future__ import annotations
 
-import importlib
-import statistics
-import time
-from collections.abc import Callable
-from typing import Any
-
-import numpy as np
-
-from hydro.base.timing import cpu_times, machine, steal_percent
-
-MSGTYPE = "sensor_msgs/msg/JointState"
-NAMES = ("joint_1", "joint_2", "joint_3")
-#: The reference of each ratio: (slower operation, faster one).
-RATIOS = {
-    "rosbags_deserialize / fast_unpack": ("rosbags_deserialize", "fast_unpack"),
-    "rclpy_receive / fast_unpack": ("rclpy_receive", "fast_unpack"),
-    "rosbags_serialize / fast_pack": ("rosbags_serialize", "fast_pack"),
-    "rclpy_publish / fast_pack": ("rclpy_publish", "fast_pack"),
-    "rosbags_deserialize / general_decode": ("rosbags_deserialize", "general_decode"),
-}
+from hydro.bench.tools import run_node_tool
 
 
-def _ros(module: str) -> Any:
-    return importlib.import_module(module)
-
-
-class _Quiet:
-    """Stands in for the node the message helpers warn through (the bench's messages are all valid)."""
-
-    def get_logger(self) -> Any:
-        raise AssertionError("the bench's messages must all decode")
-
-
-def operations() -> dict[str, Callable[[], object]]:
-    """The operations timed, each a call without arguments on fixed data."""
-    messages = _ros("hydro_bringup.messages")
-    serialization = _ros("rclpy.serialization")
-    joint_state = _ros("sensor_msgs.msg").JointState
-    typestore = _ros("hydro.bag").typestore_with({})
-    node = _Quiet()
-    t_ns = 12_345 * 2_000_000
-    q, qd, effort = np.array([0.1, -0.2, 0.05]), np.array([1e-3, -2e-3, 0.0]), np.array([5.0, 6.0, 7.0])
-    data = messages.joint_state_msg(t_ns, q, qd, effort)
-    typed = serialization.deserialize_message(data, joint_state)
-    other = joint_state(name=["joint_2", "joint_1", "joint_3"], position=list(q), velocity=list(qd))
-    other.header.frame_id = "base"
-    other_data = serialization.serialize_message(other)
-    rosbags_msg = typestore.deserialize_cdr(data, MSGTYPE)
-    assert messages.joint_sample_from(node, other_data) is not None
-
-    def rclpy_publish() -> bytes:
-        msg = joint_state(name=list(NAMES), position=q.tolist(), velocity=qd.tolist(), effort=effort.tolist())
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
-        return serialization.serialize_message(msg)  # type: ignore[no-any-return]
-
-    def rclpy_receive() -> tuple[int, Any, Any]:
-        msg = serialization.deserialize_message(data, joint_state)
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        return stamp, np.array(msg.position), np.array(msg.velocity)
-
-    assert rclpy_publish() == serialization.serialize_message(typed)
-    return {
-        "fast_pack": lambda: messages.joint_state_msg(t_ns, q, qd, effort),
-        "fast_unpack": lambda: messages.joint_sample_from(node, data),
-        "general_decode": lambda: messages.joint_sample_from(node, other_data),
-        "rosbags_serialize": lambda: typestore.serialize_cdr(rosbags_msg, MSGTYPE),
-        "rosbags_deserialize": lambda: typestore.deserialize_cdr(data, MSGTYPE),
-        "rclpy_publish": rclpy_publish,
-        "rclpy_receive": rclpy_receive,
-    }
-
-
-def _time(operation: Callable[[], object], calls: int) -> tuple[float, float]:
-    """(wall, CPU) µs per call over ``calls`` calls."""
-    wall, cpu = time.perf_counter_ns(), time.thread_time_ns()
-    for _ in range(calls):
-        operation()
-    return (time.perf_counter_ns() - wall) / calls / 1e3, (time.thread_time_ns() - cpu) / calls / 1e3
-
-
-def bench_wire(runs: int = 7, calls: int = 5_000) -> dict[str, Any]:
-    ops = operations()
-    for operation in ops.values():  # warm up (first calls compile layouts, fill caches)
-        _time(operation, 200)
-    samples: dict[str, list[tuple[float, float]]] = {name: [] for name in ops}
-    load_before = machine()
-    steal_before = cpu_times()
-    for _ in range(runs):
-        for name, operation in ops.items():
-            samples[name].append(_time(operation, calls))
-    steal = steal_percent(steal_before, cpu_times())
-    per_call = {
-        name: {
-            "wall_us": round(statistics.median(w for w, _ in values), 3),
-            "cpu_us": round(statistics.median(c for _, c in values), 3),
-        }
-        for name, values in samples.items()
-    }
-    ratios = {
-        label: {
-            "wall": round(per_call[slow]["wall_us"] / per_call[fast]["wall_us"], 2),
-            "cpu": round(per_call[slow]["cpu_us"] / per_call[fast]["cpu_us"], 2),
-        }
-        for label, (slow, fast) in RATIOS.items()
-    }
-    return {
-        "message": f"{MSGTYPE}, 3 joints",
-        "runs": runs,
-        "calls_per_run": calls,
-        "per_call": per_call,
-        "ratios": ratios,
-        "machine_before": load_before,
-        "machine_after": machine(),
-        "steal_percent": steal,
-    }
+def run_bench(runs: int, calls: int) -> int:
+    """``hydro bench wire --runs runs --calls calls``: the JSON on stdout; the exit code of the bench."""
+    return run_node_tool("wire_bench", ["--runs", str(runs), "--calls", str(calls)])
