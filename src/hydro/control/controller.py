@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -93,6 +94,16 @@ def controller_tick_logged(
         log_row[4 * n + j] = out[1, j]
         log_row[5 * n + j] = state[j, S_INTEGRAL]
         log_row[6 * n + j] = state[j, S_N_FIRED]
+
+
+class KernelArrays(NamedTuple):
+    """The arrays of :class:`JointControllers` that :func:`controller_tick` and the fused loops
+    (:mod:`hydro.loops.position`, :mod:`hydro.loops.force`) read and write, in their argument order."""
+
+    law_ids: np.ndarray  #: (joints,) int64: each joint's law (:func:`hydro.control.gains.law_id`)
+    config: np.ndarray  #: (joints, N_CONFIG): gains, encoder resolution, velocity window
+    state: np.ndarray  #: (joints, N_STATE): advanced in place by every tick
+    out: np.ndarray  #: (2, joints): the tick's valve voltages and velocity estimates, written in place
 
 
 class JointControllers:
@@ -218,10 +229,17 @@ class JointControllers:
         return view
 
     @property
+    def kernel_arrays(self) -> KernelArrays:
+        """The live arrays a compiled loop ticks the controllers with (no copies: the loop advances
+        ``state`` and writes ``out`` in place; the others it only reads). Read-only as attributes: a reset
+        replaces ``state``, so take them afresh for every run."""
+        return KernelArrays(self._law_ids, self._config, self.state, self._out)
+
+    @property
     def velocity_estimate(self) -> np.ndarray:
         """The joint velocities estimated at the last ``step`` (rad/s or m/s)."""
         velocity: np.ndarray = self._out[1].copy()
         return velocity
 
 
-__all__ = ["LAWS", "JointControllers", "controller_tick"]
+__all__ = ["LAWS", "JointControllers", "KernelArrays", "controller_tick"]

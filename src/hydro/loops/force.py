@@ -253,7 +253,7 @@ def run_force_loop(
             f_r, rows_of_references, moving, x_r_row,
             code, parameters, modifier_state, modifier is not None and reports_estimates(modifier),
             filt.live_state, filt.coefficients, filt.form_code, a2, aux, converter.joint_limits,
-            controllers._law_ids, controllers._config, controllers.state, controllers._out,
+            *controllers.kernel_arrays,
             t, q_true, log, rec.f, rec.f_ref, rec.x_r, rec.x_d, rec.x_e_hat, rec.k_e_hat, rec.status,
             scratch,
         )  # fmt: skip
@@ -266,6 +266,6 @@ def run_force_loop(
     converter.theta1 = float(aux[0])
     converter.clamp_count += int(aux[2])
     if why == BAD_COMMAND:
-        raise ValueError(f"u must be 3 finite numbers, got {controllers._out[0]!r}")
+        raise ValueError(f"u must be 3 finite numbers, got {controllers.kernel_arrays.out[0]!r}")
     blocks = {name: log[:, 3 * i : 3 * i + 3].copy() for i, name in enumerate(LOG_FIELDS)}
     return RunResult(t=t, q_true=q_true, **blocks)

@@ -114,13 +114,13 @@ def run_position_loop(
     t = np.empty(n)
     q_true = np.empty((n, joints))
     log = np.empty((n, len(LOG_FIELDS) * joints))
+    out = controllers.kernel_arrays.out
     done: int = position_loop(
-        plant._state, plant._globals, plant._joints, plant._links, plant._work, n_sub,
-        controllers._law_ids, controllers._config, controllers.state, controllers._out, dt,
+        *plant.kernel_arrays, n_sub, *controllers.kernel_arrays, dt,
         source.q_d, source.qd_d, source.qdd_d, t, q_true, log,
     )  # fmt: skip
     if done < n:
-        raise ValueError(f"u must be 3 finite numbers, got {controllers._out[0].tolist()} at period {done}")
+        raise ValueError(f"u must be 3 finite numbers, got {out[0].tolist()} at period {done}")
     blocks = {name: log[:, i * joints : (i + 1) * joints].copy() for i, name in enumerate(LOG_FIELDS)}
     return RunResult(t=t, q_true=q_true, **blocks)
 
