@@ -19,8 +19,6 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from hydro.bag import BagWriter, typestore_with
 from hydro.base.timing import cpu_times, machine, steal_percent
 
-ROOT = Path(__file__).resolve().parents[2]
-MSG_DIR = ROOT / "hydro_msgs" / "msg"
 #: The per-sample topics a lockstep graph records (hydro.graph.run.PER_SAMPLE_TOPICS has ten).
 BENCH_TOPICS = 10
 JOINT_STATE = "sensor_msgs/msg/JointState"
@@ -28,7 +26,7 @@ JOINT_STATE = "sensor_msgs/msg/JointState"
 
 def _joint_state_cdr() -> bytes:
     """A 3-joint ``JointState`` as the driver sends it (156 bytes of CDR)."""
-    typestore = typestore_with({"hydro_msgs": MSG_DIR})
+    typestore = typestore_with({})
     t = typestore.types
     header = t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=1, nanosec=2), frame_id="")
     msg = t[JOINT_STATE](
@@ -40,7 +38,7 @@ def _joint_state_cdr() -> bytes:
 
 def _write(variant: str, folder: Path, messages: int, pace_hz: float | None) -> dict[str, Any]:
     """One run: ``messages`` over :data:`BENCH_TOPICS` topics, flat out or at ``pace_hz`` messages/s."""
-    typestore = typestore_with({"hydro_msgs": MSG_DIR})
+    typestore = typestore_with({})
     raw = _joint_state_cdr()
     names = [f"/topic_{i}" for i in range(BENCH_TOPICS)]
     path = folder / f"{variant}-{time.monotonic_ns()}"

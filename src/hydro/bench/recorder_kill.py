@@ -19,13 +19,12 @@ from typing import Any
 
 from hydro import topics
 from hydro.bag import raw_stamp_ns, read_bag, repair_bag
+from hydro.base.paths import SCENARIOS
 from hydro.base.timing import cpu_times, machine, steal_percent
 from hydro.bench.graph import REALTIME_PERIOD_S, _scenario_copy
 from hydro.graph.compose import graph_for
 from hydro.graph.processes import Graph, NodeSpec
 from hydro.scenario.spec import load_scenario
-
-ROOT = Path(__file__).resolve().parents[2]
 
 RECORDER = "recorder"
 REFERENCE = "reference_recorder"
@@ -107,7 +106,7 @@ def kill_once(
 
 
 def recorder_kill_loss(
-    scenario: Path = ROOT / "scenarios" / "benchmark.yaml", kills: int = 5, mode: str = "realtime",
+    scenario: Path = SCENARIOS / "benchmark.yaml", kills: int = 5, mode: str = "realtime",
     period: float = REALTIME_PERIOD_S, seed: int | None = None, window_s: tuple[float, float] = (1.0, 6.0),
     folder: Path | None = None, progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:  # fmt: skip

@@ -7,16 +7,14 @@ of those modules is a one-line change in this file.
 
 from __future__ import annotations
 
-from pathlib import Path
-
+from hydro.base.paths import SCENARIOS
 from hydro.loops.core import run_scenario
 from hydro.scenario.metrics import CONTACT_THRESHOLD_N, SETTLING_BAND, final_window
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import STARTS, Scenario, load_scenario, scenario_from_mapping
 from hydro.scenario.wiring import start_joints
 
-#: The repository's scenario files (``scenarios/``); the thesis benchmark is the default base.
-SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
+#: The thesis benchmark (``scenarios/benchmark.yaml``): the default base.
 BENCHMARK = SCENARIOS / "benchmark.yaml"
 
 __all__ = [

@@ -23,9 +23,6 @@ from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import Scenario
 from hydro.studies import figures as fig
 
-#: The scenario files of the thesis's tests (scenarios/README.md), at the repository's top.
-SCENARIOS = Path(__file__).resolve().parents[3] / "scenarios"
-
 Metrics = dict[str, Any]
 Key = tuple[str, ...]
 

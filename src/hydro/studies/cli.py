@@ -312,11 +312,11 @@ def claims_line(out: Path) -> str:
 def identify_command(args: argparse.Namespace) -> int:
     import dataclasses
 
+    from hydro.base.paths import SCENARIOS
     from hydro.loops.core import build
     from hydro.loops.force import run_force_loop
     from hydro.modifiers.offline_identification import OfflineIdentification
     from hydro.scenario.spec import ModifierSpec, load_scenario
-    from hydro.studies.cases import SCENARIOS
 
     base = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
     probe = dataclasses.replace(base, modifier=ModifierSpec("offline_identification", {"probe_depth": 0.02}))

@@ -28,11 +28,12 @@ import json
 from pathlib import Path
 from typing import Any
 
+from hydro.base.paths import SCENARIOS
 from hydro.modifiers.registry import MODIFIERS
 from hydro.plant.params import load_params
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
 from hydro.studies import claims as thesis_claims
-from hydro.studies.cases import SCENARIOS, Case, Key, Metrics, fmt, load_result, nest, run_cases
+from hydro.studies.cases import Case, Key, Metrics, fmt, load_result, nest, run_cases
 from hydro.studies.figures import overlay_figure, thesis_figure
 
 MODIFIER_NAMES: tuple[str, ...] = tuple(MODIFIERS)  #: every modifier, in the registry's (thesis's) order

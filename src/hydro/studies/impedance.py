@@ -22,13 +22,14 @@ from typing import Any
 
 import numpy as np
 
+from hydro.base.paths import SCENARIOS
 from hydro.impedance.filter import ImpedanceFilter
 from hydro.impedance.target import TargetImpedance
 from hydro.impedance.targets import study_target
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
 from hydro.studies import claims as thesis_claims
-from hydro.studies.cases import SCENARIOS, Case, Metrics, fmt, load_result, run_cases
+from hydro.studies.cases import Case, Metrics, fmt, load_result, run_cases
 from hydro.studies.figures import free_space_figure, run_figure
 
 TOLERANCE = 0.10  #: issue 5: apparent overshoot and period within 10 % of the target's
