@@ -15,7 +15,7 @@ from typing import Any
 import pytest
 
 from hydro.design import batch
-from hydro.design._scenario import BENCHMARK
+from hydro.design.scenario_api import BENCHMARK
 from hydro.design.verdict import VERDICTS
 
 

@@ -12,8 +12,7 @@ from typing import Any
 
 import pytest
 
-from hydro.design import _scenario as api
-from hydro.design import batch, objective, tune
+from hydro.design import batch, objective, scenario_api, tune
 from hydro.design.grid import read_parameters
 
 
@@ -90,12 +89,12 @@ def test_gains_yaml_is_a_scenario_parameter_block(tuned: tuple[objective.TuneRes
     result, gains = tuned
     parameters = read_parameters(gains)
     assert parameters == result.best  # exact floats through YAML
-    base = batch.load_base(api.BENCHMARK)
+    base = batch.load_base(scenario_api.BENCHMARK)
     base["modifier"] = {"name": "integral", "parameters": parameters}
     base["duration"] = 0.5
-    scenario = api.scenario_from_mapping(base)
+    scenario = scenario_api.scenario_from_mapping(base)
     assert dict(scenario.modifier.parameters) == result.best
-    assert api.run_scenario(scenario).t.size == 250
+    assert scenario_api.run_scenario(scenario).t.size == 250
     # as a scenario file: the block pasted under modifier.parameters
     text = gains.read_text()
     block = text.split("ros__parameters:\n", 1)[1]
@@ -103,7 +102,7 @@ def test_gains_yaml_is_a_scenario_parameter_block(tuned: tuple[objective.TuneRes
     scenario_file.write_text(
         f"name: tuned\nduration: 0.5\nmodifier:\n  name: integral\n  parameters:\n{block}", encoding="utf-8"
     )
-    assert dict(api.load_scenario(scenario_file).modifier.parameters) == result.best
+    assert dict(scenario_api.load_scenario(scenario_file).modifier.parameters) == result.best
 
 
 def test_the_modifier_node_takes_gains_yaml_as_its_params_file(

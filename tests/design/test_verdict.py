@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from hydro.design import _scenario as api
+from hydro.design import scenario_api
 from hydro.design.verdict import count_at_tool, judge
 from hydro.impedance.joint_setpoint import JOINT_LIMIT
 
@@ -19,7 +19,7 @@ F_R = 1000.0
 
 @pytest.fixture(scope="module")
 def scenario() -> Any:
-    return api.load_scenario(api.BENCHMARK)
+    return scenario_api.load_scenario(scenario_api.BENCHMARK)
 
 
 def _result(f: np.ndarray, *, noise: float = 0.0, **changes: Any) -> Any:
@@ -48,7 +48,7 @@ def _result(f: np.ndarray, *, noise: float = 0.0, **changes: Any) -> Any:
         "settle_from": 0.0,
     }
     values.update(changes)
-    return api.ScenarioResult(**values)
+    return scenario_api.ScenarioResult(**values)
 
 
 def _settle(amplitude: float, final: float = F_R, n: int = 5000) -> np.ndarray:
@@ -68,7 +68,7 @@ def test_one_count_at_the_tool_is_the_encoder_step_through_the_arm(scenario: Any
     from hydro.plant.kinematics import forward_kinematics
 
     params = load_params(None)
-    q0 = api.start_joints(scenario, params.a2)
+    q0 = scenario_api.start_joints(scenario, params.a2)
     step = np.array([0.0, params.encoder_resolution[1], 0.0])
     moved = forward_kinematics(q0 + step, params.a2) - forward_kinematics(q0, params.a2)
     assert count_at_tool(scenario) == pytest.approx(abs(moved[2]), rel=1e-3)  # the force axis is z

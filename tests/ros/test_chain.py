@@ -153,7 +153,7 @@ def test_lockstep_chain_answers_every_period_once_in_order(chain: tuple[Any, Pro
 
 def test_lockstep_graph_force_equals_the_in_process_run(chain: tuple[Any, Probe], scenario: Any) -> None:
     """Issue 6 target: the force trace of ``hydro run --core`` within 1e-6 N (same floats, same order)."""
-    from hydro.loops.core import run_scenario
+    from hydro.loops.build import run_scenario
 
     _, probe = chain
     core = run_scenario(scenario)

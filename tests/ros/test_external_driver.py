@@ -179,7 +179,7 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     from hydro.graph.external import controller_nodes
     from hydro.graph.processes import Graph
     from hydro.impedance.force_axis import tool_state
-    from hydro.loops.core import run_scenario
+    from hydro.loops.build import run_scenario
     from hydro.scenario.wiring import resolve
 
     data = yaml.safe_load((ROOT / "scenarios" / "benchmark.yaml").read_text())

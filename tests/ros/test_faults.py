@@ -289,7 +289,7 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     from hydro.bench.graph import REALTIME_PERIOD_S
     from hydro.graph.compose import graph_for
     from hydro.graph.processes import Graph
-    from hydro.loops.core import run_scenario
+    from hydro.loops.build import run_scenario
 
     scenario = benchmark.with_(duration=600.0, control_period=REALTIME_PERIOD_S)
     period_ns = round(REALTIME_PERIOD_S * 1e9)

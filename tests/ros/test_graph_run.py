@@ -12,7 +12,7 @@ from hydro.bag import bag_custom_data, raw_stamp_ns, read_bag
 from hydro.base.timing import read_step_times, step_timing
 from hydro.bench.graph import driver_timing
 from hydro.graph.run import result_from_bag, run_graph
-from hydro.loops.core import run_scenario
+from hydro.loops.build import run_scenario
 from hydro.scenario.spec import load_scenario
 
 pytestmark = pytest.mark.ros

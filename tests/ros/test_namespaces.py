@@ -20,7 +20,7 @@ import yaml
 from hydro import topics
 from hydro.bag import read_bag
 from hydro.graph.run import GraphRun, result_from_bag, run_graph
-from hydro.loops.core import run_scenario
+from hydro.loops.build import run_scenario
 from hydro.scenario.spec import load_scenario
 
 pytestmark = pytest.mark.ros

@@ -37,7 +37,7 @@ def hunting_band(scenario) -> float:  # type: ignore[no-untyped-def]
 
 
 def test_without_stops_the_loop_is_the_core_run_bit_for_bit(scenario) -> None:  # type: ignore[no-untyped-def]
-    from hydro.loops.core import run_scenario
+    from hydro.loops.build import run_scenario
 
     short = scenario.with_(duration=3.0)
     core, run = run_scenario(short), run_with_stops(short)

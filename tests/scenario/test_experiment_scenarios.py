@@ -48,7 +48,7 @@ import numpy as np
 import pytest
 
 from hydro.impedance.force_axis import AXIS, SIGN
-from hydro.loops.core import run_scenario
+from hydro.loops.build import run_scenario
 from hydro.modifiers.registry import MODIFIERS
 from hydro.plant.kinematics import forward_kinematics, jacobian
 from hydro.scenario.result import ScenarioResult

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from hydro.loops.core import run_scenario
+from hydro.loops.build import run_scenario
 from hydro.scenario.spec import load_scenario
 from hydro.studies.force import passes, steady, variant
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hydro.loops.core import run_scenario
+from hydro.loops.build import run_scenario
 from hydro.modifiers.registry import MODIFIERS
 from hydro.scenario.events import EventSpec
 from hydro.scenario.result import ScenarioResult

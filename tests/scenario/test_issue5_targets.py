@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hydro.loops.core import build, run_scenario
+from hydro.loops.build import build, run_scenario
 from hydro.loops.force import run_force_loop
 from hydro.scenario.metrics import final_window
 from hydro.scenario.spec import ModifierSpec, load_scenario

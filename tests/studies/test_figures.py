@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from hydro.loops.core import run_scenario
+from hydro.loops.build import run_scenario
 from hydro.scenario.result import ScenarioResult
 from hydro.studies import claims as thesis
 from hydro.studies.figures import run_figure, thesis_figure

@@ -15,7 +15,7 @@ from typing import Any
 from hydro.base import checks
 from hydro.base.paths import SCENARIOS
 from hydro.base.timing import cpu_times, steal_percent
-from hydro.loops.core import build
+from hydro.loops.build import build
 from hydro.loops.force import run_force_loop
 from hydro.modifiers import MODIFIERS
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario, samples_in

@@ -39,7 +39,7 @@ from typing import Any
 import yaml
 from tqdm import tqdm  # type: ignore[import-untyped]
 
-from hydro.design import _scenario as api
+from hydro.design import scenario_api
 from hydro.design.verdict import judge
 from hydro.modifiers.registry import DEFAULTS_PATH
 
@@ -115,7 +115,7 @@ def load_base(path: str | Path) -> dict[str, Any]:
     if isinstance(plant, dict) and plant.get("params") is not None:
         params = Path(str(plant["params"]))
         plant["params"] = str(params if params.is_absolute() else (file.parent / params).resolve())
-    api.scenario_from_mapping(raw)
+    scenario_api.scenario_from_mapping(raw)
     return raw
 
 
@@ -124,7 +124,7 @@ def make_case(base: Mapping[str, Any], overrides: Mapping[str, Any] | None = Non
     overrides = dict(overrides or {})
     mapping = with_overrides(base, overrides)
     try:
-        api.scenario_from_mapping(mapping)
+        scenario_api.scenario_from_mapping(mapping)
     except ValueError as error:
         shown = ", ".join(f"{k}={v}" for k, v in overrides.items())
         raise ValueError(f"case {shown or '(base)'}: {error}") from error
@@ -174,7 +174,7 @@ def fingerprint() -> str:
 
 def case_key(mapping: Mapping[str, Any]) -> str:
     """The store key of a resolved case: hash of the validated scenario, the files it reads and the code."""
-    scenario = api.scenario_from_mapping(mapping)
+    scenario = scenario_api.scenario_from_mapping(mapping)
     payload = {
         "scenario": _plain(scenario),
         "modifier_defaults": hashlib.sha256(DEFAULTS_PATH.read_bytes()).hexdigest(),
@@ -197,9 +197,9 @@ def run_case(mapping: Mapping[str, Any]) -> Row:
     """Run one resolved case in this process → its row (without the overrides, which the caller adds)."""
     wall, cpu = time.perf_counter(), time.process_time()
     key = case_key(mapping)
-    scenario = api.scenario_from_mapping(mapping)
+    scenario = scenario_api.scenario_from_mapping(mapping)
     try:
-        result = api.run_scenario(scenario)
+        result = scenario_api.run_scenario(scenario)
     except ValueError as error:
         row: Row = {"key": key, "verdict": "infeasible", "reason": str(error), "metrics": {}}
     else:
@@ -269,12 +269,12 @@ def warm_up(mappings: Iterable[Mapping[str, Any]]) -> None:
     (or compiled) once in this process and forked workers inherit them instead of each loading its own."""
     seen: set[str] = set()
     for mapping in mappings:
-        scenario = api.scenario_from_mapping(mapping)
+        scenario = scenario_api.scenario_from_mapping(mapping)
         if scenario.modifier.name in seen:
             continue
         seen.add(scenario.modifier.name)
         with contextlib.suppress(ValueError):  # a start the plant refuses is reported by the case itself
-            api.run_scenario(scenario.with_(duration=scenario.control_period))
+            scenario_api.run_scenario(scenario.with_(duration=scenario.control_period))
 
 
 def pending(cases: Iterable[Case], out: str | Path) -> list[Case]:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from hydro.design import _scenario as api
+from hydro.design import scenario_api
 from hydro.design.batch import Case, load_base, make_case, with_overrides
 from hydro.design.verdict import is_stable
 from hydro.modifiers.registry import MODIFIERS
@@ -152,9 +152,9 @@ def parse_grid(text: str, name: str, *, log: bool) -> list[float]:
 
 def parse_starts(text: str) -> list[str]:
     starts = [s.strip() for s in text.split(",") if s.strip()]
-    bad = [s for s in starts if s not in api.STARTS]
+    bad = [s for s in starts if s not in scenario_api.STARTS]
     if not starts or bad:
-        raise ValueError(f"--start takes a comma list of {', '.join(api.STARTS)}, got {text!r}")
+        raise ValueError(f"--start takes a comma list of {', '.join(scenario_api.STARTS)}, got {text!r}")
     return starts
 
 
@@ -186,7 +186,7 @@ class MapSpec:
     starts: tuple[str, ...]
     parameters: Mapping[str, Any]
     sets: Mapping[str, Any]
-    base: Path = api.BENCHMARK
+    base: Path = scenario_api.BENCHMARK
     duration: float = DURATION_S
     thesis: bool = True
 
@@ -297,6 +297,6 @@ def default_spec(
         starts=tuple(parse_starts(starts)),
         parameters=params,
         sets=set_map,
-        base=base or api.BENCHMARK,
+        base=base or scenario_api.BENCHMARK,
         duration=duration,
     )

@@ -8,10 +8,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from hydro.design._scenario import SCENARIOS
 from hydro.design.grid import MapResult, stable_intervals
 from hydro.design.objective import TuneResult, bounds, case_cost, score, seed_trials
 from hydro.design.phases import Phases
+from hydro.design.scenario_api import SCENARIOS
 from hydro.design.verdict import VERDICTS
 from hydro.modifiers.registry import parameter_entries
 

@@ -25,7 +25,7 @@ import optuna
 import yaml
 from tqdm import tqdm  # type: ignore[import-untyped]
 
-from hydro.design import _scenario as api
+from hydro.design import scenario_api
 from hydro.design.batch import Row, make_case, run_batch
 from hydro.design.grid import base_mapping, cell_overrides, map_cases
 from hydro.design.objective import (
@@ -200,7 +200,8 @@ def traces(result: TuneResult) -> list[tuple[str, list[tuple[str, Any]]]]:
                 for label, gains in (("thesis gains", result.thesis), ("tuned gains", result.best)):
                     case = make_case(base, cell_overrides(spec.map_spec(gains), k_e, f_r, start))
                     try:
-                        runs.append((label, api.run_scenario(api.scenario_from_mapping(case.mapping))))
+                        scenario = scenario_api.scenario_from_mapping(case.mapping)
+                        runs.append((label, scenario_api.run_scenario(scenario)))
                     except ValueError:
                         continue
                 if runs:

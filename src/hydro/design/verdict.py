@@ -53,7 +53,7 @@ from typing import Any
 
 import numpy as np
 
-from hydro.design._scenario import (
+from hydro.design.scenario_api import (
     CONTACT_THRESHOLD_N,
     SETTLING_BAND,
     Scenario,

@@ -1,7 +1,7 @@
 """A scenario (``hydro.scenario.spec.Scenario``) as the node processes of the graph (docs/graph.md).
 
 :func:`graph_for` maps each part of the scenario's :class:`~hydro.scenario.wiring.Wiring` — the one
-resolution the in-process build (``hydro.loops.core``) reads too — onto the parameters of the node that
+resolution the in-process build (``hydro.loops.build``) reads too — onto the parameters of the node that
 owns it, so that the graph computes what the in-process runner computes (bit for bit in lockstep):
 
 - plant, plate, plate events (on the sample grid), seed, start joints → ``hydro_sim/driver``;

@@ -1,3 +1,3 @@
 """The blocks of Fig. 4.1 closed into loops in process: the runner, the fused position and force loops,
 the outer loop of PBIC and what it records, the perfect-positioner loop, and a scenario built and run from
-its wiring (``hydro.loops.core``)."""
+its wiring (``hydro.loops.build``)."""

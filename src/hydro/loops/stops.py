@@ -17,7 +17,7 @@ profiles meanwhile (as the controller and task nodes). One control period k, t_k
    voltages from it, the clock (the simulated time here) and the measured force;
 5. ``plant.advance(applied, T)``.
 
-Without stops the loop computes what :func:`hydro.loops.core.run_scenario` computes, bit for bit (the
+Without stops the loop computes what :func:`hydro.loops.build.run_scenario` computes, bit for bit (the
 same block calls in the same order; the safety layer's ±u_max clip leaves a saturated command unchanged).
 ``freeze=False`` runs the controllers on through the stop, as the graph did before they knew of stops: the
 reset then slams the arm (what the freeze is for).
@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from hydro.control.laws import S_INTEGRAL
-from hydro.loops.core import build
+from hydro.loops.build import build
 from hydro.plant.kinematics import forward_kinematics
 from hydro.safety import Freeze, HoldClock, Safety, SafetyConfig
 from hydro.scenario.metrics import ForceSeries

@@ -1,4 +1,4 @@
-"""The time series of one scenario run, however it ran: in process (``hydro.loops.core``) or through the
+"""The time series of one scenario run, however it ran: in process (``hydro.loops.build``) or through the
 node graph, read back from its bag (``hydro.graph.run.result_from_bag``); the metrics are defined once on
 it (``hydro.scenario.metrics``). Axis and signs: docs/conventions.md.
 """

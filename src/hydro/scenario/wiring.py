@@ -2,7 +2,7 @@
 
 :func:`resolve` turns a :class:`~hydro.scenario.spec.Scenario` into a frozen :class:`Wiring`. Everything
 that runs a scenario reads it, so they cannot disagree: the in-process build
-(``hydro.loops.core.build``), the graph's node parameters (``hydro.graph.compose.graph_for``), the result
+(``hydro.loops.build.build``), the graph's node parameters (``hydro.graph.compose.graph_for``), the result
 read back from a bag (``hydro.graph.run.result_from_bag``); the simulated driver applies the plate
 events it is handed with the same rules (``hydro.scenario.events``). The rules decided here:
 

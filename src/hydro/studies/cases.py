@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hydro.loops.core import run_scenario
+from hydro.loops.build import run_scenario
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import Scenario
 from hydro.studies import figures as fig

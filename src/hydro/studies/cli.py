@@ -2,7 +2,7 @@
 
 Each command imports what it runs when it runs, not when it is registered: ``hydro --help`` imports every
 command module, and the loops pull in numba, the compiled kernels, rosbags and matplotlib — a measured
-start-up cost: ``hydro --help`` takes 0.11 s this way, importing ``hydro.loops.core``, ``hydro.graph.run``
+start-up cost: ``hydro --help`` takes 0.11 s this way, importing ``hydro.loops.build``, ``hydro.graph.run``
 and the studies with their figures takes 1.3 s (median of 5 on the 2-core VM at load average 15, CPU
 time).
 """
@@ -79,7 +79,7 @@ GRAPH_ONLY = (
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from hydro.loops.core import run_scenario
+    from hydro.loops.build import run_scenario
     from hydro.scenario.spec import load_scenario
 
     if args.core:
@@ -313,7 +313,7 @@ def identify_command(args: argparse.Namespace) -> int:
     import dataclasses
 
     from hydro.base.paths import SCENARIOS
-    from hydro.loops.core import build
+    from hydro.loops.build import build
     from hydro.loops.force import run_force_loop
     from hydro.modifiers.offline_identification import OfflineIdentification
     from hydro.scenario.spec import ModifierSpec, load_scenario

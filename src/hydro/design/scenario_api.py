@@ -8,7 +8,7 @@ of those modules is a one-line change in this file.
 from __future__ import annotations
 
 from hydro.base.paths import SCENARIOS
-from hydro.loops.core import run_scenario
+from hydro.loops.build import run_scenario
 from hydro.scenario.metrics import CONTACT_THRESHOLD_N, SETTLING_BAND, final_window
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import STARTS, Scenario, load_scenario, scenario_from_mapping
