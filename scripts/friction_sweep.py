@@ -2,7 +2,7 @@
 
 Run: ``PYTHONPATH=src python scripts/friction_sweep.py [--json OUT]`` (issue 15 item 3). For each candidate
 (overrides of ``src/hydro/plant/unimate.yaml``, written to a temporary parameter file) it measures exactly
-what ``tests/control/test_study_targets.py`` measures: the P-loop probe at k_p = 950 V/rad, the NPI's
+what ``tests/studies/test_position_targets.py`` measures: the P-loop probe at k_p = 950 V/rad, the NPI's
 steady-state and tracking errors, and every ch. 4 position claim decided by its own check from
 ``claims_ch4.yaml`` (same runs, cuts and metrics). Then, for Fig. 4.35, the breakaway law's command with
 joint 2 held (stiction far above the stall torque): when it crosses 0.9 V and reaches the 3 V rail; and

@@ -7,11 +7,12 @@ import math
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.control import laws
 from hydro.control.controller import JointControllers
 from hydro.control.gains import GAIN_NAMES, LAWS, gains_vector, law_id, load_gains
 
-DT = 0.002
+DT = CONTROL_PERIOD
 DEG = math.pi / 180.0
 G = load_gains("simulation")
 GV = gains_vector(G)

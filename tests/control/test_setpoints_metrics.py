@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.control.setpoints import benchmark
 from hydro.studies import position_metrics as metrics
 
-DT = 0.002
+DT = CONTROL_PERIOD
 
 
 def test_ramp_velocity_is_the_slope_and_the_step_is_a_jump() -> None:

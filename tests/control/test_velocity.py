@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.control.velocity import estimate_velocity, new_estimator_state
 
-DT = 0.002
+DT = CONTROL_PERIOD
 RES = math.radians(0.028)
 WINDOW = 0.02
 

@@ -9,11 +9,12 @@ from typing import Any
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.design import scenario_api
 from hydro.design.verdict import count_at_tool, judge
 from hydro.impedance.joint_setpoint import JOINT_LIMIT
 
-T = 0.002
+T = CONTROL_PERIOD
 F_R = 1000.0
 
 

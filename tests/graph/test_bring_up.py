@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from hydro import topics
-from hydro.base.clock import StampClock
+from hydro.base.clock import CONTROL_PERIOD, StampClock
 from hydro.cli import main
 from hydro.graph.external import DriverWait, check_namespace, read_report
 from hydro.graph.params import bring_up_nodes, write_params
@@ -82,14 +82,14 @@ def test_the_watch_report_and_the_runners_lines(tmp_path: Path) -> None:
 
 
 def test_first_sample_time_counts_from_the_first_stamp_and_grid_is_k_t() -> None:
-    grid = StampClock(0.002)
+    grid = StampClock(CONTROL_PERIOD)
     assert grid.index(4_000_000) == 2 and grid.time(4_000_000) == 0.004 and grid.stamp(3) == 6_000_000
     own = StampClock(0.005, "first_sample")
     t0 = 1_797_588_881_585_099_601  # ROS time, not on any grid
     assert own.index(t0) == 0 and own.time(t0) == 0.0
     assert own.index(t0 + 5_100_000) == 1 and own.time(t0 + 5_100_000) == pytest.approx(0.0051, abs=1e-12)
     with pytest.raises(ValueError, match="time_base must be one of"):
-        StampClock(0.002, "wall")
+        StampClock(CONTROL_PERIOD, "wall")
 
 
 @pytest.mark.parametrize("option", [["--bag", "x"], ["--mode", "realtime"], ["--driver", "external"],

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.impedance.filter import ImpedanceFilter
 from hydro.impedance.target import TargetImpedance, discretise, expm
 
-T = 0.002
+T = CONTROL_PERIOD
 # Thesis 4.3.1 free-space test: M = 125 kg, ζ = 0.3, K = 500 N/m.
 M, ZETA, K = 125.0, 0.3, 500.0
 ROUND_OFF = 1e-9  # relative: a few thousand exact-transition steps accumulate ~1e-13 per step

@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.impedance import ImpedanceFilter, regulation_form, study_target
 from hydro.loops.ideal import simulate_perfect_positioner, spring_force
 from hydro.loops.outer import ImpedanceController
 from hydro.modifiers import make_modifier
 from hydro.plant.kinematics import forward_kinematics, inverse_kinematics
 
-T = 0.002
+T = CONTROL_PERIOD
 A2 = 0.15
 X_E, K_E = 0.13, 70_000.0
 

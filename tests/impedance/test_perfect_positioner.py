@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.estimation import steady_state_force
 from hydro.impedance import ImpedanceFilter, TargetImpedance, study_target
 from hydro.loops.ideal import simulate_perfect_positioner
 from hydro.modifiers import make_modifier
 
-T = 0.002
+T = CONTROL_PERIOD
 X_E = 0.13
 K_E = 7_200.0  # thesis 4.3.2
 # Steady state reached to round-off: the slowest closed-loop pole of (4.14) decays as exp(−σt), σ ≥ 1/s here.

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.estimation import seraji_colbaugh_update
 from hydro.modifiers import make_modifier
 from hydro.modifiers.registry import default_parameters
 
-T = 0.002
+T = CONTROL_PERIOD
 
 
 def test_indirect_adaptive_first_step_is_equation_5_35() -> None:

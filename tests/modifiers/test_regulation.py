@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.impedance import ImpedanceFilter, regulation_form, study_target
 from hydro.loops.ideal import IdealLoopTrace, simulate_perfect_positioner
 from hydro.modifiers import Modifier, make_modifier
 
-T = 0.002
+T = CONTROL_PERIOD
 X_E = 0.13
 F_R = 1000.0
 STIFFNESSES = (7_000.0, 70_000.0, 140_000.0)
@@ -51,7 +52,7 @@ DIVERGES = {
         "e = 1000 N drives x_r to 84 m in 0.09 s, the unbounded positioner follows at 10 m/s, and after the "
         "impact (2041 N at 0.094 s) x_r alternates ±500 m, ±5000 m and the run is NaN by 0.112 s; at "
         "6488a69 (ẋ in m/s) it regulated. On the simulated arm (valve saturated) the same case bounces "
-        "(tests/scenario/test_force_grid.py); the thesis reports no run from 7 cm on 140 000 N/m"
+        "(tests/studies/test_force_grid.py); the thesis reports no run from 7 cm on 140 000 N/m"
     ),
 }
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.plant import simulator as sim
 from hydro.plant.dynamics import gravity_terms
 from hydro.plant.kinematics import forward_kinematics, jacobian
@@ -12,7 +13,7 @@ from hydro.plant.params import load_params
 from hydro.plant.unimate import Plant
 
 P = load_params()
-T = 0.002
+T = CONTROL_PERIOD
 POSE = np.array([0.0, 0.2, 1.28])
 SURFACE = -float(forward_kinematics(POSE, P.a2)[2])  # x = -z of the tool at POSE
 

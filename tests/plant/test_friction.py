@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.plant import simulator as sim
 from hydro.plant.calibrate import CALIBRATION_POSE, breakaway_voltages, moves_from_rest
 from hydro.plant.params import load_params
 from hydro.plant.unimate import Plant
 
 P = load_params()
-T = 0.002  # control period (docs/assumptions.md)
+T = CONTROL_PERIOD  # control period (docs/assumptions.md)
 
 
 def rest_plant() -> Plant:

@@ -11,13 +11,14 @@ import math
 
 import numpy as np
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.plant import simulator as sim
 from hydro.plant.calibrate import CALIBRATION_POSE
 from hydro.plant.params import load_params
 from hydro.plant.unimate import Plant
 
 P = load_params()
-T = 0.002
+T = CONTROL_PERIOD
 
 
 def run(voltage: object, seconds: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

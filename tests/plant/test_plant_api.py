@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.cli import main
 from hydro.plant import simulator as sim
 from hydro.plant.calibrate import CALIBRATION_POSE
@@ -15,7 +16,7 @@ from hydro.plant.params import load_params
 from hydro.plant.unimate import Plant
 
 P = load_params()
-T = 0.002
+T = CONTROL_PERIOD
 
 
 def run_noisy(seed: int) -> tuple[np.ndarray, list[float]]:

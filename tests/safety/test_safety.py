@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.safety import (
     CAUSES,
     LIMITS,
@@ -20,7 +21,7 @@ from hydro.safety import (
     gain_bounds,
 )
 
-T = 0.002
+T = CONTROL_PERIOD
 U = np.array([0.5, -1.0, 4.0])
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.cli import main
 from hydro.scenario.spec import MAX_SAMPLES, load_scenario, scenario_from_mapping
 
@@ -83,7 +84,7 @@ def test_a_bad_value_names_the_file_and_the_key(tmp_path: Path, capsys: pytest.C
     assert capsys.readouterr().err == f"hydro: error: {path}: plate.k_e must be >= 0, got -5.0\n"
 
 
-@pytest.mark.parametrize("duration", [1e12, 1e9, (MAX_SAMPLES + 1) * 0.002])
+@pytest.mark.parametrize("duration", [1e12, 1e9, (MAX_SAMPLES + 1) * CONTROL_PERIOD])
 def test_a_run_longer_than_the_limit_is_refused_before_anything_is_built(duration: float) -> None:
     raw = _benchmark()
     raw["duration"] = duration
@@ -95,7 +96,7 @@ def test_a_run_longer_than_the_limit_is_refused_before_anything_is_built(duratio
 
 def test_the_longest_run_allowed_is_accepted() -> None:
     raw = _benchmark()
-    raw["duration"] = MAX_SAMPLES * 0.002
+    raw["duration"] = MAX_SAMPLES * CONTROL_PERIOD
     assert scenario_from_mapping(raw).n_steps == MAX_SAMPLES
 
 

@@ -9,20 +9,21 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.scenario.metrics import force_metrics
 from hydro.studies.cases import nest
 from hydro.studies.force import passes, steady
 
 
 def _trace(f: np.ndarray, f_r: float = 1000.0, noise: float = 0.0, start: float = 0.0) -> SimpleNamespace:
-    t = 0.002 * np.arange(f.size)
+    t = CONTROL_PERIOD * np.arange(f.size)
     nan = np.full(f.size, np.nan)
     return SimpleNamespace(t=t, f=f, f_r=np.full(f.size, f_r), x_e_hat=nan, k_e_hat=nan,
                            sensor_noise=noise, settle_from=start)  # fmt: skip
 
 
 def test_second_order_trace_gives_its_overshoot_peak_and_settling() -> None:
-    t = 0.002 * np.arange(5000)  # 10 s
+    t = CONTROL_PERIOD * np.arange(5000)  # 10 s
     zeta, wn = 0.3, 4.0
     wd = wn * np.sqrt(1 - zeta**2)
     f = 1000.0 * (
@@ -42,7 +43,7 @@ def test_second_order_trace_gives_its_overshoot_peak_and_settling() -> None:
 
 
 def test_limit_cycle_shows_as_hunting_and_mean_error() -> None:
-    t = 0.002 * np.arange(5000)
+    t = CONTROL_PERIOD * np.arange(5000)
     f = 990.0 + 50.0 * np.sin(2 * np.pi * 5.0 * t)
     m = force_metrics(_trace(f))
     assert m["hunting_amplitude_n"] == pytest.approx(50.0, rel=1e-3)
@@ -66,7 +67,7 @@ def test_contact_threshold_ignores_sensor_noise() -> None:
     f = np.clip(rng.uniform(-10.0, 10.0, 4000), 0.0, None)
     f[3000:] += 500.0
     m = force_metrics(_trace(f, f_r=500.0, noise=10.0))
-    assert m["time_to_contact_s"] == pytest.approx(3000 * 0.002)
+    assert m["time_to_contact_s"] == pytest.approx(3000 * CONTROL_PERIOD)
 
 
 def test_metrics_nest_as_modifier_stiffness_start(tmp_path: Path) -> None:

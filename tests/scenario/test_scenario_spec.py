@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from hydro.base.clock import sample_time
+from hydro.base.clock import CONTROL_PERIOD, sample_time
 from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.plant.kinematics import forward_kinematics
 from hydro.plant.params import load_params
@@ -152,7 +152,7 @@ def test_circle_starts_at_its_phase_and_returns_after_one_period() -> None:
 def test_the_series_of_a_run_are_the_set_points_of_each_sample_bit_for_bit(
     force: ForceProfile, position: PositionProfile
 ) -> None:
-    n, period, origin = 1500, 0.002, (1.1, 0.05, -0.12)
+    n, period, origin = 1500, CONTROL_PERIOD, (1.1, 0.05, -0.12)
     times = [sample_time(k, period) for k in range(n)]
     forces = force_series(force, n, period)
     assert forces.dtype == np.float64 and forces.tolist() == [force_setpoint(t, force) for t in times]

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.studies import claims as thesis
 from hydro.studies.force import measure_thesis_cases, thesis_cases
 
@@ -65,7 +66,7 @@ def test_at_least_80_percent_of_chapter_5_holds() -> None:
 
 
 class Series:
-    def __init__(self, f: np.ndarray, dt: float = 0.002, f_r: float = 1000.0) -> None:
+    def __init__(self, f: np.ndarray, dt: float = CONTROL_PERIOD, f_r: float = 1000.0) -> None:
         self.t = np.arange(f.size) * dt
         self.f = f
         self.f_r = np.full(f.size, f_r)
@@ -82,12 +83,12 @@ def test_contact_is_lost_when_the_force_returns_to_zero_after_touching() -> None
 
 def test_rise_time_is_the_first_sample_at_90_percent() -> None:
     f = np.linspace(0.0, 1000.0, 1001)
-    assert thesis.rise_time(Series(f)) == pytest.approx(900 * 0.002)  # type: ignore[arg-type]
+    assert thesis.rise_time(Series(f)) == pytest.approx(900 * CONTROL_PERIOD)  # type: ignore[arg-type]
     assert thesis.rise_time(Series(np.full(10, 100.0))) is None  # type: ignore[arg-type]
 
 
 def test_oscillation_finds_a_burst_the_final_window_misses() -> None:
-    t = np.arange(10_000) * 0.002  # 20 s
+    t = np.arange(10_000) * CONTROL_PERIOD  # 20 s
     f = 1000.0 + np.where((t > 11.0) & (t < 13.0), 50.0 * np.sin(2 * np.pi * 3.0 * t), 0.0)
     assert thesis.oscillation_n(Series(f)) == pytest.approx(50.0, rel=0.01)  # type: ignore[arg-type]
     assert thesis.oscillation_hz(Series(1000.0 + 10.0 * np.sin(2 * np.pi * 3.0 * t + 0.1))) == pytest.approx(

@@ -1,7 +1,7 @@
 # Chapter 4 of the thesis: the results it states for its simulations of the positioner (4.2, joint 2) and
 # of position-based impedance control (4.3), as claims with the checks that decide them (format and check
 # kinds: hydro/studies/claims.py). Measured by `hydro study position` and `hydro study impedance`
-# (claims.json) and by tests/control/test_study_targets.py and tests/impedance/test_impedance_claims.py.
+# (claims.json) and by tests/studies/test_position_targets.py and tests/studies/test_thesis_claims_ch4.py.
 #
 # Position cases are "<law>:<input>" of the position study (inputs: large/small_step_ramp, large/small_sine),
 # plus "npi_without_k_a:<sine>" (the law of Figs 4.37–4.40: NPI with k_a = 0) and "fig_4_35:cosine".

@@ -36,7 +36,7 @@ def _definitions() -> str:
 
 
 #: where each ranking claim that fails on our plant is pinned as a strict expected failure
-XFAIL_TESTS = "tests/control/test_study_targets.py"
+XFAIL_TESTS = "tests/studies/test_position_targets.py"
 
 
 def _npi_targets(

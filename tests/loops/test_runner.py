@@ -1,4 +1,5 @@
-"""The in-process closed-loop runner (wired to a stand-in plant; the Unimate runs are in tests/control)."""
+"""The in-process closed-loop runner (wired to a stand-in plant; the Unimate runs are in
+tests/loops/test_position.py)."""
 
 from __future__ import annotations
 
@@ -8,13 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.control.controller import DEFAULT_RESOLUTION, JointControllers
 from hydro.control.setpoints import benchmark
 from hydro.loops.runner import RunResult, Trajectory, run
 
 from .toy_plant import ToyPlant
 
-DT = 0.002
+DT = CONTROL_PERIOD
 
 
 def closed_loop(law: str = "npi") -> RunResult:

@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.control.controller import JointControllers
 from hydro.control.setpoints import benchmark, shortened
 from hydro.loops.position import fusable, run_position_loop
 from hydro.loops.runner import RunResult, Trajectory, run
 from hydro.studies.position import JOINT, PlantSetup, default_plant_setup
 
-DT = 0.002
+DT = CONTROL_PERIOD
 FIELDS = ("t", "q_d", "qd_d", "q", "q_true", "qd_est", "u", "integral", "n_fired")
 
 

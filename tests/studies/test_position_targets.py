@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import yaml
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.control.gains import LAWS, load_gains
 from hydro.control.setpoints import benchmark, shortened
 from hydro.plant.params import DEFAULT_PATH, load_params
@@ -39,7 +40,7 @@ from hydro.studies.position import (
     setpoint_rms_deg,
 )
 
-DT = 0.002
+DT = CONTROL_PERIOD
 ENCODER_DEG = 0.028
 REGULATION_DEG = 0.05  # thesis: two encoder resolutions
 TRACKING_DEG = 0.2  # thesis: seven encoder resolutions

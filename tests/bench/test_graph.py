@@ -9,6 +9,7 @@ import pytest
 
 from hydro import topics
 from hydro.bag import BagWriter, typestore_with
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.base.timing import read_step_times, steal_model, steal_percent, steal_windows, step_timing
 from hydro.bench.graph import (
     DRIVER_STATUS,
@@ -18,7 +19,7 @@ from hydro.bench.graph import (
 )
 
 ROOT = Path(__file__).resolve().parents[2]
-T = 0.002
+T = CONTROL_PERIOD
 T_NS = 2_000_000
 
 
