@@ -18,6 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm  # type: ignore[import-untyped]
+
 from hydro.loops.build import run_scenario
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import Scenario
@@ -71,13 +73,19 @@ def _run_case(job: tuple[Case, Path, bool]) -> tuple[Key, Metrics, float]:
     return case.key, metrics, time.perf_counter() - start
 
 
-def progress_line(done: int, total: int, key: Key, seconds: float) -> None:
-    bar = "#" * (24 * done // max(total, 1))
-    label = " × ".join(key)
-    sys.stderr.write(f"\r[{bar:<24}] {done:3d}/{total} {label[:60]} ({seconds:.1f} s)".ljust(110))
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+#: A study's progress bar (tqdm, as the design tools'): done/total, the case that ended last, its time.
+BAR_FORMAT = "[{bar:24}] {n_fmt}/{total_fmt} {desc} [{elapsed}]"
+
+
+def progress_bar(total: int, unit: str, enabled: bool = True) -> tqdm:
+    """A study's progress bar on stderr: :meth:`advance` it with what ended (:data:`BAR_FORMAT`)."""
+    return tqdm(total=total, unit=unit, bar_format=BAR_FORMAT, disable=not enabled, file=sys.stderr)
+
+
+def advance(bar: tqdm, label: str, seconds: float) -> None:
+    """One more done: ``label`` ended after ``seconds``."""
+    bar.set_description_str(f"{label[:60]} ({seconds:.1f} s)", refresh=False)
+    bar.update(1)
 
 
 def run_cases(
@@ -86,18 +94,17 @@ def run_cases(
     """Run every case (``workers`` processes; 1 = in this process) → ``{key: metrics}`` in case order."""
     jobs = [(case, out, figures) for case in cases]
     results: dict[Key, Metrics] = {}
-    if workers <= 1:
-        outcomes: Iterable[tuple[Key, Metrics, float]] = map(_run_case, jobs)
-        for done, (key, metrics, seconds) in enumerate(outcomes, 1):
-            results[key] = metrics
-            if progress:
-                progress_line(done, len(jobs), key, seconds)
-    else:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
-            for done, (key, metrics, seconds) in enumerate(pool.imap_unordered(_run_case, jobs), 1):
+    with progress_bar(len(jobs), "case", progress) as bar:
+        if workers <= 1:
+            outcomes: Iterable[tuple[Key, Metrics, float]] = map(_run_case, jobs)
+            for key, metrics, seconds in outcomes:
                 results[key] = metrics
-                if progress:
-                    progress_line(done, len(jobs), key, seconds)
+                advance(bar, " × ".join(key), seconds)
+        else:
+            with multiprocessing.get_context("fork").Pool(workers) as pool:
+                for key, metrics, seconds in pool.imap_unordered(_run_case, jobs):
+                    results[key] = metrics
+                    advance(bar, " × ".join(key), seconds)
     return {job[0].key: results[job[0].key] for job in jobs}
 
 

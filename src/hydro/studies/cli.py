@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -198,12 +199,21 @@ def register_studies(commands: Any, groups: dict[str, Any]) -> None:
     identify.set_defaults(run=identify_command)
 
 
-def _progress(done: int, total: int, law: str, name: str, seconds: float) -> None:
-    bar = "#" * (20 * done // total)
-    sys.stderr.write(f"\r[{bar:<20}] {done:2d}/{total} {law} × {name} ({seconds:.1f} s)".ljust(78))
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+def _progress() -> Callable[[int, int, str, str, float], None]:
+    """The position study's progress: the studies' bar (:func:`hydro.studies.cases.progress_bar`), opened
+    at the first run that ends and closed at the last."""
+    from hydro.studies.cases import advance, progress_bar
+
+    bars: list[Any] = []
+
+    def progress(done: int, total: int, law: str, name: str, seconds: float) -> None:
+        if not bars:
+            bars.append(progress_bar(total, "run"))
+        advance(bars[0], f"{law} × {name}", seconds)
+        if done == total:
+            bars.pop().close()
+
+    return progress
 
 
 def study_position(args: argparse.Namespace) -> int:
@@ -234,7 +244,7 @@ def study_position(args: argparse.Namespace) -> int:
     sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")
     summary = write_study(
         args.out, laws=laws, inputs=inputs, until=args.until, figures=not args.no_figures,
-        progress=_progress, gains=gains, extra_report=note, setup=setup,
+        progress=_progress(), gains=gains, extra_report=note, setup=setup,
     )  # fmt: skip
     held = sum(c.holds for c in summary["claims"])
     print(
