@@ -9,13 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hydro.base.paths import SCENARIOS
 from hydro.loops.build import run_scenario
 from hydro.modifiers.registry import MODIFIERS
 from hydro.scenario.events import EventSpec
 from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
-
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def _noisy_stiff_plate_touching() -> Scenario:

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
+from hydro.base.paths import SCENARIOS
 from hydro.cli import main
-
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def test_run_core_json_prints_the_metrics_and_the_simulated_duration(

@@ -42,11 +42,11 @@ from __future__ import annotations
 
 import functools
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from hydro.base.paths import SCENARIOS
 from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.loops.build import run_scenario
 from hydro.modifiers.registry import MODIFIERS
@@ -55,7 +55,6 @@ from hydro.scenario.result import ScenarioResult
 from hydro.scenario.spec import ModifierSpec, Scenario, load_scenario
 from hydro.scenario.wiring import resolve
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 SCHEMES = (
     "offline_identification",
     "indirect_adaptive",

@@ -10,10 +10,9 @@ import pytest
 import yaml
 
 from hydro.base.clock import CONTROL_PERIOD
+from hydro.base.paths import SCENARIOS
 from hydro.cli import main
 from hydro.scenario.spec import MAX_SAMPLES, load_scenario, scenario_from_mapping
-
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def _benchmark() -> dict:  # type: ignore[type-arg]

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from hydro.base.clock import CONTROL_PERIOD, sample_time
+from hydro.base.paths import SCENARIOS
 from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.plant.kinematics import forward_kinematics
 from hydro.plant.params import load_params
@@ -23,8 +24,6 @@ from hydro.scenario.profiles import (
 )
 from hydro.scenario.spec import load_scenario, scenario_from_mapping
 from hydro.scenario.wiring import start_joints
-
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def _benchmark() -> dict:

@@ -8,17 +8,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 
+from hydro.base.paths import SCENARIOS
 from hydro.loops.build import build, run_scenario
 from hydro.loops.force import run_force_loop
 from hydro.scenario.metrics import final_window
 from hydro.scenario.spec import ModifierSpec, load_scenario
 from hydro.studies.impedance import free_space_analysis
-
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def test_free_space_step_shows_the_target_overshoot_and_period() -> None:

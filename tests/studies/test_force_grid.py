@@ -19,15 +19,13 @@ where v is ten times the true force rate, it overshoots by ≈ 1.1–2.1 kN and 
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
+from hydro.base.paths import SCENARIOS
 from hydro.loops.build import run_scenario
 from hydro.scenario.spec import load_scenario
 from hydro.studies.force import passes, steady, variant
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 R, H, X = "regulates", "hunts", "misses"
 STARTS = ("touching", "gap_7cm", "penetrated_3cm")
 #: modifier → {stiffness: (touching, gap_7cm, penetrated_3cm)}
