@@ -2,7 +2,7 @@
 
 Each command imports what it runs when it runs, not when it is registered: ``hydro --help`` imports every
 command module, and the loops pull in numba, the compiled kernels, rosbags and matplotlib — a measured
-start-up cost: ``hydro --help`` takes 0.11 s this way, importing ``hydro.loops.core``, ``hydro.graph.run``
+start-up cost: ``hydro --help`` takes 0.11 s this way, importing ``hydro.loops.build``, ``hydro.graph.run``
 and the studies with their figures takes 1.3 s (median of 5 on the 2-core VM at load average 15, CPU
 time).
 """
@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -79,7 +80,7 @@ GRAPH_ONLY = (
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from hydro.loops.core import run_scenario
+    from hydro.loops.build import run_scenario
     from hydro.scenario.spec import load_scenario
 
     if args.core:
@@ -198,12 +199,21 @@ def register_studies(commands: Any, groups: dict[str, Any]) -> None:
     identify.set_defaults(run=identify_command)
 
 
-def _progress(done: int, total: int, law: str, name: str, seconds: float) -> None:
-    bar = "#" * (20 * done // total)
-    sys.stderr.write(f"\r[{bar:<20}] {done:2d}/{total} {law} × {name} ({seconds:.1f} s)".ljust(78))
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+def _progress() -> Callable[[int, int, str, str, float], None]:
+    """The position study's progress: the studies' bar (:func:`hydro.studies.cases.progress_bar`), opened
+    at the first run that ends and closed at the last."""
+    from hydro.studies.cases import advance, progress_bar
+
+    bars: list[Any] = []
+
+    def progress(done: int, total: int, law: str, name: str, seconds: float) -> None:
+        if not bars:
+            bars.append(progress_bar(total, "run"))
+        advance(bars[0], f"{law} × {name}", seconds)
+        if done == total:
+            bars.pop().close()
+
+    return progress
 
 
 def study_position(args: argparse.Namespace) -> int:
@@ -234,7 +244,7 @@ def study_position(args: argparse.Namespace) -> int:
     sys.stderr.write(f"hydro study position: {len(laws)} laws × {len(inputs)} inputs → {args.out}\n")
     summary = write_study(
         args.out, laws=laws, inputs=inputs, until=args.until, figures=not args.no_figures,
-        progress=_progress, gains=gains, extra_report=note, setup=setup,
+        progress=_progress(), gains=gains, extra_report=note, setup=setup,
     )  # fmt: skip
     held = sum(c.holds for c in summary["claims"])
     print(
@@ -270,8 +280,7 @@ def study_force(args: argparse.Namespace) -> int:
 def study_all(args: argparse.Namespace) -> int:
     import time
 
-    from hydro.base.timing import cpu_times, steal_percent
-    from hydro.graph.bench import machine
+    from hydro.base.timing import cpu_times, machine, steal_percent
     from hydro.studies.index import STUDIES, write_index
 
     out: Path = args.out
@@ -313,11 +322,11 @@ def claims_line(out: Path) -> str:
 def identify_command(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from hydro.loops.core import build
+    from hydro.base.paths import SCENARIOS
+    from hydro.loops.build import build
     from hydro.loops.force import run_force_loop
     from hydro.modifiers.offline_identification import OfflineIdentification
     from hydro.scenario.spec import ModifierSpec, load_scenario
-    from hydro.studies.cases import SCENARIOS
 
     base = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
     probe = dataclasses.replace(base, modifier=ModifierSpec("offline_identification", {"probe_depth": 0.02}))

@@ -1,5 +1,6 @@
-"""``hydro bench wire``: what one chain message costs to encode and decode, the nodes' codec
-(``hydro_bringup.wire`` through ``hydro_bringup.messages``) beside rosbags' and rclpy's.
+"""``hydro bench wire`` (the ``wire_bench`` executable :mod:`hydro.bench.wire` starts): what one chain message
+costs to encode and decode, the nodes' codec (``hydro_bringup.wire`` through ``hydro_bringup.messages``)
+beside rosbags' and rclpy's.
 
 Per message of the chain's most frequent shape, a ``sensor_msgs/JointState`` of three joints (the driver
 publishes one per period, three nodes read it):
@@ -14,22 +15,26 @@ publishes one per period, three nodes read it):
 
 Each operation runs ``calls`` times per run, the runs interleaved; the median of ``runs`` runs is reported,
 per call in µs of wall and of this thread's CPU time, with the machine, its load and the host's CPU steal
-meanwhile (``/proc/stat``). The ROS modules are imported when the bench runs: they need the built workspace
-(``source scripts/env.sh``) and carry no type information here.
+meanwhile (``/proc/stat``).
 """
 
 from __future__ import annotations
 
-import importlib
+import argparse
+import json
 import statistics
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
 
-from hydro.base.timing import cpu_times, steal_percent
-from hydro.graph.bench import machine
+from hydro.bag import typestore_with
+from hydro.base.timing import cpu_times, machine, steal_percent
+from hydro_bringup import messages
 
 MSGTYPE = "sensor_msgs/msg/JointState"
 NAMES = ("joint_1", "joint_2", "joint_3")
@@ -43,10 +48,6 @@ RATIOS = {
 }
 
 
-def _ros(module: str) -> Any:
-    return importlib.import_module(module)
-
-
 class _Quiet:
     """Stands in for the node the message helpers warn through (the bench's messages are all valid)."""
 
@@ -56,32 +57,29 @@ class _Quiet:
 
 def operations() -> dict[str, Callable[[], object]]:
     """The operations timed, each a call without arguments on fixed data."""
-    messages = _ros("hydro_bringup.messages")
-    serialization = _ros("rclpy.serialization")
-    joint_state = _ros("sensor_msgs.msg").JointState
-    typestore = _ros("hydro.bag").typestore_with({})
-    node = _Quiet()
+    typestore = typestore_with({})
+    node: Any = _Quiet()
     t_ns = 12_345 * 2_000_000
     q, qd, effort = np.array([0.1, -0.2, 0.05]), np.array([1e-3, -2e-3, 0.0]), np.array([5.0, 6.0, 7.0])
     data = messages.joint_state_msg(t_ns, q, qd, effort)
-    typed = serialization.deserialize_message(data, joint_state)
-    other = joint_state(name=["joint_2", "joint_1", "joint_3"], position=list(q), velocity=list(qd))
+    typed = deserialize_message(data, JointState)
+    other = JointState(name=["joint_2", "joint_1", "joint_3"], position=list(q), velocity=list(qd))
     other.header.frame_id = "base"
-    other_data = serialization.serialize_message(other)
+    other_data = serialize_message(other)
     rosbags_msg = typestore.deserialize_cdr(data, MSGTYPE)
     assert messages.joint_sample_from(node, other_data) is not None
 
     def rclpy_publish() -> bytes:
-        msg = joint_state(name=list(NAMES), position=q.tolist(), velocity=qd.tolist(), effort=effort.tolist())
+        msg = JointState(name=list(NAMES), position=q.tolist(), velocity=qd.tolist(), effort=effort.tolist())
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
-        return serialization.serialize_message(msg)  # type: ignore[no-any-return]
+        return serialize_message(msg)
 
     def rclpy_receive() -> tuple[int, Any, Any]:
-        msg = serialization.deserialize_message(data, joint_state)
+        msg = deserialize_message(data, JointState)
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         return stamp, np.array(msg.position), np.array(msg.velocity)
 
-    assert rclpy_publish() == serialization.serialize_message(typed)
+    assert rclpy_publish() == serialize_message(typed)
     return {
         "fast_pack": lambda: messages.joint_state_msg(t_ns, q, qd, effort),
         "fast_unpack": lambda: messages.joint_sample_from(node, data),
@@ -136,3 +134,17 @@ def bench_wire(runs: int = 7, calls: int = 5_000) -> dict[str, Any]:
         "machine_after": machine(),
         "steal_percent": steal,
     }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``hydro bench wire`` (:mod:`hydro.bench.cli` checks the options): the result as indented JSON."""
+    parser = argparse.ArgumentParser(prog="hydro bench wire", description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=7, help="runs, interleaved (median reported)")
+    parser.add_argument("--calls", type=int, default=5_000, help="calls per operation and run")
+    args = parser.parse_args(argv)
+    print(json.dumps(bench_wire(args.runs, args.calls), indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
