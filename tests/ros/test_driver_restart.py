@@ -113,10 +113,10 @@ def test_a_restarted_driver_is_a_new_start_and_the_graph_resumes(
     from dataclasses import replace
 
     from hydro import topics
-    from hydro.graph.bench import REALTIME_PERIOD_S
+    from hydro.bench.graph import REALTIME_PERIOD_S
     from hydro.graph.compose import graph_for, kept_readers, start_gate
     from hydro.graph.processes import Graph
-    from hydro.loops.core import run_scenario
+    from hydro.loops.build import run_scenario
     from hydro.scenario.spec import load_scenario
 
     benchmark = load_scenario(ROOT / "scenarios" / "benchmark.yaml")
