@@ -19,12 +19,12 @@ NODE_PACKAGES = ("hydro_sim", "hydro_control", "hydro_estimation", "hydro_bringu
 REPOSITORY_PACKAGES = ("hydro", *NODE_PACKAGES, "hydro_msgs")
 
 #: The layers of the core, lowest first (docs/architecture.md). A module may import its own package and
-#: the packages of lower layers; top-level modules of ``hydro`` (``topics``, ``bag``, ``safety``) sit
-#: with ``base`` at the bottom, the ``hydro`` command on top.
+#: the packages of lower layers; ``topics`` and ``bag`` sit with ``base`` at the bottom, ``safety`` beside
+#: ``control`` (both read the plant's parameters, neither imports the other), the ``hydro`` command on top.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("hydro", "hydro.base", "hydro.topics", "hydro.bag", "hydro.safety"),
+    ("hydro", "hydro.base", "hydro.topics", "hydro.bag"),
     ("hydro.plant",),
-    ("hydro.control",),
+    ("hydro.control", "hydro.safety"),
     ("hydro.impedance",),
     ("hydro.estimation",),
     ("hydro.modifiers",),

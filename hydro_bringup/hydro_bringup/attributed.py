@@ -1,11 +1,11 @@
 """A topic's messages with the publisher that sent each: ``AttributedReader`` (raw bytes, publisher GID).
 
-The driver must know who sent a ``valve_command`` or an ``estop`` (hydro.safety.Commander, EStopSources).
-The middleware knows: every sample carries its writer's GID (``rmw_message_info_t.publisher_gid``). rclpy
-7.1 (the Jazzy wheels) does not pass it on: the message info a two-argument callback gets holds only
-``source_timestamp``, ``received_timestamp``, ``publication_sequence_number`` and
-``reception_sequence_number`` (measured), and the EventsExecutor every node spins on refuses such a
-callback (``SystemError: null argument to internal routine``, measured).
+The driver must know who sent a ``valve_command`` or an ``estop`` (hydro.safety.valves.Commander,
+EStopSources). The middleware knows: every sample carries its writer's GID
+(``rmw_message_info_t.publisher_gid``). rclpy 7.1 (the Jazzy wheels) does not pass it on: the message info a
+two-argument callback gets holds only ``source_timestamp``, ``received_timestamp``,
+``publication_sequence_number`` and ``reception_sequence_number`` (measured), and the EventsExecutor every
+node spins on refuses such a callback (``SystemError: null argument to internal routine``, measured).
 
 So each reader is two subscriptions of the same topic and QoS: a *doorbell* on the node (spun by its
 executor; its bytes are dropped) and a *shadow* on a hidden node of the same context that no executor

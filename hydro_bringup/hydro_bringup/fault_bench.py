@@ -58,7 +58,7 @@ from hydro.bench.faults import (
     reset_within_band,
 )
 from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler, _scenario_copy
-from hydro.safety import LIMITS, SafetyConfig
+from hydro.safety.limits import LIMITS, SafetyConfig
 from hydro_bringup.fault_cases import (
     KILLED,
     estop_and_windup_cases,

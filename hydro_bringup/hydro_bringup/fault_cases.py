@@ -29,7 +29,7 @@ from hydro.bench.graph import REALTIME_PERIOD_S, realtime_run
 from hydro.graph.processes import Graph
 from hydro.graph.run import DRIVER_NAME, RECORDER_NAME, graph_nodes, result_from_bag
 from hydro.loops.stops import force_band
-from hydro.safety import LIMITS
+from hydro.safety.limits import LIMITS
 from hydro.scenario.spec import load_scenario
 from hydro_bringup.fault_probe import EVENT_S, Probe, qos
 

@@ -15,7 +15,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from hydro import topics
-from hydro.safety import NewestStates
+from hydro.safety.hold import NewestStates
 from hydro_bringup.diagnostics import OK, WARN, diagnostic, diagnostic_array
 from hydro_bringup.messages import safety_status_from
 from hydro_bringup.parameters import Param
@@ -49,15 +49,15 @@ def subscribe_to_sync(
 def subscribe_safety(
     node: Node, freeze: Any, period: float, on_change: Callable[[], None] | None = None
 ) -> Any:
-    """Keep ``freeze`` (a :class:`hydro.safety.Freeze`) on the driver's ``safety_state``: the node holds its
+    """Keep ``freeze`` (a ``hydro.safety.hold.Freeze``) on the driver's ``safety_state``: the node holds its
     block while a stop holds, and while the valves are closed before any command was applied (from
-    ``hydro.safety.CLOSED_HOLD_AFTER_SAMPLES`` periods of ``period`` [s] after that state's stamp). Logs
+    ``hydro.safety.hold.CLOSED_HOLD_AFTER_SAMPLES`` periods of ``period`` [s] after that state's stamp). Logs
     each start and end of a hold, and the first applied commands after samples held unpowered;
     ``on_change`` runs after them.
 
     Read twice, transient-local and volatile (:data:`hydro_bringup.qos.SAFETY_READER_QOS`: a default-QoS
     driver reaches only the second, quietly refused by the first), each state once and never an older one
-    after a newer, whichever reader brought it (``hydro.safety.NewestStates``)."""
+    after a newer, whichever reader brought it (``hydro.safety.hold.NewestStates``)."""
     states = NewestStates()
     freeze.period_ns = round(period * 1e9)
 
@@ -98,7 +98,7 @@ class Staleness:
     """Watches the inputs of a :class:`StampSync`: an input that has delivered no new stamp for
     ``timeout()`` wall seconds is stale. Reports on ``diagnostics`` (WARN naming the inputs, OK when fresh
     again, also once a second while nothing changes; given the node's ``freeze``, a second status
-    ``<node>: hold``, WARN while a stop or unpowered valves hold the node: ``hydro.safety.Freeze.report``)
+    ``<node>: hold``, WARN while a stop or unpowered valves hold the node: hydro.safety.hold.Freeze.report)
     and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold its safe
     output. Inputs never heard yet are reported as awaited, not stale (a node that has not started has no
     output to make safe).
@@ -116,7 +116,7 @@ class Staleness:
     ) -> None:
         self._node, self._sync, self._timeout = node, sync, timeout
         self._diagnostics, self._on_stale = diagnostics, on_stale
-        self._freeze = freeze  #: a hydro.safety.Freeze: its hold is reported beside the inputs
+        self._freeze = freeze  #: a hydro.safety.hold.Freeze: its hold is reported beside the inputs
         self.stale: list[str] = []
         self._last_report = -math.inf
         self._reported: tuple[object, ...] | None = None

@@ -18,7 +18,8 @@ from hydro_msgs.msg import SafetyState
 from rclpy.node import Node
 
 from hydro import topics
-from hydro.safety import CAUSES, SafetyConfig, SafetyStatus
+from hydro.safety.limits import SafetyConfig
+from hydro.safety.valves import CAUSES, SafetyStatus
 from hydro_bringup import wire
 from hydro_bringup.checked import checked_array, warn_throttled
 from hydro_bringup.stamp_sync import set_stamp, stamp_ns
@@ -297,7 +298,8 @@ def estimate_layout(estimator: str) -> wire.Layout:
 
 # -- the driver's safety state (on change only: typed messages, no per-sample cost) ------------------------
 def safety_state_msg(t_ns: int, status: SafetyStatus, config: SafetyConfig) -> Any:
-    """The driver's :class:`hydro.safety.SafetyStatus` and its limits as a ``hydro_msgs/SafetyState``."""
+    """The driver's :class:`hydro.safety.valves.SafetyStatus` and its limits as a
+    ``hydro_msgs/SafetyState``."""
     msg = SafetyState(
         valves_closed=status.valves_closed, hold=status.hold, cause=CAUSES.index(status.cause),
         reason=status.reason, latched=status.latched, estop_asserted=status.estop_asserted,
@@ -310,8 +312,8 @@ def safety_state_msg(t_ns: int, status: SafetyStatus, config: SafetyConfig) -> A
 
 
 def safety_status_from(node: Node, msg: Any) -> SafetyStatus | None:
-    """A received ``SafetyState`` as a :class:`hydro.safety.SafetyStatus` (None, with a warning, if the cause
-    is not one of the defined constants)."""
+    """A received ``SafetyState`` as a :class:`hydro.safety.valves.SafetyStatus` (None, with a warning, if
+    the cause is not one of the defined constants)."""
     if not 0 <= msg.cause < len(CAUSES):
         _warn(node, topics.SAFETY_STATE, f"unknown cause {msg.cause}")
         return None

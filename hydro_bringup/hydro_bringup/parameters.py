@@ -17,15 +17,15 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from hydro.safety import check_retune
+from hydro.control.gains import check_retune
 
 
 @dataclass(frozen=True)
 class Param:
     """A ROS parameter with its description and (optional) range, as ``ros2 param describe`` shows it.
 
-    ``retune``: while running, a change must stay within ``hydro.safety.RETUNE_FACTOR`` of the value the
-    node started with (controller gains: nobody on the domain loosens them to absurd values).
+    ``retune``: while running, a change must stay within ``hydro.control.gains.RETUNE_FACTOR`` of the value
+    the node started with (controller gains: nobody on the domain loosens them to absurd values).
     """
 
     name: str

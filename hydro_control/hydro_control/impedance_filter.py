@@ -6,12 +6,12 @@ the target at the arm's tool state (bumpless) — then the node unsubscribes, on
 The math is the filter half of the in-process controller's tick (``hydro.impedance.pbic.filter_step``).
 A parameter change keeps the filter state (the target at x_d, ẋ_d). While the driver's ``safety_state`` says
 a stop holds, the filter does not step: its state stays at the values in force and every sample is answered
-with the set-point in force (``hydro.safety.Freeze``).
+with the set-point in force (``hydro.safety.hold.Freeze``).
 
 The target must have K > 0 on every axis: with K = 0 nothing pulls x_d back to the reference (on a free
 axis the set-point no longer follows X_r at all; along the force axis it integrates every force error), so
 the node refuses it at start and while running. M, C, zeta and K are retuned at run time only within
-``hydro.safety.RETUNE_FACTOR`` of their start values.
+``hydro.control.gains.RETUNE_FACTOR`` of their start values.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from hydro.impedance.pbic import filter_step, reset_filter
 from hydro.impedance.target import FORMS, TargetImpedance
 from hydro.impedance.targets import study_target
 from hydro.plant import load_params
-from hydro.safety import Freeze
+from hydro.safety.hold import Freeze
 
 
 class ImpedanceFilterNode(Node):
@@ -149,7 +149,7 @@ class ImpedanceFilterNode(Node):
             self.sync.retire("joint_states")
             self.destroy_subscription(self._joint_states_sub)
         f_ref = SIGN * float(reference.force[AXIS])
-        # while a stop holds: the set-point in force, the filter state untouched (hydro.safety.Freeze)
+        # while a stop holds: the set-point in force, the filter state untouched (hydro.safety.hold.Freeze)
         setpoint = self.freeze(
             lambda: filter_step(
                 impedance_filter, joint_setpoints, reference.position, f_ref, inputs["wrench"]

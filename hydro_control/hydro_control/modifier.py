@@ -21,7 +21,7 @@ modifier and resets it the same way from the last sample and output.
 
 While the driver's ``safety_state`` says a stop holds, the modifier does not step: its reference and
 adaptation stay at the values in force and every sample is answered with the reference in force
-(``hydro.safety.Freeze``); after the reset it steps on from there.
+(``hydro.safety.hold.Freeze``); after the reset it steps on from there.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ from hydro.modifiers.base import Modifier
 from hydro.modifiers.registry import parameter_entries
 from hydro.modifiers.tick import modifier_step, reset_modifier
 from hydro.plant import load_params
-from hydro.safety import Freeze
+from hydro.safety.hold import Freeze
 
 #: Modifier parameters that must be positive (the core's rule; the range shows it to ``ros2 param``).
 _POSITIVE = {
@@ -71,7 +71,7 @@ _POSITIVE = {
     "lambda_1", "lambda_2", "identification_force", "rate_stiffness",
 }  # fmt: skip
 #: Modifier parameters that are gains (adaptation rates, filter constants): retuned at run time only within
-#: ``hydro.safety.RETUNE_FACTOR`` of their start value. Environment knowledge (k_e, x_e, initial estimates)
+#: hydro.control.gains.RETUNE_FACTOR of their start value. Environment knowledge (k_e, x_e, initial estimates)
 #: and procedure settings may change freely within their ranges.
 _GAINS = {
     "gamma", "gamma_1", "gamma_2", "omega_p", "omega_v", "alpha", "alpha_1", "alpha_2", "beta_1", "beta_2",
@@ -280,7 +280,7 @@ class ModifierNode(Node):
             self.last = Sample(joints, f, f_r_used, x_r_axis)
             return x_r, f_ref
 
-        # while a stop holds: the reference in force, the modifier's state untouched (hydro.safety.Freeze)
+        # while a stop holds: the reference in force, the modifier's state untouched (hydro.safety.hold)
         x_r, f_ref = self.freeze(step, t_ns)
         force = np.zeros(3)
         force[AXIS] = SIGN * f_ref

@@ -6,7 +6,7 @@ or the joint states are stale it publishes 0 V (valves closed), stamped with the
 (see :meth:`NpiController._hold_safe`).
 
 While the driver's ``safety_state`` says a stop holds, the controllers do not step: the integrators and the
-output stay at the values in force (``hydro.safety.Freeze``) and every sample is answered with the command
+output stay at the values in force (hydro.safety.hold.Freeze) and every sample is answered with the command
 in force, so after the reset the arm resumes from where it stopped. While it says the valves are closed
 because no command was applied yet (``Freeze.held_unpowered``), every sample is answered with a trial step
 (``JointControllers.trial``: the integrators untouched): the filter before them holds its set-point, their
@@ -16,8 +16,8 @@ so — the arm starts as the in-process run's from rest.
 Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hydro.control.gains.Gains``
 (SI; defaults: the thesis simulation set on joints 1-2, the extension set on joint 3), the encoder
 ``velocity_window``; a gain change keeps the controllers' state (integrals), a law change resets it. Gains are
-bounded by physics at start (``hydro.safety.gain_bounds``: k_p at most u_max per encoder count, …) and while
-running may move only within ``hydro.safety.RETUNE_FACTOR`` of their start value.
+bounded by physics at start (``hydro.control.gains.gain_bounds``: k_p at most u_max per encoder count, …) and
+while running may move only within ``hydro.control.gains.RETUNE_FACTOR`` of their start value.
 """
 
 from __future__ import annotations
@@ -47,10 +47,19 @@ from sensor_msgs.msg import JointState
 from hydro import topics
 from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, StampClock
 from hydro.control.controller import JointControllers
-from hydro.control.gains import GAIN_NAMES, LAWS, Gains, load_gains, load_velocity_window
+from hydro.control.gains import (
+    GAIN_NAMES,
+    LAWS,
+    Gains,
+    gain_bounds,
+    gain_rule,
+    load_gains,
+    load_velocity_window,
+)
 from hydro.control.laws import S_INTEGRAL, S_N_FIRED
 from hydro.plant import load_params
-from hydro.safety import Freeze, check_encoder_resolution, gain_bounds, gain_rule
+from hydro.safety.hold import Freeze
+from hydro.safety.limits import check_encoder_resolution
 
 #: Gain set each joint's defaults come from (as the ch. 4 study holds joints 1 and 3).
 DEFAULT_GAIN_SETS = ("simulation", "simulation", "extension")
@@ -78,7 +87,7 @@ _GAIN_TEXT = {
 #: What one step of the controllers gives: u, position error, velocity estimate, integrals, augmentations.
 _Step = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
-#: Upper bound of the gains without a physical one in ``hydro.safety.gain_bounds`` (the run-time retune
+#: Upper bound of the gains without a physical one in ``hydro.control.gains.gain_bounds`` (the run-time retune
 #: factor bounds them while running).
 _UNBOUNDED = 1e9
 #: The control period the ranges ``ros2 param describe`` shows are computed for (the default; the check at
@@ -105,13 +114,13 @@ def _gain_specs() -> list[Param]:
 
 
 def check_gain_bounds(gains: list[Gains], resolution: np.ndarray, period: float) -> None:
-    """ValueError naming the joint, the gain and the physical rule (``hydro.safety.gain_bounds``)."""
+    """ValueError naming the joint, the gain and the physical rule (``hydro.control.gains.gain_bounds``)."""
     for joint, g, count in zip(topics.JOINT_NAMES, gains, resolution, strict=True):
         for name, (low, high) in gain_bounds(float(count), period).items():
             value = float(getattr(g, name))
             if not low <= value <= high:
                 raise ValueError(
-                    f"{joint}.{name} must be within [{low:g}, {high:g}] (hydro.safety.gain_bounds: "
+                    f"{joint}.{name} must be within [{low:g}, {high:g}] (hydro.control.gains.gain_bounds: "
                     f"{gain_rule(name)}), got {value:g}"
                 )
 
@@ -225,7 +234,7 @@ class NpiController(Node):
             integral, fired = state[:, S_INTEGRAL].copy(), state[:, S_N_FIRED].copy()
             return u, sp.theta - q, controllers.velocity_estimate, integral, fired
 
-        # while a stop holds: the command in force, the controllers' state untouched (hydro.safety.Freeze);
+        # while a stop holds: the command in force, the controllers' state untouched (hydro.safety.hold);
         # while the driver says its valves are closed before any command applied: a trial step, the state
         # untouched — the arm's joints against the held set-point, whose first applied command opens them
         if self.freeze.held_unpowered(t_ns):

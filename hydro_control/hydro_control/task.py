@@ -43,7 +43,7 @@ from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, StampClock, sample_ti
 from hydro.control.setpoints import INPUTS, Benchmark, benchmark
 from hydro.impedance.force_axis import AXIS, SIGN, tool_state
 from hydro.plant import load_params
-from hydro.safety import Freeze, HoldClock
+from hydro.safety.hold import Freeze, HoldClock
 from hydro.scenario.profiles import (
     FORCE_PROFILES,
     POSITION_PROFILES,

@@ -2,11 +2,11 @@
 
 Publishes ``joint_states``, ``force_torque_sensor_broadcaster/wrench``, ``actuator_states``,
 ``diagnostics``, ``safety_state`` (on change; and ``/clock`` in lockstep); subscribes to ``valve_command``
-(from one publisher at a time: ``hydro.safety.Commander``) and ``estop`` (from publishers of any QoS: one
-reliable and one best-effort reader; per publisher: ``hydro.safety.EStopSources``), each message with the
-GID of its publisher (``hydro_bringup.attributed``); serves ``estop_reset`` (refused while the cause of the
-stop is still there). The safety limits are read-only parameters, bounded at start
-(``hydro.safety.LIMITS``).
+(from one publisher at a time: ``hydro.safety.valves.Commander``) and ``estop`` (from publishers of any QoS:
+one reliable and one best-effort reader; per publisher: ``hydro.safety.valves.EStopSources``), each message
+with the GID of its publisher (``hydro_bringup.attributed``); serves ``estop_reset`` (refused while the
+cause of the stop is still there). The safety limits are read-only parameters, bounded at start
+(``hydro.safety.limits.LIMITS``).
 
 Clock modes:
 
@@ -18,7 +18,7 @@ Clock modes:
   seconds (a late-joining node still gets it), and after ``stall_timeout`` the stall is reported on
   ``diagnostics``. Runs are deterministic and as fast as the graph allows.
 
-All physics is ``hydro.plant``; the valve-side safety rules are ``hydro.safety``.
+All physics is ``hydro.plant``; the valve-side safety rules are ``hydro.safety.valves``.
 """
 
 from __future__ import annotations
@@ -65,7 +65,8 @@ from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, sample_at, sample_ind
 from hydro.base.stalls import write_chain_times
 from hydro.base.timing import step_timing, timing_values, write_step_times
 from hydro.plant import Plant, load_params
-from hydro.safety import LIMITS, CommandAges, Safety, SafetyConfig, SafetyStatus, config_from
+from hydro.safety.limits import LIMITS, SafetyConfig, config_from
+from hydro.safety.valves import CommandAges, Safety, SafetyStatus
 from hydro.scenario.events import events_from_json
 
 #: The ``hardware_id`` of every status the driver sends on ``diagnostics``.
@@ -82,7 +83,7 @@ CHAIN_TIMES_MAX = 400_000  # samples the chain-times file can hold (33 min at 5 
 #: Foreign commands are reported on diagnostics at most this often [s, wall] (a WARN status out of turn).
 FOREIGN_REPORT_S = 1.0
 #: How often the driver looks up the e-stop's publishers in the graph [s, wall]: a source gone from it no
-#: longer blocks the reset (hydro.safety.EStopSources.present).
+#: longer blocks the reset (hydro.safety.valves.EStopSources.present).
 ESTOP_GRAPH_S = 0.5
 
 #: The e-stop readers: any publisher must reach the driver. A best-effort reader matches every publisher
@@ -96,7 +97,7 @@ ESTOP_QOS = (
 
 
 def _limit_param(name: str) -> Param:
-    """A safety limit of ``hydro.safety.LIMITS`` as a read-only parameter (bounded at start)."""
+    """A safety limit of ``hydro.safety.limits.LIMITS`` as a read-only parameter (bounded at start)."""
     limit = LIMITS[name]
     text = f"{limit.why} [{limit.unit}] (read-only: a safety limit cannot be changed while running)"
     return Param(name, limit.default, text, (limit.low, limit.high), read_only=True)

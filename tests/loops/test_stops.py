@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from hydro.loops.stops import StopInput, contact_lost, force_band, run_with_stops
-from hydro.safety import SafetyConfig
+from hydro.safety.limits import SafetyConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 DURATION = 24.0

@@ -352,8 +352,8 @@ def test_safety_state_says_whether_the_valves_apply_commands(realtime: DriverPro
     """``valves_closed`` is false while the driver applies commands and true once its watchdog has closed
     them; the first check that commands, so the first command after the driver's start is the one whose
     state is checked. The controllers hold while the valves are closed without a stop (no command applied
-    yet, hydro.safety.Freeze.holds_at): a driver that applied commands but still said closed (the reference
-    driver did, until it published the change of its first command) would leave them held, the NPI
+    yet, hydro.safety.hold.Freeze.holds_at): a driver that applied commands but still said closed (the
+    reference driver did, until it published the change of its first command) would leave them held, the NPI
     answering with trial steps towards the held set-point."""
     held = [0.0, 0.4, 0.0]
     _command_until(

@@ -331,7 +331,7 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     # the modifier held its reference while nothing was commanded: one value from its first "held
     # unpowered" status on (stamped with the last sample it had answered; a node can hear samples before
     # the driver's state, and steps on them) through the stamp of the driver's state that says its valves
-    # apply commands (in force from the sample after it: hydro.safety.Freeze.in_force)
+    # apply commands (in force from the sample after it: hydro.safety.hold.Freeze.in_force)
     modifier = next(iter(controllers - {"task", "impedance_filter"}))
     holding_from = min(
         t for n, warn, m, t in list(probe.holds) if n == modifier and warn and "held unpowered" in m

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hydro.safety import CommandAges, Commander, Safety, SafetyConfig
+from hydro.safety.limits import SafetyConfig
+from hydro.safety.valves import CommandAges, Commander, Safety
 
 NPI, ROGUE, BUTTON, OTHER = (bytes([i]) * 16 for i in (1, 2, 3, 4))
 WATCHDOG = 0.05  # s, the driver's default watchdog_timeout: the claim's silence

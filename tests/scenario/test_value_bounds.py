@@ -13,13 +13,8 @@ import yaml
 
 from hydro.cli import main
 from hydro.modifiers.registry import default_parameters, make_modifier
-from hydro.plant.params import DEFAULT_PATH, load_params
-from hydro.safety import (
-    ENCODER_RESOLUTION_RANGE,
-    EXTENSION_STROKE_M,
-    SENSOR_RANGE_N,
-    check_encoder_resolution,
-)
+from hydro.plant.params import DEFAULT_PATH, ENCODER_RESOLUTION_RANGE, load_params
+from hydro.safety.limits import EXTENSION_STROKE_M, SENSOR_RANGE_N, check_encoder_resolution
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

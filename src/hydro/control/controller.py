@@ -206,7 +206,7 @@ class JointControllers:
     def trial(self) -> Iterator[None]:
         """Steps inside run as usual and are then undone: the state (integrals, augmentations, velocity
         history) is as before on leaving. The joint controllers' answer while the driver applies no command
-        yet (``hydro.safety.Freeze.held_unpowered``): the voltages a step would give now, with nothing
+        yet (``hydro.safety.hold.Freeze.held_unpowered``): the voltages a step would give now, with nothing
         integrated against an arm that cannot move."""
         kept = self.snapshot()
         try:
@@ -219,7 +219,7 @@ class JointControllers:
         return self.state.copy()
 
     def restore(self, kept: np.ndarray) -> None:
-        """The state as it was at :meth:`snapshot` (``hydro.safety.Freeze`` undoing steps)."""
+        """The state as it was at :meth:`snapshot` (``hydro.safety.hold.Freeze`` undoing steps)."""
         self.state[:] = kept
 
     @property

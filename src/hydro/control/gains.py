@@ -1,7 +1,9 @@
-"""Controller gains: the packaged ``gains.yaml`` read, validated and converted to SI.
+"""Controller gains: the packaged ``gains.yaml`` read, validated and converted to SI, and their bounds.
 
 The thesis prints its gains without units; the header of ``gains.yaml`` says in which units they are read
 and why. Here every value becomes SI (angles in rad, velocities in rad/s, α in (rad/s)², k_a in s²).
+A controller's gains are bounded by physics at start (:func:`gain_bounds`) and retuned while running only
+within :data:`RETUNE_FACTOR` of their start value (:func:`check_retune`).
 """
 
 from __future__ import annotations
@@ -180,3 +182,58 @@ def law_id(law: str) -> int:
 def gains_vector(gains: Gains) -> np.ndarray:
     """The gains as the float64 vector the kernels read (order of :data:`GAIN_NAMES`)."""
     return np.array([getattr(gains, name) for name in GAIN_NAMES], dtype=np.float64)
+
+
+#: A running controller's gain may be retuned within this factor of the value it started with (either
+#: way); a gain that started at 0 (a term switched off) stays 0. Larger changes need a restart, which
+#: applies the start-up bounds (:func:`gain_bounds`): nobody on the domain can loosen a controller to an
+#: absurd value at run time (k_p = 1e12 was accepted).
+RETUNE_FACTOR = 4.0
+
+
+def check_retune(name: str, start: float, value: float, factor: float = RETUNE_FACTOR) -> None:
+    """ValueError unless ``value`` is within ``factor`` of ``start`` (both ways; 0 stays 0)."""
+    start, value = float(start), float(value)
+    if value == start:
+        return
+    if start == 0.0:
+        raise ValueError(f"{name} started at 0 (switched off) and stays 0 while running, got {value:g}")
+    low, high = sorted((start / factor, start * factor))
+    if not (math.isfinite(value) and low <= value <= high):
+        raise ValueError(
+            f"{name} may be retuned at run time within {factor:g}x of its start value {start:g}: "
+            f"[{low:g}, {high:g}], got {value:g} (restart the node for more)"
+        )
+
+
+def gain_bounds(
+    resolution: float, period: float, u_max: float | None = None
+) -> dict[str, tuple[float, float]]:
+    """Physical upper bounds of a joint's position-control gains (``hydro.control.gains.Gains`` names).
+
+    - k_p ≤ u_max / one encoder count: above it a single count of error saturates the valve, the loop is
+      bang-bang (joint 2: 3 V / 0.028° = 6139 V/rad; the thesis runs 950-1200);
+    - k_i, k_i_pi ≤ u_max / (one count · one period): above it one count of error held for one period swings
+      the integral term over the valve's whole range (joint 2 at 2 ms: 3.1e6; the thesis runs 38 000);
+    - voltages ≤ u_max.
+
+    ``u_max`` defaults to the packaged plant's valves' (:func:`valve_range`); :func:`gain_rule` says each
+    rule in words.
+    """
+    u_max = valve_range() if u_max is None else u_max
+    count = float(resolution)
+    return {
+        "k_p": (0.0, u_max / count),
+        "k_i": (0.0, u_max / (count * period)),
+        "k_i_pi": (0.0, u_max / (count * period)),
+        **{name: (0.0, u_max) for name in ("u_lower", "u_upper", "u_min", "u_0", "u_sat")},
+    }
+
+
+def gain_rule(name: str, u_max: float | None = None) -> str:
+    """The physical rule behind :func:`gain_bounds`' bound of gain ``name``, in words."""
+    u_max = valve_range() if u_max is None else u_max
+    per_period = f"one encoder count of error over one control period may move the output at most {u_max:g} V"
+    rules = {"k_p": f"one encoder count of error may ask for at most {u_max:g} V", "k_i": per_period,
+             "k_i_pi": per_period}  # fmt: skip
+    return rules.get(name, f"at most the valves' rated {u_max:g} V")

@@ -21,7 +21,7 @@ overshoot and hunting (half peak-to-peak over the final window, less the noise a
 Default weights w = (1 s/s, 0.1 s/%, 0.2 s/%): 10 % overshoot costs as much as 1 s of settling, ±5 % hunting
 as 1 s. A trial's value is the worst J over its cases. Hard constraints, each case: no loss of contact after
 first contact, no divergence, a start the plant accepts, and no force above ``--force-limit`` (default the
-driver's safety stop, ``hydro.safety.SafetyConfig.force_limit`` = 2500 N: above it the graph latches a
+driver's safety stop, ``hydro.safety.limits.SafetyConfig.force_limit`` = 2500 N: above it the graph latches a
 stop) after f first reached f_r (a penetrated start begins above the set-point by the plate, not by the
 controller). A trial that breaks any scores 1000 per broken case plus its worst J, above every feasible one.
 """
@@ -36,7 +36,7 @@ from typing import Any
 from hydro.design.batch import Row
 from hydro.design.grid import MapSpec, default_spec, parse_grid, parse_starts
 from hydro.modifiers.registry import default_parameters, parameter_entries
-from hydro.safety import SafetyConfig
+from hydro.safety.limits import SafetyConfig
 
 DEFAULT_WEIGHTS = (1.0, 0.1, 0.2)
 VIOLATION_COST = 1000.0

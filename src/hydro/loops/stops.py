@@ -1,10 +1,11 @@
 """A scenario in process with the driver's safety layer and scripted stops: e-stop, release, reset, lost
 commands (the watchdog), the force limit.
 
-The blocks are the ones of the graph: :class:`hydro.safety.Safety` decides what reaches the valves (as the
-driver node), :class:`hydro.safety.Freeze` keeps the impedance controller (modifier + filter) and the joint
-controllers at the values in force while a stop holds, and :class:`hydro.safety.HoldClock` stops the task's
-profiles meanwhile (as the controller and task nodes). One control period k, t_k = k·T:
+The blocks are the ones of the graph: :class:`hydro.safety.valves.Safety` decides what reaches the valves
+(as the driver node), :class:`hydro.safety.hold.Freeze` keeps the impedance controller (modifier + filter)
+and the joint controllers at the values in force while a stop holds, and
+:class:`hydro.safety.hold.HoldClock` stops the task's profiles meanwhile (as the controller and task nodes).
+One control period k, t_k = k·T:
 
 1. the controllers learn the safety state the last period ended with (the driver publishes
    ``safety_state`` at the sample boundary, before sample k goes out);
@@ -34,7 +35,9 @@ import numpy as np
 from hydro.control.laws import S_INTEGRAL
 from hydro.loops.build import build
 from hydro.plant.kinematics import forward_kinematics
-from hydro.safety import Freeze, HoldClock, Safety, SafetyConfig
+from hydro.safety.hold import Freeze, HoldClock
+from hydro.safety.limits import SafetyConfig
+from hydro.safety.valves import Safety
 from hydro.scenario.metrics import ForceSeries
 from hydro.scenario.spec import Scenario
 from hydro.scenario.wiring import Wiring, resolve

@@ -14,7 +14,7 @@ from numba import njit
 from hydro.base import checks
 from hydro.estimation.online_estimation import seraji_colbaugh_update
 from hydro.modifiers.base import INDIRECT_ADAPTIVE, K_E_HAT, X_E_HAT, Modifier
-from hydro.safety import check_adaptation_rate
+from hydro.safety.limits import check_adaptation_rate
 
 #: Kernel layout: parameters [γ1, γ2, T, k̂⁻, k̂⁺, x̂⁻, x̂⁺]; state: the estimates in the shared slots.
 P_GAMMA_1, P_GAMMA_2, P_PERIOD, P_K_LOW, P_K_HIGH, P_X_LOW, P_X_HIGH = range(7)

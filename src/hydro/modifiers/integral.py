@@ -24,7 +24,7 @@ from numba import njit
 
 from hydro.base import checks
 from hydro.modifiers.base import INTEGRAL, OWN, Modifier
-from hydro.safety import check_reference_rate_gain
+from hydro.safety.limits import check_reference_rate_gain
 
 #: Kernel layout: parameters [Γ, T, α (rate-varying) or 0 (plain)], state [.., x_r(0), Δx_r].
 P_GAMMA, P_PERIOD, P_ALPHA = 0, 1, 2

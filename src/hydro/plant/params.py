@@ -18,17 +18,21 @@ from typing import Any
 import numpy as np
 
 from hydro.base import checks
-from hydro.plant.dynamics import LINK_FIELDS
-from hydro.safety import ENCODER_RESOLUTION_RANGE
+from hydro.plant.pseudo_inertia import LINK_FIELDS
 
 DEFAULT_PATH = Path(__file__).with_name("unimate.yaml")
 
 JOINTS = ("joint_1", "joint_2", "joint_3")
 LINKS = ("link_1", "link_2", "link_3")
+#: An encoder's resolution [rad or m]: at least 1e-9 — finer than any encoder (a 32-bit count per
+#: revolution is 1.5e-9 rad; a 1 nm linear scale) and the gain bounds divide by it (1e-300 accepted a
+#: k_p of 3e300 V/rad) — and at most 1e-2: one count of 0.57° or 1 cm cannot resolve the thesis's 0.05°
+#: steady-state target (the Unimate's are 4.9e-4 rad and 1.05e-4 m).
+ENCODER_RESOLUTION_RANGE = (1e-9, 1e-2)
 
 Rule = Callable[[float], bool]
 _POS: tuple[str, Rule] = ("> 0", lambda v: v > 0.0)
-#: hydro.safety.ENCODER_RESOLUTION_RANGE, with its reason
+#: :data:`ENCODER_RESOLUTION_RANGE`, with its reason
 _ENCODER: tuple[str, Rule] = (
     f"in [{ENCODER_RESOLUTION_RANGE[0]:g}, {ENCODER_RESOLUTION_RANGE[1]:g}] (finer than any encoder is a "
     "unit mistake and the gain bounds divide by it; coarser cannot resolve the thesis's 0.05°)",

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hydro.base.clock import sample_time
-from hydro.safety import check_force_setpoint
+from hydro.safety.limits import check_force_setpoint
 
 FORCE_PROFILES: tuple[str, ...] = ("constant", "step", "sine")
 POSITION_PROFILES: tuple[str, ...] = ("hold", "fixed", "circle")
@@ -69,7 +69,7 @@ def force_peak(profile: ForceProfile) -> float:
 
 def check_force_profile(profile: ForceProfile, prefix: str) -> ForceProfile:
     """The profile, refused (ValueError naming ``<prefix>value``) when its largest set-point is beyond the
-    force sensor's range (:func:`hydro.safety.check_force_setpoint`)."""
+    force sensor's range (:func:`hydro.safety.limits.check_force_setpoint`)."""
     key = f"{prefix}value" if profile.kind == "constant" else f"{prefix}value + {prefix}amplitude"
     check_force_setpoint(key, force_peak(profile))
     return profile

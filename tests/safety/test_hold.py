@@ -1,140 +1,17 @@
-"""The driver's safety layer and the controllers' hold (hydro.safety), without ROS."""
+"""The controllers' hold while a stop holds (hydro.safety.hold), without ROS."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-import pytest
 
 from hydro.base.clock import CONTROL_PERIOD
-from hydro.safety import (
-    CAUSES,
-    LIMITS,
-    RETUNE_FACTOR,
-    CommandAges,
-    Freeze,
-    HoldClock,
-    Safety,
-    SafetyConfig,
-    check_retune,
-    gain_bounds,
-)
+from hydro.safety.hold import Freeze, HoldClock
 
 T = CONTROL_PERIOD
-U = np.array([0.5, -1.0, 4.0])
-
-
-def test_limits_are_bounded_at_start_and_the_loosened_values_of_the_issue_refused() -> None:
-    for name, value in (("watchdog_timeout", 10.0), ("force_limit", 1e5), ("u_max", 5.0)):
-        with pytest.raises(ValueError, match=name):
-            SafetyConfig(**{name: value})
-    with pytest.raises(ValueError, match="two control periods"):
-        SafetyConfig(watchdog_timeout=0.004).with_period(T)
-    for limit in LIMITS.values():  # every default within its own bounds
-        assert limit.low <= limit.default <= limit.high
-
-
-def test_commands_are_saturated_at_the_voltage_limit() -> None:
-    safety = Safety(SafetyConfig(u_max=2.0))
-    safety.command(U, 0.0)
-    assert safety.applied(0.0, 0.0).tolist() == [0.5, -1.0, 2.0]
-    assert safety.state.saturated.tolist() == [False, False, True]
-
-
-def test_the_watchdog_runs_on_the_loop_clock_and_a_fresh_command_reopens() -> None:
-    safety = Safety(SafetyConfig(watchdog_timeout=0.05))
-    assert not safety.applied(0.0, 0.0).any() and safety.status().cause == "no_command"
-    assert not safety.status().hold  # nothing to hold before the first command
-    safety.command(U, 1.0)
-    assert safety.applied(1.049, 0.0).any()  # 49 ms old: still fresh
-    assert not safety.applied(1.0501, 0.0).any()  # older: closed
-    status = safety.status()
-    assert status.cause == "watchdog" and status.hold and status.valves_closed and not status.latched
-    assert safety.state.watchdog_trips == 1
-    safety.command(U, 1.2)
-    assert safety.applied(1.2, 0.0).any() and not safety.status().hold
-
-
-def test_a_command_repeating_its_last_sample_is_applied_but_does_not_feed_the_watchdog() -> None:
-    """The NPI repeats 0 V stamped with its last answered sample while its inputs are stale: the valves
-    stay closed through the watchdog instead of the state flickering between hold and running."""
-    safety = Safety(SafetyConfig(watchdog_timeout=0.05))
-    safety.command(U, 1.0)
-    for now in np.arange(1.01, 1.2, 0.01):  # a repeat every 10 ms, none fresh
-        safety.command(np.zeros(3), float(now), fresh=False)
-        applied = safety.applied(float(now), 0.0)
-        assert not applied.any()  # the repeat's 0 V, then the watchdog's
-        assert safety.status().hold == (now - 1.0 > 0.05), now  # tripped 50 ms after the last fresh one
-    assert safety.state.watchdog_trips == 1  # one trip, no flicker
-    safety.command(U, 1.2)  # a fresh command reopens
-    assert safety.applied(1.2, 0.0).any() and not safety.status().hold
-
-
-def test_force_above_the_limit_latches_and_a_reset_is_refused_while_it_lasts() -> None:
-    safety = Safety(SafetyConfig(force_limit=2500.0))
-    safety.command(U, 0.0)
-    assert not safety.applied(0.0, 2501.0).any()
-    assert safety.status().cause == "force_limit" and safety.status().latched
-    safety.command(U, 0.001)
-    assert not safety.applied(0.001, 2400.0).any()  # latched: a lower force does not reopen
-    safety.applied(0.002, 2600.0)
-    cleared, message = safety.reset(0.002)
-    assert not cleared and "2600 N is still above the limit 2500 N" in message
-    safety.applied(0.003, 2000.0)
-    assert safety.reset(0.003)[0]
-    safety.command(U, 0.003)
-    assert safety.applied(0.003, 2000.0).any()
-
-
-def test_estop_reset_is_refused_while_the_input_is_asserted() -> None:
-    safety = Safety(SafetyConfig())
-    safety.estop_input(True, 0.0)
-    assert safety.status().cause == "estop" and safety.status().estop_asserted
-    cleared, message = safety.reset(0.1)
-    assert not cleared and "still asserted" in message
-    safety.estop_input(False, 0.2)
-    assert safety.status().latched  # releasing the button does not un-latch
-    assert safety.reset(0.3) == (True, "cleared: e-stop input")
-
-
-def test_heartbeat_mode_latches_when_the_input_goes_silent_and_before_it_is_heard() -> None:
-    safety = Safety(SafetyConfig(estop_heartbeat=0.05), now=0.0)
-    assert safety.status().cause == "estop_heartbeat"  # fail closed until the button is heard
-    assert "silent" in safety.reset(0.01)[1]
-    safety.estop_input(False, 0.02)
-    assert safety.reset(0.03)[0]
-    safety.command(U, 0.04)
-    assert safety.applied(0.06, 0.0).any()  # heard 40 ms ago: alive
-    safety.command(U, 0.075)
-    assert not safety.applied(0.08, 0.0).any()  # 60 ms of silence
-    assert safety.status().cause == "estop_heartbeat" and "heartbeat lost" in safety.status().reason
-    assert "silent" in safety.reset(0.08)[1]
-    safety.estop_input(True, 0.09)  # a press within the last period refuses a reset too
-    safety.estop_input(False, 0.1)
-    assert "said true within" in safety.reset(0.11)[1]
-    safety.estop_input(False, 0.14)
-    assert safety.reset(0.15)[0]
-
-
-def test_realtime_commands_older_than_the_age_or_stamped_ahead_are_refused_and_counted() -> None:
-    ages = CommandAges(max_age=0.02, period=T)
-    assert "no sample" in ages.check(0, 0.0)
-    for k in range(100):
-        ages.published(k * 2_000_000, 10.0 + k * T)
-    now = 10.0 + 99 * T + 0.001
-    assert ages.check(99 * 2_000_000, now) == ""  # the newest sample, 1 ms ago
-    assert ages.check(95 * 2_000_000, now) == ""  # 9 ms ago
-    assert "published 21.0 ms ago" in ages.check(89 * 2_000_000, now)
-    hour_old = 99 * 2_000_000 - 3600 * 1_000_000_000
-    assert "before the samples kept" in ages.check(hour_old, now)
-    year_2100 = (2100 - 1970) * 365 * 86_400 * 1_000_000_000
-    assert "ahead of the newest sample" in ages.check(year_2100, now)
-    assert (ages.refused_old, ages.refused_future) == (2, 2)
 
 
 def test_a_frozen_block_answers_with_the_output_in_force_and_steps_on_after_the_hold() -> None:
-    from hydro.safety import SafetyStatus
+    from hydro.safety.valves import SafetyStatus
 
     freeze: Freeze[int] = Freeze()
     calls = []
@@ -154,7 +31,8 @@ def test_a_block_holds_while_the_valves_stay_closed_before_any_command_after_the
     """Realtime: the driver's samples run on while no command is applied; a block steps for the first
     CLOSED_HOLD_AFTER_SAMPLES periods after the state's stamp (in lockstep no later sample exists before
     the first command), then holds until the valves open; a hold holds from its first sample."""
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+    from hydro.safety.hold import CLOSED_HOLD_AFTER_SAMPLES
+    from hydro.safety.valves import SafetyStatus
 
     period = 2_000_000
     freeze: Freeze[int] = Freeze(period)
@@ -188,7 +66,8 @@ def test_a_state_is_in_force_from_the_sample_after_its_stamp() -> None:
     """A state stamped t_k governs samples after t_k; a block behind the driver that answers t_k or older
     after hearing it answers them under the state before (a realtime modifier stepped sample t_k - T on
     hearing the 'valves apply commands' state stamped t_k: two samples ahead of the arm)."""
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+    from hydro.safety.hold import CLOSED_HOLD_AFTER_SAMPLES
+    from hydro.safety.valves import SafetyStatus
 
     period = 5_000_000
     freeze: Freeze[int] = Freeze(period)
@@ -213,7 +92,8 @@ def test_the_joint_controllers_answer_unpowered_samples_with_a_trial_step_that_i
     (JointControllers.trial) gives a step's voltages and leaves the integrals as they were, however many."""
     from hydro.control.controller import JointControllers
     from hydro.control.gains import load_gains
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+    from hydro.safety.hold import CLOSED_HOLD_AFTER_SAMPLES
+    from hydro.safety.valves import SafetyStatus
 
     period = 5_000_000
     freeze: Freeze[int] = Freeze(period)
@@ -244,7 +124,8 @@ def test_steps_before_the_first_state_are_undone_when_it_says_no_command_was_app
     """A late node can hear samples before the driver's transient-local state: its steps for samples the
     first state (no command applied yet) holds are undone, state and output; steps the state does not
     hold (lockstep's t_0 within the margin), or any before a state that says commands apply, stay."""
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, UNHEARD_KEPT, SafetyStatus
+    from hydro.safety.hold import CLOSED_HOLD_AFTER_SAMPLES, UNHEARD_KEPT
+    from hydro.safety.valves import SafetyStatus
 
     period = 5_000_000
     margin = CLOSED_HOLD_AFTER_SAMPLES
@@ -294,7 +175,8 @@ def test_steps_before_the_first_state_are_undone_when_it_says_no_command_was_app
 def test_a_block_says_on_diagnostics_whether_and_why_it_holds() -> None:
     """Freeze.report, the controllers' ``<node>: hold`` status: holding exactly when the block answers
     from its hold (a stop; unpowered valves after the margin), with the driver's reason."""
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
+    from hydro.safety.hold import CLOSED_HOLD_AFTER_SAMPLES
+    from hydro.safety.valves import SafetyStatus
 
     period = 2_000_000
     freeze: Freeze[int] = Freeze(period)
@@ -321,28 +203,3 @@ def test_the_task_clock_stands_still_while_held_and_repeats_a_sample_identically
     seen = [clock.index(k, holding=3 <= k < 6) for k in range(10)]
     assert seen == [0, 1, 2, 2, 2, 2, 3, 4, 5, 6]
     assert clock.index(8, holding=True) == 5  # a re-sent sample gets the index it had
-
-
-def test_gains_are_bounded_by_the_encoder_and_retuned_only_within_a_factor() -> None:
-    count = math.radians(0.028)  # joint 2's encoder count
-    bounds = gain_bounds(count, T)
-    assert bounds["k_p"][1] == pytest.approx(3.0 / count)  # 6139 V/rad
-    assert 950.0 <= bounds["k_p"][1] < 1e12  # the thesis's value inside, the issue's 1e12 out
-    assert 38_000.0 <= bounds["k_i"][1] < 1e12
-    check_retune("k_p", 950.0, 950.0 * RETUNE_FACTOR)
-    with pytest.raises(ValueError, match="within 4x of its start value 950"):
-        check_retune("k_p", 950.0, 950.0 * RETUNE_FACTOR * 1.01)
-    with pytest.raises(ValueError, match="stays 0"):
-        check_retune("k_a", 0.0, 1.0)
-
-
-def test_the_causes_match_the_message_constants() -> None:
-    from pathlib import Path
-
-    msg = (Path(__file__).resolve().parents[2] / "hydro_msgs" / "msg" / "SafetyState.msg").read_text()
-    constants = [
-        line.split("=")[0].split()[-1] for line in msg.splitlines() if line.startswith("uint8 CAUSE_")
-    ]
-    values = [int(line.split("=")[1]) for line in msg.splitlines() if line.startswith("uint8 CAUSE_")]
-    assert values == list(range(len(CAUSES)))
-    assert [c.removeprefix("CAUSE_").lower() for c in constants] == [c or "none" for c in CAUSES]
