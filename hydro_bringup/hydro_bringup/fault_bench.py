@@ -30,7 +30,7 @@ safety state):
   until it is heard again;
 - ``watchdog``: trip time at the default ``watchdog_timeout``, and spurious trips and stalls of a healthy
   graph over ``spurious_s`` (10 min by default) with the longest stall and its cause
-  (:mod:`hydro.graph.stalls`), and that graph's hunting band (max |f − f_r| from the settling on).
+  (:mod:`hydro.bench.stall_analysis`), and that graph's hunting band (max |f − f_r| from the settling on).
 
 "handled" is each case's pass/fail against its rule (the rules of a reset and of a recorder kill:
 :mod:`hydro.bench.faults`). The cases (:mod:`hydro_bringup.fault_cases`) talk to the graph through a

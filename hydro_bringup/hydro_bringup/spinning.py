@@ -123,14 +123,14 @@ def _declare_stall_report(node: Node) -> bool:
     descriptor = ParameterDescriptor(
         description="record the moments this node's thread did not serve its inputs (garbage collections, "
         "callbacks and waits for a CPU over 2 ms) and log them on exit as [hydro-stall] lines "
-        "(hydro.graph.stalls; the realtime graph and its benchmark turn it on)",
+        "(hydro.bench.stall_analysis; the realtime graph and its benchmark turn it on)",
         read_only=True,
     )
     return bool(declare(node, STALL_REPORT, False, descriptor))
 
 
 class StallMonitor:
-    """Records when the spinning thread did not serve its inputs (:mod:`hydro.graph.stalls`): garbage
+    """Records when the spinning thread did not serve its inputs (:mod:`hydro.bench.stall_analysis`): garbage
     collections, spins that used more than 2 ms of CPU, and waits for a CPU while runnable (the kernel's
     run delay of this thread). Costs a few microseconds per spin; off unless ``stall_report`` is set."""
 

@@ -188,7 +188,7 @@ class ModifierNode(Node):
         """One tick on a scratch copy at the middle of the joint ranges: the first call of each compiled
         kernel (tool state, Jacobian) loads it — 0.3-0.6 s on this machine, which landed on the run's first
         sample: a realtime chain at 5 ms then went ~60 periods without a command (the "stall" of
-        ``hydro bench graph``, measured on the driver's clock with hydro.graph.stalls)."""
+        ``hydro bench graph``, measured on the driver's clock with hydro.bench.stall_analysis)."""
         scratch = copy.deepcopy(self.modifier)
         assert scratch is not None
         plant = load_params(None)

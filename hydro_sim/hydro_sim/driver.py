@@ -213,7 +213,8 @@ class Driver(Node):
                 "",
                 "CSV the driver writes when the scenario completes or the node stops: each sample k with the "
                 "CLOCK_MONOTONIC times [ns] it went out and its first accepted command arrived (-1: none) — "
-                "the chain's latency and stalls on the driver's clock (hydro.graph.stalls; '' = none)",
+                "the chain's latency and stalls on the driver's clock (hydro.bench.stall_analysis; "
+                "'' = none)",
                 read_only=True,
             ),
             Param(

@@ -6,7 +6,7 @@
   its inputs (a garbage collection, a callback that ran long, a wait for a CPU), logged on exit as
   ``[hydro-stall]`` lines.
 
-The nodes write these records; :mod:`hydro.graph.stalls` reads and analyses them.
+The nodes write these records; :mod:`hydro.bench.stall_analysis` reads and analyses them.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 #: Node events shorter than this are not recorded [ns] (a period is 2-5 ms).
 EVENT_THRESHOLD_NS = 2_000_000
 STALL_TAG = "[hydro-stall]"
-KINDS = ("gc", "callback", "cpu_wait", "host")  #: host: hydro.graph.hostprobe
+KINDS = ("gc", "callback", "cpu_wait", "host")  #: host: hydro.bench.hostprobe
 
 _LINE = re.compile(re.escape(STALL_TAG) + r" kind=(\w+) start_ns=(\d+) duration_ms=([0-9.]+) detail=(.*)$")
 

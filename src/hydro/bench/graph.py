@@ -37,10 +37,10 @@ from hydro.base.timing import (
     step_timing,
     timing_from_values,
 )
+from hydro.bench.hostprobe import HostProbes
+from hydro.bench.stall_analysis import stall_report
 from hydro.graph.compose import REALTIME_PRIORITY
-from hydro.graph.hostprobe import HostProbes
 from hydro.graph.run import run_graph
-from hydro.graph.stalls import stall_report
 from hydro.scenario.spec import load_scenario
 
 #: Name of the driver's own status in its ``diagnostics`` (hydro_sim/driver.py).
@@ -241,9 +241,9 @@ def bench_graph(
 def realtime_run(scenario: Path, seconds: float, period: float, folder: Path) -> dict[str, Any]:
     """One realtime run of ``seconds`` at ``period``: rate and chain latency as the recorder saw them
     (:func:`chain_timing`), and on the driver's own clock the chain's latency, missed periods and stalls
-    with what the nodes were doing meanwhile (:func:`hydro.graph.stalls.stall_report`), with the host's
-    load and CPU steal over the run, and the moments a CPU ran none of the machine's threads
-    (:mod:`hydro.graph.hostprobe`: ``host_probes``, and ``host cpuN`` among the stalls' causes)."""
+    with what the nodes were doing meanwhile (:func:`hydro.bench.stall_analysis.stall_report`), with the
+    host's load and CPU steal over the run, and the moments a CPU ran none of the machine's threads
+    (:mod:`hydro.bench.hostprobe`: ``host_probes``, and ``host cpuN`` among the stalls' causes)."""
     copy = _scenario_copy(scenario, seconds, folder, period)
     chain_times = folder / f"realtime-{seconds:g}s.chain.csv"
     with StealSampler() as sampler, HostProbes(folder) as probes:

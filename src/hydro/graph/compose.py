@@ -42,11 +42,11 @@ REALTIME_PRIORITY = 20
 #: How far below the chain the task runs at SCHED_FIFO in realtime mode (when the chain does): above every
 #: normal process, so a loaded machine cannot starve it — at normal scheduling it waited up to 0.8 s for a
 #: CPU under the test suite's busy loops, and the realtime chain, which needs its reference for every
-#: sample, stalled with it (hydro.graph.stalls: 134 stalls over 10 ms in 60 s, the longest 988 ms, every one
-#: during a wait of the task) — and below the chain, so it never takes the CPU the next hop needs. In
-#: lockstep it stays normal: there a late task only slows the chain, and with the chain flat out at FIFO a
-#: FIFO task left too little of the second core for a node starting next to the graph (the modifier swap
-#: test's new modifier did not get through its start-up in 60 s).
+#: sample, stalled with it (hydro.bench.stall_analysis: 134 stalls over 10 ms in 60 s, the longest 988 ms,
+#: every one during a wait of the task) — and below the chain, so it never takes the CPU the next hop
+#: needs. In lockstep it stays normal: there a late task only slows the chain, and with the chain flat out
+#: at FIFO a FIFO task left too little of the second core for a node starting next to the graph (the
+#: modifier swap test's new modifier did not get through its start-up in 60 s).
 TASK_PRIORITY_BELOW = 10
 #: How far above the chain every node's middleware threads run at SCHED_FIFO (their ``middleware_priority``;
 #: when the chain does), the recorder's and the task's included. Two lockstep graphs flat out at FIFO take
@@ -151,7 +151,8 @@ def graph_for(
     period, a2 = w.period, w.params.a2
     plant_file = "" if w.plant_file is None else str(w.plant_file)
     common: dict[str, Any] = {"control_period": period}
-    # realtime: every node records when it did not serve its inputs (hydro.graph.stalls), for the benchmark
+    # realtime: every node records when it did not serve its inputs (for hydro.bench.stall_analysis and
+    # the benchmark)
     chain = {"realtime_priority": int(realtime_priority), "stall_report": mode == "realtime"}
     common["middleware_priority"] = middleware_priority(realtime_priority)  # the task's too
 

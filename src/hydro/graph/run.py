@@ -88,7 +88,7 @@ def run_graph(
     ``step_times``: CSV the driver writes its step times to (its ``step_times_file``; default: none).
     ``driver_parameters``: more parameters of the driver node (e.g. ``ack_window``).
     ``chain_times``: CSV the driver writes per sample when it went out and was answered (its
-    ``chain_times_file``, :mod:`hydro.graph.stalls`; default: none).
+    ``chain_times_file``, :mod:`hydro.bench.stall_analysis`; default: none).
     ``driver``: ``sim`` (hydro_sim, started here) or ``external`` (no driver started: the run waits up to
     ``driver_timeout`` wall seconds for one and lasts the scenario's duration from its first sample;
     :mod:`hydro.graph.external`; ``encoder_resolution``: the driver's, for the NPI controller).

@@ -1,4 +1,4 @@
-"""Stall analysis of a realtime chain (hydro.base.stalls, hydro.graph.stalls) on hand-made chain times
+"""Stall analysis of a realtime chain (hydro.base.stalls, hydro.bench.stall_analysis) on hand-made chain times
 and node events."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from hydro.base.stalls import StallEvent, parse_events, read_chain_times, write_chain_times
-from hydro.graph.hostprobe import (
+from hydro.bench.hostprobe import (
     HOLDER_MIN_NS,
     HostProbes,
     holders_during,
@@ -21,7 +21,7 @@ from hydro.graph.hostprobe import (
     read_holders,
     sample_holders,
 )
-from hydro.graph.stalls import Stall, attribute, beyond_host, chain_stalls, stall_report
+from hydro.bench.stall_analysis import Stall, attribute, beyond_host, chain_stalls, stall_report
 
 T = 0.005
 MS = 1_000_000
@@ -69,7 +69,7 @@ def test_a_stall_is_attributed_to_the_node_events_that_overlap_it() -> None:
 
 
 def test_a_stall_during_a_host_gap_is_attributed_to_that_cpu(tmp_path: Path) -> None:
-    # a probe's file as hydro.graph.hostprobe writes it: a 14 ms late wake-up on cpu1 with 10 ms of steal
+    # a probe's file as hydro.bench.hostprobe writes it: a 14 ms late wake-up on cpu1 with 10 ms of steal
     path = tmp_path / "hostprobe-cpu1.json"
     path.write_text(
         json.dumps({"cpu": 1, "fifo": True, "wakes": 5000, "gaps": [[100 * MS, 14 * MS, 10 * MS]]})

@@ -1,6 +1,6 @@
 """Host stalls: the moments a CPU of this machine ran none of its threads, seen from inside the guest.
 
-A realtime chain stall with no node event beside it (:func:`hydro.graph.stalls.attribute`) was "the
+A realtime chain stall with no node event beside it (:func:`hydro.bench.stall_analysis.attribute`) was "the
 middleware or the host". This probe tells the host apart: one process per CPU, pinned there at
 SCHED_FIFO :data:`PRIORITY` (above every thread of a graph: chain 20, middleware 25), sleeps
 :data:`TICK_S` at a time and records every wake-up more than :data:`GAP_NS` late. Nothing in the guest's
@@ -12,11 +12,11 @@ Costs ≈ 20 µs of CPU per wake-up (2 % of a CPU) and holds the CPU for nothing
 real-time scheduling it runs at normal priority and says so (``fifo: false``): then its gaps are also the
 guest's own load.
 
-``python -m hydro.graph.hostprobe CPU OUT`` runs until SIGTERM/SIGINT (or its parent is gone), then writes
+``python -m hydro.bench.hostprobe CPU OUT`` runs until SIGTERM/SIGINT (or its parent is gone), then writes
 OUT (JSON: cpu, fifo, wakes, gaps as [start ns CLOCK_MONOTONIC, gap ns, steal ns]).
 
 A node that waited for a CPU (``cpu_wait``) says that it did not run, not what ran instead. The holders'
-sampler (:func:`sample_holders`, ``python -m hydro.graph.hostprobe holders OUT``) says that: every
+sampler (:func:`sample_holders`, ``python -m hydro.bench.hostprobe holders OUT``) says that: every
 :data:`HOLDERS_S` it reads the CPU time of every thread of the machine (``/proc/PID/task/TID/schedstat``)
 and keeps each one's growth of :data:`HOLDER_MIN_NS` or more; :func:`holders_during` sums them over the
 samples around a stall. It runs at normal priority, so it never delays the chain: while real-time
@@ -131,7 +131,7 @@ def _thread_times() -> dict[int, tuple[int, int]]:
 
 def _thread_name(pid: int, tid: int) -> str:
     """``process/thread`` as the kernel names them (``comm``: their first 15 characters); a Python
-    process by what it runs (``python -m hydro.graph.hostprobe`` → ``python:hostprobe``)."""
+    process by what it runs (``python -m hydro.bench.hostprobe`` → ``python:hostprobe``)."""
     names = []
     for path in (f"/proc/{pid}/comm", f"/proc/{pid}/task/{tid}/comm"):
         try:
@@ -283,7 +283,7 @@ class HostProbes:
             ("holders", self.holders_file),
         ]:
             self._processes.append(
-                subprocess.Popen([sys.executable, "-m", "hydro.graph.hostprobe", what, str(path), parent])
+                subprocess.Popen([sys.executable, "-m", "hydro.bench.hostprobe", what, str(path), parent])
             )
         return self
 
@@ -309,7 +309,7 @@ class HostProbes:
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     if len(args) not in (2, 3) or not (args[0].isdigit() or args[0] == "holders"):
-        print("usage: python -m hydro.graph.hostprobe CPU|holders OUT [PARENT_PID]", file=sys.stderr)
+        print("usage: python -m hydro.bench.hostprobe CPU|holders OUT [PARENT_PID]", file=sys.stderr)
         raise SystemExit(2)
     parent = int(args[2]) if len(args) == 3 else None
     if args[0] == "holders":

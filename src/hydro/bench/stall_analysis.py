@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from hydro.base.stalls import StallEvent, events_in, read_chain_times
-from hydro.graph.hostprobe import holders_during, read_holders
+from hydro.bench.hostprobe import holders_during, read_holders
 
 #: A gap between accepted commands longer than one period by this much is a stall [ms] (the issue's
 #: target: none over 10 ms in 10 min on a quiet machine).
@@ -101,7 +101,7 @@ def _quantiles(values: np.ndarray) -> dict[str, float]:
 
 def beyond_host(stall: Stall, host: Sequence[StallEvent], margin_ns: int = 2_000_000) -> float:
     """How much of ``stall`` [ms] the host does not explain: the stall less the longest host gap
-    (:mod:`hydro.graph.hostprobe`) overlapping it (widened by ``margin_ns``); what the chain would have
+    (:mod:`hydro.bench.hostprobe`) overlapping it (widened by ``margin_ns``); what the chain would have
     stalled had every CPU run on time."""
     lo, hi = stall.start_ns - margin_ns, stall.end_ns + margin_ns
     paused = max((e.duration_ms for e in host if min(hi, e.end_ns) > max(lo, e.start_ns)), default=0.0)
@@ -140,10 +140,10 @@ def stall_report(
 ) -> dict[str, Any]:
     """:func:`chain_stalls` of a driver's chain-times file with the longest stalls attributed to the
     nodes' events (:func:`events_in` ``log_dir``) and, given the ``host`` events of the same run
-    (:mod:`hydro.graph.hostprobe`: the moments a CPU ran none of the machine's threads), the stalls that
+    (:mod:`hydro.bench.hostprobe`: the moments a CPU ran none of the machine's threads), the stalls that
     are the chain's own: each stall less the longest host gap beside it (:func:`beyond_host`) —
     ``longest_stall_beyond_host_ms`` and ``stalls_beyond_host``, those still over ``stall_ms``. Given the
-    holders' file of the same run (:func:`hydro.graph.hostprobe.holders_during`), each listed stall's
+    holders' file of the same run (:func:`hydro.bench.hostprobe.holders_during`), each listed stall's
     cause also names the threads that ran most meanwhile: who held the CPUs a node waited for."""
     times = read_chain_times(chain_times)
     figures, stalls = chain_stalls(*times, period, stall_ms)
