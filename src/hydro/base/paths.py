@@ -1,8 +1,9 @@
 """Where the repository's files outside the package are: the one place the core finds ``scenarios/``.
 
 The core runs from the repository (an editable install, ``scripts/setup``): this file is
-``src/hydro/base/paths.py``, three folders below the top. Everything that opens a scenario file by its
-place in the repository imports :data:`SCENARIOS` from here.
+``src/hydro/base/paths.py``, three folders below the top. Everything that opens a file by its place in the
+repository (a scenario file: :data:`SCENARIOS`; the conformance checks in ``tests/ros``:
+:data:`REPOSITORY`) imports it from here.
 """
 
 from __future__ import annotations

@@ -19,8 +19,10 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hydro.base.paths import REPOSITORY
+
 #: The repository's ROS tests (the checks live there; a source tree is needed to run them).
-ROS_TESTS = Path(__file__).resolve().parents[3] / "tests" / "ros"
+ROS_TESTS = REPOSITORY / "tests" / "ros"
 MODULES = ("test_driver_conformance.py", "test_driver_force_limit.py")
 LOCKSTEP_MODULES = ("test_driver_lockstep.py",)
 
@@ -56,7 +58,7 @@ def run_conformance(command: str, lockstep: bool = False, timeout: float = 1800.
         report = Path(tmp) / "report.xml"
         argv = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"--junitxml={report}",
                 "-o", "junit_family=xunit1", *map(str, modules)]  # fmt: skip
-        subprocess.run(argv, env=env, cwd=ROS_TESTS.parents[1], timeout=timeout, check=False,
+        subprocess.run(argv, env=env, cwd=REPOSITORY, timeout=timeout, check=False,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
         if not report.is_file():
             raise RuntimeError("the conformance checks wrote no report")
