@@ -16,17 +16,17 @@ Clock modes:
 - ``lockstep``: the driver publishes sample t_k (and ``/clock`` = t_k), then advances one period only when the
   ``valve_command`` stamped t_k has arrived. Until it does, sample t_k is re-sent every ``resend_period`` wall
   seconds (a late-joining node still gets it), and after ``stall_timeout`` the stall is reported on
-  ``diagnostics``. Runs are deterministic and as fast as the graph allows.
+  ``diagnostics``. Runs are deterministic and as fast as the graph allows. The protocol's rules are
+  ``hydro_sim.lockstep``.
 
-All physics is ``hydro.plant``; the valve-side safety rules are ``hydro.safety.valves``.
+All physics is ``hydro.plant``; the valve-side safety rules are ``hydro.safety.valves``; what the driver
+records for the benchmarks (step and chain times) is ``hydro_sim.bench_records``.
 """
 
 from __future__ import annotations
 
 import copy
 import time
-from collections import deque
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -62,24 +62,17 @@ from std_srvs.srv import Trigger
 
 from hydro import topics
 from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE, sample_at, sample_index, sample_stamp_ns
-from hydro.base.stalls import write_chain_times
-from hydro.base.timing import step_timing, timing_values, write_step_times
-from hydro.plant import Plant, load_params
+from hydro.plant import Plant, PlantParams, load_params
 from hydro.safety.limits import LIMITS, SafetyConfig, config_from
 from hydro.safety.valves import CommandAges, Safety, SafetyStatus
 from hydro.scenario.events import events_from_json
+from hydro_sim.bench_records import BenchRecords
+from hydro_sim.lockstep import ACK_WINDOW, AHEAD, ANSWER, Lockstep, acknowledgements_due
 
 #: The ``hardware_id`` of every status the driver sends on ``diagnostics``.
 HARDWARE_ID = "hydro_sim: simulated Unimate MK-II 2000"
 DIAGNOSTICS_PERIOD_S = 0.1  # simulated seconds between diagnostics messages
-TIMED_STEPS = 100_000  # samples whose publication time the driver keeps for its step timing (200 s at 2 ms)
-#: Lockstep: samples between two waits for every reader's acknowledgements (driver parameter ``ack_window``).
-#: A fifth of the writers' history (hydro_bringup.qos.CHAIN_DEPTH = 10 000): a reader can never fall more
-#: than ~2 000 samples behind, while a wait costs at most a heartbeat period (0.1 s, hydro's Fast DDS profile)
-#: per 2 000 samples (4 s simulated).
-ACK_WINDOW = 2000
 ACK_SLICE_S = 0.1  #: each wait for acknowledgements is this long, so signals are handled in between
-CHAIN_TIMES_MAX = 400_000  # samples the chain-times file can hold (33 min at 5 ms)
 #: Foreign commands are reported on diagnostics at most this often [s, wall] (a WARN status out of turn).
 FOREIGN_REPORT_S = 1.0
 #: How often the driver looks up the e-stop's publishers in the graph [s, wall]: a source gone from it no
@@ -117,113 +110,112 @@ def declare_resolution(node: Node, resolution: Any) -> None:
         raise ValueError(f"encoder_resolution is the plant file's {plant}, got {given}: change plant_params")
 
 
+def _parameters(plant_params: PlantParams) -> list[Param]:
+    """The driver's parameters; the plant's defaults from ``plant_params`` (the packaged plant file)."""
+    return [
+        Param(
+            "mode",
+            "lockstep",
+            "clock mode: lockstep (simulated time on /clock) or realtime (wall clock)",
+            read_only=True,
+        ),
+        Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
+        Param("plant_params", "", "plant parameter YAML ('' = the packaged unimate.yaml)", read_only=True),
+        Param("initial_position", [0.0, 0.17, 1.3], "joint positions at t = 0 [rad, rad, m]", read_only=True),
+        Param("seed", 0, "seed of the force-sensor noise", (0, 2**31 - 1), read_only=True),
+        Param(
+            "sensor_noise",
+            plant_params.sensor_noise,
+            "force-sensor noise amplitude [N] (uniform, seeded)",
+            (0.0, 1e4),
+            read_only=True,
+        ),
+        Param("plate_location", plant_params.x_e, "plate surface x_e along the force axis [m]", (-3.0, 3.0)),
+        Param("plate_stiffness", plant_params.k_e, "plate stiffness k_e [N/m]", (0.0, 1e8)),
+        Param("plate_damping", plant_params.c_e, "plate damping c_e [N s/m]", (0.0, 1e6)),
+        Param(
+            "plate_events",
+            "[]",
+            "JSON list of plate changes in simulated time, [{t, x_e?, k_e?, c_e?}, ...] (the scenario's "
+            "events): applied when the plant is advanced from the first sample at or after t",
+            read_only=True,
+        ),
+        *(_limit_param(name) for name in LIMITS),
+        Param(
+            "resend_period",
+            0.2,
+            "lockstep: wall time between re-sends of a waiting sample [s]",
+            (1e-3, 10.0),
+        ),
+        Param(
+            "duration",
+            0.0,
+            "simulated time after which the driver publishes its last sample and exits [s] (0: run on)",
+            (0.0, 1e6),
+            read_only=True,
+        ),
+        Param(
+            "expected_subscribers",
+            0,
+            "hold sample t_0 (and the realtime clock) until joint_states has this many subscribers",
+            (0, 1000),
+            read_only=True,
+        ),
+        Param(
+            "start_gate",
+            [""],
+            "hold sample t_0 (and the realtime clock) until each 'topic=count' has that many subscribers "
+            "(the graph connected: the recorder hears every topic from the first sample)",
+            read_only=True,
+        ),
+        Param(
+            "step_times_file",
+            "",
+            "CSV the driver writes when the scenario completes: each sample k >= 1 with the "
+            "CLOCK_MONOTONIC time [ns] it went out ('' = none; the benchmark relates the pace to the "
+            "host's CPU steal)",
+            read_only=True,
+        ),
+        Param(
+            "ack_window",
+            ACK_WINDOW,
+            "lockstep: every this many samples the driver waits until every reliable reader (the "
+            "recorder, a probe) has acknowledged everything it published, so CPU load only slows a run: "
+            "a reader more than the writers' 10 000-sample history behind loses samples (0: never wait)",
+            (0, 5000),
+            read_only=True,
+        ),
+        Param(
+            "ack_timeout",
+            30.0,
+            "lockstep: longest wait for those acknowledgements before going on with a warning [s]",
+            (0.1, 600.0),
+            read_only=True,
+        ),
+        Param(
+            "chain_times_file",
+            "",
+            "CSV the driver writes when the scenario completes or the node stops: each sample k with the "
+            "CLOCK_MONOTONIC times [ns] it went out and its first accepted command arrived (-1: none) — "
+            "the chain's latency and stalls on the driver's clock (hydro.bench.stall_analysis; "
+            "'' = none)",
+            read_only=True,
+        ),
+        Param(
+            "stall_timeout",
+            5.0,
+            "lockstep: wall time without a command before a stall is reported [s]",
+            (0.01, 600.0),
+        ),
+    ]
+
+
 class Driver(Node):
     def __init__(self) -> None:
         super().__init__("hydro_sim")
         self._plant: Plant | None = None
         plant_params = load_params(None)
-        specs = [
-            Param(
-                "mode",
-                "lockstep",
-                "clock mode: lockstep (simulated time on /clock) or realtime (wall clock)",
-                read_only=True,
-            ),
-            Param("control_period", CONTROL_PERIOD, "control period T [s]", PERIOD_RANGE, read_only=True),
-            Param(
-                "plant_params", "", "plant parameter YAML ('' = the packaged unimate.yaml)", read_only=True
-            ),
-            Param(
-                "initial_position", [0.0, 0.17, 1.3], "joint positions at t = 0 [rad, rad, m]", read_only=True
-            ),
-            Param("seed", 0, "seed of the force-sensor noise", (0, 2**31 - 1), read_only=True),
-            Param(
-                "sensor_noise",
-                plant_params.sensor_noise,
-                "force-sensor noise amplitude [N] (uniform, seeded)",
-                (0.0, 1e4),
-                read_only=True,
-            ),
-            Param(
-                "plate_location", plant_params.x_e, "plate surface x_e along the force axis [m]", (-3.0, 3.0)
-            ),
-            Param("plate_stiffness", plant_params.k_e, "plate stiffness k_e [N/m]", (0.0, 1e8)),
-            Param("plate_damping", plant_params.c_e, "plate damping c_e [N s/m]", (0.0, 1e6)),
-            Param(
-                "plate_events",
-                "[]",
-                "JSON list of plate changes in simulated time, [{t, x_e?, k_e?, c_e?}, ...] (the scenario's "
-                "events): applied when the plant is advanced from the first sample at or after t",
-                read_only=True,
-            ),
-            *(_limit_param(name) for name in LIMITS),
-            Param(
-                "resend_period",
-                0.2,
-                "lockstep: wall time between re-sends of a waiting sample [s]",
-                (1e-3, 10.0),
-            ),
-            Param(
-                "duration",
-                0.0,
-                "simulated time after which the driver publishes its last sample and exits [s] (0: run on)",
-                (0.0, 1e6),
-                read_only=True,
-            ),
-            Param(
-                "expected_subscribers",
-                0,
-                "hold sample t_0 (and the realtime clock) until joint_states has this many subscribers",
-                (0, 1000),
-                read_only=True,
-            ),
-            Param(
-                "start_gate",
-                [""],
-                "hold sample t_0 (and the realtime clock) until each 'topic=count' has that many subscribers "
-                "(the graph connected: the recorder hears every topic from the first sample)",
-                read_only=True,
-            ),
-            Param(
-                "step_times_file",
-                "",
-                "CSV the driver writes when the scenario completes: each sample k >= 1 with the "
-                "CLOCK_MONOTONIC time [ns] it went out ('' = none; the benchmark relates the pace to the "
-                "host's CPU steal)",
-                read_only=True,
-            ),
-            Param(
-                "ack_window",
-                ACK_WINDOW,
-                "lockstep: every this many samples the driver waits until every reliable reader (the "
-                "recorder, a probe) has acknowledged everything it published, so CPU load only slows a run: "
-                "a reader more than the writers' 10 000-sample history behind loses samples (0: never wait)",
-                (0, 5000),
-                read_only=True,
-            ),
-            Param(
-                "ack_timeout",
-                30.0,
-                "lockstep: longest wait for those acknowledgements before going on with a warning [s]",
-                (0.1, 600.0),
-                read_only=True,
-            ),
-            Param(
-                "chain_times_file",
-                "",
-                "CSV the driver writes when the scenario completes or the node stops: each sample k with the "
-                "CLOCK_MONOTONIC times [ns] it went out and its first accepted command arrived (-1: none) — "
-                "the chain's latency and stalls on the driver's clock (hydro.bench.stall_analysis; "
-                "'' = none)",
-                read_only=True,
-            ),
-            Param(
-                "stall_timeout",
-                5.0,
-                "lockstep: wall time without a command before a stall is reported [s]",
-                (0.01, 600.0),
-            ),
-        ]
+        specs = _parameters(plant_params)
         self.params = Parameters(self, specs, self._configure)
         p = self.params.values
         self.mode = p["mode"]
@@ -245,24 +237,17 @@ class Driver(Node):
         # the first advance loads the compiled integrator from numba's cache (19 ms of CPU here): on a
         # scratch copy now, not on the realtime clock's first tick (which then stepped on late commands)
         copy.deepcopy(self._plant).advance(np.zeros(3), self.period)
-        self._pending_command: np.ndarray | None = None
         self._last_publish_wall = 0.0
-        self._waiting_since = time.monotonic()
-        self._stalled = False
+        self._lockstep = Lockstep(time.monotonic())  #: the waiting sample's command, re-sends and stall
         self._dropped = 0
         self._ack_waits, self._ack_wait_s, self._ack_wait_max_s = 0, 0.0, 0.0
         self.finished = False  # spin_node stops spinning once set
         self._last_step = round(float(p["duration"]) / self.period) if p["duration"] > 0.0 else -1
-        #: (k, monotonic ns) when sample k ≥ 1 went out: the driver's own step timing (see _timing)
-        self._stepped: deque[tuple[int, int]] = deque(maxlen=TIMED_STEPS)
-        #: the completed scenario's step timing as diagnostic values (empty while running)
-        self._timing_values: dict[str, object] = {}
-        #: per sample k: monotonic ns it went out and its first accepted command arrived (chain_times_file)
-        self._chain: np.ndarray | None = None
-        if p["chain_times_file"]:
-            rows = self._last_step + 1 if self._last_step > 0 else CHAIN_TIMES_MAX
-            self._chain = np.full((min(rows, CHAIN_TIMES_MAX), 2), -1, dtype=np.int64)
-        self._chain_written = False
+        #: the step and chain times the benchmarks read (step_times_file, chain_times_file)
+        self._records = BenchRecords(
+            self.period, self._last_step, str(p["step_times_file"]), str(p["chain_times_file"]),
+            self.get_logger().warning,
+        )  # fmt: skip
 
         qos = CHAIN_QOS
         self._pub_joint = self.create_publisher(JointState, topics.JOINT_STATES, qos)
@@ -333,12 +318,12 @@ class Driver(Node):
             return
         t_ns, u = command
         if self.mode == "lockstep":
-            if t_ns == self._t_ns():
+            answer = self._lockstep.answer(t_ns, self._t_ns(), u)
+            if answer == ANSWER:
                 commander.applied(gid, now, name)
-                self._answered(self._step)
-                self._pending_command = u
+                self._records.answered(self._step)
                 self._lockstep_poll()
-            elif t_ns > self._t_ns():  # an older stamp is a duplicate answer to a re-sent sample
+            elif answer == AHEAD:
                 self._ages.check(t_ns, now)  # counted as stamped ahead
             return
         refused = self._ages.check(t_ns, now)
@@ -350,7 +335,7 @@ class Driver(Node):
         # only a command answering a newer sample than the last feeds the watchdog (hydro.safety)
         self.safety.command(u, now, self._ages.accepted(t_ns))
         commander.applied(gid, now, name)
-        self._answered(sample_index(t_ns, self.period))
+        self._records.answered(sample_index(t_ns, self.period))
 
     def _report_foreign(self, refusal: str, now: float) -> None:
         """A foreign publisher's command was refused: logged and reported on diagnostics (WARN) at most
@@ -359,11 +344,6 @@ class Driver(Node):
         if now - self._foreign_reported >= FOREIGN_REPORT_S:
             self._foreign_reported = now
             self._publish_diagnostics()
-
-    def _answered(self, k: int) -> None:
-        chain = self._chain
-        if chain is not None and 0 <= k < len(chain) and chain[k, 1] < 0:
-            chain[k, 1] = time.monotonic_ns()
 
     def _on_estop(self, data: bytes, gid: bytes) -> None:
         # a reliable publisher's message arrives through both readers: latching is idempotent, and each
@@ -406,18 +386,17 @@ class Driver(Node):
             self._publish()
             return
         self._commands.drain()  # a command whose doorbell rang before its sample reached the shadow
-        if self._pending_command is not None:
-            u, self._pending_command = self._pending_command, None
+        lockstep, values = self._lockstep, self.params.values
+        u = lockstep.take()
+        if u is not None:
             self.safety.command(u, time.monotonic())
             self._advance()
-            self._waiting_since = time.monotonic()
-            self._stalled = False
+            lockstep.advanced(time.monotonic())
             return
         now = time.monotonic()
-        if now - self._last_publish_wall >= self.params.values["resend_period"]:
+        if lockstep.resend_due(now, self._last_publish_wall, values["resend_period"]):
             self._publish()
-        if not self._stalled and now - self._waiting_since > self.params.values["stall_timeout"]:
-            self._stalled = True
+        if lockstep.stall_begins(now, values["stall_timeout"]):
             self.get_logger().error(
                 f"lockstep stalled: no valve_command stamped t = {self._plant_time():.4f} s"
             )
@@ -460,15 +439,12 @@ class Driver(Node):
         self._step += 1
         self._measurement = self._plant.measure()
         window = int(self.params.values["ack_window"])
-        if self.mode == "lockstep" and window > 0 and self._step % window == 0:
+        if self.mode == "lockstep" and acknowledgements_due(self._step, window):
             self._await_acknowledgements()
         self._publish()
-        self._stepped.append((self._step, time.monotonic_ns()))
+        self._records.stepped(self._step)
         if self._step == self._last_step:
-            timing = self._timing()
-            self._timing_values = timing_values(timing)
-            self._write_step_times()
-            self._write_chain_times()
+            timing = self._records.complete(self._step)
             self.get_logger().info(
                 f"scenario complete at t = {self._plant_time():.4f} s"
                 + (f"; stepping {timing['steady_real_time_factor']}x real time" if timing else "")
@@ -497,42 +473,13 @@ class Driver(Node):
                 "samples"
             )
 
-    def _write_chain_times(self) -> None:
-        path, chain = str(self.params.values["chain_times_file"]), self._chain
-        if not path or chain is None or self._chain_written:
-            return
-        self._chain_written = True
-        last = min(self._step, len(chain) - 1)
-        rows = ((k, int(chain[k, 0]), int(chain[k, 1])) for k in range(last + 1) if chain[k, 0] >= 0)
-        try:
-            write_chain_times(Path(path), rows)
-        except OSError as exc:
-            self.get_logger().warning(f"chain_times_file {path!r} not written: {exc}")
-
     def close(self) -> None:
         """On the way out (spin_node calls it): the chain times of a run stopped before it completed; the
         publisher-attributed readers and their hidden node."""
-        self._write_chain_times()
+        self._records.write_chain_times(self._step)
         for reader in (self._commands, *self._estops):
             reader.destroy()
         destroy_shadow_node(self)
-
-    def _write_step_times(self) -> None:
-        path = str(self.params.values["step_times_file"])
-        if not path:
-            return
-        try:
-            write_step_times(Path(path), self._stepped)
-        except OSError as exc:
-            self.get_logger().warning(f"step_times_file {path!r} not written: {exc}")
-
-    def _timing(self) -> dict[str, Any]:
-        """Real-time factor and wall time per period over the last samples stepped (from sample 1: sample 0
-        waits for the graph to start), on this driver's clock — independent of any subscriber."""
-        if len(self._stepped) < 3:
-            return {}
-        steps, wall = zip(*self._stepped, strict=True)
-        return step_timing(steps, wall, self.period)
 
     def _plate_events_due(self) -> None:
         """Apply the plate events due at t_k (as the in-process runner: before advancing from sample k); the
@@ -554,9 +501,7 @@ class Driver(Node):
     def _publish(self) -> None:
         m, t_ns = self._measurement, self._t_ns()
         self._last_publish_wall = time.monotonic()
-        chain = self._chain
-        if chain is not None and self._step < len(chain) and chain[self._step, 0] < 0:
-            chain[self._step, 0] = time.monotonic_ns()  # the first time sample k goes out
+        self._records.sent(self._step)  # the first time sample k goes out
         # what the chain waits for first (the controllers fire on joint_states), the rest after it
         self._pub_wrench.publish(wrench_msg(t_ns, m.force))
         self._pub_joint.publish(joint_state_msg(t_ns, m.q, m.qd, m.effort))
@@ -595,15 +540,15 @@ class Driver(Node):
         statuses = [
             diagnostic(
                 "hydro_sim: driver",
-                ERROR if self._stalled else OK,
-                "lockstep stalled" if self._stalled else f"{self.mode} running",
+                ERROR if self._lockstep.stalled else OK,
+                "lockstep stalled" if self._lockstep.stalled else f"{self.mode} running",
                 {
                     "t": f"{self._plant_time():.4f}",
                     "dropped_commands": self._dropped,
                     "ack_waits": self._ack_waits,
                     "ack_wait_s": f"{self._ack_wait_s:.3f}",
                     "ack_wait_max_s": f"{self._ack_wait_max_s:.3f}",
-                    **self._timing_values,
+                    **self._records.timing_values,
                 },
             ),
             diagnostic(
@@ -624,7 +569,8 @@ class Driver(Node):
             ),
             diagnostic(
                 "hydro_sim: commands",
-                WARN if ages.refused_old or ages.refused_future or ages.refused_reordered or commander.foreign
+                WARN
+                if ages.refused_old or ages.refused_future or ages.refused_reordered or commander.foreign
                 else OK,
                 f"refused {ages.refused_old} too old, {ages.refused_future} stamped ahead, "
                 f"{ages.refused_reordered} reordered, {commander.refused_foreign} from other publishers"
