@@ -20,7 +20,39 @@ from hydro_bringup.diagnostics import OK, WARN, diagnostic, diagnostic_array
 from hydro_bringup.messages import safety_status_from
 from hydro_bringup.parameters import Param
 from hydro_bringup.qos import CHAIN_READER_QOS, SAFETY_READER_QOS
+from hydro_bringup.restart import OLD, RESTART, DriverEpoch
 from hydro_bringup.stamp_sync import StampSync, stamp_ns
+
+
+class Restarts:
+    """A node's watch for a restarted driver (:class:`hydro_bringup.restart.DriverEpoch`: what counts as
+    one): on a restart it logs why, runs ``on_restart`` — the node re-initialises its block exactly as at
+    its first sample — and applies the new driver's safety states to the node's ``Freeze``. The driver's
+    inputs (:func:`subscribe_to_sync` with ``restarts``) and ``safety_state`` (:func:`subscribe_safety`)
+    report here."""
+
+    def __init__(self, node: Node, period: float, on_restart: Callable[[], None]) -> None:
+        self.epoch = DriverEpoch(round(period * 1e9))
+        self._node, self._on_restart = node, on_restart
+        #: applies one safety state (stamp, status) to the node's Freeze (set by subscribe_safety)
+        self.apply_state: Callable[[int, Any], None] | None = None
+
+    def sample(self, name: str, t_ns: int) -> bool:
+        """Whether to use a sample of driver input ``name`` (after the restart it shows, if it does)."""
+        verdict, states = self.epoch.sample(name, t_ns)
+        if verdict == RESTART:
+            self.restart(states)
+        return verdict != OLD
+
+    def restart(self, states: Sequence[tuple[int, Any]]) -> None:
+        self._node.get_logger().warning(
+            f"the driver restarted ({self.epoch.reason}): a new start, re-initialised as at the first "
+            f"sample ({self.epoch.restarts} restarts so far)"
+        )
+        self._on_restart()
+        if self.apply_state is not None:
+            for stamp, status in states:
+                self.apply_state(stamp, status)
 
 
 def subscribe_to_sync(
@@ -30,16 +62,21 @@ def subscribe_to_sync(
     msg_type: Any,
     topic: str,
     convert: Callable[[Node, bytes], tuple[int, Any] | None],
+    restarts: Restarts | None = None,
 ) -> Any:
     """Subscribe ``topic`` (raw CDR bytes, the chain QoS) as input ``name`` of ``sync``.
 
-    ``convert(node, data)`` gives ``(stamp [ns], value)`` or None for a message to drop (it warns).
+    ``convert(node, data)`` gives ``(stamp [ns], value)`` or None for a message to drop (it warns). Given
+    ``restarts``, the input is the driver's: its stamps show a restarted driver (:class:`Restarts`).
     """
 
     def callback(data: bytes) -> None:
         converted = convert(node, data)
-        if converted is not None:
-            sync.offer(name, converted[0], converted[1])
+        if converted is None:
+            return
+        if restarts is not None and not restarts.sample(name, converted[0]):
+            return  # the driver before a restart, arriving late
+        sync.offer(name, converted[0], converted[1])
 
     subscription = node.create_subscription(msg_type, topic, callback, CHAIN_READER_QOS, raw=True)
     sync.sources[name] = subscription
@@ -47,7 +84,11 @@ def subscribe_to_sync(
 
 
 def subscribe_safety(
-    node: Node, freeze: Any, period: float, on_change: Callable[[], None] | None = None
+    node: Node,
+    freeze: Any,
+    period: float,
+    on_change: Callable[[], None] | None = None,
+    restarts: Restarts | None = None,
 ) -> Any:
     """Keep ``freeze`` (a :class:`hydro.safety.Freeze`) on the driver's ``safety_state``: the node holds its
     block while a stop holds, and while the valves are closed before any command was applied (from
@@ -57,15 +98,28 @@ def subscribe_safety(
 
     Read twice, transient-local and volatile (:data:`hydro_bringup.qos.SAFETY_READER_QOS`: a default-QoS
     driver reaches only the second, quietly refused by the first), each state once and never an older one
-    after a newer, whichever reader brought it (``hydro.safety.NewestStates``)."""
+    after a newer, whichever reader brought it (``hydro.safety.NewestStates``). Given ``restarts``, a state
+    that shows a restarted driver re-initialises the node first (:class:`Restarts`)."""
     states = NewestStates()
     freeze.period_ns = round(period * 1e9)
 
     def callback(msg: Any) -> None:
         status = safety_status_from(node, msg)
-        stamp = stamp_ns(msg.header)
-        if status is None or not states.fresh(stamp, status):
+        if status is None:
             return
+        stamp = stamp_ns(msg.header)
+        if restarts is None:
+            if states.fresh(stamp, status):
+                apply(stamp, status)
+            return
+        restart, taken = restarts.epoch.state(stamp, status)
+        if restart:
+            restarts.restart(taken)
+        else:
+            for state in taken:
+                apply(*state)
+
+    def apply(stamp: int, status: Any) -> None:
         unpowered, held, undone = freeze.unpowered, freeze.held, freeze.undone
         changed = freeze.update(status, stamp)
         if freeze.undone > undone:
@@ -87,6 +141,9 @@ def subscribe_safety(
         if changed and on_change is not None:
             on_change()
 
+    if restarts is not None:
+        restarts.apply_state = apply
+
     quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
     return [
         node.create_subscription(SafetyState, topics.SAFETY_STATE, callback, qos, event_callbacks=quiet)
@@ -98,10 +155,11 @@ class Staleness:
     """Watches the inputs of a :class:`StampSync`: an input that has delivered no new stamp for
     ``timeout()`` wall seconds is stale. Reports on ``diagnostics`` (WARN naming the inputs, OK when fresh
     again, also once a second while nothing changes; given the node's ``freeze``, a second status
-    ``<node>: hold``, WARN while a stop or unpowered valves hold the node: ``hydro.safety.Freeze.report``)
-    and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold its safe
-    output. Inputs never heard yet are reported as awaited, not stale (a node that has not started has no
-    output to make safe).
+    ``<node>: hold``, WARN while a stop or unpowered valves hold the node: ``hydro.safety.Freeze.report``;
+    given the node's ``restarts``, the driver restarts it took as new starts and why the last, as values
+    ``driver_restarts`` and ``last_driver_restart`` of the inputs status) and calls ``on_stale(names)`` at
+    every check while any input is stale, so the node can hold its safe output. Inputs never heard yet are
+    reported as awaited, not stale (a node that has not started has no output to make safe).
     """
 
     def __init__(
@@ -113,8 +171,10 @@ class Staleness:
         on_stale: Callable[[list[str]], None] | None = None,
         check_period: float = 0.05,
         freeze: Any = None,
+        restarts: Restarts | None = None,
     ) -> None:
         self._node, self._sync, self._timeout = node, sync, timeout
+        self._restarts = restarts
         self._diagnostics, self._on_stale = diagnostics, on_stale
         self._freeze = freeze  #: a hydro.safety.Freeze: its hold is reported beside the inputs
         self.stale: list[str] = []
@@ -150,7 +210,10 @@ class Staleness:
 
     def status(self, awaited: Sequence[str], timeout: float) -> DiagnosticStatus:
         name = f"{self._node.get_name()}: inputs"
-        values = {"last_sample_ns": self._sync.done_ns, "computed": self._sync.computed}
+        values: dict[str, object] = {"last_sample_ns": self._sync.done_ns, "computed": self._sync.computed}
+        if self._restarts is not None and self._restarts.epoch.restarts:
+            values["driver_restarts"] = self._restarts.epoch.restarts
+            values["last_driver_restart"] = self._restarts.epoch.reason
         if self.stale:
             # how many publishers each stale input's reader is matched with: 0 while its writer is alive
             # means the middleware lost the match (not a silent upstream node)

@@ -97,6 +97,14 @@ class StampSync:
         self.newest.pop(name, None)
         self.fresh_wall.pop(name, None)
 
+    def restart(self, inputs: Sequence[str] | None = None) -> None:
+        """A new start (a restarted driver: :mod:`hydro_bringup.restart`): nothing held, nothing computed, as
+        constructed — waiting for ``inputs`` (default: the current ones; a retired input back)."""
+        self.inputs = tuple(self.inputs if inputs is None else inputs)
+        self._held = {name: {} for name in self.inputs}
+        self.newest, self.fresh_wall = {}, {}
+        self.done_ns, self.cached = -1, ()
+
     def _drop_through(self, t_ns: int) -> None:
         for n in self.inputs:
             held = self._held[n]

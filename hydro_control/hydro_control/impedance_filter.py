@@ -6,7 +6,8 @@ the target at the arm's tool state (bumpless) — then the node unsubscribes, on
 The math is the filter half of the in-process controller's tick (``hydro.impedance.pbic.filter_step``).
 A parameter change keeps the filter state (the target at x_d, ẋ_d). While the driver's ``safety_state`` says
 a stop holds, the filter does not step: its state stays at the values in force and every sample is answered
-with the set-point in force (``hydro.safety.Freeze``).
+with the set-point in force (``hydro.safety.Freeze``). A restarted driver (``hydro_bringup.restart``) is a
+new start: the filter is built again and reads ``joint_states`` again for its new first sample.
 
 The target must have K > 0 on every axis: with K = 0 nothing pulls x_d back to the reference (on a free
 axis the set-point no longer follows X_r at all; along the force axis it integrates every force error), so
@@ -24,7 +25,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from hydro_bringup.checked import warn_throttled
-from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
+from hydro_bringup.inputs import Restarts, Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import force_from, joint_sample_from, reference_from, setpoint_msg
 from hydro_bringup.parameters import Param, Parameters
 from hydro_bringup.qos import CHAIN_QOS
@@ -93,21 +94,40 @@ class ImpedanceFilterNode(Node):
             self, self.sync, "position_reference", CartesianReference, topics.POSITION_REFERENCE,
             position_reference,
         )  # fmt: skip
-        # the joint states are needed only for the bumpless start (first sample); then unsubscribed
-        self._joint_states_sub: Any = subscribe_to_sync(
-            self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from
-        )
-        subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from)
+        period = float(self.params.values["control_period"])
+        #: a restarted driver is a new start (docs/graph.md, "Driver restart"): shown by the wrench's stamps
+        #: or the safety state once the joint states are unsubscribed
+        self.restarts = Restarts(self, period, self._restart)
+        self._joint_states_sub: Any = None
+        self._subscribe_joint_states()
+        subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from, self.restarts)
         self.staleness = Staleness(
             self,
             self.sync,
             lambda: float(self.params.values["stale_timeout"]),
             diagnostics,
             freeze=self.freeze,
+            restarts=self.restarts,
         )
-        subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
+        subscribe_safety(self, self.freeze, period, restarts=self.restarts)
         target = self.filter.target if self.filter is not None else None
         self.get_logger().info(f"impedance filter form {target.form if target else '?'}")
+
+    def _subscribe_joint_states(self) -> None:
+        """The joint states are needed only for the bumpless start (first sample); then unsubscribed."""
+        self._joint_states_sub = subscribe_to_sync(
+            self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from, self.restarts
+        )
+
+    def _restart(self) -> None:
+        """A restarted driver: as at the first sample — the target from the new driver's joint states (read
+        again for it), no filter state kept."""
+        self.sync.restart(("position_reference", "joint_states", "wrench"))
+        self.freeze.restart()
+        self.filter = self.joint_setpoints = None  # built again from the parameters in force: state NaN
+        self._configure(self.params.values)
+        if self._joint_states_sub is None:
+            self._subscribe_joint_states()
 
     def _configure(self, values: dict[str, Any]) -> None:
         damping = values["damping"]
@@ -148,6 +168,7 @@ class ImpedanceFilterNode(Node):
             reset_filter(impedance_filter, joint_setpoints, joints.q, joints.qd)
             self.sync.retire("joint_states")
             self.destroy_subscription(self._joint_states_sub)
+            self._joint_states_sub = None
         f_ref = SIGN * float(reference.force[AXIS])
         # while a stop holds: the set-point in force, the filter state untouched (hydro.safety.Freeze)
         setpoint = self.freeze(

@@ -21,7 +21,9 @@ modifier and resets it the same way from the last sample and output.
 
 While the driver's ``safety_state`` says a stop holds, the modifier does not step: its reference and
 adaptation stay at the values in force and every sample is answered with the reference in force
-(``hydro.safety.Freeze``); after the reset it steps on from there.
+(``hydro.safety.Freeze``); after the reset it steps on from there. A restarted driver
+(``hydro_bringup.restart``) is a new start: the modifier is built again and reset from the new driver's
+first sample, with no reference in force (its own output is the only one on the topic).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
+from hydro_bringup.inputs import Restarts, Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     JointSample,
     estimate_layout,
@@ -172,17 +174,32 @@ class ModifierNode(Node):
             CHAIN_READER_QOS,
             raw=True,
         )
-        subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
-        subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from)
+        period = float(self.params.values["control_period"])
+        #: a restarted driver is a new start (docs/graph.md, "Driver restart")
+        self.restarts = Restarts(self, period, self.restart)
+        subscribe_to_sync(
+            self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from, self.restarts
+        )
+        subscribe_to_sync(self, self.sync, "wrench", WrenchStamped, topics.WRENCH, force_from, self.restarts)
         self.staleness = Staleness(
             self,
             self.sync,
             lambda: float(self.params.values["stale_timeout"]),
             diagnostics,
             freeze=self.freeze,
+            restarts=self.restarts,
         )
-        subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
+        subscribe_safety(self, self.freeze, period, restarts=self.restarts)
         self.get_logger().info(f"modifier {fixed}")
+
+    def restart(self) -> None:
+        """A restarted driver: as at the first sample — the modifier built again from the parameters in
+        force and reset from the new driver's first sample; no reference or adaptation kept, and none heard
+        (position_reference is this node's own output now)."""
+        self.sync.restart()
+        self.freeze.restart()
+        self.last, self._heard_x_r = None, None
+        self.install(self.build(self.params.values))
 
     def _warm_up(self) -> None:
         """One tick on a scratch copy at the middle of the joint ranges: the first call of each compiled
@@ -268,7 +285,9 @@ class ModifierNode(Node):
             self.get_logger().info(f"first sample t = {t_ns / 1e9:.3f} s; reference in force: {heard}")
             reset_modifier(modifier, joints.q, joints.qd, f, f_r, self._a2, x_r=self._heard_x_r)
             # from now on position_reference is this node's own output: stop receiving it
-            self.destroy_subscription(self._in_force_sub)
+            if self._in_force_sub is not None:  # (a restart's first sample: gone already)
+                self.destroy_subscription(self._in_force_sub)
+                self._in_force_sub = None
 
         def step() -> tuple[np.ndarray, float]:
             f_r_used = self.set_point(t_ns, joints, f, f_r)

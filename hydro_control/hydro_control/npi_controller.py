@@ -11,7 +11,9 @@ in force, so after the reset the arm resumes from where it stopped. While it say
 because no command was applied yet (``Freeze.held_unpowered``), every sample is answered with a trial step
 (``JointControllers.trial``: the integrators untouched): the filter before them holds its set-point, their
 first applied command opens the valves, and every block steps on from the sample after the state that says
-so — the arm starts as the in-process run's from rest.
+so — the arm starts as the in-process run's from rest. A restarted driver (``hydro_bringup.restart``) is
+a new start: the controllers are built again (no integrals, no velocity estimate) and its first sample is
+their first.
 
 Parameters: ``laws`` (one per joint), ``joint_N.<gain>`` for every gain of ``hydro.control.gains.Gains``
 (SI; defaults: the thesis simulation set on joints 1-2, the extension set on joint 3), the encoder
@@ -28,7 +30,7 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from hydro_bringup.any_driver import time_base_param
-from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
+from hydro_bringup.inputs import Restarts, Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     controller_diagnostics_msg,
     diagnostics_layout,
@@ -165,7 +167,12 @@ class NpiController(Node):
         )
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("joint_states", "joint_setpoint"), self._compute)
-        subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
+        period = float(self.params.values["control_period"])
+        #: a restarted driver is a new start (docs/graph.md, "Driver restart")
+        self.restarts = Restarts(self, period, self._restart)
+        subscribe_to_sync(
+            self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from, self.restarts
+        )
         subscribe_to_sync(
             self, self.sync, "joint_setpoint", JointSetpoint, topics.JOINT_SETPOINT, setpoint_from
         )
@@ -176,9 +183,18 @@ class NpiController(Node):
             diagnostics,
             self._hold_safe,
             freeze=self.freeze,
+            restarts=self.restarts,
         )
-        subscribe_safety(self, self.freeze, float(self.params.values["control_period"]))
+        subscribe_safety(self, self.freeze, period, restarts=self.restarts)
         self.get_logger().info(f"joint controllers {self.params.values['laws']}")
+
+    def _restart(self) -> None:
+        """A restarted driver: as at the first sample — no integrals, no velocity estimate, a new clock."""
+        self.sync.restart()
+        self.freeze.restart()
+        self.controllers = None  # built again from the parameters in force: a fresh state
+        self._configure(self.params.values)
+        self.clock = StampClock(float(self.params.values["control_period"]), self.params.values["time_base"])
 
     def _snapshot(self) -> np.ndarray:
         assert self.controllers is not None

@@ -18,6 +18,9 @@ chain's critical path. The references are
 While the driver's ``safety_state`` says a stop holds, the task's clock stands still (``hydro.safety.
 HoldClock``): it sends the references in force, and after the reset the profiles go on from where they
 stopped, not from where the clock has gone meanwhile. Without stops the task's index is the sample's own.
+
+A restarted driver (``hydro_bringup.restart``) is a new start: the task takes its next sample as its first
+(the start posture, the clock, the hold origin when it is the first sample's).
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from hydro_bringup.any_driver import time_base_param
-from hydro_bringup.inputs import Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
+from hydro_bringup.inputs import Restarts, Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import JointSample, joint_sample_from, reference_msg, setpoint_msg
 from hydro_bringup.parameters import Param, Parameters
 from hydro_bringup.qos import CHAIN_QOS
@@ -150,14 +153,31 @@ class Task(Node):
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         # a re-sent sample (lockstep: a late joiner, a swapped modifier) gets its own reference again too
         self.sync = StampSync(("joint_states",), self._compute, self._resend)
-        subscribe_to_sync(self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from)
+        period = float(self.params.values["control_period"])
+        #: a restarted driver is a new start (docs/graph.md, "Driver restart")
+        self.restarts = Restarts(self, period, self._restart)
+        subscribe_to_sync(
+            self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from, self.restarts
+        )
         #: the driver's safety state (only its hold is used: the task has no state to freeze but its clock)
         self.stop: Freeze[None] = Freeze()
         self.staleness = Staleness(
-            self, self.sync, lambda: float(self.params.values["stale_timeout"]), diagnostics, freeze=self.stop
+            self,
+            self.sync,
+            lambda: float(self.params.values["stale_timeout"]),
+            diagnostics,
+            freeze=self.stop,
+            restarts=self.restarts,
         )
         self._task_clock = HoldClock()
-        subscribe_safety(self, self.stop, float(self.params.values["control_period"]))
+        subscribe_safety(self, self.stop, period, restarts=self.restarts)
+
+    def _restart(self) -> None:
+        """A restarted driver: as at the first sample — its joints the start, its stamps the clock's."""
+        self.sync.restart()
+        self.stop.restart()
+        self._start, self._ahead_ns, self._task_clock = None, -1, HoldClock()
+        self.clock = StampClock(float(self.params.values["control_period"]), self.params.values["time_base"])
 
     def _configure(self, values: dict[str, Any]) -> None:
         if values["mode"] not in ("cartesian", "joint"):

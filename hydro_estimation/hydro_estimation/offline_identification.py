@@ -50,6 +50,15 @@ class OfflineIdentificationNode(ModifierNode):
             )
         ]
 
+    def restart(self) -> None:
+        """A restarted driver: the node as at its start — the procedure from the first sample
+        (``identify_on_start``) or holding until requested; a pending request is dropped."""
+        self._request, self._phase = None, ""
+        self._identifying = bool(self.params.values["identify_on_start"])
+        super().restart()
+        if not self._identifying:
+            self.modifier = self._holding()
+
     def _holding(self) -> Modifier:
         return make_modifier("none", period=float(self.params.values["control_period"]))
 

@@ -641,6 +641,13 @@ class Freeze(Generic[T]):
         self._steps_unheard = 0  #: steps taken before any state was heard (kept or not)
         self.undone = 0  #: steps undone so far
 
+    def restart(self) -> None:
+        """A new start (a restarted driver: ``hydro_bringup.restart``): no state heard, no output in force,
+        nothing to undo — as constructed; the counts (``held``, ``holds``, ``undone``) go on."""
+        self.status, self.output, self.stamp_ns = None, None, None
+        self._before = (None, None)
+        self._unheard, self._steps_unheard = [], 0
+
     @property
     def holding(self) -> bool:
         """The newest state holds (a stop)."""

@@ -50,7 +50,7 @@ def test_unknown_clock_mode_is_refused() -> None:
         graph_for(load_scenario(ROOT / "scenarios" / "benchmark.yaml"), "fast")
 
 
-def test_the_driver_waits_until_every_published_topic_has_its_subscribers_and_the_recorder() -> None:
+def test_the_driver_waits_until_every_published_topic_has_the_readers_the_graph_keeps() -> None:
     from hydro.graph.compose import start_gate
 
     nodes = graph_for(load_scenario(ROOT / "scenarios" / "benchmark.yaml"))
@@ -60,8 +60,10 @@ def test_the_driver_waits_until_every_published_topic_has_its_subscribers_and_th
         "controller_diagnostics": "1",
         "environment_estimate": "1",
         "force_torque_sensor_broadcaster/wrench": "3",  # modifier, filter, recorder
-        "joint_states": "5",  # task, modifier, filter, NPI, recorder
-        "position_reference": "3",  # filter, the modifier (listening for a swap), recorder
+        # not the readers a node drops after its first sample (the filter's joint states, the modifier's
+        # ear for the reference in force): a restarted driver would wait for them for ever
+        "joint_states": "4",  # task, modifier, NPI, recorder
+        "position_reference": "2",  # filter, recorder
         "task_reference": "2",
         "joint_setpoint": "2",
         "valve_command": "2",  # driver, recorder

@@ -346,3 +346,21 @@ def test_the_causes_match_the_message_constants() -> None:
     values = [int(line.split("=")[1]) for line in msg.splitlines() if line.startswith("uint8 CAUSE_")]
     assert values == list(range(len(CAUSES)))
     assert [c.removeprefix("CAUSE_").lower() for c in constants] == [c or "none" for c in CAUSES]
+
+
+def test_a_restart_puts_a_block_back_as_constructed() -> None:
+    """A restarted driver (hydro_bringup.restart): the new driver's states are heard from none, the block
+    has no output in force (it steps once for one), and nothing of the run before can be undone or held."""
+    from hydro.safety import SafetyStatus
+
+    period = 5_000_000
+    freeze: Freeze[int] = Freeze(period, keep=(lambda: 0, lambda _kept: None))
+    freeze.update(SafetyStatus(valves_closed=True, hold=True, cause="watchdog", reason="stop"), 900 * period)
+    assert freeze(lambda: 7, 901 * period) == 7 and freeze(lambda: 8, 902 * period) == 7  # held
+    freeze.restart()
+    assert freeze.status is None and freeze.output is None and freeze.stamp_ns is None
+    assert freeze.in_force(3 * period) == (None, None) and not freeze.holds_at(3 * period)
+    assert freeze(lambda: 9, 0) == 9  # the new driver's first sample steps (no state heard yet)
+    freeze.update(SafetyStatus(), 0)  # its first state: no command yet
+    assert freeze.unpowered and freeze.holds_at(10 * period) and freeze.period_ns == period
+    assert freeze.holds == 1 and freeze.held == 1  # the counts go on

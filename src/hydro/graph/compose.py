@@ -84,6 +84,15 @@ _SUBSCRIBES: dict[str, tuple[str, ...]] = {
     "npi_controller": (topics.JOINT_STATES, topics.JOINT_SETPOINT),
 }
 _SUBSCRIBES["indirect_adaptive"] = _SUBSCRIBES["offline_identification"] = _SUBSCRIBES["modifier"]
+#: Readers a node keeps only until its first sample (docs/graph.md: the filter's joint states for its
+#: bumpless start, a modifier's ear for the reference in force): not counted by a start gate — a driver
+#: restarted after the graph ran would wait for them for ever (hydro_sim's gate waited for 5 joint_states
+#: readers where 4 were left).
+_AT_START_ONLY: dict[str, tuple[str, ...]] = {
+    "impedance_filter": (topics.JOINT_STATES,),
+    "modifier": (topics.POSITION_REFERENCE,),
+}
+_AT_START_ONLY["indirect_adaptive"] = _AT_START_ONLY["offline_identification"] = _AT_START_ONLY["modifier"]
 #: What each executable publishes per sample (diagnostics left out: many publishers, not a chain signal).
 _PUBLISHES: dict[str, tuple[str, ...]] = {
     "driver": (topics.JOINT_STATES, topics.WRENCH, topics.ACTUATOR_STATES),
@@ -101,22 +110,38 @@ def subscribed(executable: str) -> tuple[str, ...]:
     return _SUBSCRIBES.get(executable, ())
 
 
+def kept_readers(nodes: Iterable[NodeSpec]) -> dict[str, int]:
+    """The readers the graph ``nodes`` keep while they run, by topic (remaps applied): what a start gate
+    counts — a reader a node drops after its first sample (:data:`_AT_START_ONLY`) is not there for a
+    restarted driver."""
+    counts: dict[str, int] = {}
+    for node in nodes:
+        remap = dict(node.remaps)
+        dropped = _AT_START_ONLY.get(node.executable, ())
+        for topic in _SUBSCRIBES.get(node.executable, ()):
+            if topic not in dropped:
+                topic = remap.get(topic, topic)
+                counts[topic] = counts.get(topic, 0) + 1
+    return counts
+
+
 def start_gate(nodes: list[NodeSpec], mode: str, recorder: bool = True) -> list[str]:
     """The driver's ``start_gate`` for the graph ``nodes``: every topic they publish per sample with the
-    number of its subscribers (the nodes', remaps applied, plus the recorder's), as 'topic=count'.
+    number of the readers the graph keeps on it (the nodes', remaps applied, plus the recorder's:
+    :func:`kept_readers`), as 'topic=count'.
 
     Without it the first samples of a topic whose recorder subscription is not matched yet would be
-    missing from the bag (the driver otherwise waits only for the subscribers of ``joint_states``).
+    missing from the bag (the driver otherwise waits only for the subscribers of ``joint_states``). A reader
+    that a node keeps only until its first sample is not counted: a driver restarted after the graph ran
+    would never see it (docs/graph.md, "Driver restart"); the node is started all the same (in lockstep the
+    driver re-sends t_0 until it is answered, in realtime the node starts at the first sample it holds).
     """
     published: set[str] = set()
-    counts: dict[str, int] = {}
     for node in nodes:
         remap = dict(node.remaps)
         for topic in _PUBLISHES.get(node.executable, ()):
             published.add(remap.get(topic, topic))
-        for topic in _SUBSCRIBES.get(node.executable, ()):
-            topic = remap.get(topic, topic)
-            counts[topic] = counts.get(topic, 0) + 1
+    counts = kept_readers(nodes)
     if mode == "lockstep":
         published.add(topics.CLOCK)
     return [f"{t}={counts.get(t, 0) + int(recorder)}" for t in sorted(published)]

@@ -23,7 +23,14 @@ from hydro import topics
 from hydro.bag import header_stamp_ns, raw_stamp_ns, read_bag, read_bag_decoded
 from hydro.base.clock import sample_index, sample_stamp_ns, sample_time
 from hydro.graph import external
-from hydro.graph.compose import MODES, REALTIME_PRIORITY, graph_for, graph_middleware_priority, start_gate
+from hydro.graph.compose import (
+    MODES,
+    REALTIME_PRIORITY,
+    graph_for,
+    graph_middleware_priority,
+    kept_readers,
+    start_gate,
+)
 from hydro.graph.processes import ComposedSpec, Graph, NodeSpec, composed
 from hydro.plant.kinematics import forward_kinematics
 from hydro.scenario.result import ScenarioResult
@@ -231,10 +238,12 @@ def graph_nodes(
     names = [n.name for n in nodes]
     if DRIVER_NAME not in names:
         raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
-    # every other node subscribes joint_states (docs/graph.md), and so does the recorder
+    # the joint_states readers the graph keeps (not the filter's, dropped after its first sample: a
+    # restarted driver would wait for it for ever), and the recorder's
+    readers = kept_readers(nodes).get(topics.JOINT_STATES, 0) + 1
     gate = start_gate(nodes, mode)  # the recorder hears every topic from the first sample on
     driver_parameters = {
-        "expected_subscribers": len(nodes), "duration": scenario.duration, "start_gate": gate,
+        "expected_subscribers": readers, "duration": scenario.duration, "start_gate": gate,
         **(driver or {}),
     }  # fmt: skip
     nodes = [
