@@ -587,6 +587,15 @@ CLOSED_HOLD_AFTER_SAMPLES = 2
 #: late NPI stepped 9 samples before it heard the state (assumed: 1000, 100x that, 5 s at T = 5 ms).
 UNHEARD_KEPT = 1000
 
+#: What a block in a node takes as in force before it hears the driver's first safety state (or its
+#: restarted driver's): no command applied yet, from the first sample it answers. A driver has applied no
+#: command of a graph that has not commanded it, so this is what its state will say; a block that stepped
+#: on instead integrated against an arm that could not move (a restarted driver's state heard 36 samples
+#: after its first sample under load: the filter and modifier stepped on, and the first applied command
+#: pushed 2192 N against a fresh start's 1042 N). Fail closed: a driver that never says its valves apply
+#: commands leaves every block held where it started.
+ASSUMED_UNPOWERED = SafetyStatus(reason="no safety_state heard yet: taken as no valve command applied")
+
 
 class Freeze(Generic[T]):
     """A controller block's side of a stop: its step runs while no stop holds; while one holds it answers
@@ -615,9 +624,10 @@ class Freeze(Generic[T]):
     trial steps hold the arm there. Without ``period_ns`` (the in-process loops, which have no unpowered
     samples) only a hold holds.
 
-    A block that has heard no state yet steps (a node can hear the driver's samples before its
-    transient-local state: a late modifier stepped 6 samples so, a late NPI 9). Given ``keep`` (the NPI's
-    integrators), the steps it took so are undone if the first state heard says no command was applied.
+    A block that has heard no state yet (a node can hear the driver's samples before its transient-local
+    state) takes :data:`ASSUMED_UNPOWERED` as in force, stamped at the first sample it answers: it steps
+    the margin's samples and then holds unpowered until it hears the driver's state. Given ``keep`` (the
+    NPI's integrators), the steps it took so are undone if the first state heard says no command was applied.
     """
 
     def __init__(
@@ -640,6 +650,8 @@ class Freeze(Generic[T]):
         self._unheard: list[tuple[int, Any, T | None]] = []
         self._steps_unheard = 0  #: steps taken before any state was heard (kept or not)
         self.undone = 0  #: steps undone so far
+        #: the first sample answered before any state was heard: :data:`ASSUMED_UNPOWERED` is stamped there
+        self._assumed_ns: int | None = None
 
     def restart(self) -> None:
         """A new start (a restarted driver: ``hydro_bringup.restart``): no state heard, no output in force,
@@ -647,6 +659,7 @@ class Freeze(Generic[T]):
         self.status, self.output, self.stamp_ns = None, None, None
         self._before = (None, None)
         self._unheard, self._steps_unheard = [], 0
+        self._assumed_ns = None
 
     @property
     def holding(self) -> bool:
@@ -660,15 +673,26 @@ class Freeze(Generic[T]):
 
     def in_force(self, t_ns: int | None) -> tuple[SafetyStatus | None, int | None]:
         """(state, its stamp) in force at sample ``t_ns``: the newest from the sample after its stamp on,
-        the one before it up to that stamp."""
+        the one before it up to that stamp; before any is heard, :data:`ASSUMED_UNPOWERED` (given
+        ``period_ns``) stamped at the first sample answered."""
+        if self.status is None:
+            if self.period_ns is None or self._assumed_ns is None:
+                return None, None
+            return ASSUMED_UNPOWERED, self._assumed_ns
         before = self._before
         if t_ns is not None and self.stamp_ns is not None and t_ns <= self.stamp_ns and before[0] is not None:
             return before
         return self.status, self.stamp_ns
 
+    def _answering(self, t_ns: int | None) -> None:
+        """Sample ``t_ns`` is being answered: the first before any state is heard stamps the assumption."""
+        if self.status is None and self._assumed_ns is None and t_ns is not None:
+            self._assumed_ns = t_ns
+
     def holds_at(self, t_ns: int | None) -> bool:
         """Whether the block holds at sample ``t_ns``: a hold, or (given ``period_ns``) unpowered valves
         for more than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after the state's stamp."""
+        self._answering(t_ns)
         return self._holds(*self.in_force(t_ns), t_ns)
 
     def _holds(self, status: SafetyStatus | None, stamp: int | None, t_ns: int | None) -> bool:
@@ -687,17 +711,24 @@ class Freeze(Generic[T]):
     def held_unpowered(self, t_ns: int | None) -> bool:
         """Whether sample ``t_ns`` is held for unpowered valves (not for a stop): the joint controllers
         answer it with a trial step from their state in force."""
+        self._answering(t_ns)
         status, stamp = self.in_force(t_ns)
         return status is not None and not status.hold and self._holds(status, stamp, t_ns)
 
     def report(self, t_ns: int | None) -> tuple[bool, str]:
         """(holding, what to say) at sample ``t_ns`` — a node's ``diagnostics`` line for its hold."""
-        status, _stamp = self.in_force(t_ns)
-        if status is None:
+        status, stamp = self.in_force(t_ns)
+        holds = self._holds(status, stamp, t_ns)
+        if status is None or (self.status is None and not holds):
             return False, "no safety_state heard yet: stepping"
+        if self.status is None:
+            return True, (
+                "no safety_state heard yet: held unpowered as if no command were applied (the joint "
+                "controllers answer with trial steps) until the driver's state is heard"
+            )
         if status.hold:
             return True, f"holding at the values in force: {status.reason}"
-        if self.holds_at(t_ns):
+        if holds:
             return True, (
                 "held unpowered: the driver's safety_state says its valves are closed and no command "
                 f"applied yet ({status.reason}); holding at the values in force (the joint controllers "
@@ -736,6 +767,7 @@ class Freeze(Generic[T]):
                 return
 
     def __call__(self, step: Callable[[], T], t_ns: int | None = None) -> T:
+        self._answering(t_ns)
         if self.output is not None and self.holds_at(t_ns):
             self.held += 1
             return self.output

@@ -44,6 +44,10 @@ def _specs() -> list[Any]:
                                  t.ENVIRONMENT_ESTIMATE))),
         NodeSpec("hydro_control", "task", "task", {"mode": "joint", "benchmark": "large_step_ramp"},
                  _remaps("tsk", (t.JOINT_STATES, t.JOINT_SETPOINT))),
+        # a filter whose driver never says anything: its own safety_state, on which nothing is published
+        NodeSpec("hydro_control", "impedance_filter", "filter_unheard", {},
+                 _remaps("unh", (t.POSITION_REFERENCE, t.JOINT_STATES, t.WRENCH, t.JOINT_SETPOINT,
+                                 t.SAFETY_STATE, t.DIAGNOSTICS))),
     ]  # fmt: skip
 
 
@@ -65,11 +69,28 @@ class Bench:
             ("flt/joint_setpoint", JointSetpoint), ("ind/position_reference", CartesianReference),
             ("tsk/joint_setpoint", JointSetpoint),
             ("ind/environment_estimate", EnvironmentEstimate),
+            ("unh/joint_setpoint", JointSetpoint), ("unh/diagnostics", DiagnosticArray),
         ):  # fmt: skip
             self.received[topic] = []
             self.node.create_subscription(
                 kind, topic, lambda m, t=topic: self.received[t].append(m), probe_qos()
             )
+        self._running = self._driver_running()
+
+    def _driver_running(self) -> Any:
+        """The driver's side of the nodes' safety: one transient-local state, stamped 0, saying the valves
+        apply commands (a node that hears none holds from the margin on: hydro.safety.Freeze)."""
+        from hydro_bringup.messages import safety_state_msg
+        from hydro_bringup.qos import SAFETY_QOS
+        from hydro_msgs.msg import SafetyState
+
+        from hydro import topics
+        from hydro.safety import SafetyConfig, SafetyStatus
+
+        publisher = self.node.create_publisher(SafetyState, topics.SAFETY_STATE, SAFETY_QOS)
+        running = SafetyStatus(valves_closed=False, cause="", reason="applying commands")
+        publisher.publish(safety_state_msg(0, running, SafetyConfig()))
+        return publisher
 
     def publish(self, topic: str, msg: Any) -> None:
         from hydro_bringup.qos import CHAIN_QOS
@@ -112,7 +133,7 @@ def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Bench]:
 
     b = Bench()
     graph = Graph(_specs(), tmp_path_factory.mktemp("nodes"))
-    inputs = ["npi/joint_setpoint", "flt/wrench", "ind/wrench", "off/wrench", "tsk/joint_states"]
+    inputs = ["npi/joint_setpoint", "flt/wrench", "ind/wrench", "off/wrench", "tsk/joint_states", "unh/wrench"]
     try:
         graph.start()
         assert wait_until(lambda: b.subscribers_ready(inputs), STARTUP_S, b.spin), graph.failed()
@@ -217,6 +238,34 @@ def _filter_sample(bench: Bench, k: int, force: float) -> None:
     bench.publish("flt/position_reference", reference(k, tool(Q), 0.0))
     bench.publish("flt/wrench", wrench(k, force))
     bench.publish("flt/joint_states", joint_state(k))
+
+
+def test_a_filter_that_hears_no_safety_state_holds_after_the_margin_and_says_why(bench: Bench) -> None:
+    """Fail closed: until its driver's state is heard a block takes "no command applied yet" as in force
+    from its first sample — it steps that sample and the margin's, then answers with the set-point in
+    force (a force error would move it at every step) and says so on diagnostics. Without the rule
+    (stepping until a state is heard) every sample's set-point differs."""
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES
+
+    first = 1
+    held = first + CLOSED_HOLD_AFTER_SAMPLES + 1  # the first sample held
+    for k in range(first, held + 4):
+        bench.publish("unh/position_reference", reference(k, tool(Q), 0.0))
+        bench.publish("unh/wrench", wrench(k, 50.0))
+        bench.publish("unh/joint_states", joint_state(k))
+        assert bench.wait_for_stamp("unh/joint_setpoint", k * T_NS)
+    by_stamp = {m.header.stamp.nanosec // T_NS: list(m.position) for m in bench.received["unh/joint_setpoint"]}
+    stepped = [by_stamp[k] for k in range(first, held)]
+    assert all(a != b for a, b in zip(stepped, stepped[1:], strict=False)), stepped  # the margin steps
+    assert all(by_stamp[k] == by_stamp[held - 1] for k in range(held, held + 4)), by_stamp
+
+    def says_held() -> bool:
+        return any(
+            "no safety_state heard yet: held unpowered" in s.message
+            for m in bench.received["unh/diagnostics"] for s in m.status
+        )  # fmt: skip
+
+    assert wait_until(says_held, DEADLINE_S, bench.spin)
 
 
 def test_filter_drops_a_non_finite_wrench(bench: Bench) -> None:

@@ -241,10 +241,12 @@ def test_the_joint_controllers_answer_unpowered_samples_with_a_trial_step_that_i
 
 
 def test_steps_before_the_first_state_are_undone_when_it_says_no_command_was_applied() -> None:
-    """A late node can hear samples before the driver's transient-local state: its steps for samples the
-    first state (no command applied yet) holds are undone, state and output; steps the state does not
-    hold (lockstep's t_0 within the margin), or any before a state that says commands apply, stay."""
-    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, UNHEARD_KEPT, SafetyStatus
+    """A late node can hear samples before the driver's transient-local state: it takes "no command
+    applied" as in force from the first sample it answers, so it steps the margin's samples and then
+    holds; its steps for samples the first state (no command applied yet) holds are undone, state and
+    output; steps the state does not hold (lockstep's t_0 within the margin), or any before a state that
+    says commands apply, stay."""
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
 
     period = 5_000_000
     margin = CLOSED_HOLD_AFTER_SAMPLES
@@ -264,31 +266,35 @@ def test_steps_before_the_first_state_are_undone_when_it_says_no_command_was_app
     late, integral = block()  # the driver's clock ran from 0; this node's first samples are at 1 s on
     for k in range(200, 209):
         late(lambda: step(integral), k * period)
-    assert integral == [9]
+    assert integral == [margin + 1]  # the first sample and the margin's stepped, the rest held
+    assert late.held_unpowered(209 * period) and late.report(209 * period)[0]
     late.update(SafetyStatus(), 0)  # no command yet, stamped 0: every one was against a still arm
-    assert integral == [0] and late.output is None and late.undone == 9
+    assert integral == [0] and late.output is None and late.undone == margin + 1
     assert late(lambda: step(integral), 209 * period) == 1  # steps once to have an output, then holds
     assert late(lambda: step(integral), 210 * period) == 1
 
     start, integral = block()  # lockstep: t_0 (and the margin) answered before the state is heard
     for k in range(margin + 3):
         start(lambda: step(integral), k * period)
-    start.update(SafetyStatus(), 0)  # the two samples after the margin are undone, the margin's kept
-    assert integral == [margin + 1] and start.undone == 2 and start.output == margin + 1
+    start.update(SafetyStatus(), 0)  # the two samples after the margin were held: nothing to undo
+    assert integral == [margin + 1] and start.undone == 0 and start.output == margin + 1
     running, integral = block()
     for k in range(200, 209):
         running(lambda: step(integral), k * period)
     running.update(SafetyStatus(valves_closed=False, cause="", reason="running"), 0)
-    assert integral == [9] and running.undone == 0
-    assert running(lambda: step(integral), 209 * period) == 10
+    assert integral == [margin + 1] and running.undone == 0
+    assert running(lambda: step(integral), 209 * period) == margin + 2  # the state heard: steps on
 
-    silent, integral = block()  # a driver that says nothing for long: a bounded copy kept, all undone
-    steps = UNHEARD_KEPT + 50
-    for k in range(200, 200 + steps):
+    silent, integral = block()  # a driver that never says anything: held from the margin on, bounded
+    for k in range(200, 1200):
         silent(lambda: step(integral), k * period)
-    assert len(silent._unheard) == UNHEARD_KEPT
+    assert integral == [margin + 1] and len(silent._unheard) == margin + 1
+    assert silent.held == 1000 - margin - 1
     silent.update(SafetyStatus(), 0)
-    assert integral == [0] and silent.undone == steps
+    assert integral == [0] and silent.undone == margin + 1
+
+    in_process: Freeze[int] = Freeze()  # the in-process loops: no period, no assumption, only a hold holds
+    assert [in_process(lambda k=k: k, k) for k in range(5)] == [0, 1, 2, 3, 4]
 
 
 def test_a_block_says_on_diagnostics_whether_and_why_it_holds() -> None:
@@ -299,6 +305,9 @@ def test_a_block_says_on_diagnostics_whether_and_why_it_holds() -> None:
     period = 2_000_000
     freeze: Freeze[int] = Freeze(period)
     assert freeze.report(0) == (False, "no safety_state heard yet: stepping")
+    assert freeze(lambda: 1, 0) == 1 and freeze.report(CLOSED_HOLD_AFTER_SAMPLES * period)[0] is False
+    holding, message = freeze.report((CLOSED_HOLD_AFTER_SAMPLES + 1) * period)
+    assert holding and message.startswith("no safety_state heard yet: held unpowered")
     freeze.update(SafetyStatus(), 0)
     after = (CLOSED_HOLD_AFTER_SAMPLES + 1) * period
     for t in (0, CLOSED_HOLD_AFTER_SAMPLES * period, after):
@@ -351,7 +360,7 @@ def test_the_causes_match_the_message_constants() -> None:
 def test_a_restart_puts_a_block_back_as_constructed() -> None:
     """A restarted driver (hydro_bringup.restart): the new driver's states are heard from none, the block
     has no output in force (it steps once for one), and nothing of the run before can be undone or held."""
-    from hydro.safety import SafetyStatus
+    from hydro.safety import CLOSED_HOLD_AFTER_SAMPLES, SafetyStatus
 
     period = 5_000_000
     freeze: Freeze[int] = Freeze(period, keep=(lambda: 0, lambda _kept: None))
@@ -359,8 +368,10 @@ def test_a_restart_puts_a_block_back_as_constructed() -> None:
     assert freeze(lambda: 7, 901 * period) == 7 and freeze(lambda: 8, 902 * period) == 7  # held
     freeze.restart()
     assert freeze.status is None and freeze.output is None and freeze.stamp_ns is None
-    assert freeze.in_force(3 * period) == (None, None) and not freeze.holds_at(3 * period)
+    assert freeze.in_force(3 * period) == (None, None)
     assert freeze(lambda: 9, 0) == 9  # the new driver's first sample steps (no state heard yet)
+    assert not freeze.holds_at(CLOSED_HOLD_AFTER_SAMPLES * period)  # as at a first start: the margin,
+    assert freeze.held_unpowered((CLOSED_HOLD_AFTER_SAMPLES + 1) * period)  # then held till a state
     freeze.update(SafetyStatus(), 0)  # its first state: no command yet
     assert freeze.unpowered and freeze.holds_at(10 * period) and freeze.period_ns == period
     assert freeze.holds == 1 and freeze.held == 1  # the counts go on
