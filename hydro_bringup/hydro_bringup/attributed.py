@@ -175,6 +175,11 @@ class AttributedReader:
             name = self.publishers().get(gid, "")
         return name
 
+    @property
+    def doorbell(self) -> Any:
+        """The subscription the node's executor spins (its publisher count is the topic's matched writers)."""
+        return self._doorbell
+
     def publisher_count(self) -> int:
         """Publishers matched with this reader."""
         return int(self._doorbell.get_publisher_count())

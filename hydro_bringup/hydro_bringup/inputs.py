@@ -15,7 +15,8 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from hydro import topics
-from hydro.safety import NewestStates
+from hydro.safety import Commander, NewestStates
+from hydro_bringup.attributed import AttributedReader, destroy_shadow_node
 from hydro_bringup.diagnostics import OK, WARN, diagnostic, diagnostic_array
 from hydro_bringup.messages import safety_status_from
 from hydro_bringup.parameters import Param
@@ -63,11 +64,15 @@ def subscribe_to_sync(
     topic: str,
     convert: Callable[[Node, bytes], tuple[int, Any] | None],
     restarts: Restarts | None = None,
+    pin_silence: Callable[[], float] | None = None,
 ) -> Any:
     """Subscribe ``topic`` (raw CDR bytes, the chain QoS) as input ``name`` of ``sync``.
 
     ``convert(node, data)`` gives ``(stamp [ns], value)`` or None for a message to drop (it warns). Given
-    ``restarts``, the input is the driver's: its stamps show a restarted driver (:class:`Restarts`).
+    ``restarts``, the input is the driver's: its stamps show a restarted driver (:class:`Restarts`). Given
+    ``pin_silence`` (another controller's output: the upstream reference or set-point), the input is
+    pinned to one publisher (:class:`Pin`): the first one heard holds it until it has been silent for
+    ``pin_silence()`` [s]; any other's messages are refused, counted and reported, never mixed in.
     """
 
     def callback(data: bytes) -> None:
@@ -78,9 +83,69 @@ def subscribe_to_sync(
             return  # the driver before a restart, arriving late
         sync.offer(name, converted[0], converted[1])
 
+    if pin_silence is not None:
+        pin = Pin(node, name, msg_type, topic, callback, pin_silence)
+        sync.sources[name] = pin.reader.doorbell
+        pins(sync)[name] = pin
+        return pin.reader.doorbell
     subscription = node.create_subscription(msg_type, topic, callback, CHAIN_READER_QOS, raw=True)
     sync.sources[name] = subscription
     return subscription
+
+
+def pins(sync: StampSync) -> dict[str, Pin]:
+    """The pinned inputs of ``sync``'s node, by input name."""
+    found: dict[str, Pin] = sync.__dict__.setdefault("pins", {})
+    return found
+
+
+class Pin:
+    """One upstream publisher at a time on a controller's input (``hydro.safety.Commander``'s rule with the
+    node's ``stale_timeout`` as its silence): every other participant of the domain can publish a
+    ``task_reference``, ``position_reference`` or ``joint_setpoint`` (a rogue task reference at 2 × f_r
+    pushed 2579 N, stopped only by the force limit). Read with the publisher's GID
+    (:class:`hydro_bringup.attributed.AttributedReader`); a sample whose GID the twin reader could not give
+    is not used."""
+
+    def __init__(
+        self,
+        node: Node,
+        name: str,
+        msg_type: Any,
+        topic: str,
+        use: Callable[[bytes], None],
+        silence: Callable[[], float],
+    ) -> None:
+        self._use, self._silence = use, silence
+        self.claim = Commander(silence(), topic=name)
+        self.reader = AttributedReader(node, msg_type, topic, CHAIN_READER_QOS, self._on_message)
+        self.why = ""  #: why the last refused message was refused
+        node.__dict__.setdefault("_hydro_pins", []).append(self)
+
+    def _on_message(self, data: bytes, gid: bytes) -> None:
+        claim = self.claim
+        claim.silence_s = self._silence()
+        now = time.monotonic()
+        name = claim.claim_name if gid == claim.claim else claim.foreign_names.get(gid, "")
+        why = claim.take(gid, now, name)
+        if why:
+            if gid not in claim.foreign_names:
+                claim.foreign_names[gid] = self.reader.name_of(gid)
+            self.why = why
+            return
+        if not claim.claim_name:
+            claim.claim_name = self.reader.name_of(gid)
+        self._use(data)
+
+    def destroy(self) -> None:
+        self.reader.destroy()
+
+
+def destroy_pins(node: Node) -> None:
+    """Destroy the pinned readers of ``node`` and their hidden node (``hydro_bringup.spinning`` does)."""
+    for pin in node.__dict__.pop("_hydro_pins", []):
+        pin.destroy()
+    destroy_shadow_node(node)
 
 
 def subscribe_safety(
@@ -214,6 +279,12 @@ class Staleness:
         if self._restarts is not None and self._restarts.epoch.restarts:
             values["driver_restarts"] = self._restarts.epoch.restarts
             values["last_driver_restart"] = self._restarts.epoch.reason
+        refusing = []
+        for input_name, pin in pins(self._sync).items():
+            values[f"pinned_{input_name}"] = pin.claim.claim_label()
+            values[f"refused_foreign_{input_name}"] = pin.claim.refused_foreign
+            if time.monotonic() - pin.claim.last_refused_at <= 1.0:
+                refusing.append(f"{pin.claim.refused_foreign} refused {pin.why}")
         if self.stale:
             # how many publishers each stale input's reader is matched with: 0 while its writer is alive
             # means the middleware lost the match (not a silent upstream node)
@@ -223,6 +294,9 @@ class Staleness:
                 n if matched[n] < 0 else f"{n} ({matched[n]} publishers matched)" for n in self.stale
             )
             return diagnostic(name, WARN, f"stale (no new sample for {timeout} s): {named}", values)
+        if refusing:
+            said = "; ".join(refusing)
+            return diagnostic(name, WARN, f"another publisher on a pinned input: {said}", values)
         if awaited:
             return diagnostic(name, OK, f"waiting for {', '.join(awaited)}", values)
         return diagnostic(name, OK, "inputs fresh", values)

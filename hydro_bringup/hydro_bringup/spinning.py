@@ -24,6 +24,7 @@ from rclpy.utilities import ok, try_shutdown
 
 from hydro.base.stalls import EVENT_THRESHOLD_NS, StallEvent
 from hydro.base.supervisor import SUPERVISOR_ENV
+from hydro_bringup.inputs import destroy_pins
 from hydro_bringup.parameters import declare
 
 
@@ -304,6 +305,8 @@ def _build(factory: Callable[[], Node]) -> Node:
         while tb is not None:
             half_built = tb.tb_frame.f_locals.get("self")
             if isinstance(half_built, Node):
+                with contextlib.suppress(Exception):
+                    destroy_pins(half_built)
                 with contextlib.suppress(Exception):  # Node.__init__ itself failed: nothing to destroy
                     half_built.destroy_node()
                 break
@@ -336,6 +339,7 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     except (ValueError, TypeError) as exc:
         rclpy.logging.get_logger("hydro").error(f"refusing to start: {exc}")
         for node in nodes:
+            destroy_pins(node)
             node.destroy_node()
         try_shutdown()
         raise SystemExit(2) from exc
@@ -391,5 +395,6 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
             close = getattr(node, "close", None)
             if callable(close):
                 close()
+            destroy_pins(node)
             node.destroy_node()
         try_shutdown()

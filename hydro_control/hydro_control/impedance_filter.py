@@ -92,7 +92,7 @@ class ImpedanceFilterNode(Node):
         position_reference = partial(reference_from, topic=topics.POSITION_REFERENCE)
         subscribe_to_sync(
             self, self.sync, "position_reference", CartesianReference, topics.POSITION_REFERENCE,
-            position_reference,
+            position_reference, pin_silence=lambda: float(self.params.values["stale_timeout"]),
         )  # fmt: skip
         period = float(self.params.values["control_period"])
         #: a restarted driver is a new start (docs/graph.md, "Driver restart"): shown by the wrench's stamps

@@ -165,7 +165,8 @@ class ModifierNode(Node):
         self.sync = StampSync(("task_reference", "joint_states", "wrench"), self._compute)
         task_reference = partial(reference_from, topic=topics.TASK_REFERENCE)
         subscribe_to_sync(
-            self, self.sync, "task_reference", CartesianReference, topics.TASK_REFERENCE, task_reference
+            self, self.sync, "task_reference", CartesianReference, topics.TASK_REFERENCE, task_reference,
+            pin_silence=lambda: float(self.params.values["stale_timeout"]),
         )
         self._in_force_sub: Any = self.create_subscription(
             CartesianReference,

@@ -174,7 +174,8 @@ class NpiController(Node):
             self, self.sync, "joint_states", JointState, topics.JOINT_STATES, joint_sample_from, self.restarts
         )
         subscribe_to_sync(
-            self, self.sync, "joint_setpoint", JointSetpoint, topics.JOINT_SETPOINT, setpoint_from
+            self, self.sync, "joint_setpoint", JointSetpoint, topics.JOINT_SETPOINT, setpoint_from,
+            pin_silence=lambda: float(self.params.values["stale_timeout"]),
         )
         self.staleness = Staleness(
             self,

@@ -440,8 +440,9 @@ class Commander:
     closed by then in realtime), and a restarted controller takes over without a reset.
     """
 
-    def __init__(self, silence_s: float) -> None:
+    def __init__(self, silence_s: float, topic: str = "valve_command") -> None:
         self.silence_s = float(silence_s)
+        self.topic = topic  #: what is claimed (a controller pins its upstream input the same way)
         self.claim: bytes | None = None  #: the GID holding the claim (None: nobody)
         self.claim_name = ""  #: its node's name, when the graph knew it
         self.heard_at = -math.inf  #: when the claimant was last heard [s]
@@ -468,7 +469,15 @@ class Commander:
         if name:
             self.foreign_names[gid] = name
         self.last_refused_at = now
-        return f"from {self._label(gid)}: {self.claim_label()} holds the claim on valve_command"
+        return f"from {self._label(gid)}: {self.claim_label()} holds the claim on {self.topic}"
+
+    def take(self, gid: bytes, now: float, name: str = "") -> str:
+        """'' and the claim held or taken by ``gid`` if its message may be used at ``now``, else why not
+        (counted): :meth:`check` then :meth:`applied`, for an input used as soon as it is accepted."""
+        why = self.check(gid, now, name)
+        if not why:
+            self.applied(gid, now, name)
+        return why
 
     def applied(self, gid: bytes, now: float, name: str = "") -> None:
         """A command from ``gid`` was applied at ``now``: it holds the claim (taking it if free)."""

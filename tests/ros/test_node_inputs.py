@@ -7,6 +7,7 @@ module-wide graph serves every test and the nodes cannot feed each other).
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator
 from typing import Any
@@ -20,6 +21,7 @@ STARTUP_S = 90.0
 T_NS = 2_000_000
 Q = [0.0, 0.1, 1.3]
 STALE_S = 0.3
+PIN_STALE_S = 30.0
 
 
 def _remaps(prefix: str, names: tuple[str, ...]) -> dict[str, str]:
@@ -44,6 +46,10 @@ def _specs() -> list[Any]:
                                  t.ENVIRONMENT_ESTIMATE))),
         NodeSpec("hydro_control", "task", "task", {"mode": "joint", "benchmark": "large_step_ramp"},
                  _remaps("tsk", (t.JOINT_STATES, t.JOINT_SETPOINT))),
+        # an NPI whose set-point is pinned to its first publisher (a claim that outlasts a loaded machine's
+        # pauses between the test's messages: the claim's silence is the stale timeout)
+        NodeSpec("hydro_control", "npi_controller", "npi_pinned", {"stale_timeout": PIN_STALE_S},
+                 _remaps("pin", (t.JOINT_STATES, t.JOINT_SETPOINT, t.VALVE_COMMAND, t.DIAGNOSTICS))),
         # a filter whose driver never says anything: its own safety_state, on which nothing is published
         NodeSpec("hydro_control", "impedance_filter", "filter_unheard", {},
                  _remaps("unh", (t.POSITION_REFERENCE, t.JOINT_STATES, t.WRENCH, t.JOINT_SETPOINT,
@@ -70,6 +76,7 @@ class Bench:
             ("tsk/joint_setpoint", JointSetpoint),
             ("ind/environment_estimate", EnvironmentEstimate),
             ("unh/joint_setpoint", JointSetpoint), ("unh/diagnostics", DiagnosticArray),
+            ("pin/valve_command", ValveCommand), ("pin/diagnostics", DiagnosticArray),
         ):  # fmt: skip
             self.received[topic] = []
             self.node.create_subscription(
@@ -133,7 +140,8 @@ def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Bench]:
 
     b = Bench()
     graph = Graph(_specs(), tmp_path_factory.mktemp("nodes"))
-    inputs = ["npi/joint_setpoint", "flt/wrench", "ind/wrench", "off/wrench", "tsk/joint_states", "unh/wrench"]
+    inputs = ["npi/joint_setpoint", "flt/wrench", "ind/wrench", "off/wrench", "tsk/joint_states"]
+    inputs += ["unh/wrench", "pin/joint_setpoint"]
     try:
         graph.start()
         assert wait_until(lambda: b.subscribers_ready(inputs), STARTUP_S, b.spin), graph.failed()
@@ -215,6 +223,51 @@ def test_npi_drops_a_non_finite_joint_state_and_answers_the_next_sample(bench: B
     assert bench.received["npi/valve_command"][-1].voltage[1] == pytest.approx(3.0)
 
 
+def test_a_second_set_point_publisher_is_refused_counted_and_named(bench: Bench) -> None:
+    """One upstream publisher at a time: the NPI's set-point is its first publisher's; a rogue node's
+    set-points (0.57° ahead on joint 2: 3 V saturated) are refused, counted on the inputs status with the
+    rogue's node name, and never used — each sample is answered only once the bench's own set-point
+    (where the arm is: 0 V) arrives. Without the pin the rogue's set-point, which arrives first, completes
+    the sample and the command is 3 V."""
+    from hydro_bringup.diagnostics import WARN
+    from hydro_bringup.qos import CHAIN_QOS
+    from hydro_msgs.msg import JointSetpoint
+    from rclpy.node import Node
+
+    rogue = Node("rogue_setpoints")
+    try:
+        publisher = rogue.create_publisher(JointSetpoint, "pin/joint_setpoint", CHAIN_QOS)
+        assert wait_matched(publisher, 1, STARTUP_S, bench.spin)
+        bench.publish("pin/joint_setpoint", setpoint(1, Q))  # the bench's first: it holds the pin
+        bench.publish("pin/joint_states", joint_state(1))
+        assert bench.wait_for_stamp("pin/valve_command", T_NS)
+
+        def refused() -> int:
+            counts = [
+                int(v.value) for a in bench.received["pin/diagnostics"] for st in a.status
+                for v in st.values if v.key == "refused_foreign_joint_setpoint"
+            ]  # fmt: skip
+            return max(counts, default=0)
+
+        ahead = [Q[0], Q[1] + 0.01, Q[2]]
+        for n, k in enumerate(range(2, 5), start=1):
+            bench.publish("pin/joint_states", joint_state(k))
+            publisher.publish(setpoint(k, ahead))
+            # either the rogue's set-point is refused (the count rises) or it was used (a command for k)
+            used = lambda k=k: k * T_NS in bench.stamps("pin/valve_command")  # noqa: E731
+            assert wait_until(lambda n=n, used=used: refused() >= n or used(), DEADLINE_S, bench.spin)
+            assert not used(), f"the rogue's set-point was used at sample {k}"
+            bench.publish("pin/joint_setpoint", setpoint(k, Q))
+            assert bench.wait_for_stamp("pin/valve_command", k * T_NS)
+        commands = {m.header.stamp.nanosec: list(m.voltage) for m in bench.received["pin/valve_command"]}
+        assert all(abs(v) < 0.1 for k in range(1, 5) for v in commands[k * T_NS]), commands
+        statuses = [st for a in bench.received["pin/diagnostics"] for st in a.status]
+        warned = [st.message for st in statuses if st.level == WARN and "pinned input" in st.message]
+        assert warned and "rogue_setpoints" in warned[-1], warned[-3:]
+    finally:
+        rogue.destroy_node()
+
+
 def test_npi_reports_a_stale_set_point_and_closes_the_valves(bench: Bench) -> None:
     from hydro_bringup.diagnostics import WARN
 
@@ -254,9 +307,10 @@ def test_a_filter_that_hears_no_safety_state_holds_after_the_margin_and_says_why
         bench.publish("unh/wrench", wrench(k, 50.0))
         bench.publish("unh/joint_states", joint_state(k))
         assert bench.wait_for_stamp("unh/joint_setpoint", k * T_NS)
-    by_stamp = {m.header.stamp.nanosec // T_NS: list(m.position) for m in bench.received["unh/joint_setpoint"]}
+    answers = bench.received["unh/joint_setpoint"]
+    by_stamp = {m.header.stamp.nanosec // T_NS: list(m.position) for m in answers}
     stepped = [by_stamp[k] for k in range(first, held)]
-    assert all(a != b for a, b in zip(stepped, stepped[1:], strict=False)), stepped  # the margin steps
+    assert all(a != b for a, b in itertools.pairwise(stepped)), stepped  # the margin steps
     assert all(by_stamp[k] == by_stamp[held - 1] for k in range(held, held + 4)), by_stamp
 
     def says_held() -> bool:

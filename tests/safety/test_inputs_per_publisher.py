@@ -115,3 +115,17 @@ def test_heartbeat_mode_each_source_heard_must_stay_heard() -> None:
         safety.applied(0.02 + k * 0.01, 0.0)
     assert safety.status().cause == "estop_heartbeat" and "/button" in safety.status().reason
     assert "/button" in safety.reset(0.22)[1]
+
+
+def test_a_pinned_input_is_its_first_publishers_until_that_one_is_silent_for_the_stale_timeout() -> None:
+    """A controller's upstream input (Commander.take): used as soon as accepted, so accepting is claiming;
+    the refusal names the input and both publishers; the pin moves to another publisher only after the
+    first was silent for the node's stale timeout (a killed modifier taken over by a new one)."""
+    stale = 0.5
+    pin = Commander(stale, topic="task_reference")
+    assert pin.take(NPI, 0.0, "/task") == ""
+    refusal = pin.take(ROGUE, 0.1, "/rogue")
+    assert refusal == f"from /rogue ({ROGUE.hex('.')}): /task ({NPI.hex('.')}) holds the claim on task_reference"
+    assert pin.take(NPI, 0.2) == "" and pin.take(ROGUE, 0.2 + stale) != ""  # heard at 0.2: held to 0.7
+    assert pin.take(ROGUE, 0.2 + stale + 0.001) == "" and pin.claim == ROGUE and pin.claims == 2
+    assert pin.refused_foreign == 2 and pin.take(NPI, 0.8) != ""
