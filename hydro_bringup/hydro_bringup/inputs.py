@@ -126,11 +126,12 @@ class Pin:
         claim = self.claim
         claim.silence_s = self._silence()
         now = time.monotonic()
-        name = claim.claim_name if gid == claim.claim else claim.foreign_names.get(gid, "")
+        if gid == claim.claim:
+            name = claim.claim_name
+        else:  # another publisher: named in the refusal when discovery knows it (looked up at most 2/s)
+            name = claim.foreign_names.get(gid, "") or self.reader.name_of(gid)
         why = claim.take(gid, now, name)
         if why:
-            if gid not in claim.foreign_names:
-                claim.foreign_names[gid] = self.reader.name_of(gid)
             self.why = why
             return
         if not claim.claim_name:

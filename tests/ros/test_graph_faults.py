@@ -47,8 +47,11 @@ def test_killed_controller_trips_the_watchdog_and_the_bag_stays_readable(
             )
             graph.processes["npi_controller"].send_signal(signal.SIGKILL)
             killed_at = stamp_ns(probe.joint[-1])
-            probe.wait_for(
-                lambda: not np.any(np.array(probe.actuator[-1].applied_voltage)), DEADLINE_S, "valves closed"
+            probe.wait_for(  # a sample after the kill (the one in hand may be the first command's)
+                lambda: stamp_ns(probe.actuator[-1]) > killed_at
+                and not np.any(np.array(probe.actuator[-1].applied_voltage)),
+                DEADLINE_S,
+                "valves closed",
             )
             probe.wait_for(
                 lambda: (s := probe.status("watchdog")) is not None and s.level != b"\x00",

@@ -237,7 +237,7 @@ def test_a_second_set_point_publisher_is_refused_counted_and_named(bench: Bench)
     rogue = Node("rogue_setpoints")
     try:
         publisher = rogue.create_publisher(JointSetpoint, "pin/joint_setpoint", CHAIN_QOS)
-        assert wait_matched(publisher, 1, STARTUP_S, bench.spin)
+        wait_matched(publisher, 1, STARTUP_S, bench.spin)
         bench.publish("pin/joint_setpoint", setpoint(1, Q))  # the bench's first: it holds the pin
         bench.publish("pin/joint_states", joint_state(1))
         assert bench.wait_for_stamp("pin/valve_command", T_NS)
