@@ -67,6 +67,7 @@ def test_the_driver_waits_until_every_published_topic_has_the_readers_the_graph_
         "task_reference": "2",
         "joint_setpoint": "2",
         "valve_command": "2",  # driver, recorder
+        "safety_state": "9",  # two per controller (task, modifier, filter, NPI), recorder
     }
     assert not any(e.startswith("/clock") for e in start_gate(nodes, "realtime"))
 

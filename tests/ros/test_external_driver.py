@@ -175,7 +175,7 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     controllers cannot know on an arm."""
     from dataclasses import replace
 
-    from hydro.graph.compose import graph_for, subscribed
+    from hydro.graph.compose import graph_for, kept_readers, subscribed
     from hydro.graph.external import controller_nodes
     from hydro.graph.processes import Graph
     from hydro.impedance.force_axis import tool_state
@@ -203,6 +203,8 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     gate = [
         f"{topics.WRENCH}={readers(topics.WRENCH, 1)}",
         f"{topics.ACTUATOR_STATES}={readers(topics.ACTUATOR_STATES, 0)}",
+        # every controller has heard the driver's state before t_0 (else it holds: hydro.safety.Freeze)
+        f"{topics.SAFETY_STATE}={kept_readers(controllers)[topics.SAFETY_STATE]}",
     ]
     gated = {"expected_subscribers": readers(topics.JOINT_STATES, 1), "start_gate": gate}
     driver = [

@@ -125,7 +125,8 @@ def test_a_pinned_input_is_its_first_publishers_until_that_one_is_silent_for_the
     pin = Commander(stale, topic="task_reference")
     assert pin.take(NPI, 0.0, "/task") == ""
     refusal = pin.take(ROGUE, 0.1, "/rogue")
-    assert refusal == f"from /rogue ({ROGUE.hex('.')}): /task ({NPI.hex('.')}) holds the claim on task_reference"
+    holder = f"/task ({NPI.hex('.')})"
+    assert refusal == f"from /rogue ({ROGUE.hex('.')}): {holder} holds the claim on task_reference"
     assert pin.take(NPI, 0.2) == "" and pin.take(ROGUE, 0.2 + stale) != ""  # heard at 0.2: held to 0.7
     assert pin.take(ROGUE, 0.2 + stale + 0.001) == "" and pin.claim == ROGUE and pin.claims == 2
     assert pin.refused_foreign == 2 and pin.take(NPI, 0.8) != ""

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import replace
 from typing import Any
 
 from hydro import topics
@@ -93,9 +94,14 @@ _AT_START_ONLY: dict[str, tuple[str, ...]] = {
     "modifier": (topics.POSITION_REFERENCE,),
 }
 _AT_START_ONLY["indirect_adaptive"] = _AT_START_ONLY["offline_identification"] = _AT_START_ONLY["modifier"]
+#: The ``safety_state`` readers of every controller (transient-local and volatile:
+#: ``hydro_bringup.qos.SAFETY_READER_QOS``), counted by the driver's gate: a controller that hears no state
+#: holds from the margin on (``hydro.safety.Freeze``), so in lockstep every one must have heard the state
+#: before the first sample, or the graph would leave the in-process run it reproduces bit for bit.
+SAFETY_READERS = 2
 #: What each executable publishes per sample (diagnostics left out: many publishers, not a chain signal).
 _PUBLISHES: dict[str, tuple[str, ...]] = {
-    "driver": (topics.JOINT_STATES, topics.WRENCH, topics.ACTUATOR_STATES),
+    "driver": (topics.JOINT_STATES, topics.WRENCH, topics.ACTUATOR_STATES, topics.SAFETY_STATE),
     "task": (topics.TASK_REFERENCE,),
     "modifier": (topics.POSITION_REFERENCE,),
     "indirect_adaptive": (topics.POSITION_REFERENCE, topics.ENVIRONMENT_ESTIMATE),
@@ -122,6 +128,9 @@ def kept_readers(nodes: Iterable[NodeSpec]) -> dict[str, int]:
             if topic not in dropped:
                 topic = remap.get(topic, topic)
                 counts[topic] = counts.get(topic, 0) + 1
+        if node.executable != "driver" and node.executable in _SUBSCRIBES:
+            safety = remap.get(topics.SAFETY_STATE, topics.SAFETY_STATE)
+            counts[safety] = counts.get(safety, 0) + SAFETY_READERS
     return counts
 
 
@@ -229,4 +238,7 @@ def graph_for(
     for joint, g in zip(topics.JOINT_NAMES, w.gains, strict=True):
         controller_params.update({f"{joint}.{n}": float(getattr(g, n)) for n in GAIN_NAMES})
     nodes.append(NodeSpec("hydro_control", "npi_controller", "npi_controller", controller_params))
+    if mode == "lockstep":  # t_0 once every reader is there, the safety states' included (SAFETY_READERS)
+        gate = {"start_gate": start_gate(nodes, mode, recorder=False)}
+        nodes[0] = replace(driver, parameters={**driver.parameters, **gate})
     return nodes
