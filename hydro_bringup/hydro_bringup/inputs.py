@@ -101,8 +101,8 @@ def pins(sync: StampSync) -> dict[str, Pin]:
 
 
 class Pin:
-    """One upstream publisher at a time on a controller's input (``hydro.safety.valves.Commander``'s rule with the
-    node's ``stale_timeout`` as its silence): every other participant of the domain can publish a
+    """One upstream publisher at a time on a controller's input (``hydro.safety.valves.Commander``'s rule
+    with the node's ``stale_timeout`` as its silence): every other participant of the domain can publish a
     ``task_reference``, ``position_reference`` or ``joint_setpoint`` (a rogue task reference at 2 × f_r
     pushed 2579 N, stopped only by the force limit). Read with the publisher's GID
     (:class:`hydro_bringup.attributed.AttributedReader`); a sample whose GID the twin reader could not give
@@ -165,8 +165,8 @@ def subscribe_safety(
 
     Read twice, transient-local and volatile (:data:`hydro_bringup.qos.SAFETY_READER_QOS`: a default-QoS
     driver reaches only the second, quietly refused by the first), each state once and never an older one
-    after a newer, whichever reader brought it (``hydro.safety.hold.NewestStates``). Given ``restarts``, a state
-    that shows a restarted driver re-initialises the node first (:class:`Restarts`)."""
+    after a newer, whichever reader brought it (``hydro.safety.hold.NewestStates``). Given ``restarts``, a
+    state that shows a restarted driver re-initialises the node first (:class:`Restarts`)."""
     states = NewestStates()
     freeze.period_ns = round(period * 1e9)
 
@@ -222,10 +222,10 @@ class Staleness:
     """Watches the inputs of a :class:`StampSync`: an input that has delivered no new stamp for
     ``timeout()`` wall seconds is stale. Reports on ``diagnostics`` (WARN naming the inputs, OK when fresh
     again, also once a second while nothing changes; given the node's ``freeze``, a second status
-    ``<node>: hold``, WARN while a stop or unpowered valves hold the node: ``hydro.safety.hold.Freeze.report``;
-    given the node's ``restarts``, the driver restarts it took as new starts and why the last, as values
-    ``driver_restarts`` and ``last_driver_restart`` of the inputs status) and calls ``on_stale(names)`` at
-    every check while any input is stale, so the node can hold its safe output. Inputs never heard yet are
+    ``<node>: hold``, WARN while a stop or unpowered valves hold the node:
+    ``hydro.safety.hold.Freeze.report``; given the node's ``restarts``, the driver restarts it took as new
+    starts and why the last, as values ``driver_restarts`` and ``last_driver_restart`` of the inputs
+    status) and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold its safe output. Inputs never heard yet are
     reported as awaited, not stale (a node that has not started has no output to make safe).
     """
 

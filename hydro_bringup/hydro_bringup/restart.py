@@ -89,8 +89,8 @@ class DriverEpoch:
         return RESTART, states
 
     def state(self, t_ns: int, status: Any) -> tuple[bool, list[tuple[int, Any]]]:
-        """A safety state (a :class:`hydro.safety.valves.SafetyStatus`) stamped ``t_ns``: (a restart, the states to
-        apply — this one, or none: a copy, an older one, one of the driver before)."""
+        """A safety state (a :class:`hydro.safety.valves.SafetyStatus`) stamped ``t_ns``: (a restart, the
+        states to apply — this one, or none: a copy, an older one, one of the driver before)."""
         if self._old(None, t_ns):
             return False, []
         if not self.states.fresh(t_ns, status):

@@ -6,8 +6,8 @@ the target at the arm's tool state (bumpless) — then the node unsubscribes, on
 The math is the filter half of the in-process controller's tick (``hydro.impedance.pbic.filter_step``).
 A parameter change keeps the filter state (the target at x_d, ẋ_d). While the driver's ``safety_state`` says
 a stop holds, the filter does not step: its state stays at the values in force and every sample is answered
-with the set-point in force (``hydro.safety.hold.Freeze``). A restarted driver (``hydro_bringup.restart``) is a
-new start: the filter is built again and reads ``joint_states`` again for its new first sample.
+with the set-point in force (``hydro.safety.hold.Freeze``). A restarted driver (``hydro_bringup.restart``)
+is a new start: the filter is built again and reads ``joint_states`` again for its new first sample.
 
 The target must have K > 0 on every axis: with K = 0 nothing pulls x_d back to the reference (on a free
 axis the set-point no longer follows X_r at all; along the force axis it integrates every force error), so
