@@ -225,8 +225,9 @@ class Staleness:
     ``<node>: hold``, WARN while a stop or unpowered valves hold the node:
     ``hydro.safety.hold.Freeze.report``; given the node's ``restarts``, the driver restarts it took as new
     starts and why the last, as values ``driver_restarts`` and ``last_driver_restart`` of the inputs
-    status) and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold its safe output. Inputs never heard yet are
-    reported as awaited, not stale (a node that has not started has no output to make safe).
+    status) and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold
+    its safe output. Inputs never heard yet are reported as awaited, not stale (a node that has not
+    started has no output to make safe).
     """
 
     def __init__(
