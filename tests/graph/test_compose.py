@@ -92,3 +92,28 @@ def test_the_critical_path_runs_at_realtime_priority_and_the_task_does_not() -> 
     assert off == {0}
     with pytest.raises(ValueError, match="realtime_priority must be"):
         graph_for(scenario, "lockstep", 100)
+
+
+def test_no_process_off_the_chain_has_a_middleware_thread_at_or_above_the_chain() -> None:
+    """Issue 23: every recorder's middleware at the chain's + 5 starved the chain (477 watchdog trips in
+    10 min, ``recorder/dds.ev.0`` holding the CPU). Off the chain — recorder, task, the external driver's
+    watch — the middleware runs above every normal thread and below the chain; the chain's own above it."""
+    from hydro.graph.compose import REALTIME_PRIORITY
+    from hydro.graph.run import external_graph_nodes, graph_nodes
+
+    chain = {"driver", "indirect_adaptive", "impedance_filter", "npi_controller"}
+    benchmark = ROOT / "scenarios" / "benchmark.yaml"
+    for mode in ("lockstep", "realtime"):
+        recorder, nodes = graph_nodes(benchmark, mode, Path("bag"))
+        ext_recorder, ext_nodes = external_graph_nodes(
+            benchmark, mode, Path("bag"), None, None, 60.0, Path("report.json")
+        )
+        for node in [recorder, *nodes, ext_recorder, *ext_nodes]:
+            middleware = int(node.parameters.get("middleware_priority", 0))
+            own = int(node.parameters.get("realtime_priority", 0))
+            if node.executable in chain:
+                assert middleware == REALTIME_PRIORITY + 5, (mode, node.name)
+            else:
+                assert own < middleware < REALTIME_PRIORITY, (mode, node.name, own, middleware)
+        recorder, nodes = graph_nodes(benchmark, mode, Path("bag"), realtime_priority=0)
+        assert {int(n.parameters.get("middleware_priority", 0)) for n in [recorder, *nodes]} == {0}

@@ -9,12 +9,15 @@ import select
 import subprocess
 import time
 from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import pytest
 from conftest import ros_run_path, stop
 
 pytestmark = pytest.mark.ros
 PRIORITY = 15
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _wait_for_line(proc: subprocess.Popen[bytes], needles: tuple[str, ...], timeout: float) -> str:
@@ -111,3 +114,50 @@ def test_the_middleware_threads_run_above_the_process_at_middleware_priority(
     else:  # refused by the kernel: said so, and every thread runs on with the normal scheduler
         assert "refused" in line and found["middleware"] | found["other"] == {(os.SCHED_OTHER, 0)}, found
     stop(node)  # (its clean exit from FIFO: the test above)
+
+
+def _off_chain_node(name: str, tmp_path: Path) -> Any:
+    """The NodeSpec of ``name`` as the graph runner composes it for the benchmark in realtime (the recorder
+    and task of a hydro_sim graph, the watch of an external driver's)."""
+    from hydro.graph.run import external_graph_nodes, graph_nodes
+
+    benchmark = ROOT / "scenarios" / "benchmark.yaml"
+    if name == "driver_watch":
+        _recorder, nodes = external_graph_nodes(
+            benchmark, "realtime", tmp_path / "bag", None, None, 600.0, tmp_path / "report.json"
+        )
+    else:
+        recorder, nodes = graph_nodes(benchmark, "realtime", tmp_path / "bag")
+        nodes = [recorder, *nodes]
+    return next(n for n in nodes if n.executable == name)
+
+
+@pytest.mark.parametrize("name", ["recorder", "task", "driver_watch"])
+def test_no_thread_of_a_process_off_the_chain_runs_at_or_above_the_chain(name: str, tmp_path: Path) -> None:
+    """Issue 23: every recorder's middleware ran at the chain's priority + 5 (SCHED_FIFO 25); in a 10-minute
+    healthy realtime run beside other graphs the watchdog tripped 477 times, and the CPU around the longest
+    command gap (15.96 s) went to ``recorder/dds.ev.0``. A process off the chain, started with the
+    parameters the graph runner gives it, has no thread at a real-time priority at or above the chain's
+    (hydro.graph.compose.off_chain_middleware_priority); its middleware still runs above every normal thread,
+    so a loaded machine does not drop it from the graph."""
+    from hydro.graph.compose import REALTIME_PRIORITY
+    from hydro.graph.processes import Graph
+
+    spec = _off_chain_node(name, tmp_path)
+    graph = Graph([spec], tmp_path / "logs")
+    with graph:
+        deadline = time.monotonic() + 120.0
+        needles = ("middleware threads at SCHED_FIFO", "refused")
+        while not any(n in graph.log_text(spec.name) for n in needles):
+            assert time.monotonic() < deadline, f"no scheduling line in 120 s:\n{graph.log_text(spec.name)}"
+            assert graph.processes[spec.name].poll() is None, graph.log_text(spec.name)
+            time.sleep(0.1)  # polling a log file: no event to wait on
+        pid = graph.processes[spec.name].pid
+        found = _schedules(pid)
+        threads = found["middleware"] | found["other"]
+        realtime = {(p, q) for p, q in threads if p in (os.SCHED_FIFO, os.SCHED_RR)}
+        assert all(q < REALTIME_PRIORITY for _p, q in realtime), (name, found)
+        if _may_use_fifo(REALTIME_PRIORITY):  # above every normal thread: not dropped from a loaded graph
+            assert found["middleware"] and all(
+                p == os.SCHED_FIFO and q > 0 for p, q in found["middleware"]
+            ), (name, found)

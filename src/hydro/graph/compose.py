@@ -48,24 +48,42 @@ REALTIME_PRIORITY = 20
 #: FIFO task left too little of the second core for a node starting next to the graph (the modifier swap
 #: test's new modifier did not get through its start-up in 60 s).
 TASK_PRIORITY_BELOW = 10
-#: How far above the chain every node's middleware threads run at SCHED_FIFO (their ``middleware_priority``;
-#: when the chain does), the recorder's and the task's included. Two lockstep graphs flat out at FIFO take
-#: both CPUs of the two-core machine, and a process at normal scheduling then waited seconds for one: its
-#: participant missed four announcements, and the others dropped it from the graph while it was alive
-#: (measured, test_namespaces with cold compile caches: both recorders "left the graph" in 3 of 3 runs, and
-#: one graph stalled for good in 1 of 3 — a reader never matched again). The middleware's threads only
-#: announce, acknowledge and queue what arrives: above the chain they take little of its CPU.
+#: How far above its own process a node's middleware threads run at SCHED_FIFO (their
+#: ``middleware_priority``; when the chain runs at FIFO). Two lockstep graphs flat out at FIFO take both CPUs
+#: of the two-core machine, and a process at normal scheduling then waited seconds for one: its participant
+#: missed four announcements, and the others dropped it from the graph while it was alive (measured,
+#: test_namespaces with cold compile caches: both recorders "left the graph" in 3 of 3 runs, and one graph
+#: stalled for good in 1 of 3 — a reader never matched again). The middleware's threads only announce,
+#: acknowledge and queue what arrives. The chain's own (driver, modifier, filter, NPI) run this far above
+#: the chain; every process off the chain (:func:`off_chain_middleware_priority`) this far above itself and
+#: always below the chain.
 MIDDLEWARE_ABOVE = 5
 
 
 def middleware_priority(realtime_priority: int) -> int:
-    """The ``middleware_priority`` of every node of a graph whose chain runs at ``realtime_priority``."""
+    """The ``middleware_priority`` of the chain's nodes when the chain runs at ``realtime_priority``."""
     return min(99, realtime_priority + MIDDLEWARE_ABOVE) if realtime_priority > 0 else 0
 
 
-def graph_middleware_priority(nodes: Iterable[NodeSpec]) -> int:
-    """The ``middleware_priority`` the graph's nodes run at, for a node beside them (recorder, watch)."""
-    return max((int(n.parameters.get("middleware_priority", 0)) for n in nodes), default=0)
+def off_chain_middleware_priority(chain_priority: int, own_priority: int = 0) -> int:
+    """The ``middleware_priority`` of a process off the chain (recorder, task, the external driver's watch)
+    running at ``own_priority`` (0: normal) beside a chain at ``chain_priority``: :data:`MIDDLEWARE_ABOVE`
+    above itself, above every normal thread of the machine (so a loaded machine does not drop it from the
+    graph), and never at or above the chain (0 with the chain at normal scheduling).
+
+    Issue 23: with every recorder's middleware at the chain's + 5 (25), a 10-minute healthy realtime run
+    beside other graphs tripped the watchdog 477 times, the longest command gap 15.96 s, and the CPU in the
+    19 s around it went to ``recorder/dds.ev.0`` (12.9 s): a thread off the chain above it can hold the
+    chain off both CPUs for as long as it has work. Below the chain the worst it does is wait.
+    """
+    if chain_priority <= 0:
+        return 0
+    return max(1, min(own_priority + MIDDLEWARE_ABOVE, chain_priority - 1))
+
+
+def graph_chain_priority(nodes: Iterable[NodeSpec]) -> int:
+    """The chain's SCHED_FIFO priority in the graph ``nodes`` (the highest ``realtime_priority``; 0: off)."""
+    return max((int(n.parameters.get("realtime_priority", 0)) for n in nodes), default=0)
 
 
 #: Modifiers with their own executable (they publish environment_estimate).
@@ -153,7 +171,7 @@ def graph_for(
     common: dict[str, Any] = {"control_period": period}
     # realtime: every node records when it did not serve its inputs (hydro.graph.stalls), for the benchmark
     chain = {"realtime_priority": int(realtime_priority), "stall_report": mode == "realtime"}
-    common["middleware_priority"] = middleware_priority(realtime_priority)  # the task's too
+    common["middleware_priority"] = middleware_priority(realtime_priority)
 
     driver = NodeSpec("hydro_sim", "driver", "hydro_sim", {
         **common, **chain, "mode": mode, "plant_params": plant_file, "seed": w.seed,
@@ -167,6 +185,7 @@ def graph_for(
     task_priority = max(0, realtime_priority - TASK_PRIORITY_BELOW) if mode == "realtime" else 0
     task = NodeSpec("hydro_control", "task", "task", {
         **common, "realtime_priority": task_priority, "stall_report": mode == "realtime",
+        "middleware_priority": off_chain_middleware_priority(realtime_priority, task_priority),
         "mode": "cartesian", "a2": a2,
         "force.profile": force.kind, "force.value": force.value, "force.amplitude": force.amplitude,
         "force.frequency": force.frequency, "force.start_time": force.start_time,

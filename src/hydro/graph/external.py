@@ -28,7 +28,13 @@ from pathlib import Path
 from typing import Any
 
 from hydro import topics
-from hydro.graph.compose import REALTIME_PRIORITY, graph_for, graph_middleware_priority, subscribed
+from hydro.graph.compose import (
+    REALTIME_PRIORITY,
+    graph_chain_priority,
+    graph_for,
+    off_chain_middleware_priority,
+    subscribed,
+)
 from hydro.graph.processes import NodeSpec
 from hydro.scenario.spec import Scenario
 
@@ -83,7 +89,7 @@ def watch_node(duration: float, timeout: float, report: Path, nodes: Sequence[No
     """The watch of a graph of ``nodes`` (and a recorder): it asks for the driver once every node that
     reads ``joint_states`` is up."""
     readers = sum(topics.JOINT_STATES in subscribed(n.executable) for n in nodes) + 2  # + recorder, itself
-    middleware = graph_middleware_priority(nodes)
+    middleware = off_chain_middleware_priority(graph_chain_priority(nodes))  # below the chain
     return NodeSpec("hydro_bringup", "driver_watch", WATCH_NAME, {
         "duration": float(duration), "timeout": float(timeout), "report_file": str(report),
         "expected_subscribers": readers, "middleware_priority": middleware,
@@ -96,9 +102,10 @@ def recorder_expects() -> list[str]:
 
 
 #: The recorder's parameters beside an external driver: it reads the driver's topics from its start, and
-#: only its bag-writing thread is niced — its middleware threads acknowledge at the graph's
-#: ``middleware_priority`` (above the chain, hydro.graph.compose.MIDDLEWARE_ABOVE), as a default-QoS driver
-#: keeps only 10 samples (50 ms at T = 5 ms) for a reader that is slow to. Measured on the reference driver:
+#: only its bag-writing thread is niced — its middleware threads acknowledge at SCHED_FIFO above every normal
+#: thread and below the chain (``hydro.graph.compose.off_chain_middleware_priority``: above the chain, as
+#: until issue 23, a busy recorder thread starved the chain), as a default-QoS driver keeps only 10 samples
+#: (50 ms at T = 5 ms) for a reader that is slow to. Measured on the reference driver:
 #: a fully niced recorder lost 3-9 of ~2600 samples per topic beside a loaded machine's test run; with
 #: normal-priority receive threads, 71 of 3020 in bursts of ~50 ms at load 22 (the chain at FIFO and other
 #: jobs took both CPUs); at SCHED_FIFO 5, below the chain, 54 of 3929 once in CI (98.63 %). Its bag-writing

@@ -23,7 +23,14 @@ from hydro import topics
 from hydro.bag import header_stamp_ns, raw_stamp_ns, read_bag, read_bag_decoded
 from hydro.base.clock import sample_index, sample_stamp_ns, sample_time
 from hydro.graph import external
-from hydro.graph.compose import MODES, REALTIME_PRIORITY, graph_for, graph_middleware_priority, start_gate
+from hydro.graph.compose import (
+    MODES,
+    REALTIME_PRIORITY,
+    graph_chain_priority,
+    graph_for,
+    off_chain_middleware_priority,
+    start_gate,
+)
 from hydro.graph.processes import ComposedSpec, Graph, NodeSpec, composed
 from hydro.plant.kinematics import forward_kinematics
 from hydro.scenario.result import ScenarioResult
@@ -263,9 +270,10 @@ def _recorder(
         ),
         **more,
     }
-    # its middleware above the chain as every node's (hydro.graph.compose.MIDDLEWARE_ABOVE): a recorder
-    # dropped from the graph while alive misses what volatile writers sent meanwhile
-    middleware = graph_middleware_priority(nodes)
+    # its middleware at SCHED_FIFO above every normal thread, below the chain
+    # (hydro.graph.compose.off_chain_middleware_priority): a recorder dropped from the graph while alive
+    # misses what volatile writers sent meanwhile, and one above the chain starved it (issue 23)
+    middleware = off_chain_middleware_priority(graph_chain_priority(nodes))
     return NodeSpec("hydro_bringup", "recorder", RECORDER_NAME, {
         "output": str(bag), "custom_data": json.dumps(custom), "middleware_priority": middleware,
     })  # fmt: skip
