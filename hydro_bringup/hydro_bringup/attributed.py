@@ -67,11 +67,16 @@ def _libs() -> tuple[Any, Any]:
         rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
         rcutils.rcutils_get_default_allocator.restype = _Allocator
         rcutils.rcutils_uint8_array_init.argtypes = [
-            ctypes.POINTER(_Uint8Array), ctypes.c_size_t, ctypes.POINTER(_Allocator)
+            ctypes.POINTER(_Uint8Array),
+            ctypes.c_size_t,
+            ctypes.POINTER(_Allocator),
         ]
         rcutils.rcutils_uint8_array_fini.argtypes = [ctypes.POINTER(_Uint8Array)]
         rcl.rcl_take_serialized_message.argtypes = [
-            ctypes.c_void_p, ctypes.POINTER(_Uint8Array), ctypes.POINTER(_MessageInfo), ctypes.c_void_p
+            ctypes.c_void_p,
+            ctypes.POINTER(_Uint8Array),
+            ctypes.POINTER(_MessageInfo),
+            ctypes.c_void_p,
         ]
         _LIBS.update(rcl=rcl, rcutils=rcutils)
     return _LIBS["rcl"], _LIBS["rcutils"]

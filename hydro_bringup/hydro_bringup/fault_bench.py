@@ -28,6 +28,17 @@ safety state):
   gain retuned within the factor accepted;
 - ``estop_heartbeat``: heartbeat mode: a button node that goes silent latches a stop; the reset is refused
   until it is heard again;
+- ``sigstop_<node>``: SIGSTOP of each node of the chain for 0.3 s and for 5 s, then SIGCONT: per stop the time
+  to valves closed (a controller's; a stopped driver: the NPI's 0 V command), the time from SIGCONT to
+  voltages applied again, the peak force and the transient after the graph commands again
+  (:func:`hydro_bringup.fault_cases.sigstop_case`);
+- intruders on the domain, on one graph (:mod:`hydro_bringup.fault_rogues`): ``rogue_commander`` (a second
+  ``valve_command`` publisher: refused count, foreign samples applied, peak force), ``reordered_commands``
+  (the commander's older command after a newer: ``refused_reordered``, applied), ``rogue_estop_clear`` (a
+  second node's false and reset while the button is pressed: refused, valves closed throughout),
+  ``rogue_setpoint`` (a second ``task_reference`` at 2 x f_r: peak force, whether a stop latched, the
+  controllers' refused counts where their statuses have them);
+- further cases registered in :data:`hydro_bringup.fault_cases.EXTRA_CASES` (the driver restart's);
 - ``watchdog``: trip time at the default ``watchdog_timeout``, and spurious trips and stalls of a healthy
   graph over ``spurious_s`` (10 min by default) with the longest stall and its cause
   (:mod:`hydro.graph.stalls`), and that graph's hunting band (max |f − f_r| from the settling on).
@@ -60,13 +71,16 @@ from hydro.bench.faults import (
 from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler, _scenario_copy
 from hydro.safety import LIMITS, SafetyConfig
 from hydro_bringup.fault_cases import (
+    EXTRA_CASES,
     KILLED,
     estop_and_windup_cases,
     force_limit_case,
     heartbeat_case,
     kill_case,
+    sigstop_case,
     watchdog_case,
 )
+from hydro_bringup.fault_rogues import ROGUE_CASES, rogue_cases
 
 
 def bench_faults(
@@ -119,6 +133,26 @@ def bench_faults(
             cases[name] = {**case, **{k: v for k, v in shared.items() if k != "handled"}}
         if not grouped:
             cases["estop_best_effort"] = shared
+    for name in KILLED:
+        if wanted(f"sigstop_{name}"):
+            run(f"sigstop_{name}", lambda name=name: sigstop_case(copy, folder, name))  # type: ignore[misc]
+    rogues = tuple(n for n in ROGUE_CASES if wanted(n))
+    if rogues:
+        found: dict[str, dict[str, Any]] = {}
+
+        def intruders() -> dict[str, Any]:
+            found.update(rogue_cases(copy, folder, rogues))
+            return {"handled": all(c.get("handled") for c in found.values())}
+
+        run("rogue_run", intruders)
+        shared = cases.pop("rogue_run")
+        for name, case in found.items():
+            cases[name] = {**case, **{k: v for k, v in shared.items() if k != "handled"}}
+        if not found:
+            cases["rogue_commander"] = shared
+    for name, extra in EXTRA_CASES.items():
+        if wanted(name):
+            run(name, lambda extra=extra: extra(copy, folder))  # type: ignore[misc]
     if wanted("force_limit"):
         run("force_limit", lambda: force_limit_case(copy, folder))
     if wanted("estop_heartbeat"):

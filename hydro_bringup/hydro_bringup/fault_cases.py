@@ -11,6 +11,7 @@ import os
 import signal
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +38,10 @@ from hydro_bringup.fault_probe import EVENT_S, Probe, qos
 KILLED = ("npi_controller", "impedance_filter", "indirect_adaptive", "task", DRIVER_NAME)
 STARTUP_S = 180.0  #: wall time a graph is given to start and regulate on a loaded machine
 TRANSIENT_S = 1.0  #: the window after a reset whose largest force error is the transient
+#: More cases by name: each called with (scenario copy, folder) and returning its figures with "handled",
+#: run after the others of the module and before the watchdog. The hook for the driver restart mid-run
+#: (issue 23, deliverable 3): ``EXTRA_CASES["driver_restart"] = driver_restart_case``.
+EXTRA_CASES: dict[str, Callable[[Path, Path], dict[str, Any]]] = {}
 
 
 class FaultGraph:
@@ -439,3 +444,78 @@ def watchdog_case(scenario: Path, folder: Path, seconds: float, kill_npi: dict[s
         "hunting_band_n": round(band, 1),
         "handled": bool(trips == 0),
     }
+
+
+#: How long each SIGSTOP holds a node [s]: shorter than a node's ``stale_timeout`` (0.5 s) and far longer.
+STOP_DURATIONS_S = (0.3, 5.0)
+
+
+def sigstop_case(
+    scenario: Path, folder: Path, name: str, durations: tuple[float, ...] = STOP_DURATIONS_S
+) -> dict[str, Any]:
+    """SIGSTOP node ``name`` of a regulating graph for each of ``durations`` in turn, then SIGCONT: a
+    controller stopped is handled as a kill (the driver's watchdog closes the valves within its timeout, the
+    force stays under the limit), and once continued the graph commands again; a stopped driver freezes the
+    simulated arm with it (a real arm's hardware watchdog closes its valves) and the NPI commands 0 V once
+    its inputs are stale. Per stop: time to valves closed, time from SIGCONT to voltages applied again, the
+    peak force, and the largest |f − f_r| over the second after the graph commanded again against the band
+    it hunted in before."""
+    f_r = _f_r(scenario)
+    limit = LIMITS["force_limit"].default
+    timeout = LIMITS["watchdog_timeout"].default
+    stops: dict[str, dict[str, Any]] = {}
+    with FaultGraph(scenario, folder, f"sigstop_{name}") as g:
+        probe = g._probe()
+        g.regulating()
+        for seconds in durations:
+            g.regulating((probe.newest_stamp() + round(2e9)) * 1e-9)  # 2 s of regulation before each stop
+            band = g.band(2.0, f_r)
+            stopped_stamp = probe.newest_stamp()
+            pid = g.graph.processes[name].pid
+            stopped = time.monotonic_ns()
+            os.killpg(pid, signal.SIGSTOP)
+            try:
+                time.sleep(seconds)  # the fault itself: the node held this long
+            finally:
+                continued = time.monotonic_ns()
+                os.killpg(pid, signal.SIGCONT)
+            stop: dict[str, Any] = {"stopped_s": round((continued - stopped) * 1e-9, 3)}
+            if name == DRIVER_NAME:
+                zero = [
+                    seen for _s, seen, u in list(probe.received[topics.VALVE_COMMAND])
+                    if stopped < seen < continued and not any(u)
+                ]  # fmt: skip
+                stop["npi_commanded_0_v_after_s"] = round((zero[0] - stopped) * 1e-9, 3) if zero else None
+            else:
+                stop["time_to_valves_closed_s"] = round(g.valves_closed_after(stopped), 4)
+            resumed = _applied_again(probe, continued)
+            stop["commanding_again_after_continue_s"] = round((resumed[1] - continued) * 1e-9, 3)
+            until = resumed[0] + round(1.5e9)
+            probe.wait(lambda: probe.newest_stamp() > until, EVENT_S, "1.5 s after")  # noqa: B023
+            stamps, f = probe.force(stopped_stamp)
+            after = (stamps > resumed[0]) & (stamps <= resumed[0] + round(TRANSIENT_S * 1e9))
+            stop["peak_force_n"] = round(float(f.max()), 1)
+            stop["transient_after_resume_n"] = round(float(np.max(np.abs(f[after] - f_r))), 1)
+            stop["hunting_band_before_n"] = round(band, 1)
+            closed_in_time = (
+                name == DRIVER_NAME or stop["time_to_valves_closed_s"] <= timeout + g.period + 0.025
+            )
+            stop["handled"] = bool(closed_in_time and stop["peak_force_n"] <= limit)
+            stops[f"{seconds:g}_s"] = stop
+    return {"stops": stops, "force_limit_n": limit, "handled": all(s["handled"] for s in stops.values())}
+
+
+def _applied_again(probe: Probe, since_ns: int) -> tuple[int, int]:
+    """(stamp, monotonic ns heard) of the first sample heard after monotonic ``since_ns`` with a voltage
+    applied: the graph commanding again."""
+
+    def first() -> tuple[int, int] | None:
+        for stamp, seen, u in list(probe.received[topics.ACTUATOR_STATES]):
+            if seen > since_ns and any(u):
+                return stamp, seen
+        return None
+
+    probe.wait(lambda: first() is not None, EVENT_S, "voltages applied again")
+    found = first()
+    assert found is not None
+    return found

@@ -81,6 +81,14 @@ class Probe:
             got = reference_from(node, data, topics.POSITION_REFERENCE)
             return None if got is None else (got[0], [float(got[1].position[2])])
 
+        def task_reference(data: bytes) -> tuple[int, list[float]] | None:
+            """position, velocity, acceleration, force: the 12 numbers of a task reference"""
+            got = reference_from(node, data, topics.TASK_REFERENCE)
+            if got is None:
+                return None
+            ref = got[1]
+            return got[0], [float(v) for v in (*ref.position, *ref.velocity, *ref.acceleration, *ref.force)]
+
         def integral(data: bytes) -> tuple[int, list[float]]:
             msg = wire.decode(wire.CONTROLLER_DIAGNOSTICS, data)
             return stamp_ns(msg.header), msg.integral.tolist()
@@ -92,6 +100,7 @@ class Probe:
             (ActuatorState, topics.ACTUATOR_STATES, applied),
             (ValveCommand, topics.VALVE_COMMAND, command),
             (CartesianReference, topics.POSITION_REFERENCE, reference),
+            (CartesianReference, topics.TASK_REFERENCE, task_reference),
             (ControllerDiagnostics, topics.CONTROLLER_DIAGNOSTICS, integral),
         )
         for msg_type, topic, decode in raw:
@@ -169,7 +178,27 @@ class Probe:
         store = self.received[topics.WRENCH]
         return store[-1][0] if store else -1
 
+    def statuses_with(self, key: str) -> dict[str, dict[str, str]]:
+        """The newest values of every ``diagnostics`` status (any node's) that has ``key``, by status name."""
+        found: dict[str, dict[str, str]] = {}
+        for _stamp, _, array in reversed(list(self.received[topics.DIAGNOSTICS])):
+            for status in array.status:
+                values = {kv.key: kv.value for kv in status.values}
+                if key in values and status.name not in found:
+                    found[status.name] = values
+        return found
+
     # -- injections ------------------------------------------------------------------------------------
+    def other_node(self, name: str) -> Node:
+        """A second node in the probe's context (a publisher of its own GID: another participant's tool);
+        its publishers need no spinning. Destroy it with :meth:`drop_node`."""
+        with self.lock:
+            return Node(name, context=self._context)
+
+    def drop_node(self, node: Node) -> None:
+        with self.lock:
+            node.destroy_node()
+
     def publisher(self, msg_type: type[Any], topic: str, profile: QoSProfile) -> Publisher:
         with self.lock:
             publisher = self.node.create_publisher(msg_type, topic, profile)
