@@ -78,7 +78,7 @@ def test_a_realtime_priority_out_of_range_is_refused_at_start_with_the_reason() 
     assert "refusing to start: realtime_priority" in proc.stdout + proc.stderr
 
 
-MIDDLEWARE = 25  #: above the chain's priority, as the graph runner gives it (hydro.graph.compose)
+MIDDLEWARE = 25  #: the chain's nodes' as the graph runner gives it (hydro.graph.compose)
 
 
 def _schedules(pid: int) -> dict[str, set[tuple[int, int]]]:
@@ -98,8 +98,9 @@ def _schedules(pid: int) -> dict[str, set[tuple[int, int]]]:
 def test_the_middleware_threads_run_above_the_process_at_middleware_priority(
     processes: Callable[..., subprocess.Popen[bytes]], chain: int
 ) -> None:
-    """The recorder, the task (chain 0) and the chain's nodes (chain > 0) keep their announcements and
-    acknowledgements going while a FIFO chain takes every CPU: their dds.* threads at middleware_priority."""
+    """A node at normal scheduling (chain 0) and at FIFO (chain > 0) keeps its announcements and
+    acknowledgements going while a FIFO chain takes every CPU: its dds.* threads at middleware_priority
+    (the graph runner's values: the test below and hydro.graph.compose.off_chain_middleware_priority)."""
     node = processes(
         ros_run_path("hydro_control", "task"), "--ros-args",
         "-p", f"realtime_priority:={chain}", "-p", f"middleware_priority:={MIDDLEWARE}",
