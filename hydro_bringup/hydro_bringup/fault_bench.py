@@ -115,41 +115,35 @@ def bench_faults(
         if progress:
             progress(f"{name}: {json.dumps(result)}")
 
+    def run_together(first: str, group: Callable[[], dict[str, dict[str, Any]]]) -> None:
+        """Cases that share one graph: each gets the run's steal, wall time and load; ``first`` holds the
+        run's error when the group gave no case."""
+        found: dict[str, dict[str, Any]] = {}
+
+        def together() -> dict[str, Any]:
+            found.update(group())
+            return {"handled": all(c.get("handled") for c in found.values())}
+
+        run(first, together)
+        shared = cases.pop(first)
+        for name, case in found.items():
+            cases[name] = {**case, **{k: v for k, v in shared.items() if k != "handled"}}
+        if not found:
+            cases[first] = shared
+
     for name in KILLED:
         if wanted(f"kill_{name}"):
             run(f"kill_{name}", lambda name=name: kill_case(copy, folder, name))  # type: ignore[misc]
     if wanted("kill_recorder"):
         run("kill_recorder", lambda: recorder_kill_case(scenario, recorder_kills, period))
     if any(wanted(n) for n in ("stale", "loosened", "estop_best", "reset")):
-        grouped: dict[str, dict[str, Any]] = {}
-
-        def estop() -> dict[str, Any]:
-            grouped.update(estop_and_windup_cases(copy, folder, hold_s))
-            return {"handled": all(c.get("handled") for c in grouped.values())}
-
-        run("estop_run", estop)
-        shared = cases.pop("estop_run")
-        for name, case in grouped.items():
-            cases[name] = {**case, **{k: v for k, v in shared.items() if k != "handled"}}
-        if not grouped:
-            cases["estop_best_effort"] = shared
+        run_together("estop_best_effort", lambda: estop_and_windup_cases(copy, folder, hold_s))
     for name in KILLED:
         if wanted(f"sigstop_{name}"):
             run(f"sigstop_{name}", lambda name=name: sigstop_case(copy, folder, name))  # type: ignore[misc]
     rogues = tuple(n for n in ROGUE_CASES if wanted(n))
     if rogues:
-        found: dict[str, dict[str, Any]] = {}
-
-        def intruders() -> dict[str, Any]:
-            found.update(rogue_cases(copy, folder, rogues))
-            return {"handled": all(c.get("handled") for c in found.values())}
-
-        run("rogue_run", intruders)
-        shared = cases.pop("rogue_run")
-        for name, case in found.items():
-            cases[name] = {**case, **{k: v for k, v in shared.items() if k != "handled"}}
-        if not found:
-            cases["rogue_commander"] = shared
+        run_together(rogues[0], lambda: rogue_cases(copy, folder, rogues))
     for name, extra in EXTRA_CASES.items():
         if wanted(name):
             run(name, lambda extra=extra: extra(copy, folder))  # type: ignore[misc]

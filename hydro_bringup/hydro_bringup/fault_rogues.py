@@ -38,6 +38,9 @@ ROGUE_VOLTS = (0.0, 1.5, 0.0)
 ROGUE_RATE_HZ = 400.0  #: the rogue commander's rate (the issue's: ~400 Hz, twice the chain's at 5 ms)
 OLDER_VOLTS = (0.0, -0.3, 0.0)  #: what a reordered (older) command asks, never to be applied
 SETPOINT_FACTOR = 2.0  #: the rogue set-point against the task's (the issue's 2 x f_r: 2579 N)
+#: How long the rogue set-point is sent at most [s]: the force follows a set-point through the target
+#: impedance, slowly — 2 s of it moved the benchmark's force by 48 N only (1047.6 N peak)
+SETPOINT_S = 8.0
 FOREIGN = "hydro_sim: commands"
 ESTOP = "hydro_sim: e-stop"
 
@@ -302,7 +305,7 @@ def rogue_estop_clear(g: FaultGraph) -> dict[str, Any]:
 def rogue_setpoint(g: FaultGraph, f_r: float) -> dict[str, Any]:
     """A second ``task_reference`` publisher: the task's newest reference with the force
     :data:`SETPOINT_FACTOR` x, stamped as the task's (the sample the chain computes next) and the one after,
-    for :data:`ROGUE_S` or until a stop latches. What the chain does with it: the peak force, whether the
+    for :data:`SETPOINT_S` or until a stop latches. What the chain does with it: the peak force, whether the
     force limit latched a stop, and every controller status that counts refused foreign inputs."""
     probe = g._probe()
     band = g.band(4.0, f_r)
@@ -316,7 +319,7 @@ def rogue_setpoint(g: FaultGraph, f_r: float) -> dict[str, Any]:
         stops = int(probe.latest(topics.SAFETY_STATE).stops)
         sent = 0
         period_ns = round(g.period * 1e9)
-        end = time.monotonic() + ROGUE_S
+        end = time.monotonic() + SETPOINT_S
         while time.monotonic() < end and not _safety(probe, "latched"):
             references = probe.received[topics.TASK_REFERENCE]
             if references:
@@ -345,7 +348,7 @@ def rogue_setpoint(g: FaultGraph, f_r: float) -> dict[str, Any]:
     }
     return {
         "rogue": f"a second task_reference publisher at {SETPOINT_FACTOR:g} x the task's force, stamped as "
-        f"the task's next reference, for up to {ROGUE_S:g} s",
+        f"the task's next reference, for up to {SETPOINT_S:g} s",
         "sent": sent,
         "set_point_n": f_r,
         "peak_force_n": round(peak, 1),
