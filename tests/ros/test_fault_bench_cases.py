@@ -83,7 +83,7 @@ def test_a_second_node_cannot_clear_the_buttons_estop(intruders: dict[str, dict[
 
 
 @pytest.mark.xfail(
-    strict=True,
+    strict=False,  # the rogue races the task for each stamp: obeyed in some runs (2578 N), not in others
     reason="the controllers do not pin task_reference yet (issue 23, deliverable 1): a second set-point "
     "source is mixed into the chain",
 )
