@@ -26,9 +26,10 @@ from hydro.graph import external
 from hydro.graph.compose import (
     MODES,
     REALTIME_PRIORITY,
+    graph_chain_priority,
     graph_for,
-    graph_middleware_priority,
     kept_readers,
+    off_chain_middleware_priority,
     start_gate,
 )
 from hydro.graph.processes import ComposedSpec, Graph, NodeSpec, composed
@@ -272,9 +273,10 @@ def _recorder(
         ),
         **more,
     }
-    # its middleware above the chain as every node's (hydro.graph.compose.MIDDLEWARE_ABOVE): a recorder
-    # dropped from the graph while alive misses what volatile writers sent meanwhile
-    middleware = graph_middleware_priority(nodes)
+    # its middleware at SCHED_FIFO above every normal thread, below the chain
+    # (hydro.graph.compose.off_chain_middleware_priority): a recorder dropped from the graph while alive
+    # misses what volatile writers sent meanwhile, and one above the chain starved it (issue 23)
+    middleware = off_chain_middleware_priority(graph_chain_priority(nodes))
     return NodeSpec("hydro_bringup", "recorder", RECORDER_NAME, {
         "output": str(bag), "custom_data": json.dumps(custom), "middleware_priority": middleware,
     })  # fmt: skip
