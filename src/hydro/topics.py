@@ -31,6 +31,11 @@ CONTROLLER_DIAGNOSTICS: Final = "controller_diagnostics"  # hydro_msgs/msg/Contr
 ENVIRONMENT_ESTIMATE: Final = "environment_estimate"  # hydro_msgs/msg/EnvironmentEstimate
 IDENTIFY_ENVIRONMENT: Final = "identify_environment"  # hydro_msgs/srv/IdentifyEnvironment
 
+# The arm for a viewer (hydro_bringup robot_state; docs/live.md)
+TF: Final = "tf"  # tf2_msgs/msg/TFMessage: base_link … tool0, force_sensor, plate (hydro.plant.frames)
+ROBOT_DESCRIPTION: Final = "robot_description"  # std_msgs/msg/String: the URDF (transient-local, once)
+CONTACT_FORCE: Final = "contact_force"  # visualization_msgs/msg/Marker: the force, an arrow at the tool
+
 #: What a driver publishes by the contract (docs/driver.md), with the message types: the recorder reads these
 #: from its start, before any driver is there, so it matches a volatile driver as early as the controllers.
 DRIVER_OUTPUTS: Final = {

@@ -17,6 +17,8 @@ from hydro.scenario.spec import load_scenario
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
+#: topics not sent once per sample (left out of the comparison: _data)
+NOT_PER_SAMPLE = ("/rosout", "/diagnostics", "/safety_state", "/tf", "/contact_force", "/robot_description")
 PERIODS = 200  # 0.4 s: contact, the estimator moving, the positioner breaking away
 
 
@@ -37,11 +39,12 @@ def _data(bag: Path, last_ns: int) -> dict[str, list[bytes]]:
     each node got is a race); receive times; how often the driver re-sent a waiting
     sample (identical bytes); the NPI's safe 0 V re-statements of its last answered stamp while an input is
     stale (start-up, a waiting lockstep driver ignores them); diagnostics, the driver's safety state (sent
-    on change, not per sample) and logs.
+    on change, not per sample), logs, and the viewer's topics (robot_state: tf and the force arrow at 50/s by
+    stamp from a best-effort reader, the URDF once).
     """
     first: dict[str, dict[int, bytes]] = {}
     for m in read_bag(bag):
-        if m.topic in ("/rosout", "/diagnostics", "/safety_state"):
+        if m.topic in NOT_PER_SAMPLE:
             continue
         stamp = raw_stamp_ns(m.raw)  # every chain message starts with a header (and /clock with a time)
         if stamp <= last_ns:

@@ -82,6 +82,7 @@ _SUBSCRIBES: dict[str, tuple[str, ...]] = {
     "modifier": (topics.TASK_REFERENCE, topics.POSITION_REFERENCE, topics.JOINT_STATES, topics.WRENCH),
     "impedance_filter": (topics.POSITION_REFERENCE, topics.JOINT_STATES, topics.WRENCH),
     "npi_controller": (topics.JOINT_STATES, topics.JOINT_SETPOINT),
+    "robot_state": (topics.JOINT_STATES, topics.WRENCH),  # the arm for a viewer (tf), best effort
 }
 _SUBSCRIBES["indirect_adaptive"] = _SUBSCRIBES["offline_identification"] = _SUBSCRIBES["modifier"]
 #: What each executable publishes per sample (diagnostics left out: many publishers, not a chain signal).
