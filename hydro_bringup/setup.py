@@ -14,6 +14,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", ["config/fastdds.xml"]),
+        (f"share/{PACKAGE}/live", ["live/index.html"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -28,6 +29,8 @@ setup(
             "driver_watch = hydro_bringup.driver_watch:main",
             "fault_bench = hydro_bringup.fault_bench:main",
             "wire_bench = hydro_bringup.wire_bench:main",
+            "robot_state = hydro_bringup.robot_state:main",
+            "live = hydro_bringup.live:main",
         ],
     },
 )

@@ -32,6 +32,37 @@ from hydro.scenario.wiring import resolve
 
 DRIVER_NAME = "hydro_sim"
 RECORDER_NAME = "recorder"
+ROBOT_STATE_NAME = "robot_state"
+LIVE_NAME = "live"
+#: where ``hydro run --graph --live`` serves by default (the page on the port after it; docs/live.md)
+LIVE_DEFAULT = "127.0.0.1:8765"
+
+
+def live_address(text: str) -> tuple[str, int]:
+    """``HOST:PORT`` (or ``PORT``, or ``HOST``) → (host, port); ValueError naming the form."""
+    default_host, default_port = LIVE_DEFAULT.split(":")
+    host, _, port = text.rpartition(":") if ":" in text else ("", "", text)
+    if not port.isdigit():
+        host, port = text, default_port
+    if not 0 < int(port) < 65535:
+        raise ValueError(f"--live: HOST:PORT with a port in 1-65534 (the page takes the next), got {text!r}")
+    return host or default_host, int(port)
+
+
+def robot_state_node(scenario: Scenario) -> NodeSpec:
+    """The node that turns ``joint_states`` into ``tf`` and publishes the URDF (hydro_bringup robot_state):
+    the scenario's plant file and start plate."""
+    w = resolve(scenario)
+    plant_file = "" if w.plant_file is None else str(w.plant_file)
+    return NodeSpec("hydro_bringup", "robot_state", ROBOT_STATE_NAME, {
+        "plant_params": plant_file, "plate_location": w.plate.x_e,
+    })  # fmt: skip
+
+
+def live_node(address: str) -> NodeSpec:
+    """The live view's server (hydro_bringup live) on ``address`` (``HOST:PORT``): normal scheduling."""
+    host, port = live_address(address)
+    return NodeSpec("hydro_bringup", "live", LIVE_NAME, {"host": host, "port": port})
 
 
 @dataclass(frozen=True)
@@ -79,6 +110,7 @@ def run_graph(
     namespace: str = "",
     driver_timeout: float = external.DRIVER_TIMEOUT_S,
     encoder_resolution: list[float] | None = None,
+    live: str | None = None,
 ) -> GraphRun:
     """Start the graph of ``scenario_path``, wait for the driver to finish, stop it all, return the bag.
 
@@ -93,6 +125,8 @@ def run_graph(
     ``driver_timeout`` wall seconds for one and lasts the scenario's duration from its first sample;
     :mod:`hydro.graph.external`; ``encoder_resolution``: the driver's, for the NPI controller).
     ``namespace``: every node (and the lockstep ``clock``) in this ROS namespace.
+    ``live``: ``HOST:PORT`` the live view serves the graph on (hydro_bringup live: Foxglove's WebSocket
+    protocol, the page on PORT + 1; docs/live.md); None: no live view.
     """
     if mode not in MODES:
         raise ValueError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
@@ -124,6 +158,8 @@ def run_graph(
             scenario_path, mode, bag, realtime_priority, encoder_resolution, driver_timeout, report
         )
         ends = external.WATCH_NAME
+    if live is not None:  # a reader beside the graph: the driver waits for no subscriber of it
+        nodes = [*nodes, live_node(live)]
     recorder, nodes = in_namespace([recorder, *nodes], namespace, mode)
     limit = timeout if timeout is not None else 120.0 + 20.0 * scenario.duration
     if driver == "external":
@@ -209,6 +245,7 @@ def external_graph_nodes(
     scenario = load_scenario(scenario_path)
     priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
     nodes = external.controller_nodes(scenario, mode, priority, encoder_resolution)
+    nodes.append(robot_state_node(scenario))
     nodes.append(external.watch_node(scenario.duration, driver_timeout, report, nodes))
     recorder = _recorder(scenario_path, mode, bag, nodes, {"driver": "external"})
     recorder = replace(recorder, parameters={**recorder.parameters, **external.RECORDER_PARAMETERS})
@@ -227,7 +264,7 @@ def graph_nodes(
     custom data names every node's parameters)."""
     scenario = load_scenario(scenario_path)
     priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
-    nodes = list(graph_for(scenario, mode, priority))
+    nodes = [*graph_for(scenario, mode, priority), robot_state_node(scenario)]
     names = [n.name for n in nodes]
     if DRIVER_NAME not in names:
         raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")

@@ -64,6 +64,15 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
         help="graph, external driver: its encoder resolution [rad rad m] (default: the plant file's)",
     )
     parser.add_argument(
+        "--live",
+        nargs="?",
+        const="127.0.0.1:8765",
+        default=None,
+        metavar="HOST:PORT",
+        help="graph: serve the running graph to Foxglove (WebSocket, foxglove.sdk.v1) on HOST:PORT "
+        "(default 127.0.0.1:8765) and a page on PORT+1 (docs/live.md)",
+    )
+    parser.add_argument(
         "--plots", type=Path, default=None, help="write the run's figure (PNG) into this folder"
     )
     parser.add_argument("--json", action="store_true", help="print the metrics and duration_s as JSON")
@@ -75,7 +84,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
 #: ``hydro run`` options that only a graph run uses (refused with ``--core``).
 GRAPH_ONLY = (
     "mode", "bag", "compose", "realtime_priority", "driver", "namespace", "driver_timeout",
-    "encoder_resolution",
+    "encoder_resolution", "live",
 )  # fmt: skip
 
 
@@ -103,7 +112,7 @@ def run_command(args: argparse.Namespace) -> int:
             args.scenario, mode=args.mode, bag=args.bag, compose=args.compose,
             realtime_priority=args.realtime_priority, driver=driver, namespace=args.namespace or "",
             driver_timeout=DRIVER_TIMEOUT_S if args.driver_timeout is None else args.driver_timeout,
-            encoder_resolution=args.encoder_resolution,
+            encoder_resolution=args.encoder_resolution, live=args.live,
             progress=lambda text: print(text, file=sys.stderr, flush=True),
         )  # fmt: skip
         seen = graph_run.driver
