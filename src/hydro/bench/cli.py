@@ -80,6 +80,14 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     write.add_argument("--json", action="store_true", help="print JSON (default: the same, indented)")
     write.set_defaults(run=_bag_write)
 
+    live = groups["bench"].add_parser(
+        "live", help="a realtime graph with its live view and two Foxglove clients vs without: missed periods"
+    )
+    live.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
+    live.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per run")
+    live.add_argument("--period", type=float, default=None, help="control period [s] (default 5 ms)")
+    live.add_argument("--runs", type=int, default=3, help="runs per setting, interleaved (medians)")
+    live.set_defaults(run=_live)
     kill = groups["bench"].add_parser("recorder-kill", help="bag seconds lost when the recorder is SIGKILLed")
     kill.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
     kill.add_argument("--kills", type=int, default=5, help="graphs started, one kill each (median reported)")
@@ -140,6 +148,19 @@ def _faults(args: argparse.Namespace) -> int:
     from hydro.bench.faults import run_bench
 
     return run_bench(args)
+
+
+def _live(args: argparse.Namespace) -> int:
+    import json
+
+    from hydro.base import checks
+    from hydro.bench.graph import REALTIME_PERIOD_S
+    from hydro.bench.live import bench_live
+
+    checks.runs("--runs", args.runs)
+    period = REALTIME_PERIOD_S if args.period is None else args.period
+    print(json.dumps(bench_live(args.scenario, args.seconds, period, args.runs), indent=2))
+    return 0
 
 
 def _graph(args: argparse.Namespace) -> int:
