@@ -5,8 +5,8 @@ node clearing the operator's e-stop, a second set-point source (docs/security.md
 
 What protects against each is the driver's (``hydro.safety.valves.Commander``, ``CommandAges``,
 ``EStopSources``) or the controllers' (``hydro_bringup.inputs.Pin``); what each case counts is the
-driver's ``…: commands`` and ``…: e-stop`` statuses and the samples the probe heard: the voltages the driver applied
-(``actuator_states``) and the force.
+driver's ``…: commands`` and ``…: e-stop`` statuses and the samples the probe heard: the voltages the
+driver applied (``actuator_states``) and the force.
 """
 
 from __future__ import annotations
