@@ -1,7 +1,7 @@
 """``hydro bench live``: does the live view change a realtime graph? The same realtime run (default 30 s at
 T = 5 ms) without a live view and with it and two Foxglove clients subscribed to every topic, interleaved,
 ``runs`` times each: missed periods and the chain's latency on the driver's own clock
-(:func:`hydro.graph.stalls.chain_stalls`), what each client received, the host's load and CPU steal; the
+(:func:`hydro.bench.stall_analysis.chain_stalls`), what each client received, the host's load and CPU steal; the
 medians per setting (docs/live.md).
 """
 
@@ -23,8 +23,8 @@ import numpy as np
 from hydro.base.stalls import read_chain_times
 from hydro.base.timing import machine
 from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler, _scenario_copy
+from hydro.bench.stall_analysis import chain_stalls
 from hydro.graph.run import run_graph
-from hydro.graph.stalls import chain_stalls
 
 #: the settings compared: live clients connected (0: no live view at all)
 CLIENTS = (0, 2)
