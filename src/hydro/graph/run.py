@@ -57,13 +57,15 @@ def live_address(text: str) -> tuple[str, int]:
     return host or default_host, int(port)
 
 
-def robot_state_node(scenario: Scenario) -> NodeSpec:
+def robot_state_node(scenario: Scenario, nodes: list[NodeSpec]) -> NodeSpec:
     """The node that turns ``joint_states`` into ``tf`` and publishes the URDF (hydro_bringup robot_state):
-    the scenario's plant file and start plate."""
+    the scenario's plant file and start plate; at normal scheduling, its middleware off the chain of
+    ``nodes`` (:func:`hydro.graph.compose.off_chain_middleware_priority`) like the recorder's."""
     w = resolve(scenario)
     plant_file = "" if w.plant_file is None else str(w.plant_file)
+    middleware = off_chain_middleware_priority(graph_chain_priority(nodes))
     return NodeSpec("hydro_bringup", "robot_state", ROBOT_STATE_NAME, {
-        "plant_params": plant_file, "plate_location": w.plate.x_e,
+        "plant_params": plant_file, "plate_location": w.plate.x_e, "middleware_priority": middleware,
     })  # fmt: skip
 
 
@@ -253,7 +255,7 @@ def external_graph_nodes(
     scenario = load_scenario(scenario_path)
     priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
     nodes = external.controller_nodes(scenario, mode, priority, encoder_resolution)
-    nodes.append(robot_state_node(scenario))
+    nodes.append(robot_state_node(scenario, nodes))
     nodes.append(external.watch_node(scenario.duration, driver_timeout, report, nodes))
     recorder = _recorder(scenario_path, mode, bag, nodes, {"driver": "external"})
     recorder = replace(recorder, parameters={**recorder.parameters, **external.RECORDER_PARAMETERS})
@@ -272,7 +274,8 @@ def graph_nodes(
     custom data names every node's parameters)."""
     scenario = load_scenario(scenario_path)
     priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
-    nodes = [*graph_for(scenario, mode, priority), robot_state_node(scenario)]
+    nodes = graph_for(scenario, mode, priority)
+    nodes.append(robot_state_node(scenario, nodes))
     names = [n.name for n in nodes]
     if DRIVER_NAME not in names:
         raise ValueError(f"the composed graph has no driver node named {DRIVER_NAME!r}: {names}")
