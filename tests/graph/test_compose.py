@@ -120,3 +120,16 @@ def test_no_process_off_the_chain_has_a_middleware_thread_at_or_above_the_chain(
                 assert own < middleware < REALTIME_PRIORITY, (mode, node.name, own, middleware)
         recorder, nodes = graph_nodes(benchmark, mode, Path("bag"), realtime_priority=0)
         assert {int(n.parameters.get("middleware_priority", 0)) for n in [recorder, *nodes]} == {0}
+
+
+def test_the_gate_counts_safety_readers_only_of_the_nodes_that_hold_on_the_state() -> None:
+    """Two safety_state readers per controller (task, modifier, filter, NPI) and the recorder's: the
+    viewer's robot_state reads none, and a gate counting it waited for ever (no regulation in 180 s)."""
+    from hydro.graph.run import graph_nodes
+
+    for mode in ("lockstep", "realtime"):
+        _recorder, nodes = graph_nodes(ROOT / "scenarios" / "benchmark.yaml", mode, Path("bag"))
+        assert "robot_state" in {n.executable for n in nodes}
+        driver = next(n for n in nodes if n.executable == "driver")
+        gate = dict(entry.rsplit("=", 1) for entry in driver.parameters["start_gate"])
+        assert gate["safety_state"] == "9", (mode, gate)

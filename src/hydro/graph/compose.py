@@ -118,6 +118,10 @@ _AT_START_ONLY["indirect_adaptive"] = _AT_START_ONLY["offline_identification"] =
 #: holds from the margin on (``hydro.safety.hold.Freeze``), so in lockstep every one must have heard the state
 #: before the first sample, or the graph would leave the in-process run it reproduces bit for bit.
 SAFETY_READERS = 2
+#: The executables that hold on the driver's safety state (``hydro_bringup.inputs.subscribe_safety``).
+_READS_SAFETY = frozenset(
+    {"task", "modifier", "indirect_adaptive", "offline_identification", "impedance_filter", "npi_controller"}
+)
 #: What each executable publishes per sample (diagnostics left out: many publishers, not a chain signal).
 _PUBLISHES: dict[str, tuple[str, ...]] = {
     "driver": (topics.JOINT_STATES, topics.WRENCH, topics.ACTUATOR_STATES, topics.SAFETY_STATE),
@@ -147,7 +151,7 @@ def kept_readers(nodes: Iterable[NodeSpec]) -> dict[str, int]:
             if topic not in dropped:
                 topic = remap.get(topic, topic)
                 counts[topic] = counts.get(topic, 0) + 1
-        if node.executable != "driver" and node.executable in _SUBSCRIBES:
+        if node.executable in _READS_SAFETY:
             safety = remap.get(topics.SAFETY_STATE, topics.SAFETY_STATE)
             counts[safety] = counts.get(safety, 0) + SAFETY_READERS
     return counts
