@@ -162,6 +162,14 @@ class NpiController(Node):
             ),
             Param("velocity_window", load_velocity_window(), "encoder-edge velocity window [s]", (1e-4, 1.0)),
             stale_timeout_param(),
+            Param(
+                "stale_hold",
+                True,
+                "while an input is stale, publish 0 V stamped with the last sample answered (a realtime "
+                "driver applies it: valves closed); false only under a lockstep driver, which never advances "
+                "without the answer and would take the 0 V for the answer to a sample whose command it lost",
+                read_only=True,
+            ),
             *_gain_specs(),
         ]
         self._resolution: np.ndarray | None = None
@@ -274,8 +282,14 @@ class NpiController(Node):
         waits for a newer stamp and ignores it (it reports the stall itself), so a slow graph in lockstep
         is never advanced with commands the in-process run would not have computed. Before the first
         command there is nothing to make safe (the driver's watchdog holds the valves closed).
+
+        Off (``stale_hold`` false: the lockstep graph, ``hydro.graph.compose.graph_for``): a lockstep driver
+        whose reader missed the answer to the waiting sample (its match with this publisher came late, as
+        under load with two graphs discovering at once) takes the first command stamped with it — a 0 V
+        here would advance the arm one period unpowered (62.5 N off the in-process run, measured); the
+        driver's re-send of the sample gets the cached answer instead (``StampSync``).
         """
-        if self.sync.done_ns >= 0:
+        if self.sync.done_ns >= 0 and self.params.values["stale_hold"]:
             self._pub_command.publish(valve_command_msg(self.sync.done_ns, np.zeros(3)))
 
 

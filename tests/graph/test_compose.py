@@ -133,3 +133,12 @@ def test_the_gate_counts_safety_readers_only_of_the_nodes_that_hold_on_the_state
         driver = next(n for n in nodes if n.executable == "driver")
         gate = dict(entry.rsplit("=", 1) for entry in driver.parameters["start_gate"])
         assert gate["safety_state"] == "9", (mode, gate)
+
+
+def test_only_the_realtime_controller_closes_the_valves_with_0_v_while_an_input_is_stale() -> None:
+    """A lockstep driver never advances without the answer; a 0 V stamped with a sample whose answer it
+    missed would be taken for it (hydro_control.npi_controller.NpiController._hold_safe)."""
+    scenario = load_scenario(ROOT / "scenarios" / "benchmark.yaml")
+    for mode, hold in (("lockstep", False), ("realtime", True)):
+        (npi,) = [n for n in graph_for(scenario, mode) if n.executable == "npi_controller"]
+        assert npi.parameters["stale_hold"] is hold, mode

@@ -50,6 +50,10 @@ def _specs() -> list[Any]:
         # pauses between the test's messages: the claim's silence is the stale timeout)
         NodeSpec("hydro_control", "npi_controller", "npi_pinned", {"stale_timeout": PIN_STALE_S},
                  _remaps("pin", (t.JOINT_STATES, t.JOINT_SETPOINT, t.VALVE_COMMAND, t.DIAGNOSTICS))),
+        # an NPI as a lockstep graph runs it: no 0 V while an input is stale (hydro.graph.compose.graph_for)
+        NodeSpec("hydro_control", "npi_controller", "npi_lockstep", {"stale_timeout": STALE_S,
+                 "stale_hold": False},
+                 _remaps("lck", (t.JOINT_STATES, t.JOINT_SETPOINT, t.VALVE_COMMAND, t.DIAGNOSTICS))),
         # a filter whose driver never says anything: its own safety_state, on which nothing is published
         NodeSpec("hydro_control", "impedance_filter", "filter_unheard", {},
                  _remaps("unh", (t.POSITION_REFERENCE, t.JOINT_STATES, t.WRENCH, t.JOINT_SETPOINT,
@@ -77,6 +81,7 @@ class Bench:
             ("ind/environment_estimate", EnvironmentEstimate),
             ("unh/joint_setpoint", JointSetpoint), ("unh/diagnostics", DiagnosticArray),
             ("pin/valve_command", ValveCommand), ("pin/diagnostics", DiagnosticArray),
+            ("lck/valve_command", ValveCommand), ("lck/diagnostics", DiagnosticArray),
         ):  # fmt: skip
             self.received[topic] = []
             self.node.create_subscription(
@@ -142,7 +147,7 @@ def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Bench]:
     b = Bench()
     graph = Graph(_specs(), tmp_path_factory.mktemp("nodes"))
     inputs = ["npi/joint_setpoint", "flt/wrench", "ind/wrench", "off/wrench", "tsk/joint_states"]
-    inputs += ["unh/wrench", "pin/joint_setpoint"]
+    inputs += ["unh/wrench", "pin/joint_setpoint", "lck/joint_setpoint"]
     try:
         graph.start()
         assert wait_until(lambda: b.subscribers_ready(inputs), STARTUP_S, b.spin), graph.failed()
@@ -285,6 +290,39 @@ def test_npi_reports_a_stale_set_point_and_closes_the_valves(bench: Bench) -> No
     assert wait_until(warned, DEADLINE_S, bench.spin)
     closed = [m for m in bench.received["npi/valve_command"][first_stale:] if list(m.voltage) == [0.0] * 3]
     assert closed, "no 0 V command while the set-point was stale"
+
+
+def test_a_lockstep_npi_answers_a_resent_sample_from_its_cache_and_never_with_a_stale_hold(
+    bench: Bench,
+) -> None:
+    """``stale_hold`` false (the lockstep graph's NPI): while both inputs are stale it publishes no 0 V
+    stamped with its last sample — a lockstep driver whose reader missed the answer to that sample would
+    take the 0 V for it and step the arm one period unpowered — and the driver's re-send of the sample gets
+    the cached answer (3 V saturated: 0.57° ahead on joint 2). The default NPI closes the valves instead
+    (test_npi_reports_a_stale_set_point_and_closes_the_valves)."""
+    from hydro_bringup.diagnostics import WARN
+
+    ahead = [Q[0], Q[1] + 0.01, Q[2]]
+    bench.publish("lck/joint_setpoint", setpoint(1, ahead))
+    bench.publish("lck/joint_states", joint_state(1))
+    assert bench.wait_for_stamp("lck/valve_command", T_NS)
+
+    def stale() -> bool:
+        statuses = [s for a in bench.received["lck/diagnostics"] for s in a.status]
+        return any(s.level == WARN and "joint_states" in s.message for s in statuses)
+
+    # stale for STALE_S (0.3 s): from then on a stale hold would go out every check (50 ms), before the
+    # status that says so
+    assert wait_until(stale, DEADLINE_S, bench.spin)
+    # the driver's re-send of the sample, and the filter's cached set-point for it that it brings
+    bench.publish("lck/joint_setpoint", setpoint(1, ahead))
+    bench.publish("lck/joint_states", joint_state(1))
+    # the re-published answer comes after every command the node sent before it (one reliable writer)
+    assert wait_until(lambda: len(bench.received["lck/valve_command"]) >= 2, DEADLINE_S, bench.spin)
+    commands = [(bench.stamps("lck/valve_command")[i], list(m.voltage))
+                for i, m in enumerate(bench.received["lck/valve_command"])]  # fmt: skip
+    assert all(t == T_NS for t, _ in commands), commands
+    assert all(u[1] == pytest.approx(3.0) for _, u in commands), commands
 
 
 # -- impedance filter ----------------------------------------------------------------------------------------

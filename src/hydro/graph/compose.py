@@ -259,7 +259,11 @@ def graph_for(
         "clamp_to_joint_limits": True,
     }, filter_remaps))  # fmt: skip
 
-    controller_params: dict[str, Any] = {**common, **chain, "plant_params": plant_file, "laws": list(w.laws)}
+    # in lockstep no 0 V while an input is stale: the driver does not advance without the answer, and a 0 V
+    # stamped with a sample whose answer it missed would be taken for it (NpiController._hold_safe)
+    controller_params: dict[str, Any] = {
+        **common, **chain, "plant_params": plant_file, "laws": list(w.laws), "stale_hold": mode == "realtime",
+    }  # fmt: skip
     for joint, g in zip(topics.JOINT_NAMES, w.gains, strict=True):
         controller_params.update({f"{joint}.{n}": float(getattr(g, n)) for n in GAIN_NAMES})
     nodes.append(NodeSpec("hydro_control", "npi_controller", "npi_controller", controller_params))
