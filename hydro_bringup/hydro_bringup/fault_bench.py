@@ -38,7 +38,9 @@ safety state):
   second node's false and reset while the button is pressed: refused, valves closed throughout),
   ``rogue_setpoint`` (a second ``task_reference`` at 2 x f_r: peak force, whether a stop latched, the
   controllers' refused counts where their statuses have them);
-- further cases registered in :data:`hydro_bringup.fault_cases.EXTRA_CASES` (the driver restart's);
+- ``driver_restart``: hydro_sim SIGKILLed in regulation and started again 1 s later: the time to the first
+  applied command, the peak force against the in-process start's plus the start margin, the hunting once
+  settled, no stop latched, every controller re-initialised (:mod:`hydro_bringup.fault_restart`);
 - ``watchdog``: trip time at the default ``watchdog_timeout``, and spurious trips and stalls of a healthy
   graph over ``spurious_s`` (10 min by default) with the longest stall and its cause
   (:mod:`hydro.bench.stall_analysis`), and that graph's hunting band (max |f − f_r| from the settling on).
@@ -71,7 +73,6 @@ from hydro.bench.faults import (
 from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler, _scenario_copy
 from hydro.safety.limits import LIMITS, SafetyConfig
 from hydro_bringup.fault_cases import (
-    EXTRA_CASES,
     KILLED,
     estop_and_windup_cases,
     force_limit_case,
@@ -80,6 +81,7 @@ from hydro_bringup.fault_cases import (
     sigstop_case,
     watchdog_case,
 )
+from hydro_bringup.fault_restart import driver_restart_case
 from hydro_bringup.fault_rogues import ROGUE_CASES, rogue_cases
 
 
@@ -144,9 +146,8 @@ def bench_faults(
     rogues = tuple(n for n in ROGUE_CASES if wanted(n))
     if rogues:
         run_together(rogues[0], lambda: rogue_cases(copy, folder, rogues))
-    for name, extra in EXTRA_CASES.items():
-        if wanted(name):
-            run(name, lambda extra=extra: extra(copy, folder))  # type: ignore[misc]
+    if wanted("driver_restart"):
+        run("driver_restart", lambda: driver_restart_case(copy, folder))
     if wanted("force_limit"):
         run("force_limit", lambda: force_limit_case(copy, folder))
     if wanted("estop_heartbeat"):

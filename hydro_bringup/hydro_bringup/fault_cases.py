@@ -11,7 +11,6 @@ import os
 import signal
 import threading
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +26,8 @@ from hydro.bench.faults import (
     scenario_band,
 )
 from hydro.bench.graph import REALTIME_PERIOD_S, realtime_run
-from hydro.graph.processes import Graph
-from hydro.graph.run import DRIVER_NAME, RECORDER_NAME, graph_nodes, result_from_bag
+from hydro.graph.processes import Graph, NodeSpec
+from hydro.graph.run import DRIVER_NAME, RECORDER_NAME, ROBOT_STATE_NAME, graph_nodes, result_from_bag
 from hydro.loops.stops import force_band
 from hydro.safety.limits import LIMITS
 from hydro.scenario.spec import load_scenario
@@ -38,10 +37,6 @@ from hydro_bringup.fault_probe import EVENT_S, Probe, qos
 KILLED = ("npi_controller", "impedance_filter", "indirect_adaptive", "task", DRIVER_NAME)
 STARTUP_S = 180.0  #: wall time a graph is given to start and regulate on a loaded machine
 TRANSIENT_S = 1.0  #: the window after a reset whose largest force error is the transient
-#: More cases by name: each called with (scenario copy, folder) and returning its figures with "handled",
-#: run after the others of the module and before the watchdog. The hook for the driver restart mid-run
-#: (issue 23, deliverable 3): ``EXTRA_CASES["driver_restart"] = driver_restart_case``.
-EXTRA_CASES: dict[str, Callable[[Path, Path], dict[str, Any]]] = {}
 
 
 class FaultGraph:
@@ -60,6 +55,7 @@ class FaultGraph:
         )
         # the probe is one more subscriber of joint_states-paced topics: not gated on, it reads live data
         self.graph = Graph([recorder, *nodes], self.folder / "logs", stop_last=(RECORDER_NAME,))
+        self.nodes = nodes
         self.period = float(next(n for n in nodes if n.name == DRIVER_NAME).parameters["control_period"])
         self.probe: Probe | None = None
 
@@ -88,6 +84,14 @@ class FaultGraph:
         except TimeoutError as exc:
             failed = self.graph.failed()
             raise TimeoutError(f"{exc}; exited: {failed}; logs in {self.graph.log_dir}") from exc
+
+    def node(self, name: str) -> NodeSpec:
+        """The graph's node ``name`` as started (e.g. to start it again)."""
+        return next(n for n in self.nodes if n.name == name)
+
+    def controllers(self) -> list[str]:
+        """The names of the controller nodes: the chain's but the driver (not the recorder, robot_state)."""
+        return [n.name for n in self.nodes if n.name not in (DRIVER_NAME, ROBOT_STATE_NAME)]
 
     def _probe(self) -> Probe:
         assert self.probe is not None

@@ -23,6 +23,8 @@ import numpy as np
 import pytest
 from conftest import Spinner, call_service, probe_qos, ros_run_path, shutdown_rclpy, wait_matched, wait_until
 
+from hydro.bench import faults
+
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
 STARTUP_S = 120.0  #: six processes load their numba caches on two shared cores
@@ -266,15 +268,9 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
 
 #: Simulated seconds the driver runs with the modifier and the filter up but no joint controller.
 LATE_S = 3.0
-#: Simulated seconds compared after the first applied command: the benchmark's approach and first hunt.
-START_S = 3.0
-#: How far the graph's peak force may exceed the in-process run's over the same start [N]: a tenth of the
-#: set-point, for the realtime chain's commands that apply a sample late on a loaded machine (at T = 5 ms
-#: the benchmark's first contact rises ~120 N per period; the same benchmark realtime hunts within ±45 N:
-#: hydro bench faults). A filter that integrated while the arm stood still pushed 2513 N (CI, the NPI 30 s
-#: late; the in-process peak is 1044 N); an NPI answering 0 V while held, whose first real command came
-#: 1-3 samples after the filter stepped on, 1195-1424 N at 5 ms (idle; with trial steps: 1042-1045 N).
-START_MARGIN_N = 100.0
+#: Simulated seconds compared after the first applied command, and the margin over the in-process peak
+#: (hydro.bench.faults: the bench's driver restart is judged by the same rule).
+START_S, START_MARGIN_N = faults.START_S, faults.START_MARGIN_N
 
 
 def test_a_late_joint_controller_starts_the_arm_as_from_rest(

@@ -31,6 +31,17 @@ SETTLE_S = 4.0  #: simulated time after which the benchmark regulates (1000 N wi
 #: 4-30 s, used until a reset that added nothing "failed" at 57.0 N, was too short a sample of it.
 SCENARIO_BAND_S = 120.0
 
+#: Simulated seconds compared after the first applied command of a start (a late node's, a restarted
+#: driver's): the benchmark's approach and first hunt.
+START_S = 3.0
+#: How far the graph's peak force may exceed the in-process run's over the same start [N]: a tenth of the
+#: set-point, for the realtime chain's commands that apply a sample late on a loaded machine (at T = 5 ms
+#: the benchmark's first contact rises ~120 N per period; the same benchmark realtime hunts within ±45 N:
+#: hydro bench faults). A filter that integrated while the arm stood still pushed 2513 N (CI, the NPI 30 s
+#: late; the in-process peak is 1044 N); an NPI answering 0 V while held, whose first real command came
+#: 1-3 samples after the filter stepped on, 1195-1424 N at 5 ms (idle; with trial steps: 1042-1045 N).
+START_MARGIN_N = 100.0
+
 
 def scenario_band(scenario: Path, period: float) -> float:
     """The scenario's hunting band at ``period``: max |f − f_r| of the undisturbed run in process, from the
