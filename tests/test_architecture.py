@@ -39,7 +39,9 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 #: Modules of the node packages that are tools, not nodes of the graph: what ``hydro bench`` runs as an
 #: executable of its own (``hydro.bench.cli``) may import the core up to its benchmarks, the nodes only
 #: layers 0-6.
-NODE_TOOLS: frozenset[str] = frozenset({"hydro_bringup.fault_bench", "hydro_bringup.fault_cases"})
+NODE_TOOLS: frozenset[str] = frozenset(
+    {"hydro_bringup.fault_bench", "hydro_bringup.fault_cases", "hydro_bringup.fault_restart"}
+)
 #: Modules that import inside functions, each for a start-up cost measured and stated in its docstring
 #: or comment: the command modules (``hydro --help`` imports them all) and the packages whose names load
 #: lazily (importing ``hydro.plant`` must not import numba).
