@@ -10,19 +10,19 @@ average 15, CPU time).
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 from collections.abc import Sequence
+from types import ModuleType
+
+from hydro.bench import cli as bench_cli
+from hydro.design import cli as design_cli
+from hydro.graph import bag_cli
+from hydro.graph import cli as graph_cli
+from hydro.plant import cli as plant_cli
+from hydro.studies import cli as studies_cli
 
 #: Modules that add sub-commands; each defines ``register(commands, groups) -> None``.
-COMMAND_MODULES: tuple[str, ...] = (
-    "hydro.plant.cli",
-    "hydro.bench.cli",
-    "hydro.studies.cli",
-    "hydro.graph.cli",
-    "hydro.graph.bag_cli",
-    "hydro.design.cli",
-)
+COMMAND_MODULES: tuple[ModuleType, ...] = (plant_cli, bench_cli, studies_cli, graph_cli, bag_cli, design_cli)
 
 #: Command groups (``hydro bench …``, ``hydro study …``) shared by several modules.
 GROUPS: dict[str, str] = {
@@ -39,8 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
         name: commands.add_parser(name, help=text).add_subparsers(dest="subcommand", required=True)
         for name, text in GROUPS.items()
     }
-    for module_name in COMMAND_MODULES:
-        importlib.import_module(module_name).register(commands, groups)
+    for module in COMMAND_MODULES:
+        module.register(commands, groups)
     return parser
 
 
