@@ -58,10 +58,10 @@ from sensor_msgs.msg import JointState
 
 from hydro import topics
 from hydro.base.clock import CONTROL_PERIOD, PERIOD_RANGE
-from hydro.impedance.force_axis import AXIS, SIGN
+from hydro.impedance.force_axis import AXIS, SIGN, force_axis_state
 from hydro.modifiers import MODIFIERS, make_modifier
 from hydro.modifiers.base import Modifier
-from hydro.modifiers.registry import parameter_entries
+from hydro.modifiers.registry import location_keys, parameter_entries, relocated
 from hydro.modifiers.tick import modifier_step, reset_modifier
 from hydro.plant import load_params
 from hydro.safety.hold import Freeze
@@ -135,6 +135,9 @@ class ModifierNode(Node):
         self._a2 = 0.0
         self._heard_wall = -math.inf
         self._started_wall = time.monotonic()
+        #: the arm's first force-axis tool position less the scenario's start (``frame_origin``) [m]: the
+        #: offset every location parameter moves by (None: not known yet, or the locations are the arm's own)
+        self._offset: float | None = None
         own_specs, self._nullable = modifier_specs(fixed)
         self._own = [s.name for s in own_specs]
         self.freeze: Freeze[tuple[np.ndarray, float]] = Freeze()
@@ -149,6 +152,14 @@ class ModifierNode(Node):
                 3.0,  # discovery of the other modifier's publisher takes seconds on a loaded machine
                 "wall time a starting modifier listens for another one on position_reference first [s]",
                 (0.0, 60.0),
+            ),
+            Param(
+                "frame_origin",
+                math.nan,
+                "an external driver's run: the scenario's start tool position along the force axis in the "
+                "simulator's frame [m]; the modifier's locations (x_e_hat_0, x_e, x_ei, bounds) move by the "
+                "arm's first sample less this (NaN: they are the arm's own)",
+                read_only=True,
             ),
             *self.extra_params(),
             *own_specs,
@@ -199,7 +210,7 @@ class ModifierNode(Node):
         (position_reference is this node's own output now)."""
         self.sync.restart()
         self.freeze.restart()
-        self.last, self._heard_x_r = None, None
+        self.last, self._heard_x_r, self._offset = None, None, None
         self.install(self.build(self.params.values))
 
     def _warm_up(self) -> None:
@@ -227,6 +238,8 @@ class ModifierNode(Node):
             if key in self._nullable and isinstance(value, float) and math.isnan(value):
                 value = None
             chosen[key] = list(value) if isinstance(value, list | tuple) else value
+        if self._offset is not None:  # the scenario's locations where the arm is (not the overrides)
+            chosen = relocated(self.modifier_name, chosen, self._offset)
         chosen.update(overrides or {})
         return make_modifier(self.modifier_name, chosen, period=float(values["control_period"]))
 
@@ -269,6 +282,31 @@ class ModifierNode(Node):
         recent = now - self._heard_wall < float(values["stale_timeout"])
         return discovering or recent or self.count_publishers(topics.POSITION_REFERENCE) > 1
 
+    def _relocate(self, joints: JointSample) -> Modifier:
+        """Move the modifier's locations to the arm at its first sample (given ``frame_origin``).
+
+        An external driver's arm starts elsewhere than the simulator's: a plate estimate "2 cm below the
+        start" must stay 2 cm below the arm's start, not go to the simulator's absolute 0.11 m (inside
+        another arm's plate: 2565 N within 0.21 s, issue 24). Without ``frame_origin``, or when the node
+        runs another modifier than its own (offline identification holding until requested), the
+        modifier is returned as it is.
+        """
+        modifier = self.modifier
+        assert modifier is not None
+        origin = float(self.params.values["frame_origin"])
+        if not math.isfinite(origin) or modifier.name != self.modifier_name:
+            return modifier
+        x_first = float(force_axis_state(joints.q, joints.qd, self._a2)[0])
+        self._offset = x_first - origin
+        moved = self.build(self.params.values)
+        self.modifier = moved
+        keys = ", ".join(location_keys(self.modifier_name)) or "none"
+        self.get_logger().info(
+            f"locations ({keys}) moved by {self._offset:+.4f} m: the arm's first tool position "
+            f"{x_first:.4f} m less the scenario's start {origin:.4f} m"
+        )
+        return moved
+
     def set_point(self, t_ns: int, joints: JointSample, f: float, f_r: float) -> float:
         """Hook for subclasses, before the step of sample t_k: the f_r the modifier is to see (default: the
         task's)."""
@@ -284,6 +322,7 @@ class ModifierNode(Node):
         if self.last is None:
             heard = "none heard" if self._heard_x_r is None else f"{self._heard_x_r!r} m"
             self.get_logger().info(f"first sample t = {t_ns / 1e9:.3f} s; reference in force: {heard}")
+            modifier = self._relocate(joints)
             reset_modifier(modifier, joints.q, joints.qd, f, f_r, self._a2, x_r=self._heard_x_r)
             # from now on position_reference is this node's own output: stop receiving it
             if self._in_force_sub is not None:  # (a restart's first sample: gone already)

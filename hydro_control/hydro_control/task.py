@@ -55,6 +55,7 @@ from hydro.scenario.profiles import (
     check_force_profile,
     force_setpoint,
     position_reference,
+    relocated_profile,
 )
 
 
@@ -136,7 +137,17 @@ class Task(Node):
             Param("benchmark", "large_step_ramp", f"joint: ch. 4.2 benchmark, one of {', '.join(INPUTS)}"),
             Param("joint", 1, "joint: index of the joint that follows the benchmark (0-2)", (0, 2)),
             stale_timeout_param(),
+            Param(
+                "frame_origin",
+                [math.nan] * 3,
+                "an external driver's run: the scenario's start tool position in the simulator's base "
+                "frame [m]; a fixed or circle reference moves by the arm's first sample less this (NaN: "
+                "its positions are the arm's own)",
+                read_only=True,
+            ),
         ]
+        #: the arm's first tool position less the scenario's start (``frame_origin``) [m], once known
+        self._offset: tuple[float, float, float] | None = None
         self.params = Parameters(self, specs, self._configure)
         # the first call of the compiled kinematics loads them (0.2-0.5 s here): now, not on the first
         # sample, which the whole chain waits for
@@ -177,6 +188,8 @@ class Task(Node):
         self.sync.restart()
         self.stop.restart()
         self._start, self._ahead_ns, self._task_clock = None, -1, HoldClock()
+        self._offset = None  # the profile as the parameters give it, moved again at the new first sample
+        self._configure(self.params.values)
         self.clock = StampClock(float(self.params.values["control_period"]), self.params.values["time_base"])
 
     def _configure(self, values: dict[str, Any]) -> None:
@@ -191,6 +204,8 @@ class Task(Node):
             raise ValueError(
                 f"position.origin must be [x, y, z] m (NaN: first sample), got {origin.tolist()}"
             )
+        if self._offset is not None:  # a retune keeps the reference where the arm is
+            position = relocated_profile(position, self._offset)
         self._force, self._position, self._bench = force, position, bench
         self._origin = (
             None if np.any(np.isnan(origin)) else (float(origin[0]), float(origin[1]), float(origin[2]))
@@ -203,12 +218,30 @@ class Task(Node):
             self._start = joints
             p = tool_state(joints.q, joints.qd, float(self.params.values["a2"]))[0]
             self._first_position = (float(p[0]), float(p[1]), float(p[2]))
+            self._relocate()
         outputs = [] if t_ns == self._ahead_ns else [(self._pub, self._reference(t_ns))]
         if self.clock.base != "grid":
             return outputs  # a driver's own clock: the next stamp is not known ahead
         self._ahead_ns = self.clock.stamp(self.clock.index(t_ns) + 1)
         outputs.append((self._pub, self._reference(self._ahead_ns)))
         return outputs
+
+    def _relocate(self) -> None:
+        """Move a fixed or circle reference to the arm at its first sample (given ``frame_origin``).
+
+        On an external driver the scenario's base-frame positions are the simulator's: they keep their
+        place relative to the start, so the reference is where the scenario puts it relative to the arm.
+        """
+        origin = [float(v) for v in self.params.values["frame_origin"]]
+        if self.mode != "cartesian" or not all(math.isfinite(v) for v in origin):
+            return
+        assert self._position is not None
+        first = self._first_position
+        self._offset = (first[0] - origin[0], first[1] - origin[1], first[2] - origin[2])
+        self._position = relocated_profile(self._position, self._offset)
+        if self._position.kind != "hold":
+            moved = ", ".join(f"{v:+.4f}" for v in self._offset)
+            self.get_logger().info(f"position.{self._position.kind} moved by [{moved}] m to the arm's start")
 
     def _resend(self, t_ns: int) -> Outputs:
         if self._ahead_ns < 0:

@@ -29,6 +29,9 @@ def test_external_graph_has_no_driver_and_nothing_of_the_simulators_start() -> N
     expect = nodes["recorder"].parameters["expect"]
     assert f"{topics.JOINT_STATES}=sensor_msgs/msg/JointState" in expect
     assert nodes["recorder"].parameters["nice_middleware"] is False
+    # the simulator's start, from which the scenario's positions move to the arm's first sample
+    assert task["frame_origin"] == pytest.approx([1.25, 0.0, -0.13])
+    assert nodes["indirect_adaptive"].parameters["frame_origin"] == pytest.approx(0.13)
 
 
 def test_params_files_apply_under_any_namespace_and_the_lines_start_the_same_nodes(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import pytest
@@ -33,7 +34,11 @@ def test_every_default_has_value_unit_and_source() -> None:
         defaults = yaml.safe_load(stream)
     for name, entries in defaults.items():
         for key, entry in entries.items():
-            assert {"value", "unit", "source"} <= set(entry) <= {"value", "unit", "source", "tune"}, key
+            known = {"value", "unit", "source", "tune", "location"}
+            assert {"value", "unit", "source"} <= set(entry) <= known, key
+            assert entry.get("location", True) is True, (name, key)  # only ever marked true
+            if entry.get("location"):
+                assert entry["unit"] == "m", (name, key)
             assert entry["source"].startswith(("thesis", "assumed")), (name, key)
             if "tune" in entry:  # search bounds of hydro tune: they hold the thesis value, with their reason
                 tune = entry["tune"]
@@ -85,3 +90,23 @@ def test_target_stiffness_comes_from_the_filter_unless_overridden() -> None:
 def test_bad_parameters_are_refused_with_reason(name: str, overrides: dict[str, Any], reason: str) -> None:
     with pytest.raises(ValueError, match=reason):
         make_modifier(name, overrides)
+
+
+def test_the_locations_move_with_the_arm_and_nothing_else_does() -> None:
+    """An arm starting 8.7 cm above the simulator's: the plate estimate and its bounds move with it, the
+    gains and a null location do not; a non-finite offset is refused."""
+    from hydro.modifiers.registry import location_keys, relocated
+
+    assert location_keys("indirect_adaptive") == ("x_e_hat_0", "x_e_bounds")
+    assert location_keys("integral") == ()
+    values = default_parameters("indirect_adaptive")
+    moved = relocated("indirect_adaptive", values, -0.087)
+    assert moved["x_e_hat_0"] == pytest.approx(0.11 - 0.087)
+    assert moved["x_e_bounds"] == pytest.approx([-0.5 - 0.087, 0.5 - 0.087])
+    assert {k: v for k, v in moved.items() if k not in location_keys("indirect_adaptive")} == {
+        k: v for k, v in values.items() if k not in location_keys("indirect_adaptive")
+    }
+    offline = default_parameters("offline_identification")
+    assert relocated("offline_identification", offline, 0.1)["x_ei"] is None
+    with pytest.raises(ValueError, match="finite"):
+        relocated("indirect_adaptive", values, math.nan)

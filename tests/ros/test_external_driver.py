@@ -33,6 +33,10 @@ PERIOD_S = 0.005
 LAST_S, FORCE_TOLERANCE = 5.0, 0.03
 #: Share of the driver's samples (over the run) the bag must hold.
 SAMPLES_KEPT = 0.99
+#: The peak force an arm starting elsewhere may reach [N]: a quarter of the 1000 N set-point over it (1038 N
+#: measured); a start whose plate estimate lies inside the plate goes to the force limit (4002 N mean here
+#: with the relocation off, 2565 N in issue 24).
+PEAK_BOUND_N = 1250.0
 
 
 def _scenario(tmp_path: Path, name: str = "benchmark") -> Path:
@@ -88,10 +92,16 @@ def start_reference_driver(stamps: Path, *params: str, namespace: str = "") -> s
 
 
 def run_on_reference_driver(
-    tmp_path: Path, scenario: Path, bag: Path, namespace: str = "", plate: tuple[float, float] | None = None
+    tmp_path: Path,
+    scenario: Path,
+    bag: Path,
+    namespace: str = "",
+    plate: tuple[float, float] | None = None,
+    start: list[float] | None = None,
 ) -> tuple[dict[str, object], list[int]]:
-    """``hydro run --driver external --mode realtime`` with the reference driver started once the graph
-    waits for it; the run's JSON and the stamps the driver published."""
+    """``hydro run --driver external --mode realtime`` with the reference driver (its ``plate`` location and
+    stiffness, its ``start`` joints) started once the graph waits for it; the run's JSON and the stamps the
+    driver published."""
     extra = ["--namespace", namespace] if namespace else []
     run = hydro_run(scenario, "--graph", "--driver", "external", "--mode", "realtime", "--bag", bag, "--json",
                     *extra)  # fmt: skip
@@ -101,6 +111,8 @@ def run_on_reference_driver(
     try:
         assert lines.wait_for("waiting for a driver", DEADLINE_S), "".join(lines.lines)
         params = [] if plate is None else [f"plate_location:={plate[0]}", f"plate_stiffness:={plate[1]}"]
+        if start is not None:
+            params.append(f"initial_position:=[{', '.join(repr(float(v)) for v in start)}]")
         driver = start_reference_driver(stamps, *params, namespace=namespace)
         out, _ = run.communicate(timeout=DEADLINE_S + 60.0)
     finally:
@@ -161,6 +173,41 @@ def test_the_controllers_regulate_force_on_a_driver_written_from_the_contract(tm
     assert report["driver"] == "external"
     assert "/reference_driver" in str(report["driver_nodes"])
     check_run(report, published, scenario)
+
+
+#: An arm that is not the simulator's: it starts 8.7 cm higher and 4 cm nearer the base (tool at x = 0.0431 m
+#: along the force axis against the simulator's 0.13 m), its plate 6.9 mm below the tool (the simulator's
+#: touches it at the start) and softer (42 000 N/m against 70 000 N/m).
+ELSEWHERE_START = [0.0, 0.16, 1.2]
+ELSEWHERE_PLATE = (0.05, 42000.0)
+
+
+def test_the_scenario_s_positions_move_with_an_arm_that_starts_elsewhere(tmp_path: Path) -> None:
+    """The benchmark's plate estimate x_e_hat_0 = 0.11 m is 2 cm above the simulator's start: on this arm it
+    is 2 cm above the arm's start (0.0231 m), not the simulator's absolute 0.11 m, 6 cm inside this arm's
+    plate. The run regulates and never pushes far beyond the set-point: without the relocation
+    (``frame_origin`` unset) the first references drive the tool into the plate."""
+    scenario = _scenario(tmp_path)
+    report, published = run_on_reference_driver(
+        tmp_path, scenario, tmp_path / "bag", plate=ELSEWHERE_PLATE, start=ELSEWHERE_START
+    )
+    check_run(report, published, scenario)
+    bag = Path(str(report["bag"]))
+    result = result_from_bag(bag, load_scenario(scenario), "", int(str(report["first_stamp_ns"])))
+    assert float(np.max(result.f)) <= PEAK_BOUND_N, float(np.max(result.f))
+    # the first estimate: 2 cm above the arm's first tool position (within an encoder count's worth)
+    first = next(msg for _t, _ts, msg in read_bag_decoded(bag, [f"/{topics.ENVIRONMENT_ESTIMATE}"]))
+    expected = tool_x(ELSEWHERE_START) - 0.02
+    assert abs(first.location - expected) <= 1e-3, (first.location, expected)
+
+
+def tool_x(q: list[float]) -> float:
+    """The tool's position along the force axis at joints ``q`` [m] (the benchmark's a2)."""
+    from hydro.impedance.force_axis import force_axis_state
+    from hydro.scenario.wiring import resolve
+
+    a2 = resolve(load_scenario(ROOT / "scenarios" / "benchmark.yaml")).params.a2
+    return float(force_axis_state(np.array(q, dtype=float), np.zeros(3), a2)[0])
 
 
 #: Simulated seconds of the lockstep external run: the benchmark's approach, contact and first hunts.

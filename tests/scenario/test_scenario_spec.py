@@ -158,3 +158,16 @@ def test_the_series_of_a_run_are_the_set_points_of_each_sample_bit_for_bit(
     rows = position_series(position, origin, n, period)
     assert rows.shape == (n, 3) and rows.flags.c_contiguous
     assert rows.tolist() == [list(position_reference(t, position, origin)) for t in times]
+
+
+def test_a_fixed_point_or_a_circle_moves_with_the_arm_and_a_hold_has_nothing_to_move() -> None:
+    from hydro.scenario.profiles import PositionProfile, relocated_profile
+
+    circle = PositionProfile(kind="circle", center=(1.25, 0.0, -0.13), radius=0.05)
+    moved = relocated_profile(circle, (-0.04, 0.0, 0.087))
+    assert moved.center == pytest.approx((1.21, 0.0, -0.043)) and moved.radius == circle.radius
+    fixed = relocated_profile(PositionProfile(kind="fixed", xyz=(1.0, 0.0, 0.0)), (0.5, 0.0, 0.0))
+    assert fixed.xyz == pytest.approx((1.5, 0.0, 0.0))
+    assert relocated_profile(PositionProfile(), (0.1, 0.2, 0.3)) == PositionProfile()
+    with pytest.raises(ValueError, match="three finite"):
+        relocated_profile(circle, (0.0, float("nan"), 0.0))

@@ -6,6 +6,10 @@ the simulator's knowledge would be wrong on a real arm:
 - no start pose of the simulator: the task's ``hold`` origin is NaN, i.e. the tool position of the first
   ``joint_states`` the task receives; the impedance filter and the modifier start from their first sample
   anyway (bumpless: the first command holds the arm where it is);
+- no position of the simulator's frame: every position the scenario gives there — a modifier's locations
+  (``x_e_hat_0``, ``x_e``, ``x_ei``, bounds: ``hydro.modifiers.registry.location_keys``), a ``fixed`` or
+  ``circle`` reference — moves with the arm, by its first sample less the scenario's start
+  (``frame_origin``, the simulator's start tool position);
 - realtime: the nodes count the scenario's time from the first sample (``time_base = first_sample``): a
   hardware driver stamps its own clock (ROS time), neither from 0 nor on a k·T grid;
 - the NPI controller is given the driver's encoder resolution (``encoder_resolution``; default the
@@ -29,6 +33,7 @@ from typing import Any
 
 from hydro import topics
 from hydro.graph.compose import (
+    ESTIMATION_NODES,
     REALTIME_PRIORITY,
     graph_chain_priority,
     graph_for,
@@ -36,9 +41,13 @@ from hydro.graph.compose import (
     subscribed,
 )
 from hydro.graph.processes import NodeSpec
+from hydro.impedance.force_axis import AXIS, SIGN
 from hydro.scenario.spec import Scenario
+from hydro.scenario.wiring import resolve
 
 DRIVERS: tuple[str, ...] = ("sim", "external")
+#: The executables that run a force-reference modifier (their locations move with the arm).
+MODIFIER_EXECUTABLES = frozenset({"modifier", *ESTIMATION_NODES.values()})
 SIM_DRIVER = "hydro_sim"
 WATCH_NAME = "driver_watch"
 #: Wall time ``hydro run --driver external`` waits for a driver's first sample by default [s].
@@ -70,6 +79,7 @@ def controller_nodes(
     encoder_resolution: Sequence[float] | None = None,
 ) -> list[NodeSpec]:
     """The scenario's controller nodes for an external driver (the module's docstring says what changes)."""
+    start = resolve(scenario).origin  # the simulator's start tool position, base frame [m]
     nodes = []
     for node in graph_for(scenario, mode, realtime_priority):
         if node.name == SIM_DRIVER:
@@ -79,6 +89,10 @@ def controller_nodes(
             parameters["position.origin"] = [math.nan] * 3  # the arm's first sample, not the sim's start
         if node.executable in ("task", "npi_controller"):
             parameters["time_base"] = "first_sample" if mode == "realtime" else "grid"
+        if node.executable == "task":
+            parameters["frame_origin"] = [float(v) for v in start]
+        if node.executable in MODIFIER_EXECUTABLES:
+            parameters["frame_origin"] = SIGN * float(start[AXIS])
         if node.executable == "npi_controller" and encoder_resolution is not None:
             parameters["encoder_resolution"] = [float(v) for v in encoder_resolution]
         nodes.append(replace(node, parameters=parameters))

@@ -3,18 +3,21 @@
 # the benchmark plate is at x_e = 0.13 m. The thesis plots x positive UPWARD (its 5.5.2 remark), so its
 # location values are mirrored about the plate here: "2 cm above the plate" is 0.15 m in the thesis and
 # 0.11 m here.
+# `location: true` marks a position along that axis in the simulator's frame (the scenario's start, its plate):
+# on another driver it moves with the arm, by the arm's first sample less the scenario's start
+# (hydro.modifiers.registry.relocated).
 none:
   pre_amplify: {value: false, unit: "-", source: "thesis 4.3.2: plain PBIC; pre-amplification (K + k_e)/k_e is the option"}
   k_e_hat: {value: 70000.0, unit: N/m, source: "thesis 5.3.2 benchmark stiffness (used only when pre_amplify)"}
   target_stiffness: {value: 10000.0, unit: N/m, source: "assumed: docs/assumptions.md, K implied by f_2 = 173 N at 2 cm (5.20); the runner passes the filter's K"}
-  x_ref: {value: null, unit: m, source: "assumed: null holds the position at switch-on"}
+  x_ref: {value: null, unit: m, location: true, source: "assumed: null holds the position at switch-on"}
 known_environment:
-  x_e: {value: 0.13, unit: m, source: "thesis 5.3.2 benchmark plate location"}
+  x_e: {value: 0.13, unit: m, location: true, source: "thesis 5.3.2 benchmark plate location"}
   k_e: {value: 70000.0, unit: N/m, source: "thesis 5.3.2 benchmark stiffness"}
 offline_identification:
   target_stiffness: {value: 10000.0, unit: N/m, source: "assumed: docs/assumptions.md; (5.21) with K = 10 000 N/m reproduces 69 365 N/m from 1047 - 173 N"}
   probe_depth: {value: 0.02, unit: m, source: "thesis 5.3.2: commanded 2 cm into the environment from touching", tune: {bounds: [0.005, 0.12], scale: linear, source: "assumed: the probe must end inside the plate: from 5 mm to a 7 cm gap plus 5 cm into a soft plate"}}
-  x_ei: {value: null, unit: m, source: "assumed: null = reset position + probe_depth"}
+  x_ei: {value: null, unit: m, location: true, source: "assumed: null = reset position + probe_depth"}
   phase_duration: {value: 10.0, unit: s, source: "thesis 5.3.2 / Fig. 5.2: the set-point changed after 10 s"}
   average_window: {value: 5.0, unit: s, source: "assumed: mean over the last 5 s of each 10 s step, robust to ±10 N noise and spanning several periods of the ≈ 1 Hz stick-slip hunting on the benchmark plate (measured with hydro identify: a 1 s window biased k_hat_e by -2.5 %, 0.5 s by +7 %, 2 s and 5 s gave -0.5 %)"}
   identification_force: {value: null, unit: N, source: "assumed: null = the running f_r (thesis used f_r = 1000 N)"}
@@ -22,9 +25,9 @@ indirect_adaptive:
   gamma_1: {value: 2.0, unit: 1/(m^2 s), source: "thesis 5.4.3", tune: {bounds: [0.02, 200.0], scale: log, source: "thesis Figs 5.20/5.21 tried 0.01x and 100x the 2.0 of 5.4.3"}}
   gamma_2: {value: 1.0, unit: 1/s, source: "thesis 5.4.3", tune: {bounds: [0.01, 100.0], scale: log, source: "thesis Figs 5.22-5.25 tried 0 to 100; 0.01 (below the 0.025 of Fig. 5.23) keeps the log scale > 0"}}
   k_e_hat_0: {value: 35000.0, unit: N/m, source: "thesis 5.4.3"}
-  x_e_hat_0: {value: 0.11, unit: m, source: "thesis 5.4.3: 0.15 m in its upward coordinate, 2 cm above the plate at 0.13 m"}
+  x_e_hat_0: {value: 0.11, unit: m, location: true, source: "thesis 5.4.3: 0.15 m in its upward coordinate, 2 cm above the plate at 0.13 m"}
   k_e_bounds: {value: [1000.0, 1000000.0], unit: N/m, source: "assumed: very conservative (thesis 5.4.2 point 2); > 0 per (5.28)"}
-  x_e_bounds: {value: [-0.5, 0.5], unit: m, source: "assumed: very conservative, covers the arm's reach below the base"}
+  x_e_bounds: {value: [-0.5, 0.5], unit: m, location: true, source: "assumed: very conservative, covers the arm's reach below the base"}
 direct_adaptive:
   omega_p: {value: 5.0e-5, unit: 1/N, source: "thesis 5.5.2", tune: {bounds: [5.0e-6, 5.0e-4], scale: log, source: "assumed: a decade either side of 5e-5 (Figs 5.34/5.35 tried +-20 %)"}}
   omega_v: {value: 1.0e-7, unit: s/N, source: "thesis 5.5.2; acts on v = rate_stiffness * xdot (the force rate of 5.60), see direct_adaptive.py", tune: {bounds: [1.0e-9, 1.0e-5], scale: log, source: "assumed: two decades either side of 1e-7 (Figs 5.36/5.37 tried 10x and 0.1x)"}}

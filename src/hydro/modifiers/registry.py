@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -50,6 +52,37 @@ def parameter_entries(name: str) -> dict[str, dict[str, Any]]:
 def default_parameters(name: str) -> dict[str, Any]:
     """The YAML defaults of modifier ``name`` as plain values (units and sources stripped)."""
     return {key: entry["value"] for key, entry in parameter_entries(name).items()}
+
+
+def location_keys(name: str) -> tuple[str, ...]:
+    """Return the parameters of modifier ``name`` that are positions along the force axis.
+
+    They are marked ``location: true`` in ``modifiers.yaml``: positions in the simulator's frame (its start,
+    its plate), which move with the arm on another driver (:func:`relocated`).
+    """
+    return tuple(key for key, entry in parameter_entries(name).items() if entry.get("location"))
+
+
+def relocated(name: str, values: Mapping[str, Any], offset: float) -> dict[str, Any]:
+    """Return ``values`` with every location of modifier ``name`` moved by ``offset`` [m].
+
+    ``offset`` is the arm's first force-axis tool position less the scenario's start (an external driver:
+    the scenario's plate estimate "2 cm below the start" stays 2 cm below the arm's start). A null location
+    stays null (it is taken from the arm at the reset anyway); a pair (bounds) moves as a whole; the other
+    values are returned unchanged. ValueError if ``offset`` is not finite.
+    """
+    if not math.isfinite(offset):
+        raise ValueError(f"a location offset must be finite, got {offset!r}")
+    moved = dict(values)
+    for key in location_keys(name):
+        value = moved.get(key)
+        if value is None:
+            continue
+        if isinstance(value, list | tuple):
+            moved[key] = [float(v) + offset for v in value]
+        else:
+            moved[key] = float(value) + offset
+    return moved
 
 
 def make_modifier(

@@ -23,7 +23,7 @@ Position reference of the axes without force control, base frame [m] (:class:`Po
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -85,6 +85,22 @@ def force_setpoint(t: float, profile: ForceProfile) -> float:
         angle = 2.0 * math.pi * profile.frequency * (t - profile.start_time)
         return float(profile.value + profile.amplitude * math.sin(angle))
     raise ValueError(f"force profile must be one of {FORCE_PROFILES}, got {profile.kind!r}")
+
+
+def relocated_profile(profile: PositionProfile, offset: tuple[float, float, float]) -> PositionProfile:
+    """Return ``profile`` with its base-frame positions (``xyz``, ``center``) moved by ``offset`` [m].
+
+    ``offset`` is the arm's first tool position less the scenario's start: on another driver a fixed point
+    or a circle keeps its place relative to where the arm starts (``hold`` has no position of its own).
+    ValueError if ``offset`` is not three finite numbers.
+    """
+    if len(offset) != 3 or not all(math.isfinite(v) for v in offset):
+        raise ValueError(f"a position offset must be three finite numbers [m], got {list(offset)}")
+
+    def moved(p: tuple[float, float, float] | None) -> tuple[float, float, float] | None:
+        return None if p is None else (p[0] + offset[0], p[1] + offset[1], p[2] + offset[2])
+
+    return replace(profile, xyz=moved(profile.xyz), center=moved(profile.center))
 
 
 def position_reference(
