@@ -24,8 +24,11 @@ CHAIN_TIMES_MAX = 400_000  # samples the chain-times file can hold (33 min at 5 
 
 
 class BenchRecords:
-    """The step and chain times of one driver run, written to ``step_times_file`` and ``chain_times_file``
-    ('' = none) at the end; ``warn`` says why a file was not written."""
+    """The step and chain times of one driver run.
+
+    Written to ``step_times_file`` and ``chain_times_file`` ('' = none) at the end; ``warn`` says why a
+    file was not written.
+    """
 
     def __init__(
         self,
@@ -67,16 +70,21 @@ class BenchRecords:
         self._stepped.append((k, time.monotonic_ns()))
 
     def timing(self) -> dict[str, Any]:
-        """Real-time factor and wall time per period over the last samples stepped (from sample 1: sample 0
-        waits for the graph to start), on this driver's clock — independent of any subscriber."""
+        """Return the real-time factor and wall time per period over the last samples stepped.
+
+        From sample 1 (sample 0 waits for the graph to start), on this driver's clock — independent of any
+        subscriber.
+        """
         if len(self._stepped) < 3:
             return {}
         steps, wall = zip(*self._stepped, strict=True)
         return step_timing(steps, wall, self.period)
 
     def complete(self, step: int) -> dict[str, Any]:
-        """The scenario completed at sample ``step``: its step timing (also as :attr:`timing_values`), both
-        files written."""
+        """Close the records of a scenario completed at sample ``step``, returning its step timing.
+
+        The step timing is also kept as :attr:`timing_values`; both files are written.
+        """
         timing = self.timing()
         self.timing_values = timing_values(timing)
         self._write_step_times()
@@ -84,8 +92,10 @@ class BenchRecords:
         return timing
 
     def write_chain_times(self, step: int) -> None:
-        """The chain times up to sample ``step`` to ``chain_times_file``, once (the run completed or the
-        node stops)."""
+        """Write the chain times up to sample ``step`` to ``chain_times_file``, once.
+
+        Written when the run completed or the node stops.
+        """
         path, chain = self._chain_times_file, self._chain
         if not path or chain is None or self._chain_written:
             return

@@ -97,8 +97,11 @@ def _limit_param(name: str) -> Param:
 
 
 def declare_resolution(node: Node, resolution: Any) -> None:
-    """The contract's ``encoder_resolution`` parameter (read-only): what one count of each joint's encoder
-    is, as ``joint_states`` quantises it — the plant file's; a different value given refuses the start."""
+    """Declare the contract's ``encoder_resolution`` parameter (read-only).
+
+    What one count of each joint's encoder is, as ``joint_states`` quantises it — the plant file's; a
+    different value given refuses the start.
+    """
     plant = [float(v) for v in resolution]
     descriptor = ParameterDescriptor(
         description="encoder resolution of joint_1..3 in joint_states [rad, rad, m] (the plant file's: "
@@ -211,6 +214,8 @@ def _parameters(plant_params: PlantParams) -> list[Param]:
 
 
 class Driver(Node):
+    """The simulated driver node ``hydro_sim``: the plant behind the driver's topic contract."""
+
     def __init__(self) -> None:
         super().__init__("hydro_sim")
         self._plant: Plant | None = None
@@ -338,8 +343,10 @@ class Driver(Node):
         self._records.answered(sample_index(t_ns, self.period))
 
     def _report_foreign(self, refusal: str, now: float) -> None:
-        """A foreign publisher's command was refused: logged and reported on diagnostics (WARN) at most
-        once per :data:`FOREIGN_REPORT_S`."""
+        """Report a refused command from a foreign publisher.
+
+        Logged and reported on diagnostics (WARN) at most once per :data:`FOREIGN_REPORT_S`.
+        """
         warn_throttled(self, "foreign command", lambda: f"refused valve_command {refusal}")
         if now - self._foreign_reported >= FOREIGN_REPORT_S:
             self._foreign_reported = now
@@ -353,8 +360,11 @@ class Driver(Node):
         self.safety.estop_input(_asserted(data), time.monotonic(), gid, name)
 
     def _on_estop_bell(self, data: bytes) -> None:
-        """Every e-stop message as the doorbell heard it, attributed or not: a true latches the stop even
-        when its attributed copy is missing (the twin reader not matched with that publisher yet)."""
+        """Latch the stop on an asserted e-stop message the doorbell heard.
+
+        Every e-stop message as the doorbell heard it, attributed or not: a true latches the stop even when
+        its attributed copy is missing (the twin reader not matched with that publisher yet).
+        """
         if _asserted(data):
             self.safety.estop("e-stop input")
 
@@ -453,9 +463,12 @@ class Driver(Node):
             self.finished = True
 
     def _await_acknowledgements(self) -> None:
-        """Lockstep back-pressure: before sample k goes out, wait until every reliable reader has
-        acknowledged samples up to k − 1 (a dead reader is dropped by the middleware after 2 s). The time
-        waited is reported on diagnostics (``ack_waits``, ``ack_wait_s``)."""
+        """Wait until every reliable reader has acknowledged the samples sent so far (lockstep back-pressure).
+
+        Before sample k goes out, wait until every reliable reader has acknowledged samples up to k − 1 (a
+        dead reader is dropped by the middleware after 2 s). The time waited is reported on diagnostics
+        (``ack_waits``, ``ack_wait_s``).
+        """
         started = time.monotonic()
         deadline = started + float(self.params.values["ack_timeout"])
         slice_ = Duration(nanoseconds=int(ACK_SLICE_S * 1e9))
@@ -474,16 +487,22 @@ class Driver(Node):
             )
 
     def close(self) -> None:
-        """On the way out (spin_node calls it): the chain times of a run stopped before it completed; the
-        publisher-attributed readers and their hidden node."""
+        """Write what remains and release the readers on the way out (spin_node calls it).
+
+        Writes the chain times of a run stopped before it completed; destroys the publisher-attributed
+        readers and their hidden node.
+        """
         self._records.write_chain_times(self._step)
         for reader in (self._commands, *self._estops):
             reader.destroy()
         destroy_shadow_node(self)
 
     def _plate_events_due(self) -> None:
-        """Apply the plate events due at t_k (as the in-process runner: before advancing from sample k); the
-        plate parameters then show the new plate."""
+        """Apply the plate events due at t_k.
+
+        As the in-process runner does: before advancing from sample k; the plate parameters then show the
+        new plate.
+        """
         changes: dict[str, float] = {}
         while self._events and self._events[0][0] <= self._step:
             changes.update(self._events.pop(0)[1])
@@ -641,12 +660,15 @@ _PLATE_PARAMS = {"x_e": "plate_location", "k_e": "plate_stiffness", "c_e": "plat
 
 
 def _plate_events(text: str) -> list[tuple[float, dict[str, float]]]:
-    """The ``plate_events`` parameter → [(t, {x_e|k_e|c_e: value})] in time order, by the scenario's event
-    rules (``hydro.scenario.events``; ValueError: why not)."""
+    """Parse the ``plate_events`` parameter into [(t, {x_e|k_e|c_e: value})] in time order.
+
+    By the scenario's event rules (``hydro.scenario.events``; ValueError: why not).
+    """
     return [(event.t, event.changes) for event in events_from_json(text, "plate_events")]
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the simulated driver node until shutdown or until its scenario completes."""
     spin_node(Driver, args)
 
 

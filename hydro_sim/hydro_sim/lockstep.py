@@ -25,8 +25,11 @@ DUPLICATE = "duplicate"  #: stamped before t_k: a duplicate answer to a re-sent 
 
 
 class Lockstep:
-    """The waiting sample's side of lockstep: the command that answers it, when to re-send it, when the wait
-    is a stall. Times are the driver's monotonic wall clock [s]."""
+    """The waiting sample's side of lockstep.
+
+    The command that answers it, when to re-send it, when the wait is a stall. Times are the driver's
+    monotonic wall clock [s].
+    """
 
     def __init__(self, now: float) -> None:
         self.pending: Any = None  #: the command answering the waiting sample (None: none yet)
@@ -34,8 +37,10 @@ class Lockstep:
         self.stalled = False  #: the wait is a stall (reported)
 
     def answer(self, t_ns: int, waiting_ns: int, command: Any) -> str:
-        """A ``valve_command`` stamped ``t_ns`` while sample ``waiting_ns`` waits: :data:`ANSWER` (kept as
-        :attr:`pending`), :data:`AHEAD` or :data:`DUPLICATE`."""
+        """Classify a ``valve_command`` stamped ``t_ns`` while sample ``waiting_ns`` waits.
+
+        Returns :data:`ANSWER` (the command kept as :attr:`pending`), :data:`AHEAD` or :data:`DUPLICATE`.
+        """
         if t_ns == waiting_ns:
             self.pending = command
             return ANSWER
@@ -64,6 +69,9 @@ class Lockstep:
 
 
 def acknowledgements_due(step: int, window: int) -> bool:
-    """Whether the driver waits for every reliable reader's acknowledgements before sample ``step`` goes
-    out: every ``window`` samples (0: never)."""
+    """Return whether the driver waits for the reliable readers' acknowledgements before sample ``step``.
+
+    The driver waits for every reliable reader's acknowledgements before the sample goes out every
+    ``window`` samples (0: never).
+    """
     return window > 0 and step % window == 0
