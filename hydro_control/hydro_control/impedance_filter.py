@@ -49,6 +49,8 @@ from hydro.safety.hold import Freeze
 
 
 class ImpedanceFilterNode(Node):
+    """The impedance filter and inverse kinematics node ``impedance_filter``: references → set-points."""
+
     def __init__(self) -> None:
         super().__init__("impedance_filter")
         base = study_target("force_regulation")
@@ -120,8 +122,10 @@ class ImpedanceFilterNode(Node):
         )
 
     def _restart(self) -> None:
-        """A restarted driver: as at the first sample — the target from the new driver's joint states (read
-        again for it), no filter state kept."""
+        """Start again for a restarted driver, as at the first sample.
+
+        The target from the new driver's joint states (read again for it), no filter state kept.
+        """
         self.sync.restart(("position_reference", "joint_states", "wrench"))
         self.freeze.restart()
         self.filter = self.joint_setpoints = None  # built again from the parameters in force: state NaN
@@ -151,8 +155,11 @@ class ImpedanceFilterNode(Node):
         self.filter, self.joint_setpoints = impedance_filter, joint_setpoints
 
     def _warm_up(self) -> None:
-        """One tick on scratch copies at the middle of the joint ranges: the first call of each compiled
-        kernel loads it (≈ 0.3 s here), which would otherwise land on the run's first sample."""
+        """Run one tick on scratch copies at the middle of the joint ranges.
+
+        The first call of each compiled kernel loads it (≈ 0.3 s here), which would otherwise land on the
+        run's first sample.
+        """
         scratch, scratch_js = copy.deepcopy(self.filter), copy.deepcopy(self.joint_setpoints)
         assert scratch is not None and scratch_js is not None
         q = self._joint_limits.mean(axis=1)
@@ -191,6 +198,7 @@ class ImpedanceFilterNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the impedance filter node until shutdown."""
     spin_node(ImpedanceFilterNode, args)
 
 

@@ -82,8 +82,10 @@ _GAINS = {
 
 
 def modifier_specs(name: str) -> tuple[list[Param], set[str]]:
-    """ROS parameter specs of modifier ``name`` from ``modifiers.yaml`` (the core's defaults), and the names
-    whose null is NaN."""
+    """Return the ROS parameter specs of modifier ``name`` and the names whose null is NaN.
+
+    The specs come from ``modifiers.yaml`` (the core's defaults).
+    """
     entries = parameter_entries(name)
     specs, nullable = [], set()
     for key, entry in entries.items():
@@ -194,19 +196,25 @@ class ModifierNode(Node):
         self.get_logger().info(f"modifier {fixed}")
 
     def restart(self) -> None:
-        """A restarted driver: as at the first sample — the modifier built again from the parameters in
-        force and reset from the new driver's first sample; no reference or adaptation kept, and none heard
-        (position_reference is this node's own output now)."""
+        """Start again for a restarted driver, as at the first sample.
+
+        The modifier is built again from the parameters in force and reset from the new driver's first
+        sample; no reference or adaptation kept, and none heard (position_reference is this node's own
+        output now).
+        """
         self.sync.restart()
         self.freeze.restart()
         self.last, self._heard_x_r = None, None
         self.install(self.build(self.params.values))
 
     def _warm_up(self) -> None:
-        """One tick on a scratch copy at the middle of the joint ranges: the first call of each compiled
-        kernel (tool state, Jacobian) loads it — 0.3-0.6 s on this machine, which landed on the run's first
-        sample: a realtime chain at 5 ms then went ~60 periods without a command (the "stall" of
-        ``hydro bench graph``, measured on the driver's clock with hydro.bench.stall_analysis)."""
+        """Run one tick on a scratch copy at the middle of the joint ranges.
+
+        The first call of each compiled kernel (tool state, Jacobian) loads it — 0.3-0.6 s on this machine,
+        which landed on the run's first sample: a realtime chain at 5 ms then went ~60 periods without a
+        command (the "stall" of ``hydro bench graph``, measured on the driver's clock with
+        hydro.bench.stall_analysis).
+        """
         scratch = copy.deepcopy(self.modifier)
         assert scratch is not None
         plant = load_params(None)
@@ -235,8 +243,10 @@ class ModifierNode(Node):
         self.install(self.build(values))
 
     def install(self, modifier: Modifier, sample: Sample | None = None) -> None:
-        """Run ``modifier`` from now on; mid-run it takes over bumplessly from ``sample`` (default: the last
-        sample and output)."""
+        """Run ``modifier`` from now on.
+
+        Mid-run it takes over bumplessly from ``sample`` (default: the last sample and output).
+        """
         estimate_layout(modifier.name)  # built here, not on the first sample
         sample = sample or self.last
         if sample is not None:
@@ -262,16 +272,21 @@ class ModifierNode(Node):
 
     # -- one sample --------------------------------------------------------------------------------------
     def _other_modifier_active(self) -> bool:
-        """Still discovering (``takeover_wait``), or another publisher of position_reference is known or
-        spoke within ``stale_timeout``."""
+        """Return whether another modifier may still be publishing position_reference.
+
+        True while still discovering (``takeover_wait``), or while another publisher of position_reference
+        is known or spoke within ``stale_timeout``.
+        """
         now, values = time.monotonic(), self.params.values
         discovering = now - self._started_wall < float(values["takeover_wait"])
         recent = now - self._heard_wall < float(values["stale_timeout"])
         return discovering or recent or self.count_publishers(topics.POSITION_REFERENCE) > 1
 
     def set_point(self, t_ns: int, joints: JointSample, f: float, f_r: float) -> float:
-        """Hook for subclasses, before the step of sample t_k: the f_r the modifier is to see (default: the
-        task's)."""
+        """Return the f_r the modifier is to see at sample t_k (default: the task's).
+
+        Hook for subclasses, called before the step of sample t_k.
+        """
         return f_r
 
     def _compute(self, t_ns: int, inputs: dict[str, Any]) -> Outputs | None:
@@ -311,6 +326,7 @@ class ModifierNode(Node):
         return outputs
 
     def estimate(self, t_ns: int, modifier: Modifier) -> bytes:
+        """Return the ``environment_estimate`` message of ``modifier`` at t_k (not valid if it has none)."""
         estimates = modifier.estimates()
         if not estimates:
             return estimate_msg(t_ns, modifier.name, 0.0, 0.0, False)
@@ -318,6 +334,7 @@ class ModifierNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the modifier node until shutdown."""
     spin_node(ModifierNode, args)
 
 

@@ -128,8 +128,11 @@ def check_gain_bounds(gains: list[Gains], resolution: np.ndarray, period: float)
 
 
 def resolution_from(given: list[float], plant_params: str) -> np.ndarray:
-    """The encoder resolution the controllers work with: the driver's (``encoder_resolution``), or where that
-    is NaN the plant parameter file's; ValueError unless 3 values > 0."""
+    """Return the encoder resolution the controllers work with.
+
+    The driver's (``encoder_resolution``), or where that is NaN the plant parameter file's; ValueError
+    unless 3 values > 0.
+    """
     res = np.asarray(given, dtype=np.float64)
     if res.shape != (3,) or np.any(res <= 0.0) or np.any(np.isinf(res)):
         raise ValueError(f"encoder_resolution must be 3 values > 0 (NaN: plant_params'), got {res.tolist()}")
@@ -140,6 +143,8 @@ def resolution_from(given: list[float], plant_params: str) -> np.ndarray:
 
 
 class NpiController(Node):
+    """The joint position controller node ``npi_controller``: set-points and joint states → valve commands."""
+
     def __init__(self) -> None:
         super().__init__("npi_controller")
         self.controllers: JointControllers | None = None
@@ -294,6 +299,7 @@ class NpiController(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the NPI controller node until shutdown."""
     spin_node(NpiController, args)
 
 

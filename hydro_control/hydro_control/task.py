@@ -116,6 +116,8 @@ def profiles_from(values: dict[str, Any]) -> tuple[ForceProfile, PositionProfile
 
 
 class Task(Node):
+    """The set-point / task node ``task``: the scenario's references for each sample time t_k."""
+
     def __init__(self) -> None:
         super().__init__("task")
         self._force: ForceProfile | None = None
@@ -243,6 +245,7 @@ class Task(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the task node until shutdown."""
     spin_node(Task, args)
 
 
