@@ -11,11 +11,14 @@ from hydro_control.modifier import ModifierNode
 
 
 class IndirectAdaptiveNode(ModifierNode):
+    """The ``indirect_adaptive`` modifier node, publishing its estimate on ``environment_estimate``."""
+
     def __init__(self) -> None:
         super().__init__("indirect_adaptive", "indirect_adaptive", publish_estimate=True)
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the indirect adaptive modifier node until shutdown."""
     spin_node(IndirectAdaptiveNode, args)
 
 

@@ -30,6 +30,8 @@ from hydro.modifiers.offline_identification import OfflineIdentification
 
 
 class OfflineIdentificationNode(ModifierNode):
+    """The ``offline_identification`` modifier node, with its ``identify_environment`` service."""
+
     def __init__(self) -> None:
         self._request: tuple[float, float] | None = None
         self._identifying = True
@@ -41,6 +43,7 @@ class OfflineIdentificationNode(ModifierNode):
         self.create_service(IdentifyEnvironment, topics.IDENTIFY_ENVIRONMENT, self._on_identify)
 
     def extra_params(self) -> list[Param]:
+        """Add the read-only ``identify_on_start`` parameter."""
         return [
             Param(
                 "identify_on_start",
@@ -51,8 +54,11 @@ class OfflineIdentificationNode(ModifierNode):
         ]
 
     def restart(self) -> None:
-        """A restarted driver: the node as at its start — the procedure from the first sample
-        (``identify_on_start``) or holding until requested; a pending request is dropped."""
+        """Start again for a restarted driver, as the node did at its start.
+
+        The procedure from the first sample (``identify_on_start``) or holding until requested; a pending
+        request is dropped.
+        """
         self._request, self._phase = None, ""
         self._identifying = bool(self.params.values["identify_on_start"])
         super().restart()
@@ -95,6 +101,7 @@ class OfflineIdentificationNode(ModifierNode):
         return response
 
     def set_point(self, t_ns: int, joints: JointSample, f: float, f_r: float) -> float:
+        """Start a requested identification, log phase changes and return f_r (0 while holding)."""
         if self._request is not None:
             x_ei, force = self._request
             self._request = None
@@ -116,6 +123,7 @@ class OfflineIdentificationNode(ModifierNode):
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the off-line identification modifier node until shutdown."""
     spin_node(OfflineIdentificationNode, args)
 
 
