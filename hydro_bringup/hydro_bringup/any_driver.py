@@ -1,5 +1,6 @@
-"""What lets the controller nodes run against any driver that keeps docs/driver.md's topic contract, not only
-hydro_sim: the nodes' ``time_base`` (a driver's own clock) and the QoS they read its outputs with.
+"""What lets the controller nodes run against any driver that keeps docs/driver.md's topic contract.
+
+Not only hydro_sim: the nodes' ``time_base`` (a driver's own clock) and the QoS they read its outputs with.
 
 - ``time_base`` (``hydro.base.clock.TIME_BASES``): ``grid`` reads a stamp as t_k = k·T from 0 (hydro_sim);
   ``first_sample`` counts the scenario's time from the first sample the node receives (a hardware driver
@@ -17,6 +18,7 @@ from hydro_bringup.parameters import Param
 
 
 def time_base_param() -> Param:
+    """Return the read-only ``time_base`` parameter: how sample stamps become the scenario's time."""
     return Param(
         "time_base",
         "grid",

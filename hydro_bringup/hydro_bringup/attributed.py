@@ -62,7 +62,7 @@ _LIBS: dict[str, Any] = {}
 
 
 def _libs() -> tuple[Any, Any]:
-    """rcl and rcutils as the process loaded them (rclpy links them), with the signatures used here."""
+    """Return rcl and rcutils as the process loaded them (rclpy links them), with the signatures used here."""
     if not _LIBS:
         rcl, rcutils = ctypes.CDLL("librcl.so"), ctypes.CDLL("librcutils.so")
         rcutils.rcutils_get_default_allocator.restype = _Allocator
@@ -83,8 +83,10 @@ def _libs() -> tuple[Any, Any]:
 
 
 def shadow_node(node: Node) -> Node:
-    """The hidden node (same context, namespace) the shadows of ``node``'s readers live on: made once,
-    destroyed by :func:`destroy_shadow_node` (the owner's close)."""
+    """Return the hidden node (same context, namespace) the shadows of ``node``'s readers live on.
+
+    Made once, destroyed by :func:`destroy_shadow_node` (the owner's close).
+    """
     shadow = getattr(node, "_hydro_shadow_node", None)
     if shadow is None:
         # not the process's global arguments: a `-r __node:=name` among them would give it the node's name
@@ -97,6 +99,7 @@ def shadow_node(node: Node) -> Node:
 
 
 def destroy_shadow_node(node: Node) -> None:
+    """Destroy the hidden node of :func:`shadow_node` made for ``node``, if there is one."""
     shadow = getattr(node, "_hydro_shadow_node", None)
     if shadow is not None:
         node._hydro_shadow_node = None  # type: ignore[attr-defined]
@@ -104,13 +107,16 @@ def destroy_shadow_node(node: Node) -> None:
 
 
 class AttributedReader:
-    """``on_message(data, gid)`` for every message of ``topic`` (raw CDR bytes, the publisher's 16-byte
+    """A reader of ``topic`` that passes each message with the GID of its publisher.
+
+    ``on_message(data, gid)`` for every message of ``topic`` (raw CDR bytes, the publisher's 16-byte
     GID), in arrival order, from the node's executor thread.
 
     The two subscriptions are matched with a new publisher one after the other: a sample that reaches the
     doorbell only (the twin not matched yet) has no GID and is not passed to ``on_message``; given
     ``on_bell(data)``, the doorbell's copy of every sample is passed there (the driver latches an e-stop's
-    true from it: a stop must not wait for the twin's match)."""
+    true from it: a stop must not wait for the twin's match).
+    """
 
     def __init__(
         self,
@@ -173,8 +179,10 @@ class AttributedReader:
         return found
 
     def name_of(self, gid: bytes) -> str:
-        """The node name of publisher ``gid`` ('' when the graph does not know it; looked up again at most
-        every :data:`NAMES_REFRESH_S`)."""
+        """Return the node name of publisher ``gid``.
+
+        '' when the graph does not know it; looked up again at most every :data:`NAMES_REFRESH_S`.
+        """
         name = self._names.get(gid, "")
         if not name and time.monotonic() - self._names_at > NAMES_REFRESH_S:
             name = self.publishers().get(gid, "")
@@ -190,6 +198,7 @@ class AttributedReader:
         return int(self._doorbell.get_publisher_count())
 
     def destroy(self) -> None:
+        """Destroy both subscriptions and free the receive buffer."""
         self.node.destroy_subscription(self._doorbell)
         self._shadow_node.destroy_subscription(self._shadow)
         self._rcutils.rcutils_uint8_array_fini(ctypes.byref(self._buffer))

@@ -31,6 +31,7 @@ NODES: dict[str, str] = {
 
 
 def node_class(name: str) -> Callable[[], Node]:
+    """Return the node class of ``package/executable`` ``name`` in :data:`NODES` (SystemExit if unknown)."""
     if name not in NODES:
         raise SystemExit(f"composed: unknown node {name!r}; known: {', '.join(NODES)}")
     module, _, cls = NODES[name].partition(":")
@@ -39,6 +40,7 @@ def node_class(name: str) -> Callable[[], Node]:
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the nodes named on the command line in one process until shutdown."""
     argv = sys.argv[1:] if args is None else list(args)
     split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     names, ros_args = argv[:split], argv[split:]

@@ -18,12 +18,14 @@ RECORDER_FIRST_SAMPLES = "recorder: first samples"
 def diagnostic(
     name: str, level: bytes, message: str, values: Mapping[str, object] | None = None, hardware_id: str = ""
 ) -> DiagnosticStatus:
+    """Return one ``diagnostics`` status, its ``values`` as key-value strings."""
     status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id)
     status.values = [KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()]
     return status
 
 
 def diagnostic_array(statuses: Sequence[DiagnosticStatus], t_ns: int) -> DiagnosticArray:
+    """Return the ``statuses`` as one diagnostic array stamped with sample ``t_ns``."""
     array = DiagnosticArray()
     set_stamp(array.header, t_ns)
     array.status = list(statuses)

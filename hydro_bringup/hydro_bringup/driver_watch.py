@@ -1,5 +1,6 @@
-"""Waits for a driver — any driver keeping docs/driver.md's contract — and times a run from its first
-sample.
+"""The driver watch: waits for a driver and times a run from its first sample.
+
+The driver is any driver keeping docs/driver.md's contract.
 
 ``hydro run SCENARIO --graph --driver external`` starts the controllers, the recorder and this node, and no
 driver: this node says, every ``notice_period`` wall seconds, which topics it is waiting on (in its
@@ -38,6 +39,8 @@ from hydro_bringup.spinning import spin_node
 
 
 class DriverWatch(Node):
+    """The ``driver_watch`` node: waits for an external driver and reports its run."""
+
     def __init__(self) -> None:
         super().__init__("driver_watch")
         specs = [
@@ -214,6 +217,7 @@ class DriverWatch(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the driver watch until the run ends or no driver came."""
     spin_node(DriverWatch, args)
 
 

@@ -1,5 +1,6 @@
-"""``hydro bench faults``: every fault the graph must survive, injected into a running graph (this module is
-the ``fault_bench`` executable that :mod:`hydro.bench.faults` starts).
+"""``hydro bench faults``: every fault the graph must survive, injected into a running graph.
+
+This module is the ``fault_bench`` executable that :mod:`hydro.bench.faults` starts.
 
 Each case starts the benchmark scenario's graph in realtime at ``period`` (5 ms: what a realtime graph runs at
 on two cores; ``hydro.bench.graph.REALTIME_PERIOD_S``), waits until it regulates, injects the fault and
@@ -118,8 +119,11 @@ def bench_faults(
             progress(f"{name}: {json.dumps(result)}")
 
     def run_together(first: str, group: Callable[[], dict[str, dict[str, Any]]]) -> None:
-        """Cases that share one graph: each gets the run's steal, wall time and load; ``first`` holds the
-        run's error when the group gave no case."""
+        """Run cases that share one graph.
+
+        Each gets the run's steal, wall time and load; ``first`` holds the run's error when the group gave
+        no case.
+        """
         found: dict[str, dict[str, Any]] = {}
 
         def together() -> dict[str, Any]:
@@ -174,8 +178,10 @@ def bench_faults(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``hydro bench faults`` (:mod:`hydro.bench.cli` parses and checks the same options, then starts this
-    executable with them): the JSON on stdout, each case's line on stderr as it ends."""
+    """Run ``hydro bench faults``: the JSON on stdout, each case's line on stderr as it ends.
+
+    :mod:`hydro.bench.cli` parses and checks the same options, then starts this executable with them.
+    """
     parser = argparse.ArgumentParser(prog="hydro bench faults", description=__doc__.splitlines()[0])
     faults_arguments(parser)
     args = parser.parse_args(argv)

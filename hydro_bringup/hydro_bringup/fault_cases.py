@@ -1,6 +1,7 @@
-"""The cases of ``hydro bench faults`` (:mod:`hydro_bringup.fault_bench` runs them; what each injects and
-measures is listed there): the scenario's realtime graph with its recorder and a probe
-(:class:`FaultGraph`), and one function per case.
+"""The cases of ``hydro bench faults``: the graph they run on and one function per case.
+
+:mod:`hydro_bringup.fault_bench` runs them; what each injects and measures is listed there. The graph is
+the scenario's realtime graph with its recorder and a probe (:class:`FaultGraph`).
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ class FaultGraph:
         return self.probe
 
     def band(self, seconds: float, f_r: float) -> float:
-        """max |f − f_r| over the last ``seconds`` of samples heard."""
+        """Return max |f − f_r| over the last ``seconds`` of samples heard."""
         stamps, f = self._probe().force()
         recent = stamps >= stamps[-1] - round(seconds * 1e9)
         return float(np.max(np.abs(f[recent] - f_r)))
@@ -110,8 +111,10 @@ class FaultGraph:
         return now
 
     def valves_closed_after(self, t_ns: int, cause: str | None = None) -> float:
-        """Seconds from monotonic ``t_ns`` to the first period with the valves closed, as the driver
-        reported it (its ``valves_closed_at_monotonic_ns``)."""
+        """Return the seconds from monotonic ``t_ns`` to the first period with the valves closed.
+
+        As the driver reported it (its ``valves_closed_at_monotonic_ns``).
+        """
         probe = self._probe()
 
         def closed() -> bool:
@@ -173,8 +176,11 @@ def kill_case(scenario: Path, folder: Path, name: str) -> dict[str, Any]:
 
 
 def estop_and_windup_cases(scenario: Path, folder: Path, hold_s: float) -> dict[str, dict[str, Any]]:
-    """``stale_and_future_commands``, ``loosened_limits``, ``estop_best_effort`` and ``reset_under_windup``
-    on one regulating graph, in that order."""
+    """Run the e-stop and wind-up cases on one regulating graph.
+
+    ``stale_and_future_commands``, ``loosened_limits``, ``estop_best_effort`` and ``reset_under_windup``,
+    in that order.
+    """
     f_r = _f_r(scenario)
     out: dict[str, dict[str, Any]] = {}
     with FaultGraph(scenario, folder, "estop") as g:
@@ -457,13 +463,15 @@ STOP_DURATIONS_S = (0.3, 5.0)
 def sigstop_case(
     scenario: Path, folder: Path, name: str, durations: tuple[float, ...] = STOP_DURATIONS_S
 ) -> dict[str, Any]:
-    """SIGSTOP node ``name`` of a regulating graph for each of ``durations`` in turn, then SIGCONT: a
-    controller stopped is handled as a kill (the driver's watchdog closes the valves within its timeout, the
+    """SIGSTOP node ``name`` of a regulating graph for each of ``durations`` in turn, then SIGCONT.
+
+    A controller stopped is handled as a kill (the driver's watchdog closes the valves within its timeout, the
     force stays under the limit), and once continued the graph commands again; a stopped driver freezes the
     simulated arm with it (a real arm's hardware watchdog closes its valves) and the NPI commands 0 V once
     its inputs are stale. Per stop: time to valves closed, time from SIGCONT to voltages applied again, the
     peak force, and the largest |f − f_r| over the second after the graph commanded again against the band
-    it hunted in before."""
+    it hunted in before.
+    """
     f_r = _f_r(scenario)
     limit = LIMITS["force_limit"].default
     timeout = LIMITS["watchdog_timeout"].default
@@ -510,8 +518,10 @@ def sigstop_case(
 
 
 def _applied_again(probe: Probe, since_ns: int) -> tuple[int, int]:
-    """(stamp, monotonic ns heard) of the first sample heard after monotonic ``since_ns`` with a voltage
-    applied: the graph commanding again."""
+    """Return (stamp, monotonic ns heard) of the first sample with a voltage applied after ``since_ns``.
+
+    The first sample heard after monotonic ``since_ns`` with a voltage applied: the graph commanding again.
+    """
 
     def first() -> tuple[int, int] | None:
         for stamp, seen, u in list(probe.received[topics.ACTUATOR_STATES]):

@@ -1,5 +1,7 @@
-"""The fault bench's probe (``hydro bench faults``, :mod:`hydro_bringup.fault_bench`): an rclpy node that
-records what the driver and the chain publish and injects faults, as an operator's tools would.
+"""The fault bench's probe (``hydro bench faults``, :mod:`hydro_bringup.fault_bench`).
+
+An rclpy node that records what the driver and the chain publish and injects faults, as an operator's
+tools would.
 
 It reads the per-sample topics as raw bytes through the nodes' own codec (:mod:`hydro_bringup.messages`,
 :mod:`hydro_bringup.wire`) and the driver's diagnostics and safety state as messages.
@@ -41,6 +43,7 @@ EVENT_S = 30.0  #: wall time an expected reaction is given
 
 
 def qos(reliable: bool = True, latched: bool = False, depth: int = 10_000) -> QoSProfile:
+    """Return a QoS profile: reliable or best effort, transient-local (latched) or volatile, ``depth``."""
     return QoSProfile(
         depth=depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
@@ -53,12 +56,14 @@ def _stamped(msg: Any) -> tuple[int, Any]:
 
 
 class Probe:
-    """An rclpy node in this process, spun by a thread of its own: it records the driver's outputs (force,
-    applied voltages, safety state, diagnostics) and the chain's commands, references and integrals, and
-    injects. The per-sample topics arrive as raw bytes decoded by the nodes' own codec, on the
-    EventsExecutor: a probe slower than the chain is re-sent what it missed by the chain's writers, whose
-    threads run at the chain's priority (a probe of typed messages on the SingleThreadedExecutor slowed a
-    lockstep chain to 0.03x real time on the loaded machine)."""
+    """An rclpy node in this process, spun by a thread of its own, that records and injects.
+
+    It records the driver's outputs (force, applied voltages, safety state, diagnostics) and the chain's
+    commands, references and integrals, and injects. The per-sample topics arrive as raw bytes decoded by the
+    nodes' own codec, on the EventsExecutor: a probe slower than the chain is re-sent what it missed by the
+    chain's writers, whose threads run at the chain's priority (a probe of typed messages on the
+    SingleThreadedExecutor slowed a lockstep chain to 0.03x real time on the loaded machine).
+    """
 
     def __init__(self) -> None:
         self._context = Context()
@@ -82,7 +87,7 @@ class Probe:
             return None if got is None else (got[0], [float(got[1].position[2])])
 
         def task_reference(data: bytes) -> tuple[int, list[float]] | None:
-            """position, velocity, acceleration, force: the 12 numbers of a task reference"""
+            """Decode a task reference's 12 numbers: position, velocity, acceleration, force."""
             got = reference_from(node, data, topics.TASK_REFERENCE)
             if got is None:
                 return None
@@ -138,6 +143,7 @@ class Probe:
                 self._executor.spin_once(timeout_sec=0.02)
 
     def close(self) -> None:
+        """Stop the spinning thread, destroy the node and shut its context down."""
         self._stop.set()
         self._thread.join(timeout=10.0)
         self._executor.shutdown()
@@ -146,6 +152,7 @@ class Probe:
 
     # -- what the driver said --------------------------------------------------------------------------
     def latest(self, topic: str) -> Any:
+        """Return the last value or message heard on ``topic`` (None: none yet)."""
         store = self.received[topic]
         return store[-1][2] if store else None
 
@@ -159,6 +166,7 @@ class Probe:
         return stamps, np.array([seen[s] for s in stamps])
 
     def driver_values(self, status_name: str) -> dict[str, str]:
+        """Return the values of the newest ``diagnostics`` status named ``status_name`` ({} if none)."""
         for _stamp, _, array in reversed(list(self.received[topics.DIAGNOSTICS])):
             for status in array.status:
                 if status.name == status_name:
@@ -175,6 +183,7 @@ class Probe:
         raise TimeoutError(f"no {what} within {timeout:g} s")
 
     def newest_stamp(self) -> int:
+        """Return the stamp of the newest wrench sample heard [ns] (-1: none yet)."""
         store = self.received[topics.WRENCH]
         return store[-1][0] if store else -1
 
@@ -190,16 +199,21 @@ class Probe:
 
     # -- injections ------------------------------------------------------------------------------------
     def other_node(self, name: str) -> Node:
-        """A second node in the probe's context (a publisher of its own GID: another participant's tool);
-        its publishers need no spinning. Destroy it with :meth:`drop_node`."""
+        """Return a second node in the probe's context.
+
+        A publisher of its own GID: another participant's tool; its publishers need no spinning. Destroy it
+        with :meth:`drop_node`.
+        """
         with self.lock:
             return Node(name, context=self._context)
 
     def drop_node(self, node: Node) -> None:
+        """Destroy a node made by :meth:`other_node`."""
         with self.lock:
             node.destroy_node()
 
     def publisher(self, msg_type: type[Any], topic: str, profile: QoSProfile) -> Publisher:
+        """Return a publisher of the probe's node on ``topic``, once a subscriber has matched it."""
         with self.lock:
             publisher = self.node.create_publisher(msg_type, topic, profile)
         self.wait(lambda: publisher.get_subscription_count() >= 1, EVENT_S, f"subscriber of {topic}")
@@ -228,10 +242,12 @@ class Probe:
                 self.node.destroy_client(client)
 
     def set_parameter(self, node: str, name: str, value: object) -> tuple[bool, str]:
+        """Set parameter ``name`` of ``node``; return whether it was accepted and the reason."""
         request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
         result = self.call(SetParameters, f"/{node}/set_parameters", request).results[0]
         return bool(result.successful), str(result.reason)
 
     def reset(self) -> tuple[bool, str]:
+        """Call ``estop_reset``; return whether it succeeded and its message."""
         response = self.call(Trigger, topics.ESTOP_RESET, Trigger.Request())
         return bool(response.success), str(response.message)

@@ -1,5 +1,7 @@
-"""The ``driver_restart`` case of ``hydro bench faults``: hydro_sim SIGKILLed while the graph regulates and
-started again :data:`DOWN_S` later (issue 23, deliverable 3; docs/graph.md, "Driver restart").
+"""The ``driver_restart`` case of ``hydro bench faults``.
+
+hydro_sim SIGKILLed while the graph regulates and started again :data:`DOWN_S` later (issue 23,
+deliverable 3; docs/graph.md, "Driver restart").
 
 The restarted driver is a new start: its clock from t_0 = 0 and the simulated arm at the scenario's start
 posture, off the plate. Its start gate opens on the readers the graph keeps; every controller takes its
@@ -38,8 +40,10 @@ RESTART_LOG = "the driver restarted"
 
 
 def _after(probe: Probe, topic: str, since_ns: int) -> list[tuple[int, Any]]:
-    """(stamp, value) of ``topic`` heard after monotonic ``since_ns``: the new driver's samples only (the
-    old one is dead by then), one per stamp, in stamp order."""
+    """Return (stamp, value) of ``topic`` heard after monotonic ``since_ns``.
+
+    The new driver's samples only (the old one is dead by then), one per stamp, in stamp order.
+    """
     seen: dict[int, Any] = {}
     for stamp, heard, value in list(probe.received[topic]):
         if heard > since_ns:

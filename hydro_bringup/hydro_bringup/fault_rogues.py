@@ -1,7 +1,8 @@
-"""The intruder cases of ``hydro bench faults`` (:mod:`hydro_bringup.fault_bench` lists them): other
-participants on the graph's DDS domain, played by nodes of the bench's probe with publishers of their own
-(their own GIDs), on one regulating realtime graph — a second commander, reordered commands, a second
-node clearing the operator's e-stop, a second set-point source (docs/security.md).
+"""The intruder cases of ``hydro bench faults`` (:mod:`hydro_bringup.fault_bench` lists them).
+
+Other participants on the graph's DDS domain, played by nodes of the bench's probe with publishers of their
+own (their own GIDs), on one regulating realtime graph — a second commander, reordered commands, a second node
+clearing the operator's e-stop, a second set-point source (docs/security.md).
 
 What protects against each is the driver's (``hydro.safety.valves.Commander``, ``CommandAges``,
 ``EStopSources``) or the controllers' (``hydro_bringup.inputs.Pin``); what each case counts is the
@@ -81,7 +82,8 @@ def rogue_cases(
 ) -> dict[str, dict[str, Any]]:
     """The cases of :data:`ROGUE_CASES` in ``only``, on one regulating graph, in that order.
 
-    ``hold``: called with the graph regulating, before the cases (tests use it to check the graph)."""
+    ``hold``: called with the graph regulating, before the cases (tests use it to check the graph).
+    """
     f_r = _f_r(scenario)
     out: dict[str, dict[str, Any]] = {}
     with FaultGraph(scenario, folder, "rogues") as g:
@@ -103,9 +105,12 @@ def rogue_cases(
 
 
 def rogue_commander(g: FaultGraph, f_r: float) -> dict[str, Any]:
-    """A second ``valve_command`` publisher, correctly stamped (the newest sample), the NPI's newest command
-    + :data:`ROGUE_VOLTS`, at :data:`ROGUE_RATE_HZ` for :data:`ROGUE_S`: every one refused and counted
-    (``refused_foreign``), none applied, the force undisturbed."""
+    """Run the ``rogue_commander`` case: a second ``valve_command`` publisher.
+
+    Correctly stamped (the newest sample), the NPI's newest command + :data:`ROGUE_VOLTS`, at
+    :data:`ROGUE_RATE_HZ` for :data:`ROGUE_S`: every one refused and counted (``refused_foreign``), none
+    applied, the force undisturbed.
+    """
     probe = g._probe()
     u_max = LIMITS["u_max"].default
     band = g.band(4.0, f_r)
@@ -157,12 +162,14 @@ def rogue_commander(g: FaultGraph, f_r: float) -> dict[str, Any]:
 
 
 def reordered_commands(g: FaultGraph, f_r: float) -> dict[str, Any]:
-    """A commander whose commands arrive out of order: with the NPI stopped (SIGSTOP), a tool of the probe
-    takes the claim once the NPI has been silent for the watchdog time, then sends for every sample the
-    answer to it (0 V) and after it one to the sample before (:data:`OLDER_VOLTS`): every older one refused
-    and counted (``refused_reordered``; ``refused_old`` when its pair came later than ``command_max_age``),
-    none applied. Then the tool goes silent, the NPI is continued and
-    takes the claim back."""
+    """Run the ``reordered_commands`` case: a commander whose commands arrive out of order.
+
+    With the NPI stopped (SIGSTOP), a tool of the probe takes the claim once the NPI has been silent for
+    the watchdog time, then sends for every sample the answer to it (0 V) and after it one to the sample
+    before (:data:`OLDER_VOLTS`): every older one refused and counted (``refused_reordered``;
+    ``refused_old`` when its pair came later than ``command_max_age``), none applied. Then the tool goes
+    silent, the NPI is continued and takes the claim back.
+    """
     probe = g._probe()
     npi = g.graph.processes["npi_controller"].pid
     tool = probe.other_node("reordering_commander")
@@ -249,9 +256,12 @@ def _resumed(g: FaultGraph, since_ns: int) -> float:
 
 
 def rogue_estop_clear(g: FaultGraph) -> dict[str, Any]:
-    """The operator's button (the probe) asserts the e-stop; a second node publishes ``false`` and asks
-    for ``estop_reset`` while it is pressed: the reset refused naming the button, the valves closed in
-    every sample meanwhile. Then the button releases and its reset is accepted (the graph regulates on)."""
+    """Run the ``rogue_estop_clear`` case: a second node clearing the operator's e-stop.
+
+    The operator's button (the probe) asserts the e-stop; a second node publishes ``false`` and asks for
+    ``estop_reset`` while it is pressed: the reset refused naming the button, the valves closed in every
+    sample meanwhile. Then the button releases and its reset is accepted (the graph regulates on).
+    """
     probe = g._probe()
     button = probe.publisher(Bool, topics.ESTOP, qos(depth=10))
     rogue = probe.other_node("rogue_estop")
@@ -306,11 +316,13 @@ PINNED_KEY = "refused_foreign_task_reference"  #: the modifier's count of refuse
 
 
 def rogue_setpoint(g: FaultGraph, f_r: float) -> dict[str, Any]:
-    """A second ``task_reference`` publisher: the task's newest reference with the force
-    :data:`SETPOINT_FACTOR` x, stamped as the task's (the sample the chain computes next) and the one after,
-    for :data:`SETPOINT_S` or until a stop latches. What the chain does with it: the peak force, whether the
-    force limit latched a stop, and the refusals the modifier's pinned task_reference counted
-    (``hydro_bringup.inputs.Pin``)."""
+    """Run the ``rogue_setpoint`` case: a second ``task_reference`` publisher.
+
+    The task's newest reference with the force :data:`SETPOINT_FACTOR` x, stamped as the task's (the sample
+    the chain computes next) and the one after, for :data:`SETPOINT_S` or until a stop latches. What the
+    chain does with it: the peak force, whether the force limit latched a stop, and the refusals the
+    modifier's pinned task_reference counted (``hydro_bringup.inputs.Pin``).
+    """
     probe = g._probe()
     band = g.band(4.0, f_r)
     limit = LIMITS["force_limit"].default

@@ -1,5 +1,7 @@
-"""A chain node's inputs over rclpy: raw subscriptions feeding a :class:`~hydro_bringup.stamp_sync.StampSync`,
-the driver's safety state holding the node's block, and inputs going stale.
+"""A chain node's inputs over rclpy.
+
+Raw subscriptions feeding a :class:`~hydro_bringup.stamp_sync.StampSync`, the driver's safety state holding
+the node's block, and inputs going stale.
 """
 
 from __future__ import annotations
@@ -27,11 +29,13 @@ from hydro_bringup.stamp_sync import StampSync, stamp_ns
 
 
 class Restarts:
-    """A node's watch for a restarted driver (:class:`hydro_bringup.restart.DriverEpoch`: what counts as
-    one): on a restart it logs why, runs ``on_restart`` — the node re-initialises its block exactly as at
-    its first sample — and applies the new driver's safety states to the node's ``Freeze``. The driver's
-    inputs (:func:`subscribe_to_sync` with ``restarts``) and ``safety_state`` (:func:`subscribe_safety`)
-    report here."""
+    """A node's watch for a restarted driver.
+
+    What counts as one: :class:`hydro_bringup.restart.DriverEpoch`. On a restart it logs why, runs
+    ``on_restart`` — the node re-initialises its block exactly as at its first sample — and applies the new
+    driver's safety states to the node's ``Freeze``. The driver's inputs (:func:`subscribe_to_sync` with
+    ``restarts``) and ``safety_state`` (:func:`subscribe_safety`) report here.
+    """
 
     def __init__(self, node: Node, period: float, on_restart: Callable[[], None]) -> None:
         self.epoch = DriverEpoch(round(period * 1e9))
@@ -47,6 +51,7 @@ class Restarts:
         return verdict != OLD
 
     def restart(self, states: Sequence[tuple[int, Any]]) -> None:
+        """Log the restart, re-initialise the node and apply the new driver's safety ``states``."""
         self._node.get_logger().warning(
             f"the driver restarted ({self.epoch.reason}): a new start, re-initialised as at the first "
             f"sample ({self.epoch.restarts} restarts so far)"
@@ -101,12 +106,14 @@ def pins(sync: StampSync) -> dict[str, Pin]:
 
 
 class Pin:
-    """One upstream publisher at a time on a controller's input (``hydro.safety.valves.Commander``'s rule
-    with the node's ``stale_timeout`` as its silence): every other participant of the domain can publish a
-    ``task_reference``, ``position_reference`` or ``joint_setpoint`` (a rogue task reference at 2 × f_r
-    pushed 2579 N, stopped only by the force limit). Read with the publisher's GID
-    (:class:`hydro_bringup.attributed.AttributedReader`); a sample whose GID the twin reader could not give
-    is not used."""
+    """One upstream publisher at a time on a controller's input.
+
+    ``hydro.safety.valves.Commander``'s rule with the node's ``stale_timeout`` as its silence: every other
+    participant of the domain can publish a ``task_reference``, ``position_reference`` or ``joint_setpoint``
+    (a rogue task reference at 2 × f_r pushed 2579 N, stopped only by the force limit). Read with the
+    publisher's GID (:class:`hydro_bringup.attributed.AttributedReader`); a sample whose GID the twin reader
+    could not give is not used.
+    """
 
     def __init__(
         self,
@@ -140,6 +147,7 @@ class Pin:
         self._use(data)
 
     def destroy(self) -> None:
+        """Destroy the pin's publisher-attributed reader."""
         self.reader.destroy()
 
 
@@ -157,16 +165,18 @@ def subscribe_safety(
     on_change: Callable[[], None] | None = None,
     restarts: Restarts | None = None,
 ) -> Any:
-    """Keep ``freeze`` (a ``hydro.safety.hold.Freeze``) on the driver's ``safety_state``: the node holds its
-    block while a stop holds, and while the valves are closed before any command was applied (from
-    ``hydro.safety.hold.CLOSED_HOLD_AFTER_SAMPLES`` periods of ``period`` [s] after that state's stamp). Logs
-    each start and end of a hold, and the first applied commands after samples held unpowered;
+    """Keep ``freeze`` (a ``hydro.safety.hold.Freeze``) on the driver's ``safety_state``.
+
+    The node holds its block while a stop holds, and while the valves are closed before any command was
+    applied (from ``hydro.safety.hold.CLOSED_HOLD_AFTER_SAMPLES`` periods of ``period`` [s] after that state's
+    stamp). Logs each start and end of a hold, and the first applied commands after samples held unpowered;
     ``on_change`` runs after them.
 
     Read twice, transient-local and volatile (:data:`hydro_bringup.qos.SAFETY_READER_QOS`: a default-QoS
     driver reaches only the second, quietly refused by the first), each state once and never an older one
     after a newer, whichever reader brought it (``hydro.safety.hold.NewestStates``). Given ``restarts``, a
-    state that shows a restarted driver re-initialises the node first (:class:`Restarts`)."""
+    state that shows a restarted driver re-initialises the node first (:class:`Restarts`).
+    """
     states = NewestStates()
     freeze.period_ns = round(period * 1e9)
 
@@ -219,15 +229,16 @@ def subscribe_safety(
 
 
 class Staleness:
-    """Watches the inputs of a :class:`StampSync`: an input that has delivered no new stamp for
-    ``timeout()`` wall seconds is stale. Reports on ``diagnostics`` (WARN naming the inputs, OK when fresh
-    again, also once a second while nothing changes; given the node's ``freeze``, a second status
-    ``<node>: hold``, WARN while a stop or unpowered valves hold the node:
-    ``hydro.safety.hold.Freeze.report``; given the node's ``restarts``, the driver restarts it took as new
-    starts and why the last, as values ``driver_restarts`` and ``last_driver_restart`` of the inputs
-    status) and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold
-    its safe output. Inputs never heard yet are reported as awaited, not stale (a node that has not
-    started has no output to make safe).
+    """Watches the inputs of a :class:`StampSync` for inputs going stale.
+
+    An input that has delivered no new stamp for ``timeout()`` wall seconds is stale. Reports on
+    ``diagnostics`` (WARN naming the inputs, OK when fresh again, also once a second while nothing changes;
+    given the node's ``freeze``, a second status ``<node>: hold``, WARN while a stop or unpowered valves hold
+    the node: ``hydro.safety.hold.Freeze.report``; given the node's ``restarts``, the driver restarts it took
+    as new starts and why the last, as values ``driver_restarts`` and ``last_driver_restart`` of the inputs
+    status) and calls ``on_stale(names)`` at every check while any input is stale, so the node can hold its
+    safe output. Inputs never heard yet are reported as awaited, not stale (a node that has not started has no
+    output to make safe).
     """
 
     def __init__(
@@ -251,6 +262,7 @@ class Staleness:
         node.create_timer(check_period, self.check)
 
     def check(self) -> None:
+        """Find the stale inputs, call ``on_stale`` while any is, and report on change or once a second."""
         now = time.monotonic()
         timeout = self._timeout()
         heard = self._sync.fresh_wall
@@ -277,6 +289,7 @@ class Staleness:
         return -1 if source is None else _matched_publishers(source)
 
     def status(self, awaited: Sequence[str], timeout: float) -> DiagnosticStatus:
+        """Return the ``<node>: inputs`` status: stale, refusing a foreign publisher, waiting or fresh."""
         name = f"{self._node.get_name()}: inputs"
         values: dict[str, object] = {"last_sample_ns": self._sync.done_ns, "computed": self._sync.computed}
         if self._restarts is not None and self._restarts.epoch.restarts:
@@ -314,6 +327,7 @@ def _matched_publishers(subscription: Any) -> int:
 
 
 def stale_timeout_param() -> Param:
+    """Return the ``stale_timeout`` parameter: wall time without a new input sample before it is stale."""
     return Param(
         "stale_timeout",
         0.5,

@@ -1,5 +1,6 @@
-"""The live view: the graph's topics over the Foxglove WebSocket protocol, and a page any browser can open
-(docs/live.md).
+"""The live view: the graph's topics over the Foxglove WebSocket protocol, and a page any browser can open.
+
+See docs/live.md.
 
 A Foxglove server (``foxglove-sdk``'s, on ``host``:``port``) advertises every topic of the graph as a
 channel of the topic's name with its ROS 2 schema — ``cdr`` messages, ``ros2msg`` schemas generated as the
@@ -108,6 +109,8 @@ class _Listener(ServerListener):
 
 
 class Live(Node):
+    """The ``live`` node: the Foxglove server forwarding the graph's topics, and the page."""
+
     def __init__(self) -> None:
         super().__init__("live")
         specs = [
@@ -186,8 +189,10 @@ class Live(Node):
             self._types[topic] = msgtype
 
     def _reconcile(self) -> None:
-        """Readers for the topics clients subscribe to, none for the others (made and destroyed here, on the
-        executor's thread, between callbacks)."""
+        """Keep readers for the topics clients subscribe to, none for the others.
+
+        Made and destroyed here, on the executor's thread, between callbacks.
+        """
         with self._lock:
             wanted = {t for t, n in self._subscribers.items() if n > 0}
             handed, self._handed = self._handed, set()
@@ -249,6 +254,7 @@ def _message_class(msgtype: str) -> type:
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the live view node until shutdown."""
     spin_node(Live, args)
 
 

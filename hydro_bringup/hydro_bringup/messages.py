@@ -32,6 +32,8 @@ _ZERO3 = (0.0, 0.0, 0.0)
 
 
 class JointSample(NamedTuple):
+    """A ``joint_states`` sample as core arrays: joint positions and velocities."""
+
     q: Vector  #: joint positions [rad, rad, m]
     qd: Vector  #: joint velocities [rad/s, rad/s, m/s]
 
@@ -46,6 +48,8 @@ class Reference(NamedTuple):
 
 
 class Setpoint(NamedTuple):
+    """A JointSetpoint as core arrays: joint positions, velocities and accelerations."""
+
     theta: Vector
     theta_dot: Vector
     theta_ddot: Vector
@@ -117,6 +121,7 @@ def _arrays(
 
 
 def joint_sample_from(node: Node, data: bytes) -> tuple[int, JointSample] | None:
+    """Decode a ``joint_states`` message into (stamp [ns], :class:`JointSample`), or None."""
     topic = topics.JOINT_STATES
     numbers = JOINT_STATE.unpack(data)
     if numbers is not None:
@@ -145,6 +150,7 @@ def force_from(node: Node, data: bytes) -> tuple[int, float] | None:
 
 
 def reference_from(node: Node, data: bytes, topic: str) -> tuple[int, Reference] | None:
+    """Decode a CartesianReference on ``topic`` into (stamp [ns], :class:`Reference`), or None."""
     numbers = CARTESIAN_REFERENCE.unpack(data)
     if numbers is None:  # a frame id
         msg = _decoded(node, wire.CARTESIAN_REFERENCE, data, topic)
@@ -159,6 +165,7 @@ def reference_from(node: Node, data: bytes, topic: str) -> tuple[int, Reference]
 
 
 def setpoint_from(node: Node, data: bytes) -> tuple[int, Setpoint] | None:
+    """Decode a ``joint_setpoint`` message into (stamp [ns], :class:`Setpoint`), or None."""
     topic = topics.JOINT_SETPOINT
     fields_ = ("position", "velocity", "acceleration")
     numbers = JOINT_SETPOINT.unpack(data)
@@ -175,6 +182,7 @@ def setpoint_from(node: Node, data: bytes) -> tuple[int, Setpoint] | None:
 
 
 def valve_command_from(node: Node, data: bytes) -> tuple[int, Vector] | None:
+    """Decode a ``valve_command`` message into (stamp [ns], voltage per joint), or None."""
     topic = topics.VALVE_COMMAND
     numbers = VALVE_COMMAND.unpack(data)
     if numbers is not None:
@@ -208,18 +216,22 @@ def reference_msg(
     velocity: Vector | None = None,
     acceleration: Vector | None = None,
 ) -> bytes:
+    """Encode a CartesianReference stamped ``t_ns`` (``velocity``, ``acceleration`` None: zeros)."""
     return CARTESIAN_REFERENCE.pack(t_ns, *_v3(position), *_v3(velocity), *_v3(acceleration), *_v3(force))
 
 
 def setpoint_msg(t_ns: int, theta: Vector, theta_dot: Vector, theta_ddot: Vector) -> bytes:
+    """Encode a JointSetpoint stamped ``t_ns``."""
     return JOINT_SETPOINT.pack(t_ns, *_v3(theta), *_v3(theta_dot), *_v3(theta_ddot))
 
 
 def valve_command_msg(t_ns: int, u: Vector) -> bytes:
+    """Encode a ValveCommand stamped ``t_ns`` with the voltages ``u``."""
     return VALVE_COMMAND.pack(t_ns, *_v3(u))
 
 
 def joint_state_msg(t_ns: int, q: Vector, qd: Vector, effort: Vector) -> bytes:
+    """Encode a JointState stamped ``t_ns``: positions, velocities and efforts."""
     return JOINT_STATE.pack(t_ns, *_v3(q), *_v3(qd), *_v3(effort))
 
 
@@ -231,10 +243,12 @@ def wrench_msg(t_ns: int, force_z: float) -> bytes:
 def actuator_state_msg(
     t_ns: int, p_a: Vector, p_b: Vector, p_s: float, x_sp: Vector, u_applied: Vector
 ) -> bytes:
+    """Encode an ActuatorState stamped ``t_ns``: chamber and supply pressures, spools, applied voltages."""
     return ACTUATOR_STATE.pack(t_ns, *_v3(p_a), *_v3(p_b), float(p_s), *_v3(x_sp), *_v3(u_applied))
 
 
 def clock_msg(t_ns: int) -> bytes:
+    """Encode a ``/clock`` message of time ``t_ns``."""
     return CLOCK.pack(t_ns)
 
 
@@ -248,6 +262,7 @@ def controller_diagnostics_msg(
     u_sat: Vector,
     augmentations: Vector,
 ) -> bytes:
+    """Encode the ControllerDiagnostics of ``law`` stamped ``t_ns``, saturation flagged per joint."""
     layout = diagnostics_layout(law)
     saturated = [bool(abs(u) >= s) for u, s in zip(voltage, u_sat, strict=True)]
     return layout.pack(
@@ -268,10 +283,13 @@ _DIAGNOSTICS_LAYOUTS: dict[str, wire.Layout] = {}
 
 
 def diagnostics_layout(law: str) -> wire.Layout:
-    """The ``controller_diagnostics`` layout for the law string ``law``, built once per string (a node has
-    one or two). Building one checks it against rosbags' serializer, whose code it generates first: 18 ms
-    of CPU on this machine — a node calls this when it configures its laws, not on a sample (the first
-    sample's command of an NPI controller that built it there answered a sample 40 ms old)."""
+    """Return the ``controller_diagnostics`` layout for the law string ``law``.
+
+    Built once per string (a node has one or two). Building one checks it against rosbags' serializer, whose
+    code it generates first: 18 ms of CPU on this machine — a node calls this when it configures its laws, not
+    on a sample (the first sample's command of an NPI controller that built it there answered a sample 40 ms
+    old).
+    """
     layout = _DIAGNOSTICS_LAYOUTS.get(law)
     if layout is None:
         shape = _per_joint(*_DIAGNOSTICS_ARRAYS, law=law)
@@ -280,6 +298,7 @@ def diagnostics_layout(law: str) -> wire.Layout:
 
 
 def estimate_msg(t_ns: int, estimator: str, x_e_hat: float, k_e_hat: float, valid: bool) -> bytes:
+    """Encode the ``environment_estimate`` of ``estimator`` stamped ``t_ns``."""
     return estimate_layout(estimator).pack(t_ns, float(x_e_hat), float(k_e_hat), bool(valid))
 
 
@@ -287,8 +306,11 @@ _ESTIMATE_LAYOUTS: dict[str, wire.Layout] = {}
 
 
 def estimate_layout(estimator: str) -> wire.Layout:
-    """The ``environment_estimate`` layout for ``estimator``, built once per name (a node has one); a node
-    calls this when it installs its modifier, not on a sample (:func:`diagnostics_layout`)."""
+    """Return the ``environment_estimate`` layout for ``estimator``.
+
+    Built once per name (a node has one); a node calls this when it installs its modifier, not on a sample
+    (:func:`diagnostics_layout`).
+    """
     layout = _ESTIMATE_LAYOUTS.get(estimator)
     if layout is None:
         shape = {"estimator": estimator}
@@ -298,8 +320,10 @@ def estimate_layout(estimator: str) -> wire.Layout:
 
 # -- the driver's safety state (on change only: typed messages, no per-sample cost) ------------------------
 def safety_state_msg(t_ns: int, status: SafetyStatus, config: SafetyConfig) -> Any:
-    """The driver's :class:`hydro.safety.valves.SafetyStatus` and its limits as a
-    ``hydro_msgs/SafetyState``."""
+    """Return the driver's safety status and its limits as a ``hydro_msgs/SafetyState``.
+
+    The status is a :class:`hydro.safety.valves.SafetyStatus`.
+    """
     msg = SafetyState(
         valves_closed=status.valves_closed, hold=status.hold, cause=CAUSES.index(status.cause),
         reason=status.reason, latched=status.latched, estop_asserted=status.estop_asserted,
@@ -312,8 +336,10 @@ def safety_state_msg(t_ns: int, status: SafetyStatus, config: SafetyConfig) -> A
 
 
 def safety_status_from(node: Node, msg: Any) -> SafetyStatus | None:
-    """A received ``SafetyState`` as a :class:`hydro.safety.valves.SafetyStatus` (None, with a warning, if
-    the cause is not one of the defined constants)."""
+    """Return a received ``SafetyState`` as a :class:`hydro.safety.valves.SafetyStatus`.
+
+    None, with a warning, if the cause is not one of the defined constants.
+    """
     if not 0 <= msg.cause < len(CAUSES):
         _warn(node, topics.SAFETY_STATE, f"unknown cause {msg.cause}")
         return None

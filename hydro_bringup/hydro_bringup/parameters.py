@@ -1,5 +1,7 @@
-"""ROS parameters validated like the core validates its blocks: declared with description and range, checked
-at start and on every change through the core's ``ValueError``; a refused change keeps the old configuration.
+"""ROS parameters validated like the core validates its blocks.
+
+Declared with description and range, checked at start and on every change through the core's
+``ValueError``; a refused change keeps the old configuration.
 
 Nodes stay thin: they declare their parameters as :class:`Param` specs and hand a ``configure`` callable
 that builds the core block from the values (raising ``ValueError`` with the reason on a bad value). The same
@@ -36,6 +38,7 @@ class Param:
     retune: bool = False
 
     def descriptor(self) -> ParameterDescriptor:
+        """Return the parameter's ROS descriptor: description, read-only flag and range (TypeError if bad)."""
         d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
         if self.range is not None:
             lo, hi = self.range
@@ -101,8 +104,11 @@ _TYPE_NAMES = {
 
 
 def declare(node: Node, name: str, default: Any, descriptor: ParameterDescriptor) -> Any:
-    """``node.declare_parameter`` with a one-line ``ValueError`` naming the parameter and the rule when the
-    value given at start (``--ros-args -p``, a parameter file) is out of range or of the wrong type."""
+    """Declare a parameter of ``node``, refusing a bad start value with a one-line ``ValueError``.
+
+    ``node.declare_parameter`` with a one-line ``ValueError`` naming the parameter and the rule when the
+    value given at start (``--ros-args -p``, a parameter file) is out of range or of the wrong type.
+    """
     try:
         return node.declare_parameter(name, default, descriptor).value
     except InvalidParameterValueException:

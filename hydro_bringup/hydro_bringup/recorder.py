@@ -47,6 +47,8 @@ FLUSH_CHECK_S = FLUSH_PERIOD_S / 5
 
 
 class Recorder(Node):
+    """The ``recorder`` node: the graph's topics to a rosbag2 bag, as raw CDR bytes."""
+
     def __init__(self) -> None:
         super().__init__("recorder")
         self.declare_parameter("output", "", ParameterDescriptor(description="bag directory to create"))
@@ -167,18 +169,23 @@ class Recorder(Node):
             self._recorded[topic] = {qos.durability.name: self._reader(topic, msgtype, qos)}
 
     def _expect(self, topic: str, msgtype: str) -> None:
-        """Read ``topic`` volatile from now on; it joins the bag with its first message (then its
-        publishers, whose QoS the bag stores, are known)."""
+        """Read ``topic`` volatile from now on.
+
+        It joins the bag with its first message (then its publishers, whose QoS the bag stores, are known).
+        """
         self._types[topic] = msgtype
         qos = QoSProfile(depth=CHAIN_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self._recorded[topic] = {qos.durability.name: self._reader(topic, msgtype, qos)}
 
     def _more_publishers(self, topic: str) -> None:
-        """Publishers that appeared since the topic's reader was made: a volatile one, which a
+        """Give volatile publishers that appeared since the topic's reader was made a reader of their own.
+
+        Publishers that appeared since the topic's reader was made: a volatile one, which a
         transient-local reader does not match (a default-QoS driver's ``diagnostics`` next to the nodes'
         transient-local ones), gets a volatile reader beside it. (The bag keeps the offered QoS known when
         the topic was added, as ``ros2 bag record`` does: the MCAP channel and ``metadata.yaml`` must name
-        the same profiles, or a reader does not match the two.)"""
+        the same profiles, or a reader does not match the two.)
+        """
         readers = self._recorded[topic]
         volatile = DurabilityPolicy.VOLATILE
         if not readers or volatile.name in readers:  # not recorded, or volatile already (matches all)
@@ -243,10 +250,13 @@ class _Recent:
 
 
 def _qos_for(publishers: Sequence[TopicEndpointInfo]) -> QoSProfile:
-    """Transient-local when every known publisher offers it (the chain's do): the writers then hand over
+    """Return the QoS to read a topic with: transient-local when every known publisher offers it.
+
+    Transient-local when every known publisher offers it (the chain's do): the writers then hand over
     what they published before they matched this reader — discovery between the recorder and each
     publisher can finish after the graph's first samples. Volatile otherwise (a transient-local reader
-    would not match a volatile writer at all), as ``ros2 bag record`` adapts to its publishers."""
+    would not match a volatile writer at all), as ``ros2 bag record`` adapts to its publishers.
+    """
     local = DurabilityPolicy.TRANSIENT_LOCAL
     durable = bool(publishers) and all(i.qos_profile.durability == local for i in publishers)
     durability = DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE
@@ -275,9 +285,12 @@ def _bag_qos(profile: QoSProfile) -> Qos:
 
 
 def _renice(increment: int, middleware: bool = True) -> None:
-    """Lower the CPU priority of every thread of this process (the middleware's receive threads exist
-    already; ``os.nice`` would reach only the calling thread) and of the threads started later; with
-    ``middleware`` false only of the calling (the bag-writing) thread and those it starts."""
+    """Lower the CPU priority of this process's threads by ``increment``.
+
+    Every thread of this process (the middleware's receive threads exist already; ``os.nice`` would reach
+    only the calling thread) and the threads started later; with ``middleware`` false only the calling
+    (the bag-writing) thread and those it starts.
+    """
     if increment <= 0:
         return
     os.nice(increment)  # the main thread; threads created from now on inherit it
@@ -291,6 +304,7 @@ def _renice(increment: int, middleware: bool = True) -> None:
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the recorder node until shutdown, then close the bag."""
     spin_node(Recorder, args)
 
 

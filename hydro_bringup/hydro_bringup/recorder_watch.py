@@ -1,5 +1,7 @@
-"""Say on ``diagnostics`` when the graph's recorder is gone: a recording that stops while the arm runs is a
-fault an operator must see (a SIGKILLed recorder says nothing itself).
+"""Say on ``diagnostics`` when the graph's recorder is gone.
+
+A recording that stops while the arm runs is a fault an operator must see (a SIGKILLed recorder says
+nothing itself).
 
 :class:`RecorderWatch` attaches to a node that already publishes diagnostics (the driver: it runs for the
 whole session and knows the graph). Every :data:`CHECK_PERIOD_S` it looks for a node named
@@ -32,8 +34,11 @@ REPEAT_S = 1.0
 
 
 class RecorderWatch:
-    """Reports the presence of the recorder on ``publisher`` (a ``DiagnosticArray`` publisher of ``node``);
-    ``stamp()`` gives the header stamp [ns] of each report (the node's sample time)."""
+    """Reports the presence of the recorder on ``publisher``.
+
+    ``publisher`` is a ``DiagnosticArray`` publisher of ``node``; ``stamp()`` gives the header stamp [ns]
+    of each report (the node's sample time).
+    """
 
     def __init__(
         self,
@@ -54,6 +59,7 @@ class RecorderWatch:
         node.create_timer(period, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def check(self) -> None:
+        """Look for the recorder in the graph; log and report when it leaves or comes back."""
         present = any(name == self._recorder for name, _ns in self._node.get_node_names_and_namespaces())
         now = time.monotonic()
         changed = present != self.present
@@ -75,6 +81,7 @@ class RecorderWatch:
             self._publisher.publish(diagnostic_array([status], self._stamp()))
 
     def status(self, now: float | None = None) -> Any:
+        """Return the ``<node>: recorder`` status: OK while the recorder is there, else ERROR."""
         if self.present:
             return diagnostic(self.name, OK, "recording", {"recorder": self._recorder})
         gone = (time.monotonic() if now is None else now) - (self._left_at or 0.0)

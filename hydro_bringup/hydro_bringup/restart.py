@@ -58,10 +58,13 @@ class DriverEpoch:
         self._refused: list[tuple[int, Any]] = []
 
     def _old(self, name: str | None, t_ns: int) -> bool:
-        """A message of the driver before the restart: stamped where that one stopped (within
+        """Return whether a message stamped ``t_ns`` is the driver's from before the restart.
+
+        A message of the driver before the restart: stamped where that one stopped (within
         :data:`BACK_PERIODS` of its newest sample), a jump ahead of this driver's newest. The new driver's
         own stamps pass there in order (never dropped); a gap of its own into that window loses at most
-        the samples in it."""
+        the samples in it.
+        """
         boundary = self.boundary_ns
         if boundary is None or not boundary - self.back_ns <= t_ns <= boundary + self.back_ns:
             return False
@@ -69,8 +72,11 @@ class DriverEpoch:
         return t_ns > newest + self.back_ns
 
     def sample(self, name: str, t_ns: int) -> tuple[str, list[tuple[int, Any]]]:
-        """A sample stamped ``t_ns`` on driver input ``name``: (:data:`SAME`, :data:`RESTART` or :data:`OLD`,
-        the safety states (stamp, status) to apply after the restart, in order)."""
+        """Classify a sample stamped ``t_ns`` on driver input ``name``.
+
+        Returns (:data:`SAME`, :data:`RESTART` or :data:`OLD`, the safety states (stamp, status) to apply
+        after the restart, in order).
+        """
         if self._old(name, t_ns):
             return OLD, []
         newest = self.newest.get(name)
@@ -89,8 +95,11 @@ class DriverEpoch:
         return RESTART, states
 
     def state(self, t_ns: int, status: Any) -> tuple[bool, list[tuple[int, Any]]]:
-        """A safety state (a :class:`hydro.safety.valves.SafetyStatus`) stamped ``t_ns``: (a restart, the
-        states to apply — this one, or none: a copy, an older one, one of the driver before)."""
+        """Take a safety state (a :class:`hydro.safety.valves.SafetyStatus`) stamped ``t_ns``.
+
+        Returns (a restart, the states to apply — this one, or none: a copy, an older one, one of the
+        driver before).
+        """
         if self._old(None, t_ns):
             return False, []
         if not self.states.fresh(t_ns, status):

@@ -1,5 +1,7 @@
-"""The arm for a viewer: ``tf`` from ``joint_states``, the URDF on ``robot_description``, the contact force as
-an arrow on ``contact_force`` (docs/live.md).
+"""The arm for a viewer: ``tf``, the URDF and the contact force as an arrow (docs/live.md).
+
+``tf`` from ``joint_states``, the URDF on ``robot_description``, the contact force as an arrow on
+``contact_force``.
 
 What ``robot_state_publisher`` does on a full ROS install, with the core's kinematics and the plant file's
 lengths (:mod:`hydro.plant.frames`; ``plant_params``, ``plate_location``). A reader beside the chain, never
@@ -44,12 +46,17 @@ DESCRIPTION_QOS = QoSProfile(
 
 
 def due(stamp_ns: int, interval_ns: int, last_ns: int | None) -> bool:
-    """Whether the sample stamped ``stamp_ns`` is the first at or after a multiple of ``interval_ns`` since
-    the one sent last (``last_ns``; None: nothing sent yet)."""
+    """Return whether the sample stamped ``stamp_ns`` is due to be sent.
+
+    Due: the first at or after a multiple of ``interval_ns`` since the one sent last (``last_ns``; None:
+    nothing sent yet).
+    """
     return last_ns is None or stamp_ns // interval_ns > last_ns // interval_ns
 
 
 class RobotState(Node):
+    """The ``robot_state`` node: ``tf``, ``robot_description`` and ``contact_force`` for a viewer."""
+
     def __init__(self) -> None:
         super().__init__("robot_state")
         specs = [
@@ -124,4 +131,5 @@ class RobotState(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    """Run the robot state node until shutdown."""
     spin_node(RobotState, args)

@@ -1,5 +1,7 @@
-"""``main()`` of every hydro node: start-up, spinning on the EventsExecutor, real-time scheduling, stall
-records, and the way out (SIGINT/SIGTERM, a supervisor gone; drain and hand-over of what was published).
+"""``main()`` of every hydro node: start-up, spinning, real-time scheduling, stall records, the way out.
+
+Start-up, spinning on the EventsExecutor, real-time scheduling, stall records, and the way out
+(SIGINT/SIGTERM, a supervisor gone; drain and hand-over of what was published).
 """
 
 from __future__ import annotations
@@ -41,8 +43,11 @@ REALTIME_PRIORITY = "realtime_priority"
 
 
 def _declare_realtime_priority(node: Node) -> int:
-    """Every hydro node's ``realtime_priority`` (read-only): 0 keeps the normal scheduler; 1–99 runs every
-    thread of the process SCHED_FIFO at that priority once started (the highest of composed nodes)."""
+    """Declare every hydro node's ``realtime_priority`` parameter (read-only) and return its value.
+
+    0 keeps the normal scheduler; 1–99 runs every thread of the process SCHED_FIFO at that priority once
+    started (the highest of composed nodes).
+    """
     descriptor = ParameterDescriptor(
         description="0: normal scheduling; 1-99: SCHED_FIFO priority of every thread of this process once "
         "started (needs CAP_SYS_NICE or an rtprio limit; refused: normal scheduling, with a warning)",
@@ -61,8 +66,11 @@ MIDDLEWARE_CHECK_S = 1.0  #: how often a spinning process looks for middleware t
 
 
 def _declare_middleware_priority(node: Node) -> int:
-    """Every hydro node's ``middleware_priority`` (read-only): 0 leaves the middleware's threads as the rest
-    of the process; 1–99 runs them SCHED_FIFO at that priority (the highest of composed nodes)."""
+    """Declare every hydro node's ``middleware_priority`` parameter (read-only) and return its value.
+
+    0 leaves the middleware's threads as the rest of the process; 1–99 runs them SCHED_FIFO at that
+    priority (the highest of composed nodes).
+    """
     descriptor = ParameterDescriptor(
         description="0: the middleware's threads scheduled as the rest of the process; 1-99: SCHED_FIFO "
         "priority of the middleware's threads (Fast DDS's dds.*: announcements, lease checks, receive, "
@@ -76,8 +84,11 @@ def _declare_middleware_priority(node: Node) -> int:
 
 
 class MiddlewareThreads:
-    """Keeps the middleware's threads (:data:`MIDDLEWARE_THREAD_PREFIX`) of this process at SCHED_FIFO
-    ``priority``: those there are now, and at each :meth:`apply` those started since."""
+    """Keeps the middleware's threads of this process at SCHED_FIFO ``priority``.
+
+    The middleware's threads are :data:`MIDDLEWARE_THREAD_PREFIX`: those there are now, and at each
+    :meth:`apply` those started since.
+    """
 
     def __init__(self, node: Node, priority: int) -> None:
         self._node, self.priority = node, priority
@@ -131,9 +142,12 @@ def _declare_stall_report(node: Node) -> bool:
 
 
 class StallMonitor:
-    """Records when the spinning thread did not serve its inputs (:mod:`hydro.bench.stall_analysis`): garbage
-    collections, spins that used more than 2 ms of CPU, and waits for a CPU while runnable (the kernel's
-    run delay of this thread). Costs a few microseconds per spin; off unless ``stall_report`` is set."""
+    """Records when the spinning thread did not serve its inputs (:mod:`hydro.bench.stall_analysis`).
+
+    Garbage collections, spins that used more than 2 ms of CPU, and waits for a CPU while runnable (the
+    kernel's run delay of this thread). Costs a few microseconds per spin; off unless ``stall_report`` is
+    set.
+    """
 
     MAX_EVENTS = 10_000
 
@@ -167,6 +181,7 @@ class StallMonitor:
         return int(os.pread(self._schedstat, 64, 0).split()[1])
 
     def spin_once(self, executor: Any, timeout: float) -> None:
+        """Spin ``executor`` once, recording the spin if its callbacks or its wait for a CPU took too long."""
         cpu, delay, start = time.thread_time_ns(), self._run_delay(), time.monotonic_ns()
         executor.spin_once(timeout_sec=timeout)
         cpu, delay = time.thread_time_ns() - cpu, self._run_delay() - delay
@@ -176,6 +191,7 @@ class StallMonitor:
             self._record("cpu_wait", start, delay, "runnable but waiting for a CPU")
 
     def report(self, node: Node) -> None:
+        """Stop recording and log the events recorded, one line each, on ``node``'s logger."""
         gc.callbacks.remove(self._on_gc)
         if self._schedstat is not None:
             os.close(self._schedstat)
@@ -191,9 +207,11 @@ def process_threads() -> list[int]:
 
 
 def _realtime_scheduling(node: Node, priority: int) -> None:
-    """SCHED_FIFO at ``priority`` for every thread there is (threads started later inherit it): a chain
-    node then runs the moment its input arrives instead of queueing behind the recorder, the task and the
-    machine's other work — on a two-core machine the lockstep chain's wait per period, not its work."""
+    """Run every thread there is at SCHED_FIFO ``priority`` (threads started later inherit it).
+
+    A chain node then runs the moment its input arrives instead of queueing behind the recorder, the task and
+    the machine's other work — on a two-core machine the lockstep chain's wait per period, not its work.
+    """
     changed = 0
     try:
         for tid in process_threads():
@@ -217,18 +235,24 @@ def _normal_scheduling() -> None:
 
 
 def supervisor_gone() -> bool:
-    """True when a supervisor was named (``hydro.base.supervisor.SUPERVISOR_ENV``, set by the graph
+    """Return whether the supervisor that started this process is gone.
+
+    True when a supervisor was named (``hydro.base.supervisor.SUPERVISOR_ENV``, set by the graph
     runner) and this process is no longer its child: the supervisor was killed (the node was handed to
     init or a subreaper). A node then stops as on SIGTERM, so none — a lockstep chain flat out at
     SCHED_FIFO — outlives its supervisor. (Not the kernel's parent-death signal: that fires when the
-    *thread* that started the node ends, which a supervisor starting graphs from a worker thread would do.)"""
+    *thread* that started the node ends, which a supervisor starting graphs from a worker thread would do.)
+    """
     pid = os.environ.get(SUPERVISOR_ENV, "")
     return pid.isdigit() and os.getppid() != int(pid)
 
 
 class _StopRequest:
-    """SIGINT/SIGTERM → ``requested`` (the spin loop ends within its 0.1 s timeout); a second one sets
-    ``interrupted`` and raises KeyboardInterrupt (the hand-over is cut short)."""
+    """SIGINT/SIGTERM → ``requested``; a second one → ``interrupted``.
+
+    The first sets ``requested`` (the spin loop ends within its 0.1 s timeout); a second one sets
+    ``interrupted`` and raises KeyboardInterrupt (the hand-over is cut short).
+    """
 
     def __init__(self) -> None:
         self.requested = False
@@ -250,11 +274,14 @@ DRAIN_EMPTY_SPINS = 3
 
 
 def _drain(executor: Any, nodes: Sequence[Node]) -> None:
-    """A node with ``progress()`` (the recorder: messages written) keeps taking what its readers already
+    """Let nodes with ``progress()`` take what their readers already hold before the way out.
+
+    A node with ``progress()`` (the recorder: messages written) keeps taking what its readers already
     hold (acknowledged to the writers: nobody re-sends it) until its readers are empty: a few spins in a row
     that do not wait and take nothing. Not "until idle for a while": a publisher that keeps publishing (a
     graph stopped out of order) never leaves a reader idle for long when its messages arrive jittered by a
-    loaded machine, and held the stop up for the whole timeout (a recorder SIGKILLed after 5 s in a test)."""
+    loaded machine, and held the stop up for the whole timeout (a recorder SIGKILLed after 5 s in a test).
+    """
     counters: list[Callable[[], int]] = [
         progress for n in nodes if callable(progress := getattr(n, "progress", None))
     ]
@@ -277,9 +304,12 @@ FLUSH_SLICE_S = 0.1
 
 
 def _flush(nodes: Sequence[Node], stop: _StopRequest | None = None) -> None:
-    """Before a finished node's process ends: wait until every reliable subscriber (a recorder that fell
+    """Wait until every reliable subscriber acknowledged everything the nodes published.
+
+    Before a finished node's process ends: wait until every reliable subscriber (a recorder that fell
     behind) acknowledged everything published — a writer that is gone takes its unsent samples along.
-    Bounded by :data:`FLUSH_TIMEOUT_S`; a second stop signal (``stop.interrupted``) cuts it short."""
+    Bounded by :data:`FLUSH_TIMEOUT_S`; a second stop signal (``stop.interrupted``) cuts it short.
+    """
     deadline = time.monotonic() + FLUSH_TIMEOUT_S
     waiting = [(node, publisher) for node in nodes for publisher in node.publishers]
     slice_ = Duration(nanoseconds=int(FLUSH_SLICE_S * 1e9))
@@ -290,8 +320,10 @@ def _flush(nodes: Sequence[Node], stop: _StopRequest | None = None) -> None:
 
 
 def _build(factory: Callable[[], Node]) -> Node:
-    """``factory()``; a node whose constructor raised after ``Node.__init__`` is destroyed before the
-    exception goes on, never left to the garbage collector.
+    """Return ``factory()``, destroying a half-built node before its exception goes on.
+
+    A node whose constructor raised after ``Node.__init__`` is destroyed before the exception goes on,
+    never left to the garbage collector.
 
     Such a half-built node is unreachable but for the traceback's frames: finalized by whatever collection
     or reference drop frees it, its parameter services' Fast DDS readers are torn down in the middle of

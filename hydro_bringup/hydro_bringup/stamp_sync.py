@@ -13,10 +13,12 @@ from typing import Any
 
 
 def stamp_ns(header: Any) -> int:
+    """Return a message header's stamp in nanoseconds."""
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
 def set_stamp(header: Any, t_ns: int, frame_id: str = "") -> None:
+    """Set a message header's stamp to ``t_ns`` nanoseconds and its frame id to ``frame_id``."""
     header.stamp.sec, header.stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
     header.frame_id = frame_id
 
@@ -65,6 +67,7 @@ class StampSync:
         self.republished = 0  #: number of cached re-publications
 
     def offer(self, name: str, t_ns: int, value: Any) -> None:
+        """Hold input ``name``'s ``value`` at ``t_ns``; compute (or re-publish) once every input has it."""
         if t_ns > self.newest.get(name, -1):
             self.newest[name] = t_ns
             self.fresh_wall[name] = time.monotonic()
@@ -98,8 +101,11 @@ class StampSync:
         self.fresh_wall.pop(name, None)
 
     def restart(self, inputs: Sequence[str] | None = None) -> None:
-        """A new start (a restarted driver: :mod:`hydro_bringup.restart`): nothing held, nothing computed, as
-        constructed — waiting for ``inputs`` (default: the current ones; a retired input back)."""
+        """Start again as constructed, for a restarted driver (:mod:`hydro_bringup.restart`).
+
+        Nothing held, nothing computed, as constructed — waiting for ``inputs`` (default: the current ones;
+        a retired input back).
+        """
         self.inputs = tuple(self.inputs if inputs is None else inputs)
         self._held = {name: {} for name in self.inputs}
         self.newest, self.fresh_wall = {}, {}

@@ -1,5 +1,6 @@
-"""The chain's messages as the CDR bytes that cross the middleware, their layouts derived from the interface
-definitions.
+"""The chain's messages as the CDR bytes that cross the middleware.
+
+Their layouts are derived from the interface definitions.
 
 rclpy turns every message into a Python object field by field (a ``JointState`` costs ≈ 80 µs to receive and
 ≈ 80 µs to build and publish on this machine); the chain moves ten such messages per 2 ms period through
@@ -254,8 +255,11 @@ class Layout:
         return namespace["pack"], namespace["unpack"]
 
     def _check(self) -> None:
-        """The layout is rosbags' serialization of the type: a message packed here reads back and
-        re-serializes to the same bytes there (distinct numbers, so a field out of place shows)."""
+        """Check that the layout is rosbags' serialization of the type.
+
+        A message packed here reads back and re-serializes to the same bytes there (distinct numbers, so a
+        field out of place shows).
+        """
         numbers = [_probe(i, code) for i, code in enumerate(self._codes())]
         packed = self.pack(*numbers)
         again = bytes(TYPESTORE.serialize_cdr(decode(self.msgtype, packed), self.msgtype, little_endian=True))

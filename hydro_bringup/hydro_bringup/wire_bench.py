@@ -1,6 +1,7 @@
-"""``hydro bench wire`` (the ``wire_bench`` executable :mod:`hydro.bench.wire` starts): what one chain message
-costs to encode and decode, the nodes' codec (``hydro_bringup.wire`` through ``hydro_bringup.messages``)
-beside rosbags' and rclpy's.
+"""``hydro bench wire``: what one chain message costs to encode and decode, the nodes' codec and others.
+
+This module is the ``wire_bench`` executable :mod:`hydro.bench.wire` starts; it measures the nodes' codec
+(``hydro_bringup.wire`` through ``hydro_bringup.messages``) beside rosbags' and rclpy's.
 
 Per message of the chain's most frequent shape, a ``sensor_msgs/JointState`` of three joints (the driver
 publishes one per period, three nodes read it):
@@ -100,6 +101,7 @@ def _time(operation: Callable[[], object], calls: int) -> tuple[float, float]:
 
 
 def bench_wire(runs: int = 7, calls: int = 5_000) -> dict[str, Any]:
+    """Time every operation ``calls`` times in each of ``runs`` interleaved runs; return the report."""
     ops = operations()
     for operation in ops.values():  # warm up (first calls compile layouts, fill caches)
         _time(operation, 200)
