@@ -1,5 +1,7 @@
-"""rosbag2 bags (MCAP by default): written with ``mcap`` (:mod:`hydro.bag.write`), repaired after a killed
-recorder (:mod:`hydro.bag.repair`), read with ``rosbags`` (:mod:`hydro.bag.read`), no ROS install needed.
+"""rosbag2 bags (MCAP by default), written, repaired and read with no ROS install needed.
+
+Bags are written with ``mcap`` (:mod:`hydro.bag.write`), repaired after a killed recorder
+(:mod:`hydro.bag.repair`) and read with ``rosbags`` (:mod:`hydro.bag.read`).
 
 Messages are stored as the CDR bytes received from the middleware (``raw=True`` subscriptions), so a bag holds
 exactly what crossed the wire. The custom ``hydro_msgs`` definitions are registered from their ``.msg`` files.

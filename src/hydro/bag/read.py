@@ -1,5 +1,7 @@
-"""Reading a bag back: its messages as raw CDR or decoded with the definitions it stores, its
-``custom_data``, the stamps of serialized and decoded messages (:mod:`hydro.bag`).
+"""Reading a bag back (:mod:`hydro.bag`).
+
+Its messages as raw CDR or decoded with the definitions it stores, its ``custom_data``, the stamps of
+serialized and decoded messages.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from rosbags.rosbag2 import Reader
 
 @dataclass(frozen=True)
 class BagMessage:
+    """One message of a bag as stored: topic, message type, receive stamp [ns] and raw CDR bytes."""
+
     topic: str
     msgtype: str
     timestamp_ns: int
@@ -38,8 +42,11 @@ def bag_custom_data(path: Path) -> dict[str, str]:
 
 
 def read_bag_decoded(path: Path, topics: list[str] | None = None) -> Iterator[tuple[str, int, Any]]:
-    """(topic, timestamp_ns, message) in time order, decoded with the definitions stored in the bag itself,
-    which is how a third-party reader (Foxglove, PlotJuggler, ``ros2 bag``) sees it."""
+    """Yield (topic, timestamp_ns, message) in time order, decoded with the bag's own definitions.
+
+    Decoded with the definitions stored in the bag itself, which is how a third-party reader (Foxglove,
+    PlotJuggler, ``ros2 bag``) sees it.
+    """
     with AnyReader([path]) as reader:
         connections = [c for c in reader.connections if topics is None or c.topic in topics]
         for connection, timestamp, raw in reader.messages(connections=connections):
@@ -52,7 +59,9 @@ def header_stamp_ns(header: Any) -> int:
 
 
 def raw_stamp_ns(raw: bytes) -> int:
-    """The stamp [ns] a serialized message starts with (a ``Header``'s, or ``/clock``'s time): sec, nanosec
-    right after the 4-byte CDR encapsulation, in the byte order it names."""
+    """Return the stamp [ns] a serialized message starts with (a ``Header``'s, or ``/clock``'s time).
+
+    It is sec, nanosec right after the 4-byte CDR encapsulation, in the byte order it names.
+    """
     sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
     return int(sec) * 1_000_000_000 + int(nanosec)

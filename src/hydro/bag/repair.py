@@ -1,5 +1,6 @@
-"""Repairing a bag whose recorder died (``hydro bag repair BAG``): :func:`repair_bag` completes its MCAP file
-from its last whole record and rebuilds ``metadata.yaml`` (:mod:`hydro.bag`).
+"""Repairing a bag whose recorder died (``hydro bag repair BAG``, :mod:`hydro.bag`).
+
+:func:`repair_bag` completes its MCAP file from its last whole record and rebuilds ``metadata.yaml``.
 """
 
 from __future__ import annotations
@@ -52,9 +53,11 @@ class RepairResult:
 
     @property
     def duration_s(self) -> float:
+        """The time from the first to the last message [s] (0 for a bag without messages)."""
         return max(0, self.end_ns - self.start_ns) / 1e9 if self.messages else 0.0
 
     def as_dict(self) -> dict[str, Any]:
+        """Return the result as a plain dict (paths as strings), for JSON or YAML output."""
         return {
             "bag": str(self.bag), "file": str(self.file), "action": self.action, "messages": self.messages,
             "topics": self.topics, "duration_s": self.duration_s, "dropped_bytes": self.dropped_bytes,
@@ -162,8 +165,11 @@ class _Scan:
 
 
 def _scan(stream: IO[bytes], end: int, writer: McapWriter | None) -> _Scan:
-    """Every record of the file's first ``end`` bytes, copied to ``writer`` when given (schemas, channels,
-    messages, metadata: the summary is the writer's to make). Stops at a chunk whose CRC fails."""
+    """Read every record of the file's first ``end`` bytes, copying it to ``writer`` when given.
+
+    Copied are schemas, channels, messages, metadata: the summary is the writer's to make. Stops at a chunk
+    whose CRC fails.
+    """
     stream.seek(0)
     reader = StreamReader(_Prefix(stream, end), emit_chunks=True, validate_crcs=True)  # type: ignore[arg-type]
     scan = _Scan(end=end)

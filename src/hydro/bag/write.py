@@ -1,6 +1,7 @@
-"""Writing a rosbag2 bag (MCAP by default, with ``mcap``): :class:`BagWriter`, and the bag information
-(``metadata.yaml``) a bag carries, which :mod:`hydro.bag.repair` rebuilds from the file (the format:
-:mod:`hydro.bag`).
+"""Writing a rosbag2 bag (MCAP by default, with ``mcap``): :class:`BagWriter`.
+
+Also the bag information (``metadata.yaml``) a bag carries, which :mod:`hydro.bag.repair` rebuilds from
+the file (the format: :mod:`hydro.bag`).
 """
 
 from __future__ import annotations
@@ -64,8 +65,10 @@ class TopicRecord:
 
 @dataclass
 class FlushStats:
-    """What the periodic flushes cost (for the write benchmark): count, and wall time of the write to the OS
-    and of the fsync, each [s]."""
+    """What the periodic flushes cost (for the write benchmark).
+
+    Their count, and the wall time of the write to the OS and of the fsync, each [s].
+    """
 
     flushes: int = 0
     write_s: list[float] = field(default_factory=list)
@@ -104,6 +107,7 @@ class BagWriter:
         self.count = 0
 
     def topics(self) -> dict[str, str]:
+        """Return topic → message type of every topic added so far."""
         return {topic: record.msgtype for topic, record in self._bag.topics.items()}
 
     def add_topic(self, topic: str, msgtype: str, offered_qos: Sequence[Qos] = ()) -> None:
@@ -117,18 +121,22 @@ class BagWriter:
         self._bag.add(record, msgdef)
 
     def write(self, topic: str, msgtype: str, timestamp_ns: int, raw: bytes) -> None:
+        """Append one raw CDR message stamped ``timestamp_ns`` [ns], adding its topic on first use."""
         if topic not in self._bag.topics:
             self.add_topic(topic, msgtype)
         self._bag.write(topic, timestamp_ns, raw)
         self.count += 1
 
     def flush_if_due(self) -> None:
-        """Hand what was written to the OS if it has waited :data:`FLUSH_PERIOD_S` (the recorder's timer calls
-        this, so the last messages before a quiet spell reach the file too)."""
+        """Hand what was written to the OS if it has waited :data:`FLUSH_PERIOD_S`.
+
+        The recorder's timer calls this, so the last messages before a quiet spell reach the file too.
+        """
         self._bag.flush_if_due()
 
     @property
     def flush_stats(self) -> FlushStats:
+        """What the periodic flushes have cost so far."""
         return self._bag.stats
 
     def close(self) -> None:
@@ -244,6 +252,7 @@ def qos_yaml(profiles: Sequence[Qos]) -> str:
 
 
 def channel_metadata(record: TopicRecord) -> dict[str, str]:
+    """Return the metadata rosbag2 stores on a topic's channel: offered QoS profiles and type hash."""
     return {"offered_qos_profiles": qos_yaml(record.offered_qos), "topic_type_hash": record.type_hash}
 
 
@@ -302,6 +311,7 @@ def write_metadata_yaml(bag: Path, information: Mapping[str, Any]) -> None:
 
 
 def fsync_directory(folder: Path) -> None:
+    """Fsync ``folder`` itself, so the names of the files in it survive a power cut."""
     fd = os.open(folder, os.O_RDONLY)
     try:
         os.fsync(fd)
@@ -310,4 +320,5 @@ def fsync_directory(folder: Path) -> None:
 
 
 def metadata_json(payload: Mapping[str, Any]) -> str:
+    """Return ``payload`` as JSON with sorted keys (values JSON cannot hold as their ``str``)."""
     return json.dumps(payload, sort_keys=True, default=str)
