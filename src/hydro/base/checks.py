@@ -119,8 +119,11 @@ _Loader.add_implicit_resolver(
 
 
 def yaml_file(path: str | Path, what: str = "file") -> object:
-    """The parsed contents of the YAML file ``path``; every problem — no such file, a directory, not
-    readable, not UTF-8, not YAML — is one ``ValueError`` line naming the file (``what``: its kind)."""
+    """Return the parsed contents of the YAML file ``path``.
+
+    Every problem — no such file, a directory, not readable, not UTF-8, not YAML — is one ``ValueError``
+    line naming the file (``what``: its kind).
+    """
     file = Path(path)
     try:
         text = file.read_text(encoding="utf-8")
@@ -140,9 +143,11 @@ def yaml_file(path: str | Path, what: str = "file") -> object:
 
 @functools.lru_cache(maxsize=64)
 def _parsed(text: str) -> object:
-    """``text`` parsed, once per distinct text: a batch of runs reads the same parameter files for every
-    case, and parsing them was a third of a 20 s case's CPU time (measured, cProfile); callers get a
-    deep copy, so none sees another's changes."""
+    """Return ``text`` parsed, once per distinct text.
+
+    A batch of runs reads the same parameter files for every case, and parsing them was a third of a 20 s
+    case's CPU time (measured, cProfile); callers get a deep copy, so none sees another's changes.
+    """
     return yaml.load(text, Loader=_Loader)
 
 

@@ -31,13 +31,16 @@ def sample_stamp_ns(k: int, period: float) -> int:
 
 
 def sample_index(t_ns: int, period: float) -> int:
-    """k of the sample stamped ``t_ns`` [ns] (inverse of :func:`sample_stamp_ns`)."""
+    """Return k of the sample stamped ``t_ns`` [ns] (inverse of :func:`sample_stamp_ns`)."""
     return round(t_ns / (period * 1e9))
 
 
 def sample_at(t: float, period: float) -> int:
-    """The first sample k with t_k ≥ t (to round-off): the sample from which a change at time ``t`` [s]
-    acts. A plate event at t is applied when the plant is advanced from this sample on."""
+    """Return the first sample k with t_k ≥ t (to round-off).
+
+    It is the sample from which a change at time ``t`` [s] acts. A plate event at t is applied when the
+    plant is advanced from this sample on.
+    """
     return math.ceil(t / period - ROUND_OFF_PERIODS)
 
 

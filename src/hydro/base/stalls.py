@@ -39,9 +39,11 @@ class StallEvent:
 
     @property
     def end_ns(self) -> int:
+        """The moment the stall ended [ns] (CLOCK_MONOTONIC)."""
         return self.start_ns + round(self.duration_ms * 1e6)
 
     def line(self) -> str:
+        """Return the event as the ``[hydro-stall]`` log line :func:`parse_events` reads back."""
         return (
             f"{STALL_TAG} kind={self.kind} start_ns={self.start_ns} duration_ms={self.duration_ms:.3f} "
             f"detail={self.detail}"

@@ -18,9 +18,12 @@ QUANTILES = (("p50", 50), ("p90", 90), ("p99", 99), ("max", 100))
 
 
 def step_timing(steps: Sequence[int], wall_ns: Sequence[int], period: float) -> dict[str, Any]:
-    """Sample indices ``steps`` (ascending) first published at monotonic ``wall_ns`` → the real-time
-    factor between the first and the last of them and the wall time per control period [ms] (a gap of
-    several samples counts as that many periods)."""
+    """Return the real-time factor and the wall time per control period [ms] of timed samples.
+
+    Sample indices ``steps`` (ascending) first published at monotonic ``wall_ns`` → the real-time factor
+    between the first and the last of them and the wall time per control period [ms] (a gap of several
+    samples counts as that many periods).
+    """
     k = np.asarray(steps, dtype=float)
     wall = np.asarray(wall_ns, dtype=float)
     if k.shape != wall.shape or k.size < 3:
@@ -37,8 +40,10 @@ def step_timing(steps: Sequence[int], wall_ns: Sequence[int], period: float) -> 
 
 
 def timing_values(timing: dict[str, Any]) -> dict[str, object]:
-    """:func:`step_timing` as flat key/values (``wall_per_period_ms_p50`` …), as the driver reports it on
-    ``diagnostics``; :func:`timing_from_values` reads it back."""
+    """Return :func:`step_timing` as flat key/values (``wall_per_period_ms_p50`` …).
+
+    That is how the driver reports it on ``diagnostics``; :func:`timing_from_values` reads it back.
+    """
     values: dict[str, object] = {}
     for key, value in timing.items():
         if isinstance(value, dict):
@@ -61,8 +66,10 @@ STEP_TIMES_HEADER = "k,monotonic_ns"
 
 
 def write_step_times(path: Path, stepped: Iterable[tuple[int, int]]) -> None:
-    """(sample k, monotonic ns) rows as the CSV a driver's ``step_times_file`` is: written whole, then
-    renamed, so a reader never sees half a file."""
+    """Write (sample k, monotonic ns) rows as the CSV a driver's ``step_times_file`` is.
+
+    The file is written whole, then renamed, so a reader never sees half a file.
+    """
     part = path.with_name(path.name + ".part")
     with open(part, "w") as out:
         out.write(STEP_TIMES_HEADER + "\n")
@@ -85,10 +92,13 @@ def steal_windows(
     stat: Sequence[tuple[int, int, int]],
     window_s: float = 0.2,
 ) -> list[tuple[float, float]]:
-    """The host's steal against the graph's pace, window by window: ``stat`` = (monotonic ns, steal jiffies,
-    total jiffies) samples of ``/proc/stat`` taken while samples ``steps`` went out at ``wall_ns`` (the same
-    clock) → per window of at least ``window_s`` between two stat samples, (steal [% of all CPU time], wall
-    time per control period [ms]). Windows with fewer than two timed samples or no CPU time are left out."""
+    """Return the host's steal against the graph's pace, window by window.
+
+    ``stat`` = (monotonic ns, steal jiffies, total jiffies) samples of ``/proc/stat`` taken while samples
+    ``steps`` went out at ``wall_ns`` (the same clock) → per window of at least ``window_s`` between two
+    stat samples, (steal [% of all CPU time], wall time per control period [ms]). Windows with fewer than
+    two timed samples or no CPU time are left out.
+    """
     k = np.asarray(steps, dtype=np.int64)
     wall = np.asarray(wall_ns, dtype=np.int64)
     if k.shape != wall.shape:
@@ -112,9 +122,12 @@ def steal_windows(
 
 
 def steal_model(windows: Sequence[tuple[float, float]], period: float) -> dict[str, Any]:
-    """Least-squares line through (steal %, wall per period ms) windows (:func:`steal_windows`): the wall
-    time per period at no steal (extrapolated where no window had none), what each % of steal adds, and the
-    steal above which the graph falls below real time (``None`` when steal does not slow it)."""
+    """Fit a least-squares line through (steal %, wall per period ms) windows (:func:`steal_windows`).
+
+    Returned are the wall time per period at no steal (extrapolated where no window had none), what each %
+    of steal adds, and the steal above which the graph falls below real time (``None`` when steal does not
+    slow it).
+    """
     if len(windows) < 3:
         raise ValueError(f"need at least 3 windows, got {len(windows)}")
     steal, per_period = (np.array(v, dtype=float) for v in zip(*windows, strict=True))
@@ -154,7 +167,10 @@ def cpu_times(cpu: int | None = None) -> tuple[int, int]:
 
 
 def steal_percent(before: tuple[int, int], after: tuple[int, int]) -> float:
-    """Share of CPU time the hypervisor gave to other guests meanwhile [%]: on a shared host this, not the
-    load average, is what makes the same graph run at different speeds from one minute to the next."""
+    """Return the share of CPU time the hypervisor gave to other guests meanwhile [%].
+
+    On a shared host this, not the load average, is what makes the same graph run at different speeds from
+    one minute to the next.
+    """
     total = after[1] - before[1]
     return round(100.0 * (after[0] - before[0]) / total, 1) if total > 0 else 0.0
