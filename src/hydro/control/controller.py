@@ -82,8 +82,10 @@ def controller_tick_logged(
     out: np.ndarray,
     log_row: np.ndarray,
 ) -> None:
-    """:func:`controller_tick`, then the period's inputs, outputs and law state into ``log_row``
-    (blocks of :data:`LOG_FIELDS`)."""
+    """Run :func:`controller_tick`, then log the period's inputs, outputs and law state.
+
+    They go into ``log_row`` (blocks of :data:`LOG_FIELDS`).
+    """
     controller_tick(laws, config, state, t, dt, q, q_d, qd_d, qdd_d, out)
     n = laws.shape[0]
     for j in range(n):
@@ -97,8 +99,11 @@ def controller_tick_logged(
 
 
 class KernelArrays(NamedTuple):
-    """The arrays of :class:`JointControllers` that :func:`controller_tick` and the fused loops
-    (:mod:`hydro.loops.position`, :mod:`hydro.loops.force`) read and write, in their argument order."""
+    """The arrays of :class:`JointControllers` that the compiled ticks read and write.
+
+    Read and written by :func:`controller_tick` and the fused loops (:mod:`hydro.loops.position`,
+    :mod:`hydro.loops.force`), in their argument order.
+    """
 
     law_ids: np.ndarray  #: (joints,) int64: each joint's law (:func:`hydro.control.gains.law_id`)
     config: np.ndarray  #: (joints, N_CONFIG): gains, encoder resolution, velocity window
@@ -191,8 +196,10 @@ class JointControllers:
         qdd_d: np.ndarray,
         log_row: np.ndarray,
     ) -> np.ndarray:
-        """:meth:`step` that also fills ``log_row`` (blocks of :data:`LOG_FIELDS`) and returns u as a view
-        of the internal output (valid until the next step) — the runner's fast path."""
+        """Run :meth:`step`, also filling ``log_row`` (blocks of :data:`LOG_FIELDS`): the runner's fast path.
+
+        Returns u as a view of the internal output (valid until the next step).
+        """
         f = np.float64
         controller_tick_logged(
             self._law_ids, self._config, self.state, float(t), self.dt,
@@ -204,10 +211,13 @@ class JointControllers:
 
     @contextmanager
     def trial(self) -> Iterator[None]:
-        """Steps inside run as usual and are then undone: the state (integrals, augmentations, velocity
-        history) is as before on leaving. The joint controllers' answer while the driver applies no command
-        yet (``hydro.safety.hold.Freeze.held_unpowered``): the voltages a step would give now, with nothing
-        integrated against an arm that cannot move."""
+        """Run steps inside as usual, then undo them.
+
+        The state (integrals, augmentations, velocity history) is as before on leaving. The joint
+        controllers' answer while the driver applies no command yet
+        (``hydro.safety.hold.Freeze.held_unpowered``): the voltages a step would give now, with nothing
+        integrated against an arm that cannot move.
+        """
         kept = self.snapshot()
         try:
             yield
@@ -230,9 +240,11 @@ class JointControllers:
 
     @property
     def kernel_arrays(self) -> KernelArrays:
-        """The live arrays a compiled loop ticks the controllers with (no copies: the loop advances
-        ``state`` and writes ``out`` in place; the others it only reads). Read-only as attributes: a reset
-        replaces ``state``, so take them afresh for every run."""
+        """The live arrays a compiled loop ticks the controllers with.
+
+        No copies: the loop advances ``state`` and writes ``out`` in place; the others it only reads.
+        Read-only as attributes: a reset replaces ``state``, so take them afresh for every run.
+        """
         return KernelArrays(self._law_ids, self._config, self.state, self._out)
 
     @property

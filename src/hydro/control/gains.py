@@ -140,8 +140,10 @@ def valve_range() -> float:
 def load_gains(
     gain_set: str = "simulation", path: str | Path | None = None, u_max: float | None = None
 ) -> Gains:
-    """Gains of ``gain_set`` from ``path``: "simulation", "experiment" (joint 2, thesis), "waist" and
-    "extension" (joints 1 and 3, assumed).
+    """Return the gains of ``gain_set`` from ``path``.
+
+    The sets are "simulation", "experiment" (joint 2, thesis), "waist" and "extension" (joints 1 and 3,
+    assumed).
 
     ``path`` defaults to the packaged gains.yaml. The output saturation ``u_sat`` is the valves' input
     range ``u_max`` [V] (default: the packaged plant's ``valve.u_max``); a set may not give it itself.

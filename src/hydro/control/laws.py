@@ -121,7 +121,7 @@ def braking_acceleration(theta_dot_d: float, theta_ddot_d: float) -> float:
 def _modified_alpha_u(
     g: np.ndarray, s: np.ndarray, e: float, theta_dot: float, theta_dot_d: float, dt: float
 ) -> float:
-    """u of (4.8)+(4.9) (integral updated in ``s``), before any augmentation and saturation."""
+    """Return u of (4.8)+(4.9) (integral updated in ``s``), before any augmentation and saturation."""
     alpha = alpha_of_setpoint_velocity(g[G_ALPHA_MAX], g[G_GAMMA], g[G_THETA_DOT_MAX], theta_dot_d)
     f = rate_factor(alpha, theta_dot_d - theta_dot)
     s[S_FACTOR] = f
@@ -139,7 +139,7 @@ def _npi_u(
     theta_ddot_d: float,
     dt: float,
 ) -> float:
-    """u of the NPI controller, (4.9)-(4.13), before saturation."""
+    """Return u of the NPI controller, (4.9)-(4.13), before saturation."""
     k_p = g[G_K_P]
     k_i = g[G_K_I]
     alpha = alpha_of_setpoint_velocity(g[G_ALPHA_MAX], g[G_GAMMA], g[G_THETA_DOT_MAX], theta_dot_d)

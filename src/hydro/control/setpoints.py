@@ -45,6 +45,7 @@ class Benchmark:
 
     @property
     def duration(self) -> float:
+        """The time of the last sample [s]."""
         return float(self.t[-1])
 
 
