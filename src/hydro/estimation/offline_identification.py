@@ -31,23 +31,16 @@ def identify_environment(
 ) -> EnvironmentEstimate:
     """(5.21) and (5.22) from the two steady-state forces.
 
-    Parameters
-    ----------
-    f_2:
-        Steady-state force of step (i), f_r = 0, reference at ``x_ei`` [N].
-    f_total:
-        Steady-state force f_1 + f_2 of step (ii), set-point ``f_r`` [N].
-    f_r:
-        Force set-point of step (ii) [N], > 0.
-    x_ei:
-        The reference of both steps, the initial guess of the plate location [m].
-    target_stiffness:
-        K of the target impedance along the force axis [N/m].
+    Args:
+        f_2: Steady-state force of step (i), f_r = 0, reference at ``x_ei`` [N].
+        f_total: Steady-state force f_1 + f_2 of step (ii), set-point ``f_r`` [N].
+        f_r: Force set-point of step (ii) [N], > 0.
+        x_ei: The reference of both steps, the initial guess of the plate location [m].
+        target_stiffness: K of the target impedance along the force axis [N/m].
 
-    Raises
-    ------
-    ValueError
-        When the forces cannot come from a spring in contact (no contact in step (i), f_1 outside (0, f_r)).
+    Raises:
+        ValueError: When the forces cannot come from a spring in contact (no contact in step (i), f_1
+            outside (0, f_r)).
     """
     for name, value in (("f_2", f_2), ("f_total", f_total), ("f_r", f_r), ("x_ei", x_ei)):
         if not math.isfinite(value):
