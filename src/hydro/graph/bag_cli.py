@@ -13,6 +13,7 @@ from typing import Any
 
 
 def register(commands: Any, groups: dict[str, Any]) -> None:
+    """Add ``hydro bag repair`` to the command line's ``commands``."""
     bag = commands.add_parser("bag", help="rosbag2 bags: repair").add_subparsers(
         dest="subcommand", required=True
     )
@@ -29,6 +30,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
 
 
 def run_repair(args: argparse.Namespace) -> int:
+    """Repair the bag ``args.bag`` and print what was done (as JSON with ``--json``); return 0."""
     from hydro.bag import repair_bag
 
     result = repair_bag(args.bag, keep_damaged=not args.discard_damaged)

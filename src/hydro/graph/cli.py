@@ -1,5 +1,7 @@
-"""``hydro graph params`` and ``hydro conformance``: the nodes' parameter files and command lines for
-bring-up, the driver conformance checks against any command (the graph's benchmarks: :mod:`hydro.bench.cli`).
+"""``hydro graph params`` and ``hydro conformance`` (the graph's benchmarks: :mod:`hydro.bench.cli`).
+
+``hydro graph params`` writes the nodes' parameter files and command lines for bring-up;
+``hydro conformance`` runs the driver conformance checks against any command.
 
 The graph modules are imported when the command runs (``hydro --help`` imports every command module; a
 measured start-up cost of 1.0 s for the graph bench with rosbags and the graph runner, median of 5 on the
@@ -14,6 +16,7 @@ from typing import Any
 
 
 def register(commands: Any, groups: dict[str, Any]) -> None:
+    """Add ``hydro graph params`` (to the ``graph`` group) and ``hydro conformance`` to the command line."""
     params = groups["graph"].add_parser(
         "params", help="one --params-file per node (keyed /**) and each node's ros2 run line"
     )
@@ -48,6 +51,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
 
 
 def run_params(args: argparse.Namespace) -> int:
+    """Write one parameter file per node and print each node's command lines (or JSON); return 0."""
     import json
 
     from hydro.graph.params import bring_up_nodes, write_params
@@ -71,6 +75,7 @@ def run_params(args: argparse.Namespace) -> int:
 
 
 def run_conformance_command(args: argparse.Namespace) -> int:
+    """Run the driver conformance checks and print each; return 1 if one failed or none ran, else 0."""
     import json
 
     from hydro.graph.conformance import run_conformance

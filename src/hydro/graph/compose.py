@@ -67,10 +67,12 @@ def middleware_priority(realtime_priority: int) -> int:
 
 
 def off_chain_middleware_priority(chain_priority: int, own_priority: int = 0) -> int:
-    """The ``middleware_priority`` of a process off the chain (recorder, task, the external driver's watch)
-    running at ``own_priority`` (0: normal) beside a chain at ``chain_priority``: :data:`MIDDLEWARE_ABOVE`
-    above itself, above every normal thread of the machine (so a loaded machine does not drop it from the
-    graph), and never at or above the chain (0 with the chain at normal scheduling).
+    """Return the ``middleware_priority`` of a process off the chain.
+
+    The process (recorder, task, the external driver's watch) runs at ``own_priority`` (0: normal) beside a
+    chain at ``chain_priority``; its middleware goes :data:`MIDDLEWARE_ABOVE` above itself, above every
+    normal thread of the machine (so a loaded machine does not drop it from the graph), and never at or
+    above the chain (0 with the chain at normal scheduling).
 
     Issue 23: with every recorder's middleware at the chain's + 5 (25), a 10-minute healthy realtime run
     beside other graphs tripped the watchdog 477 times, the longest command gap 15.96 s, and the CPU in the
@@ -140,9 +142,11 @@ def subscribed(executable: str) -> tuple[str, ...]:
 
 
 def kept_readers(nodes: Iterable[NodeSpec]) -> dict[str, int]:
-    """The readers the graph ``nodes`` keep while they run, by topic (remaps applied): what a start gate
-    counts — a reader a node drops after its first sample (:data:`_AT_START_ONLY`) is not there for a
-    restarted driver."""
+    """Return the readers the graph ``nodes`` keep while they run, by topic (remaps applied).
+
+    They are what a start gate counts — a reader a node drops after its first sample
+    (:data:`_AT_START_ONLY`) is not there for a restarted driver.
+    """
     counts: dict[str, int] = {}
     for node in nodes:
         remap = dict(node.remaps)
@@ -158,9 +162,10 @@ def kept_readers(nodes: Iterable[NodeSpec]) -> dict[str, int]:
 
 
 def start_gate(nodes: list[NodeSpec], mode: str, recorder: bool = True) -> list[str]:
-    """The driver's ``start_gate`` for the graph ``nodes``: every topic they publish per sample with the
-    number of the readers the graph keeps on it (the nodes', remaps applied, plus the recorder's:
-    :func:`kept_readers`), as 'topic=count'.
+    """Return the driver's ``start_gate`` for the graph ``nodes``.
+
+    Every topic they publish per sample with the number of the readers the graph keeps on it (the nodes',
+    remaps applied, plus the recorder's: :func:`kept_readers`), as 'topic=count'.
 
     Without it the first samples of a topic whose recorder subscription is not matched yet would be
     missing from the bag (the driver otherwise waits only for the subscribers of ``joint_states``). A reader
@@ -198,8 +203,10 @@ def _plain(value: object) -> ParamValue:
 def graph_for(
     scenario: Scenario, mode: str = "lockstep", realtime_priority: int = REALTIME_PRIORITY
 ) -> list[NodeSpec]:
-    """The node processes (with parameters and remaps) that run ``scenario`` in clock ``mode``, each at
-    SCHED_FIFO ``realtime_priority`` once started (0: the normal scheduler)."""
+    """Return the node processes (with parameters and remaps) that run ``scenario`` in clock ``mode``.
+
+    Each runs at SCHED_FIFO ``realtime_priority`` once started (0: the normal scheduler).
+    """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     if not 0 <= realtime_priority <= 99:

@@ -1,5 +1,6 @@
-"""``hydro conformance --driver "COMMAND LINE" [--lockstep] [--json]``: the driver conformance checks against
-any command that starts a driver (an installed executable, a script, a container wrapper).
+"""``hydro conformance --driver "COMMAND LINE" [--lockstep] [--json]``: the driver conformance checks.
+
+They run against any command that starts a driver (an installed executable, a script, a container wrapper).
 
 The checks are the conformance tests of this repository (``tests/ros/test_driver_conformance.py``,
 ``test_driver_force_limit.py``, and ``test_driver_lockstep.py`` with ``--lockstep``), which check only what
@@ -29,6 +30,8 @@ LOCKSTEP_MODULES = ("test_driver_lockstep.py",)
 
 @dataclass(frozen=True)
 class Check:
+    """One conformance check's result: its name, outcome, the figures it recorded and a failure's reason."""
+
     name: str
     outcome: str  #: passed | failed | skipped
     figures: dict[str, str] = field(default_factory=dict)
@@ -36,9 +39,11 @@ class Check:
 
     @property
     def passed(self) -> bool:
+        """Whether the check passed."""
         return self.outcome == "passed"
 
     def as_dict(self) -> dict[str, object]:
+        """Return the check as one flat JSON entry: name, outcome, figures and any message."""
         return {"check": self.name, "passed": self.passed, "outcome": self.outcome, **self.figures,
                 **({"message": self.message} if self.message else {})}  # fmt: skip
 

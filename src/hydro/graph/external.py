@@ -86,8 +86,10 @@ def controller_nodes(
 
 
 def watch_node(duration: float, timeout: float, report: Path, nodes: Sequence[NodeSpec]) -> NodeSpec:
-    """The watch of a graph of ``nodes`` (and a recorder): it asks for the driver once every node that
-    reads ``joint_states`` is up."""
+    """Return the watch of a graph of ``nodes`` (and a recorder).
+
+    It asks for the driver once every node that reads ``joint_states`` is up.
+    """
     readers = sum(topics.JOINT_STATES in subscribed(n.executable) for n in nodes) + 2  # + recorder, itself
     middleware = off_chain_middleware_priority(graph_chain_priority(nodes))  # below the chain
     return NodeSpec("hydro_bringup", "driver_watch", WATCH_NAME, {
@@ -117,8 +119,10 @@ RECORDER_PARAMETERS: dict[str, object] = {"expect": recorder_expects(), "nice_mi
 
 @dataclass(frozen=True)
 class DriverReport:
-    """What the watch saw: ``state`` starting (the controllers) | waiting (for the driver) | running | done |
-    timeout, the first sample, the driver."""
+    """What the watch saw: its state, the first sample, the driver.
+
+    ``state`` is starting (the controllers) | waiting (for the driver) | running | done | timeout.
+    """
 
     state: str
     first_stamp_ns: int | None = None
@@ -147,8 +151,11 @@ def read_report(path: Path) -> DriverReport:
 
 
 class DriverWait:
-    """The runner's side of the wait: one line while waiting (every :data:`NOTICE_PERIOD_S`), one when the
-    driver is found; :meth:`poll` is the report, a TimeoutError (one line) when the watch gave up."""
+    """The runner's side of the wait for an external driver.
+
+    One line while waiting (every :data:`NOTICE_PERIOD_S`), one when the driver is found; :meth:`poll` is
+    the report, a TimeoutError (one line) when the watch gave up.
+    """
 
     def __init__(self, report: Path, where: str, timeout: float, say: Callable[[str], None]) -> None:
         self.report, self.where, self.timeout, self.say = report, where, timeout, say
@@ -158,6 +165,7 @@ class DriverWait:
         self._asked = False
 
     def poll(self) -> DriverReport:
+        """Return the watch's report, saying what changed; raise TimeoutError when the watch gave up."""
         report = read_report(self.report)
         now = time.monotonic()
         if report.state == "starting" and now - self._noticed >= NOTICE_PERIOD_S:

@@ -30,6 +30,8 @@ RECORDER = NodeSpec("hydro_bringup", "recorder", "recorder", dict(external.RECOR
 
 @dataclass(frozen=True)
 class NodeLine:
+    """A node's parameter file and the command lines that start it with it."""
+
     name: str
     params_file: Path
     ros2_run: str  #: ``ros2 run …`` on a ROS 2 install

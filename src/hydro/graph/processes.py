@@ -46,8 +46,11 @@ DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
 
 def dds_profile() -> Path | None:
-    """hydro's Fast DDS participant profile (``hydro_bringup/config/fastdds.xml``: a dead process is
-    dropped from the graph 2 s after it stops announcing itself, not 20 s), or None if not installed."""
+    """Return the path of hydro's Fast DDS participant profile, or None if not installed.
+
+    The profile is ``hydro_bringup/config/fastdds.xml``: a dead process is dropped from the graph 2 s after
+    it stops announcing itself, not 20 s.
+    """
     try:
         path = package_prefix("hydro_bringup") / "share/hydro_bringup/config/fastdds.xml"
     except NotInstalledError:
@@ -66,6 +69,7 @@ def dds_environment(env: Mapping[str, str]) -> dict[str, str]:
 
 
 def executable_path(package: str, executable: str) -> Path:
+    """Return the installed ``executable`` of ``package``; NotInstalledError if it is not there."""
     path = package_prefix(package) / "lib" / package / executable
     if not (path.is_file() and os.access(path, os.X_OK)):
         raise NotInstalledError(f"no executable {executable!r} in package {package!r} (looked at {path})")
@@ -97,14 +101,17 @@ class NodeSpec:
         return args
 
     def parameter_file(self) -> dict[str, Any]:
-        """The node's ``--params-file``, keyed ``/**`` so that it applies under any name and namespace (one
-        file per node: a key by bare node name matches only a node in the root namespace)."""
+        """Return the node's ``--params-file``, keyed ``/**`` so that it applies under any name and namespace.
+
+        One file per node: a key by bare node name matches only a node in the root namespace.
+        """
         parameters = dict(self.parameters)
         if self.use_sim_time:
             parameters["use_sim_time"] = True
         return {"/**": {"ros__parameters": _plain(parameters)}}
 
     def argv(self, params_dir: Path) -> list[str]:
+        """Return the node's command line, writing its parameter file into ``params_dir`` if it has one."""
         path = None
         if self.parameters or self.use_sim_time:
             path = params_dir / f"{self.name}.yaml"
@@ -120,6 +127,7 @@ class ComposedSpec:
     members: tuple[NodeSpec, ...]
 
     def argv(self, params_dir: Path) -> list[str]:
+        """Return the process's command line, writing the members' parameter file into ``params_dir``."""
         argv = [str(executable_path("hydro_bringup", "composed"))]
         argv += [f"{m.package}/{m.executable}" for m in self.members]
         argv += ["--ros-args"]
@@ -184,6 +192,7 @@ class Graph:
         self.stop()
 
     def start(self) -> None:
+        """Start every node in a session of its own, logging to ``<log_dir>/<name>.log``."""
         self._params_dir.mkdir(parents=True, exist_ok=True)
         for spec in self.nodes:
             if spec.name in self.processes:
@@ -216,9 +225,11 @@ class Graph:
         return {name: p.returncode for name, p in self.processes.items() if p.poll() is not None}
 
     def stop_node(self, name: str, timeout: float = 15.0) -> int:
-        """SIGINT node ``name``; SIGTERM after ``timeout`` [s], SIGKILL after another. A stopping node hands
-        over what it published for at most ``FLUSH_TIMEOUT_S`` = 10 s (hydro_bringup.spinning), so the
-        default leaves it that and more."""
+        """SIGINT node ``name``; SIGTERM after ``timeout`` [s], SIGKILL after another.
+
+        A stopping node hands over what it published for at most ``FLUSH_TIMEOUT_S`` = 10 s
+        (hydro_bringup.spinning), so the default leaves it that and more.
+        """
         return _stop(self.processes[name], timeout)
 
     def stop(
@@ -249,6 +260,7 @@ class Graph:
         return codes
 
     def log_text(self, name: str) -> str:
+        """Return the log of node ``name`` so far ("" if it has none)."""
         path = self.log_dir / f"{name}.log"
         return path.read_text(errors="replace") if path.exists() else ""
 

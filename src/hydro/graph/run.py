@@ -58,9 +58,12 @@ def live_address(text: str) -> tuple[str, int]:
 
 
 def robot_state_node(scenario: Scenario, nodes: list[NodeSpec]) -> NodeSpec:
-    """The node that turns ``joint_states`` into ``tf`` and publishes the URDF (hydro_bringup robot_state):
-    the scenario's plant file and start plate; at normal scheduling, its middleware off the chain of
-    ``nodes`` (:func:`hydro.graph.compose.off_chain_middleware_priority`) like the recorder's."""
+    """Return the node that turns ``joint_states`` into ``tf`` and publishes the URDF.
+
+    It is hydro_bringup robot_state with the scenario's plant file and start plate; at normal scheduling,
+    its middleware off the chain of ``nodes`` (:func:`hydro.graph.compose.off_chain_middleware_priority`)
+    like the recorder's.
+    """
     w = resolve(scenario)
     plant_file = "" if w.plant_file is None else str(w.plant_file)
     middleware = off_chain_middleware_priority(graph_chain_priority(nodes))
@@ -77,6 +80,8 @@ def live_node(address: str) -> NodeSpec:
 
 @dataclass(frozen=True)
 class GraphRun:
+    """What a graph run produced: its bag, the nodes' exit codes, wall and simulated time, the logs."""
+
     bag: Path
     exit_codes: dict[str, int]
     wall_s: float
@@ -91,10 +96,12 @@ class GraphRun:
 
     @property
     def real_time_factor(self) -> float:
+        """The simulated time per wall time (nan when no wall time passed)."""
         return self.simulated_s / self.wall_s if self.wall_s > 0 else float("nan")
 
 
 def git_commit(cwd: Path | None = None) -> str:
+    """Return the commit checked out in ``cwd`` ("unknown" when git cannot tell)."""
     try:
         out = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True, timeout=10
@@ -221,9 +228,11 @@ def run_graph(
 
 
 def in_namespace(nodes: list[NodeSpec], namespace: str, mode: str) -> tuple[NodeSpec, list[NodeSpec]]:
-    """``nodes`` (the recorder first) in ROS ``namespace``: each node's relative topics resolve inside it, the
-    lockstep ``/clock`` becomes ``<namespace>/clock`` (two graphs side by side each keep their own clock),
-    and the recorder records only its own namespace's topics."""
+    """Return ``nodes`` (the recorder first) in ROS ``namespace``.
+
+    Each node's relative topics resolve inside it, the lockstep ``/clock`` becomes ``<namespace>/clock`` (two
+    graphs side by side each keep their own clock), and the recorder records only its own namespace's topics.
+    """
     if not namespace:
         return nodes[0], nodes[1:]
     placed = []
@@ -250,8 +259,10 @@ def external_graph_nodes(
     driver_timeout: float,
     report: Path,
 ) -> tuple[NodeSpec, list[NodeSpec]]:
-    """The recorder and the nodes of the scenario's graph for an external driver, with the watch that
-    waits for it and ends the run (:mod:`hydro.graph.external`)."""
+    """Return the recorder and the nodes of the scenario's graph for an external driver.
+
+    The nodes include the watch that waits for it and ends the run (:mod:`hydro.graph.external`).
+    """
     scenario = load_scenario(scenario_path)
     priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
     nodes = external.controller_nodes(scenario, mode, priority, encoder_resolution)
@@ -269,9 +280,11 @@ def graph_nodes(
     realtime_priority: int | None = None,
     driver: dict[str, Any] | None = None,
 ) -> tuple[NodeSpec, list[NodeSpec]]:
-    """The recorder (writing ``bag``) and the nodes of the scenario's graph: the driver waits for the graph
-    to be connected and ends with the scenario; ``driver`` parameters go on top of its own (the bag's
-    custom data names every node's parameters)."""
+    """Return the recorder (writing ``bag``) and the nodes of the scenario's graph.
+
+    The driver waits for the graph to be connected and ends with the scenario; ``driver`` parameters go on
+    top of its own (the bag's custom data names every node's parameters).
+    """
     scenario = load_scenario(scenario_path)
     priority = REALTIME_PRIORITY if realtime_priority is None else realtime_priority
     nodes = graph_for(scenario, mode, priority)
@@ -341,8 +354,11 @@ def _resolved(topic: str, namespace: str) -> str:
 
 
 def missing_samples(bag: Path, n_periods: int, period: float, namespace: str = "") -> dict[str, list[int]]:
-    """Per recorded per-sample topic, the samples k of t_0 … t_{n−1} the bag lacks (only topics with a
-    gap). What the graph does with the final sample t_n is a shutdown race and is not counted."""
+    """Return, per recorded per-sample topic, the samples k of t_0 … t_{n−1} the bag lacks.
+
+    Only topics with a gap are given. What the graph does with the final sample t_n is a shutdown race and
+    is not counted.
+    """
     wanted = {_resolved(t, namespace) for t in PER_SAMPLE_TOPICS}
     stamps: dict[str, set[int]] = {}
     for m in read_bag(bag):
