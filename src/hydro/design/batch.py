@@ -61,6 +61,7 @@ class Case:
 
     @cached_property
     def key(self) -> str:
+        """The case's key in the results store (:func:`case_key` of its mapping)."""
         return case_key(self.mapping)
 
 
@@ -157,8 +158,11 @@ def _plain(value: Any) -> Any:
 
 @cache
 def fingerprint() -> str:
-    """SHA-256 over the core's source and parameter files (``src/hydro/**/*.py|yaml``) that compute a row:
-    everything but the design package's own maps, tuning, figures, reports and command line."""
+    """Return a SHA-256 over the core's source and parameter files (``src/hydro/**/*.py|yaml``).
+
+    Hashed are the files that compute a row: everything but the design package's own maps, tuning,
+    figures, reports and command line.
+    """
     root = Path(__file__).resolve().parents[1]
     skip = {"map.py", "grid.py", "tune.py", "objective.py", "figures.py", "report.py", "cli.py", "phases.py"}
     digest = hashlib.sha256(f"row format {ROW_FORMAT}".encode())
@@ -248,9 +252,11 @@ class ResultStore:
         return key in self.rows
 
     def get(self, key: str) -> Row | None:
+        """Return the stored row of ``key`` (None: not run yet)."""
         return self.rows.get(key)
 
     def put(self, row: Row) -> None:
+        """Append ``row`` to ``results.jsonl`` (fsync'd, so a crash keeps it) and keep it under its key."""
         self.folder.mkdir(parents=True, exist_ok=True)
         with self.path.open("a", encoding="utf-8") as stream:
             stream.write(json.dumps(row, sort_keys=True) + "\n")
@@ -265,8 +271,11 @@ _POOLS: dict[int, ProcessPoolExecutor] = {}
 
 
 def warm_up(mappings: Iterable[Mapping[str, Any]]) -> None:
-    """Run one control period of each scheme in ``mappings`` here, so the compiled kernels are loaded
-    (or compiled) once in this process and forked workers inherit them instead of each loading its own."""
+    """Run one control period of each scheme in ``mappings`` here, to load the compiled kernels.
+
+    So the compiled kernels are loaded (or compiled) once in this process and forked workers inherit them
+    instead of each loading its own.
+    """
     seen: set[str] = set()
     for mapping in mappings:
         scenario = scenario_api.scenario_from_mapping(mapping)
@@ -288,9 +297,11 @@ def pending(cases: Iterable[Case], out: str | Path) -> list[Case]:
 
 
 def prepare(mappings: Sequence[Mapping[str, Any]], workers: int) -> None:
-    """Make ready to run ``mappings`` locally now, not at the first case: the pool of ``workers`` processes
-    started (the compiled kernels loaded, or compiled, once here and inherited), or with one worker the
-    kernels loaded in this process."""
+    """Make ready to run ``mappings`` locally now, not at the first case.
+
+    That is the pool of ``workers`` processes started (the compiled kernels loaded, or compiled, once here
+    and inherited), or with one worker the kernels loaded in this process.
+    """
     if not mappings:
         return
     if workers <= 1:
@@ -310,9 +321,12 @@ def _pool(workers: int, mappings: list[Mapping[str, Any]]) -> ProcessPoolExecuto
 
 
 def in_pool(function: Callable[[Any], Any], items: Sequence[Any], workers: int = 2) -> list[Any]:
-    """``[function(item) for item in items]``, spread over the local pool of ``workers`` processes (the one
-    the cases run in; here when ``workers`` is 1). ``function`` must be a module-level function and the
-    items picklable. For work other than cases: a map's figures are drawn by the same processes."""
+    """Return ``[function(item) for item in items]``, spread over the local pool of ``workers`` processes.
+
+    The pool is the one the cases run in (here when ``workers`` is 1). ``function`` must be a module-level
+    function and the items picklable. For work other than cases: a map's figures are drawn by the same
+    processes.
+    """
     if workers <= 1 or len(items) <= 1:
         return [function(item) for item in items]
     pool = _pool(workers, [])
@@ -401,6 +415,7 @@ def run_batch(
 
 # ----------------------------------------------------------------------------------------------- table
 def metric_names(rows: Iterable[Row]) -> list[str]:
+    """Return the names of the metrics in ``rows``, each once, in the order they first appear."""
     names: list[str] = []
     for row in rows:
         for name in row.get("metrics", {}):

@@ -38,6 +38,7 @@ def _sets(parser: argparse.ArgumentParser) -> None:
 
 
 def register(commands: Any, groups: dict[str, Any]) -> None:
+    """Add ``hydro batch``, ``hydro map`` and ``hydro tune`` to the command line's ``commands``."""
     batch = commands.add_parser("batch", help="run many scenarios in parallel → one table row per case")
     batch.add_argument("scenarios", nargs="*", type=Path, help="scenario files, one case each")
     batch.add_argument("--base", type=Path, default=None, help="base scenario for --grid")
@@ -120,6 +121,7 @@ def _workers(args: argparse.Namespace) -> int:
 
 
 def batch_command(args: argparse.Namespace) -> int:
+    """Run ``hydro batch``: the cases of the files or grid, then their table in ``--out``; return 0."""
     from hydro.design import batch
 
     sets = dict(_assignments(args.set))
@@ -169,6 +171,7 @@ def _spec_args(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def map_command(args: argparse.Namespace) -> int:
+    """Run ``hydro map``: one scheme's robustness map, or every scheme's with ``--compare``; return 0."""
     from hydro.design.phases import Phases
 
     phases = Phases()
@@ -232,6 +235,7 @@ def _timing(args: argparse.Namespace, phases: Any, runs_wall: float) -> None:
 
 
 def tune_command(args: argparse.Namespace) -> int:
+    """Run ``hydro tune``: the gain search, its files, maps and figures, and the tuning report; return 0."""
     from hydro.design import figures, grid, objective, tune
     from hydro.design import map as robustness
     from hydro.design.report import tune_report

@@ -1,6 +1,8 @@
-"""Figures of the design tools: heat maps of a robustness map (one panel per start: stiffness × set-point),
-the "which scheme for which job" chart of every scheme's stable region, and force traces of tuned against
-thesis gains. Real matplotlib PNGs (Agg)."""
+"""Figures of the design tools, as real matplotlib PNGs (Agg).
+
+Heat maps of a robustness map (one panel per start: stiffness × set-point), the "which scheme for which
+job" chart of every scheme's stable region, and force traces of tuned against thesis gains.
+"""
 
 from __future__ import annotations
 
@@ -157,6 +159,7 @@ def _thesis_handles() -> list[Any]:
 
 
 def verdict_figure(result: MapResult, path: Path) -> Path:
+    """Draw the verdict of every cell of a map, the thesis's tested points marked, to ``path``; return it."""
     spec = result.spec
     fig, axes = _panels(
         result,
@@ -183,6 +186,7 @@ def verdict_figure(result: MapResult, path: Path) -> Path:
 
 
 def heatmap_figure(result: MapResult, stem: str, path: Path) -> Path:
+    """Draw the heat map ``stem`` (one of :data:`HEATMAPS`) of a map to ``path``; return it."""
     title, unit, value = HEATMAPS[stem]
     spec = result.spec
     fig, axes = _panels(result, f"{spec.modifier}: {title}")
@@ -239,8 +243,10 @@ FigureJob = tuple[Callable[..., Path], tuple[Any, ...]]
 
 
 def map_figure_jobs(result: MapResult, folder: Path) -> dict[str, FigureJob]:
-    """The figures of a map as jobs, name → (figure function, its arguments): each can be drawn in any
-    process (:func:`hydro.design.phases.timed_call`)."""
+    """Return the figures of a map as jobs, name → (figure function, its arguments).
+
+    Each can be drawn in any process (:func:`hydro.design.phases.timed_call`).
+    """
     jobs: dict[str, FigureJob] = {"verdict": (verdict_figure, (result, folder / "verdict.png"))}
     for stem in HEATMAPS:
         jobs[stem] = (heatmap_figure, (result, stem, folder / f"{stem}.png"))
@@ -255,8 +261,11 @@ def map_figures(result: MapResult, folder: Path) -> dict[str, Path]:
 def compare_figure(
     results: Sequence[MapResult], path: Path, labels: Sequence[str] | None = None, title: str | None = None
 ) -> Path:
-    """Every scheme's regulated cells on one figure: one panel per start; per scheme a band of set-point
-    rows over the stiffness axis, filled where regulated, hatched where it hunts in contact."""
+    """Draw every scheme's regulated cells on one figure.
+
+    One panel per start; per scheme a band of set-point rows over the stiffness axis, filled where
+    regulated, hatched where it hunts in contact.
+    """
     names = list(labels) if labels is not None else [r.spec.modifier for r in results]
     starts = results[0].spec.starts
     forces = results[0].spec.force
@@ -337,9 +346,12 @@ def traces_figure(traces: Sequence[tuple[str, Sequence[tuple[str, Any]]]], path:
 
 
 def _save(fig: Any, path: Path) -> Path:
-    """``fig`` as a PNG. Every figure here is laid out by constrained layout, which already keeps titles,
-    labels and outside legends in the figure: ``bbox_inches="tight"`` only trimmed a few pixels of margin
-    at the price of laying out the whole figure once more."""
+    """Save ``fig`` as a PNG.
+
+    Every figure here is laid out by constrained layout, which already keeps titles, labels and outside
+    legends in the figure: ``bbox_inches="tight"`` only trimmed a few pixels of margin at the price of
+    laying out the whole figure once more.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     plt.close(fig)

@@ -46,6 +46,8 @@ OFFLINE_DURATION_S = 30.0
 
 @dataclass(frozen=True)
 class ThesisPoint:
+    """A point the thesis tested: stiffness, set-point, start, kind, its figure and the sensor noise."""
+
     k_e: float
     f_r: float
     start: str
@@ -151,6 +153,7 @@ def parse_grid(text: str, name: str, *, log: bool) -> list[float]:
 
 
 def parse_starts(text: str) -> list[str]:
+    """Return the starts of a ``--start`` comma list; ValueError if empty or one is unknown."""
     starts = [s.strip() for s in text.split(",") if s.strip()]
     bad = [s for s in starts if s not in scenario_api.STARTS]
     if not starts or bad:
@@ -159,8 +162,10 @@ def parse_starts(text: str) -> list[str]:
 
 
 def read_parameters(path: str | Path) -> dict[str, Any]:
-    """A gains file (``hydro tune`` output: a ROS 2 parameter file) or a plain mapping → the parameter
-    block."""
+    """Return the parameter block of a gains file or of a plain mapping.
+
+    A gains file (``hydro tune`` output: a ROS 2 parameter file) or a plain mapping → the parameter block.
+    """
     file = Path(path)
     try:
         raw = yaml.safe_load(file.read_text(encoding="utf-8"))
@@ -242,12 +247,15 @@ def map_cases(spec: MapSpec) -> tuple[list[tuple[dict[str, Any], Case]], list[tu
 
 @dataclass
 class MapResult:
+    """A robustness map's outcome: its spec, every cell's row, the thesis's points and the wall time."""
+
     spec: MapSpec
     cells: list[dict[str, Any]]  #: k_e, f_r, start + the row
     thesis: list[dict[str, Any]]  #: the point + the row
     wall_s: float
 
     def cell(self, k_e: float, f_r: float, start: str) -> dict[str, Any]:
+        """Return the cell at stiffness ``k_e``, set-point ``f_r`` and ``start``; KeyError if none."""
         for c in self.cells:
             if (c["k_e"], c["f_r"], c["start"]) == (k_e, f_r, start):
                 return c

@@ -1,7 +1,8 @@
-"""``hydro map``: the robustness map of a force scheme over plate stiffness × set-point × start, run through
-the batch engine and written out (map.json, map.csv, heat maps, report.md); ``--compare``: every scheme's
-map and the "which scheme for which job" chart. What a map covers (grid, cells, the thesis's tested points)
-is :mod:`hydro.design.grid`.
+"""``hydro map``: the robustness map of a force scheme over plate stiffness × set-point × start.
+
+The map is run through the batch engine and written out (map.json, map.csv, heat maps, report.md);
+``--compare``: every scheme's map and the "which scheme for which job" chart. What a map covers (grid,
+cells, the thesis's tested points) is :mod:`hydro.design.grid`.
 
 Where the time goes (each report's "Timing" table, :mod:`hydro.design.phases`): the cases of every map
 asked for at once are run as one batch, so the workers are never idle between two maps, and the figures
@@ -89,6 +90,7 @@ def run_map(
     progress: bool = True,
     phases: Phases | None = None,
 ) -> MapResult:
+    """Return the map of ``spec``, its cases run as one batch (results store in ``store``, else ``out``)."""
     (result,) = run_maps(
         [spec], store or out, workers=workers, scheduler=scheduler, progress=progress, phases=phases
     )

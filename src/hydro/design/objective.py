@@ -1,5 +1,6 @@
-"""What ``hydro tune`` minimises: the search space, the objective and its hard constraints, and what a
-tuning run is and returns (:class:`TuneSpec`, :class:`TuneResult`). The search itself is
+"""What ``hydro tune`` minimises: the search space, the objective and its hard constraints.
+
+Also what a tuning run is and returns (:class:`TuneSpec`, :class:`TuneResult`). The search itself is
 :mod:`hydro.design.tune`; :mod:`hydro.design.report` reads these to write the tuning report.
 
 Search space: the gains of the scheme that carry ``tune`` bounds in ``modifiers.yaml`` (log or linear, each
@@ -45,6 +46,8 @@ DEFAULT_POINTS = 4
 
 @dataclass(frozen=True)
 class Bound:
+    """A searched gain: its name, bounds, whether log-scaled, and the reason given for the bounds."""
+
     name: str
     low: float
     high: float
@@ -68,11 +71,14 @@ def bounds(modifier: str) -> list[Bound]:
 
 
 def force_limit_default() -> float:
+    """Return the driver's safety stop force [N], the default ``--force-limit``."""
     return float(SafetyConfig().force_limit)
 
 
 @dataclass(frozen=True)
 class TuneSpec:
+    """What a tuning run searches: scheme, cases (stiffness × start × force), trials, seed, objective."""
+
     modifier: str
     stiffness: tuple[float, ...]
     starts: tuple[str, ...]
@@ -85,6 +91,7 @@ class TuneSpec:
     sets: Mapping[str, Any] = field(default_factory=dict)
 
     def map_spec(self, parameters: Mapping[str, Any]) -> MapSpec:
+        """Return the map of the tuning cases with gains ``parameters`` (no thesis points)."""
         return MapSpec(
             self.modifier,
             self.stiffness,
@@ -116,6 +123,7 @@ def make_spec(
     duration: float = 20.0,
     sets: Sequence[tuple[str, Any]] = (),
 ) -> TuneSpec:
+    """Return the :class:`TuneSpec` of the command-line values, each checked (ValueError if one is bad)."""
     bounds(modifier)
     if trials < 1:
         raise ValueError(f"--trials must be >= 1, got {trials}")
@@ -186,6 +194,8 @@ def score(rows: Sequence[Row], spec: TuneSpec) -> tuple[float, list[str]]:
 # ------------------------------------------------------------------------------------------------ search
 @dataclass
 class Trial:
+    """One trial of the search: its gains, objective value, broken constraints and worst case."""
+
     number: int
     parameters: dict[str, float]
     value: float
@@ -195,6 +205,8 @@ class Trial:
 
 @dataclass
 class TuneResult:
+    """What a tuning run returns: thesis and best gains, every trial, and their cases' rows."""
+
     spec: TuneSpec
     thesis: dict[str, float]
     best: dict[str, float]
@@ -207,6 +219,7 @@ class TuneResult:
 
     @property
     def best_trial(self) -> Trial:
+        """The trial with the lowest objective value (the first of equal ones)."""
         return min(self.trials, key=lambda t: (t.value, t.number))
 
 
@@ -236,6 +249,7 @@ def seed_trials(modifier: str) -> list[tuple[str, dict[str, float]]]:
 
 
 def thesis_gains(modifier: str) -> dict[str, float]:
+    """Return the thesis's values (the defaults) of the searched gains of ``modifier``."""
     defaults = default_parameters(modifier)
     return {b.name: float(defaults[b.name]) for b in bounds(modifier)}
 
@@ -244,7 +258,10 @@ THESIS_STIFFNESSES = (7_000.0, 70_000.0, 140_000.0)
 
 
 def check_stiffness(stiffness: Sequence[float]) -> tuple[float, ...]:
-    """Where tuned and thesis gains are checked after the search: the range's ends and the thesis's
-    simulation stiffnesses inside it (the issue's acceptance: 7 000, 70 000 and 140 000 N/m)."""
+    """Return the stiffnesses where tuned and thesis gains are checked after the search.
+
+    They are the range's ends and the thesis's simulation stiffnesses inside it (the issue's acceptance:
+    7 000, 70 000 and 140 000 N/m).
+    """
     lo, hi = min(stiffness), max(stiffness)
     return tuple(sorted({lo, hi, *(k for k in THESIS_STIFFNESSES if lo <= k <= hi)}))

@@ -21,6 +21,8 @@ from hydro.base.timing import cpu_times, steal_percent
 
 @dataclass
 class Phase:
+    """One timed phase of a command: its name, wall time and CPU time here and in workers [s]."""
+
     name: str
     wall_s: float = 0.0
     cpu_s: float = 0.0  #: this process
@@ -46,6 +48,7 @@ class Phases:
 
     @contextlib.contextmanager
     def __call__(self, name: str) -> Iterator[Phase]:
+        """Time the phase ``name`` (wall and CPU time here) while the block runs, then keep it."""
         phase = Phase(name)
         wall, cpu = time.perf_counter(), time.process_time()
         try:
@@ -83,8 +86,10 @@ class Phases:
 
 
 def timed_call(job: tuple[Callable[..., Any], tuple[Any, ...]]) -> tuple[Any, float]:
-    """``function(*args)`` of ``job`` → (its value, the CPU time it took in this process) — a module-level
-    function, so a worker process can be handed it."""
+    """Return ``function(*args)`` of ``job`` → (its value, the CPU time it took in this process).
+
+    A module-level function, so a worker process can be handed it.
+    """
     function, args = job
     cpu = time.process_time()
     value = function(*args)

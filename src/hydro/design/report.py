@@ -52,6 +52,7 @@ VERDICT_RULES = "\n".join(
 
 
 def fmt(value: Any, digits: int = 3) -> str:
+    """Return ``value`` for a table: a float to ``digits`` significant digits, None as "—"."""
     if value is None:
         return "—"
     if isinstance(value, float):
@@ -60,10 +61,12 @@ def fmt(value: Any, digits: int = 3) -> str:
 
 
 def k_text(k_e: float) -> str:
+    """Return a stiffness [N/m] as a whole number with spaces between thousands."""
     return f"{k_e:,.0f}".replace(",", " ")
 
 
 def intervals_text(intervals: Sequence[tuple[float, float]]) -> str:
+    """Return stiffness intervals as "lo–hi" ranges (one value when lo = hi), "none" when there are none."""
     if not intervals:
         return "none"
     return ", ".join(k_text(a) if a == b else f"{k_text(a)}–{k_text(b)}" for a, b in intervals)
@@ -82,12 +85,14 @@ def base_text(path: Path) -> str:
 
 
 def parameters_text(parameters: Mapping[str, Any]) -> str:
+    """Return the gains of a map as the report names them (none given: the thesis's defaults)."""
     if not parameters:
         return "the thesis's (defaults of `src/hydro/modifiers/modifiers.yaml`)"
     return ", ".join(f"{k} = {fmt(v, 4)}" for k, v in parameters.items()) + " (others: the defaults)"
 
 
 def stable_region_lines(result: MapResult) -> list[str]:
+    """Return the report's stable region: regulated cells, and a table of intervals per start × set-point."""
     spec = result.spec
     regulated = sum(1 for c in result.cells if c["verdict"] == "regulated")
     lines = [
@@ -104,6 +109,7 @@ def stable_region_lines(result: MapResult) -> list[str]:
 
 
 def map_report(result: MapResult, paths: Mapping[str, Path]) -> str:
+    """Return the report.md of one robustness map (``paths``: its files, the report's among them)."""
     spec = result.spec
     folder = paths["report"].parent
     counts = Counter(c["verdict"] for c in result.cells)
@@ -170,6 +176,7 @@ def map_report(result: MapResult, paths: Mapping[str, Path]) -> str:
 
 
 def compare_report(results: Sequence[MapResult], chart: Path | None) -> str:
+    """Return the report.md of ``--compare``: every scheme's regulated intervals per start and set-point."""
     first = results[0].spec
     lines = [
         "# Which scheme for which job",

@@ -1,5 +1,6 @@
-"""``hydro tune``: a seeded search over a scheme's gains for the worst case over a stiffness range, and what
-it writes (gains.yaml, trials.csv, tune.json). Search space, objective and hard constraints are
+"""``hydro tune``: a seeded search over a scheme's gains for the worst case over a stiffness range.
+
+Also what it writes (gains.yaml, trials.csv, tune.json). Search space, objective and hard constraints are
 :mod:`hydro.design.objective`.
 
 Sampler: optuna TPE, seeded (``--seed``, default 0), trials one after another with the cases of a trial in
@@ -45,6 +46,7 @@ from hydro.design.objective import (
 def evaluate(
     spec: TuneSpec, parameters: Mapping[str, Any], store: Path, workers: int, scheduler: str | None = None
 ) -> list[Row]:
+    """Return the rows of the tuning cases run with gains ``parameters`` (through the store in ``store``)."""
     grid, _ = map_cases(spec.map_spec(parameters))
     return run_batch([c for _, c in grid], store, workers=workers, scheduler=scheduler, progress=False)
 
@@ -52,6 +54,7 @@ def evaluate(
 def tune(
     spec: TuneSpec, store: Path, *, workers: int = 2, scheduler: str | None = None, progress: bool = True
 ) -> TuneResult:
+    """Run the seeded search of ``spec`` (thesis gains first), then check thesis and best gains."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     space = bounds(spec.modifier)
     sampler = optuna.samplers.TPESampler(
@@ -101,8 +104,10 @@ def tune(
 
 # ------------------------------------------------------------------------------------------------ output
 def gains_document(result: TuneResult, command: str) -> str:
-    """gains.yaml: a ROS 2 parameter file whose ``ros__parameters`` block is a scenario's
-    ``modifier.parameters``."""
+    """Return gains.yaml: a ROS 2 parameter file whose ``ros__parameters`` block is the tuned gains.
+
+    That block is a scenario's ``modifier.parameters``.
+    """
     spec = result.spec
     best = result.best_trial
     thesis_value, _ = score(result.thesis_rows, spec)
@@ -126,6 +131,7 @@ def gains_document(result: TuneResult, command: str) -> str:
 
 
 def write_trials(result: TuneResult, path: Path) -> Path:
+    """Write trials.csv (one row per trial: value, gains, worst case, broken constraints); return its path."""
     names = [b.name for b in bounds(result.spec.modifier)]
     with path.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
@@ -158,6 +164,7 @@ def _pairs(thesis: Sequence[Row], tuned: Sequence[Row]) -> list[dict[str, Any]]:
 
 
 def summary(result: TuneResult) -> dict[str, Any]:
+    """Return tune.json's contents: the search, tuned and thesis gains with their scores, the cases."""
     spec = result.spec
     thesis_value, thesis_broken = score(result.thesis_rows, spec)
     best = result.best_trial
@@ -179,6 +186,7 @@ def summary(result: TuneResult) -> dict[str, Any]:
 
 
 def save(result: TuneResult, out: Path, report_dir: Path, command: str) -> dict[str, Path]:
+    """Write the gains to ``out``, trials.csv and tune.json to ``report_dir``; return their paths."""
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(gains_document(result, command), encoding="utf-8")
     report_dir.mkdir(parents=True, exist_ok=True)

@@ -96,8 +96,10 @@ def count_at_tool(scenario: Scenario) -> float:
 
 
 def settling_time_band(t: np.ndarray, f: np.ndarray, f_r: float, band: float, start: float) -> float | None:
-    """Time from ``start`` after which |f − f_r| ≤ ``band`` to the end; None if it leaves it in the final
-    window (not settled)."""
+    """Return the time from ``start`` after which |f − f_r| ≤ ``band`` to the end.
+
+    None if it leaves it in the final window (not settled).
+    """
     outside = np.nonzero(np.abs(f - f_r) > band)[0]
     if outside.size == 0:
         return 0.0
@@ -108,9 +110,11 @@ def settling_time_band(t: np.ndarray, f: np.ndarray, f_r: float, band: float, st
 
 
 def peak_after_setpoint(f: np.ndarray, f_r: float) -> float | None:
-    """Largest force after f first reached f_r (from below, or from above for a start pressed past it);
-    None if it never did. The force a start into the plate begins with is the plate's, not the
-    controller's."""
+    """Return the largest force after f first reached f_r (None if it never did).
+
+    Reached from below, or from above for a start pressed past it. The force a start into the plate begins
+    with is the plate's, not the controller's.
+    """
     crossed = np.nonzero(f <= f_r)[0] if f[0] > f_r else np.nonzero(f >= f_r)[0]
     return float(np.max(f[crossed[0] :])) if crossed.size else None
 
@@ -195,6 +199,7 @@ def is_stable(verdict: str) -> bool:
 
 
 def finite_or_none(value: Any) -> Any:
+    """Return ``value``, or None for a float that is not finite."""
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
