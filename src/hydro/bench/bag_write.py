@@ -106,10 +106,12 @@ def bench_bag_write(
     messages: int = 50_000, runs: int = 5, pace_hz: float = 5_000.0, pace_s: float = 6.0,
     folder: Path | None = None,
 ) -> dict[str, Any]:  # fmt: skip
-    """Messages/s of each writer variant flat out (wall and CPU, median of ``runs``, the variants taking
-    turns), and the flushes' cost at the graph's pace (``pace_hz`` messages/s for ``pace_s``: ten topics at
-    T = 2 ms): each flush's write to the OS and fsync [ms], the share of the time they take, bytes per
-    message."""
+    """Return the messages/s of each writer variant flat out, and the flushes' cost at the graph's pace.
+
+    Flat out: wall and CPU, median of ``runs``, the variants taking turns. At the graph's pace (``pace_hz``
+    messages/s for ``pace_s``: ten topics at T = 2 ms): each flush's write to the OS and fsync [ms], the
+    share of the time they take, bytes per message.
+    """
     folder = Path(tempfile.mkdtemp(prefix="hydro-bench-bag-", dir=folder))
     before = cpu_times()
     flat: dict[str, list[dict[str, Any]]] = {v: [] for v in VARIANTS}

@@ -19,6 +19,7 @@ from typing import Any
 
 
 def register(commands: Any, groups: dict[str, Any]) -> None:
+    """Add the ``hydro bench`` benchmarks to the command line's ``bench`` group."""
     bench = groups["bench"].add_parser("plant", help="plant real-time factor and step accuracy")
     bench.add_argument("--json", action="store_true", help="print JSON (the only format)")
     bench.add_argument("--params", default=None, help="plant parameter file (default: unimate.yaml)")
@@ -98,8 +99,10 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
 
 
 def faults_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``hydro bench faults``, here and in the executable that runs its cases
-    (:mod:`hydro_bringup.fault_bench`)."""
+    """Add the options of ``hydro bench faults`` to ``parser``.
+
+    The same options serve here and in the executable that runs its cases (:mod:`hydro_bringup.fault_bench`).
+    """
     parser.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
     parser.add_argument(
         "--period",

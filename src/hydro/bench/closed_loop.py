@@ -1,5 +1,7 @@
-"""``hydro bench closed-loop``: the real-time factor of plant + NPI on three joints, in process (the fused
-position loop and the runner)."""
+"""``hydro bench closed-loop``: the real-time factor of plant + NPI on three joints, in process.
+
+Both the fused position loop and the runner are timed.
+"""
 
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from hydro.studies.position import JOINT, default_plant_setup
 
 
 def bench_closed_loop(args: argparse.Namespace) -> int:
+    """Time plant + NPI on three joints (fused loop and runner) and print the real-time factors; return 0."""
     dt = CONTROL_PERIOD
     checks.runs("--runs", args.runs)
     samples_in("--duration", args.duration, dt)

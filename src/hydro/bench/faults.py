@@ -1,5 +1,6 @@
-"""``hydro bench faults``: every fault the graph must survive, injected into a running graph, and how each
-is judged.
+"""``hydro bench faults``: every fault the graph must survive, and how each is judged.
+
+Each fault is injected into a running graph.
 
 The cases run in the ``fault_bench`` executable of ``hydro_bringup`` (:mod:`hydro_bringup.fault_bench`,
 whose docstring lists them): they talk to the graph through an rclpy node, and the core imports no node
@@ -44,18 +45,23 @@ START_MARGIN_N = 100.0
 
 
 def scenario_band(scenario: Path, period: float) -> float:
-    """The scenario's hunting band at ``period``: max |f − f_r| of the undisturbed run in process, from the
-    settling to :data:`SCENARIO_BAND_S`."""
+    """Return the scenario's hunting band at ``period``.
+
+    It is max |f − f_r| of the undisturbed run in process, from the settling to :data:`SCENARIO_BAND_S`.
+    """
     run = run_with_stops(load_scenario(scenario).with_(duration=SCENARIO_BAND_S, control_period=period))
     return force_band(run, SETTLE_S, SCENARIO_BAND_S)
 
 
 def reset_within_band(reset: dict[str, Any], healthy_band: float | None) -> dict[str, Any]:
-    """The ``reset_under_windup`` case judged against the hunting band (``hunting_band_n``): the largest of
-    the scenario's in process (:data:`SCENARIO_BAND_S`), the run's own over the 4 s before the stop and,
-    given ``healthy_band``, the healthy realtime graph's over its whole run — the same scenario, whose
-    timing jitter moves the bursts of its hunting: in three healthy 120 s runs at T = 5 ms its largest
-    |f − f_r| was 56.7, 59.3 and 64.1 N (in process 59.3 N), with no stop or reset at all."""
+    """Judge the ``reset_under_windup`` case against the hunting band (``hunting_band_n``).
+
+    The band is the largest of the scenario's in process (:data:`SCENARIO_BAND_S`), the run's own over the
+    4 s before the stop and, given ``healthy_band``, the healthy realtime graph's over its whole run — the
+    same scenario, whose timing jitter moves the bursts of its hunting: in three healthy 120 s runs at
+    T = 5 ms its largest |f − f_r| was 56.7, 59.3 and 64.1 N (in process 59.3 N), with no stop or reset at
+    all.
+    """
     bands = [reset["hunting_band_of_the_scenario_n"], reset["hunting_band_before_the_stop_n"]]
     if healthy_band is not None and math.isfinite(healthy_band):
         reset = {**reset, "hunting_band_of_the_healthy_realtime_graph_n": healthy_band}
@@ -72,8 +78,11 @@ def reset_within_band(reset: dict[str, Any], healthy_band: float | None) -> dict
 
 
 def recorder_kill_case(scenario: Path, kills: int, period: float) -> dict[str, Any]:
-    """The ``kill_recorder`` case: :func:`hydro.bench.recorder_kill.recorder_kill_loss`, handled when the
-    worst kill lost at most 1 s of what the recorder had written and no bag has a hole."""
+    """Run the ``kill_recorder`` case: :func:`hydro.bench.recorder_kill.recorder_kill_loss`.
+
+    It is handled when the worst kill lost at most 1 s of what the recorder had written and no bag has a
+    hole.
+    """
     loss = recorder_kill_loss(scenario, kills=kills, mode="realtime", period=period)
     worst = loss["lost_written_s"]["max"]
     return {
@@ -83,8 +92,10 @@ def recorder_kill_case(scenario: Path, kills: int, period: float) -> dict[str, A
 
 
 def check_arguments(args: argparse.Namespace) -> None:
-    """The options of ``hydro bench faults`` (:func:`hydro.bench.cli.faults_arguments`) checked, the default
-    period filled in (ValueError naming the option)."""
+    """Check the options of ``hydro bench faults`` (:func:`hydro.bench.cli.faults_arguments`).
+
+    The default period is filled in; a bad option is a ValueError naming it.
+    """
     if args.period is None:
         args.period = REALTIME_PERIOD_S
     if not 0.0 < args.period <= 0.1 or args.hold_seconds <= 0 or args.spurious_seconds <= 0:
@@ -94,8 +105,11 @@ def check_arguments(args: argparse.Namespace) -> None:
 
 
 def run_bench(args: argparse.Namespace) -> int:
-    """``hydro bench faults`` (registered by :mod:`hydro.bench.cli`): the options checked here, the cases
-    run by ``hydro_bringup``'s ``fault_bench`` with the same options; its exit code (0: all handled)."""
+    """Run ``hydro bench faults`` (registered by :mod:`hydro.bench.cli`); return its exit code.
+
+    The options are checked here, the cases run by ``hydro_bringup``'s ``fault_bench`` with the same
+    options; the exit code is 0 when all were handled.
+    """
     check_arguments(args)
     argv = [
         "--scenario", str(args.scenario), "--period", repr(args.period),

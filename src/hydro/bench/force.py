@@ -1,5 +1,7 @@
-"""``hydro bench force``: the real-time factor of plant + NPI + impedance filter + modifier, in process (the
-compiled force loop), per modifier."""
+"""``hydro bench force``: the real-time factor of plant + NPI + impedance filter + modifier, per modifier.
+
+Timed in process (the compiled force loop).
+"""
 
 from __future__ import annotations
 
@@ -38,11 +40,14 @@ def machine() -> dict[str, Any]:
 
 
 def bench_force(args: argparse.Namespace) -> int:
-    """Plant + NPI + impedance filter + each modifier, in process (the compiled loop), per modifier: the
-    thesis benchmark cell (``scenarios/benchmark.yaml``, 1000 N on 70 000 N/m, touching) with the
-    modifier replaced (its defaults; ``known_environment`` given the true plate), or ``--scenario`` as it
-    is. Real-time factors in CPU time (the process's own: what a core gives it) and wall time, the median
-    of ``--runs`` runs, with the load average before and after and the CPU steal over the runs."""
+    """Time plant + NPI + impedance filter + each modifier, in process (the compiled loop), per modifier.
+
+    The case is the thesis benchmark cell (``scenarios/benchmark.yaml``, 1000 N on 70 000 N/m, touching)
+    with the modifier replaced (its defaults; ``known_environment`` given the true plate), or
+    ``--scenario`` as it is. Real-time factors in CPU time (the process's own: what a core gives it) and
+    wall time, the median of ``--runs`` runs, with the load average before and after and the CPU steal
+    over the runs.
+    """
     checks.runs("--runs", args.runs)
     base = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
     n = samples_in("--duration", args.duration, base.control_period)

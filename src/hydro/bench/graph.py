@@ -100,12 +100,14 @@ def chain_timing(bag: Path, period: float) -> dict[str, Any]:
 
 
 def lockstep_rate(bag: Path, period: float) -> dict[str, Any]:
-    """How fast the running lockstep graph stepped, as the recorder saw it: simulated time over the wall
-    time between the second and the last sample's ``joint_states`` (recorder clock), and the wall time per
-    period (p50/p90/p99/max).
+    """Return how fast the running lockstep graph stepped, as the recorder saw it.
+
+    That is simulated time over the wall time between the second and the last sample's ``joint_states``
+    (recorder clock), and the wall time per period (p50/p90/p99/max).
 
     The first period is left to the start-up figure: it carries each node's first sample (bumpless starts,
-    first calls into compiled code, the driver's re-sends until everyone answered)."""
+    first calls into compiled code, the driver's re-sends until everyone answered).
+    """
     first: dict[int, int] = {}
     for _topic, t_recv, msg in read_bag_decoded(bag, ["/" + topics.JOINT_STATES]):
         first.setdefault(header_stamp_ns(msg.header), t_recv)
@@ -119,8 +121,11 @@ def lockstep_rate(bag: Path, period: float) -> dict[str, Any]:
 
 
 def driver_timing(bag: Path) -> dict[str, Any]:
-    """The step timing the driver reported on ``diagnostics`` when the scenario completed (its own clock:
-    what a recorder that falls behind cannot distort), in :func:`hydro.base.timing.step_timing`'s form."""
+    """Return the step timing the driver reported on ``diagnostics`` when the scenario completed.
+
+    It is on the driver's own clock (what a recorder that falls behind cannot distort), in
+    :func:`hydro.base.timing.step_timing`'s form.
+    """
     found: dict[str, str] = {}
     for _topic, _t, msg in read_bag_decoded(bag, ["/" + topics.DIAGNOSTICS]):
         for status in msg.status:
@@ -145,8 +150,10 @@ def watchdog_trips(bag: Path) -> int | None:
 
 
 class StealSampler:
-    """``/proc/stat`` as (monotonic ns, steal, total jiffies), every ``interval_s`` while the ``with`` block
-    runs."""
+    """Samples of ``/proc/stat``, every ``interval_s`` while the ``with`` block runs.
+
+    Each sample is (monotonic ns, steal, total jiffies).
+    """
 
     def __init__(self, interval_s: float = 0.01) -> None:
         self.interval_s = interval_s
@@ -169,6 +176,7 @@ class StealSampler:
         self._thread.join()
 
     def steal_percent(self) -> float:
+        """Return the CPU steal between the first and the last sample [%] (0 with fewer than two)."""
         if len(self.samples) < 2:
             return 0.0
         (_, steal0, total0), (_, steal1, total1) = self.samples[0], self.samples[-1]
@@ -182,8 +190,11 @@ def bench_graph(
     realtime_period: float = REALTIME_PERIOD_S,
     runs: int = 3,
 ) -> dict[str, Any]:
-    """Lockstep (``runs`` times each, the median run reported with every run's steady factor) and one
-    realtime run at ``realtime_period``."""
+    """Run the graph in lockstep and in realtime and return the figures of both.
+
+    Lockstep ``runs`` times each, the median run reported with every run's steady factor, and one realtime
+    run at ``realtime_period``.
+    """
     period = load_scenario(scenario).control_period
     out: dict[str, Any] = {"scenario": str(scenario), "control_period_s": period}
     started = cpu_times()
@@ -239,11 +250,14 @@ def bench_graph(
 
 
 def realtime_run(scenario: Path, seconds: float, period: float, folder: Path) -> dict[str, Any]:
-    """One realtime run of ``seconds`` at ``period``: rate and chain latency as the recorder saw them
-    (:func:`chain_timing`), and on the driver's own clock the chain's latency, missed periods and stalls
+    """Run the graph once in realtime for ``seconds`` at ``period`` and return its figures.
+
+    Rate and chain latency as the recorder saw them (:func:`chain_timing`), and on the driver's own clock
+    the chain's latency, missed periods and stalls
     with what the nodes were doing meanwhile (:func:`hydro.bench.stall_analysis.stall_report`), with the
     host's load and CPU steal over the run, and the moments a CPU ran none of the machine's threads
-    (:mod:`hydro.bench.hostprobe`: ``host_probes``, and ``host cpuN`` among the stalls' causes)."""
+    (:mod:`hydro.bench.hostprobe`: ``host_probes``, and ``host cpuN`` among the stalls' causes).
+    """
     copy = _scenario_copy(scenario, seconds, folder, period)
     chain_times = folder / f"realtime-{seconds:g}s.chain.csv"
     with StealSampler() as sampler, HostProbes(folder) as probes:
@@ -263,4 +277,5 @@ def realtime_run(scenario: Path, seconds: float, period: float, folder: Path) ->
 
 
 def main_json(scenario: Path, realtime_s: float, lockstep_s: float, realtime_period: float, runs: int) -> str:
+    """Return :func:`bench_graph`'s figures as indented JSON."""
     return json.dumps(bench_graph(scenario, realtime_s, lockstep_s, realtime_period, runs), indent=2)

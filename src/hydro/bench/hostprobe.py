@@ -64,6 +64,7 @@ def cpu_steal_ns(cpu: int) -> int:
 
 
 def probe(cpu: int, out: Path, parent: int | None = None) -> None:
+    """Probe ``cpu`` for late wake-ups until SIGTERM/SIGINT (or ``parent`` is gone), then write ``out``."""
     stop = False
 
     def _stop(_signum: int, _frame: FrameType | None) -> None:
@@ -110,7 +111,7 @@ def probe(cpu: int, out: Path, parent: int | None = None) -> None:
 
 
 def _thread_times() -> dict[int, tuple[int, int]]:
-    """tid → (pid, CPU time so far [ns]) of every thread of the machine."""
+    """Return tid → (pid, CPU time so far [ns]) of every thread of the machine."""
     times: dict[int, tuple[int, int]] = {}
     for pid_name in os.listdir("/proc"):
         if not pid_name.isdigit():
@@ -130,8 +131,10 @@ def _thread_times() -> dict[int, tuple[int, int]]:
 
 
 def _thread_name(pid: int, tid: int) -> str:
-    """``process/thread`` as the kernel names them (``comm``: their first 15 characters); a Python
-    process by what it runs (``python -m hydro.bench.hostprobe`` → ``python:hostprobe``)."""
+    """Return ``process/thread`` as the kernel names them (``comm``: their first 15 characters).
+
+    A Python process is named by what it runs (``python -m hydro.bench.hostprobe`` → ``python:hostprobe``).
+    """
     names = []
     for path in (f"/proc/{pid}/comm", f"/proc/{pid}/task/{tid}/comm"):
         try:
@@ -160,10 +163,13 @@ def sample_holders(
     interval_s: float = HOLDERS_S,
     started: Callable[[], None] | None = None,
 ) -> None:
-    """Every ``interval_s`` while ``running()``, and once more after: the CPU time each thread of the
-    machine gained (all of it for a thread started meanwhile), those of :data:`HOLDER_MIN_NS` or more;
-    then writes ``out`` (JSON: ``names`` tid → process/thread, ``samples`` [end ns CLOCK_MONOTONIC,
-    start ns, {tid: ns}]). ``started`` is called once the first reading is taken."""
+    """Sample the CPU time each thread of the machine gained, then write ``out``.
+
+    Every ``interval_s`` while ``running()``, and once more after: the CPU time each thread of the machine
+    gained (all of it for a thread started meanwhile), those of :data:`HOLDER_MIN_NS` or more; then writes
+    ``out`` (JSON: ``names`` tid → process/thread, ``samples`` [end ns CLOCK_MONOTONIC, start ns,
+    {tid: ns}]). ``started`` is called once the first reading is taken.
+    """
     names: dict[int, str] = {}
     samples: list[list[object]] = []
     before, at = _thread_times(), time.monotonic_ns()
@@ -212,9 +218,12 @@ def read_holders(path: Path) -> dict[str, Any]:
 
 
 def holders_during(data: dict[str, Any], start_ns: int, end_ns: int, listed: int = 4) -> str:
-    """The threads that ran most in the samples of the holders' file (:func:`read_holders`) overlapping
-    [``start_ns``, ``end_ns``], as ``"the CPUs ran in the 1.2 s around it: driver 610 ms, …"``; "" if
-    no sample overlaps (the sampler was not running)."""
+    """Return the threads that ran most in the holders' samples overlapping [``start_ns``, ``end_ns``].
+
+    The samples are those of the holders' file (:func:`read_holders`); the threads come as
+    ``"the CPUs ran in the 1.2 s around it: driver 610 ms, …"``; "" if no sample overlaps (the sampler was
+    not running).
+    """
     names = {int(tid): name for tid, name in data["names"].items()}
     total: dict[str, int] = {}
     lo, hi = None, None
@@ -267,8 +276,10 @@ def host_events(files: Sequence[Path]) -> tuple[list[StallEvent], dict[str, obje
 
 
 class HostProbes:
-    """One probe process per CPU and the holders' sampler while the ``with`` block runs; :meth:`events`
-    and :attr:`holders` (the sampler's file, once it exists) after it."""
+    """One probe process per CPU and the holders' sampler while the ``with`` block runs.
+
+    After it, :meth:`events` and :attr:`holders` (the sampler's file, once it exists).
+    """
 
     def __init__(self, folder: Path) -> None:
         self.folder = folder
@@ -298,6 +309,7 @@ class HostProbes:
                 process.wait()
 
     def events(self) -> tuple[list[StallEvent], dict[str, object]]:
+        """Return the probes' gaps as stall events and a summary per CPU (:func:`host_events`)."""
         return host_events([path for path in self.files if path.exists()])
 
     @property
@@ -307,6 +319,10 @@ class HostProbes:
 
 
 def main(argv: list[str] | None = None) -> None:
+    """Run a probe on one CPU, or the holders' sampler, as the command line asks.
+
+    Usage: ``python -m hydro.bench.hostprobe CPU|holders OUT [PARENT_PID]``.
+    """
     args = sys.argv[1:] if argv is None else argv
     if len(args) not in (2, 3) or not (args[0].isdigit() or args[0] == "holders"):
         print("usage: python -m hydro.bench.hostprobe CPU|holders OUT [PARENT_PID]", file=sys.stderr)

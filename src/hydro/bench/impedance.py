@@ -1,5 +1,7 @@
-"""``hydro bench impedance``: the outer loop (force-reference modifier + impedance filter + joint set-points)
-per tick, each modifier, on a perfect joint positioner."""
+"""``hydro bench impedance``: the outer loop's time per tick, each modifier, on a perfect joint positioner.
+
+The outer loop is the force-reference modifier + impedance filter + joint set-points.
+"""
 
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ from hydro.scenario.spec import samples_in
 
 
 def bench_impedance(args: argparse.Namespace) -> int:
+    """Time the outer loop per tick for each modifier and print µs per tick and real-time factor; return 0."""
     period = CONTROL_PERIOD
     checks.runs("--repeat", args.repeat)
     steps = samples_in("--seconds", args.seconds, period)

@@ -1,8 +1,9 @@
-"""``hydro bench live``: does the live view change a realtime graph? The same realtime run (default 30 s at
-T = 5 ms) without a live view and with it and two Foxglove clients subscribed to every topic, interleaved,
-``runs`` times each: missed periods and the chain's latency on the driver's own clock
-(:func:`hydro.bench.stall_analysis.chain_stalls`), what each client received, the host's load and CPU
-steal; the medians per setting (docs/live.md).
+"""``hydro bench live``: does the live view change a realtime graph?
+
+The same realtime run (default 30 s at T = 5 ms) without a live view and with it and two Foxglove clients
+subscribed to every topic, interleaved, ``runs`` times each: missed periods and the chain's latency on the
+driver's own clock (:func:`hydro.bench.stall_analysis.chain_stalls`), what each client received, the
+host's load and CPU steal; the medians per setting (docs/live.md).
 """
 
 from __future__ import annotations

@@ -41,9 +41,11 @@ def _started(bag: Path) -> bool:
 def kill_once(
     scenario: Path, folder: Path, kill_after_s: float, mode: str = "realtime", startup_timeout: float = 180.0
 ) -> dict[str, Any]:
-    """One graph with two recorders: ``recorder`` (all topics) is SIGKILLed ``kill_after_s`` after it first
-    flushed messages; ``reference_recorder`` (joint_states only) records on and is stopped normally. Then
-    the killed bag is repaired and compared with the reference:
+    """Run one graph with two recorders, kill one, repair its bag and compare it with the other's.
+
+    ``recorder`` (all topics) is SIGKILLed ``kill_after_s`` after it first flushed messages;
+    ``reference_recorder`` (joint_states only) records on and is stopped normally. Then the killed bag is
+    repaired and compared with the reference:
 
     - ``lost_written_s``: kill time − receive time of the newest message the repaired bag holds (what the
       recorder had written and the kill took: at most a flush period plus scheduling);
@@ -110,10 +112,13 @@ def recorder_kill_loss(
     period: float = REALTIME_PERIOD_S, seed: int | None = None, window_s: tuple[float, float] = (1.0, 6.0),
     folder: Path | None = None, progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:  # fmt: skip
-    """Bag seconds lost on a recorder SIGKILL: ``kills`` graphs, each recorder killed at a moment drawn
-    uniformly from ``window_s`` after it started writing; median and worst of :func:`kill_once`'s figures.
-    realtime mode at ``period`` (5 ms: what a realtime graph runs at on two cores); lockstep is accepted too
-    (there the chain can outrun the niced recorder, so ``lost_published_s`` includes its backlog)."""
+    """Return the bag seconds lost on a recorder SIGKILL: median and worst of :func:`kill_once`'s figures.
+
+    ``kills`` graphs, each recorder killed at a moment drawn uniformly from ``window_s`` after it started
+    writing. realtime mode at ``period`` (5 ms: what a realtime graph runs at on two cores); lockstep is
+    accepted too (there the chain can outrun the niced recorder, so ``lost_published_s`` includes its
+    backlog).
+    """
     if kills < 1:
         raise ValueError(f"kills must be >= 1, got {kills}")
     rng = random.Random(seed)

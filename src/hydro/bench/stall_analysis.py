@@ -40,6 +40,7 @@ class Stall:
 
     @property
     def gap_ms(self) -> float:
+        """The time between the two accepted commands [ms]."""
         return (self.end_ns - self.start_ns) * 1e-6
 
     @property
@@ -55,8 +56,11 @@ def chain_stalls(
     period: float,
     stall_ms: float = STALL_MS,
 ) -> tuple[dict[str, Any], list[Stall]]:
-    """Latency (answer − publication), missed periods (answered after the next sample went out, or
-    never), the driver's own lateness (publication gaps beyond a period) and the stalls, longest first."""
+    """Return the chain's latency, missed periods, the driver's own lateness and the stalls.
+
+    Latency (answer − publication), missed periods (answered after the next sample went out, or never),
+    the driver's own lateness (publication gaps beyond a period) and the stalls, longest first.
+    """
     k, pub, ans = (np.asarray(a, dtype=np.int64) for a in (k, published_ns, answered_ns))
     if k.size < 3:
         raise ValueError(f"need at least 3 samples, got {k.size}")
@@ -100,18 +104,22 @@ def _quantiles(values: np.ndarray) -> dict[str, float]:
 
 
 def beyond_host(stall: Stall, host: Sequence[StallEvent], margin_ns: int = 2_000_000) -> float:
-    """How much of ``stall`` [ms] the host does not explain: the stall less the longest host gap
-    (:mod:`hydro.bench.hostprobe`) overlapping it (widened by ``margin_ns``); what the chain would have
-    stalled had every CPU run on time."""
+    """Return how much of ``stall`` [ms] the host does not explain.
+
+    That is the stall less the longest host gap (:mod:`hydro.bench.hostprobe`) overlapping it (widened by
+    ``margin_ns``): what the chain would have stalled had every CPU run on time.
+    """
     lo, hi = stall.start_ns - margin_ns, stall.end_ns + margin_ns
     paused = max((e.duration_ms for e in host if min(hi, e.end_ns) > max(lo, e.start_ns)), default=0.0)
     return max(0.0, stall.stall_ms - paused)
 
 
 def attribute(stall: Stall, events: Sequence[StallEvent], margin_ns: int = 2_000_000) -> str:
-    """What the nodes were doing during ``stall``: the events overlapping it (widened by ``margin_ns``),
-    longest overlap first; or that no node recorded anything (then the middleware or the host: another
-    process holding the CPUs, the hypervisor's steal)."""
+    """Return what the nodes were doing during ``stall``.
+
+    The events overlapping it (widened by ``margin_ns``), longest overlap first; or that no node recorded
+    anything (then the middleware or the host: another process holding the CPUs, the hypervisor's steal).
+    """
     lo, hi = stall.start_ns - margin_ns, stall.end_ns + margin_ns
     overlaps = []
     for e in events:
@@ -138,13 +146,16 @@ def stall_report(
     host: Sequence[StallEvent] | None = None,
     holders: Path | None = None,
 ) -> dict[str, Any]:
-    """:func:`chain_stalls` of a driver's chain-times file with the longest stalls attributed to the
-    nodes' events (:func:`events_in` ``log_dir``) and, given the ``host`` events of the same run
-    (:mod:`hydro.bench.hostprobe`: the moments a CPU ran none of the machine's threads), the stalls that
-    are the chain's own: each stall less the longest host gap beside it (:func:`beyond_host`) —
-    ``longest_stall_beyond_host_ms`` and ``stalls_beyond_host``, those still over ``stall_ms``. Given the
-    holders' file of the same run (:func:`hydro.bench.hostprobe.holders_during`), each listed stall's
-    cause also names the threads that ran most meanwhile: who held the CPUs a node waited for."""
+    """Return :func:`chain_stalls` of a driver's chain-times file, the longest stalls attributed.
+
+    The longest stalls are attributed to the nodes' events (:func:`events_in` ``log_dir``) and, given the
+    ``host`` events of the same run (:mod:`hydro.bench.hostprobe`: the moments a CPU ran none of the
+    machine's threads), the stalls that are the chain's own: each stall less the longest host gap beside it
+    (:func:`beyond_host`) — ``longest_stall_beyond_host_ms`` and ``stalls_beyond_host``, those still over
+    ``stall_ms``. Given the holders' file of the same run (:func:`hydro.bench.hostprobe.holders_during`),
+    each listed stall's cause also names the threads that ran most meanwhile: who held the CPUs a node
+    waited for.
+    """
     times = read_chain_times(chain_times)
     figures, stalls = chain_stalls(*times, period, stall_ms)
     ran = read_holders(holders) if holders is not None else None

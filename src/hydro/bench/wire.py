@@ -1,5 +1,6 @@
-"""``hydro bench wire``: what one chain message costs to encode and decode, the nodes' codec beside rosbags'
-and rclpy's.
+"""``hydro bench wire``: what one chain message costs to encode and decode.
+
+The nodes' codec is timed beside rosbags' and rclpy's.
 
 The bench times the nodes' own codec and rclpy, so it runs in ``hydro_bringup``, as its ``wire_bench``
 executable (:mod:`hydro_bringup.wire_bench`: what is timed and how), started by :func:`run_bench`
