@@ -33,6 +33,7 @@ GROUPS: dict[str, str] = {
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """Return the ``hydro`` parser with every module's sub-commands registered."""
     parser = argparse.ArgumentParser(prog="hydro", description=__doc__.splitlines()[0] if __doc__ else None)
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     groups = {
@@ -45,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``hydro`` command; its exit status (2 with one line on a refused input)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
