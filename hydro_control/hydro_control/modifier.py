@@ -40,8 +40,6 @@ from geometry_msgs.msg import WrenchStamped
 from hydro_bringup.inputs import Restarts, Staleness, stale_timeout_param, subscribe_safety, subscribe_to_sync
 from hydro_bringup.messages import (
     JointSample,
-    estimate_layout,
-    estimate_msg,
     force_from,
     joint_sample_from,
     reference_from,
@@ -51,7 +49,7 @@ from hydro_bringup.parameters import Param, Parameters
 from hydro_bringup.qos import CHAIN_QOS, CHAIN_READER_QOS
 from hydro_bringup.spinning import spin_node
 from hydro_bringup.stamp_sync import Outputs, StampSync
-from hydro_msgs.msg import CartesianReference, EnvironmentEstimate
+from hydro_msgs.msg import CartesianReference
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -113,11 +111,13 @@ class Sample(NamedTuple):
 
 
 class ModifierNode(Node):
-    """Modifier ``fixed`` (else the ``modifier`` parameter's); ``publish_estimate``: environment_estimate."""
+    """Modifier ``fixed`` (else the ``modifier`` parameter's) between the task and the filter.
 
-    def __init__(
-        self, fixed: str | None = None, node_name: str = "modifier", publish_estimate: bool = False
-    ) -> None:
+    A node package that adds outputs per sample (hydro_estimation's environment estimate) overrides
+    :meth:`extra_outputs` and, for what it builds per modifier, :meth:`install`.
+    """
+
+    def __init__(self, fixed: str | None = None, node_name: str = "modifier") -> None:
         super().__init__(node_name)
         if fixed is None:
             self.declare_parameter(
@@ -169,11 +169,6 @@ class ModifierNode(Node):
         self.params = Parameters(self, specs, self._configure)
         self._warm_up()
         self._pub = self.create_publisher(CartesianReference, topics.POSITION_REFERENCE, CHAIN_QOS)
-        self._pub_estimate = (
-            self.create_publisher(EnvironmentEstimate, topics.ENVIRONMENT_ESTIMATE, CHAIN_QOS)
-            if publish_estimate
-            else None
-        )
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("task_reference", "joint_states", "wrench"), self._compute)
         task_reference = partial(reference_from, topic=topics.TASK_REFERENCE)
@@ -260,7 +255,6 @@ class ModifierNode(Node):
 
         Mid-run it takes over bumplessly from ``sample`` (default: the last sample and output).
         """
-        estimate_layout(modifier.name)  # built here, not on the first sample
         sample = sample or self.last
         if sample is not None:
             j = sample.joints
@@ -358,18 +352,14 @@ class ModifierNode(Node):
         x_r, f_ref = self.freeze(step, t_ns)
         force = np.zeros(3)
         force[AXIS] = SIGN * f_ref
-        outputs: list[tuple[Any, Any]] = [(self._pub, reference_msg(t_ns, x_r, force))]
-        if self._pub_estimate is not None:  # built after the reference went out
-            assert self.modifier is not None
-            outputs.append((self._pub_estimate, partial(self.estimate, t_ns, self.modifier)))
-        return outputs
+        return [(self._pub, reference_msg(t_ns, x_r, force)), *self.extra_outputs(t_ns)]
 
-    def estimate(self, t_ns: int, modifier: Modifier) -> bytes:
-        """Return the ``environment_estimate`` message of ``modifier`` at t_k (not valid if it has none)."""
-        estimates = modifier.estimates()
-        if not estimates:
-            return estimate_msg(t_ns, modifier.name, 0.0, 0.0, False)
-        return estimate_msg(t_ns, modifier.name, estimates["x_e_hat"], estimates["k_e_hat"], True)
+    def extra_outputs(self, t_ns: int) -> list[tuple[Any, Any]]:
+        """Return the (publisher, message or builder) pairs a subclass publishes after the reference of t_k.
+
+        A builder (a callable) is built after the reference went out (``hydro_bringup.stamp_sync``).
+        """
+        return []
 
 
 def main(args: list[str] | None = None) -> None:

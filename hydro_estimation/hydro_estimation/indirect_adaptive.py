@@ -7,14 +7,15 @@ The ``indirect_adaptive`` modifier node (``hydro_control.modifier``) that also p
 from __future__ import annotations
 
 from hydro_bringup.spinning import spin_node
-from hydro_control.modifier import ModifierNode
+
+from hydro_estimation.estimating import EstimatingModifierNode
 
 
-class IndirectAdaptiveNode(ModifierNode):
+class IndirectAdaptiveNode(EstimatingModifierNode):
     """The ``indirect_adaptive`` modifier node, publishing its estimate on ``environment_estimate``."""
 
     def __init__(self) -> None:
-        super().__init__("indirect_adaptive", "indirect_adaptive", publish_estimate=True)
+        super().__init__("indirect_adaptive", "indirect_adaptive")
 
 
 def main(args: list[str] | None = None) -> None:

@@ -20,23 +20,24 @@ import math
 from hydro_bringup.messages import JointSample
 from hydro_bringup.parameters import Param
 from hydro_bringup.spinning import spin_node
-from hydro_control.modifier import ModifierNode, Sample
+from hydro_control.modifier import Sample
 from hydro_msgs.srv import IdentifyEnvironment
 
 from hydro import topics
 from hydro.modifiers import make_modifier
 from hydro.modifiers.base import Modifier
 from hydro.modifiers.offline_identification import OfflineIdentification
+from hydro_estimation.estimating import EstimatingModifierNode
 
 
-class OfflineIdentificationNode(ModifierNode):
+class OfflineIdentificationNode(EstimatingModifierNode):
     """The ``offline_identification`` modifier node, with its ``identify_environment`` service."""
 
     def __init__(self) -> None:
         self._request: tuple[float, float] | None = None
         self._identifying = True
         self._phase = ""
-        super().__init__("offline_identification", "offline_identification", publish_estimate=True)
+        super().__init__("offline_identification", "offline_identification")
         self._identifying = bool(self.params.values["identify_on_start"])
         if not self._identifying:
             self.modifier = self._holding()
