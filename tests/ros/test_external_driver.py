@@ -98,6 +98,7 @@ def run_on_reference_driver(
     namespace: str = "",
     plate: tuple[float, float] | None = None,
     start: list[float] | None = None,
+    driver_params: tuple[str, ...] = (),
 ) -> tuple[dict[str, object], list[int]]:
     """``hydro run --driver external --mode realtime`` with the reference driver (its ``plate`` location and
     stiffness, its ``start`` joints) started once the graph waits for it; the run's JSON and the stamps the
@@ -113,6 +114,7 @@ def run_on_reference_driver(
         params = [] if plate is None else [f"plate_location:={plate[0]}", f"plate_stiffness:={plate[1]}"]
         if start is not None:
             params.append(f"initial_position:=[{', '.join(repr(float(v)) for v in start)}]")
+        params += driver_params
         driver = start_reference_driver(stamps, *params, namespace=namespace)
         out, _ = run.communicate(timeout=DEADLINE_S + 60.0)
     finally:
@@ -121,8 +123,12 @@ def run_on_reference_driver(
             run.wait()
         if driver is not None:
             stop(driver)
-    assert run.returncode == 0, "".join(lines.lines[-30:])
-    return json.loads(out), [int(s) for s in stamps.read_text().split()]
+    report = json.loads(out)
+    # the exit status is the verdict's: 0 for a run that passed every rule, 1 with the reasons on stderr
+    verdict = str(report["verdict"])
+    assert run.returncode == (0 if verdict == "ok" else 1), (run.returncode, verdict, lines.lines[-30:])
+    assert verdict == "ok" or any("hydro: run FAILED" in line for line in lines.lines), lines.lines[-30:]
+    return report, [int(s) for s in stamps.read_text().split()]
 
 
 def check_run(report: dict[str, object], published: list[int], scenario: Path, namespace: str = "") -> float:
@@ -133,6 +139,10 @@ def check_run(report: dict[str, object], published: list[int], scenario: Path, n
     result = result_from_bag(bag, sc, namespace, first)
     last = result.t >= result.t[-1] - LAST_S
     mean = float(np.mean(result.f[last]))
+    # no stop latched and the driver at its rate (a watchdog trip on a loaded machine is the verdict's too,
+    # but not this check's: the run regulated all the same)
+    assert "a stop latched" not in str(report["verdict"]), report["verdict"]
+    assert "of its rate" not in str(report["verdict"]), report["verdict"]
     f_r = float(result.f_r[-1])
     assert abs(mean - f_r) <= FORCE_TOLERANCE * abs(f_r), f"mean force over the last {LAST_S} s: {mean} N"
     assert result.t[-1] >= sc.duration - 0.1, f"the run covered {result.t[-1]} s of {sc.duration} s"
@@ -208,6 +218,23 @@ def tool_x(q: list[float]) -> float:
 
     a2 = resolve(load_scenario(ROOT / "scenarios" / "benchmark.yaml")).params.a2
     return float(force_axis_state(np.array(q, dtype=float), np.zeros(3), a2)[0])
+
+
+def test_a_run_that_latched_a_stop_fails_naming_it(tmp_path: Path) -> None:
+    """The benchmark's 1000 N against a driver whose force limit is 800 N: the stop latches while loading and
+    the run's metrics alone would look like a short regulation. ``hydro run`` exits 1, its verdict names the
+    latched stop and its reason, and the counts are the bag's: the driver's samples over the run
+    (``driver_samples``, at its rate) and the complete ones (``bag_samples``)."""
+    scenario = _scenario(tmp_path)
+    report, published = run_on_reference_driver(
+        tmp_path, scenario, tmp_path / "bag", driver_params=("force_limit:=800.0",)
+    )
+    verdict = str(report["verdict"])
+    assert verdict.startswith("FAILED") and "a stop latched: force limit" in verdict, verdict
+    first, sc = int(str(report["first_stamp_ns"])), load_scenario(scenario)
+    run = [s for s in published if first <= s < first + round(sc.duration * 1e9)]
+    assert int(str(report["driver_samples"])) >= SAMPLES_KEPT * len(run), (report["driver_samples"], len(run))
+    assert int(str(report["bag_samples"])) <= int(str(report["driver_samples"]))
 
 
 #: Simulated seconds of the lockstep external run: the benchmark's approach, contact and first hunts.

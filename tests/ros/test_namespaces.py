@@ -20,6 +20,7 @@ import yaml
 from hydro import topics
 from hydro.bag import read_bag
 from hydro.graph.run import GraphRun, result_from_bag, run_graph
+from hydro.graph.verdict import run_verdict
 from hydro.loops.build import run_scenario
 from hydro.scenario.spec import load_scenario
 
@@ -69,6 +70,8 @@ def test_two_graphs_in_two_namespaces_each_regulate_their_own_plate(tmp_path: Pa
         last = graph.t >= graph.t[-1] - 1.0
         assert abs(float(np.mean(graph.f[last])) - 1000.0) <= FORCE_TOLERANCE * 1000.0, ns
         assert runs[ns].missing == {}, runs[ns].missing
+        verdict = run_verdict(runs[ns].bag, scenario, f"/{ns}")  # every sample, answered, no stop
+        assert verdict.ok and verdict.driver_samples == verdict.bag_samples == len(core.t), verdict
         # its own clock and only its own topics
         recorded: dict[str, Any] = {}
         for m in read_bag(runs[ns].bag):

@@ -104,6 +104,7 @@ def run_command(args: argparse.Namespace) -> int:
     if args.graph:
         from hydro.graph.external import DRIVER_TIMEOUT_S
         from hydro.graph.run import result_from_bag, run_graph
+        from hydro.graph.verdict import run_verdict
 
         driver = args.driver or "sim"
         if driver == "sim" and (args.driver_timeout is not None or args.encoder_resolution is not None):
@@ -118,19 +119,24 @@ def run_command(args: argparse.Namespace) -> int:
         seen = graph_run.driver
         first = None if seen is None else seen.first_stamp_ns
         result = result_from_bag(graph_run.bag, scenario, graph_run.namespace, first)
+        verdict = run_verdict(graph_run.bag, scenario, graph_run.namespace, first)
         extra = {
             "bag": str(graph_run.bag),
             "wall_s": round(graph_run.wall_s, 3),
             "mode": args.mode,
             "driver": driver,
             "processes": len(graph_run.exit_codes),
+            "driver_samples": verdict.driver_samples,
+            "bag_samples": verdict.bag_samples,
+            "answered_samples": verdict.answered_samples,
+            "watchdog_trips": verdict.watchdog_trips,
+            "verdict": "ok" if verdict.ok else "FAILED: " + " | ".join(verdict.failures),
         }
         if graph_run.namespace:
             extra["namespace"] = graph_run.namespace
         if seen is not None:
-            extra.update(driver_nodes=", ".join(seen.driver), driver_samples=seen.samples,
-                         first_stamp_ns=first,
-                         bag_samples=len(result.t), first_joints=list(seen.first_position))  # fmt: skip
+            extra.update(driver_nodes=", ".join(seen.driver), driver_samples_heard_by_watch=seen.samples,
+                         first_stamp_ns=first, first_joints=list(seen.first_position))  # fmt: skip
         if graph_run.missing:  # the figures then come from an incomplete record: say so, loudly
             extra["bag_missing_samples"] = {t: len(ks) for t, ks in graph_run.missing.items()}
             print(f"WARNING: the bag lacks samples the graph computed: {extra['bag_missing_samples']}",
@@ -148,15 +154,25 @@ def run_command(args: argparse.Namespace) -> int:
         extra["figure"] = str(
             run_figure(result, f"{scenario.name} ({where})", args.plots / f"{scenario.name}.png")
         )
+    failed = str(extra.get("verdict", "ok")) != "ok"  # a graph run that stopped, tripped or lagged
+    if failed:
+        print(f"hydro: run {extra['verdict']}", file=sys.stderr)
     if args.json:
         print(json.dumps({**metrics, "duration_s": scenario.duration, **extra}, indent=2, sort_keys=True))
-        return 0
+        return 1 if failed else 0
     print(f"scenario {scenario.name}: {scenario.description}")
     print(f"  simulated {scenario.duration:g} s at T = {scenario.control_period * 1e3:g} ms")
     for key, value in {**metrics, **extra}.items():
-        text = value if isinstance(value, str) else ("—" if value is None else f"{value:.6g}")
+        if isinstance(value, str):
+            text = value
+        elif value is None:
+            text = "—"
+        elif isinstance(value, list | tuple):
+            text = ", ".join(f"{v:.6g}" for v in value)
+        else:
+            text = f"{value:.6g}"
         print(f"  {key:24s} {text}")
-    return 0
+    return 1 if failed else 0
 
 
 def register_studies(commands: Any, groups: dict[str, Any]) -> None:
