@@ -89,8 +89,9 @@ def _vector(name: str, value: ArrayLike) -> Vector:
 
 
 class ImpedanceFilter:
-    """Per-axis target impedance (4.1)–(4.4) at control period ``period`` [s] (default
-    ``hydro.base.clock.CONTROL_PERIOD``).
+    """Per-axis target impedance filter (4.1)–(4.4).
+
+    It steps at control period ``period`` [s] (default ``hydro.base.clock.CONTROL_PERIOD``).
 
     Call :meth:`reset` with the arm's current Cartesian position before the first :meth:`step`.
     """

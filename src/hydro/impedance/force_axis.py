@@ -28,7 +28,8 @@ def force_axis_state(q: Vector, qd: Vector, a2: float) -> tuple[float, float]:
 
     Row z (= :data:`AXIS`) of :func:`~hydro.plant.kinematics.forward_kinematics` and
     :func:`~hydro.plant.kinematics.jacobian` written out, term for term as they compute it: the same
-    floats without allocating the two arrays (this runs every control period)."""
+    floats without allocating the two arrays (this runs every control period).
+    """
     s2, c2 = np.sin(q[1]), np.cos(q[1])
     rho = a2 * s2 + q[2] * c2
     p_z = a2 * c2 - q[2] * s2
@@ -44,7 +45,7 @@ def tool_state(q: ArrayLike, qd: ArrayLike, a2: float) -> tuple[Vector, Vector]:
 
 
 def force_coordinate(position: ArrayLike) -> float:
-    """x = −z of a base-frame position or velocity [m or m/s]."""
+    """Return the force coordinate x = −z of a base-frame position or velocity [m or m/s]."""
     return SIGN * float(np.asarray(position, dtype=np.float64)[AXIS])
 
 

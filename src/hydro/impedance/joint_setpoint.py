@@ -47,7 +47,7 @@ def _adjugate3_into(a: Vector, adj: Vector) -> None:
 
 @njit(cache=True, inline="always")
 def _matvec3_into(a: Vector, v: Vector, out: Vector) -> None:
-    """out = a @ v without BLAS (numba's ``@`` on arrays needs SciPy), summed from 0 in column order."""
+    """Set out = a @ v without BLAS (numba's ``@`` on arrays needs SciPy), summed from 0 in column order."""
     for i in range(3):
         out[i] = 0.0
         for j in range(3):
@@ -90,8 +90,11 @@ def joint_setpoint_into(
     out: Vector,
     work: Vector,
 ) -> int:
-    """:func:`joint_setpoint_kernel` into ``out`` (3, 3) with the scratch ``work`` (``N_SETPOINT_WORK``, 3),
-    allocating nothing (it runs every control period); returns the status bits."""
+    """Write :func:`joint_setpoint_kernel` into ``out`` without allocating; return the status bits.
+
+    ``out`` is (3, 3), the scratch ``work`` (``N_SETPOINT_WORK``, 3); it allocates nothing because it runs
+    every control period.
+    """
     for i in range(3):
         for j in range(3):
             out[i, j] = 0.0
@@ -163,6 +166,7 @@ class JointSetpoint(NamedTuple):
 
     @property
     def clamped(self) -> bool:
+        """Whether the set-point was moved: outside the workspace or clamped to the joint limits."""
         return bool(self.status & (UNREACHABLE | JOINT_LIMIT))
 
     def describe(self) -> str:

@@ -45,8 +45,11 @@ def outer_loop_kernel(
     theta1: float,
     joint_limits: Vector,
 ) -> tuple[Vector, int, Vector]:
-    """Filter step on base-frame reference ``x_r`` and force error f_ref − f along the force axis, then the
-    joint set-points: returns ([θ_d, θ̇_d, θ̈_d] rows, status, [X_d, Ẋ_d, Ẍ_d] rows)."""
+    """Run one outer-loop step: the impedance filter, then the joint set-points.
+
+    The filter steps on base-frame reference ``x_r`` and force error f_ref − f along the force axis, then
+    the joint set-points follow: returns ([θ_d, θ̇_d, θ̈_d] rows, status, [X_d, Ẋ_d, Ẍ_d] rows).
+    """
     scratch = np.empty((N_OUTER_WORK, 3))
     status = outer_loop_into(
         filter_state, coefficients, form, x_r, f_ref, f, a2, theta1, joint_limits, scratch
@@ -67,8 +70,11 @@ def outer_loop_into(
     joint_limits: Vector,
     scratch: Vector,
 ) -> int:
-    """:func:`outer_loop_kernel` into ``scratch`` (``N_OUTER_WORK``, 3), allocating nothing (the compiled
-    loop calls it every period): rows 0-2 the joint set-points, 3-5 X_d, Ẋ_d, Ẍ_d; returns the status."""
+    """Write :func:`outer_loop_kernel` into ``scratch`` without allocating; return the status.
+
+    ``scratch`` is (``N_OUTER_WORK``, 3); nothing is allocated because the compiled loop calls it every
+    period. Rows 0-2 hold the joint set-points, 3-5 X_d, Ẋ_d, Ẍ_d.
+    """
     joints, desired, e_f = scratch[0:3], scratch[3:6], scratch[6]
     e_f[0], e_f[1], e_f[2] = 0.0, 0.0, 0.0
     e_f[AXIS] = SIGN * (f_ref - f)

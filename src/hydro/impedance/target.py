@@ -71,6 +71,7 @@ class TargetImpedance:
 
     @classmethod
     def from_mck(cls, form: str, M: ArrayLike, C: ArrayLike, K: ArrayLike) -> TargetImpedance:
+        """Build from ``form`` and per-axis ``M``, ``C`` > 0 and ``K`` ≥ 0, validated."""
         if form not in FORMS:
             raise ValueError(f"form must be one of {FORMS} (thesis eq. 2.4a/b/c), got {form!r}")
         return cls(
@@ -82,6 +83,7 @@ class TargetImpedance:
 
     @classmethod
     def from_zeta(cls, form: str, M: ArrayLike, zeta: ArrayLike, K: ArrayLike) -> TargetImpedance:
+        """Build from ``form``, per-axis ``M``, damping ratio ``zeta`` and ``K`` > 0, with C = 2ζ√(MK)."""
         masses = _positive_triplet("M", M, allow_zero=False)
         zetas = _positive_triplet("zeta", zeta, allow_zero=False)
         stiffnesses = _positive_triplet("K", K, allow_zero=False)

@@ -34,8 +34,10 @@ def target_values(name: str) -> dict[str, Any]:
 
 
 def study_target(name: str, form: str | None = None) -> TargetImpedance:
-    """Target impedance of study ``name`` (``free_space``, ``force_tracking``, ``interrupted_circle``,
-    ``force_regulation``), optionally with another ``form``."""
+    """Return the target impedance of study ``name``, optionally with another ``form``.
+
+    ``name`` is one of ``free_space``, ``force_tracking``, ``interrupted_circle``, ``force_regulation``.
+    """
     values = target_values(name)
     if form is not None:
         values["form"] = form
