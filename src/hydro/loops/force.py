@@ -86,7 +86,9 @@ def outer_and_joint_tick(
     log_row: np.ndarray,
     scratch: np.ndarray,
 ) -> int:
-    """Filter + joint set-points (``outer_loop_into``, the body of ``outer_loop_kernel``) then the
+    """Run one tick of the outer loop, then the joint positioners; return the status bits.
+
+    Filter + joint set-points (``outer_loop_into``, the body of ``outer_loop_kernel``) then the
     positioners (``controller_tick_logged``).
 
     ``aux`` = [θ1 of the set-point converter, force-axis x_d (out), clamp count]; ``scratch``
@@ -206,8 +208,10 @@ def force_loop_kernel(
 def run_force_loop(
     plant: Plant, controllers: JointControllers, source: ImpedanceSetpointSource, dt: float
 ) -> RunResult:
-    """Close the loop for ``len(source)`` periods from the plant's current state; returns the joint signals
-    (the runner's :class:`~hydro.loops.runner.RunResult`) and fills ``source.record``.
+    """Close the loop for ``len(source)`` periods from the plant's current state.
+
+    Returns the joint signals (the runner's :class:`~hydro.loops.runner.RunResult`) and fills
+    ``source.record``.
 
     The source's controller (filter, set-point converter and modifier) is used and left in its final
     state, and so is the plant (its plate the last event's); its references (row 0 only unless

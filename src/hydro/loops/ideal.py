@@ -20,8 +20,11 @@ from hydro.modifiers.base import Modifier
 
 @dataclass(frozen=True)
 class IdealLoopTrace:
-    """Samples k = 0 … n−1: time ``t`` [s], position ``x`` [m] and velocity ``xdot`` [m/s] along the force
-    axis, contact force ``f`` [N], reference ``x_r`` [m] and filter set-point ``f_ref`` [N]."""
+    """Trace of an ideal loop, samples k = 0 … n−1.
+
+    Time ``t`` [s], position ``x`` [m] and velocity ``xdot`` [m/s] along the force axis, contact force
+    ``f`` [N], reference ``x_r`` [m] and filter set-point ``f_ref`` [N].
+    """
 
     t: NDArray[np.float64]
     x: NDArray[np.float64]

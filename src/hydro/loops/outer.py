@@ -1,5 +1,6 @@
-"""The outer loop of position-based impedance control (thesis Fig. 4.1) as one block per control tick,
-and what it records.
+"""The outer loop of position-based impedance control (thesis Fig. 4.1) and what it records.
+
+The outer loop is one block per control tick:
 
     (q, q̇, f, f_r) of sample k ─► force-reference modifier ─► x_r, f_ref (force axis, ch. 5)
                                 ─► impedance filter (4.1)  ─► X_d, Ẋ_d, Ẍ_d (base frame, at k+1)
@@ -135,6 +136,7 @@ class ForceRecord:
 
     @classmethod
     def empty(cls, n: int) -> ForceRecord:
+        """Return a record of ``n`` periods: NaN signals, zero status."""
         nan = np.full(n, np.nan)
         return cls(nan.copy(), nan.copy(), nan.copy(), nan.copy(), nan.copy(), nan, np.zeros(n, np.int64))
 
@@ -180,6 +182,7 @@ class ImpedanceSetpointSource:
         return int(self.f_r.size)
 
     def __call__(self, k: int, t: float, measurement: Measurement) -> tuple[Vector, Vector, Vector]:
+        """Step the controller on sample ``k`` and record it; return (θ_d, θ̇_d, θ̈_d)."""
         c, record = self.controller, self.record
         f = float(measurement.force)
         references = self.references

@@ -74,8 +74,10 @@ def position_loop(
     q_true: np.ndarray,
     log: np.ndarray,
 ) -> int:
-    """Close the loop for ``q_d.shape[0]`` periods; returns the number done (fewer only if u went
-    non-finite, which the caller reports)."""
+    """Close the loop for ``q_d.shape[0]`` periods; return the number done.
+
+    Fewer are done only if u went non-finite, which the caller reports.
+    """
     n_joints = laws.shape[0]
     for k in range(q_d.shape[0]):
         rows = outputs(state, g, jp)
@@ -100,8 +102,10 @@ def fusable(plant: PlantLike) -> bool:
 def run_position_loop(
     plant: PlantLike, controllers: JointControllers, source: Trajectory, dt: float
 ) -> RunResult:
-    """Close the loop for ``len(source)`` periods of ``dt`` from the plant's current state (fused when
-    :func:`fusable`, else :func:`hydro.loops.runner.run`)."""
+    """Close the loop for ``len(source)`` periods of ``dt`` from the plant's current state.
+
+    The loop is fused when :func:`fusable`, else it is :func:`hydro.loops.runner.run`.
+    """
     if not isinstance(plant, Plant) or not fusable(plant) or controllers.n_joints != 3:
         return run(plant, controllers, source, len(source), dt)
     if abs(controllers.dt - dt) > 1e-15:

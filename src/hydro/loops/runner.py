@@ -30,22 +30,36 @@ class Measurement(Protocol):
     """What the loops read of a plant's sample k (``hydro.plant.unimate.Measurement``)."""
 
     @property
-    def t(self) -> float: ...
+    def t(self) -> float:
+        """The sample time t_k [s]."""
+        ...
     @property
-    def q(self) -> np.ndarray: ...
+    def q(self) -> np.ndarray:
+        """The measured (encoder-quantised) joint positions."""
+        ...
     @property
-    def qd(self) -> np.ndarray: ...
+    def qd(self) -> np.ndarray:
+        """The measured joint velocities."""
+        ...
     @property
-    def force(self) -> float: ...
+    def force(self) -> float:
+        """The measured contact force [N]."""
+        ...
 
 
 class PlantLike(Protocol):
     """The part of ``hydro.plant.Plant`` the runner uses."""
 
-    def advance(self, u: np.ndarray, duration: float) -> None: ...
-    def measure(self) -> Measurement: ...
+    def advance(self, u: np.ndarray, duration: float) -> None:
+        """Hold the valve command ``u`` for ``duration`` [s]."""
+        ...
+    def measure(self) -> Measurement:
+        """Return the sample at the plant's current time."""
+        ...
     @property
-    def true_state(self) -> np.ndarray: ...
+    def true_state(self) -> np.ndarray:
+        """The plant's full true state vector."""
+        ...
 
 
 #: ``setpoints(k, t_k, measurement) -> (θ_d, θ̇_d, θ̈_d)``: the set-points of period k from its sample.
@@ -73,6 +87,7 @@ class Trajectory:
     def __call__(
         self, k: int, t: float, measurement: Measurement
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return row ``k`` of the set-points (q_d, qd_d, qdd_d)."""
         return self.q_d[k], self.qd_d[k], self.qdd_d[k]
 
     @classmethod
@@ -105,6 +120,7 @@ class RunResult:
     n_fired: np.ndarray  #: (n, J) NPI augmentations so far
 
     def save_npz(self, path: str | Path) -> Path:
+        """Write every field to a compressed ``.npz`` at ``path``; return the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
@@ -126,6 +142,7 @@ class RunResult:
 
     @classmethod
     def load_npz(cls, path: str | Path) -> RunResult:
+        """Read a result written by :meth:`save_npz`."""
         with np.load(path) as data:
             return cls(**{f.name: data[f.name] for f in fields(cls)})
 

@@ -1,5 +1,6 @@
-"""A scenario in process with the driver's safety layer and scripted stops: e-stop, release, reset, lost
-commands (the watchdog), the force limit.
+"""A scenario in process with the driver's safety layer and scripted stops.
+
+The stops: e-stop, release, reset, lost commands (the watchdog), the force limit.
 
 The blocks are the ones of the graph: :class:`hydro.safety.valves.Safety` decides what reaches the valves
 (as the driver node), :class:`hydro.safety.hold.Freeze` keeps the impedance controller (modifier + filter)
@@ -48,9 +49,12 @@ ACTIONS: tuple[str, ...] = ("estop", "release", "reset", "commands_lost", "comma
 
 @dataclass(frozen=True)
 class StopInput:
-    """At simulated time ``t`` [s]: ``estop`` (the e-stop input says true), ``release`` (false), ``reset``
-    (estop_reset), ``commands_lost`` / ``commands_back`` (the valve commands stop / start reaching the
-    safety layer: the watchdog)."""
+    """A scripted stop input ``action`` at simulated time ``t`` [s].
+
+    The actions: ``estop`` (the e-stop input says true), ``release`` (false), ``reset`` (estop_reset),
+    ``commands_lost`` / ``commands_back`` (the valve commands stop / start reaching the safety layer: the
+    watchdog).
+    """
 
     t: float
     action: str
@@ -89,7 +93,7 @@ def _window(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
 
 
 def force_band(run: ForceSeries, t0: float, t1: float) -> float:
-    """max |f − f_r| over t0 ≤ t < t1 [N]: the hunting band of a steady window, or a transient."""
+    """Return max |f − f_r| over t0 ≤ t < t1 [N]: the hunting band of a steady window, or a transient."""
     mask = _window(run.t, t0, t1)
     return float(np.max(np.abs(run.f[mask] - run.f_r[mask]))) if mask.any() else float("nan")
 
