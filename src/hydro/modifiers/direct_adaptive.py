@@ -65,7 +65,9 @@ def direct_adaptive_step(
 
 
 class DirectAdaptive(Modifier):
-    """(5.61). Gains and their units (q taken dimensionless):
+    """Direct adaptive force-reference modifier (5.61).
+
+    Gains and their units (q taken dimensionless):
 
     ``omega_p`` [1/N] > 0, ``omega_v`` [s/N] ≥ 0, ``alpha_1`` [m/s] > 0, ``alpha_2`` [m] ≥ 0,
     ``beta_1`` [m/(N²·s)] > 0, ``beta_2`` [m/N²] ≥ 0, ``lambda_1`` [m/N²] > 0, ``lambda_2`` [m·s/N²] ≥ 0,
@@ -116,14 +118,17 @@ class DirectAdaptive(Modifier):
 
     @property
     def g(self) -> float:
+        """The adaptive offset g [m] of (5.61)."""
         return float(self.kernel_state[S_G])
 
     @property
     def k_p(self) -> float:
+        """The adaptive proportional gain k_p [m/N]."""
         return float(self.kernel_state[S_K_P])
 
     @property
     def k_v(self) -> float:
+        """The adaptive velocity gain k_v [m·s/N]."""
         return float(self.kernel_state[S_K_V])
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
@@ -142,10 +147,12 @@ class DirectAdaptive(Modifier):
             )
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
+        """Run one control tick of (5.61) → ``(x_r, f_ref)``."""
         return direct_adaptive_step(self.kernel_parameters, self.kernel_state, f_r, f, xdot)
 
     @property
     def state(self) -> Mapping[str, float]:
+        """The block's state: g(0) and the three integrals (a copy)."""
         s = self.kernel_state
         return {
             "g_start": float(s[S_G_START]),

@@ -91,6 +91,7 @@ class IndirectAdaptive(Modifier):
 
     @property
     def k_e_hat(self) -> float:
+        """The plate stiffness estimate k̂_e [N/m]."""
         return float(self.kernel_state[K_E_HAT])
 
     @k_e_hat.setter
@@ -99,6 +100,7 @@ class IndirectAdaptive(Modifier):
 
     @property
     def x_e_hat(self) -> float:
+        """The plate location estimate x̂_e [m]."""
         return float(self.kernel_state[X_E_HAT])
 
     @x_e_hat.setter
@@ -118,11 +120,14 @@ class IndirectAdaptive(Modifier):
             self.x_e_hat = min(max(float(x_r) - f_r / self.k_e_hat, lower), upper)
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
+        """Run one control tick of (5.35) and (5.23) → ``(x_r, f_ref)``."""
         return indirect_adaptive_step(self.kernel_parameters, self.kernel_state, f_r, f, x)
 
     @property
     def state(self) -> Mapping[str, float]:
+        """The block's state: the estimates k̂_e and x̂_e (a copy)."""
         return {"k_e_hat": self.k_e_hat, "x_e_hat": self.x_e_hat}
 
     def estimates(self) -> Mapping[str, float]:
+        """Return the current estimates ``x_e_hat`` [m] and ``k_e_hat`` [N/m]."""
         return {"x_e_hat": self.x_e_hat, "k_e_hat": self.k_e_hat}

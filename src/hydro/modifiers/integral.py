@@ -56,21 +56,26 @@ class Integral(Modifier):
 
     @property
     def x_r_0(self) -> float:
+        """The reference x_r(0) [m] taken at reset."""
         return float(self.kernel_state[S_X_R_0])
 
     @property
     def delta_x_r(self) -> float:
+        """The accumulated correction Δx_r [m]."""
         return float(self.kernel_state[S_DELTA])
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
+        """Take x_r(0) from ``x_r`` when given, else the position ``x``; zero Δx_r."""
         self.kernel_state[S_X_R_0] = float(x if x_r is None else x_r)
         self.kernel_state[S_DELTA] = 0.0
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
+        """Run one control tick of (5.69), or (5.70) when α > 0 → ``(x_r, f_ref)``."""
         return integral_step(self.kernel_parameters, self.kernel_state, f_r, f, xdot)
 
     @property
     def state(self) -> Mapping[str, float]:
+        """The block's state: x_r(0) and Δx_r (a copy)."""
         return {"x_r_0": self.x_r_0, "delta_x_r": self.delta_x_r}
 
 

@@ -39,8 +39,11 @@ IDENTIFYING, REGULATING, FAILED = 0.0, 1.0, 2.0
 
 @njit(cache=True, inline="always")
 def offline_identification_step(p: np.ndarray, s: np.ndarray, f_r: float, f: float) -> tuple[float, float]:
-    """Steps (i)-(iii) of 5.3.1 (the module docstring). The tick that ends step (ii) sets the request:
-    (5.21)/(5.22) and their failure reasons are :meth:`OfflineIdentification.service`'s."""
+    """Run one tick of steps (i)-(iii) of 5.3.1 (the module docstring) → ``(x_r, f_ref)``.
+
+    The tick that ends step (ii) sets the request: (5.21)/(5.22) and their failure reasons are
+    :meth:`OfflineIdentification.service`'s.
+    """
     if s[S_STAGE] == REGULATING:
         return s[X_E_HAT] + f_r / s[K_E_HAT], f_r
     if s[S_STAGE] == FAILED:
@@ -126,6 +129,7 @@ class OfflineIdentification(Modifier):
 
     @property
     def phase(self) -> str:
+        """The current stage: ``probe``, ``load``, ``regulate`` or ``failed``."""
         if self.failure:
             return "failed"
         if self.estimate is not None:
@@ -133,6 +137,7 @@ class OfflineIdentification(Modifier):
         return "probe" if self.kernel_state[S_TICK] < self.phase_ticks else "load"
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
+        """Start step (i) afresh at x̂_ei (``x_ei_fixed``, else ``x`` + ``probe_depth``), estimates cleared."""
         s = self.kernel_state
         s[REQUEST] = s[S_STAGE] = s[S_TICK] = s[S_SUM] = 0.0
         s[S_X_EI] = self.x_ei_fixed if self.x_ei_fixed is not None else float(x) + self.probe_depth
@@ -141,6 +146,7 @@ class OfflineIdentification(Modifier):
         self.estimate = None
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
+        """Run one control tick → ``(x_r, f_ref)``, serving a request it sets at once."""
         out = offline_identification_step(self.kernel_parameters, self.kernel_state, f_r, f)
         if self.kernel_state[REQUEST]:
             self.service()
@@ -162,6 +168,7 @@ class OfflineIdentification(Modifier):
 
     @property
     def state(self) -> Mapping[str, float]:
+        """The block's state: tick, x̂_ei, window sum, f_2, f_1 + f_2 and the f_r of step (ii) (a copy)."""
         s = self.kernel_state
         return {
             "tick": float(s[S_TICK]),
@@ -173,6 +180,7 @@ class OfflineIdentification(Modifier):
         }
 
     def estimates(self) -> Mapping[str, float]:
+        """Return the identified ``x_e_hat`` [m] and ``k_e_hat`` [N/m], empty until identified."""
         if self.estimate is None:
             return {}
         return {"x_e_hat": self.estimate.x_e_hat, "k_e_hat": self.estimate.k_e_hat}

@@ -40,8 +40,10 @@ def _defaults_file() -> dict[str, dict[str, dict[str, Any]]]:
 
 
 def parameter_entries(name: str) -> dict[str, dict[str, Any]]:
-    """The ``modifiers.yaml`` entries of modifier ``name`` as written: per parameter its ``value``, ``unit``,
-    ``source`` and tune bounds (copies)."""
+    """Return the ``modifiers.yaml`` entries of modifier ``name`` as written (copies).
+
+    Per parameter: its ``value``, ``unit``, ``source`` and tune bounds.
+    """
     if name not in MODIFIERS:
         raise ValueError(f"unknown modifier {name!r}; known: {sorted(MODIFIERS)}")
     return {key: dict(entry) for key, entry in _defaults_file().get(name, {}).items()}

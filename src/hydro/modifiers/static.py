@@ -71,16 +71,19 @@ class PlainPbic(Modifier):
         self.kernel_state[S_X_R] = float("nan")
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
+        """Hold ``x_ref`` when set, else ``x_r`` when given, else the position ``x``."""
         if self.x_ref is not None:
             self.kernel_state[S_X_R] = self.x_ref
         else:
             self.kernel_state[S_X_R] = float(x if x_r is None else x_r)
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
+        """Run one control tick → ``(x_r, f_ref)``: x_r held, f_ref = gain·f_r."""
         return plain_step(self.kernel_parameters, self.kernel_state, f_r)
 
     @property
     def state(self) -> Mapping[str, float]:
+        """The block's state: the held x_r (a copy)."""
         return {"x_r": float(self.kernel_state[S_X_R])}
 
 
@@ -101,14 +104,18 @@ class KnownEnvironment(Modifier):
         self.kernel_parameters[P_K_E] = self.kernel_state[K_E_HAT] = self.k_e
 
     def reset(self, x: float, xdot: float, f: float, f_r: float, x_r: float | None = None) -> None:
+        """Do nothing: the law is stateless."""
         return None
 
     def step(self, f_r: float, f: float, x: float, xdot: float) -> tuple[float, float]:
+        """Run one control tick of (5.7) → ``(x_r, f_ref)``."""
         return known_environment_step(self.kernel_parameters, f_r)
 
     @property
     def state(self) -> Mapping[str, float]:
+        """The block's state: none, the law is stateless."""
         return {}
 
     def estimates(self) -> Mapping[str, float]:
+        """Return the given ``x_e`` [m] and ``k_e`` [N/m] as the estimates."""
         return {"x_e_hat": self.x_e, "k_e_hat": self.k_e}

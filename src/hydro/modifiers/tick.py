@@ -28,8 +28,10 @@ def _float_array(value: ArrayLike) -> Vector:
 def reset_modifier(
     modifier: Modifier, q: ArrayLike, qd: ArrayLike, f: float, f_r: float, a2: float, x_r: float | None = None
 ) -> None:
-    """Start ``modifier`` from the tool state of (q, q̇) along the force axis, force f, set-point f_r
-    (``x_r``: the force-axis reference in force when taking over)."""
+    """Start ``modifier`` from the tool state of (q, q̇) along the force axis, force f, set-point f_r.
+
+    ``x_r``: the force-axis reference in force when taking over.
+    """
     p, p_dot = tool_state(q, qd, a2)
     modifier.reset(SIGN * p[AXIS], SIGN * p_dot[AXIS], f, f_r, x_r=x_r)
 
