@@ -50,7 +50,9 @@ def step_kernel(function: _F) -> _F:
 
 
 def loop_kernel(function: _F) -> _F:
-    """A compiled closed loop without numba's reference counting (``_nrt=False``, as :func:`step_kernel`),
+    """Compile the closed loop ``function`` without numba's reference counting.
+
+    A compiled closed loop without numba's reference counting (``_nrt=False``, as :func:`step_kernel`),
     with numba's default error model (a division by zero raises, as in the blocks it runs; they are
     inlined into it, ``inline="always"``, and compiled with the loop's options). It allocates nothing:
     the caller passes every array, scratch included.

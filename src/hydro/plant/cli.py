@@ -1,5 +1,6 @@
-"""``hydro calibrate``: the plant's figures, measured by running it (``hydro bench plant``:
-:mod:`hydro.bench.cli`).
+"""``hydro calibrate``: the plant's figures, measured by running it.
+
+The plant's real-time factor and step accuracy are ``hydro bench plant`` (:mod:`hydro.bench.cli`).
 
 The plant is imported when a command runs (``hydro --help`` imports every command module; a measured
 start-up cost of 0.6 s for the plant's modules, median of 5 on the 2-core VM at load average 15, CPU
@@ -14,6 +15,7 @@ from typing import Any
 
 
 def register(commands: Any, groups: dict[str, Any]) -> None:
+    """Add the ``calibrate`` command to ``commands``."""
     calibrate = commands.add_parser("calibrate", help="measure the plant's characteristic figures")
     calibrate.add_argument("--json", action="store_true", help="print JSON (the only format)")
     calibrate.add_argument("--params", default=None, help="plant parameter file (default: unimate.yaml)")

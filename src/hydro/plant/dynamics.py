@@ -170,21 +170,16 @@ def mass_matrix(
 ) -> FloatArray:
     """Joint-space inertia matrix ``D_ij + diag(I_a)`` of (3.11), D_ij from the (corrected) Appendix.
 
-    Parameters
-    ----------
-    q : ndarray, shape (3,)
-        Joint positions ``[θ1, θ2, d3]``.
-    a2, d2 : float
-        Shoulder offset and link-2 offset (m).
-    links : ndarray, shape (3, 10)
-        Link inertial parameters, rows as :data:`LINK_FIELDS`.
-    actuator_inertia : ndarray, shape (3,)
-        I_a of (3.11): kg·m² for joints 1 and 2, kg for joint 3.
+    Args:
+        q (ndarray, shape (3,)): Joint positions ``[θ1, θ2, d3]``.
+        a2 (float): Shoulder offset (m).
+        d2 (float): Link-2 offset (m).
+        links (ndarray, shape (3, 10)): Link inertial parameters, rows as :data:`LINK_FIELDS`.
+        actuator_inertia (ndarray, shape (3,)): I_a of (3.11): kg·m² for joints 1 and 2, kg for joint 3.
 
-    Returns
-    -------
-    ndarray, shape (3, 3)
-        Symmetric, positive definite for physical link inertias (pseudo-inertias J_p positive definite).
+    Returns:
+        ndarray, shape (3, 3): Symmetric, positive definite for physical link inertias (pseudo-inertias
+        J_p positive definite).
     """
     out = np.empty((3, 3))
     mass_matrix_into(q, a2, d2, links, actuator_inertia, out)
@@ -204,20 +199,16 @@ def velocity_terms_into(
 def velocity_terms(q: FloatArray, qd: FloatArray, a2: float, d2: float, links: FloatArray) -> FloatArray:
     """Centripetal and Coriolis terms ``Σ_jk D_ijk q̇_j q̇_k`` of (3.11) (N·m, N·m, N).
 
-    Parameters
-    ----------
-    q, qd : ndarray, shape (3,)
-        Joint positions and velocities (rad, rad, m; rad/s, rad/s, m/s).
-    a2, d2 : float
-        Shoulder offset and link-2 offset (m).
-    links : ndarray, shape (3, 10)
-        Link inertial parameters, rows as :data:`LINK_FIELDS`.
+    Args:
+        q (ndarray, shape (3,)): Joint positions (rad, rad, m).
+        qd (ndarray, shape (3,)): Joint velocities (rad/s, rad/s, m/s).
+        a2 (float): Shoulder offset (m).
+        d2 (float): Link-2 offset (m).
+        links (ndarray, shape (3, 10)): Link inertial parameters, rows as :data:`LINK_FIELDS`.
 
-    Returns
-    -------
-    ndarray, shape (3,)
-        Equal to ``C(q, q̇) q̇`` with the Christoffel symbols of the mass matrix, so that
-        ``q̇ᵀ(Ḋ − 2C)q̇ = 0`` and the free, gravity-less arm conserves kinetic energy.
+    Returns:
+        ndarray, shape (3,): Equal to ``C(q, q̇) q̇`` with the Christoffel symbols of the mass matrix, so
+        that ``q̇ᵀ(Ḋ − 2C)q̇ = 0`` and the free, gravity-less arm conserves kinetic energy.
     """
     out = np.empty(3)
     velocity_terms_into(q, qd, a2, d2, links, out)
@@ -237,21 +228,16 @@ def gravity_terms_into(
 def gravity_terms(q: FloatArray, a2: float, d2: float, links: FloatArray, g: float) -> FloatArray:
     """Gravity loading D_i of (3.11)/(3.12) (N·m, N·m, N): the gradient of the potential energy.
 
-    Parameters
-    ----------
-    q : ndarray, shape (3,)
-        Joint positions.
-    a2, d2 : float
-        Shoulder offset and link-2 offset (m).
-    links : ndarray, shape (3, 10)
-        Link inertial parameters, rows as :data:`LINK_FIELDS`.
-    g : float
-        Gravitational acceleration (m/s², e.g. 9.81), acting along −z0.
+    Args:
+        q (ndarray, shape (3,)): Joint positions.
+        a2 (float): Shoulder offset (m).
+        d2 (float): Link-2 offset (m).
+        links (ndarray, shape (3, 10)): Link inertial parameters, rows as :data:`LINK_FIELDS`.
+        g (float): Gravitational acceleration (m/s², e.g. 9.81), acting along −z0.
 
-    Returns
-    -------
-    ndarray, shape (3,)
-        ``[0, −g Σ_p m_p (…), −g m3 sin θ2]``: the joint effort that holds the arm still against gravity.
+    Returns:
+        ndarray, shape (3,): ``[0, −g Σ_p m_p (…), −g m3 sin θ2]``: the joint effort that holds the arm
+        still against gravity.
     """
     out = np.empty(3)
     gravity_terms_into(q, a2, d2, links, g, out)
@@ -308,8 +294,11 @@ def rigid_body_terms_sc_into(
     velocity_out: FloatArray,
     gravity_out: FloatArray,
 ) -> None:
-    """:func:`rigid_body_terms_into` given ``s2, c2 = sin θ2, cos θ2`` (computed once per step by the
-    integrator for the kinematics too: the same floats, one sine and cosine fewer)."""
+    """Compute :func:`rigid_body_terms_into` given ``s2, c2 = sin θ2, cos θ2``.
+
+    The sine and cosine are computed once per step by the integrator for the kinematics too: the same
+    floats, one sine and cosine fewer.
+    """
     terms = _rigid_body_terms_sc(s2, c2, q, qd, a2, d2, links, g)
     d11, d12, d13, d22, d23, d33, h1, h2, h3, g1, g2, g3 = terms
     mass_out[0, 0] = d11 + actuator_inertia[0]
@@ -369,25 +358,19 @@ def joint_accelerations(
 ) -> FloatArray:
     """Joint accelerations q̈ solving (3.11) for given joint efforts.
 
-    Parameters
-    ----------
-    q, qd : ndarray, shape (3,)
-        Joint positions and velocities.
-    tau : ndarray, shape (3,)
-        Net joint efforts (N·m, N·m, N) with the end-point force already folded in: ``τ − Jᵀ F``.
-    a2, d2 : float
-        Shoulder offset and link-2 offset (m).
-    links : ndarray, shape (3, 10)
-        Link inertial parameters, rows as :data:`LINK_FIELDS`.
-    actuator_inertia : ndarray, shape (3,)
-        I_a of (3.11).
-    g : float
-        Gravitational acceleration (m/s²) along −z0.
+    Args:
+        q (ndarray, shape (3,)): Joint positions.
+        qd (ndarray, shape (3,)): Joint velocities.
+        tau (ndarray, shape (3,)): Net joint efforts (N·m, N·m, N) with the end-point force already folded
+            in: ``τ − Jᵀ F``.
+        a2 (float): Shoulder offset (m).
+        d2 (float): Link-2 offset (m).
+        links (ndarray, shape (3, 10)): Link inertial parameters, rows as :data:`LINK_FIELDS`.
+        actuator_inertia (ndarray, shape (3,)): I_a of (3.11).
+        g (float): Gravitational acceleration (m/s²) along −z0.
 
-    Returns
-    -------
-    ndarray, shape (3,)
-        ``(D + diag(I_a))⁻¹ (tau − Σ D_ijk q̇_j q̇_k − D_i)`` (rad/s², rad/s², m/s²).
+    Returns:
+        ndarray, shape (3,): ``(D + diag(I_a))⁻¹ (tau − Σ D_ijk q̇_j q̇_k − D_i)`` (rad/s², rad/s², m/s²).
     """
     out = np.empty(3)
     joint_accelerations_into(q, qd, tau, a2, d2, links, actuator_inertia, g, out)

@@ -1,5 +1,7 @@
-"""The arm's coordinate frames for a viewer: the URDF of the Unimate MK-II's three joints and the plate, and
-the transforms of its frames for a joint vector (what ``/tf`` carries; docs/live.md, docs/conventions.md).
+"""The arm's coordinate frames for a viewer.
+
+The URDF of the Unimate MK-II's three joints and the plate, and the transforms of its frames for a joint
+vector (what ``/tf`` carries; docs/live.md, docs/conventions.md).
 
 Frames (REP-105 names the base ``base_link``; ROS-Industrial the flange ``tool0``), parent first:
 
@@ -88,8 +90,10 @@ def _rotation_y(angle: float) -> FloatArray:
 
 
 def quaternion_of(rotation: FloatArray) -> tuple[float, float, float, float]:
-    """The unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method: from its largest component,
-    accurate to round-off for every rotation)."""
+    """Return the unit quaternion (x, y, z, w) of a rotation matrix.
+
+    Shepperd's method: from its largest component, accurate to round-off for every rotation.
+    """
     m = np.asarray(rotation, float)
     trace = m[0, 0] + m[1, 1] + m[2, 2]
     if trace > 0.0:
@@ -120,8 +124,11 @@ def rotation_of(q: tuple[float, float, float, float]) -> FloatArray:
 
 
 def sensor_axes(q: FloatArray, normal: FloatArray) -> FloatArray:
-    """The ``force_sensor`` axes in ``base_link`` (columns x, y, z) at joints ``q``: z = −normal, x the boom's
-    direction in the plate's plane (the base's x there when the boom stands along the normal)."""
+    """Return the ``force_sensor`` axes in ``base_link`` (columns x, y, z) at joints ``q``.
+
+    z = −normal, x the boom's direction in the plate's plane (the base's x there when the boom stands along
+    the normal).
+    """
     z = -np.asarray(normal, float) / float(np.linalg.norm(normal))
     boom = _rotation_z(float(q[0])) @ _rotation_y(float(q[1])) @ np.array([1.0, 0.0, 0.0])
     x = boom - (boom @ z) * z
@@ -132,8 +139,10 @@ def sensor_axes(q: FloatArray, normal: FloatArray) -> FloatArray:
 
 
 def plate_origin(params: PlantParams, x_e: float | None = None) -> tuple[float, float, float]:
-    """The ``plate`` frame's origin in ``base_link``: on the surface (x = x_e along the inward normal),
-    under the middle of the boom's stroke."""
+    """Return the ``plate`` frame's origin in ``base_link``.
+
+    It lies on the surface (x = x_e along the inward normal), under the middle of the boom's stroke.
+    """
     x_e = params.x_e if x_e is None else x_e
     reach = 0.5 * float(params.q_min[2] + params.q_max[2])
     n = np.asarray(params.plate_normal, float)

@@ -66,17 +66,12 @@ def forward_kinematics_into(q: FloatArray, a2: float, out: FloatArray) -> None:
 def forward_kinematics(q: FloatArray, a2: float) -> FloatArray:
     """Tool position in the base frame, (3.8).
 
-    Parameters
-    ----------
-    q : ndarray, shape (3,)
-        Joint positions ``[θ1 (rad), θ2 (rad), d3 (m)]``.
-    a2 : float
-        Shoulder offset a2 (m), DH table 3.1.
+    Args:
+        q (ndarray, shape (3,)): Joint positions ``[θ1 (rad), θ2 (rad), d3 (m)]``.
+        a2 (float): Shoulder offset a2 (m), DH table 3.1.
 
-    Returns
-    -------
-    ndarray, shape (3,)
-        ``[x, y, z]`` (m): ``x = cos θ1 (a2 sin θ2 + d3 cos θ2)``, ``y = sin θ1 (…)``,
+    Returns:
+        ndarray, shape (3,): ``[x, y, z]`` (m): ``x = cos θ1 (a2 sin θ2 + d3 cos θ2)``, ``y = sin θ1 (…)``,
         ``z = a2 cos θ2 − d3 sin θ2``.
     """
     out = np.empty(3)
@@ -115,18 +110,13 @@ def jacobian_into(q: FloatArray, a2: float, out: FloatArray) -> None:
 def jacobian(q: FloatArray, a2: float) -> FloatArray:
     """Geometric Jacobian of the tool position, (3.10): ``ṗ = J q̇`` and ``τ = Jᵀ F``.
 
-    Parameters
-    ----------
-    q : ndarray, shape (3,)
-        Joint positions ``[θ1, θ2, d3]``.
-    a2 : float
-        Shoulder offset a2 (m).
+    Args:
+        q (ndarray, shape (3,)): Joint positions ``[θ1, θ2, d3]``.
+        a2 (float): Shoulder offset a2 (m).
 
-    Returns
-    -------
-    ndarray, shape (3, 3)
-        Columns ``k0 × r_0e``, ``k1 × r_1e`` and ``k2`` of (3.10). ``det J = −d3 (a2 sin θ2 + d3 cos θ2)``:
-        singular at d3 = 0 and with the tool on the waist axis.
+    Returns:
+        ndarray, shape (3, 3): Columns ``k0 × r_0e``, ``k1 × r_1e`` and ``k2`` of (3.10).
+        ``det J = −d3 (a2 sin θ2 + d3 cos θ2)``: singular at d3 = 0 and with the tool on the waist axis.
     """
     out = np.empty((3, 3))
     jacobian_into(q, a2, out)
@@ -137,8 +127,10 @@ def jacobian(q: FloatArray, a2: float) -> FloatArray:
 def forward_kinematics_and_jacobian_into(
     q: FloatArray, a2: float, p_out: FloatArray, j_out: FloatArray
 ) -> tuple[float, float]:
-    """Tool position (3.8) into ``p_out`` and Jacobian (3.10) into ``j_out``, sharing one set of sines;
-    returns ``(sin θ2, cos θ2)`` for the dynamics of the same step.
+    """Write the tool position and the Jacobian in one pass; return ``(sin θ2, cos θ2)``.
+
+    Tool position (3.8) into ``p_out`` and Jacobian (3.10) into ``j_out``, sharing one set of sines;
+    the returned ``(sin θ2, cos θ2)`` are for the dynamics of the same step.
 
     For an integrator that needs both at every step (contact penetration and ``Jᵀ F``).
     """
@@ -169,24 +161,21 @@ def inverse_kinematics(p: FloatArray, a2: float, theta1_axis: float = 0.0) -> tu
     positive root d3 = √(x² + y² + z² − a2²); θ2 = atan2(a2 ρ − d3 z, d3 ρ + a2 z) with ρ = √(x² + y²).
     Joint limits are not applied here (they are plant parameters).
 
-    Parameters
-    ----------
-    p : ndarray, shape (3,)
-        Tool position ``[x, y, z]`` (m) in the base frame.
-    a2 : float
-        Shoulder offset a2 (m), ≥ 0.
-    theta1_axis : float, optional
-        Waist angle (rad) returned when p is on the waist axis, where θ1 is undefined (e.g. the previous
-        value); the neutral 0 by default.
+    Args:
+        p (ndarray, shape (3,)): Tool position ``[x, y, z]`` (m) in the base frame.
+        a2 (float): Shoulder offset a2 (m), ≥ 0.
+        theta1_axis (float, optional): Waist angle (rad) returned when p is on the waist axis, where θ1 is
+            undefined (e.g. the previous value); the neutral 0 by default.
 
-    Returns
-    -------
-    q : ndarray, shape (3,)
-        ``[θ1, θ2, d3]``, always finite. When p is unreachable (``x² + y² + z² < a2²``) it is the joint
-        vector of the nearest reachable point, ``a2·p/|p|`` at d3 = 0 (``[0, 0, 0]`` for p = 0).
-    reachable : bool
-        False when p is inside the sphere of radius a2 or within :data:`AXIS_TOLERANCE` of the waist axis
-        (θ1 undefined, ``theta1_axis`` used); True otherwise.
+    Returns:
+        tuple[ndarray, bool]: ``(q, reachable)``.
+
+        ``q`` (ndarray, shape (3,)): ``[θ1, θ2, d3]``, always finite. When p is unreachable
+        (``x² + y² + z² < a2²``) it is the joint vector of the nearest reachable point, ``a2·p/|p|`` at
+        d3 = 0 (``[0, 0, 0]`` for p = 0).
+
+        ``reachable`` (bool): False when p is inside the sphere of radius a2 or within
+        :data:`AXIS_TOLERANCE` of the waist axis (θ1 undefined, ``theta1_axis`` used); True otherwise.
     """
     theta1, theta2, d3, reachable = inverse_kinematics_scalars(p, a2, theta1_axis)
     q = np.empty(3)

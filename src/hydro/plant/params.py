@@ -156,8 +156,10 @@ class PlantParams:
         return self.overlap / self.k_sp
 
     def steps_in(self, duration: float, key: str = "duration") -> int:
-        """How many integrator steps ``dt`` make ``duration`` [s]; ValueError naming ``key`` unless a
-        positive whole number of them."""
+        """Return how many integrator steps ``dt`` make ``duration`` [s].
+
+        Raises ValueError naming ``key`` unless ``duration`` is a positive whole number of them.
+        """
         steps = float(duration) / self.dt
         n = round(steps) if math.isfinite(steps) else 0
         if n < 1 or abs(steps - n) > 1e-6:

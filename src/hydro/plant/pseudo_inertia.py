@@ -97,10 +97,9 @@ def check_link_parameters(links: FloatArray) -> None:
     ``∫[r; 1][r; 1]ᵀ dm``, is positive semidefinite (Wensing, Kim & Slotine, 2017); this asks for positive
     definite (a body with volume), which also makes the mass matrix positive definite.
 
-    Raises
-    ------
-    ValueError
-        Naming the link and the rule: shape (3, 10), finite values, ``m > 0``, J_p positive definite.
+    Raises:
+        ValueError: Naming the link and the rule: shape (3, 10), finite values, ``m > 0``, J_p positive
+            definite.
     """
     links = np.asarray(links, dtype=float)
     if links.shape != (3, len(LINK_FIELDS)):

@@ -78,6 +78,7 @@ N_JOINT = 14
 
 
 def pack_globals(p: PlantParams) -> np.ndarray:
+    """Pack the plant parameters into the global parameter vector (``G_*`` slots, ``N_GLOBAL`` long)."""
     g = np.zeros(N_GLOBAL)
     g[G_DT], g[G_G], g[G_A2], g[G_D2] = p.dt, p.g, p.a2, p.d2
     g[G_PS], g[G_PR], g[G_RIPA], g[G_RIPF] = p.p_s, p.p_r, p.ripple_amplitude, p.ripple_frequency
@@ -98,6 +99,7 @@ def pack_globals(p: PlantParams) -> np.ndarray:
 
 
 def pack_joints(p: PlantParams) -> np.ndarray:
+    """Pack the per-joint plant parameters into a (3, ``N_JOINT``) matrix (``J_*`` columns)."""
     j = np.zeros((3, N_JOINT))
     j[:, J_ARM], j[:, J_AA], j[:, J_AB] = p.moment_arm, p.area_a, p.area_b
     j[:, J_QMIN], j[:, J_QMAX] = p.q_min, p.q_max
@@ -294,8 +296,10 @@ def outputs(state: np.ndarray, g: np.ndarray, jp: np.ndarray) -> np.ndarray:
 
 @kernel
 def sensor_force(reading: float, draw: float, noisy: bool, sensor_range: float) -> float:
-    """The force sensor's output: the reading plus the sample's noise ``draw`` (when ``noisy``), clipped to
-    [0, range]."""
+    """Return the force sensor's output, clipped to [0, range].
+
+    The output is the reading plus the sample's noise ``draw`` (when ``noisy``), clipped to [0, range].
+    """
     force = reading + draw if noisy else reading
     return min(max(force, 0.0), sensor_range)
 

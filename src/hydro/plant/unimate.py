@@ -40,30 +40,37 @@ class Measurement:
 
     @property
     def q(self) -> np.ndarray:
+        """The encoder-quantised joint positions [rad, rad, m]."""
         return self._rows[0]  # type: ignore[no-any-return]
 
     @property
     def qd(self) -> np.ndarray:
+        """The joint velocities from the filtered encoder counts [rad/s, rad/s, m/s]."""
         return self._rows[1]  # type: ignore[no-any-return]
 
     @property
     def effort(self) -> np.ndarray:
+        """The actuator torque/force r·(p_a·A_a - p_b·A_b) per joint (3.15) [N·m, N·m, N]."""
         return self._rows[2]  # type: ignore[no-any-return]
 
     @property
     def p_a(self) -> np.ndarray:
+        """The chamber pressures p_a per joint [Pa]."""
         return self._rows[3]  # type: ignore[no-any-return]
 
     @property
     def p_b(self) -> np.ndarray:
+        """The chamber pressures p_b per joint [Pa]."""
         return self._rows[4]  # type: ignore[no-any-return]
 
     @property
     def x_sp(self) -> np.ndarray:
+        """The valve spool positions x_sp per joint [m]."""
         return self._rows[5]  # type: ignore[no-any-return]
 
     @property
     def u_applied(self) -> np.ndarray:
+        """The applied (saturated) valve voltages per joint [V]."""
         return self._rows[6]  # type: ignore[no-any-return]
 
     def __repr__(self) -> str:
@@ -165,18 +172,24 @@ class Plant:
         return Measurement(rows, t, sim.sensor_force(reading, draw, noisy, p.sensor_range), p_s)
 
     def noise_draws(self, n: int) -> np.ndarray:
-        """The sensor-noise draws of the next ``n`` :meth:`measure` calls, drawn now (zeros without noise):
-        a compiled loop that samples the sensors itself adds draw k to its sample k, and the generator
-        ends where those ``n`` calls would have left it (numpy draws a batch as it draws one by one)."""
+        """Return the sensor-noise draws of the next ``n`` :meth:`measure` calls, drawn now.
+
+        Zeros without noise. A compiled loop that samples the sensors itself adds draw k to its sample k,
+        and the generator ends where those ``n`` calls would have left it (numpy draws a batch as it draws
+        one by one).
+        """
         amplitude = self.params.sensor_noise
         if amplitude > 0.0:
             return np.asarray(self._rng.uniform(-amplitude, amplitude, size=n), dtype=np.float64)
         return np.zeros(n)
 
     def globals_after(self, changes: Sequence[Mapping[str, float]]) -> list[np.ndarray]:
-        """The packed plate parameters after each of ``changes`` (new ``x_e``, ``k_e``, ``c_e`` by key,
-        applied in order and validated as :meth:`set_environment` validates them), the plant left as it
-        was: for a compiled loop that switches the plate itself at the events' samples."""
+        """Return the packed plate parameters after each of ``changes``, the plant left as it was.
+
+        Each change gives new ``x_e``, ``k_e``, ``c_e`` by key, applied in order and validated as
+        :meth:`set_environment` validates them; for a compiled loop that switches the plate itself at the
+        events' samples.
+        """
         start = self._globals
         tables = []
         try:
@@ -189,8 +202,11 @@ class Plant:
 
     @property
     def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(state, globals, joints, links, work) as :func:`hydro.plant.simulator.advance_steps` reads them,
-        the live arrays (a compiled loop advances ``state`` in place)."""
+        """The live arrays (state, globals, joints, links, work) of the simulator.
+
+        They are the arrays as :func:`hydro.plant.simulator.advance_steps` reads them (a compiled loop
+        advances ``state`` in place).
+        """
         return self._state, self._globals, self._joints, self._links, self._work
 
     def set_globals(self, g: np.ndarray) -> None:
@@ -234,6 +250,7 @@ class Plant:
     # ---------------------------------------------------------------------------------------------
     @property
     def time(self) -> float:
+        """The simulated time [s]: integrator steps × ``dt``."""
         return float(self._state[sim.S_STEP]) * self.params.dt
 
     @property
@@ -243,6 +260,7 @@ class Plant:
 
     @property
     def supply_pressure(self) -> float:
+        """The supply pressure now, ripple included [Pa]."""
         p = self.params
         return p.p_s + p.ripple_amplitude * math.sin(2.0 * math.pi * p.ripple_frequency * self.time)
 
