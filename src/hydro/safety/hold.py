@@ -49,9 +49,11 @@ ASSUMED_UNPOWERED = SafetyStatus(reason="no safety_state heard yet: taken as no 
 
 
 class Freeze(Generic[T]):
-    """A controller block's side of a stop: its step runs while no stop holds; while one holds it answers
-    with the output in force and its state stays untouched (integrators, references, adaptation, filter
-    state), so after the reset it steps on from where the stop found it.
+    """A controller block's side of a stop.
+
+    Its step runs while no stop holds; while one holds it answers with the output in force and its state
+    stays untouched (integrators, references, adaptation, filter state), so after the reset it steps on
+    from where the stop found it.
 
     ``status`` is the driver's latest :class:`SafetyStatus` (in a node: as heard on ``safety_state``).
     A block that has no output yet (started during a stop) steps once to have one. A state stamped t_k (the
@@ -105,8 +107,11 @@ class Freeze(Generic[T]):
         self._assumed_ns: int | None = None
 
     def restart(self) -> None:
-        """A new start (a restarted driver: ``hydro_bringup.restart``): no state heard, no output in force,
-        nothing to undo — as constructed; the counts (``held``, ``holds``, ``undone``) go on."""
+        """Start anew, as constructed, for a restarted driver (``hydro_bringup.restart``).
+
+        A new start: no state heard, no output in force, nothing to undo — as constructed; the counts
+        (``held``, ``holds``, ``undone``) go on.
+        """
         self.status, self.output, self.stamp_ns = None, None, None
         self._before = (None, None)
         self._unheard, self._steps_unheard = [], 0
@@ -123,9 +128,12 @@ class Freeze(Generic[T]):
         return self.status is not None and self.status.valves_closed and not self.status.hold
 
     def in_force(self, t_ns: int | None) -> tuple[SafetyStatus | None, int | None]:
-        """(state, its stamp) in force at sample ``t_ns``: the newest from the sample after its stamp on,
-        the one before it up to that stamp; before any is heard, :data:`ASSUMED_UNPOWERED` (given
-        ``period_ns``) stamped at the first sample answered."""
+        """Return (state, its stamp) in force at sample ``t_ns``.
+
+        The newest is in force from the sample after its stamp on, the one before it up to that stamp;
+        before any is heard, :data:`ASSUMED_UNPOWERED` (given ``period_ns``) stamped at the first sample
+        answered.
+        """
         if self.status is None:
             if self.period_ns is None or self._assumed_ns is None:
                 return None, None
@@ -141,8 +149,11 @@ class Freeze(Generic[T]):
             self._assumed_ns = t_ns
 
     def holds_at(self, t_ns: int | None) -> bool:
-        """Whether the block holds at sample ``t_ns``: a hold, or (given ``period_ns``) unpowered valves
-        for more than :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after the state's stamp."""
+        """Return whether the block holds at sample ``t_ns``.
+
+        It holds for a hold, or (given ``period_ns``) for unpowered valves for more than
+        :data:`CLOSED_HOLD_AFTER_SAMPLES` periods after the state's stamp.
+        """
         self._answering(t_ns)
         return self._holds(*self.in_force(t_ns), t_ns)
 
@@ -160,8 +171,10 @@ class Freeze(Generic[T]):
         )
 
     def held_unpowered(self, t_ns: int | None) -> bool:
-        """Whether sample ``t_ns`` is held for unpowered valves (not for a stop): the joint controllers
-        answer it with a trial step from their state in force."""
+        """Return whether sample ``t_ns`` is held for unpowered valves (not for a stop).
+
+        The joint controllers answer such a sample with a trial step from their state in force.
+        """
         self._answering(t_ns)
         status, stamp = self.in_force(t_ns)
         return status is not None and not status.hold and self._holds(status, stamp, t_ns)
@@ -189,8 +202,10 @@ class Freeze(Generic[T]):
         return False, f"stepping (valves {valves}, {self.holds} holds so far)"
 
     def update(self, status: SafetyStatus, stamp_ns: int | None = None) -> bool:
-        """A new safety state (stamped ``stamp_ns``: the newest sample the driver had published when it
-        changed); True when it starts or ends a hold."""
+        """Take a new safety state; return True when it starts or ends a hold.
+
+        The state is stamped ``stamp_ns``: the newest sample the driver had published when it changed.
+        """
         was, first = self.holding, self.status is None
         self._before = (self.status, self.stamp_ns)
         self.status, self.stamp_ns = status, stamp_ns
@@ -201,11 +216,14 @@ class Freeze(Generic[T]):
         return self.holding != was
 
     def _undo_unheard(self) -> None:
-        """The first state heard says no command was applied yet: the steps this block took before it, for
+        """Undo the steps taken before the first state heard, when it says no command was applied yet.
+
+        The first state heard says no command was applied yet: the steps this block took before it, for
         samples it now holds (:meth:`holds_at`), integrated against an arm that could not move — undone
         (its state and output as before the first of them). A node that starts while the driver's clock
         runs can hear samples before the driver's transient-local state: under load a late NPI stepped 9
-        samples so and its first applied command pushed 1294 N against the in-process start's 1042 N."""
+        samples so and its first applied command pushed 1294 N against the in-process start's 1042 N.
+        """
         unheard, self._unheard = self._unheard, []
         steps, self._steps_unheard = self._steps_unheard, 0
         if self._keep is None or not self.unpowered:
@@ -218,6 +236,7 @@ class Freeze(Generic[T]):
                 return
 
     def __call__(self, step: Callable[[], T], t_ns: int | None = None) -> T:
+        """Answer sample ``t_ns``: the output in force while it holds (once it has one), else ``step()``."""
         self._answering(t_ns)
         if self.output is not None and self.holds_at(t_ns):
             self.held += 1
@@ -232,9 +251,11 @@ class Freeze(Generic[T]):
 
 
 class HoldClock:
-    """The sample index of a time-driven source (the task's profiles): it stands still while a stop holds
-    and runs on from there after it, so a trajectory resumes where it stopped instead of jumping to where
-    the clock has gone meanwhile. Without stops, the index is the sample's own.
+    """The sample index of a time-driven source (the task's profiles).
+
+    It stands still while a stop holds and runs on from there after it, so a trajectory resumes where it
+    stopped instead of jumping to where the clock has gone meanwhile. Without stops, the index is the
+    sample's own.
 
     Samples come in increasing order; a sample asked for again (a lockstep re-send) gets the index it got.
     """
@@ -267,10 +288,12 @@ class HoldClock:
 
 
 class NewestStates:
-    """The safety states one node hears through more than one reader (a driver's ``safety_state`` read
-    transient-local and volatile: hydro_bringup.any_driver): each state once, and never one stamped before
-    the newest already taken — the second reader's copy of an old state would otherwise undo a newer one
-    (a hold heard again after its release)."""
+    """The safety states one node hears through more than one reader.
+
+    A driver's ``safety_state`` is read transient-local and volatile (hydro_bringup.any_driver): each
+    state is taken once, and never one stamped before the newest already taken — the second reader's copy
+    of an old state would otherwise undo a newer one (a hold heard again after its release).
+    """
 
     def __init__(self) -> None:
         self.stamp_ns = -1  #: stamp of the newest state taken [ns]

@@ -42,6 +42,7 @@ class Limit:
     why: str
 
     def check(self, value: float) -> float:
+        """Return ``value`` as a float; ValueError unless it is finite and within [low, high]."""
         value = float(value)
         if not (math.isfinite(value) and self.low <= value <= self.high):
             raise ValueError(
@@ -91,6 +92,8 @@ LIMITS: dict[str, Limit] = {
 
 @dataclass(frozen=True)
 class SafetyConfig:
+    """The driver's safety limits, each checked against its :data:`LIMITS` range."""
+
     u_max: float = LIMITS["u_max"].default  # V
     watchdog_timeout: float = LIMITS["watchdog_timeout"].default  # s on the loop's clock
     force_limit: float = LIMITS["force_limit"].default  # N
@@ -102,8 +105,11 @@ class SafetyConfig:
             limit.check(getattr(self, name))
 
     def with_period(self, period: float) -> SafetyConfig:
-        """The config checked against the control period ``period`` [s]: the watchdog must allow more than
-        two periods between commands (else a healthy chain would trip it every period)."""
+        """Return the config checked against the control period ``period`` [s].
+
+        The watchdog must allow more than two periods between commands (else a healthy chain would trip it
+        every period), and ``command_max_age`` must be at least one period.
+        """
         if not self.watchdog_timeout > 2.0 * period:
             raise ValueError(
                 f"watchdog_timeout must exceed two control periods ({2.0 * period:g} s), "
@@ -132,8 +138,11 @@ def check_force_setpoint(key: str, peak: float) -> None:
 
 
 def check_reference_rate_gain(key: str, gamma: float, period: float) -> None:
-    """ValueError unless Γ [m/(N·s)] moves the reference, in one control period ``period`` of a force
-    error as large as the sensor's range, by at most the boom's extension stroke."""
+    """Refuse a reference rate gain Γ that could move the reference beyond the boom's stroke in a period.
+
+    ValueError unless Γ [m/(N·s)] moves the reference, in one control period ``period`` of a force
+    error as large as the sensor's range, by at most the boom's extension stroke.
+    """
     high = EXTENSION_STROKE_M / (SENSOR_RANGE_N * period)
     if not (math.isfinite(gamma) and gamma <= high):
         raise ValueError(
@@ -143,8 +152,11 @@ def check_reference_rate_gain(key: str, gamma: float, period: float) -> None:
 
 
 def check_adaptation_rate(key: str, rate: float, period: float, unit: str, lever: str = "") -> None:
-    """ValueError unless an estimator's gain ``rate`` [1/s, at a unit lever] makes one Euler step per
-    control period of at most 2: beyond it the discrete update (5.35) diverges whatever the error."""
+    """Refuse an estimator's gain ``rate`` whose Euler step per control period exceeds 2.
+
+    ValueError unless an estimator's gain ``rate`` [1/s, at a unit lever] makes one Euler step per
+    control period of at most 2: beyond it the discrete update (5.35) diverges whatever the error.
+    """
     high = 2.0 / period
     if not (math.isfinite(rate) and rate <= high):
         raise ValueError(

@@ -57,6 +57,8 @@ class SafetyStatus:
 
 @dataclass
 class SafetyState:
+    """The safety layer's mutable state: latched stop, last command, watchdog, e-stop input, force."""
+
     latched: str = ""  #: cause of a latched stop ("" = none)
     reason: str = ""  #: its reason, for people
     last_command: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -99,16 +101,20 @@ class Safety:
         ``fresh`` false: it answers no newer sample than the last accepted one (a controller repeating its
         last stamp, as the NPI does with 0 V while its inputs are stale). It is applied, but does not feed
         the watchdog: a chain that stopped answering new samples cannot keep the valves open — nor, with
-        its 0 V, make the safety state flicker between hold and running every watchdog period."""
+        its 0 V, make the safety state flicker between hold and running every watchdog period.
+        """
         self.state.last_command = np.asarray(u, dtype=float).copy()
         if fresh:
             self.state.last_command_time = now
         self.state.commanded = True
 
     def estop_input(self, asserted: bool, now: float, source: bytes = b"", name: str = "") -> None:
-        """A message on the e-stop input from publisher ``source`` (its GID; ``name``: its node, when the
-        graph knows it): ``True`` latches a stop; any message is that source's heartbeat. A ``False``
-        releases only its own source's ``True``: the input stays asserted while any source asserts."""
+        """Take a message on the e-stop input from publisher ``source``.
+
+        ``source`` is its GID; ``name``: its node, when the graph knows it. ``True`` latches a stop; any
+        message is that source's heartbeat. A ``False`` releases only its own source's ``True``: the input
+        stays asserted while any source asserts.
+        """
         s = self.state
         s.estop_heard = now
         self.estop_sources.heard(source, bool(asserted), now, name)
@@ -120,8 +126,11 @@ class Safety:
             self._latch("estop", f"e-stop input{by}")
 
     def estop_sources_present(self, present: Collection[bytes], now: float) -> None:
-        """The e-stop publishers the graph has now (GIDs): a source gone from it is forgotten — its stop
-        stays latched until a reset, which it no longer blocks (no remaining source may assert)."""
+        """Take the e-stop publishers the graph has now (GIDs).
+
+        A source gone from it is forgotten — its stop stays latched until a reset, which it no longer
+        blocks (no remaining source may assert).
+        """
         self.estop_sources.present(present, now)
         self.state.estop_asserted = self.estop_sources.asserted
 
@@ -174,8 +183,10 @@ class Safety:
 
     # -- every period ----------------------------------------------------------------------------------
     def applied(self, now: float, force: float) -> np.ndarray:
-        """Valve voltages to apply over the period starting at ``now``, given the measured contact
-        ``force`` [N]."""
+        """Return the valve voltages to apply over the period starting at ``now``.
+
+        They follow from the measured contact ``force`` [N] too, which can latch a stop.
+        """
         s, c = self.state, self.config
         s.force = float(force)
         if force > c.force_limit:
@@ -236,10 +247,12 @@ def _ms(seconds: float) -> str:
 
 
 class CommandAges:
-    """Which realtime commands a driver accepts: those answering a sample it published at most
-    ``max_age`` seconds ago on its clock, never one stamped ahead of its newest sample, nor one stamped
-    before the newest command already accepted (a command overtaken on the way: the newer one holds the
-    newer state of the arm; applying the older after it would step the valves back in time).
+    """Which realtime commands a driver accepts, by their stamps.
+
+    It accepts those answering a sample it published at most ``max_age`` seconds ago on its clock, never
+    one stamped ahead of its newest sample, nor one stamped before the newest command already accepted (a
+    command overtaken on the way: the newer one holds the newer state of the arm; applying the older after
+    it would step the valves back in time).
 
     The driver reports each sample it publishes (:meth:`published`) and each command it applies
     (:meth:`accepted`); :meth:`check` classifies a command by its stamp. Samples are kept for ``max_age``
@@ -257,11 +270,15 @@ class CommandAges:
         self.newest_accepted_ns: int | None = None  #: stamp of the newest command accepted [ns]
 
     def published(self, t_ns: int, now: float) -> None:
+        """Note that the sample stamped ``t_ns`` was published at ``now``."""
         self._samples.append((int(t_ns), float(now)))
 
     def accepted(self, t_ns: int) -> bool:
-        """A command stamped ``t_ns`` was applied; True when it answers a newer sample than any before
-        (only such a one feeds the watchdog: :meth:`Safety.command`)."""
+        """Note that a command stamped ``t_ns`` was applied; return True when it answers a newer sample.
+
+        True when it answers a newer sample than any before (only such a one feeds the watchdog:
+        :meth:`Safety.command`).
+        """
         newest = self.newest_accepted_ns
         if newest is not None and t_ns <= newest:
             return False
@@ -315,10 +332,12 @@ def gid_hex(gid: bytes) -> str:
 
 
 class Commander:
-    """One commander at a time on ``valve_command``: the first publisher whose command is applied holds the
-    claim until it has been silent for ``silence_s`` (the driver's ``watchdog_timeout``, on its monotonic
-    clock in both modes) or a stop latches (:meth:`release`); commands from any other publisher meanwhile
-    are refused and counted. A publisher is its GID (16 bytes, the middleware's writer identity).
+    """One commander at a time on ``valve_command``.
+
+    The first publisher whose command is applied holds the claim until it has been silent for
+    ``silence_s`` (the driver's ``watchdog_timeout``, on its monotonic clock in both modes) or a stop
+    latches (:meth:`release`); commands from any other publisher meanwhile are refused and counted. A
+    publisher is its GID (16 bytes, the middleware's writer identity).
 
     Why: every other participant of the DDS domain can publish on ``valve_command`` (a second graph started
     by mistake, a teleop or test node left running). A rogue node at ~400 Hz had its commands applied in
@@ -344,8 +363,11 @@ class Commander:
         return self.claim is not None and now - self.heard_at <= self.silence_s
 
     def check(self, gid: bytes, now: float, name: str = "") -> str:
-        """'' if a command from ``gid`` (node ``name`` if known) may be applied at ``now``, else why not
-        (and counted). A command from the claimant keeps its claim alive, applied or not."""
+        """Return '' if a command from ``gid`` may be applied at ``now``, else why not (and counted).
+
+        ``name`` is the node of ``gid`` if known. A command from the claimant keeps its claim alive, applied
+        or not.
+        """
         if gid == self.claim:
             self.heard_at = now
             return ""
@@ -359,8 +381,11 @@ class Commander:
         return f"from {self._label(gid)}: {self.claim_label()} holds the claim on {self.topic}"
 
     def take(self, gid: bytes, now: float, name: str = "") -> str:
-        """'' and the claim held or taken by ``gid`` if its message may be used at ``now``, else why not
-        (counted): :meth:`check` then :meth:`applied`, for an input used as soon as it is accepted."""
+        """Return '' and hold or take the claim for ``gid`` if its message may be used at ``now``.
+
+        Else why not (counted): :meth:`check` then :meth:`applied`, for an input used as soon as it is
+        accepted.
+        """
         why = self.check(gid, now, name)
         if not why:
             self.applied(gid, now, name)
@@ -379,6 +404,7 @@ class Commander:
         self.claim, self.claim_name = None, ""
 
     def claim_label(self) -> str:
+        """Return the claimant as people read it ('node (gid)' or its GID), or 'nobody'."""
         return "nobody" if self.claim is None else self._label(self.claim, self.claim_name)
 
     def _label(self, gid: bytes, name: str = "") -> str:
@@ -392,6 +418,8 @@ class Commander:
 
 @dataclass
 class EStopSource:
+    """One publisher's e-stop input: its last message and when it was heard."""
+
     asserted: bool = False  #: its last message said true
     heard: float = -math.inf  #: when it was last heard [s]
     true_heard: float = -math.inf  #: when it last said true [s]
@@ -399,8 +427,10 @@ class EStopSource:
 
 
 class EStopSources:
-    """The e-stop input per publisher (GID): asserted while the latest message of *any* source says true; a
-    false from one source never clears another's true. In heartbeat mode (``heartbeat`` > 0) every source
+    """The e-stop input per publisher (GID).
+
+    It is asserted while the latest message of *any* source says true; a false from one source never
+    clears another's true. In heartbeat mode (``heartbeat`` > 0) every source
     heard must go on being heard that often. A source that leaves the graph (:meth:`present`) is
     forgotten: the stop it latched stays latched, but it no longer blocks the reset.
 
@@ -414,6 +444,7 @@ class EStopSources:
         self.forgotten_asserting = 0  #: sources that left the graph while asserting
 
     def heard(self, gid: bytes, asserted: bool, now: float, name: str = "") -> None:
+        """Record a message from ``gid`` at ``now`` saying ``asserted`` (``name``: its node, if known)."""
         source = self.sources.setdefault(gid, EStopSource())
         source.asserted, source.heard = bool(asserted), now
         if asserted:
@@ -422,8 +453,11 @@ class EStopSources:
             source.name = name
 
     def present(self, gids: Collection[bytes], now: float) -> None:
-        """The publishers the graph has now: the others are forgotten. A source heard within the last
-        second is kept even if the graph does not list it yet (discovery may lag its first message)."""
+        """Take the publishers the graph has now: the others are forgotten.
+
+        A source heard within the last second is kept even if the graph does not list it yet (discovery
+        may lag its first message).
+        """
         for gid in [g for g in self.sources if g not in gids and now - self.sources[g].heard > 1.0]:
             if self.sources[gid].asserted:
                 self.forgotten_asserting += 1
@@ -437,9 +471,11 @@ class EStopSources:
 
     @property
     def asserted(self) -> bool:
+        """Whether any source's last message said true."""
         return any(s.asserted for s in self.sources.values())
 
     def label(self, gid: bytes) -> str:
+        """Return source ``gid`` as people read it: 'node (gid)', or the GID alone."""
         source = self.sources.get(gid)
         name = source.name if source is not None else ""
         return f"{name} ({gid_hex(gid)})" if name else gid_hex(gid)
