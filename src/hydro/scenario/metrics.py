@@ -37,28 +37,44 @@ Metrics = dict[str, float | None]
 
 
 class ForceSeries(Protocol):
-    """A run's sample times, forces and force set-points (a ``hydro.scenario.result.ScenarioResult``, a
-    ``hydro.loops.stops.StopRun``)."""
+    """A run's sample times, forces and force set-points.
+
+    For example a ``hydro.scenario.result.ScenarioResult`` or a ``hydro.loops.stops.StopRun``.
+    """
 
     @property
-    def t(self) -> np.ndarray: ...
+    def t(self) -> np.ndarray:
+        """The sample times [s]."""
+        ...
     @property
-    def f(self) -> np.ndarray: ...
+    def f(self) -> np.ndarray:
+        """The measured forces [N]."""
+        ...
     @property
-    def f_r(self) -> np.ndarray: ...
+    def f_r(self) -> np.ndarray:
+        """The task's force set-points [N]."""
+        ...
 
 
 class ForceRun(ForceSeries, Protocol):
     """What the metrics read of a run (``hydro.scenario.result.ScenarioResult``)."""
 
     @property
-    def x_e_hat(self) -> np.ndarray: ...
+    def x_e_hat(self) -> np.ndarray:
+        """The plate location estimates [m] (NaN without one)."""
+        ...
     @property
-    def k_e_hat(self) -> np.ndarray: ...
+    def k_e_hat(self) -> np.ndarray:
+        """The plate stiffness estimates [N/m] (NaN without one)."""
+        ...
     @property
-    def sensor_noise(self) -> float: ...
+    def sensor_noise(self) -> float:
+        """The sensor noise amplitude [N]."""
+        ...
     @property
-    def settle_from(self) -> float: ...
+    def settle_from(self) -> float:
+        """The time the last set-point change starts (step/sine start) [s]."""
+        ...
 
 
 def final_window(t: np.ndarray) -> np.ndarray:
@@ -105,6 +121,7 @@ def _is_step(f_r: np.ndarray) -> bool:
 
 
 def overshoot(f: np.ndarray, f_r: float) -> float:
+    """Return ``overshoot_n`` (module docstring): the largest excursion of f past ``f_r`` once crossed."""
     above = f[0] > f_r
     crossed = np.nonzero(f <= f_r)[0] if above else np.nonzero(f >= f_r)[0]
     if crossed.size == 0:
@@ -114,6 +131,7 @@ def overshoot(f: np.ndarray, f_r: float) -> float:
 
 
 def settling_time(t: np.ndarray, f: np.ndarray, f_r: float, start: float, window: np.ndarray) -> float | None:
+    """Return ``settling_time_s`` (module docstring) from ``start``; None if f leaves the band in window."""
     band = SETTLING_BAND * abs(f_r)
     outside = np.nonzero(np.abs(f - f_r) > band)[0]
     if outside.size == 0:

@@ -68,8 +68,11 @@ def force_peak(profile: ForceProfile) -> float:
 
 
 def check_force_profile(profile: ForceProfile, prefix: str) -> ForceProfile:
-    """The profile, refused (ValueError naming ``<prefix>value``) when its largest set-point is beyond the
-    force sensor's range (:func:`hydro.safety.limits.check_force_setpoint`)."""
+    """Return ``profile`` unless its largest set-point is beyond the force sensor's range.
+
+    The profile is refused (ValueError naming ``<prefix>value``) when its largest set-point is beyond the
+    force sensor's range (:func:`hydro.safety.limits.check_force_setpoint`).
+    """
     key = f"{prefix}value" if profile.kind == "constant" else f"{prefix}value + {prefix}amplitude"
     check_force_setpoint(key, force_peak(profile))
     return profile

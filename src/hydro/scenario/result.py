@@ -1,6 +1,8 @@
-"""The time series of one scenario run, however it ran: in process (``hydro.loops.build``) or through the
-node graph, read back from its bag (``hydro.graph.run.result_from_bag``); the metrics are defined once on
-it (``hydro.scenario.metrics``). Axis and signs: docs/conventions.md.
+"""The time series of one scenario run, however it ran.
+
+It ran in process (``hydro.loops.build``) or through the node graph, read back from its bag
+(``hydro.graph.run.result_from_bag``); the metrics are defined once on it (``hydro.scenario.metrics``).
+Axis and signs: docs/conventions.md.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ class ScenarioResult:
     settle_from: float  #: time the last set-point change starts (step/sine start), s
 
     def save_npz(self, path: str | Path) -> Path:
+        """Write every field to a compressed ``.npz`` at ``path``; return the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays: dict[str, Any] = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
@@ -47,6 +50,7 @@ class ScenarioResult:
 
     @classmethod
     def load_npz(cls, path: str | Path) -> ScenarioResult:
+        """Read a result written by :meth:`save_npz`."""
         with np.load(path) as data:
             values: dict[str, Any] = {}
             for f in fields(cls):

@@ -68,7 +68,9 @@ class PlantSpec:
 @dataclass(frozen=True)
 class PlateSpec:
     """The plate (5.1): surface at x_e [m] on the force axis, stiffness k_e [N/m], damping c_e [N s/m].
-    Keys the file omits are the plant parameter file's ``plate`` section (the thesis's benchmark plate)."""
+
+    Keys the file omits are the plant parameter file's ``plate`` section (the thesis's benchmark plate).
+    """
 
     x_e: float
     k_e: float
@@ -77,8 +79,11 @@ class PlateSpec:
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """Joint positioners: law for joints 1–2 (joint 3 uses the same law with the ``extension`` gains),
-    gain set, and per-gain overrides in SI (fields of ``hydro.control.gains.Gains``) for joints 1–2."""
+    """Joint positioners: law, gain set and per-gain overrides.
+
+    The law is for joints 1–2 (joint 3 uses the same law with the ``extension`` gains); the per-gain
+    overrides are in SI (fields of ``hydro.control.gains.Gains``) for joints 1–2.
+    """
 
     law: str
     gains: str
@@ -91,8 +96,11 @@ AxisValues = float | tuple[float, ...]
 
 @dataclass(frozen=True)
 class ImpedanceSpec:
-    """Target impedance: a named study target (``hydro.impedance.targets``) with optional overrides, or a
-    full explicit one. ``form`` None = the form the thesis pairs with the modifier."""
+    """Target impedance: a named study target with optional overrides, or a full explicit one.
+
+    The named study targets are ``hydro.impedance.targets``. ``form`` None = the form the thesis pairs
+    with the modifier.
+    """
 
     target: str | None
     form: str | None
@@ -124,6 +132,8 @@ class TaskSpec:
 
 @dataclass(frozen=True)
 class Scenario:
+    """A validated scenario: plant, plate, controllers, impedance, modifier, task and events."""
+
     name: str
     duration: float
     description: str
@@ -139,6 +149,7 @@ class Scenario:
 
     @property
     def n_steps(self) -> int:
+        """The number of control periods in ``duration``."""
         return round(self.duration / self.control_period)
 
     def target_impedance(self) -> TargetImpedance:
@@ -166,10 +177,13 @@ class Scenario:
             raise ValueError(f"impedance: {error}") from error
 
     def modifier_parameters(self) -> dict[str, ParameterValue] | None:
-        """The modifier's complete parameters — ``modifiers.yaml``'s defaults, the filter's K along the
-        force axis where the law needs it, the scenario's overrides — or None: the scenario has no
-        modifier block. That is plain PBIC (``none``) with a moving position reference: the filter then
-        follows the reference on all three axes and the force error acts along z (thesis 4.3.3)."""
+        """Return the modifier's complete parameters, or None when the scenario has no modifier block.
+
+        The parameters are ``modifiers.yaml``'s defaults, the filter's K along the force axis where the law
+        needs it, the scenario's overrides — or None: the scenario has no modifier block. That is plain
+        PBIC (``none``) with a moving position reference: the filter then follows the reference on all
+        three axes and the force error acts along z (thesis 4.3.3).
+        """
         name = self.modifier.name
         if name == "none" and self.task.position.kind != "hold":
             if self.modifier.parameters:
@@ -206,6 +220,7 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def scenario_from_mapping(raw: object, base: Path | None = None) -> Scenario:
+    """Validate a parsed scenario file ``raw``; relative ``plant.params`` paths are relative to ``base``."""
     top = checks.mapping("scenario", raw)
     checks.known_keys(top, {"name", "description", "duration", "control_period", "seed", "plant", "plate",
                             "controller", "impedance", "modifier", "task", "events"}, "")  # fmt: skip
@@ -233,8 +248,11 @@ def scenario_from_mapping(raw: object, base: Path | None = None) -> Scenario:
 
 
 def samples_in(key: str, seconds: float, period: float) -> int:
-    """How many control periods of ``period`` [s] a run of ``seconds`` holds, refused (ValueError naming
-    ``key``) unless > 0 and at most :data:`MAX_SAMPLES` — checked before anything is built."""
+    """Return how many control periods of ``period`` [s] a run of ``seconds`` holds.
+
+    Refused (ValueError naming ``key``) unless > 0 and at most :data:`MAX_SAMPLES` — checked before
+    anything is built.
+    """
     if not (math.isfinite(seconds) and seconds > 0.0) or seconds / period > MAX_SAMPLES:
         raise ValueError(
             f"{key} must be > 0 and at most {MAX_SAMPLES} control periods ({MAX_SAMPLES * period:g} s "
@@ -304,8 +322,11 @@ def _plant(node: object, base: Path | None) -> PlantSpec:
 
 
 def _start_gap(value: object) -> float:
-    """``plant.start.gap``: the tool this far above the plate surface along the force axis [m], ≥ 0 and at
-    most :data:`MAX_START_GAP` (a start inside the plate is ``penetrated_3cm``, or ``q`` / ``xyz``)."""
+    """Return ``plant.start.gap``, validated.
+
+    The tool this far above the plate surface along the force axis [m], ≥ 0 and at most
+    :data:`MAX_START_GAP` (a start inside the plate is ``penetrated_3cm``, or ``q`` / ``xyz``).
+    """
     gap = checks.finite("plant.start.gap", value)
     if not 0.0 <= gap <= MAX_START_GAP:
         raise ValueError(

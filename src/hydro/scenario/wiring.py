@@ -88,6 +88,7 @@ class Wiring:
 
     @property
     def duration(self) -> float:
+        """The run's duration [s]: samples × period."""
         return self.n_samples * self.period
 
     @property
@@ -156,8 +157,10 @@ def resolve(scenario: Scenario) -> Wiring:
 
 
 def start_joints(scenario: Scenario, a2: float) -> Triple:
-    """Start joint vector: explicit, or the IK (3.9) of the named start / the gap above the plate / the tool
-    position."""
+    """Return the start joint vector: explicit, or from the IK (3.9).
+
+    The IK is of the named start / the gap above the plate / the tool position.
+    """
     plant = scenario.plant
     if plant.start == "q":
         assert plant.start_q is not None
