@@ -31,6 +31,8 @@ Key = tuple[str, ...]
 
 @dataclass(frozen=True)
 class Case:
+    """A study case: its key, scenario, title, figure kind and extra analysis."""
+
     key: Key
     scenario: Scenario
     title: str
@@ -43,8 +45,10 @@ SAFE_NAME = re.compile(r"[\w.+=-]+")
 
 
 def case_name(key: Key) -> str:
-    """The file name of a case: its key's parts joined by ``__`` (each a plain file-name word: no '/',
-    no spaces, so that a label never becomes a folder)."""
+    """Return the file name of a case: its key's parts joined by ``__``.
+
+    Each part is a plain file-name word: no '/', no spaces, so that a label never becomes a folder.
+    """
     for part in key:
         if not SAFE_NAME.fullmatch(part):
             raise ValueError(f"case key part {part!r} must be letters, digits, '_', '.', '+', '=' or '-'")
@@ -120,6 +124,7 @@ def nest(flat: Mapping[Key, Metrics]) -> dict[str, Any]:
 
 
 def load_result(out: Path, key: Key) -> ScenarioResult | None:
+    """Return the saved run of case ``key`` in ``out``, or None if there is none."""
     path = out / "runs" / f"{case_name(key)}.npz"
     return ScenarioResult.load_npz(path) if path.is_file() else None
 

@@ -75,11 +75,14 @@ class Claim:
 
 @dataclass(frozen=True)
 class Verdict:
+    """A claim's verdict: whether it holds (None: not measured) and what was measured."""
+
     claim: Claim
     holds: bool | None  #: None: a case it reads was not run (a study run on a subset of its cases)
     measured: str
 
     def as_json(self) -> dict[str, Any]:
+        """Return the verdict with its claim as a ``claims.json`` entry."""
         c = self.claim
         return {
             "id": c.id,
@@ -182,8 +185,11 @@ def saturated_fraction(result: ScenarioResult, until: float = 1.0, joint: int = 
 
 
 def oscillation_hz(result: ScenarioResult) -> float:
-    """Frequency of the force's oscillation about its mean over the second half of the run (from its
-    crossings of that mean; 0 without any)."""
+    """Return the force's oscillation frequency over the second half of the run [Hz].
+
+    Frequency of the force's oscillation about its mean over the second half of the run (from its
+    crossings of that mean; 0 without any).
+    """
     half = result.t >= 0.5 * result.t[-1]
     f = result.f[half] - np.mean(result.f[half])
     crossings = np.count_nonzero(np.signbit(f[1:]) != np.signbit(f[:-1]))
@@ -192,8 +198,11 @@ def oscillation_hz(result: ScenarioResult) -> float:
 
 
 def oscillation_n(result: ScenarioResult, window: float = 2.0) -> float:
-    """Largest half peak-to-peak of f over ``window``-second windows of the second half of the run: an
-    oscillation after the initial transient, wherever it appears (the final-window hunting misses bursts)."""
+    """Return the largest force oscillation after the initial transient [N].
+
+    Largest half peak-to-peak of f over ``window``-second windows of the second half of the run: an
+    oscillation after the initial transient, wherever it appears (the final-window hunting misses bursts).
+    """
     start, end = 0.5 * float(result.t[-1]), float(result.t[-1])
     worst = 0.0
     a = start
@@ -206,6 +215,7 @@ def oscillation_n(result: ScenarioResult, window: float = 2.0) -> float:
 
 
 def phase_mean(result: ScenarioResult, start: float, end: float) -> float:
+    """Return the mean force over ``start`` ≤ t < ``end`` [N]."""
     window = (result.t >= start) & (result.t < end)
     return float(np.mean(result.f[window]))
 
@@ -247,10 +257,12 @@ class Measurements:
     ranking: dict[str, tuple[bool, str]] = field(default_factory=dict)  #: ch. 4 ranking text → verdict
 
     def add(self, name: str, result: ScenarioResult) -> None:
+        """Add the run of case ``name`` and its metrics."""
         self.results[name] = result
         self.metrics[name] = run_metrics(result)
 
     def add_error(self, name: str, error: str) -> None:
+        """Record that case ``name`` failed with ``error``."""
         self.metrics[name] = {"error": error}
 
 
@@ -443,6 +455,7 @@ def tally(verdicts: Iterable[Verdict]) -> dict[str, dict[str, int]]:
 
 
 def write_claims_json(verdicts: list[Verdict], path: Path) -> Path:
+    """Write ``verdicts`` and their tally to ``path`` as JSON; return the path."""
     data = {"tally": tally(verdicts), "claims": [v.as_json() for v in verdicts]}
     path.write_text(json.dumps(data, indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
     return path

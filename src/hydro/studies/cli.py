@@ -18,6 +18,7 @@ from typing import Any
 
 
 def register(commands: Any, groups: dict[str, Any]) -> None:
+    """Add ``hydro run`` to ``commands``, then the study commands (:func:`register_studies`)."""
     parser = commands.add_parser("run", help="run a scenario file (scenarios/*.yaml) and print its metrics")
     parser.add_argument("scenario", type=Path, help="scenario YAML file (format: scenarios/README.md)")
     where = parser.add_mutually_exclusive_group(required=True)
@@ -89,6 +90,7 @@ GRAPH_ONLY = (
 
 
 def run_command(args: argparse.Namespace) -> int:
+    """Run ``hydro run``: one scenario, in process or through the node graph; print its metrics."""
     from hydro.loops.build import run_scenario
     from hydro.scenario.spec import load_scenario
 
@@ -160,6 +162,7 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def register_studies(commands: Any, groups: dict[str, Any]) -> None:
+    """Add ``hydro study position|impedance|force|all`` and ``hydro identify``."""
     study = groups["study"].add_parser("position", help="ch. 4: every position-control law on every input")
     study.add_argument("--out", type=Path, required=True, help="output directory")
     study.add_argument("--laws", nargs="+", default=None, help="subset of laws (default: all)")
@@ -209,8 +212,11 @@ def register_studies(commands: Any, groups: dict[str, Any]) -> None:
 
 
 def _progress() -> Callable[[int, int, str, str, float], None]:
-    """The position study's progress: the studies' bar (:func:`hydro.studies.cases.progress_bar`), opened
-    at the first run that ends and closed at the last."""
+    """Return the position study's progress callback.
+
+    It drives the studies' bar (:func:`hydro.studies.cases.progress_bar`), opened at the first run that
+    ends and closed at the last.
+    """
     from hydro.studies.cases import advance, progress_bar
 
     bars: list[Any] = []
@@ -226,6 +232,7 @@ def _progress() -> Callable[[int, int, str, str, float], None]:
 
 
 def study_position(args: argparse.Namespace) -> int:
+    """Run ``hydro study position``: the chosen laws on the chosen inputs, into ``args.out``."""
     from hydro.control.gains import GAIN_NAMES, LAWS, law_id, load_gains
     from hydro.control.setpoints import INPUTS
     from hydro.studies.position import default_plant_setup, write_study
@@ -264,6 +271,7 @@ def study_position(args: argparse.Namespace) -> int:
 
 
 def study_impedance(args: argparse.Namespace) -> int:
+    """Run ``hydro study impedance`` into ``args.out``."""
     from hydro.studies.impedance import run_impedance_study
 
     metrics = run_impedance_study(args.out, args.quick, args.workers, not args.no_figures)
@@ -278,6 +286,7 @@ def study_impedance(args: argparse.Namespace) -> int:
 
 
 def study_force(args: argparse.Namespace) -> int:
+    """Run ``hydro study force`` into ``args.out``."""
     from hydro.studies.force import run_force_study
 
     run_force_study(args.out, args.quick, args.workers, not args.no_figures, args.thesis_axes)
@@ -287,6 +296,7 @@ def study_force(args: argparse.Namespace) -> int:
 
 
 def study_all(args: argparse.Namespace) -> int:
+    """Run ``hydro study all``: every study into ``args.out``/<study>, then the index report."""
     import time
 
     from hydro.base.timing import cpu_times, machine, steal_percent
@@ -329,6 +339,7 @@ def claims_line(out: Path) -> str:
 
 
 def identify_command(args: argparse.Namespace) -> int:
+    """Run ``hydro identify``: the off-line identification (5.16-5.22); 1 if it finds no estimate."""
     import dataclasses
 
     from hydro.base.paths import SCENARIOS

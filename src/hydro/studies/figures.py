@@ -1,5 +1,8 @@
-"""Figures of the force studies in the thesis's layout (ch. 4.3 / ch. 5): stacked panels over time —
-force and reference, position on the force axis, control voltage, and the estimates where there are any."""
+"""Figures of the force studies in the thesis's layout (ch. 4.3 / ch. 5).
+
+Stacked panels over time — force and reference, position on the force axis, control voltage, and the
+estimates where there are any.
+"""
 
 from __future__ import annotations
 
@@ -78,9 +81,12 @@ def estimates_panel(ax: Axes, result: ScenarioResult, thesis_axes: bool = False)
 
 
 def position_axis(x: np.ndarray | float, result: ScenarioResult, thesis_axes: bool) -> np.ndarray:
-    """A force-axis position as drawn: mm along x = −z (into the plate), or with ``thesis_axes`` metres
-    positive up, mirrored about the plate so that its location keeps the thesis's value (x_e = 0.13 m;
-    the thesis's 0.1446 m estimate is 0.1154 m here)."""
+    """Return a force-axis position as drawn.
+
+    It is drawn in mm along x = −z (into the plate), or with ``thesis_axes`` metres positive up, mirrored
+    about the plate so that its location keeps the thesis's value (x_e = 0.13 m; the thesis's 0.1446 m
+    estimate is 0.1154 m here).
+    """
     x = np.asarray(x, dtype=np.float64)
     return 2.0 * result.x_e - x if thesis_axes else 1e3 * x
 
@@ -88,8 +94,11 @@ def position_axis(x: np.ndarray | float, result: ScenarioResult, thesis_axes: bo
 def thesis_figure(
     runs: Sequence[tuple[str, ScenarioResult]], title: str, path: Path, thesis_axes: bool = False
 ) -> Path:
-    """One thesis figure: force with its set-point, position (tool, reference, plate) and the estimates
-    where there are any; the first run is the figure's own, any others are drawn dashed for comparison."""
+    """Draw one thesis figure of ``runs`` into ``path``; return the path.
+
+    One thesis figure: force with its set-point, position (tool, reference, plate) and the estimates
+    where there are any; the first run is the figure's own, any others are drawn dashed for comparison.
+    """
     main = runs[0][1]
     has_estimates = bool(np.any(np.isfinite(main.k_e_hat)))
     rows = 3 if has_estimates else 2
@@ -133,8 +142,11 @@ def overlay_figure(
 
 
 def free_space_figure(result: ScenarioResult, target: np.ndarray, title: str, path: Path) -> Path:
-    """Free-space force step (thesis Fig. 4.52): the tool's displacement, the filter's output and the
-    target impedance's own response, scaled to the response; the force set-point beneath."""
+    """Draw the free-space force step (thesis Fig. 4.52) into ``path``; return the path.
+
+    The tool's displacement, the filter's output and the target impedance's own response, scaled to the
+    response; the force set-point beneath.
+    """
     fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True, constrained_layout=True,
                              gridspec_kw={"height_ratios": [3, 1]})  # fmt: skip
     t = result.t

@@ -70,6 +70,7 @@ GRID_COLUMNS: tuple[str, ...] = (
 
 
 def stiffness_key(k_e: float) -> str:
+    """Return plate stiffness ``k_e`` [N/m] as a case-key part: whole N/m."""
     return f"{k_e:.0f}"
 
 
@@ -200,6 +201,7 @@ def study_cases(quick: bool = False) -> tuple[list[Case], list[Case]]:
 def run_force_study(
     out: Path, quick: bool = False, workers: int = 2, figures: bool = True, thesis_axes: bool = False
 ) -> dict[str, Any]:
+    """Run the ch. 5 study into ``out`` (metrics, sweeps, claims, report, figures); return grid metrics."""
     grid, sweeps = study_cases(quick)
     thesis = thesis_cases(quick=quick)
     out.mkdir(parents=True, exist_ok=True)
@@ -324,6 +326,7 @@ def benchmark_estimates(flat: dict[Key, Metrics]) -> list[str]:
 
 
 def report(grid: list[Case], sweeps: list[Case], flat: dict[Key, Metrics], quick: bool) -> str:
+    """Return the force study's report.md text, before its claims section."""
     lines = [
         "# Force-regulation study (thesis ch. 5) on the simulated Unimate",
         "",

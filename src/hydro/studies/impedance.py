@@ -62,8 +62,11 @@ def step_shape(t: np.ndarray, y: np.ndarray, final: float, start: float) -> tupl
 
 
 def target_response(result: ScenarioResult, zeta: float | None = None) -> np.ndarray:
-    """The free-space target impedance's own response to the run's force set-point (perfect positioner,
-    f = 0): the displacement along the force axis from rest, one value per sample (x − x0, m)."""
+    """Return the free-space target impedance's own response to the run's force set-point.
+
+    The response with a perfect positioner, f = 0: the displacement along the force axis from rest, one
+    value per sample (x − x0, m).
+    """
     target = study_target("free_space")
     if zeta is not None:
         target = TargetImpedance.from_zeta(target.form, target.M, zeta, target.K)
@@ -78,9 +81,11 @@ def target_response(result: ScenarioResult, zeta: float | None = None) -> np.nda
 
 
 def free_space_analysis(result: ScenarioResult, zeta: float | None = None) -> Metrics:
-    """Apparent impedance against the target's (ζ of ``free_space``, or ``zeta``): overshoot and period
-    for an under-damped target, and for every ζ the RMS difference of the tool's displacement from the
-    target's own response, as a fraction of the final displacement."""
+    """Return the apparent impedance against the target's (ζ of ``free_space``, or ``zeta``).
+
+    Overshoot and period for an under-damped target, and for every ζ the RMS difference of the tool's
+    displacement from the target's own response, as a fraction of the final displacement.
+    """
     target = study_target("free_space")
     m, k = float(target.M[2]), float(target.K[2])
     zeta = float(target.zeta[2]) if zeta is None else zeta
@@ -127,10 +132,12 @@ def free_space_analysis(result: ScenarioResult, zeta: float | None = None) -> Me
 
 
 def free_space_analysis_zeta_1(result: ScenarioResult) -> Metrics:
+    """Return :func:`free_space_analysis` against a critically damped target (ζ = 1)."""
     return free_space_analysis(result, 1.0)
 
 
 def free_space_analysis_zeta_2(result: ScenarioResult) -> Metrics:
+    """Return :func:`free_space_analysis` against an over-damped target (ζ = 2)."""
     return free_space_analysis(result, 2.0)
 
 
@@ -139,6 +146,7 @@ def _filter_gain(result: ScenarioResult) -> float:
 
 
 def regulation_analysis(result: ScenarioResult) -> Metrics:
+    """Return a regulation step's final force against the prediction of (4.15), and the pre-amplification."""
     k = float(study_target("force_tracking").K[2])
     predicted = result.k_e / (k + result.k_e) * float(result.f_ref[-1])
     final = float(np.mean(result.f[result.t >= result.t[-1] - 1.0]))
@@ -176,6 +184,7 @@ def tracking_analysis(result: ScenarioResult) -> Metrics:
 
 
 def circle_analysis(result: ScenarioResult) -> Metrics:
+    """Return the interrupted circle's peak force, penetration, deviation in free space and contact share."""
     free = result.f <= 0.0
     deviation = np.linalg.norm(result.p - result.reference, axis=1)
     started = result.t >= 1.0
@@ -191,6 +200,7 @@ def circle_analysis(result: ScenarioResult) -> Metrics:
 
 
 def study_cases(quick: bool = False) -> list[Case]:
+    """Return the ch. 4.3 cases (``quick``: shortened runs)."""
     def load(name: str) -> Scenario:
         scenario = load_scenario(SCENARIOS / f"{name}.yaml")
         if quick:
@@ -230,6 +240,7 @@ def study_cases(quick: bool = False) -> list[Case]:
 def run_impedance_study(
     out: Path, quick: bool = False, workers: int = 2, figures: bool = True
 ) -> dict[str, Any]:
+    """Run the ch. 4.3 study into ``out`` (metrics, claims, report, figures); return the metrics by case."""
     cases = study_cases(quick)
     out.mkdir(parents=True, exist_ok=True)
     flat = run_cases(cases, out, workers=workers, figures=figures)
@@ -266,6 +277,7 @@ def claim_measurements(metrics: dict[str, Metrics]) -> thesis_claims.Measurement
 
 
 def report(metrics: dict[str, Metrics], quick: bool) -> str:
+    """Return the impedance study's report.md text, before its claims section."""
     fs = metrics["free_space_step"]
     lines = [
         "# Impedance-control tests (thesis ch. 4.3) on the simulated Unimate",

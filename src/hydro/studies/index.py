@@ -59,6 +59,7 @@ def chapter_tally(claims: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, in
 def index_markdown(
     claims: Sequence[Mapping[str, Any]], elapsed: Mapping[str, float], command: str, machine: str
 ) -> str:
+    """Return the index report.md text: the studies run, the claims tally per chapter, the misses."""
     tally = chapter_tally(claims)
     lines = [
         "# hydro studies: chapters 4 and 5 of the thesis on the simulated Unimate",
@@ -105,8 +106,10 @@ def index_markdown(
 def write_index(
     out: Path, elapsed: Mapping[str, float], command: str = "hydro study all", machine: str = ""
 ) -> dict[str, dict[str, int]]:
-    """The index report.md and claims.json (every claim, the tally per chapter) in ``out``; returns the
-    tally."""
+    """Write the index report.md and claims.json in ``out``; return the tally.
+
+    claims.json holds every claim and the tally per chapter.
+    """
     claims = read_claims(out, [s for s in STUDIES if s in elapsed])
     tally = chapter_tally(claims)
     (out / "claims.json").write_text(

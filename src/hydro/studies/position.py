@@ -53,8 +53,11 @@ class PlantSetup:
 
 
 def default_plant_setup(seed: int = 0, params_path: str | Path | None = None) -> PlantSetup:
-    """The simulated Unimate of ``hydro.plant`` (packaged parameters unless ``params_path``), at the start
-    posture of the study."""
+    """Return the study's plant setup: the simulated Unimate at the study's start posture.
+
+    The simulated Unimate of ``hydro.plant`` (packaged parameters unless ``params_path``), at the start
+    posture of the study.
+    """
     params = load_params(params_path)
     q0 = start_posture()
     resolution = np.asarray(params.encoder_resolution, dtype=np.float64)
@@ -91,7 +94,9 @@ def run_one(
 
 
 def p_loop_oscillation_deg(setup: PlantSetup, k_p: float, dt: float = CONTROL_PERIOD) -> float:
-    """Peak-to-peak error (true angle, deg) of joint 2 under P control with ``k_p`` on a 2 °/s ramp, over
+    """Return joint 2's peak-to-peak error under P control with ``k_p`` on a ramp [deg].
+
+    Peak-to-peak error (true angle, deg) of joint 2 under P control with ``k_p`` on a 2 °/s ramp, over
     1.5–3 s: a few encoder counts when the loop is stable, a limit cycle's amplitude when it is not.
 
     The thesis requires the loop with its k_p = 950 V/rad to be stable and well damped (docs/assumptions.md).
@@ -289,8 +294,11 @@ def cosine_bench(dt: float = CONTROL_PERIOD, duration: float = 2.0) -> Benchmark
 
 
 def breakaway_time_s(setup: PlantSetup, dt: float = CONTROL_PERIOD) -> float | None:
-    """When the arm first moves (true angle > :data:`BREAKAWAY_DEG` from its start) following Fig. 4.35's
-    θ_d = 0.1 − 0.1 cos t under :data:`BREAKAWAY_LAW` (None: not within the 2 s)."""
+    """Return when the arm first moves following Fig. 4.35's cosine [s].
+
+    When the arm first moves (true angle > :data:`BREAKAWAY_DEG` from its start) following Fig. 4.35's
+    θ_d = 0.1 − 0.1 cos t under :data:`BREAKAWAY_LAW` (None: not within the 2 s).
+    """
     bench = cosine_bench(dt)
     result = run_one(setup, BREAKAWAY_LAW, bench, load_gains("simulation"), dt)
     moved = np.abs(np.degrees(result.q_true[:, JOINT] - result.q_true[0, JOINT])) > BREAKAWAY_DEG
@@ -300,8 +308,11 @@ def breakaway_time_s(setup: PlantSetup, dt: float = CONTROL_PERIOD) -> float | N
 def extra_claim_metrics(
     setup: PlantSetup, benches: dict[str, Benchmark], dt: float = CONTROL_PERIOD
 ) -> dict[str, dict[str, Metrics]]:
-    """The NPI without its braking term (k_a = 0, the law of Figs 4.37–4.40) on the sines, and the
-    breakaway time of Fig. 4.35 — what the ch. 4 claims read beyond the study's grid."""
+    """Return what the ch. 4 claims read beyond the study's grid.
+
+    The NPI without its braking term (k_a = 0, the law of Figs 4.37–4.40) on the sines, and the
+    breakaway time of Fig. 4.35 — what the ch. 4 claims read beyond the study's grid.
+    """
     no_k_a = load_gains("simulation").with_(k_a=0.0)
     extra: dict[str, dict[str, Metrics]] = {"npi_without_k_a": {}}
     for name, bench in benches.items():
@@ -314,8 +325,10 @@ def extra_claim_metrics(
 def claim_measurements(
     metrics: dict[str, dict[str, Metrics]], claims: Sequence[Claim]
 ) -> thesis_claims.Measurements:
-    """The position study's metrics and ranking checks as what ``claims_ch4.yaml`` reads: case
-    ``"<law>:<input>"``, and ``"ranking"`` (claim text → holds, evidence)."""
+    """Return the position study's metrics and ranking checks as what ``claims_ch4.yaml`` reads.
+
+    Case ``"<law>:<input>"``, and ``"ranking"`` (claim text → holds, evidence).
+    """
     measured = thesis_claims.Measurements()
     for law, by_input in metrics.items():
         for name, values in by_input.items():
@@ -356,7 +369,6 @@ def write_study(
     extra_report: str = "",
 ) -> dict[str, Any]:
     """Run the study and write ``metrics.json``, ``report.md``, ``runs/*.npz`` and the PNGs into ``out``."""
-
     setup = setup or default_plant_setup()
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)

@@ -60,6 +60,7 @@ def _mask(t: np.ndarray, windows: tuple[tuple[float, float], ...]) -> np.ndarray
 
 
 def steady_state_error_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmark) -> float | None:
+    """Return ``steady_state_error_deg`` of the module docstring [deg]."""
     values = []
     for a, b in bench.regulation:
         start = max(a + 0.5 * (b - a), b - STEADY_SPAN_S)
@@ -70,16 +71,19 @@ def steady_state_error_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench:
 
 
 def max_tracking_error_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmark) -> float | None:
+    """Return ``max_tracking_error_deg`` of the module docstring [deg]."""
     mask = _mask(t, bench.tracking)
     return math.degrees(float(np.max(np.abs(q_d[mask] - q[mask])))) if mask.any() else None
 
 
 def rms_tracking_error_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmark) -> float | None:
+    """Return ``rms_tracking_error_deg`` of the module docstring [deg]."""
     mask = _mask(t, bench.tracking)
     return math.degrees(float(np.sqrt(np.mean((q_d[mask] - q[mask]) ** 2)))) if mask.any() else None
 
 
 def overshoot_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmark) -> float | None:
+    """Return ``overshoot_deg`` of the module docstring [deg]."""
     if not bench.events:
         return None
     worst = 0.0
@@ -92,6 +96,7 @@ def overshoot_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmar
 
 
 def settling_time_s(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmark) -> float | None:
+    """Return ``settling_time_s`` of the module docstring [s]."""
     band = math.radians(SETTLING_BAND_DEG)
     worst = 0.0
     for a, b in bench.regulation:
@@ -108,6 +113,7 @@ def settling_time_s(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchm
 
 
 def hunting_amplitude_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: Benchmark) -> float | None:
+    """Return ``hunting_amplitude_deg`` of the module docstring [deg]."""
     values = []
     for a, b in bench.regulation:
         window = (t >= max(a + 0.5 * (b - a), b - HUNTING_SPAN_S)) & (t < b)
@@ -117,6 +123,7 @@ def hunting_amplitude_deg(t: np.ndarray, q_d: np.ndarray, q: np.ndarray, bench: 
 
 
 def control_jumps_per_s(t: np.ndarray, u: np.ndarray, bench: Benchmark) -> float | None:
+    """Return ``control_jumps_per_s`` of the module docstring, from the control voltage ``u``."""
     mask = _mask(t, bench.tracking)
     if not mask.any():
         return None
