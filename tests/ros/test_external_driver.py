@@ -252,8 +252,10 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     from hydro.graph.compose import graph_for, kept_readers, subscribed
     from hydro.graph.external import controller_nodes
     from hydro.graph.processes import Graph
-    from hydro.impedance.force_axis import tool_state
+    from hydro.impedance.force_axis import AXIS, SIGN, force_axis_state, tool_state
     from hydro.loops.build import run_scenario
+    from hydro.modifiers import default_parameters
+    from hydro.modifiers.registry import location_keys, relocated
     from hydro.scenario.wiring import resolve
 
     data = yaml.safe_load((ROOT / "scenarios" / "benchmark.yaml").read_text())
@@ -300,8 +302,18 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     assert report["first_stamp_ns"] == 0, report["first_stamp_ns"]  # the run and the bag from t_0
     graph = result_from_bag(Path(str(report["bag"])), scenario, "", 0)
     # the in-process loop with the hold at the measured start ("fixed" at the first sample's tool position)
-    measured = tool_state(np.array(report["first_joints"]), np.zeros(3), resolve(scenario).params.a2)[0]
+    a2 = resolve(scenario).params.a2
+    measured = tool_state(np.array(report["first_joints"]), np.zeros(3), a2)[0]
     data["task"]["position"] = {"profile": "fixed", "xyz": [float(v) for v in measured]}
+    # and the modifier's locations moved as the node moved them: by the first sample's force-axis tool
+    # position less the simulator's start (hydro.modifiers.registry.relocated, frame_origin)
+    name = data["modifier"]["name"]
+    offset = float(force_axis_state(np.array(report["first_joints"]), np.zeros(3), a2)[0]) - SIGN * float(
+        resolve(scenario).origin[AXIS]
+    )
+    chosen = {**default_parameters(name), **data["modifier"]["parameters"]}
+    moved = relocated(name, chosen, offset)
+    data["modifier"]["parameters"].update({k: moved[k] for k in location_keys(name) if moved[k] is not None})
     path.write_text(yaml.safe_dump(data))
     loop = run_scenario(load_scenario(path)).f
     assert len(graph.f) == len(loop) == scenario.n_steps, (len(graph.f), len(loop))
