@@ -35,8 +35,10 @@ def stamp_ns(msg: Any) -> int:
 class DriverProbe:
     """Latest and recent messages of every driver output; publishers for its inputs."""
 
-    def __init__(self, node: Node) -> None:
+    def __init__(self, node: Node, driver: Any = None) -> None:
         self.node = node
+        #: the driver under test (its ``failed()`` and ``log_text(name)``): a wait ends at once when it exits
+        self.driver = driver
         self.joint: list[JointState] = []
         self.wrench: list[WrenchStamped] = []
         self.actuator: list[ActuatorState] = []
@@ -80,7 +82,20 @@ class DriverProbe:
             rclpy.spin_once(self.node, timeout_sec=0.01)
             if predicate():
                 return
+            gone = self.exited()
+            if gone:
+                raise AssertionError(f"{gone} while waiting for {what}")
         raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+    def exited(self) -> str:
+        """Return why the driver under test is gone — its exit code and last output lines — or ""."""
+        failed = {} if self.driver is None else self.driver.failed()
+        if not failed:
+            return ""
+        name, code = next(iter(failed.items()))
+        lines = [line for line in self.driver.log_text(name).splitlines() if line.strip()][-3:]
+        said = " | ".join(line[-200:] for line in lines) or "no output"
+        return f"the driver exited with code {code} ({said})"
 
     def command(self, volts: list[float], t_ns: int | None = None, names: list[str] | None = None) -> None:
         """Publish a valve command answering sample ``t_ns`` (default: the newest joint_states heard, as a

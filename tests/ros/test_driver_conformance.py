@@ -122,8 +122,16 @@ def declared(probe: DriverProbe) -> dict[str, object]:
     namespace, name = driver_node(probe)
     service = f"{namespace.rstrip('/')}/{name}/get_parameters"
     result = call_service(probe.node, GetParameters, service, GetParameters.Request(names=list(DECLARED)))
+    answers = list(zip(DECLARED, result.values, strict=False))
+    if len(result.values) != len(DECLARED):
+        # rclpy answers nothing at all when one asked name is undeclared: one at a time, so a missing
+        # parameter fails only the checks that need it, naming it (_declared)
+        answers = []
+        for key in DECLARED:
+            one = call_service(probe.node, GetParameters, service, GetParameters.Request(names=[key]))
+            answers += [(key, v) for v in one.values[:1]]
     values: dict[str, object] = {}
-    for key, value in zip(DECLARED, result.values, strict=True):
+    for key, value in answers:
         if value.type == ParameterType.PARAMETER_DOUBLE:
             values[key] = value.double_value
         elif value.type == ParameterType.PARAMETER_DOUBLE_ARRAY:
@@ -137,7 +145,7 @@ def realtime(rclpy_session: None, tmp_path_factory: pytest.TempPathFactory) -> I
 
     with _driver("realtime", tmp_path_factory.mktemp("realtime")) as graph:
         node = Node("conformance_realtime")
-        probe = DriverProbe(node)
+        probe = DriverProbe(node, graph)
         try:
             probe.wait_for(lambda: len(probe.joint) > 5, STARTUP_TIMEOUT, "joint_states from the driver")
             probe.wait_inputs_matched(STARTUP_TIMEOUT)
@@ -145,7 +153,7 @@ def realtime(rclpy_session: None, tmp_path_factory: pytest.TempPathFactory) -> I
             yield probe
         finally:
             node.destroy_node()
-            assert not graph.failed(), graph.log_text("driver_under_test")
+            assert not graph.failed(), probe.exited()
 
 
 def _declared(probe: DriverProbe, name: str) -> object:
@@ -310,16 +318,26 @@ def test_samples_come_once_per_declared_control_period(
     median = float(np.median(steps))
     record_property("median_period_s", median)
     record_property("p99_period_s", float(np.percentile(steps, 99)))
-    assert abs(median - period) <= RATE_TOLERANCE * period, (median, period)
+    assert abs(median - period) <= RATE_TOLERANCE * period, (
+        f"joint_states: median sample interval {median * 1e3:.3f} ms against the declared control_period "
+        f"{period * 1e3:g} ms (rule: within {RATE_TOLERANCE:.0%}); run the driver's loop at a real-time "
+        "priority (chrt -f 20) and at a period the machine holds (docs/driver.md, \"Rate and priority\")"
+    )
 
 
-def test_wrench_is_single_axis_compression_in_the_sensor_frame(realtime: DriverProbe) -> None:
+def test_wrench_force_z_is_compression_in_a_named_sensor_frame(realtime: DriverProbe) -> None:
+    """The contact force is ``force.z`` (compression, N, >= 0); the other five fields are whatever the
+    sensor says (a 6-axis sensor behind ros2_control's force_torque_sensor_broadcaster never says 0), but
+    finite: the controllers drop a sample with a non-finite field."""
     realtime.spin(0.2)
     for msg in realtime.wrench[-20:]:
         w = msg.wrench
-        assert msg.header.frame_id, "the sensor frame must be named"
-        assert (w.force.x, w.force.y, w.torque.x, w.torque.y, w.torque.z) == (0.0, 0.0, 0.0, 0.0, 0.0)
-        assert w.force.z >= 0.0 and math.isfinite(w.force.z)
+        assert msg.header.frame_id, "wrench: header.frame_id must name the sensor frame"
+        others = (w.force.x, w.force.y, w.torque.x, w.torque.y, w.torque.z)
+        assert all(math.isfinite(v) for v in others), f"wrench: force.x/y, torque must be finite: {others}"
+        assert w.force.z >= 0.0 and math.isfinite(w.force.z), (
+            f"wrench: force.z is the contact force in compression, finite and >= 0, got {w.force.z}"
+        )
 
 
 def test_actuator_states_are_complete_and_physical(realtime: DriverProbe) -> None:

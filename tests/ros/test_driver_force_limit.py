@@ -73,7 +73,7 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
     )
     with _driver("realtime", tmp_path, {"force_limit": SIM_LIMIT_N}) as driver:
         node = Node("conformance_force_limit")
-        probe = DriverProbe(node)
+        probe = DriverProbe(node, driver)
         recorder = Node("conformance_force_limit_samples")
         force: dict[int, float] = {}
         applied: dict[int, list[float]] = {}

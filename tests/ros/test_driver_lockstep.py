@@ -25,7 +25,7 @@ def test_lockstep_advances_one_period_per_command_stamped_for_the_current_sample
 
     with _driver("lockstep", tmp_path) as graph:
         node = Node("conformance_lockstep")
-        probe = DriverProbe(node)
+        probe = DriverProbe(node, graph)
         try:
             probe.wait_for(lambda: bool(probe.joint), STARTUP_TIMEOUT, "the first lockstep sample")
             probe.wait_inputs_matched(STARTUP_TIMEOUT)
