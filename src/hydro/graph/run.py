@@ -22,6 +22,7 @@ import numpy as np
 from hydro import topics
 from hydro.bag import header_stamp_ns, raw_stamp_ns, read_bag, read_bag_decoded
 from hydro.base.clock import sample_index, sample_stamp_ns, sample_time
+from hydro.base.paths import REPOSITORY
 from hydro.graph import external
 from hydro.graph.compose import (
     MODES,
@@ -101,14 +102,14 @@ class GraphRun:
 
 
 def git_commit(cwd: Path | None = None) -> str:
-    """Return the commit checked out in ``cwd`` ("unknown" when git cannot tell)."""
+    """Return the commit checked out in ``cwd`` ("none: not a git checkout" when git cannot tell)."""
     try:
         out = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True, timeout=10
         )
         return out.stdout.strip()
     except (OSError, subprocess.SubprocessError):
-        return "unknown"
+        return "none: not a git checkout"
 
 
 def run_graph(
@@ -315,7 +316,9 @@ def _recorder(
         "scenario": scenario_path.read_text(),
         "scenario_path": str(scenario_path),
         "mode": mode,
-        "git_commit": git_commit(scenario_path.resolve().parent),
+        # the code that ran: hydro's own checkout, wherever the scenario file lives
+        "git_commit": git_commit(REPOSITORY),
+        "git_repository": str(REPOSITORY),
         "nodes": json.dumps(
             {
                 n.name: {"package": n.package, "executable": n.executable, "parameters": dict(n.parameters)}
