@@ -99,13 +99,14 @@ def run_on_reference_driver(
     plate: tuple[float, float] | None = None,
     start: list[float] | None = None,
     driver_params: tuple[str, ...] = (),
+    run_args: tuple[str, ...] = (),
 ) -> tuple[dict[str, object], list[int]]:
     """``hydro run --driver external --mode realtime`` with the reference driver (its ``plate`` location and
     stiffness, its ``start`` joints) started once the graph waits for it; the run's JSON and the stamps the
     driver published."""
     extra = ["--namespace", namespace] if namespace else []
     run = hydro_run(scenario, "--graph", "--driver", "external", "--mode", "realtime", "--bag", bag, "--json",
-                    *extra)  # fmt: skip
+                    *extra, *run_args)  # fmt: skip
     lines = Lines(run)
     stamps = tmp_path / f"stamps-{bag.name}.txt"
     driver = None
@@ -178,8 +179,12 @@ def check_run(report: dict[str, object], published: list[int], scenario: Path, n
 
 
 def test_the_controllers_regulate_force_on_a_driver_written_from_the_contract(tmp_path: Path) -> None:
-    scenario = _scenario(tmp_path)
-    report, published = run_on_reference_driver(tmp_path, scenario, tmp_path / "bag")
+    """The README's bring-up command as written: the packaged benchmark at the driver's 5 ms (--period)."""
+    scenario = _scenario(tmp_path)  # the same scenario at 5 ms, for the checks
+    report, published = run_on_reference_driver(
+        tmp_path, ROOT / "scenarios" / "benchmark.yaml", tmp_path / "bag",
+        run_args=("--period", str(PERIOD_S)),
+    )  # fmt: skip
     assert report["driver"] == "external"
     assert "/reference_driver" in str(report["driver_nodes"])
     check_run(report, published, scenario)
@@ -363,3 +368,17 @@ def test_hydro_conformance_passes_a_driver_that_keeps_the_contract(driver: str) 
         "force_limit_latches_within_a_sample_and_holds_the_valves_closed",
     ):
         assert check in names, names
+
+
+def test_conformance_of_a_driver_that_exits_ends_at_once_naming_its_exit_code() -> None:
+    """``/bin/false`` as the driver: every check fails with the driver's exit code, not a wait for topics
+    that never come (issue 24: still waiting at 45 s)."""
+    run = subprocess.run(
+        [sys.executable, "-m", "hydro.cli", "conformance", "--driver", "/bin/false", "--json"],
+        capture_output=True, text=True, timeout=30 * 60,
+    )  # fmt: skip
+    checks = json.loads(run.stdout)
+    assert run.returncode == 1 and checks, (run.returncode, run.stderr[-2000:])
+    assert all(not c["passed"] for c in checks), [c for c in checks if c["passed"]]
+    said = [c for c in checks if c["outcome"] == "failed" and "the driver exited with code 1" in c["message"]]
+    assert len(said) == len(checks), [c.get("message") for c in checks]

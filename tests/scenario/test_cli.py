@@ -36,3 +36,26 @@ def test_identify_json_reports_the_benchmark_estimates_within_the_issue_targets(
     }
     assert abs(printed["xe_hat_m"] - printed["xe_true_m"]) < 1e-3
     assert abs(printed["ke_hat_n_per_m"] / printed["ke_true_n_per_m"] - 1.0) < 0.03
+
+
+def test_period_runs_the_scenario_at_another_control_period_or_refuses_in_one_line(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """``hydro run … --period 0.005``: the metrics of the scenario at 5 ms; a period the scenario rules
+    refuse is one line naming it."""
+    import json
+
+    from hydro.base.paths import SCENARIOS
+    from hydro.cli import main
+    from hydro.loops.build import run_scenario
+    from hydro.scenario.spec import load_scenario
+
+    path = SCENARIOS / "benchmark.yaml"
+    assert main(["run", str(path), "--core", "--period", "0.005", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    expected = run_scenario(load_scenario(path).with_(control_period=0.005)).metrics()
+    assert {k: got[k] for k in expected} == pytest.approx(dict(expected), nan_ok=True)
+    for bad, says in (("0", "positive number"), ("1e-5", "control_period must be in")):
+        assert main(["run", str(path), "--core", "--period", bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and says in err[0] and "Traceback" not in err[0], err

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -74,6 +75,14 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
         "(default 127.0.0.1:8765) and a page on PORT+1 (docs/live.md)",
     )
     parser.add_argument(
+        "--period",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="run the scenario at this control period instead of its own (an external driver: its declared "
+        "control_period, e.g. 0.005; docs/driver.md, \"Rate and priority\")",
+    )
+    parser.add_argument(
         "--plots", type=Path, default=None, help="write the run's figure (PNG) into this folder"
     )
     parser.add_argument("--json", action="store_true", help="print the metrics and duration_s as JSON")
@@ -101,6 +110,8 @@ def run_command(args: argparse.Namespace) -> int:
         if graph_only:
             raise ValueError(f"{', '.join(graph_only)}: graph options, not for --core (use --graph)")
     args.mode = args.mode or "lockstep"
+    if args.period is not None:
+        args.scenario = at_period(args.scenario, args.period)
     scenario = load_scenario(args.scenario)
     extra: dict[str, Any] = {}
     if args.graph:
@@ -175,6 +186,34 @@ def run_command(args: argparse.Namespace) -> int:
             text = f"{value:.6g}"
         print(f"  {key:24s} {text}")
     return 1 if failed else 0
+
+
+def at_period(source: Path, period: float) -> Path:
+    """Return a copy of scenario ``source`` at control period ``period`` [s] (ValueError: the rule broken).
+
+    The copy goes to a folder of its own, kept (a graph's bag names it); the scenario's rules apply to it
+    as to any file (``hydro.scenario.spec``: a period from 0.1 ms to 100 ms, at most an hour of periods).
+    """
+    import shutil
+    import tempfile
+
+    import yaml
+
+    from hydro.scenario.spec import load_scenario
+
+    original = load_scenario(source)  # the source's own errors first, naming it
+    if not math.isfinite(period) or period <= 0.0:
+        raise ValueError(f"--period must be a positive number of seconds, got {period!r}")
+    data = yaml.safe_load(source.read_text())
+    data["control_period"] = float(period)
+    copy = Path(tempfile.mkdtemp(prefix="hydro-period-")) / source.name
+    copy.write_text(yaml.safe_dump(data))
+    try:
+        load_scenario(copy)
+    except ValueError as exc:
+        shutil.rmtree(copy.parent, ignore_errors=True)
+        raise ValueError(f"--period {period:g}: {original.name} cannot run so: {exc}") from exc
+    return copy
 
 
 def register_studies(commands: Any, groups: dict[str, Any]) -> None:
