@@ -46,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``hydro`` command; its exit status (2 with one line on a refused input)."""
+    """Run the ``hydro`` command; its exit status (2: a refused input or path, one line; 1: a failure)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -54,6 +54,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, TimeoutError) as exc:  # validation errors and waits carry the reason: one line
         print(f"hydro: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path that cannot be read or written: one line naming it
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"hydro: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:  # a graph that failed while running: the reason and the nodes' last lines
+        print(f"hydro: error: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -59,3 +60,26 @@ def test_period_runs_the_scenario_at_another_control_period_or_refuses_in_one_li
         assert main(["run", str(path), "--core", "--period", bad]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and says in err[0] and "Traceback" not in err[0], err
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["run", "{b}", "--core", "--out", "/proc/hydro-none/x.npz"], "/proc/hydro-none"),
+        (["run", "{b}", "--core", "--plots", "/proc/hydro-none"], "/proc/hydro-none"),
+        (["study", "position", "--out", "{tmp}", "--until", "-1", "--no-figures"], "--until"),
+        (["run", "{b}", "--graph", "--driver", "external", "--driver-timeout", "nan"], "--driver-timeout"),
+        (["graph", "params", "{b}", "--out", "{tmp}", "--encoder-resolution", "-1", "0", "nan"],
+         "--encoder-resolution"),
+    ],
+)  # fmt: skip
+def test_a_bad_path_or_option_is_one_line_naming_it(
+    argv: list[str], says: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hydro.base.paths import SCENARIOS
+    from hydro.cli import main
+
+    args = [a.format(b=SCENARIOS / "benchmark.yaml", tmp=tmp_path) for a in argv]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hydro: error:") and says in err[0], err

@@ -17,6 +17,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from hydro.base.paths import SCENARIOS
+
 
 def register(commands: Any, groups: dict[str, Any]) -> None:
     """Add the ``hydro bench`` benchmarks to the command line's ``bench`` group."""
@@ -57,7 +59,7 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     faults_arguments(faults)
     faults.set_defaults(run=_faults)
     parser = groups["bench"].add_parser("graph", help="node graph: lockstep speed, realtime rate and latency")
-    parser.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
+    parser.add_argument("--scenario", type=Path, default=SCENARIOS / "benchmark.yaml")
     parser.add_argument("--realtime-seconds", type=float, default=60.0, help="length of the realtime run [s]")
     parser.add_argument("--lockstep-seconds", type=float, default=10.0, help="simulated length, lockstep [s]")
     parser.add_argument(
@@ -84,13 +86,13 @@ def register(commands: Any, groups: dict[str, Any]) -> None:
     live = groups["bench"].add_parser(
         "live", help="a realtime graph with its live view and two Foxglove clients vs without: missed periods"
     )
-    live.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
+    live.add_argument("--scenario", type=Path, default=SCENARIOS / "benchmark.yaml")
     live.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per run")
     live.add_argument("--period", type=float, default=None, help="control period [s] (default 5 ms)")
     live.add_argument("--runs", type=int, default=3, help="runs per setting, interleaved (medians)")
     live.set_defaults(run=_live)
     kill = groups["bench"].add_parser("recorder-kill", help="bag seconds lost when the recorder is SIGKILLed")
-    kill.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
+    kill.add_argument("--scenario", type=Path, default=SCENARIOS / "benchmark.yaml")
     kill.add_argument("--kills", type=int, default=5, help="graphs started, one kill each (median reported)")
     kill.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime")
     kill.add_argument("--seed", type=int, default=None, help="seed of the kill moments")
@@ -103,7 +105,7 @@ def faults_arguments(parser: argparse.ArgumentParser) -> None:
 
     The same options serve here and in the executable that runs its cases (:mod:`hydro_bringup.fault_bench`).
     """
-    parser.add_argument("--scenario", type=Path, default=Path("scenarios/benchmark.yaml"))
+    parser.add_argument("--scenario", type=Path, default=SCENARIOS / "benchmark.yaml")
     parser.add_argument(
         "--period",
         type=float,

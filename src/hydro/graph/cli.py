@@ -54,8 +54,10 @@ def run_params(args: argparse.Namespace) -> int:
     """Write one parameter file per node and print each node's command lines (or JSON); return 0."""
     import json
 
+    from hydro.graph.external import check_encoder_resolution
     from hydro.graph.params import bring_up_nodes, write_params
 
+    check_encoder_resolution(args.encoder_resolution)
     nodes = bring_up_nodes(args.scenario, args.mode, args.driver, args.namespace, args.encoder_resolution)
     lines = write_params(nodes, args.out)
     if args.json:

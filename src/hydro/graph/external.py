@@ -72,6 +72,12 @@ def check_namespace(namespace: str) -> str:
     return ns
 
 
+def check_encoder_resolution(values: Sequence[float] | None) -> None:
+    """Refuse an ``--encoder-resolution`` that is not three finite values > 0 [rad rad m] (None: none)."""
+    if values is not None and not all(math.isfinite(v) and v > 0.0 for v in values):
+        raise ValueError(f"--encoder-resolution must be 3 finite values > 0 [rad rad m], got {list(values)}")
+
+
 def controller_nodes(
     scenario: Scenario,
     mode: str = "realtime",

@@ -115,6 +115,7 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     extra: dict[str, Any] = {}
     if args.graph:
+        from hydro.graph import external
         from hydro.graph.external import DRIVER_TIMEOUT_S
         from hydro.graph.run import result_from_bag, run_graph
         from hydro.graph.verdict import run_verdict
@@ -122,6 +123,11 @@ def run_command(args: argparse.Namespace) -> int:
         driver = args.driver or "sim"
         if driver == "sim" and (args.driver_timeout is not None or args.encoder_resolution is not None):
             raise ValueError("--driver-timeout, --encoder-resolution: only with --driver external")
+        if args.driver_timeout is not None and not (
+            math.isfinite(args.driver_timeout) and args.driver_timeout > 0.0
+        ):
+            raise ValueError(f"--driver-timeout must be a positive time [s], got {args.driver_timeout}")
+        external.check_encoder_resolution(args.encoder_resolution)
         graph_run = run_graph(  # node logs and parameter files in <bag>.logs, next to the bag
             args.scenario, mode=args.mode, bag=args.bag, compose=args.compose,
             realtime_priority=args.realtime_priority, driver=driver, namespace=args.namespace or "",
@@ -288,6 +294,8 @@ def _progress() -> Callable[[int, int, str, str, float], None]:
 
 def study_position(args: argparse.Namespace) -> int:
     """Run ``hydro study position``: the chosen laws on the chosen inputs, into ``args.out``."""
+    if args.until is not None and not (math.isfinite(args.until) and args.until > 0.0):
+        raise ValueError(f"--until must be a positive time in seconds, got {args.until}")
     from hydro.control.gains import GAIN_NAMES, LAWS, law_id, load_gains
     from hydro.control.setpoints import INPUTS
     from hydro.studies.position import default_plant_setup, write_study
