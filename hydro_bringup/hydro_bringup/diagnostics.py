@@ -15,10 +15,21 @@ from hydro_bringup.stamp_sync import set_stamp
 RECORDER_FIRST_SAMPLES = "recorder: first samples"
 
 
+#: The ``hardware_id`` prefix of a hydro node's statuses that name no hardware of their own.
+SOFTWARE_ID = "hydro"
+
+
 def diagnostic(
     name: str, level: bytes, message: str, values: Mapping[str, object] | None = None, hardware_id: str = ""
 ) -> DiagnosticStatus:
-    """Return one ``diagnostics`` status, its ``values`` as key-value strings."""
+    """Return one ``diagnostics`` status, its ``values`` as key-value strings.
+
+    ``hardware_id`` defaults to ``hydro/<node>``, the node being the part of ``name`` before its first
+    colon (``npi_controller: inputs`` → ``hydro/npi_controller``): an aggregator groups statuses by it, and
+    an empty one is refused by some (issue 24 item 5).
+    """
+    if not hardware_id:
+        hardware_id = f"{SOFTWARE_ID}/{name.split(':', 1)[0].strip()}"
     status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id)
     status.values = [KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()]
     return status

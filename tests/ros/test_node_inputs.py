@@ -325,6 +325,16 @@ def test_a_lockstep_npi_answers_a_resent_sample_from_its_cache_and_never_with_a_
     assert all(u[1] == pytest.approx(3.0) for _, u in commands), commands
 
 
+def test_every_status_of_a_node_names_its_hardware_id(bench: Bench) -> None:
+    """Each status the NPI sent (inputs, hold) carries ``hardware_id`` ``hydro/<node>``: an aggregator
+    groups by it."""
+    # the inputs status goes out at least once a second (hydro_bringup.inputs.Staleness)
+    assert wait_until(lambda: bool(bench.received["npi/diagnostics"]), DEADLINE_S, bench.spin)
+    statuses = [st for a in bench.received["npi/diagnostics"] for st in a.status]
+    ids = {st.hardware_id for st in statuses}
+    assert ids == {"hydro/npi_controller"}, ids
+
+
 # -- impedance filter ----------------------------------------------------------------------------------------
 def _filter_sample(bench: Bench, k: int, force: float) -> None:
     bench.publish("flt/position_reference", reference(k, tool(Q), 0.0))
