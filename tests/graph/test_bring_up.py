@@ -22,7 +22,9 @@ BENCHMARK = ROOT / "scenarios" / "benchmark.yaml"
 
 def test_external_graph_has_no_driver_and_nothing_of_the_simulators_start() -> None:
     nodes = {n.name: n for n in bring_up_nodes(BENCHMARK)}
-    assert sorted(nodes) == ["impedance_filter", "indirect_adaptive", "npi_controller", "recorder", "task"]
+    assert sorted(nodes) == [
+        "impedance_filter", "indirect_adaptive", "npi_controller", "recorder", "robot_state", "task",
+    ]  # fmt: skip
     task = nodes["task"].parameters
     assert all(math.isnan(v) for v in task["position.origin"])  # the arm's first sample, not the sim's start
     assert task["time_base"] == nodes["npi_controller"].parameters["time_base"] == "first_sample"

@@ -23,6 +23,7 @@ from hydro import topics
 from hydro.graph import external
 from hydro.graph.compose import REALTIME_PRIORITY, graph_for
 from hydro.graph.processes import NodeSpec, executable_path
+from hydro.graph.run import robot_state_node
 from hydro.scenario.spec import load_scenario
 
 RECORDER = NodeSpec("hydro_bringup", "recorder", "recorder", dict(external.RECORDER_PARAMETERS))
@@ -55,6 +56,7 @@ def bring_up_nodes(
         nodes = external.controller_nodes(scenario, mode, realtime_priority, encoder_resolution)
     else:
         nodes = list(graph_for(scenario, mode, realtime_priority))
+    nodes.append(robot_state_node(scenario, nodes))  # tf and the URDF, as hydro run starts it
     nodes.append(RECORDER)
     placed = []
     for node in nodes:
