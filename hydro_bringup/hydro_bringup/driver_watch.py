@@ -15,26 +15,33 @@ it records the driver's ``joint_states`` from (:data:`hydro_bringup.diagnostics.
 and when that is later than this node's own first sample — discovery between the recorder and a driver
 started a moment ago can finish after this node's — the run starts there (``first_stamp_ns``; this node's
 own is ``watch_first_stamp_ns``), so the bag holds the whole run.
+
+While the run goes it writes a ``status`` line into the report once a second — the driver's newest stamp,
+its samples over the last second against its declared period, the share answered by a ``valve_command``
+of the same stamp, the force against the set-point, the safety state and the watchdog trips so far — which
+the runner prints (:class:`hydro.graph.external.DriverWait`).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from hydro_msgs.msg import CartesianReference, SafetyState, ValveCommand
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from hydro import topics
 from hydro_bringup.diagnostics import RECORDER_FIRST_SAMPLES
-from hydro_bringup.messages import force_from, joint_sample_from
+from hydro_bringup.messages import force_from, joint_sample_from, reference_from, valve_command_from
 from hydro_bringup.parameters import Param, Parameters
-from hydro_bringup.qos import CHAIN_QOS, CHAIN_READER_QOS
+from hydro_bringup.qos import CHAIN_QOS, CHAIN_READER_QOS, SAFETY_READER_QOS
 from hydro_bringup.spinning import spin_node
 
 
@@ -52,6 +59,7 @@ class DriverWatch(Node):
                 "notice_period", 5.0, "wall time between 'waiting for a driver' messages [s]", (0.1, 600.0)
             ),
             Param("report_file", "", "JSON file the first sample and the end are written to", read_only=True),
+            Param("control_period", 0.005, "the driver's declared control period [s]", (1e-4, 0.1)),
             Param(
                 "expected_subscribers",
                 0,
@@ -77,6 +85,24 @@ class DriverWatch(Node):
         self.create_subscription(
             DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, CHAIN_QOS, event_callbacks=quiet
         )
+        #: the last second's tally: joint_states stamps, answered stamps, the newest force and set-point
+        self._window: set[int] = set()
+        self._answered: set[int] = set()
+        self._force = math.nan
+        self._f_r = math.nan
+        self._safety = "no state heard"
+        self._trips = 0
+        self._last_cause = -1
+        self._states_seen: set[tuple[int, int, int, bool]] = set()
+        self.create_subscription(
+            ValveCommand, topics.VALVE_COMMAND, self._on_command, CHAIN_READER_QOS, raw=True
+        )
+        self.create_subscription(
+            CartesianReference, topics.TASK_REFERENCE, self._on_task, CHAIN_READER_QOS, raw=True
+        )
+        for profile in SAFETY_READER_QOS:
+            self.create_subscription(SafetyState, topics.SAFETY_STATE, self._on_safety, profile)
+        self.create_timer(1.0, self._status)
         self.create_timer(float(self.params.values["notice_period"]), self._notice)
         self.create_timer(0.1, self._check_timeout)
         self._notice()
@@ -139,11 +165,50 @@ class DriverWatch(Node):
             if "first_stamp_ns" not in self._report:
                 return
         self._samples += 1
+        self._window.add(t_ns)
         self._newest = max(self._newest, t_ns)
         first = int(self._report["first_stamp_ns"])
         if self._newest - first >= round(float(self.params.values["duration"]) * 1e9) and not self.finished:
             self._report.update(last_stamp_ns=self._newest, samples=self._samples)
             self._end("done", "")
+
+    def _on_command(self, data: bytes) -> None:
+        command = valve_command_from(self, data)
+        if command is not None:
+            self._answered.add(command[0])
+
+    def _on_task(self, data: bytes) -> None:
+        got = reference_from(self, data, topics.TASK_REFERENCE)
+        if got is not None:
+            self._f_r = -float(got[1].force[2])  # the force axis x = -z: compression positive
+
+    def _on_safety(self, msg: SafetyState) -> None:
+        # each state arrives through both readers (transient-local and volatile): once per (stamp, cause)
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec, int(msg.cause), bool(msg.latched))
+        if key in self._states_seen:
+            return
+        self._states_seen.add(key)
+        if msg.cause == SafetyState.CAUSE_WATCHDOG and self._last_cause != SafetyState.CAUSE_WATCHDOG:
+            self._trips += 1
+        self._last_cause = int(msg.cause)
+        self._safety = "running" if not msg.valves_closed else f"valves closed: {msg.reason}"
+
+    def _status(self) -> None:
+        """Write the last second's status line into the report (module docstring)."""
+        if self._report.get("state") != "running" or self.finished:
+            return
+        period = float(self.params.values["control_period"])
+        heard, answered = len(self._window), len(self._window & self._answered)
+        share = f"{answered / heard:.1%}" if heard else "—"
+        rate = heard * period  # samples in one wall second against 1/T
+        self._report["status"] = (
+            f"t = {(self._newest - int(self._report['first_stamp_ns'])) * 1e-9:.1f} s: "
+            f"{heard} samples in 1 s ({rate:.0%} of 1/T), {share} answered, "
+            f"f = {self._force:.0f} N (f_r {self._f_r:.0f} N), safety {self._safety}, "
+            f"{self._trips} watchdog trip(s)"
+        )
+        self._window, self._answered = set(), {s for s in self._answered if s > self._newest}
+        self._write()
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         if self._recorder_first is not None:
@@ -173,6 +238,8 @@ class DriverWatch(Node):
 
     def _on_wrench(self, data: bytes) -> None:
         reading = force_from(self, data)
+        if reading is not None:
+            self._force = reading[1]
         if reading is not None and topics.WRENCH not in self._first and self._ready():
             self._first[topics.WRENCH] = reading
             self._found()

@@ -125,6 +125,7 @@ def run_on_reference_driver(
         if driver is not None:
             stop(driver)
     report = json.loads(out)
+    report["stderr_lines"] = list(lines.lines)  # what the runner said while the run went
     # the exit status is the verdict's: 0 for a run that passed every rule, 1 with the reasons on stderr
     verdict = str(report["verdict"])
     assert run.returncode == (0 if verdict == "ok" else 1), (run.returncode, verdict, lines.lines[-30:])
@@ -187,6 +188,9 @@ def test_the_controllers_regulate_force_on_a_driver_written_from_the_contract(tm
     )  # fmt: skip
     assert report["driver"] == "external"
     assert "/reference_driver" in str(report["driver_nodes"])
+    # one status line a second while it ran: the driver's rate, answered share, force, safety, trips
+    status = [line for line in report["stderr_lines"] if "samples in 1 s" in line]  # type: ignore[attr-defined]
+    assert len(status) >= 5 and "answered" in status[-1] and "watchdog trip" in status[-1], status[-3:]
     check_run(report, published, scenario)
 
 

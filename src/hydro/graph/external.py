@@ -112,9 +112,10 @@ def watch_node(duration: float, timeout: float, report: Path, nodes: Sequence[No
     """
     readers = sum(topics.JOINT_STATES in subscribed(n.executable) for n in nodes) + 2  # + recorder, itself
     middleware = off_chain_middleware_priority(graph_chain_priority(nodes))  # below the chain
+    period = next(float(n.parameters["control_period"]) for n in nodes if "control_period" in n.parameters)
     return NodeSpec("hydro_bringup", "driver_watch", WATCH_NAME, {
         "duration": float(duration), "timeout": float(timeout), "report_file": str(report),
-        "expected_subscribers": readers, "middleware_priority": middleware,
+        "expected_subscribers": readers, "middleware_priority": middleware, "control_period": period,
     })  # fmt: skip
 
 
@@ -151,6 +152,7 @@ class DriverReport:
     last_stamp_ns: int | None = None
     samples: int = 0
     error: str = ""
+    status: str = ""  #: the watch's last status line (one a second while running)
 
 
 def read_report(path: Path) -> DriverReport:
@@ -167,6 +169,7 @@ def read_report(path: Path) -> DriverReport:
         last_stamp_ns=data.get("last_stamp_ns"),
         samples=int(data.get("samples", 0)),
         error=str(data.get("error", "")),
+        status=str(data.get("status", "")),
     )
 
 
@@ -183,6 +186,7 @@ class DriverWait:
         self._noticed = -math.inf
         self._found = False
         self._asked = False
+        self._status = ""
 
     def poll(self) -> DriverReport:
         """Return the watch's report, saying what changed; raise TimeoutError when the watch gave up."""
@@ -204,6 +208,9 @@ class DriverWait:
             self._found = True
             named = f" ({', '.join(report.driver)})" if report.driver else ""
             self.say(f"driver found{named}: first joints {list(report.first_position)}; running")
+        if report.status and report.status != self._status:
+            self._status = report.status
+            self.say(report.status)
         if report.state == "timeout":
             raise TimeoutError(report.error or f"no driver on {self.where} within {self.timeout:g} s")
         return report
