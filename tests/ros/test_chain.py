@@ -105,9 +105,10 @@ class Probe:
 
 @pytest.fixture(scope="module")
 def scenario() -> Any:
+    from hydro.base.clock import CONTROL_PERIOD
     from hydro.scenario.spec import load_scenario
 
-    return load_scenario(ROOT / "scenarios" / "benchmark.yaml").with_(duration=PERIODS * 0.002)
+    return load_scenario(ROOT / "scenarios" / "benchmark.yaml").with_(duration=PERIODS * CONTROL_PERIOD)
 
 
 @pytest.fixture(scope="module")

@@ -451,9 +451,10 @@ def test_offline_identification_accepts_a_request_and_refuses_a_bad_one(bench: B
 
 # -- task ---------------------------------------------------------------------------------------------------
 def test_task_in_joint_mode_drives_joint_2_through_the_benchmark_from_the_start_posture(bench: Bench) -> None:
+    from hydro.base.clock import CONTROL_PERIOD
     from hydro.control.setpoints import benchmark
 
-    bench_2 = benchmark("large_step_ramp", 0.002)
+    bench_2 = benchmark("large_step_ramp", CONTROL_PERIOD)
     k = int(np.argmax(bench_2.q_d != 0.0)) + 5  # a sample where the set-point has left the start
     for stamp in (0, k):
         bench.publish("tsk/joint_states", joint_state(stamp, Q if stamp == 0 else [0.3, -0.2, 1.0]))

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
+from hydro.base.clock import CONTROL_PERIOD
 from hydro.cli import main
 from hydro.modifiers.registry import default_parameters, make_modifier
 from hydro.plant.params import DEFAULT_PATH, ENCODER_RESOLUTION_RANGE, load_params
@@ -63,8 +64,8 @@ def test_the_gain_bounds_keep_the_thesis_values_and_the_tuning_ranges() -> None:
                     make_modifier(name, {**params, key: entry["tune"]["bounds"][1]}, period=period)
     # the rule's figure: a full-range error over one 2 ms period moves the reference one stroke
     with pytest.raises(ValueError, match="stroke"):
-        gamma = 1.01 * EXTENSION_STROKE_M / (SENSOR_RANGE_N * 0.002)
-        make_modifier("integral", {"gamma": gamma}, period=0.002)
+        gamma = 1.01 * EXTENSION_STROKE_M / (SENSOR_RANGE_N * CONTROL_PERIOD)
+        make_modifier("integral", {"gamma": gamma}, period=CONTROL_PERIOD)
 
 
 def test_an_encoder_resolution_outside_any_encoder_is_refused(tmp_path: Path) -> None:
