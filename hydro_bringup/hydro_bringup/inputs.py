@@ -101,7 +101,7 @@ def subscribe_to_sync(
 
 def pins(sync: StampSync) -> dict[str, Pin]:
     """The pinned inputs of ``sync``'s node, by input name."""
-    found: dict[str, Pin] = sync.__dict__.setdefault("pins", {})
+    found: dict[str, Pin] = sync.pins
     return found
 
 

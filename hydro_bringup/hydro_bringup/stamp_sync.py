@@ -63,6 +63,8 @@ class StampSync:
         self.cached: Outputs = ()
         #: what feeds each input, by name (the rclpy side puts its subscriptions here; unused in this module)
         self.sources: dict[str, Any] = {}
+        #: the pin of each input held to one publisher (``hydro_bringup.inputs.Pin``; unused in this module)
+        self.pins: dict[str, Any] = {}
         self.computed = 0  #: number of samples computed
         self.republished = 0  #: number of cached re-publications
 
