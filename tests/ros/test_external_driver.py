@@ -141,10 +141,11 @@ def check_run(report: dict[str, object], published: list[int], scenario: Path, n
     result = result_from_bag(bag, sc, namespace, first)
     last = result.t >= result.t[-1] - LAST_S
     mean = float(np.mean(result.f[last]))
-    # no stop latched and the driver at its rate (a watchdog trip on a loaded machine is the verdict's too,
-    # but not this check's: the run regulated all the same)
+    # no stop latched. A trip or a driver below its rate is the verdict's to report (exit 1, checked in
+    # run_on_reference_driver), not this check's: the reference driver runs at normal priority, and beside
+    # the stress script's busy loops it published 3551-3641 of 4000 samples (docs/driver.md, "Rate and
+    # priority"); the run regulated all the same
     assert "a stop latched" not in str(report["verdict"]), report["verdict"]
-    assert "of its rate" not in str(report["verdict"]), report["verdict"]
     f_r = float(result.f_r[-1])
     assert abs(mean - f_r) <= FORCE_TOLERANCE * abs(f_r), f"mean force over the last {LAST_S} s: {mean} N"
     assert result.t[-1] >= sc.duration - 0.1, f"the run covered {result.t[-1]} s of {sc.duration} s"
@@ -283,7 +284,9 @@ def test_a_lockstep_external_driver_gets_the_in_process_loop_from_its_measured_s
     controllers = controller_nodes(scenario, "lockstep")
 
     def readers(topic: str, watch: int) -> int:
-        return sum(topic in subscribed(n.executable) for n in controllers) + 1 + watch  # + the recorder
+        # the controllers', robot_state's (hydro run starts it in every graph), the recorder's, the watch's
+        ours = sum(topic in subscribed(n.executable) for n in controllers)
+        return ours + (topic in subscribed("robot_state")) + 1 + watch
 
     gate = [
         f"{topics.WRENCH}={readers(topics.WRENCH, 1)}",

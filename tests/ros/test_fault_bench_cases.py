@@ -84,15 +84,26 @@ def test_a_second_node_cannot_clear_the_buttons_estop(intruders: dict[str, dict[
 
 def test_a_second_set_point_source_is_not_obeyed(tmp_path: Path) -> None:
     """Issue 23: a rogue task_reference at 2 x f_r pushed the force to 2579 N; only the force limit stopped
-    it. Obeyed means the force leaves twice the band it hunted in before, or a stop latches; the modifier's
-    pin refuses and counts every one (without the pin: 2578 N, a force-limit stop)."""
+    it. Obeyed means the force leaves twice the band the graph hunts in, or a stop latches; the modifier's
+    pin refuses and counts every one (without the pin: 2578 N, a force-limit stop).
+
+    The band is the larger of the one it hunted in over the 2 s before and the scenario's own
+    (hydro.bench.faults.scenario_band, 59.3 N at 5 ms): the hunting comes in bursts, and with the pin the
+    error reached 55.5 and 59.5 N against a 2 s band before of 24.4 and 26.9 N under the stress script's
+    busy loops (docs/measurements.md); obeyed, the rogue's 2 x f_r is a 1000 N error.
+    """
     from hydro_bringup.fault_rogues import rogue_cases
 
-    case = rogue_cases(_scenario(tmp_path), tmp_path, ("rogue_setpoint",))["rogue_setpoint"]
+    from hydro.bench.faults import scenario_band
+    from hydro.bench.graph import REALTIME_PERIOD_S
+
+    scenario = _scenario(tmp_path)
+    case = rogue_cases(scenario, tmp_path, ("rogue_setpoint",))["rogue_setpoint"]
     assert "error" not in case, case
     assert case["sent"] > 0, case
     assert not case["stop_latched"], case
-    assert case["max_force_error_n"] <= 2.0 * case["hunting_band_before_n"], case
+    band = max(case["hunting_band_before_n"], scenario_band(scenario, REALTIME_PERIOD_S))
+    assert case["max_force_error_n"] <= 2.0 * band, (band, case)
     assert sum(case["refused_foreign_by_status"].values()) > 0, case
 
 
