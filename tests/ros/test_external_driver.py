@@ -63,6 +63,12 @@ class Lines:
                 self.lines.append(line)
                 self._event.notify_all()
 
+    def read_all(self, timeout: float) -> list[str]:
+        """Every line, once the process has closed its stderr (the reader thread ends at EOF)."""
+        self._thread.join(timeout)
+        with self._event:
+            return list(self.lines)
+
     def wait_for(self, text: str, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
         with self._event:
@@ -125,11 +131,12 @@ def run_on_reference_driver(
         if driver is not None:
             stop(driver)
     report = json.loads(out)
-    report["stderr_lines"] = list(lines.lines)  # what the runner said while the run went
+    said = lines.read_all(DEADLINE_S)  # the process has ended: its last lines may still be in the pipe
+    report["stderr_lines"] = said  # what the runner said while the run went
     # the exit status is the verdict's: 0 for a run that passed every rule, 1 with the reasons on stderr
     verdict = str(report["verdict"])
-    assert run.returncode == (0 if verdict == "ok" else 1), (run.returncode, verdict, lines.lines[-30:])
-    assert verdict == "ok" or any("hydro: run FAILED" in line for line in lines.lines), lines.lines[-30:]
+    assert run.returncode == (0 if verdict == "ok" else 1), (run.returncode, verdict, said[-30:])
+    assert verdict == "ok" or any("hydro: run FAILED" in line for line in said), said[-30:]
     return report, [int(s) for s in stamps.read_text().split()]
 
 
