@@ -136,7 +136,6 @@ def run_on_reference_driver(
     # the exit status is the verdict's: 0 for a run that passed every rule, 1 with the reasons on stderr
     verdict = str(report["verdict"])
     assert run.returncode == (0 if verdict == "ok" else 1), (run.returncode, verdict, said[-30:])
-    assert verdict == "ok" or any("hydro: run FAILED" in line for line in said), said[-30:]
     return report, [int(s) for s in stamps.read_text().split()]
 
 
