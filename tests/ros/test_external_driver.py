@@ -123,7 +123,11 @@ def run_on_reference_driver(
             params.append(f"initial_position:=[{', '.join(repr(float(v)) for v in start)}]")
         params += driver_params
         driver = start_reference_driver(stamps, *params, namespace=namespace)
-        out, _ = run.communicate(timeout=DEADLINE_S + 60.0)
+        # stderr is the Lines thread's alone (communicate() would read it too, and take lines from it);
+        # the JSON on stdout is small enough for the pipe until the process ends
+        run.wait(timeout=DEADLINE_S + 60.0)
+        assert run.stdout is not None
+        out = run.stdout.read()
     finally:
         if run.poll() is None:
             run.kill()
