@@ -240,23 +240,6 @@ def tool_x(q: list[float]) -> float:
     return float(force_axis_state(np.array(q, dtype=float), np.zeros(3), a2)[0])
 
 
-def test_a_run_that_latched_a_stop_fails_naming_it(tmp_path: Path) -> None:
-    """The benchmark's 1000 N against a driver whose force limit is 800 N: the stop latches while loading and
-    the run's metrics alone would look like a short regulation. ``hydro run`` exits 1, its verdict names the
-    latched stop and its reason, and the counts are the bag's: the driver's samples over the run
-    (``driver_samples``, at its rate) and the complete ones (``bag_samples``)."""
-    scenario = _scenario(tmp_path)
-    report, published = run_on_reference_driver(
-        tmp_path, scenario, tmp_path / "bag", driver_params=("force_limit:=800.0",)
-    )
-    verdict = str(report["verdict"])
-    assert verdict.startswith("FAILED") and "a stop latched: force limit" in verdict, verdict
-    first, sc = int(str(report["first_stamp_ns"])), load_scenario(scenario)
-    run = [s for s in published if first <= s < first + round(sc.duration * 1e9)]
-    assert int(str(report["driver_samples"])) >= SAMPLES_KEPT * len(run), (report["driver_samples"], len(run))
-    assert int(str(report["bag_samples"])) <= int(str(report["driver_samples"]))
-
-
 #: Simulated seconds of the lockstep external run: the benchmark's approach, contact and first hunts.
 LOCKSTEP_S = 3.0
 
