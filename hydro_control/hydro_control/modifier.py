@@ -169,6 +169,7 @@ class ModifierNode(Node):
         self.params = Parameters(self, specs, self._configure)
         self._warm_up()
         self._pub = self.create_publisher(CartesianReference, topics.POSITION_REFERENCE, CHAIN_QOS)
+        self.create_extra_publishers()  # with the reference's: the graph is connected before its start
         diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CHAIN_QOS)
         self.sync = StampSync(("task_reference", "joint_states", "wrench"), self._compute)
         task_reference = partial(reference_from, topic=topics.TASK_REFERENCE)
@@ -353,6 +354,9 @@ class ModifierNode(Node):
         force = np.zeros(3)
         force[AXIS] = SIGN * f_ref
         return [(self._pub, reference_msg(t_ns, x_r, force)), *self.extra_outputs(t_ns)]
+
+    def create_extra_publishers(self) -> None:
+        """Create the publishers of :meth:`extra_outputs` (a subclass's; called beside the reference's)."""
 
     def extra_outputs(self, t_ns: int) -> list[tuple[Any, Any]]:
         """Return the (publisher, message or builder) pairs a subclass publishes after the reference of t_k.

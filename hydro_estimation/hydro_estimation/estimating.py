@@ -24,8 +24,8 @@ from hydro.modifiers.base import Modifier
 class EstimatingModifierNode(ModifierNode):
     """A modifier node that publishes its modifier's environment estimate with every reference."""
 
-    def __init__(self, fixed: str, node_name: str) -> None:
-        super().__init__(fixed, node_name)
+    def create_extra_publishers(self) -> None:
+        """Create the ``environment_estimate`` publisher, right after the reference's."""
         self._pub_estimate = self.create_publisher(
             EnvironmentEstimate, topics.ENVIRONMENT_ESTIMATE, CHAIN_QOS
         )
