@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from hydro import topics
 from hydro.bag import header_stamp_ns, read_bag_decoded
@@ -41,7 +40,7 @@ from hydro.bench.hostprobe import HostProbes
 from hydro.bench.stall_analysis import stall_report
 from hydro.graph.compose import REALTIME_PRIORITY
 from hydro.graph.run import run_graph
-from hydro.scenario.spec import load_scenario
+from hydro.scenario.spec import load_scenario, write_copy
 
 #: Name of the driver's own status in its ``diagnostics`` (hydro_sim/driver.py).
 DRIVER_STATUS = "hydro_sim: driver"
@@ -64,13 +63,8 @@ LAYOUTS: dict[str, tuple[bool, int]] = {
 
 
 def _scenario_copy(source: Path, duration: float, folder: Path, period: float | None = None) -> Path:
-    data = yaml.safe_load(source.read_text())
-    data["duration"] = float(duration)
-    if period is not None:
-        data["control_period"] = float(period)
-    path = folder / f"{'' if period is None else f'T{period * 1e3:g}ms-'}{source.name}"
-    path.write_text(yaml.safe_dump(data))
-    return path
+    """Write ``source`` into ``folder`` at ``duration`` and ``period`` (hydro.scenario.spec.write_copy)."""
+    return write_copy(source, folder, duration, period)
 
 
 def chain_timing(bag: Path, period: float) -> dict[str, Any]:

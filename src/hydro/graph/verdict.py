@@ -22,14 +22,16 @@ from typing import Any
 
 from hydro import topics
 from hydro.bag import header_stamp_ns, read_bag_decoded
+from hydro.safety.valves import CAUSES
 from hydro.scenario.spec import Scenario
 
 #: The share of the declared rate's samples the driver must publish over the run.
 RATE_SHARE = 0.95
 #: The share of the driver's samples the chain must answer (a command stamped with the sample).
 ANSWERED_SHARE = 0.99
-#: ``SafetyState.CAUSE_WATCHDOG`` (hydro_msgs/msg/SafetyState.msg).
-CAUSE_WATCHDOG = 4
+#: ``SafetyState.cause`` of a watchdog trip: its index in :data:`hydro.safety.valves.CAUSES`, as the nodes
+#: encode it (hydro_bringup.messages).
+CAUSE_WATCHDOG = CAUSES.index("watchdog")
 
 
 @dataclass(frozen=True)

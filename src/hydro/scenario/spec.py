@@ -205,6 +205,26 @@ class Scenario:
 
 
 # ------------------------------------------------------------------------------------------------ loading
+def write_copy(
+    source: Path, folder: Path, duration: float | None = None, period: float | None = None
+) -> Path:
+    """Write scenario file ``source`` into ``folder``, its ``duration`` and/or ``control_period`` replaced.
+
+    Return the copy's path (``T<period>ms-<name>`` when the period is replaced). Nothing is checked here:
+    load the copy to apply the scenario's rules.
+    """
+    import yaml
+
+    data = yaml.safe_load(source.read_text())
+    if duration is not None:
+        data["duration"] = float(duration)
+    if period is not None:
+        data["control_period"] = float(period)
+    path = folder / f"{'' if period is None else f'T{period * 1e3:g}ms-'}{source.name}"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; relative ``plant.params`` paths are relative to the file.
 

@@ -203,17 +203,12 @@ def at_period(source: Path, period: float) -> Path:
     import shutil
     import tempfile
 
-    import yaml
-
-    from hydro.scenario.spec import load_scenario
+    from hydro.scenario.spec import load_scenario, write_copy
 
     original = load_scenario(source)  # the source's own errors first, naming it
     if not math.isfinite(period) or period <= 0.0:
         raise ValueError(f"--period must be a positive number of seconds, got {period!r}")
-    data = yaml.safe_load(source.read_text())
-    data["control_period"] = float(period)
-    copy = Path(tempfile.mkdtemp(prefix="hydro-period-")) / source.name
-    copy.write_text(yaml.safe_dump(data))
+    copy = write_copy(source, Path(tempfile.mkdtemp(prefix="hydro-period-")), period=period)
     try:
         load_scenario(copy)
     except ValueError as exc:
