@@ -78,6 +78,12 @@ FOREIGN_REPORT_S = 1.0
 #: How often the driver looks up the e-stop's publishers in the graph [s, wall]: a source gone from it no
 #: longer blocks the reset (hydro.safety.valves.EStopSources.present).
 ESTOP_GRAPH_S = 0.5
+#: Wall time the realtime graph must have been ready before sample t_0 goes out [s]. Assumed: a driver
+#: restarted beside a running graph meets its start gate at once, while its own discovery of the graph's
+#: endpoints still runs; its t_0 then went unanswered and t_1 went out 113-281 ms later under load, and
+#: the arm started 2-3 samples behind the filter and modifier (1152-1162 N against the in-process 1042 N;
+#: docs/measurements.md, the restart rows). With 0.5 s: t_1 5 ms after t_0, 1071.2 N in 3 of 3.
+START_SETTLE_S = 0.5
 
 #: The e-stop readers: any publisher must reach the driver. A best-effort reader matches every publisher
 #: (reliable or best effort, volatile or transient-local; a reliable one does not match a best-effort
@@ -144,6 +150,14 @@ def _parameters(plant_params: PlantParams) -> list[Param]:
             read_only=True,
         ),
         *(_limit_param(name) for name in LIMITS),
+        Param(
+            "start_settle",
+            START_SETTLE_S,
+            "realtime: wall time the graph must have been ready (start_gate, expected_subscribers) before "
+            "sample t_0 goes out [s]",
+            (0.0, 60.0),
+            read_only=True,
+        ),
         Param(
             "resend_period",
             0.2,
@@ -279,7 +293,8 @@ class Driver(Node):
         # the recorder's absence on diagnostics (a killed recorder says nothing itself)
         self._recorder_watch = RecorderWatch(self, self._pub_diag, self._t_ns, hardware_id=HARDWARE_ID)
         self._gate = _start_gate(p["start_gate"])
-        self._started = self._graph_ready()
+        self._ready_since: float | None = None  #: realtime: since when the graph has been ready [monotonic s]
+        self._started = self.mode == "lockstep" and self._graph_ready()
         if self.mode == "lockstep":
             self.create_timer(min(0.01, p["resend_period"]), self._lockstep_poll)
         else:
@@ -417,12 +432,22 @@ class Driver(Node):
             return False
         return all(self.count_subscribers(topic) >= count for topic, count in self._gate)
 
+    def _settled(self) -> bool:
+        """Return whether the graph has been ready for ``start_settle`` seconds (the realtime start)."""
+        if not self._graph_ready():
+            self._ready_since = None
+            return False
+        now = time.monotonic()
+        if self._ready_since is None:
+            self._ready_since = now
+        return now - self._ready_since >= float(self.params.values["start_settle"])
+
     def _realtime_tick(self) -> None:
         self._commands.drain()  # the commands to decide this period with (see hydro_bringup.attributed)
         for reader in self._estops:
             reader.drain()
         if not self._started:  # the clock starts once the graph is subscribed, with sample 0
-            self._started = self._graph_ready()
+            self._started = self._settled()
             if self._started:
                 self._publish()  # (before, the first tick stepped to sample 1: no bag had sample 0)
             return
