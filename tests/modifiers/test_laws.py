@@ -97,9 +97,42 @@ def test_integral_accumulates_gamma_e_t() -> None:
         assert x_r == pytest.approx(0.13 + n * 7e-5 * 600.0 * T, rel=1e-13)
 
 
+def test_direct_adaptive_in_contact_only_holds_off_the_plate() -> None:
+    """``contact_only``: at f ≤ contact_force e and v read 0, nothing adapts and x_r = g; on the plate the
+    law is (5.61) again, from the integrals where they were."""
+    modifier = make_modifier("direct_adaptive", {"contact_only": True, "contact_force": 10.0})
+    modifier.reset(0.06, 0.3, 0.0, 1000.0)
+    for _ in range(50):  # approaching at 0.3 m/s, no force: the reference stays at g(0) = x(0)
+        x_r, _ = modifier.step(1000.0, 0.0, 0.07, 0.3)
+        assert x_r == 0.06
+    x_r, _ = modifier.step(1000.0, 200.0, 0.13, 0.0)  # in contact: e = 800 N, v = 0
+    q = 5e-5 * 800.0
+    k_p = 1e-5 * q * 800.0 * T + 1e-5 * q * 800.0
+    assert x_r == pytest.approx(0.06 + 2.0 * q * T + 1e-3 * q + k_p * 800.0, rel=1e-14)
+    free = make_modifier("direct_adaptive", {"contact_only": False})
+    free.reset(0.06, 0.0, 0.0, 1000.0)
+    assert free.step(1000.0, 0.0, 0.06, 0.0)[0] - 0.06 > 0.5  # as printed: β2·ω_p·e³ = 0.5 m ahead
+
+
+def test_rate_varying_integral_as_a_varying_gain_scales_the_increment() -> None:
+    """``varying_gain``: Δx_r ← Δx_r + α/(α + (s·ẋ)²)·Γ·e·T, the sum kept; s = 1000 reads ẋ in mm/s."""
+    modifier = make_modifier("rate_varying_integral", {"varying_gain": True, "velocity_scale": 1.0})
+    modifier.reset(0.13, 0.0, 0.0, 1000.0)
+    increment = 7e-4 * 1000.0 * T
+    for n in range(1, 6):
+        x_r, _ = modifier.step(1000.0, 0.0, 0.13, 0.2)
+        assert x_r - 0.13 == pytest.approx(n * 2.0 / 3.0 * increment, rel=1e-12)
+    x_r, _ = modifier.step(1000.0, 0.0, 0.13, 0.0)  # at rest the full gain Γ
+    assert x_r - 0.13 == pytest.approx((5 * 2.0 / 3.0 + 1.0) * increment, rel=1e-12)
+    mm = make_modifier("rate_varying_integral", {"varying_gain": True, "velocity_scale": 1000.0})
+    mm.reset(0.13, 0.0, 0.0, 1000.0)
+    x_r, _ = mm.step(1000.0, 0.0, 0.13, 0.001)  # 1 mm/s: factor 0.08/1.08
+    assert x_r - 0.13 == pytest.approx(0.08 / 1.08 * increment, rel=1e-12)
+
+
 def test_rate_varying_integral_scales_the_whole_sum() -> None:
-    """(5.70) with α = 0.08, ẋ = 0.2 m/s: factor 0.08/0.12 = 2/3 on the accumulated sum every tick."""
-    modifier = make_modifier("rate_varying_integral")
+    """(5.70) as printed with α = 0.08, ẋ = 0.2 m/s: factor 0.08/0.12 = 2/3 on the sum every tick."""
+    modifier = make_modifier("rate_varying_integral", {"varying_gain": False, "velocity_scale": 1.0})
     modifier.reset(0.13, 0.0, 0.0, 1000.0)
     increment = 7e-4 * 1000.0 * T
     delta = 0.0

@@ -56,7 +56,8 @@ def test_thesis_gains_are_the_defaults() -> None:
     direct = default_parameters("direct_adaptive")
     assert (direct["omega_p"], direct["lambda_2"], direct["k_v_0"]) == (5e-5, 1.2e-8, 5.5e-5)
     assert default_parameters("integral")["gamma"] == 7e-5
-    assert default_parameters("rate_varying_integral") == {"alpha": 0.08, "gamma": 7e-4}
+    rv = default_parameters("rate_varying_integral")
+    assert {k: rv[k] for k in ("alpha", "gamma")} == {"alpha": 0.08, "gamma": 7e-4}
 
 
 def test_target_stiffness_comes_from_the_filter_unless_overridden() -> None:

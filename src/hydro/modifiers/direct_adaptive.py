@@ -24,6 +24,12 @@ stays the benchmark's. Only the measured force and the measured velocity along t
 Discretisation: the integrals are rectangular sums that include the current sample, I_k = I_{k−1} + q_k·T
 (as the thesis's own discrete form 5.69 does for the integral scheme).
 
+Before contact: (5.40)–(5.42), from which the law is derived, and (5.60) hold only on the plate. With
+``contact_only`` the law reads e and v as zero while f ≤ ``contact_force`` (off the plate, or back off
+it after a bounce): nothing adapts and x_r = g, where the adaptation left it; the impedance filter's own
+f_r term carries the tool to the plate. Without it, (5.61) runs on e = f_r from the first tick (the other
+readings and their measured figures: docs/assumptions.md, "Direct adaptive (5.61)").
+
 g(0): the thesis lists g(0) = 0 but its sensitivity figures call the nominal start 0.13 m (= the
 touching position) and vary it as 0.13 ± 0.07. Read here as an offset from the end-effector position at
 reset: g(0) = x(0) + ``g_0``, so x_r(0) = x(0) when starting at rest with k_p(0)·e(0) = 0.
@@ -39,10 +45,11 @@ from numba import njit
 from hydro.base import checks
 from hydro.modifiers.base import DIRECT_ADAPTIVE, OWN, Modifier
 
-#: Kernel layout: parameters [ω_p, ω_v, α1, α2, k_p(0), β1, β2, k_v(0), λ1, λ2, T, k_ė];
+#: Kernel layout: parameters [ω_p, ω_v, α1, α2, k_p(0), β1, β2, k_v(0), λ1, λ2, T, k_ė, contact_only (1/0),
+#: contact force];
 #: state [.., g(0), ∫q, ∫q·v, ∫q·v, g, k_p, k_v] with v = k_ė·ẋ (the module docstring).
 P_OMEGA_P, P_OMEGA_V, P_ALPHA_1, P_ALPHA_2, P_K_P_0, P_BETA_1, P_BETA_2 = range(7)
-P_K_V_0, P_LAMBDA_1, P_LAMBDA_2, P_PERIOD, P_RATE_STIFFNESS = range(7, 12)
+P_K_V_0, P_LAMBDA_1, P_LAMBDA_2, P_PERIOD, P_RATE_STIFFNESS, P_CONTACT_ONLY, P_CONTACT_FORCE = range(7, 14)
 S_G_START, S_INT_Q, S_INT_QE, S_INT_QX, S_G, S_K_P, S_K_V = range(OWN, OWN + 7)
 
 
@@ -52,8 +59,12 @@ def direct_adaptive_step(
 ) -> tuple[float, float]:
     """(5.61) with rectangular sums that include the current sample (the module docstring)."""
     period = p[P_PERIOD]
-    e = f_r - f
-    v = p[P_RATE_STIFFNESS] * xdot  # −ė of (5.60) on the plate the gains were tuned on [N/s]
+    if p[P_CONTACT_ONLY] != 0.0 and f <= p[P_CONTACT_FORCE]:
+        e = 0.0  # off the plate: the contact model the law is derived on does not hold (module docstring)
+        v = 0.0
+    else:
+        e = f_r - f
+        v = p[P_RATE_STIFFNESS] * xdot  # −ė of (5.60) on the plate the gains were tuned on [N/s]
     q = p[P_OMEGA_P] * e - p[P_OMEGA_V] * v
     s[S_INT_Q] += q * period
     s[S_INT_QE] += q * e * period
@@ -72,8 +83,8 @@ class DirectAdaptive(Modifier):
     ``omega_p`` [1/N] > 0, ``omega_v`` [s/N] ≥ 0, ``alpha_1`` [m/s] > 0, ``alpha_2`` [m] ≥ 0,
     ``beta_1`` [m/(N²·s)] > 0, ``beta_2`` [m/N²] ≥ 0, ``lambda_1`` [m/N²] > 0, ``lambda_2`` [m·s/N²] ≥ 0,
     initial values ``g_0`` [m] (offset from the reset position), ``k_p_0`` [m/N], ``k_v_0`` [m·s/N];
-    ``rate_stiffness`` k_ė [N/m] > 0 turns ẋ into the force-rate signal v = k_ė·ẋ (module docstring).
-    q is dimensionless.
+    ``rate_stiffness`` k_ė [N/m] > 0 turns ẋ into the force-rate signal v = k_ė·ẋ; ``contact_only``: the
+    law adapts only while f > ``contact_force`` [N] (module docstring). q is dimensionless.
     """
 
     name = "direct_adaptive"
@@ -94,9 +105,11 @@ class DirectAdaptive(Modifier):
         lambda_1: float,
         lambda_2: float,
         rate_stiffness: float,
+        contact_only: bool,
+        contact_force: float,
         period: float,
     ) -> None:
-        super().__init__(period, n_parameters=12, n_state=7)
+        super().__init__(period, n_parameters=14, n_state=7)
         self.omega_p = checks.positive("omega_p", omega_p)
         self.omega_v = checks.nonnegative("omega_v", omega_v)
         self.g_0 = checks.finite("g_0", g_0)
@@ -109,9 +122,14 @@ class DirectAdaptive(Modifier):
         self.lambda_1 = checks.positive("lambda_1", lambda_1)
         self.lambda_2 = checks.nonnegative("lambda_2", lambda_2)
         self.rate_stiffness = checks.positive("rate_stiffness", rate_stiffness)
+        if not isinstance(contact_only, bool):
+            raise ValueError(f"contact_only must be true or false, got {contact_only!r}")
+        self.contact_only = contact_only
+        self.contact_force = checks.nonnegative("contact_force", contact_force)
         self.kernel_parameters[:] = (
             self.omega_p, self.omega_v, self.alpha_1, self.alpha_2, self.k_p_0, self.beta_1, self.beta_2,
             self.k_v_0, self.lambda_1, self.lambda_2, self.period, self.rate_stiffness,
+            1.0 if contact_only else 0.0, self.contact_force,
         )  # fmt: skip
         self.kernel_state[S_G_START] = float("nan")
         self.kernel_state[S_G : S_K_V + 1] = float("nan")
@@ -137,8 +155,9 @@ class DirectAdaptive(Modifier):
         if x_r is None:
             self.kernel_state[S_G_START] = float(x) + self.g_0
         else:
-            e = f_r - f
-            v = self.rate_stiffness * xdot
+            off = self.contact_only and f <= self.contact_force
+            e = 0.0 if off else f_r - f
+            v = 0.0 if off else self.rate_stiffness * xdot
             q = self.omega_p * e - self.omega_v * v
             k_p = self.k_p_0 + self.beta_1 * q * e * self.period + self.beta_2 * q * e
             k_v = self.k_v_0 - self.lambda_1 * q * v * self.period - self.lambda_2 * q * v

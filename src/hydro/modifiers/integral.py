@@ -4,13 +4,22 @@ Plain, Whitney's accommodation with a force reference, in the thesis's discrete 
 
     Δx_r(k) = Δx_r(k−1) + Γ·(f_r − f(k))·T,        x_r = x_r(0) + Δx_r
 
-Rate-varying (5.70), Morse's factor (4.6) applied to the whole accumulated correction each tick:
+Rate-varying (5.70), Morse's factor (4.6) with ẋ the end-effector velocity along the force axis, in one of
+the two readings the thesis's text allows (docs/assumptions.md, "Rate-varying integral (5.70)"):
 
-    Δx_r(k) = α/(α + ẋ²)·(Δx_r(k−1) + Γ·(f_r − f(k))·T)
+- ``varying_gain: true``: the factor scales the increment, a gain that varies with the rate (the thesis's
+  "the integral gain increases during the steady-state", 5.6.4):
 
-with ẋ the end-effector velocity along the force axis. Because the factor multiplies the sum every
-sample, its strength depends on the control period: per second the correction decays by about
-(ẋ²/α)/T, so α tuned at one T does not carry over to another (thesis silent on its sample time).
+      Δx_r(k) = Δx_r(k−1) + α/(α + (s·ẋ)²)·Γ·(f_r − f(k))·T
+
+- ``varying_gain: false``: (5.70) as printed, the factor on the whole accumulated sum every tick:
+
+      Δx_r(k) = α/(α + (s·ẋ)²)·(Δx_r(k−1) + Γ·(f_r − f(k))·T)
+
+  which leaks the sum while the tool moves, by about (ẋ²/α)/T per second, so its strength depends on the
+  control period (thesis silent on its sample time).
+
+s = ``velocity_scale`` is the unit ẋ is read in for α (1: m/s; 1000: mm/s).
 
 x_r(0) is the end-effector position at reset (thesis 5.6.2), or the taken-over reference.
 """
@@ -26,17 +35,26 @@ from hydro.base import checks
 from hydro.modifiers.base import INTEGRAL, OWN, Modifier
 from hydro.safety.limits import check_reference_rate_gain
 
-#: Kernel layout: parameters [Γ, T, α (rate-varying) or 0 (plain)], state [.., x_r(0), Δx_r].
-P_GAMMA, P_PERIOD, P_ALPHA = 0, 1, 2
+#: Kernel layout: parameters [Γ, T, α (rate-varying) or 0 (plain), varying gain (1) or factor on the sum (0),
+#: velocity scale s], state [.., x_r(0), Δx_r].
+P_GAMMA, P_PERIOD, P_ALPHA, P_VARYING_GAIN, P_VELOCITY_SCALE = 0, 1, 2, 3, 4
 S_X_R_0, S_DELTA = OWN, OWN + 1
 
 
 @njit(cache=True, inline="always")
 def integral_step(p: np.ndarray, s: np.ndarray, f_r: float, f: float, xdot: float) -> tuple[float, float]:
-    """(5.69), or (5.70) when α > 0: Δx_r ← factor·(Δx_r + Γ·(f_r − f)·T), x_r = x_r(0) + Δx_r."""
+    """(5.69), or (5.70) when α > 0 in the reading of ``p[P_VARYING_GAIN]``; x_r = x_r(0) + Δx_r."""
     alpha = p[P_ALPHA]
-    factor = alpha / (alpha + xdot * xdot) if alpha > 0.0 else 1.0
-    s[S_DELTA] = factor * (s[S_DELTA] + p[P_GAMMA] * (f_r - f) * p[P_PERIOD])
+    increment = p[P_GAMMA] * (f_r - f) * p[P_PERIOD]
+    if alpha > 0.0:
+        rate = p[P_VELOCITY_SCALE] * xdot
+        factor = alpha / (alpha + rate * rate)
+        if p[P_VARYING_GAIN] != 0.0:
+            s[S_DELTA] += factor * increment
+        else:
+            s[S_DELTA] = factor * (s[S_DELTA] + increment)
+    else:
+        s[S_DELTA] += increment
     return s[S_X_R_0] + s[S_DELTA], f_r
 
 
@@ -47,7 +65,7 @@ class Integral(Modifier):
     code = INTEGRAL
 
     def __init__(self, *, gamma: float, period: float) -> None:
-        super().__init__(period, n_parameters=3, n_state=2)
+        super().__init__(period, n_parameters=5, n_state=2)
         self.gamma = checks.nonnegative("gamma", gamma)
         check_reference_rate_gain("gamma", self.gamma, self.period)
         self.kernel_parameters[P_GAMMA] = self.gamma
@@ -80,11 +98,23 @@ class Integral(Modifier):
 
 
 class RateVaryingIntegral(Integral):
-    """(5.70). ``alpha``: α [m²/s²] > 0; ``gamma``: Γ [m/(N·s)] ≥ 0."""
+    """(5.70) in the reading ``varying_gain`` (module docstring).
+
+    ``alpha``: α [(velocity unit)²] > 0; ``gamma``: Γ [m/(N·s)] ≥ 0; ``varying_gain``: the factor scales
+    the increment (True) or the whole sum (False); ``velocity_scale``: s > 0, ẋ [m/s] is read as s·ẋ.
+    """
 
     name = "rate_varying_integral"
 
-    def __init__(self, *, alpha: float, gamma: float, period: float) -> None:
+    def __init__(
+        self, *, alpha: float, gamma: float, varying_gain: bool, velocity_scale: float, period: float
+    ) -> None:
         super().__init__(gamma=gamma, period=period)
         self.alpha = checks.positive("alpha", alpha)
+        if not isinstance(varying_gain, bool):
+            raise ValueError(f"varying_gain must be true or false, got {varying_gain!r}")
+        self.varying_gain = varying_gain
+        self.velocity_scale = checks.positive("velocity_scale", velocity_scale)
         self.kernel_parameters[P_ALPHA] = self.alpha
+        self.kernel_parameters[P_VARYING_GAIN] = 1.0 if varying_gain else 0.0
+        self.kernel_parameters[P_VELOCITY_SCALE] = self.velocity_scale
