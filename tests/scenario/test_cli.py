@@ -39,6 +39,17 @@ def test_identify_json_reports_the_benchmark_estimates_within_the_issue_targets(
     assert abs(printed["ke_hat_n_per_m"] / printed["ke_true_n_per_m"] - 1.0) < 0.03
 
 
+def test_identify_with_a_scenario_uses_its_own_probe(capsys: pytest.CaptureFixture[str]) -> None:
+    """``hydro identify --scenario``: the scenario's probe (5 cm past a start 2 cm above the soft plate,
+    500 N), not the benchmark's 2 cm; the estimates are the scenario's own run's."""
+    path = SCENARIOS / "experiment_offline_identification_10k.yaml"
+    assert main(["identify", "--json", "--scenario", str(path)]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    start = printed["xe_true_m"] - 0.02
+    assert printed["x_ei_m"] == pytest.approx(start + 0.05, abs=1e-3)  # the start sits within a count
+    assert abs(printed["ke_hat_n_per_m"] / printed["ke_true_n_per_m"] - 1.0) < 0.03
+
+
 def test_period_runs_the_scenario_at_another_control_period_or_refuses_in_one_line(
     capsys: pytest.CaptureFixture[str],
 ) -> None:

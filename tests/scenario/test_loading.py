@@ -130,6 +130,25 @@ def test_a_period_that_is_not_a_whole_number_of_plant_steps_is_refused_when_wire
         resolve(scenario_from_mapping(raw))
 
 
+def test_a_run_that_ends_before_its_scheme_regulates_is_wired_with_a_warning() -> None:
+    """20 s of the off-line identification (two 10 s steps) regulates nothing: said when it is wired; a
+    run long enough, or a scheme that regulates from the first tick, is wired silently."""
+    import warnings
+
+    from hydro.scenario.wiring import ShortRunWarning, resolve
+
+    raw = _benchmark()
+    raw["modifier"] = {"name": "offline_identification", "parameters": {"phase_duration": 10.0}}
+    raw["duration"] = 20.0
+    with pytest.warns(ShortRunWarning, match="ends at 20 s, before offline_identification regulates"):
+        resolve(scenario_from_mapping(raw))
+    raw["duration"] = 20.5
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ShortRunWarning)
+        resolve(scenario_from_mapping(raw))
+        resolve(load_scenario(SCENARIOS / "benchmark.yaml"))
+
+
 @pytest.mark.parametrize(
     "command",
     [

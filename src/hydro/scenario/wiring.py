@@ -19,6 +19,7 @@ events it is handed with the same rules (``hydro.scenario.events``). The rules d
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -115,8 +116,41 @@ class Wiring:
         return position_series(self.position, self.origin, self.n_samples, self.period)
 
 
+class ShortRunWarning(UserWarning):
+    """A run that ends before its modifier can regulate the force."""
+
+
+def regulation_start(modifier: str, parameters: Mapping[str, ParameterValue] | None) -> float:
+    """Return when modifier ``modifier`` with ``parameters`` starts regulating f_r [s from the start].
+
+    The off-line identification (5.16–5.22) regulates only after its two steps of ``phase_duration``
+    (thesis 5.3.2); every other scheme regulates from the first tick (0).
+    """
+    if modifier == "offline_identification" and parameters is not None:
+        return 2.0 * float(parameters["phase_duration"])  # type: ignore[arg-type]
+    return 0.0
+
+
+def short_run(scenario: Scenario) -> str | None:
+    """Return why ``scenario`` ends before its modifier can regulate, or None when it does not."""
+    start = regulation_start(scenario.modifier.name, scenario.modifier_parameters())
+    if start > 0.0 and scenario.duration <= start:
+        return (
+            f"scenario {scenario.name!r}: the run ends at {scenario.duration:g} s, before "
+            f"{scenario.modifier.name} regulates (from {start:g} s: its identification steps): "
+            "it regulates nothing"
+        )
+    return None
+
+
 def resolve(scenario: Scenario) -> Wiring:
-    """The wiring of ``scenario`` (ValueError naming the key when it cannot be wired)."""
+    """The wiring of ``scenario`` (ValueError naming the key when it cannot be wired).
+
+    A run that ends before its modifier regulates is wired, with a :class:`ShortRunWarning`.
+    """
+    reason = short_run(scenario)
+    if reason is not None:
+        warnings.warn(reason, ShortRunWarning, stacklevel=2)
     params = load_params(scenario.plant.params)
     if scenario.plant.sensor_noise is not None:
         params = params.replace(sensor_noise=scenario.plant.sensor_noise)

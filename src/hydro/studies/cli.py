@@ -407,8 +407,13 @@ def identify_command(args: argparse.Namespace) -> int:
     from hydro.scenario.spec import ModifierSpec, load_scenario
 
     base = load_scenario(args.scenario or SCENARIOS / "benchmark.yaml")
-    probe = dataclasses.replace(base, modifier=ModifierSpec("offline_identification", {"probe_depth": 0.02}))
-    probe = probe.with_(duration=20.0 + 0.5)  # two 10 s steps (Fig. 5.2), then a little regulation
+    # a scenario of the off-line identification brings its own probe (depth, x_ei, phases, force); any
+    # other scenario gives its plate and plant to the thesis's probe (2 cm from touching, 10 s steps)
+    own = base.modifier.name == "offline_identification"
+    overrides = dict(base.modifier.parameters) if own else {"probe_depth": 0.02}
+    probe = dataclasses.replace(base, modifier=ModifierSpec("offline_identification", overrides))
+    phase = float(probe.modifier_parameters()["phase_duration"])  # type: ignore[index, arg-type]
+    probe = probe.with_(duration=2.0 * phase + 0.5)  # the two steps (Fig. 5.2), then a little regulation
     plant, controllers, source = build(probe)
     run_force_loop(plant, controllers, source, probe.control_period)
     modifier = source.controller.modifier
