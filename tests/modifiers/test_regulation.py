@@ -45,15 +45,9 @@ def test_touching_start_regulates_within_two_percent(name: str, k_e: float) -> N
 
 
 #: (modifier, k_e, start) that does not regulate with a perfect positioner, with the measured reason
-DIVERGES = {
-    ("direct_adaptive", 140_000.0, "gap_7cm"): (
-        "measured at 4fc0f47 (direct adaptive's velocity gains acting on v = k_ė·ẋ, k_ė = 70 000 N/m): "
-        "from 7 cm above the 140 000 N/m plate the law diverges with the perfect positioner — before contact "
-        "e = 1000 N drives x_r to 84 m in 0.09 s, the unbounded positioner follows at 10 m/s, and after the "
-        "impact (2041 N at 0.094 s) x_r alternates ±500 m, ±5000 m and the run is NaN by 0.112 s; at "
-        "6488a69 (ẋ in m/s) it regulated. On the simulated arm (valve saturated) the same case bounces "
-        "(tests/studies/test_force_grid.py); the thesis reports no run from 7 cm on 140 000 N/m"
-    ),
+DIVERGES: dict[tuple[str, float, str], str] = {
+    # direct adaptive from 7 cm on 140 000 N/m diverged while (5.61) ran on e = f_r before contact; read
+    # as adapting in contact only it regulates (issue 26, docs/assumptions.md)
 }
 
 

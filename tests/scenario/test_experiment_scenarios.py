@@ -168,19 +168,6 @@ NOT_REGULATED: dict[tuple[str, str], str] = {
         "mean over the last 5 s 435.5 N, 64.5 N short against the 46.2 N tolerance: tau = 1/(Gamma k_eq) "
         "= 24.8 s (k_eq = 8077 N/m); within the tolerance from 28.7 s on, 498.1 N after 5 tau = 124 s"
     ),
-    ("rate_varying_integral", "10k"): (
-        "mean over the last 5 s 277.6 N and no trend (1 s means 232-334 N from 10 s to 200 s of a 200 s "
-        "run): the factor alpha/(alpha + xdot^2) of (5.70), applied to the whole sum every 2 ms period, "
-        "leaks the correction as fast as Gamma = 5e-5 builds it (balance dx_r xdot^2/alpha = Gamma e T at"
-        " the measured dx_r = 3.4 cm, e = 200 N wants an xdot rms of 7 mm/s; the tool's, hunting in "
-        "contact, is 5.9 mm/s after 10 s). With alpha = 1e6 (factor 1) the same Gamma regulates (499.0 "
-        "N); the simulation's Gamma = 7e-4 gives 459.1 N"
-    ),
-    ("rate_varying_integral", "42k"): (
-        "mean over the last 5 s 445.9 N, 54.1 N short against the 46.2 N tolerance, and no trend (1 s "
-        "means 435-456 N from 30 s to 200 s): the leak of (5.70)'s factor as on the soft plate (alpha = "
-        "1e6: 498.8 N; Gamma = 7e-4: 486.0 N)"
-    ),
 }
 
 

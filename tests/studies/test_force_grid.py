@@ -9,12 +9,18 @@ between the classes (integral-70000-touching sits at the edge: overshoot 44.8 N,
 - ``hunts``: |mean error| < 2 % but a stick-slip limit cycle larger than the ±20 N band (stiff plates: one
   joint-2 encoder count is ≈ 0.63 mm at the tool, 44 N on 70 000 and 88 N on 140 000 N/m — the thesis
   expects hunting there);
-- ``misses``: |mean error| ≥ 2 % (identification from 7 cm away never touches; direct adaptive bouncing from
-  7 cm away; the rate-varying integral leaking its correction).
+- ``misses``: |mean error| ≥ 2 % (identification from 7 cm away never touches; direct adaptive on the soft
+  and the stiff plate).
 
 Issue 15 moved the direct adaptive cases (its velocity gains now reach the law, acting on v = k_ė·ẋ with the
 benchmark's k_ė = 70 000 N/m): on 70 000 N/m it now regulates from touching and from 3 cm in; on 7 000 N/m,
 where v is ten times the true force rate, it overshoots by ≈ 1.1–2.1 kN and ends 35–56 N short in 20 s.
+
+Issue 26 read (5.61) as adapting in contact only and (5.70)'s factor as a rate-varying gain on the increment
+(docs/assumptions.md, "Reading the direct adaptive law (5.61) and the rate-varying integral (5.70)"): direct
+adaptive now regulates from all three starts on 70 000 N/m (from 7 cm too) and bounces on 140 000 N/m
+(±0.9–1.0 kN); the rate-varying integral no longer leaks: it regulates on 7 000 N/m and hunts by one or two
+encoder counts on the stiff plates, from every start.
 """
 
 from __future__ import annotations
@@ -33,9 +39,9 @@ EXPECTED: dict[str, dict[float, tuple[str, str, str]]] = {
     "known_environment": {7_000: (R, R, R), 70_000: (R, R, R), 140_000: (H, H, H)},
     "offline_identification": {7_000: (R, X, R), 70_000: (R, X, R), 140_000: (H, X, H)},
     "indirect_adaptive": {7_000: (R, R, R), 70_000: (H, H, H), 140_000: (H, H, H)},
-    "direct_adaptive": {7_000: (X, X, X), 70_000: (R, H, R), 140_000: (H, X, X)},
+    "direct_adaptive": {7_000: (X, X, X), 70_000: (R, R, R), 140_000: (X, X, X)},
     "integral": {7_000: (R, R, R), 70_000: (R, R, H), 140_000: (H, H, H)},
-    "rate_varying_integral": {7_000: (X, X, X), 70_000: (R, X, H), 140_000: (H, X, X)},
+    "rate_varying_integral": {7_000: (R, R, R), 70_000: (H, H, H), 140_000: (H, H, H)},
 }
 CASES = [
     (modifier, k_e, start, outcomes[i])

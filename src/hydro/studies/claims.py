@@ -19,6 +19,8 @@ Check kinds (``check.kind``), all on the time series of the named cases:
 - ``is``: a boolean metric equals ``value``;
 - ``compare``: metric(``case``) ``op`` (``>`` or ``<``) ``factor``·metric(``other``) (+ ``margin_fraction``
   of f_r); a rise time that never came counts as infinitely late;
+- ``close``: |metric(``case``) − metric(``other``)| ≤ ``limit`` (or ``limit_fraction`` of f_r): "no
+  significant effect" on one metric (a transient's overshoot, a steady state's error);
 - ``insensitive``: RMS of f(``case``) − f(``reference``) over the run ≤ ``limit_fraction``·f_r, for every
   case of ``cases``;
 - ``differ``: max |f(``case``) − f(``reference``)| ≥ ``min_fraction``·f_r;
@@ -343,6 +345,15 @@ def _check_compare(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
     return holds, f"{metric}: {case} {fmt(a_raw)}, {other} {fmt(b_raw)} (needs {case} {c['op']} {rhs})"
 
 
+def _check_close(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
+    case, other, metric = str(c["case"]), str(c["other"]), str(c["metric"])
+    a_raw, b_raw = _value(m, case, metric), _value(m, other, metric)
+    a, b = _number(a_raw, late=False), _number(b_raw, late=False)
+    limit = float(c["limit"]) if "limit" in c else float(c["limit_fraction"]) * _f_r(m, case)
+    holds = abs(a - b) <= limit
+    return holds, f"{metric}: {case} {fmt(a_raw)}, {other} {fmt(b_raw)} (needs |difference| ≤ {limit:.4g})"
+
+
 def _check_insensitive(m: Measurements, c: Mapping[str, Any]) -> tuple[bool, str]:
     reference = str(c["reference"])
     limit = float(c["limit_fraction"]) * _f_r(m, reference)
@@ -410,6 +421,7 @@ CHECKS: dict[str, Callable[[Measurements, Mapping[str, Any]], tuple[bool, str]]]
     "within": _check_within,
     "is": _check_is,
     "compare": _check_compare,
+    "close": _check_close,
     "insensitive": _check_insensitive,
     "differ": _check_differ,
     "more_sensitive": _check_more_sensitive,

@@ -127,8 +127,9 @@ claims:
     study: position
     source: "4.2.6, Figs 4.37–4.40"
     thesis: "Inspection of the simulation results (see Figs. 4.37 to 4.40) shows the superior trajectory tracking abilities obtained by augmenting the controller with this method"
-    metric: "RMS error on the small sine of the augmented law (NPI with k_a = 0) below the modified law's with α(θ̇_d)"
-    check: {kind: compare, case: "npi_without_k_a:small_sine", other: "modified_rate_varying_alpha:small_sine", metric: rms_tracking_error_deg, op: "<"}
+    metric: "RMS error on the small sine of the augmented law (NPI with k_a = 0) below the modified law's with α(θ̇_d) by at least one encoder count (0.028°), the file's rule for an improvement one can see"
+    check: {kind: compare, case: "npi_without_k_a:small_sine", other: "modified_rate_varying_alpha:small_sine", metric: rms_tracking_error_deg, op: "<", margin: 0.028}
+    measured_miss: "measured at 712be0d (small sine cut at 6 s): RMS error on the small sine 0.01503° with the augmentation (NPI, k_a = 0) against 0.01553° without it (the modified law with α(θ̇_d)): 0.0005°, 1/56 of an encoder count; both follow the small sine to about half a count, so the augmentation's improvement is not one that can be seen"
   - id: c4.fig4_44.k_a
     study: position
     source: "4.2.7, Figs 4.40/4.44"

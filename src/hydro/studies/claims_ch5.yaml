@@ -312,14 +312,28 @@ claims:
     study: force
     source: "5.4.3, Fig. 5.22"
     thesis: "even eliminating this gain, i.e., γ2 = 0, has no significant effect on the performance"
-    metric: "RMS force difference from nominal ≤ 5 % of f_r"
-    check: {kind: insensitive, cases: [indirect_g2_0], reference: indirect, limit_fraction: 0.05}
+    metric: "no significant effect on the run, on the transient or on the steady state: RMS force difference from nominal ≤ 5 % of f_r, overshoot within 5 % of f_r of the nominal's, and still regulated (|f_r − mean f| < 2 % of f_r)"
+    check:
+      kind: all
+      checks:
+        - {kind: insensitive, cases: [indirect_g2_0], reference: indirect, limit_fraction: 0.05}
+        - {kind: close, case: indirect_g2_0, other: indirect, metric: overshoot_n, limit_fraction: 0.05}
+        - {kind: below, case: indirect_g2_0, metric: steady_state_error_n, abs: true, limit_fraction: 0.02}
+    measured_miss: "measured at 712be0d: with γ2 = 0 the run stays within 41.8 N RMS of the nominal and the transient changes little (overshoot 0.9 N vs 46.3 N), but the steady state does not regulate: the final window's mean force is 20.2 N short (2.02 % of f_r, the study's bound 2 %), as x̂_e then adapts only through the integral term and has not converged in 20 s; the 20 s RMS averaged that steady error away"
   - id: c5.fig5_24.gamma2_x40
     study: force
     source: "5.4.3, Figs 5.23/5.24"
     thesis: "increasing γ2, though still rather insensitive (see Fig. 5.24)"
-    metric: "RMS force difference from nominal ≤ 5 % of f_r for γ2 × 0.025 and × 40"
-    check: {kind: insensitive, cases: [indirect_g2_x0025, indirect_g2_x40], reference: indirect, limit_fraction: 0.05}
+    metric: "for γ2 × 0.025 and × 40, on the run, the transient and the steady state: RMS force difference from nominal ≤ 5 % of f_r, overshoot within 5 % of f_r of the nominal's, and still regulated (|f_r − mean f| < 2 % of f_r)"
+    check:
+      kind: all
+      checks:
+        - {kind: insensitive, cases: [indirect_g2_x0025, indirect_g2_x40], reference: indirect, limit_fraction: 0.05}
+        - {kind: close, case: indirect_g2_x0025, other: indirect, metric: overshoot_n, limit_fraction: 0.05}
+        - {kind: close, case: indirect_g2_x40, other: indirect, metric: overshoot_n, limit_fraction: 0.05}
+        - {kind: below, case: indirect_g2_x0025, metric: steady_state_error_n, abs: true, limit_fraction: 0.02}
+        - {kind: below, case: indirect_g2_x40, metric: steady_state_error_n, abs: true, limit_fraction: 0.02}
+    measured_miss: "measured at 712be0d: RMS 35.2 N (γ2 × 0.025) and 31.7 N (× 40) from the nominal, and both regulate (12.0 N and 0.1 N), but γ2 × 40 overshoots by 435.4 N against the nominal's 46.3 N: the proportional term γ2 moves x̂_e, and with it x_r, at once during the first contact; the 20 s RMS hid a transient nine times the nominal's"
   - id: c5.fig5_25.gamma2_oscillates
     study: force
     source: "5.4.3, Fig. 5.25"
@@ -345,7 +359,6 @@ claims:
     thesis: "Figure 5.32 illustrates a stable contact in spite of a non-zero approach velocity (initially ≈ 7 cm away)"
     metric: "force never returns to 0 after the first contact"
     check: {kind: is, case: direct_gap, metric: loses_contact, value: false}
-    measured_miss: "measured at 4fc0f47: from 7 cm away the force falls back to 0 N four times after the first contact (peak 4524 N, joint-2 valve saturated 95 % of the first second). Cause, in the law with the thesis's gains: before contact e = 1000 N, so k_p·e = (β2·q + β1∫q·e)·e ≈ β2·ω_p·e³ puts x_r 0.5 m past the tool at once and it keeps growing (x_r leads the tool by up to 124 m); the arm meets the plate at its saturated ≈ 0.28 m/s and the e³ gain throws the reference back on the rebound. Also tried and not kept: v = k_ė·ẋ only while f > 0 (ė = 0 off the plate): peak 2368 N, still bouncing"
   - id: c5.fig5_33.smooth
     study: force
     source: "5.5.2, Fig. 5.33"
@@ -372,9 +385,9 @@ claims:
     study: force
     source: "5.5.2, Figs 5.36/5.37"
     thesis: "ω_v acts more or less like the gain of a derivative controller. It actually affects the damping ratio of the system response"
-    metric: "a derivative gain damps: overshoot with ω_v × 10 smaller than with ω_v × 0.1"
-    check: {kind: compare, case: direct_wv_x10, other: direct_wv_x01, metric: overshoot_n, op: "<"}
-    measured_miss: "measured at 4fc0f47: overshoot 40.9 N with ω_v × 10 and 22.7 N with × 0.1 (nominal 38.8 N): the larger ω_v slows the rise (0.47 s vs 0.36 s) but does not damp; ω_v enters only through q = ω_p·e − ω_v·v, and q·v also drives k_v(t) = k_v(0) − λ1∫q·v dt − λ2·q·v, so a larger ω_v changes the adaptation rather than adding derivative action"
+    metric: "a derivative gain damps, visibly: overshoot with ω_v × 10 smaller than with ω_v × 0.1 by more than 2 % of f_r"
+    check: {kind: compare, case: direct_wv_x10, other: direct_wv_x01, metric: overshoot_n, op: "<", margin_fraction: 0.02}
+    measured_miss: "measured at 712be0d: overshoot 62.1 N with ω_v × 10 and 44.0 N with × 0.1 (nominal 42.0 N): a larger ω_v raises the overshoot instead of damping it, in every reading of (5.61) that lets ω_v act (from the first tick 40.9 vs 22.7 N; with ẋ read positive up 3153 vs 2056 N; with ẋ in m/s ω_v changes nothing, 139.1 vs 139.1 N: docs/assumptions.md, \"Direct adaptive (5.61)\"); ω_v enters only through q = ω_p·e − ω_v·v, and q·v also drives k_v(t) = k_v(0) − λ1∫q·v dt − λ2·q·v, so a larger ω_v changes the adaptation rather than adding derivative action"
   - id: c5.fig5_38.slower
     study: force
     source: "5.5.2, Fig. 5.38"
@@ -409,14 +422,14 @@ claims:
     thesis: "The higher the value of k_p(t), the higher the frequency of the oscillations"
     metric: "oscillation frequency of f (mean crossings, second half of the run) with k_p(0) = 0.004 above that with 0.002"
     check: {kind: compare, case: direct_kp0_004, other: direct_kp0_002, metric: oscillation_hz, op: ">"}
-    measured_miss: "measured at 4fc0f47: with k_p(0) = 0.002 and 0.004 the tool bounces on the plate (2 and 3 contact losses, peaks 2153 N and 2462 N) and both oscillate at the same 7.50 Hz in the second half of the run: the frequency is the bounce cycle of the arm on the plate, set by the saturated valve, not by k_p(t)"
+    measured_miss: "measured at 712be0d: with k_p(0) = 0.002 and 0.004 the force oscillates at 7.50 and 7.45 Hz in the second half of the run (overshoots 987 N and 1071 N): the bounce cycle of the arm on the plate, set by the saturated valve, not by k_p(t); only the literal reading of (5.61) (ẋ in m/s, from the first tick) gives 1.45 vs 1.35 Hz, and it bounces 26 times from 7 cm (docs/assumptions.md, \"Direct adaptive (5.61)\")"
   - id: c5.fig5_42_43.k_v_damping
     study: force
     source: "5.5.2, Figs 5.42/5.43"
     thesis: "k_v(0) essentially changes the velocity feedback term of the controller and therefore mainly influences the damping of the response"
-    metric: "more velocity feedback damps: overshoot with k_v(0) × 1.2 smaller than with × 0.8"
-    check: {kind: compare, case: direct_kv0_x12, other: direct_kv0_x08, metric: overshoot_n, op: "<"}
-    measured_miss: "measured at 4fc0f47: overshoot 44.6 N with k_v(0) × 1.2 and 20.9 N with × 0.8 (nominal 38.8 N); the larger k_v(0) delays the rise (0.44 s vs 0.25 s) but does not lower the peak: by the law's numbers k_v(t) loses λ1·q·k_ė·Δx ≈ 2e-6 × 0.025 × 70 000 × 0.014 ≈ 5e-5 (≈ k_v(0)) over the 1.4 cm press into the plate, so the velocity feedback has adapted away by the time of the peak"
+    metric: "more velocity feedback damps, visibly: overshoot with k_v(0) × 1.2 smaller than with × 0.8 by more than 2 % of f_r"
+    check: {kind: compare, case: direct_kv0_x12, other: direct_kv0_x08, metric: overshoot_n, op: "<", margin_fraction: 0.02}
+    measured_miss: "measured at 712be0d: overshoot 45.0 N with k_v(0) × 1.2 and 42.2 N with × 0.8 (nominal 42.0 N): more velocity feedback raises the overshoot a little instead of lowering it, as in every reading that lets k_v act (from the first tick 44.6 vs 20.9 N; with ẋ in m/s k_v(0)·ẋ is 16 µm at 0.3 m/s and nothing changes, 139.0 vs 139.1 N); by the law's numbers k_v(t) loses λ1·q·k_ė·Δx ≈ 2e-6 × 0.025 × 70 000 × 0.014 ≈ 5e-5 (≈ k_v(0)) over the 1.4 cm press into the plate, so the velocity feedback has adapted away by the time of the peak"
   - id: c5.fig5_44.alpha1_oscillates
     study: force
     source: "5.5.2, Figs 5.44/5.45"
@@ -429,14 +442,13 @@ claims:
     thesis: "the response has no significant sensitivity to this parameter ... α2 increased up to 10000 times"
     metric: "RMS force difference from nominal ≤ 5 % of f_r for α2 × 1000 and × 10 000"
     check: {kind: insensitive, cases: [direct_a2_x1000, direct_a2_x10000], reference: direct, limit_fraction: 0.05}
-    measured_miss: "measured at 4fc0f47: α2 × 1000 moves the force trace by 13.2 N RMS (insensitive), but α2 × 10 000 by 224 N RMS: α2·q = 10 m × 0.05 = 0.5 m of reference at e = 1000 N, as large as the k_p·e term"
+    measured_miss: "measured at 712be0d: α2 × 1000 moves the force trace by 12.1 N RMS (insensitive), but α2 × 10 000 by 200 N RMS: α2·q = 10 m × 0.05 = 0.5 m of reference at e = 1000 N on the first contact, as large as the k_p·e term; no reading of (5.61) makes it insensitive (94–1167 N RMS: docs/assumptions.md, \"Direct adaptive (5.61)\")"
   - id: c5.fig5_48_49.beta1_insensitive
     study: force
     source: "5.5.2, Figs 5.48/5.49"
     thesis: "the response is not sensitive to β1"
     metric: "RMS force difference from nominal ≤ 5 % of f_r for β1 × 10 and × 0.1"
     check: {kind: insensitive, cases: [direct_b1_x10, direct_b1_x01], reference: direct, limit_fraction: 0.05}
-    measured_miss: "measured at 4fc0f47: β1 × 0.1 moves the force trace by 12.3 N RMS, β1 × 10 by 81.8 N RMS (8 % of f_r, above the 5 % bound): β1∫q·e dt grows k_p(t) ten times faster during the transient"
   - id: c5.fig5_50.beta2_overshoot
     study: force
     source: "5.5.2, Fig. 5.50"
@@ -447,8 +459,9 @@ claims:
     study: force
     source: "5.5.2, Fig. 5.51"
     thesis: "decreasing it by a factor of five produced a significantly slowed response"
-    metric: "rise time with β2 / 5 later than nominal"
-    check: {kind: compare, case: direct_b2_div5, other: direct, metric: rise_time_s, op: ">"}
+    metric: "\"significantly\" as a factor: rise time with β2 / 5 at least 1.5 × the nominal's (the plain \"slows\" of Fig. 5.35 takes any delay)"
+    check: {kind: compare, case: direct_b2_div5, other: direct, metric: rise_time_s, op: ">", factor: 1.5}
+    measured_miss: "measured at 712be0d: rise time 0.438 s with β2 / 5 against 0.404 s nominal (+8 %, not the 1.5 × a \"significantly slowed\" response is read as): the impedance filter's own f_r term carries most of the rise (x_d = x_r + e/K), β2 shapes only the e³ term of k_p·e; reading ẋ in m/s gives 0.19 vs 0.08 s but loses the velocity gains (docs/assumptions.md, \"Direct adaptive (5.61)\")"
   - id: c5.fig5_52_55.lambda1_over_lambda2
     study: force
     source: "5.5.2, Figs 5.52–5.55"
@@ -473,8 +486,13 @@ claims:
     study: force
     source: "5.6.2, Fig. 5.62"
     thesis: "the controller system keeps integrating a large force error until the end-effector comes into contact ... This causes an overshoot"
-    metric: "from 7 cm away: overshoot > 2 % of f_r"
-    check: {kind: above, case: integral_gap, metric: overshoot_n, limit_fraction: 0.02}
+    metric: "the mechanism: the overshoot from 7 cm away exceeds the touching start's by more than 2 % of f_r (the error integrated during the approach adds it), and is above 2 % of f_r"
+    check:
+      kind: all
+      checks:
+        - {kind: above, case: integral_gap, metric: overshoot_n, limit_fraction: 0.02}
+        - {kind: compare, case: integral_gap, other: integral, metric: overshoot_n, op: ">", margin_fraction: 0.02}
+    measured_miss: "measured at 712be0d: from 7 cm away the overshoot is 33.9 N against 44.8 N from touching: the approach adds none. Contact comes at 0.93 s, when the integral has moved x_r by Γ·e·t ≈ 7e-5 × 1000 × 0.93 ≈ 6.5 cm, less than the 7 cm it starts above the plate, so the wound-up reference arrives still above the surface and the impedance filter's f_r term (x_d = x_r + e/K) carries the press; the mechanism the thesis names needs an integral that runs ahead of the tool"
   - id: c5.fig5_64.overshoot
     study: force
     source: "5.6.2, Fig. 5.64"
@@ -485,12 +503,13 @@ claims:
     study: force
     source: "5.6.2, Fig. 5.64"
     thesis: "a very oscillatory response as expected from an integral controller with high integral gain"
-    metric: "oscillation (largest half peak-to-peak over 2 s, second half of the run) with Γ × 10 larger than nominal and above 2 % of f_r"
+    metric: "oscillation (largest half peak-to-peak over 2 s, second half of the run) with Γ × 10 above the nominal's by more than the plate's own hunting band (one joint-2 encoder count at the tool, 0.63 mm × 70 000 N/m = 44 N), and above 2 % of f_r"
     check:
       kind: all
       checks:
-        - {kind: compare, case: integral_x10, other: integral, metric: oscillation_n, op: ">"}
+        - {kind: compare, case: integral_x10, other: integral, metric: oscillation_n, op: ">", margin: 44.1}
         - {kind: above, case: integral_x10, metric: oscillation_n, limit_fraction: 0.02}
+    measured_miss: "measured at 712be0d: the largest 2 s half peak-to-peak of the second half is 32.7 N with Γ × 10 against 29.9 N nominal: 2.8 N more, within the plate's own hunting band (one joint-2 encoder count at the tool, 44 N on 70 000 N/m); Γ × 10 overshoots (the claim c5.fig5_64.overshoot holds) but settles to the same stick-slip hunting"
   - id: c5.fig5_65.slow
     study: force
     source: "5.6.2, Fig. 5.65"
@@ -511,21 +530,21 @@ claims:
     thesis: "This comparison shows some improvement over the original integral method (benchmark test)"
     metric: "integral of |f_r − f| over the run smaller than the plain integral's"
     check: {kind: compare, case: rv_integral, other: integral, metric: iae_ns, op: "<"}
-    measured_miss: "measured at 4fc0f47: ∫|f_r − f| dt 303.5 N·s (rate-varying, Γ = 7e-4, α = 0.08) vs 293.3 N·s (plain, Γ = 7e-5); the rate-varying law ends 8.8 N short (plain 0.4 N): (5.70) multiplies the whole correction by α/(α + ẋ²) every 2 ms tick, so the ≈ 8 mm/s RMS the encoder-derived velocity shows while the tool hunts on the plate leaks it continually (the thesis is silent on its sample time; the leak per second scales with 1/T)"
+    measured_miss: "measured at 712be0d: ∫|f_r − f| dt 612.9 N·s (rate-varying, Γ = 7e-4, α = 0.08, the factor α/(α + ẋ²) on the increment) vs 293.3 N·s (plain, Γ = 7e-5): on the plate ẋ² ≪ α, the factor is ≈ 1 and the law is the plain integral at 10 × its gain, which rings (final-window hunting 32.5 N vs 8.5 N; Fig. 5.64 calls Γ × 10 very oscillatory); (5.70) as printed, the factor on the whole sum every tick, gives 303.5 N·s and ends 8.8 N short (docs/assumptions.md, \"Rate-varying integral (5.70)\")"
   - id: c5.fig5_72b.improves
     study: force
     source: "5.6.4, Fig. 5.72(b)"
     thesis: "some improvement over the original integral method (initially 7 cm away)"
     metric: "integral of |f_r − f| over the run smaller than the plain integral's"
     check: {kind: compare, case: rv_integral_gap, other: integral_gap, metric: iae_ns, op: "<"}
-    measured_miss: "measured at 4fc0f47: from 7 cm away ∫|f_r − f| dt 3701 N·s (rate-varying) vs 1241 N·s (plain); the rate-varying law ends 149 N short: during the approach at ≈ 0.28 m/s the factor α/(α + ẋ²) ≈ 0.5 halves the correction every tick, and after contact the leak of the hunting velocity holds it short of the set-point"
+    measured_miss: "measured at 712be0d: from 7 cm away ∫|f_r − f| dt 1297 N·s (rate-varying, factor on the increment) vs 1241 N·s (plain): the factor slows the sum only during the approach, and on the plate the 10 × gain rings; (5.70) as printed gives 3701 N·s and ends 149 N short (the factor ≈ 0.5 at 0.28 m/s halves the sum every tick)"
   - id: c5.fig5_72c.improves
     study: force
     source: "5.6.4, Fig. 5.72(c)"
     thesis: "some improvement over the original integral method (initially 3 cm into the surface)"
     metric: "integral of |f_r − f| over the run smaller than the plain integral's"
     check: {kind: compare, case: rv_integral_pen, other: integral_pen, metric: iae_ns, op: "<"}
-    measured_miss: "measured at 4fc0f47: from 3 cm into the plate ∫|f_r − f| dt 577 N·s (rate-varying) vs 391 N·s (plain); the rate-varying law ends 15.7 N past the set-point with ±26 N hunting (plain ±33 N, 1.8 N error): the per-tick leak of (5.70) again"
+    measured_miss: "measured at 712be0d: from 3 cm into the plate ∫|f_r − f| dt 648 N·s (rate-varying, factor on the increment) vs 391 N·s (plain): the 10 × gain rings on the plate; (5.70) as printed gives 577 N·s"
   - id: c5.summary.rv_not_better_than_indirect
     study: force
     source: "5.7"
@@ -555,4 +574,3 @@ claims:
     thesis: "due to the nonlinearity involved in the modified method and the fact that the integral gain increases during the steady-state, the responses exhibit hunting phenomenon"
     metric: "hunting of the rate-varying integral larger than the plain integral's on the benchmark"
     check: {kind: compare, case: rv_integral, other: integral, metric: hunting_amplitude_n, op: ">"}
-    measured_miss: "measured at 4fc0f47: final-window hunting 6.4 N (rate-varying) vs 8.5 N (plain) on the benchmark; the leak of (5.70) weakens the correction while the tool moves, so the rate-varying law hunts less, not more (its integral does grow at rest, as the thesis says, but the plate's stick-slip hunting is set by one encoder count either way)"

@@ -280,10 +280,9 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
                            f"{float(metrics['peak_force_n']):.0f} N)")  # fmt: skip
             if modifier == "direct_adaptive":
                 reasons.append(
-                    "with e = f_r − f = 1000 N before contact, k_p = β2·q·e alone is 5e-4 m/N, so "
-                    "x_r = g + k_p·e leaps ≈ 0.5 m past the tool and keeps growing; the arm meets "
-                    "the plate at its saturated speed (≈ 0.3 m/s) and the loop limit-cycles between "
-                    "free flight and impacts (the thesis, Fig. 5.32, reports a stable contact)"
+                    "on the plate the e³ term k_p·e = β2·ω_p·e³ throws x_r back after each impact "
+                    "(e = −1000 N moves it 0.5 m), so the loop limit-cycles between free flight and "
+                    "impacts (docs/assumptions.md, \"Direct adaptive (5.61)\")"
                 )
         elif count >= hunting / 3.0:
             reasons.append(
@@ -300,11 +299,9 @@ def diagnosis(key: Key, metrics: Metrics) -> str:
         reasons.append("slow integral response: not settled within the run")
     if modifier == "rate_varying_integral" and missed:
         reasons.append(
-            "(5.70) multiplies the whole accumulated correction by α/(α + ẋ²) every tick "
-            "(T = 2 ms), so while the tool moves the correction leaks at ≈ ẋ²/(α·T) per second "
-            "and x_r stalls before the force reaches the set-point (with the true velocity "
-            "instead of the encoder-derived one the 7 000 N/m touching case still misses by "
-            "164 N, measured); the thesis shows this law on the benchmark only"
+            "Γ = 7e-4 is 10 × the plain integral's gain and the rate factor α/(α + ẋ²) barely "
+            "slows it on the plate, so the law rings (Fig. 5.64's very oscillatory response); "
+            "the thesis shows this law on the benchmark only"
         )
     if not reasons:
         reasons.append(f"mean force {metrics['final_force_n']:.1f} N, error {error:+.1f} N")
