@@ -48,5 +48,5 @@ integral:
 rate_varying_integral:
   varying_gain: {value: true, unit: "-", source: "thesis 5.6.4: \"the integral gain increases during the steady-state\": the factor of (5.70) on the increment, a gain varying with the rate; of the readings measured it supports the most claims (docs/assumptions.md, \"Rate-varying integral (5.70)\")"}
   velocity_scale: {value: 1.0, unit: "-", source: "assumed: xdot in m/s, the unit of the ch. 5 figures' positions per second (docs/assumptions.md, \"Rate-varying integral (5.70)\")"}
-  alpha: {value: 0.08, unit: m^2/s^2, source: "thesis 5.6.4", tune: {bounds: [1.0e-4, 10.0], scale: log, source: "assumed: from (1 cm/s)^2, where the factor leaks the sum at any motion, to 10 m^2/s^2 >> (0.3 m/s)^2, where it is the plain integral"}}
+  alpha: {value: 0.08, unit: m^2/s^2, source: "thesis 5.6.4", tune: {bounds: [1.0e-4, 10.0], scale: log, source: "assumed: from (1 cm/s)^2, where the factor stops the integration at any motion, to 10 m^2/s^2 >> (0.3 m/s)^2, where it is the plain integral"}}
   gamma: {value: 7.0e-4, unit: m/(N s), source: "thesis 5.6.4", tune: {bounds: [1.0e-6, 1.0e-2], scale: log, source: "assumed: as for the integral law, up to 1e-2 (14x the thesis 7e-4) because the factor slows the sum while the tool moves"}}
