@@ -156,7 +156,9 @@ NOT_REGULATED: dict[tuple[str, str], str] = {
         "mean over the last 5 s 487.0 N, 13.0 N short against the 11.2 N tolerance: still rising when the"
         " 20 s run ends (90 % of f_r 6.2 s after contact; in a 200 s run the 5 s mean enters the "
         "tolerance at 20.9 s and stays). The thesis calls its experiment 'much slower' than the "
-        "simulation (5.5.3): here slower than the run"
+        "simulation (5.5.3): here slower than the run. Again at f56cc14, the law adapting in contact only "
+        "(issue 26): 484.1 N, contact at 1.44 s, 90 % of f_r 7.3 s after it; in a 200 s run the 5 s mean "
+        "is within the tolerance from 22.5 s on (500.0 N at the end)"
     ),
     ("integral", "10k"): (
         "mean over the last 5 s 274.7 N: (5.67) closed through the filter's static compliance is a first-"
