@@ -58,13 +58,14 @@ claims:
     study: position
     source: "4.2.4, Figs 4.18/4.19"
     thesis: "This approach, therefore, works well for regulating"
-    metric: "rate-varying steady-state error after the large step ≤ 0.05° and ≤ P's"
+    metric: "rate-varying steady-state error after the large step ≤ 0.05° and at least one encoder count (0.028°) below P's, the law the thesis calls poor at regulating (4.2.2)"
     check: {kind: ranking, text: "Morse's rate-varying integral regulates well (large_step_ramp"}
+    measured_miss: "measured at 5f8060b (large step cut at 11 s): steady-state error 0.032° for Morse's rate-varying law and 0.032° for P: within the NPI's 0.05°, but no better than the law the thesis calls poor at regulating (4.2.2); P regulates the large step as well here (the plant's packaged stiction does not stall it: docs/assumptions.md, \"Friction against ch. 4's stick-slip evidence\"); on the small step the rate-varying law is 0.028° better (0.020° vs 0.048°: c4.rv.regulates_small holds)"
   - id: c4.rv.regulates_small
     study: position
     source: "4.2.4, Figs 4.18/4.19"
     thesis: "This approach, therefore, works well for regulating"
-    metric: "rate-varying steady-state error after the small step ≤ 0.05° and ≤ P's"
+    metric: "rate-varying steady-state error after the small step ≤ 0.05° and at least one encoder count (0.028°) below P's, the law the thesis calls poor at regulating (4.2.2)"
     check: {kind: ranking, text: "Morse's rate-varying integral regulates well (small_step_ramp"}
   - id: c4.rv.no_hunting
     study: position

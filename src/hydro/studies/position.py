@@ -37,6 +37,8 @@ JOINT = 1  #: joint 2 (shoulder, up/down link) — index in q
 #: ``> 0.028``: the count is 4.886922e-4 rad = 0.0280000005°, so a ±1-count flicker would pass that by
 #: round-off (claims_ch4.yaml reads "more than one count" as > 0.0281 too)
 HUNTS_ABOVE_DEG = 0.0281
+#: one joint-2 encoder count [°] (4.886922e-4 rad, thesis ch. 3): the smallest improvement one can see
+ENCODER_COUNT_DEG = 0.028
 Metrics = dict[str, float | None]
 
 
@@ -207,11 +209,14 @@ def ranking_claims(m: dict[str, dict[str, Metrics]], sine_rms_deg: dict[str, flo
     if {"p", "rate_varying"} <= m.keys():
         for name in ("large_step_ramp", "small_step_ramp"):
             rv_ss, p_ss = (_get(m, law, name, "steady_state_error_deg") for law in ("rate_varying", "p"))
+            # "works well for regulating" against P, which "performed poorly ... in regulating" (4.2.2):
+            # within the NPI's 0.05° and better than P by at least one encoder count, a visible improvement
             add(
-                f"Morse's rate-varying integral regulates well ({name}: steady-state error ≤ 0.05°, ≤ P's)",
-                rv_ss <= SETTLING_BAND_DEG and rv_ss <= p_ss,
+                f"Morse's rate-varying integral regulates well ({name}: steady-state error ≤ 0.05°, one "
+                "encoder count below P's)",
+                rv_ss <= SETTLING_BAND_DEG and rv_ss <= p_ss - ENCODER_COUNT_DEG,
                 f"steady-state error rate-varying {rv_ss:.3f}°, P {p_ss:.3f}°"
-                + (" (only as good as P here)" if rv_ss >= p_ss else ""),
+                + (" (not a count better than P here)" if rv_ss > p_ss - ENCODER_COUNT_DEG else ""),
             )
             rv_tr, p_tr = (_get(m, law, name, "rms_tracking_error_deg") for law in ("rate_varying", "p"))
             add(
