@@ -156,7 +156,9 @@ NOT_REGULATED: dict[tuple[str, str], str] = {
         "mean over the last 5 s 487.0 N, 13.0 N short against the 11.2 N tolerance: still rising when the"
         " 20 s run ends (90 % of f_r 6.2 s after contact; in a 200 s run the 5 s mean enters the "
         "tolerance at 20.9 s and stays). The thesis calls its experiment 'much slower' than the "
-        "simulation (5.5.3): here slower than the run"
+        "simulation (5.5.3): here slower than the run. Again at f56cc14, the law adapting in contact only "
+        "(issue 26): 484.1 N, contact at 1.44 s, 90 % of f_r 7.3 s after it; in a 200 s run the 5 s mean "
+        "is within the tolerance from 22.5 s on (500.0 N at the end)"
     ),
     ("integral", "10k"): (
         "mean over the last 5 s 274.7 N: (5.67) closed through the filter's static compliance is a first-"
@@ -167,19 +169,6 @@ NOT_REGULATED: dict[tuple[str, str], str] = {
     ("integral", "42k"): (
         "mean over the last 5 s 435.5 N, 64.5 N short against the 46.2 N tolerance: tau = 1/(Gamma k_eq) "
         "= 24.8 s (k_eq = 8077 N/m); within the tolerance from 28.7 s on, 498.1 N after 5 tau = 124 s"
-    ),
-    ("rate_varying_integral", "10k"): (
-        "mean over the last 5 s 277.6 N and no trend (1 s means 232-334 N from 10 s to 200 s of a 200 s "
-        "run): the factor alpha/(alpha + xdot^2) of (5.70), applied to the whole sum every 2 ms period, "
-        "leaks the correction as fast as Gamma = 5e-5 builds it (balance dx_r xdot^2/alpha = Gamma e T at"
-        " the measured dx_r = 3.4 cm, e = 200 N wants an xdot rms of 7 mm/s; the tool's, hunting in "
-        "contact, is 5.9 mm/s after 10 s). With alpha = 1e6 (factor 1) the same Gamma regulates (499.0 "
-        "N); the simulation's Gamma = 7e-4 gives 459.1 N"
-    ),
-    ("rate_varying_integral", "42k"): (
-        "mean over the last 5 s 445.9 N, 54.1 N short against the 46.2 N tolerance, and no trend (1 s "
-        "means 435-456 N from 30 s to 200 s): the leak of (5.70)'s factor as on the soft plate (alpha = "
-        "1e6: 498.8 N; Gamma = 7e-4: 486.0 N)"
     ),
 }
 
