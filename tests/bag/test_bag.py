@@ -20,6 +20,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2.errors import ReaderError
 
 from hydro.bag import (
     DAMAGED_SUFFIX,
@@ -208,20 +209,71 @@ def _chunk_messages(chunk: object, summary: object) -> int:
     return sum((b - a - 15) // 16 for a, b in itertools.pairwise(bounds))
 
 
-def test_a_corrupted_chunk_ends_the_recovered_bag_before_it(tmp_path: Path) -> None:
+def _flip_in_a_chunk(source: Path, data: bytes, which: float = 0.5) -> tuple[bytes, int, int]:
+    """``data`` (the file of ``source``, or what a killed writer left of it) with one byte of the chunk at
+    ``which`` of the file's chunks flipped inside its records (not its header: the record still parses,
+    its CRC no longer matches); with that chunk's offset and message count."""
+    with (source / "source.mcap").open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None
+    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    chunk = chunks[int(which * (len(chunks) - 1))]
+    flipped = bytearray(data)
+    flipped[chunk.chunk_start_offset + chunk.chunk_length - 1] ^= 0xFF  # the last byte of its records
+    return bytes(flipped), chunk.chunk_start_offset, _chunk_messages(chunk, summary)
+
+
+def test_a_corrupted_chunk_is_dropped_and_the_chunks_after_it_recovered(tmp_path: Path) -> None:
+    """A killed writer's file with a bit flip inside one chunk: that chunk's messages are dropped, every
+    other whole chunk's kept, and both readers read the result."""
     source = tmp_path / "source"
-    writer = _write(source, 100, flush_period=1e-9, close=False)
-    data = bytearray((source / "source.mcap").read_bytes())
+    writer = _write(source, 100, flush_period=1e-9, close=False)  # a chunk per message pair
+    killed = (source / "source.mcap").read_bytes()
     writer.close()
-    middle = len(data) // 2
-    data[middle] ^= 0xFF  # a bit flip inside a chunk: its CRC no longer matches
+    data, offset, lost = _flip_in_a_chunk(source, killed)
     bag = tmp_path / "bag"
     bag.mkdir()
-    (bag / "bag.mcap").write_bytes(bytes(data))
+    (bag / "bag.mcap").write_bytes(data)
     result = repair_bag(bag)
     messages = hydro_messages(bag)
-    assert 0 < len(messages) < 200 and messages == hydro_messages(source)[: len(messages)]
-    assert result.dropped_bytes > 0 and independent_messages(bag) == messages
+    with (source / "source.mcap").open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None
+    whole = sum(
+        _chunk_messages(c, summary)
+        for c in summary.chunk_indexes
+        if c.chunk_start_offset + c.chunk_length <= len(killed)
+    )
+    assert result.corrupted_chunks == (offset,) and lost > 0
+    assert len(messages) == result.messages == whole - lost
+    assert messages == [m for m in hydro_messages(source) if m in messages]  # in order, none invented
+    assert independent_messages(bag) == messages
+
+
+def test_a_flipped_byte_in_a_complete_bag_is_found_and_its_chunk_dropped(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Issue 24: a closed bag with one flipped byte was called intact, and hydro's reader then refused it.
+    Repair finds the chunk by its CRC, rewrites the file without it (every other message kept) and says
+    so in one line."""
+    source = tmp_path / "source"
+    _write(source, 100, flush_period=1e-9)
+    everything = hydro_messages(source)
+    data, offset, lost = _flip_in_a_chunk(source, (source / "source.mcap").read_bytes())
+    bag = tmp_path / "bag"
+    shutil.copytree(source, bag)
+    (bag / "source.mcap").write_bytes(data)
+    with pytest.raises(ReaderError, match="checksum"):  # what the issue saw: the reader refuses it
+        hydro_messages(bag)
+    assert main(["bag", "repair", str(bag)]) == 0
+    said = capsys.readouterr().out
+    assert f"1 corrupted chunk(s) dropped (CRC; at byte {offset})" in said, said
+    messages = hydro_messages(bag)
+    assert len(messages) == len(everything) - lost and lost > 0
+    assert messages == [m for m in everything if m in messages]
+    assert independent_messages(bag) == messages
+    assert bag_custom_data(bag) == CUSTOM
+    assert repair_bag(bag).action == "intact"  # and now it is
 
 
 def test_repair_rebuilds_the_metadata_of_a_complete_bag_and_leaves_an_intact_one_alone(

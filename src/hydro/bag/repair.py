@@ -40,16 +40,19 @@ class RepairResult:
     bag: Path
     file: Path
     #: ``intact`` (complete file and metadata.yaml: nothing done), ``metadata`` (complete file, metadata.yaml
-    #: rebuilt) or ``rewritten`` (the file had no summary: rewritten complete, metadata.yaml rebuilt)
+    #: rebuilt) or ``rewritten`` (the file had no summary, or a chunk failed its CRC: rewritten complete
+    #: without it, metadata.yaml rebuilt)
     action: str
     messages: int
     topics: dict[str, int]
     start_ns: int
     end_ns: int
-    #: bytes at the end of the file that held no complete record (the torn last write), 0 if none
+    #: bytes that held no record that parsed (the torn last write), 0 if none; corrupted chunks apart
     dropped_bytes: int
     #: the original file, kept under another name when it was rewritten (None: not rewritten, or not kept)
     damaged: Path | None
+    #: byte offsets of the chunks dropped because their CRC failed (or they would not decompress)
+    corrupted_chunks: tuple[int, ...] = ()
 
     @property
     def duration_s(self) -> float:
@@ -62,6 +65,7 @@ class RepairResult:
             "bag": str(self.bag), "file": str(self.file), "action": self.action, "messages": self.messages,
             "topics": self.topics, "duration_s": self.duration_s, "dropped_bytes": self.dropped_bytes,
             "damaged": None if self.damaged is None else str(self.damaged),
+            "corrupted_chunks": list(self.corrupted_chunks),
         }  # fmt: skip
 
 
@@ -103,11 +107,12 @@ def _complete_length(stream: IO[bytes], size: int) -> tuple[int, bool]:
 def repair_bag(path: Path, *, keep_damaged: bool = True) -> RepairResult:
     """Make the MCAP bag ``path`` readable again after its recorder died (or lost its ``metadata.yaml``).
 
-    The file is read record by record up to its last whole record (chunk CRCs checked); a file without its
-    summary is rewritten complete (the original kept as ``<file>.damaged`` unless ``keep_damaged`` is False),
-    and ``metadata.yaml`` is rebuilt from what the file holds: topics with types, offered QoS and type hashes,
-    message counts, start and duration, ``custom_data``. A complete bag with its ``metadata.yaml`` is left as
-    it is. Raises ``ValueError`` (one line) for what cannot be repaired.
+    The file is read record by record up to its last whole record, every chunk's CRC checked; a file without
+    its summary, or with a chunk whose CRC fails, is rewritten complete without the corrupted chunks (the
+    original kept as ``<file>.damaged`` unless ``keep_damaged`` is False), and ``metadata.yaml`` is rebuilt
+    from what the file holds: topics with types, offered QoS and type hashes, message counts, start and
+    duration, ``custom_data``. A complete, sound bag with its ``metadata.yaml`` is left as it is. Raises
+    ``ValueError`` (one line) for what cannot be repaired.
     """
     if not path.is_dir():
         raise ValueError(f"bag {path}: not a bag directory")
@@ -123,13 +128,13 @@ def repair_bag(path: Path, *, keep_damaged: bool = True) -> RepairResult:
         complete_end, complete = _complete_length(stream, size)
         if complete_end == 0:
             raise ValueError(f"bag {path}: {file.name} holds no MCAP data ({size} bytes): nothing to recover")
-        if complete and (path / "metadata.yaml").is_file():
-            scan = _scan(stream, complete_end, None)
-            return _result(path, file, "intact", scan, 0, None)
         if complete:
             scan = _scan(stream, complete_end, None)
-            write_metadata_yaml(path, scan.information(file.name))
-            return _result(path, file, "metadata", scan, 0, None)
+            if scan.sound and (path / "metadata.yaml").is_file():
+                return _result(path, file, "intact", scan, 0, None)
+            if scan.sound:
+                write_metadata_yaml(path, scan.information(file.name))
+                return _result(path, file, "metadata", scan, 0, None)
         tmp = file.with_name(file.name + ".repairing")
         with tmp.open("wb") as out:
             writer = McapWriter(out, chunk_size=CHUNK_SIZE, compression=CompressionType.NONE)
@@ -149,7 +154,8 @@ def repair_bag(path: Path, *, keep_damaged: bool = True) -> RepairResult:
     tmp.replace(file)
     fsync_directory(path)
     write_metadata_yaml(path, information)
-    return _result(path, file, "rewritten", scan, size - scan.end, damaged)
+    dropped = size - scan.end if not complete else complete_end - scan.end if scan.broken else 0
+    return _result(path, file, "rewritten", scan, dropped, damaged)
 
 
 @dataclass
@@ -159,6 +165,13 @@ class _Scan:
     start_ns: int = 2**63 - 1
     end_ns: int = 0
     end: int = 0  #: bytes of the file taken (up to the end of the last good record)
+    corrupted: list[int] = field(default_factory=list)  #: offsets of the chunks dropped (CRC)
+    broken: bool = False  #: the records stopped parsing before ``end`` (or a CRC of the data section failed)
+
+    @property
+    def sound(self) -> bool:
+        """Whether every record up to the end parsed and every CRC held."""
+        return not self.corrupted and not self.broken
 
     def information(self, file_name: str) -> dict[str, Any]:
         return bag_information(file_name, list(self.topics.values()), self.start_ns, self.end_ns, self.custom)
@@ -167,8 +180,9 @@ class _Scan:
 def _scan(stream: IO[bytes], end: int, writer: McapWriter | None) -> _Scan:
     """Read every record of the file's first ``end`` bytes, copying it to ``writer`` when given.
 
-    Copied are schemas, channels, messages, metadata: the summary is the writer's to make. Stops at a chunk
-    whose CRC fails.
+    Copied are schemas, channels, messages, metadata: the summary is the writer's to make. A chunk whose CRC
+    fails (or that does not decompress) is dropped whole and the records after it are still read; the scan
+    stops where the records no longer parse.
     """
     stream.seek(0)
     reader = StreamReader(_Prefix(stream, end), emit_chunks=True, validate_crcs=True)  # type: ignore[arg-type]
@@ -220,11 +234,16 @@ def _scan(stream: IO[bytes], end: int, writer: McapWriter | None) -> _Scan:
             elif writer is not None:
                 writer.add_metadata(record.name, dict(record.metadata))
 
-    position = 0
+    position, footer = 0, False
     try:
         for record in reader.records:
+            footer = isinstance(record, Footer)
             if isinstance(record, Chunk):
-                inner = breakup_chunk(record, validate_crc=True)  # a chunk counts whole or not at all
+                try:  # a chunk counts whole or not at all
+                    inner = list(breakup_chunk(record, validate_crc=True))
+                except (McapError, ValueError, struct.error, RuntimeError):
+                    scan.corrupted.append(position)
+                    inner = []
                 for item in inner:
                     take(item)
             elif isinstance(record, Header | Footer | DataEnd):
@@ -232,8 +251,11 @@ def _scan(stream: IO[bytes], end: int, writer: McapWriter | None) -> _Scan:
             else:
                 take(record)
             position = stream.tell()
-    except (McapError, ValueError, struct.error):
-        scan.end = position  # a chunk that fails its CRC and what follows it are dropped
+    except (McapError, ValueError, struct.error) as error:
+        # the closing magic lies beyond ``end``, after the footer; the data section's CRC fails after a
+        # corrupted chunk, as it must; else what follows the last record that parsed is dropped
+        if not (footer or (isinstance(getattr(error, "record", None), DataEnd) and scan.corrupted)):
+            scan.end, scan.broken = position, True
     if not scan.custom and isinstance(serialized.get("custom_data"), dict):
         scan.custom = {str(k): str(v) for k, v in serialized["custom_data"].items()}
     hashes = {
@@ -251,5 +273,6 @@ def _result(
 ) -> RepairResult:
     topics = {t.topic: t.count for t in scan.topics.values()}
     return RepairResult(
-        path, file, action, sum(topics.values()), topics, scan.start_ns, scan.end_ns, dropped, damaged
+        path, file, action, sum(topics.values()), topics, scan.start_ns, scan.end_ns, dropped, damaged,
+        tuple(scan.corrupted),
     )

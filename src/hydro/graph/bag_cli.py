@@ -41,8 +41,11 @@ def run_repair(args: argparse.Namespace) -> int:
     what = {
         "intact": "intact: nothing to repair",
         "metadata": "file complete; metadata.yaml rebuilt",
-        "rewritten": f"file completed ({d['dropped_bytes']} torn bytes dropped); metadata.yaml rebuilt",
+        "rewritten": f"file rewritten ({d['dropped_bytes']} torn bytes dropped); metadata.yaml rebuilt",
     }[result.action]
+    if result.corrupted_chunks:
+        at = ", ".join(str(o) for o in result.corrupted_chunks)
+        what += f"; {len(result.corrupted_chunks)} corrupted chunk(s) dropped (CRC; at byte {at})"
     print(
         f"{result.bag}: {what}; {d['messages']} messages, {d['duration_s']:.3f} s, {len(d['topics'])} topics"
     )
