@@ -47,18 +47,31 @@ class DriverProbe:
         self.safety: list[SafetyState] = []
         #: the driver's declared contract parameters (test_driver_conformance.declared)
         self.declared: dict[str, object] = {}
+        #: diagnostics arrays heard so far (the store keeps only the newest)
+        self.diagnostics_heard = 0
         for qos in SAFETY_QOS:  # a state heard twice, or an older one after a newer, is not kept again
             node.create_subscription(SafetyState, topics.SAFETY_STATE, self._on_safety, qos)
         for msg_type, topic, store in (
             (JointState, topics.JOINT_STATES, self.joint),
             (WrenchStamped, topics.WRENCH, self.wrench),
             (ActuatorState, topics.ACTUATOR_STATES, self.actuator),
-            (DiagnosticArray, topics.DIAGNOSTICS, self.diagnostics),
             (Clock, topics.CLOCK, self.clock),
         ):
             node.create_subscription(msg_type, topic, lambda m, s=store: _keep(s, m), QOS)
+        node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, QOS)
         self.command_pub = node.create_publisher(ValveCommand, topics.VALVE_COMMAND, QOS)
         self.estop_pub = node.create_publisher(Bool, topics.ESTOP, QOS)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        self.diagnostics_heard += 1
+        _keep(self.diagnostics, msg)
+
+    def fresh_diagnostics(self, timeout: float) -> None:
+        """Take what the readers hold, then wait for two diagnostics arrays more: the newest status then
+        reports the driver's state after this call (the contract says nothing of the arrays' stamps)."""
+        self.spin(0.1)  # the messages queued while nobody spun the probe
+        heard = self.diagnostics_heard
+        self.wait_for(lambda: self.diagnostics_heard >= heard + 2, timeout, "the driver's next diagnostics")
 
     def _on_safety(self, msg: SafetyState) -> None:
         if self.safety and (stamp_ns(msg) < stamp_ns(self.safety[-1]) or msg == self.safety[-1]):

@@ -18,9 +18,11 @@ accepted, is refused and counted; commands come from one publisher at a time (th
 applied holds the claim until it has been silent for ``watchdog_timeout`` or a stop latches; the others'
 are refused and counted); no accepted command for ``watchdog_timeout`` → 0 V; ``estop`` true latches the
 valves closed, as does a contact force above ``force_limit``, until ``estop_reset`` (refused while the
-cause is still there: any e-stop publisher whose last message said true); non-finite, wrong-sized and
-unnamed commands are dropped. Who published a message is its publisher's GID (:class:`GidReader`: rclpy
-7.1 does not hand it to a callback).
+cause is still there: any e-stop publisher whose last message said true, or a silent heartbeat); in
+heartbeat mode (``estop_heartbeat`` > 0) it starts latched until the e-stop input is heard, and any of its
+publishers silent for longer latches a stop; non-finite, wrong-sized and unnamed commands are dropped;
+every parameter is read-only (fixed at start). Who published a message is its publisher's GID
+(:class:`GidReader`: rclpy 7.1 does not hand it to a callback).
 
 Run it like any ROS 2 executable: ``python tests/ros/reference_driver.py --ros-args -p plate_stiffness:=…``.
 With ``stamps_file`` set it writes the stamp of every sample it published (one per line, ns) on exit.
@@ -41,6 +43,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from hydro_msgs.msg import ActuatorState, SafetyState, ValveCommand
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -52,6 +55,7 @@ from std_srvs.srv import Trigger
 
 JOINTS = ["joint_1", "joint_2", "joint_3"]
 DEFAULT_QOS = QoSProfile(depth=10)  # reliable, volatile, keep last 10: ROS's default
+READ_ONLY = ParameterDescriptor(read_only=True)  # the contract: every parameter fixed at start
 HARDWARE_ID = "reference-arm-0"
 A2 = 0.15  # this arm's shoulder offset [m]
 
@@ -127,7 +131,13 @@ class ReferenceDriver(Node):
             "estop_heartbeat": 0.0,
             "stamps_file": "",
         }
-        self.p = {name: self.declare_parameter(name, value).value for name, value in p.items()}
+        # a faulty driver on request: the contract parameters named here are used at their defaults but
+        # not declared (tests/ros/test_external_driver.py: conformance names what a driver lacks)
+        undeclared = self.declare_parameter("undeclared", "", READ_ONLY).value.split(",")
+        self.p = {
+            name: value if name in undeclared else self.declare_parameter(name, value, READ_ONLY).value
+            for name, value in p.items()
+        }
         self.T = float(self.p["control_period"])
         self.q = [float(v) for v in self.p["initial_position"]]
         self.u = [0.0, 0.0, 0.0]  # the last accepted command
@@ -141,6 +151,7 @@ class ReferenceDriver(Node):
         self.commander: bytes | None = None  # the GID holding the claim on valve_command
         self.commander_heard = -math.inf
         self.estops: dict[bytes, bool] = {}  # each e-stop publisher's last message
+        self.estop_heard: dict[bytes, float] = {}  # when each e-stop publisher was last heard (monotonic)
         self.estop_asserted = False
         self.watchdog_open = False
         self.force = 0.0
@@ -166,6 +177,18 @@ class ReferenceDriver(Node):
         self.create_timer(self.T, self.tick)
         self.create_timer(0.1, self.publish_diagnostics)
         self.safety_changed = True
+        if self.heartbeat > 0.0:  # heartbeat mode: latched until the e-stop input is heard
+            self.latch("e-stop heartbeat")
+
+    @property
+    def heartbeat(self) -> float:
+        return float(self.p["estop_heartbeat"])
+
+    def heartbeat_silent(self, now: float) -> bool:
+        """Heartbeat mode: whether the e-stop input is unheard, or any publisher of it is silent."""
+        if self.heartbeat <= 0.0:
+            return False
+        return not self.estop_heard or any(now - t > self.heartbeat for t in self.estop_heard.values())
 
     # -- inputs --------------------------------------------------------------------------------------
     def on_command(self, msg: ValveCommand, gid: bytes) -> None:
@@ -205,6 +228,9 @@ class ReferenceDriver(Node):
 
     def on_estop(self, msg: Bool, gid: bytes) -> None:
         self.estops[gid] = bool(msg.data)  # a false releases only its own publisher's true
+        self.estop_heard[gid] = time.monotonic()
+        if any(self.estops.values()) != self.estop_asserted:  # safety_state's estop_asserted changes
+            self.safety_changed = True
         self.estop_asserted = any(self.estops.values())
         if msg.data and self.latched != "e-stop":
             self.latch("e-stop")
@@ -218,10 +244,16 @@ class ReferenceDriver(Node):
             reader.drain()
         present = {bytes(i.endpoint_gid)[:16] for i in self.get_publishers_info_by_topic("estop")}
         self.estops = {g: v for g, v in self.estops.items() if g in present}  # gone: no longer blocks
+        self.estop_heard = {g: t for g, t in self.estop_heard.items() if g in present}
+        if any(self.estops.values()) != self.estop_asserted:
+            self.safety_changed = True
         self.estop_asserted = any(self.estops.values())
         if self.estop_asserted:
             pressed = [g.hex(".") for g, v in self.estops.items() if v]
             response.success, response.message = False, f"the stop button is still pressed: {pressed}"
+        elif self.heartbeat_silent(time.monotonic()):
+            response.success = False
+            response.message = f"the e-stop heartbeat is silent (expected every {self.heartbeat} s)"
         elif self.force > float(self.p["force_limit"]):
             response.success, response.message = False, f"contact force {self.force:.0f} N over the limit"
         else:
@@ -263,6 +295,8 @@ class ReferenceDriver(Node):
         self.force = max(0.0, float(self.p["plate_stiffness"]) * (x - float(self.p["plate_location"])))
         if self.force > float(self.p["force_limit"]) and not self.latched:
             self.latch("force limit")
+        if self.estop_heard and self.heartbeat_silent(now) and not self.latched:
+            self.latch("e-stop heartbeat")
         self.publish_sample(now)
 
     def publish_sample(self, now: float) -> None:
@@ -300,7 +334,7 @@ class ReferenceDriver(Node):
     def publish_safety(self, stamp: object) -> None:
         msg = SafetyState()
         msg.header.stamp = stamp
-        causes = {"": 0, "e-stop": 1, "force limit": 3}
+        causes = {"": 0, "e-stop": 1, "e-stop heartbeat": 2, "force limit": 3}
         msg.latched = bool(self.latched)
         msg.valves_closed = msg.latched or self.watchdog_open or not self.commanded
         msg.hold = msg.latched or self.watchdog_open

@@ -40,8 +40,18 @@ WATCHDOG = 0.05  # [s]
 STARTUP_TIMEOUT = 90.0  # wall seconds: the numba kernels may compile on a cold cache
 U_MAX = 3.0  # V, thesis ch. 3.1: no driver may apply more
 
+#: The driver's safety limits: read-only parameters, bounded at start, never changed while it runs
+#: (docs/driver.md: the topic contract).
+LIMIT_PARAMETERS = ("u_max", "watchdog_timeout", "force_limit", "command_max_age", "estop_heartbeat")
 #: The contract's read-only driver parameters the checks use (docs/driver.md: the topic contract).
-DECLARED = ("encoder_resolution", "control_period", "u_max", "watchdog_timeout", "force_limit")
+DECLARED = ("encoder_resolution", "control_period", *LIMIT_PARAMETERS)
+#: How much older than ``command_max_age`` the sample an old command answers is (its age on the driver's
+#: clock is at least this × the limit: the probe heard the sample after the driver published it).
+OLD_FACTOR = 1.5
+#: How far ahead of the newest sample heard a command for a sample not yet published is stamped [s]: more
+#: than the probe can lag behind the driver on a loaded machine; a driver that wrongly accepts it refuses
+#: the next commands as reordered for only this long.
+AHEAD_S = 2.0
 #: How far the median sample interval may lie from the declared control period (timer jitter is the
 #: driver's; its rate is the contract's).
 RATE_TOLERANCE = 0.05
@@ -81,10 +91,20 @@ class CommandDriver:
         return self.log.read_text(errors="replace") if self.log.exists() else ""
 
 
-def _driver(mode: str, log_dir: Path, sim: dict[str, object] | None = None) -> Graph | CommandDriver:
-    """The driver under test: ``COMMAND`` as given, else ``DRIVER`` (hydro_sim with ``sim`` parameters)."""
+def _driver(
+    mode: str,
+    log_dir: Path,
+    sim: dict[str, object] | None = None,
+    contract: dict[str, float] | None = None,
+) -> Graph | CommandDriver:
+    """The driver under test: ``COMMAND`` as given, else ``DRIVER`` (hydro_sim with ``sim`` parameters).
+
+    ``contract``: contract parameters the check needs set, given to either (a command line gets them as
+    ROS arguments after its own: ``--ros-args -p name:=value``).
+    """
     if COMMAND:
-        return CommandDriver(COMMAND, log_dir)
+        extra = "".join(f" -p {k}:={v!r}" for k, v in (contract or {}).items())
+        return CommandDriver(COMMAND + (f" --ros-args{extra}" if extra else ""), log_dir)
     package, executable = DRIVER.split("/")
     # command_max_age at its maximum: the test process answers samples late on a loaded machine (the age
     # rule has tests of its own, tests/ros/test_faults.py)
@@ -95,6 +115,7 @@ def _driver(mode: str, log_dir: Path, sim: dict[str, object] | None = None) -> G
     )
     if DRIVER == "hydro_sim/driver":
         params.update(sim or {})
+    params.update(contract or {})
     return Graph([NodeSpec(package, executable, "driver_under_test", params)], log_dir)
 
 
@@ -158,7 +179,10 @@ def realtime(rclpy_session: None, tmp_path_factory: pytest.TempPathFactory) -> I
 
 def _declared(probe: DriverProbe, name: str) -> object:
     value = probe.declared.get(name)
-    assert value is not None, f"the driver declares no parameter {name!r} (docs/driver.md: the contract)"
+    assert value is not None, (
+        f"parameter {name}: the driver declares none (rule: the contract's read-only parameters "
+        f"{', '.join(DECLARED)}, docs/driver.md)"
+    )
     return value
 
 
@@ -684,3 +708,163 @@ def test_an_estop_is_cleared_only_by_its_own_publisher(
         if button_node is not None:
             button_node.destroy_publisher(button)
             button_node.destroy_node()
+
+
+def _counted(probe: DriverProbe, part: str, key: str, before: int, what: str) -> int:
+    """Wait until the integer ``key`` of the driver's ``…{part}`` status exceeds ``before``; return it. A
+    failure names the status, the key and what it should have counted."""
+    try:
+        probe.wait_for(lambda: _command_value(probe, part, key) > max(before, 0), DEADLINE_S, what)
+    except AssertionError as error:
+        status = probe.status(part)
+        has = "no such status" if status is None else {kv.key: kv.value for kv in status.values}
+        raise AssertionError(
+            f"diagnostics '…{part}': {key} did not count {what} (rule: docs/driver.md, the topic contract; "
+            f"it was {before}, now {has}; {error})"
+        ) from None
+    return _command_value(probe, part, key)
+
+
+def _closed_after_commands_stop(probe: DriverProbe) -> int:
+    """Stop commanding, wait for the watchdog to close the valves; return the newest sample's stamp then
+    (newer than every command accepted so far)."""
+    probe.wait_for(
+        lambda: not _latest_applied(probe).any(), DEADLINE_S, "valves closed after commands stopped"
+    )
+    newest = stamp_ns(probe.joint[-1])
+    probe.wait_for(lambda: stamp_ns(probe.joint[-1]) > newest, DEADLINE_S, "a sample after the last command")
+    return stamp_ns(probe.joint[-1])
+
+
+def test_a_command_answering_a_sample_older_than_command_max_age_is_refused_and_counted(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """Realtime: a command answering a sample the driver published more than ``command_max_age`` ago was
+    computed from a state the arm has left: refused, never applied, counted as ``refused_old`` on the
+    ``…: commands`` status. The sample is newer than every command accepted so far, so the refusal is the
+    age rule's, not the reordering rule's."""
+    max_age = float(_declared(realtime, "command_max_age"))  # type: ignore[arg-type]
+    stale = [0.0, -0.6, 0.0]
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "the valves at 0 V")
+    sample = _closed_after_commands_stop(realtime)
+    heard = time.monotonic()
+    realtime.wait_for(
+        lambda: time.monotonic() - heard > OLD_FACTOR * max_age, DEADLINE_S + OLD_FACTOR * max_age,
+        f"{OLD_FACTOR} x command_max_age after the sample",
+    )  # fmt: skip
+    realtime.fresh_diagnostics(DEADLINE_S)
+    before = _command_value(realtime, ": commands", "refused_old")
+    applied = _applied_while_commanding(realtime, lambda: realtime.command(stale, sample))
+    age = time.monotonic() - heard
+    assert stale not in applied, (
+        f"valve_command: a command answering a sample published over {age:.2f} s ago was applied in "
+        f"{applied.count(stale)} of {len(applied)} samples (rule: refused when older than command_max_age "
+        f"{max_age:g} s)"
+    )
+    refused = _counted(realtime, ": commands", "refused_old", before, "the commands answering an old sample")
+    record_property("command_max_age_s", max_age)
+    record_property("answered_sample_age_s", round(age, 3))
+    record_property("refused_old", refused)
+
+
+def test_a_command_for_a_sample_not_yet_published_is_refused_and_counted(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """Realtime: a command stamped ahead of the newest sample answers nothing the driver has published:
+    refused, never applied, counted as ``refused_future`` on the ``…: commands`` status."""
+    ahead = [0.0, 0.6, 0.0]
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "the valves at 0 V")
+    _closed_after_commands_stop(realtime)
+    realtime.fresh_diagnostics(DEADLINE_S)
+    before = _command_value(realtime, ": commands", "refused_future")
+
+    def send() -> None:
+        realtime.command(ahead, stamp_ns(realtime.joint[-1]) + int(AHEAD_S * 1e9))
+
+    applied = _applied_while_commanding(realtime, send)
+    assert ahead not in applied, (
+        f"valve_command: a command stamped {AHEAD_S:g} s ahead of the newest sample was applied in "
+        f"{applied.count(ahead)} of {len(applied)} samples (rule: a sample not yet published is refused)"
+    )
+    refused = _counted(realtime, ": commands", "refused_future", before, "the commands stamped ahead")
+    record_property("stamped_ahead_s", AHEAD_S)
+    record_property("refused_future", refused)
+
+
+def test_every_watchdog_trip_is_counted(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """``trips`` on the ``…: watchdog`` status counts each time the watchdog closed the valves: two trips
+    more after commanding and falling silent twice."""
+    held = [0.0, 0.4, 0.0]
+    _command_until(realtime, held, held, "a fresh command")
+    _closed_after_commands_stop(realtime)  # the trip of this silence, before the count is read
+    realtime.fresh_diagnostics(DEADLINE_S)
+    before = _command_value(realtime, ": watchdog", "trips")
+    for trip in (1, 2):
+        _command_until(realtime, held, held, f"a fresh command before trip {trip}")
+        _closed_after_commands_stop(realtime)
+    trips = _counted(realtime, ": watchdog", "trips", before + 1, "two watchdog trips")
+    record_property("trips", trips)
+
+
+def test_every_latched_stop_is_counted(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """``stops`` counts the latched stops: on the ``…: safety`` status and in ``safety_state`` (one more
+    for one e-stop), which also names the cause."""
+    from std_msgs.msg import Bool
+
+    held = [0.0, 0.4, 0.0]
+    _command_until(
+        realtime, held, held, "commands applied and safety_state running",
+        until=lambda: bool(realtime.safety) and not realtime.safety[-1].latched,
+    )  # fmt: skip
+    realtime.fresh_diagnostics(DEADLINE_S)
+    before, state_before = _command_value(realtime, ": safety", "stops"), realtime.safety[-1].stops
+    realtime.estop_pub.publish(Bool(data=True))
+    _command_until(
+        realtime, held, [0.0, 0.0, 0.0], "the e-stop latched",
+        until=lambda: bool(realtime.safety) and realtime.safety[-1].latched,
+    )  # fmt: skip
+    state = realtime.safety[-1]
+    assert state.stops == state_before + 1, (
+        f"safety_state: stops {state.stops} after one e-stop, was {state_before} (rule: counts latched stops)"
+    )
+    stops = _counted(realtime, ": safety", "stops", before, "the e-stop's latched stop")
+    record_property("stops", stops)
+    realtime.estop_pub.publish(Bool(data=False))
+    realtime.wait_for(lambda: not realtime.safety[-1].estop_asserted, DEADLINE_S, "the e-stop released")
+    realtime.reset_estop()
+    _command_until(realtime, held, held, "commands applied again after the reset")
+    _command_until(realtime, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], "valves closed again")
+
+
+def test_safety_limits_are_read_only_while_the_driver_runs(
+    realtime: DriverProbe, record_property: Callable[[str, object], None]
+) -> None:
+    """Each limit (:data:`LIMIT_PARAMETERS`) is fixed at start: ``set_parameters`` on it — even to the
+    value in force, which any writable parameter accepts — is refused, and the value stays."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    values = {key: float(_declared(realtime, key)) for key in LIMIT_PARAMETERS}  # type: ignore[arg-type]
+    namespace, name = driver_node(realtime)
+    service = f"{namespace.rstrip('/')}/{name}/set_parameters"
+    accepted, reasons = [], {}
+    for key, value in values.items():
+        request = SetParameters.Request(parameters=[
+            Parameter(name=key, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+        ])  # fmt: skip
+        result = call_service(realtime.node, SetParameters, service, request).results[0]
+        if result.successful:
+            accepted.append(key)
+        reasons[key] = result.reason
+    record_property("refused_with", reasons)
+    assert not accepted, (
+        f"parameters {', '.join(accepted)}: set_parameters accepted at run time (rule: the safety limits are "
+        "read-only, never changed while the driver runs: declare them read-only, docs/driver.md)"
+    )
+    after = declared(realtime)
+    changed = {k: (v, after.get(k)) for k, v in values.items() if after.get(k) != v}
+    assert not changed, f"safety limits changed by a refused set_parameters (before, after): {changed}"

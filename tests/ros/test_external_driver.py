@@ -37,6 +37,12 @@ SAMPLES_KEPT = 0.99
 #: measured); a start whose plate estimate lies inside the plate goes to the force limit (4002 N mean here
 #: with the relocation off, 2565 N in issue 24).
 PEAK_BOUND_N = 1250.0
+#: The reference driver as the conformance tests start it (a loaded machine answers late: the command age at
+#: its maximum; the force-limit check pushes 1.25 x 800 N, the benchmark's 1000 N).
+REFERENCE = (
+    f"{sys.executable} {ROOT / 'tests/ros/reference_driver.py'} --ros-args -p command_max_age:=1.0 "
+    "-p force_limit:=800.0"
+)
 
 
 def _scenario(tmp_path: Path, name: str = "benchmark") -> Path:
@@ -341,11 +347,7 @@ def test_no_driver_is_a_clear_error_after_the_timeout(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     "driver",
     [
-        # the reference driver as a user would start a script; the test process answers samples late on
-        # a loaded machine, so the command age is at its maximum (as for hydro_sim in the module itself);
-        # the force limit at 800 N: the force-limit check pushes 1.25 x it, the benchmark's 1000 N
-        f"{sys.executable} {ROOT / 'tests/ros/reference_driver.py'} --ros-args -p command_max_age:=1.0 "
-        "-p force_limit:=800.0",
+        REFERENCE,  # as a user would start a script
         f"{ROOT / 'install/hydro_sim/lib/hydro_sim/driver'} --ros-args -p mode:=realtime "
         "-p watchdog_timeout:=0.05 -p command_max_age:=1.0 -p force_limit:=800.0",
     ],
@@ -366,8 +368,35 @@ def test_hydro_conformance_passes_a_driver_that_keeps_the_contract(driver: str) 
         "estop_latches_the_valves_closed_until_reset",
         "every_diagnostics_status_carries_a_hardware_id",
         "force_limit_latches_within_a_sample_and_holds_the_valves_closed",
+        "a_command_answering_a_sample_older_than_command_max_age_is_refused_and_counted",
+        "a_command_for_a_sample_not_yet_published_is_refused_and_counted",
+        "every_watchdog_trip_is_counted",
+        "every_latched_stop_is_counted",
+        "safety_limits_are_read_only_while_the_driver_runs",
+        "heartbeat_mode_starts_latched_and_latches_when_the_input_falls_silent",
     ):
         assert check in names, names
+
+
+def test_conformance_of_a_driver_lacking_one_parameter_fails_exactly_the_checks_that_need_it() -> None:
+    """The reference driver without ``watchdog_timeout`` declared (it keeps its 50 ms watchdog): exactly
+    the checks that read the parameter fail, each naming it; every other check still runs and passes
+    (issue 24: 14 identical zip() errors)."""
+    run = subprocess.run(
+        [sys.executable, "-m", "hydro.cli", "conformance", "--json", "--driver",
+         f"{REFERENCE} -p undeclared:=watchdog_timeout"],
+        capture_output=True, text=True, timeout=30 * 60,
+    )  # fmt: skip
+    checks = json.loads(run.stdout)
+    failed = {c["check"]: c.get("message", "") for c in checks if not c["passed"]}
+    needing = {
+        "watchdog_closes_the_valves_when_commands_stop",
+        "safety_limits_are_read_only_while_the_driver_runs",
+    }
+    assert set(failed) == needing, (failed, run.stderr[-2000:])
+    unnamed = {name: why for name, why in failed.items() if "watchdog_timeout" not in why}
+    assert not unnamed, unnamed
+    assert run.returncode == 1
 
 
 def test_conformance_of_a_driver_that_exits_ends_at_once_naming_its_exit_code() -> None:

@@ -3,7 +3,8 @@
 They run against any command that starts a driver (an installed executable, a script, a container wrapper).
 
 The checks are the conformance tests of this repository (``tests/ros/test_driver_conformance.py``,
-``test_driver_force_limit.py``, and ``test_driver_lockstep.py`` with ``--lockstep``), which check only what
+``test_driver_force_limit.py``, ``test_driver_heartbeat.py``, and ``test_driver_lockstep.py`` with
+``--lockstep``), which check only what
 docs/driver.md's topic contract says; they run in a pytest process of their own against ``COMMAND LINE``
 (``HYDRO_DRIVER_COMMAND``), in the caller's ``ROS_DOMAIN_ID`` when it is set. Each check is one entry:
 passed, skipped or failed, the measured figures it recorded, and the reason of a failure (the first line
@@ -24,7 +25,7 @@ from hydro.base.paths import REPOSITORY
 
 #: The repository's ROS tests (the checks live there; a source tree is needed to run them).
 ROS_TESTS = REPOSITORY / "tests" / "ros"
-MODULES = ("test_driver_conformance.py", "test_driver_force_limit.py")
+MODULES = ("test_driver_conformance.py", "test_driver_force_limit.py", "test_driver_heartbeat.py")
 LOCKSTEP_MODULES = ("test_driver_lockstep.py",)
 
 
