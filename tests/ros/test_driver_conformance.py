@@ -710,17 +710,18 @@ def test_an_estop_is_cleared_only_by_its_own_publisher(
             button_node.destroy_node()
 
 
-def _counted(probe: DriverProbe, part: str, key: str, before: int, what: str) -> int:
-    """Wait until the integer ``key`` of the driver's ``…{part}`` status exceeds ``before``; return it. A
-    failure names the status, the key and what it should have counted."""
+def _counted(probe: DriverProbe, part: str, key: str, before: int, what: str, more: int = 1) -> int:
+    """Wait until the integer ``key`` of the driver's ``…{part}`` status is ``more`` above ``before``;
+    return it. A failure names the status, the key and what it should have counted."""
+    need = max(before, 0) + more
     try:
-        probe.wait_for(lambda: _command_value(probe, part, key) > max(before, 0), DEADLINE_S, what)
+        probe.wait_for(lambda: _command_value(probe, part, key) >= need, DEADLINE_S, what)
     except AssertionError as error:
         status = probe.status(part)
         has = "no such status" if status is None else {kv.key: kv.value for kv in status.values}
         raise AssertionError(
             f"diagnostics '…{part}': {key} did not count {what} (rule: docs/driver.md, the topic contract; "
-            f"it was {before}, now {has}; {error})"
+            f"it was {before}, needs {need}, now {has}; {error})"
         ) from None
     return _command_value(probe, part, key)
 
@@ -804,7 +805,7 @@ def test_every_watchdog_trip_is_counted(
     for trip in (1, 2):
         _command_until(realtime, held, held, f"a fresh command before trip {trip}")
         _closed_after_commands_stop(realtime)
-    trips = _counted(realtime, ": watchdog", "trips", before + 1, "two watchdog trips")
+    trips = _counted(realtime, ": watchdog", "trips", before, "two watchdog trips", more=2)
     record_property("trips", trips)
 
 
