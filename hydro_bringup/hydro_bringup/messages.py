@@ -4,7 +4,8 @@ Messages travel as CDR bytes (``hydro_bringup.wire``: subscriptions are ``raw=Tr
 ``bytes``), so no rclpy message object is built per sample. Every ``*_from(node, data)`` returns
 ``(stamp [ns], value)``, or None (after a throttled warning naming the topic and the reason) for a message
 that does not decode, is not finite or not the right size, so a node simply drops it. Every ``*_msg``
-returns the bytes to publish.
+returns the bytes to publish, its header naming its frame (REP-105): ``base_link`` for joint-space and
+base-frame messages, ``force_sensor`` for the wrench (:mod:`hydro.plant.frames`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from hydro_msgs.msg import SafetyState
 from rclpy.node import Node
 
 from hydro import topics
+from hydro.plant.frames import BASE_FRAME as BASE_FRAME  # the frames hydro's messages name
+from hydro.plant.frames import SENSOR_FRAME as SENSOR_FRAME
 from hydro.safety.limits import SafetyConfig
 from hydro.safety.valves import CAUSES, SafetyStatus
 from hydro_bringup import wire
@@ -26,8 +29,6 @@ from hydro_bringup.stamp_sync import set_stamp, stamp_ns
 
 Vector = np.ndarray
 _NAMES = tuple(topics.JOINT_NAMES)
-#: frame_id of the driver's wrench: z axis = the gauge's sensing axis, from the tool into the environment.
-SENSOR_FRAME = "force_sensor"
 _ZERO3 = (0.0, 0.0, 0.0)
 
 
@@ -56,14 +57,24 @@ class Setpoint(NamedTuple):
 
 
 def _per_joint(*fields: str, **strings: str) -> wire.Shape:
-    """The shape of a message naming the three joints, with one entry per joint in each of ``fields``."""
-    return {"name": _NAMES, **dict.fromkeys(fields, len(_NAMES)), **strings}
+    """Return the shape of a message in ``base_link`` naming the three joints.
+
+    One entry per joint in each of ``fields``; ``strings`` fix further strings.
+    """
+    return {"header.frame_id": BASE_FRAME, "name": _NAMES, **dict.fromkeys(fields, len(_NAMES)), **strings}
+
+
+_IN_BASE = {"header.frame_id": BASE_FRAME}
 
 
 # The shapes this chain publishes: one struct call each way (other shapes go through wire.decode).
 JOINT_STATE = wire.Layout(wire.JOINT_STATE, _per_joint("position", "velocity", "effort"))
+#: another driver's joint_states without a frame id (ROS's default header), read the fast way too
+JOINT_STATE_UNFRAMED = wire.Layout(
+    wire.JOINT_STATE, {**_per_joint("position", "velocity", "effort"), "header.frame_id": ""}
+)
 WRENCH = wire.Layout(wire.WRENCH_STAMPED, {"header.frame_id": SENSOR_FRAME})
-CARTESIAN_REFERENCE = wire.Layout(wire.CARTESIAN_REFERENCE)
+CARTESIAN_REFERENCE = wire.Layout(wire.CARTESIAN_REFERENCE, _IN_BASE)
 JOINT_SETPOINT = wire.Layout(wire.JOINT_SETPOINT, _per_joint("position", "velocity", "acceleration"))
 VALVE_COMMAND = wire.Layout(wire.VALVE_COMMAND, _per_joint("voltage"))
 ACTUATOR_STATE = wire.Layout(
@@ -124,6 +135,8 @@ def joint_sample_from(node: Node, data: bytes) -> tuple[int, JointSample] | None
     """Decode a ``joint_states`` message into (stamp [ns], :class:`JointSample`), or None."""
     topic = topics.JOINT_STATES
     numbers = JOINT_STATE.unpack(data)
+    if numbers is None:
+        numbers = JOINT_STATE_UNFRAMED.unpack(data)
     if numbers is not None:
         if not _finite(node, topic, ("position", "velocity", "effort"), numbers[1:], 3):
             return None
@@ -313,7 +326,7 @@ def estimate_layout(estimator: str) -> wire.Layout:
     """
     layout = _ESTIMATE_LAYOUTS.get(estimator)
     if layout is None:
-        shape = {"estimator": estimator}
+        shape = {**_IN_BASE, "estimator": estimator}
         layout = _ESTIMATE_LAYOUTS[estimator] = wire.Layout(wire.ENVIRONMENT_ESTIMATE, shape)
     return layout
 
@@ -331,7 +344,7 @@ def safety_state_msg(t_ns: int, status: SafetyStatus, config: SafetyConfig) -> A
         watchdog_timeout=config.watchdog_timeout, command_max_age=config.command_max_age,
         estop_heartbeat=config.estop_heartbeat,
     )  # fmt: skip
-    set_stamp(msg.header, t_ns)
+    set_stamp(msg.header, t_ns, BASE_FRAME)
     return msg
 
 

@@ -89,6 +89,38 @@ def test_lockstep_graph_equals_the_in_process_run_and_repeats_bit_for_bit(tmp_pa
     custom = bag_custom_data(first.bag)
     assert yaml.safe_load(custom["scenario"]) == yaml.safe_load(path.read_text())
     assert custom["mode"] == "lockstep" and custom["git_commit"]
+    frames = _frames(first.bag)
+    assert {t: f for t, f in frames.items() if not f <= FRAMES.get(t, frozenset())} == {}, frames
+    assert {"/joint_states", "/valve_command", "/position_reference", "/tf"} <= set(frames)
+
+
+#: The frame every stamped message of the graph names (REP-105; hydro.plant.frames): the wrench its sensor's,
+#: the rest base_link (joint-space messages as ros2_control's joint_state_broadcaster names them); the tf
+#: transforms their parents. Diagnostics arrays name none (diagnostic_updater's convention).
+FRAMES = {
+    **dict.fromkeys(
+        ("/joint_states", "/actuator_states", "/valve_command", "/joint_setpoint", "/safety_state",
+         "/task_reference", "/position_reference", "/controller_diagnostics", "/environment_estimate"),
+        frozenset({"base_link"}),
+    ),
+    "/force_torque_sensor_broadcaster/wrench": frozenset({"force_sensor"}),
+    "/contact_force": frozenset({"force_sensor"}),
+    "/tf": frozenset({"base_link", "waist_link", "shoulder_link", "boom_link", "tool0"}),
+    "/diagnostics": frozenset({""}),
+}  # fmt: skip
+
+
+def _frames(bag: Path) -> dict[str, set[str]]:
+    """The frame ids each topic's stamped messages name (a tf message: its transforms' parents)."""
+    from hydro.bag import read_bag_decoded
+
+    seen: dict[str, set[str]] = {}
+    for topic, _t, msg in read_bag_decoded(bag):
+        if hasattr(msg, "transforms"):
+            seen.setdefault(topic, set()).update(t.header.frame_id for t in msg.transforms)
+        elif hasattr(msg, "header"):
+            seen.setdefault(topic, set()).add(msg.header.frame_id)
+    return seen
 
 
 def test_plate_events_reach_the_graph_at_the_sample_the_in_process_run_applies_them(tmp_path: Path) -> None:

@@ -174,10 +174,13 @@ def test_fixed_layouts_step_aside_for_other_shapes() -> None:
     numbers = [12 * NS + 345, 0.1, -0.2, 1.3, 0.0, 1e-3, -2.0, 5.0, 6.0, 7.0]
     packed = messages.JOINT_STATE.pack(*numbers)
     assert _same(
-        {"header.frame_id": "", "name": names, "position": 3, "velocity": 3, "effort": 3},
+        {"header.frame_id": messages.BASE_FRAME, "name": names, "position": 3, "velocity": 3, "effort": 3},
         numbers,
         _flat(wire.decode(wire.JOINT_STATE, packed)),
     )
+    # a driver's joint_states without a frame id (ROS's default header) is read the fast way too
+    unframed = wire.Layout(wire.JOINT_STATE, {"name": names, "position": 3, "velocity": 3, "effort": 3})
+    assert messages.JOINT_STATE_UNFRAMED.unpack(unframed.pack(*numbers)) == numbers
     # another driver's shapes: a frame id, another joint order, other lengths, big-endian → not this layout
     for shape in (
         {"header.frame_id": "base", "name": names, "position": 3, "velocity": 3, "effort": 3},

@@ -51,7 +51,7 @@ WAIST_FRAME = "waist_link"
 SHOULDER_FRAME = "shoulder_link"
 BOOM_FRAME = "boom_link"
 TOOL_FRAME = "tool0"
-#: the driver's wrench frame (hydro_bringup.messages.SENSOR_FRAME says the same: tests/plant/test_frames.py)
+#: the driver's wrench frame (hydro_bringup.messages stamps hydro_sim's wrench with it)
 SENSOR_FRAME = "force_sensor"
 PLATE_FRAME = "plate"
 #: every frame of the tree, parent before child
