@@ -70,11 +70,14 @@ class FaultGraph:
         return self
 
     def __exit__(self, *_exc: object) -> None:
+        # the probe goes first: its participant must not hear the graph's endpoints leave (Fast DDS 2.14
+        # deadlocks a participant whose receive thread removes a departing writer while its event thread
+        # checks a remote lease: eProsima/Fast-DDS#6502; docs/conventions.md, "Probes")
         try:
-            self.graph.stop()
-        finally:
             if self.probe is not None:
                 self.probe.close()
+        finally:
+            self.graph.stop()
 
     def regulating(self, settle_s: float = SETTLE_S) -> None:
         """Wait until the graph has run ``settle_s`` of simulated time (the benchmark regulates by then)."""
