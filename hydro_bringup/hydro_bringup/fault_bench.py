@@ -71,8 +71,9 @@ from hydro.bench.faults import (
     recorder_kill_case,
     reset_within_band,
 )
-from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler, _scenario_copy
+from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler
 from hydro.safety.limits import LIMITS, SafetyConfig
+from hydro.scenario.spec import write_copy
 from hydro_bringup.fault_cases import (
     KILLED,
     estop_and_windup_cases,
@@ -97,14 +98,14 @@ def bench_faults(
 ) -> dict[str, Any]:
     """Every case of the module docstring (``only``: those whose name starts with one of these)."""
     folder = Path(tempfile.mkdtemp(prefix="hydro-faults-"))
-    copy = _scenario_copy(scenario, 600.0, folder, period)  # runs until stopped
+    copy = write_copy(scenario, folder, 600.0, period)  # runs until stopped
     started = cpu_times()
     cases: dict[str, dict[str, Any]] = {}
 
     def wanted(name: str) -> bool:
         return not only or any(name.startswith(o) for o in only)
 
-    def run(name: str, case: Callable[[], dict[str, Any]]) -> None:
+    def run(name: str, case: Callable[[], dict[str, Any]], report: bool = True) -> None:
         with StealSampler() as sampler:
             began = time.monotonic()
             try:
@@ -115,7 +116,7 @@ def bench_faults(
         result["wall_s"] = round(time.monotonic() - began, 1)
         result["load_average"] = round(os.getloadavg()[0], 2)
         cases[name] = result
-        if progress:
+        if progress and report:
             progress(f"{name}: {json.dumps(result)}")
 
     def run_together(first: str, group: Callable[[], dict[str, dict[str, Any]]]) -> None:
@@ -130,12 +131,15 @@ def bench_faults(
             found.update(group())
             return {"handled": all(c.get("handled") for c in found.values())}
 
-        run(first, together)
+        run(first, together, report=False)  # each case is reported below, with its own figures
         shared = cases.pop(first)
         for name, case in found.items():
             cases[name] = {**case, **{k: v for k, v in shared.items() if k != "handled"}}
         if not found:
             cases[first] = shared
+        if progress:
+            for name in found or [first]:
+                progress(f"{name}: {json.dumps(cases[name])}")
 
     for name in KILLED:
         if wanted(f"kill_{name}"):

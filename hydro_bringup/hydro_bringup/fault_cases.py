@@ -287,7 +287,11 @@ def _stale_and_future(g: FaultGraph, valve_command: type[Any]) -> dict[str, Any]
     # which is refused as old)
     stamps = {"old": now_ns - hour, "ahead": now_ns + hour, "far_future": (2**31 - 1) * 1_000_000_000}
     sent = 50
-    expected = {"old": sent, "future": 2 * sent}
+    # the probe is not the commander (the NPI is): its commands are refused as foreign before their stamps
+    # are looked at (hydro.safety.commander); the age rules on the commander's own commands are checked by
+    # `hydro conformance` (refused_old, refused_future), where the probe is the only commander
+    kinds = ("old", "future", "foreign")
+    refused_all = 3 * sent
     first_seen = time.monotonic_ns()
     for _ in range(sent):
         for stamp in stamps.values():
@@ -296,20 +300,18 @@ def _stale_and_future(g: FaultGraph, valve_command: type[Any]) -> dict[str, Any]
             publisher.publish(msg)
         time.sleep(0.01)
 
+    def refused(values: dict[str, Any]) -> dict[str, int]:
+        return {k: int(values.get(f"refused_{k}", 0)) - int(before.get(f"refused_{k}", 0)) for k in kinds}
+
     def counted() -> bool:
-        after = probe.driver_values("hydro_sim: commands")
-        return all(
-            int(after.get(f"refused_{k}", 0)) - int(before.get(f"refused_{k}", 0)) >= n
-            for k, n in expected.items()
-        )
+        return sum(refused(probe.driver_values("hydro_sim: commands")).values()) >= refused_all
 
     with contextlib.suppress(TimeoutError):
         probe.wait(counted, EVENT_S, "the refusals counted")
     after = probe.driver_values("hydro_sim: commands")
     applied = [u for _s, seen, u in list(probe.received[topics.ACTUATOR_STATES]) if seen >= first_seen]
     hits = sum(1 for a in applied if a == injected)
-    old = int(after.get("refused_old", 0)) - int(before.get("refused_old", 0))
-    future = int(after.get("refused_future", 0)) - int(before.get("refused_future", 0))
+    counts = refused(after)
     with g._probe().lock:
         probe.node.destroy_publisher(publisher)
     return {
@@ -318,10 +320,10 @@ def _stale_and_future(g: FaultGraph, valve_command: type[Any]) -> dict[str, Any]
             "old": "1 h before the newest sample", "ahead": "1 h after it",
             "far_future": "2038-01-19, the latest a ROS stamp can say",
         },
-        "refused_old": old,
-        "refused_future": future,
+        "publisher": "a second one (the NPI commands): refused as foreign before its stamps are read",
+        **{f"refused_{k}": n for k, n in counts.items()},
         "samples_with_the_injected_voltages_applied": hits,
-        "handled": bool(old >= expected["old"] and future >= expected["future"] and hits == 0),
+        "handled": bool(sum(counts.values()) >= refused_all and hits == 0),
     }  # fmt: skip
 
 
