@@ -58,6 +58,12 @@ def findings() -> list[str]:
     return _findings
 
 
+def live_nodes() -> list[str]:
+    """Name the nodes made so far and not yet destroyed (a live node keeps its context's DDS participant)."""
+    records = list(_records.values())
+    return [r.name for r in records if r.kind == "node" and not r.destroyed and r.ref() is not None]
+
+
 def _gone(record: Record, _ref: weakref.ref[Any]) -> None:
     if not record.destroyed:
         _findings.append(

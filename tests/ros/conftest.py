@@ -14,6 +14,7 @@ reader not taken for 20 s at 2 kHz got 2 425 of 16 000 samples), and the writer 
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 import signal
@@ -26,9 +27,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from rclpy_guard import keep_for_context
+from rclpy_guard import keep_for_context, live_nodes
 
-from hydro.graph.processes import dds_environment
+from hydro.graph.processes import Graph, dds_environment
 
 os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -105,10 +106,67 @@ def shutdown_rclpy(context: Any = None) -> None:
     default = context is None or context is get_default_context()
     context = get_default_context() if default else context
     if _CALLER.get("context") is context:
+        release_caller()
+    rclpy.shutdown(context=None if default else context)  # None: a fresh default context for rclpy.init()
+
+
+def release_caller() -> None:
+    """Destroy :func:`call_service`'s caller node and its executor (the next call makes them again)."""
+    if _CALLER:
         _CALLER["executor"].shutdown()
         _CALLER["caller"].destroy_node()
         _CALLER.clear()
-    rclpy.shutdown(context=None if default else context)  # None: a fresh default context for rclpy.init()
+
+
+def release(*nodes: Any) -> None:
+    """Destroy ``nodes`` (a test's probes) and the service caller, so that this process has no DDS
+    participant left when the graph they watched stops (docs/conventions.md, "Probes go before the graph
+    they watch")."""
+    for node in nodes:
+        node.destroy_node()
+    release_caller()
+
+
+@contextlib.contextmanager
+def observed(graph: Graph, *closers: Callable[[], None]) -> Iterator[Graph]:
+    """Start ``graph``; when the block ends, close its in-process observers first, then stop it.
+
+    Each of ``closers`` destroys the nodes of one observer (a probe); the service caller goes with them:
+    with no node left the process has no DDS participant to hear the graph's writers leave, which Fast DDS
+    2.14 can deadlock on (docs/conventions.md, "Probes go before the graph they watch"). A graph stopped
+    while a node of this process is alive fails its test (:func:`_probes_go_first`).
+    """
+    graph.start()
+    try:
+        yield graph
+    finally:
+        try:
+            for close in closers:
+                close()
+            release_caller()
+        finally:
+            graph.stop()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _probes_go_first() -> Iterator[None]:
+    """Fail the test that stops a graph while a node of this process is alive (it is stopped all the same)."""
+    original = Graph.stop
+
+    def stop(self: Graph, *args: Any, **kwargs: Any) -> dict[str, int]:
+        alive = live_nodes()
+        codes = original(self, *args, **kwargs)
+        if alive:
+            raise AssertionError(
+                f"a graph was stopped while node(s) {alive} of the test process were alive: close the probes "
+                "first (tests/ros/conftest.py: observed; docs/conventions.md, \"Probes go before the graph "
+                "they watch\")"
+            )
+        return codes
+
+    Graph.stop = stop  # type: ignore[method-assign]
+    yield
+    Graph.stop = original  # type: ignore[method-assign]
 
 
 @pytest.fixture

@@ -129,8 +129,10 @@ def chain(scenario: Any, tmp_path_factory: pytest.TempPathFactory) -> Iterator[t
         )
         yield graph, probe
     finally:
-        graph.stop()
-        probe.close()
+        try:
+            probe.close()  # before the graph stops (docs/conventions.md, "Probes go before the graph …")
+        finally:
+            graph.stop()
 
 
 def test_every_node_of_the_chain_starts_from_the_ament_index(chain: tuple[Any, Probe]) -> None:

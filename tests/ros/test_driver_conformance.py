@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import call_service
+from conftest import call_service, release
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro import topics
@@ -173,7 +173,7 @@ def realtime(rclpy_session: None, tmp_path_factory: pytest.TempPathFactory) -> I
             probe.declared = declared(probe)
             yield probe
         finally:
-            node.destroy_node()
+            release(node)
             assert not graph.failed(), probe.exited()
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import observed, release
 from driver_probe import DriverProbe, stamp_ns
 from test_driver_conformance import DEADLINE_S, STARTUP_TIMEOUT, _driver, declared
 
@@ -89,6 +90,14 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
         recorder.create_subscription(WrenchStamped, topics.WRENCH, on_wrench, deep, raw=True)
         recorder.create_subscription(ActuatorState, topics.ACTUATOR_STATES, on_actuator, deep, raw=True)
         spinner = Spinner(recorder, events=True).start()
+        closed: list[bool] = []
+
+        def close_probes() -> None:  # before a graph they watch stops (docs/conventions.md, "Probes go …")
+            if not closed:
+                closed.append(True)
+                spinner.stop()
+                release(recorder, node)
+
         try:
             probe.wait_for(lambda: len(probe.joint) > 5, STARTUP_TIMEOUT, "joint_states from the driver")
             params = declared(probe)
@@ -103,7 +112,7 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
             record_property("force_limit_n", limit)
             scenario = load_scenario(_chain_scenario(tmp_path, period, limit))
             nodes = controller_nodes(scenario, "realtime", encoder_resolution=resolution)  # type: ignore[arg-type]
-            with Graph(nodes, tmp_path / "controllers") as chain:
+            with observed(Graph(nodes, tmp_path / "controllers"), close_probes) as chain:
 
                 def latched() -> bool:
                     s = probe.safety[-1] if probe.safety else None
@@ -131,6 +140,14 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
                     "50 actuator_states samples after the stop",
                 )
                 probe.wait_for(lambda: bool(over()), DEADLINE_S, "the wrench sample above the limit")
+                # the reset is refused while the force is above the limit (the valves closed hold the arm
+                # in the plate; a driver whose force relaxes below it may accept the reset: not checked then)
+                newest = force[max(force.copy())]
+                record_property("force_at_reset_n", newest)
+                if newest > limit:
+                    probe.reset_estop(expect_success=False)
+                    state = probe.safety[-1]
+                    assert state.latched and state.cause == state.CAUSE_FORCE_LIMIT, "refused: kept"
             first_over = min(over())
             # the state's stamp is the newest sample published when it changed: the sample that first read
             # a force over the limit, or the one before it (a driver that latches before publishing it)
@@ -145,16 +162,6 @@ def test_force_limit_latches_within_a_sample_and_holds_the_valves_closed(
             opened = [t for t, v in after.items() if np.any(v)]
             record_property("samples_checked_closed", len(after))
             assert after and not opened, f"valves open after the force-limit stop at {opened[:5]} ns"
-            # the reset is refused while the force is above the limit (the valves closed hold the arm in the
-            # plate; a driver whose force relaxes below it may accept the reset: not checked then)
-            newest = force[max(force.copy())]
-            record_property("force_at_reset_n", newest)
-            if newest > limit:
-                probe.reset_estop(expect_success=False)
-                state = probe.safety[-1]
-                assert state.latched and state.cause == state.CAUSE_FORCE_LIMIT, "a refused reset keeps it"
         finally:
-            spinner.stop()
-            recorder.destroy_node()
-            node.destroy_node()
+            close_probes()
         assert not driver.failed(), driver.log_text("driver_under_test")

@@ -14,10 +14,11 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
-from conftest import call_service
+from conftest import call_service, release
 from driver_probe import DriverProbe, stamp_ns
 from test_driver_conformance import (
     DEADLINE_S,
@@ -34,6 +35,15 @@ pytestmark = pytest.mark.ros
 HEARTBEAT_S = 0.2
 #: How often the test's button says "not pressed" [s].
 BEAT_S = 0.02
+
+
+def _heartbeat_latched(probe: DriverProbe, when: str) -> Any:
+    """Return the driver's newest safety_state, asserting that its cause is the silent heartbeat."""
+    state = probe.safety[-1]
+    assert state.cause == state.CAUSE_ESTOP_HEARTBEAT, (
+        f"safety_state: cause {state.cause} {when}, not CAUSE_ESTOP_HEARTBEAT ({state.CAUSE_ESTOP_HEARTBEAT})"
+    )
+    return state
 
 
 def test_heartbeat_mode_starts_latched_and_latches_when_the_input_falls_silent(
@@ -80,11 +90,7 @@ def test_heartbeat_mode_starts_latched_and_latches_when_the_input_falls_silent(
                 probe, held, [0.0, 0.0, 0.0], "safety_state latched at the start (no heartbeat heard yet)",
                 until=latched,
             )  # fmt: skip
-            state = probe.safety[-1]
-            assert state.cause == state.CAUSE_ESTOP_HEARTBEAT, (
-                f"safety_state: cause {state.cause} at the start of heartbeat mode, not "
-                f"CAUSE_ESTOP_HEARTBEAT ({state.CAUSE_ESTOP_HEARTBEAT})"
-            )
+            state = _heartbeat_latched(probe, "at the start of heartbeat mode")
             applied = _applied_while_commanding(probe, lambda: probe.command(held))
             assert not np.any(applied), f"applied before any heartbeat was heard: {applied}"
             refused = reset()
@@ -106,11 +112,7 @@ def test_heartbeat_mode_starts_latched_and_latches_when_the_input_falls_silent(
                 probe, held, [0.0, 0.0, 0.0], "a silent heartbeat must latch a stop and close the valves",
                 until=latched,
             )  # fmt: skip
-            state = probe.safety[-1]
-            assert state.cause == state.CAUSE_ESTOP_HEARTBEAT, (
-                f"safety_state: cause {state.cause} after the heartbeat fell silent, not "
-                f"CAUSE_ESTOP_HEARTBEAT ({state.CAUSE_ESTOP_HEARTBEAT})"
-            )
+            state = _heartbeat_latched(probe, "after the heartbeat fell silent")
             record_property("latched_after_s", (stamp_ns(state) - silent_from) * 1e-9)
             record_property("estop_heartbeat_s", HEARTBEAT_S)
             refused = reset()
@@ -120,5 +122,5 @@ def test_heartbeat_mode_starts_latched_and_latches_when_the_input_falls_silent(
         finally:
             stop.set()
             thread.join()
-            node.destroy_node()
+            release(node)
             assert not driver.failed(), probe.exited()

@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import DEADLINE_S
+from conftest import DEADLINE_S, release
 from driver_probe import DriverProbe, stamp_ns
 from test_driver_conformance import LOCKSTEP, STARTUP_TIMEOUT, T, _driver
 
@@ -52,5 +52,5 @@ def test_lockstep_advances_one_period_per_command_stamped_for_the_current_sample
             )
             assert list(probe.actuator[-1].applied_voltage) == [0.0, 0.2, 0.0]
         finally:
-            node.destroy_node()
+            release(node)
     assert graph.stop() == {"driver_under_test": 0}, graph.log_text("driver_under_test")

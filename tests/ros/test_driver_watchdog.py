@@ -14,7 +14,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from conftest import DEADLINE_S
+from conftest import DEADLINE_S, release
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro.graph.processes import Graph, NodeSpec
@@ -42,7 +42,7 @@ def probe(rclpy_session: None, tmp_path: Path) -> Iterator[DriverProbe]:
             p.wait_inputs_matched(DEADLINE_S)
             yield p
         finally:
-            node.destroy_node()
+            release(node)
 
 
 def _applied(p: DriverProbe) -> list[float]:

@@ -21,7 +21,16 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import Spinner, call_service, probe_qos, ros_run_path, shutdown_rclpy, wait_matched, wait_until
+from conftest import (
+    Spinner,
+    call_service,
+    observed,
+    probe_qos,
+    ros_run_path,
+    shutdown_rclpy,
+    wait_matched,
+    wait_until,
+)
 
 from hydro.bench import faults
 
@@ -100,6 +109,7 @@ class Probe:
         # missed by the chain's writers, whose threads run at the chain's priority — a SingleThreadedExecutor
         # probe of typed messages slowed a lockstep chain to 0.03x real time on the loaded machine
         self.spinner = Spinner(self.node, events=True).start()
+        self.closed = False
 
     spin = staticmethod(Spinner.wait)
 
@@ -121,7 +131,10 @@ class Probe:
         return call_service(self.node, Trigger, topics.ESTOP_RESET, Trigger.Request())
 
     def close(self) -> None:
-
+        """Stop spinning, destroy the node, shut the context down (once; before the graph stops)."""
+        if self.closed:
+            return
+        self.closed = True
         self.spinner.stop()
         self.node.destroy_node()
         shutdown_rclpy()
@@ -183,7 +196,7 @@ def _estop_and_reset(benchmark: Any, probe: Probe, tmp_path: Path) -> None:
         Bool, topics.ESTOP, QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
     )
     graph = _graph(benchmark, "lockstep", tmp_path)
-    with graph:
+    with observed(graph, probe.close):
         assert wait_until(lambda: probe.newest() >= 2_000_000_000, STARTUP_S, probe.spin), graph.failed()
         wait_matched(button, 1, EVENT_S, probe.spin)
         button.publish(Bool(data=True))
@@ -217,7 +230,7 @@ def test_a_killed_controller_closes_the_valves_and_the_others_hold(
     benchmark: Any, probe: Probe, tmp_path: Path, killed: str
 ) -> None:
     graph = _graph(benchmark.with_(duration=600.0), "realtime", tmp_path)
-    with graph:
+    with observed(graph, probe.close):
         assert wait_until(
             lambda: any(np.any(v) for v in probe.applied.copy().values()), STARTUP_S, probe.spin
         )
@@ -294,7 +307,7 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
     nodes = graph_for(scenario, "realtime")
     first = [n for n in nodes if n.name != "npi_controller"]
     npi = [n for n in nodes if n.name == "npi_controller"]
-    with Graph(first, tmp_path / "first"):
+    with observed(Graph(first, tmp_path / "first"), probe.close):
         assert wait_until(lambda: probe.reference, STARTUP_S, probe.spin), "no position_reference"
         since = min(probe.reference.copy())
         assert wait_until(lambda: probe.newest() >= since + round(LATE_S * 1e9), EVENT_S, probe.spin)
@@ -306,7 +319,7 @@ def test_a_late_joint_controller_starts_the_arm_as_from_rest(
             controllers,
             probe.holds[-10:],
         )
-        with Graph(npi, tmp_path / "npi") as late:
+        with observed(Graph(npi, tmp_path / "npi"), probe.close) as late:
             applied = lambda: [s for s, v in probe.applied.copy().items() if np.any(v)]  # noqa: E731
             assert wait_until(lambda: bool(applied()), STARTUP_S, probe.spin), late.failed()
             started = min(applied())
@@ -368,7 +381,7 @@ def test_a_killed_driver_leaves_the_npi_commanding_closed_valves(
     with probe.spinner.paused():
         probe.node.create_subscription(ValveCommand, topics.VALVE_COMMAND, on_command, probe_qos(), raw=True)
     graph = _graph(benchmark.with_(duration=600.0), "realtime", tmp_path)
-    with graph:
+    with observed(graph, probe.close):
         assert wait_until(lambda: any(np.any(c) for c in list(commands)), STARTUP_S, probe.spin)
         graph.processes["hydro_sim"].send_signal(signal.SIGKILL)
         before = len(commands)
@@ -400,7 +413,7 @@ def test_heartbeat_mode_latches_on_a_silent_button_and_refuses_the_reset_until_i
 
     params = {"mode": "realtime", "estop_heartbeat": 0.2, "command_max_age": 1.0}
     thread = threading.Thread(target=beat, daemon=True)
-    with Graph([NodeSpec("hydro_sim", "driver", "hydro_sim", params)], tmp_path):
+    with observed(Graph([NodeSpec("hydro_sim", "driver", "hydro_sim", params)], tmp_path), probe.close):
         thread.start()
         try:
             assert wait_until(lambda: probe.state("latched"), STARTUP_S, probe.spin)

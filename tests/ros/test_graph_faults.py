@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import DEADLINE_S
+from conftest import DEADLINE_S, release
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro.graph.compose import graph_for
@@ -60,7 +60,7 @@ def test_killed_controller_trips_the_watchdog_and_the_bag_stays_readable(
             )
             last_seen = stamp_ns(probe.joint[-1])
         finally:
-            node.destroy_node()
+            release(node)
         # no new samples; and the driver's hand-over ends cleanly although the dead controller never
         # acknowledges: the middleware drops it 2 s after its last announcement (before: 20 s, and SIGKILL)
         assert graph.stop_node("hydro_sim") == 0, graph.log_text("hydro_sim")[-2000:]

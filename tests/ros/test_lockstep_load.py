@@ -71,6 +71,15 @@ def test_a_stopped_recorder_holds_the_lockstep_chain_up_and_the_bag_keeps_every_
 
     probe.create_subscription(Clock, topics.CLOCK, on_clock, 10, raw=True)
     spinner = Spinner(probe).start()
+    closed: list[bool] = []
+
+    def close_probe() -> None:  # before the graph stops (docs/conventions.md, "Probes go before the graph")
+        if not closed:
+            closed.append(True)
+            spinner.stop()
+            probe.destroy_node()
+            shutdown_rclpy()
+
     runner = threading.Thread(target=run)
     runner.start()
     try:
@@ -82,16 +91,15 @@ def test_a_stopped_recorder_holds_the_lockstep_chain_up_and_the_bag_keeps_every_
         assert runner.is_alive(), result
         recorder = _pid_of(str(tmp_path / "bag.logs" / "params" / "recorder.yaml"))
         assert recorder is not None, "recorder process not found"
+        close_probe()  # its work is done; the graph has 2.5 simulated seconds to run, held by the recorder
         os.kill(recorder, signal.SIGSTOP)
         frozen = time.monotonic_ns()
         time.sleep(FREEZE_S)  # the fault injected: a recorder that takes nothing for a second
         thawed = time.monotonic_ns()
         os.kill(recorder, signal.SIGCONT)
     finally:
+        close_probe()
         runner.join(timeout=600.0)
-        spinner.stop()
-        probe.destroy_node()
-        shutdown_rclpy()
     assert "error" not in result, result.get("error")
     graph_run: GraphRun = result["run"]
     assert graph_run.missing == {}  # every sample of every per-sample topic is in the bag

@@ -122,10 +122,12 @@ def _swap(tmp_path: Path, kill: bool) -> Swap:
         assert took_over, (k_takeover, latest[0], {n: graph.log_text(n)[-1500:] for n in graph.processes})
         assert "indirect_adaptive" in graph.failed() and "modifier_b" not in graph.failed()
     finally:
-        graph.stop()
-        spinner.stop()
-        probe.destroy_node()
-        shutdown_rclpy()
+        try:  # the probe before the graph (docs/conventions.md, "Probes go before the graph they watch")
+            spinner.stop()
+            probe.destroy_node()
+            shutdown_rclpy()
+        finally:
+            graph.stop()
     return Swap(x_r, force, k_takeover, in_force, took_over_wall)
 
 

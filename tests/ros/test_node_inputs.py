@@ -155,8 +155,10 @@ def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Bench]:
         yield b
         assert graph.failed() == {}, {n: graph.log_text(n)[-2000:] for n in graph.failed()}
     finally:
-        graph.stop()
-        b.close()
+        try:
+            b.close()  # before the graph stops (docs/conventions.md, "Probes go before the graph they watch")
+        finally:
+            graph.stop()
 
 
 # -- message builders ---------------------------------------------------------------------------------------

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import release
 from driver_probe import DriverProbe, stamp_ns
 
 from hydro.bag import FLUSH_PERIOD_S, bag_custom_data, raw_stamp_ns, read_bag, repair_bag
@@ -86,7 +87,7 @@ def test_a_sigkilled_recorder_is_reported_and_its_bag_repairs_to_everything_but_
             )
             reported_s = (time.time_ns() - killed_ns) / 1e9
         finally:
-            node.destroy_node()
+            release(node)
         graph.stop()
     assert "left the graph" in probe.status(STATUS).message, reported_s
 
