@@ -29,9 +29,10 @@ def test_a_restarted_driver_is_a_new_start_and_the_graph_resumes(
     (dropped after its first sample), the new driver never starts."""
     from hydro_bringup.fault_restart import driver_restart_case
 
-    from hydro.bench.graph import REALTIME_PERIOD_S, _scenario_copy
+    from hydro.bench.graph import REALTIME_PERIOD_S
+    from hydro.scenario.spec import write_copy
 
-    scenario = _scenario_copy(ROOT / "scenarios" / "benchmark.yaml", 600.0, tmp_path, REALTIME_PERIOD_S)
+    scenario = write_copy(ROOT / "scenarios" / "benchmark.yaml", tmp_path, 600.0, REALTIME_PERIOD_S)
     case = driver_restart_case(scenario, tmp_path)
     for key in ("peak_force_after_restart_n", "in_process_start_peak_n", "resume_after_restart_s",
                 "first_sample_to_first_command_s", "hunting_after_restart_n"):  # fmt: skip

@@ -23,9 +23,10 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def _scenario(folder: Path) -> Path:
     """The benchmark at the bench's realtime period, long enough to run until stopped."""
-    from hydro.bench.graph import REALTIME_PERIOD_S, _scenario_copy
+    from hydro.bench.graph import REALTIME_PERIOD_S
+    from hydro.scenario.spec import write_copy
 
-    return _scenario_copy(ROOT / "scenarios" / "benchmark.yaml", 600.0, folder, REALTIME_PERIOD_S)
+    return write_copy(ROOT / "scenarios" / "benchmark.yaml", folder, 600.0, REALTIME_PERIOD_S)
 
 
 @pytest.fixture(scope="module")

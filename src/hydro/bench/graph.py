@@ -62,11 +62,6 @@ LAYOUTS: dict[str, tuple[bool, int]] = {
 }
 
 
-def _scenario_copy(source: Path, duration: float, folder: Path, period: float | None = None) -> Path:
-    """Write ``source`` into ``folder`` at ``duration`` and ``period`` (hydro.scenario.spec.write_copy)."""
-    return write_copy(source, folder, duration, period)
-
-
 def chain_timing(bag: Path, period: float) -> dict[str, Any]:
     """Receive times (recorder clock) of joint_states and valve_command per stamp → latency statistics."""
     sample: dict[int, int] = {}
@@ -194,7 +189,7 @@ def bench_graph(
     started = cpu_times()
     with tempfile.TemporaryDirectory(prefix="hydro-bench-") as tmp:
         folder = Path(tmp)
-        short = _scenario_copy(scenario, lockstep_s, folder)
+        short = write_copy(scenario, folder, lockstep_s)
         # the layouts take turns, run by run: the host's steal drifts over minutes, a ratio stays fair
         results: dict[str, list[dict[str, Any]]] = {key: [] for key in LAYOUTS}
         windows: dict[str, list[tuple[float, float]]] = {key: [] for key in LAYOUTS}
@@ -252,7 +247,7 @@ def realtime_run(scenario: Path, seconds: float, period: float, folder: Path) ->
     host's load and CPU steal over the run, and the moments a CPU ran none of the machine's threads
     (:mod:`hydro.bench.hostprobe`: ``host_probes``, and ``host cpuN`` among the stalls' causes).
     """
-    copy = _scenario_copy(scenario, seconds, folder, period)
+    copy = write_copy(scenario, folder, seconds, period)
     chain_times = folder / f"realtime-{seconds:g}s.chain.csv"
     with StealSampler() as sampler, HostProbes(folder) as probes:
         real = run_graph(copy, "realtime", bag=folder / f"realtime-{seconds:g}s", chain_times=chain_times)

@@ -23,9 +23,10 @@ import numpy as np
 
 from hydro.base.stalls import read_chain_times
 from hydro.base.timing import machine
-from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler, _scenario_copy
+from hydro.bench.graph import REALTIME_PERIOD_S, StealSampler
 from hydro.bench.stall_analysis import chain_stalls
 from hydro.graph.run import run_graph
+from hydro.scenario.spec import write_copy
 
 #: the settings compared: live clients connected (0: no live view at all)
 CLIENTS = (0, 2)
@@ -77,7 +78,7 @@ async def _client(url: str, stop: threading.Event, counts: dict[str, int]) -> No
 
 def live_run(scenario: Path, seconds: float, period: float, folder: Path, clients: int) -> dict[str, Any]:
     """One realtime run with ``clients`` Foxglove clients on its live view (0: no live view)."""
-    copy = _scenario_copy(scenario, seconds, folder, period)
+    copy = write_copy(scenario, folder, seconds, period)
     name = f"realtime-{clients}clients-{time.monotonic_ns()}"
     chain_times = folder / f"{name}.chain.csv"
     port = _free_port()

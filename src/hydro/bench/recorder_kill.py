@@ -21,10 +21,10 @@ from hydro import topics
 from hydro.bag import raw_stamp_ns, read_bag, repair_bag
 from hydro.base.paths import SCENARIOS
 from hydro.base.timing import cpu_times, machine, steal_percent
-from hydro.bench.graph import REALTIME_PERIOD_S, _scenario_copy
+from hydro.bench.graph import REALTIME_PERIOD_S
 from hydro.graph.compose import graph_for
 from hydro.graph.processes import Graph, NodeSpec
-from hydro.scenario.spec import load_scenario
+from hydro.scenario.spec import load_scenario, write_copy
 
 RECORDER = "recorder"
 REFERENCE = "reference_recorder"
@@ -129,7 +129,7 @@ def recorder_kill_loss(
     for i in range(kills):
         run_dir = root / f"kill-{i}"
         run_dir.mkdir()
-        copy = _scenario_copy(scenario, duration, run_dir, period if mode == "realtime" else None)
+        copy = write_copy(scenario, run_dir, duration, period if mode == "realtime" else None)
         runs.append(kill_once(copy, run_dir, rng.uniform(*window_s), mode))
         if progress:
             progress(f"kill {i + 1}/{kills}: {json.dumps(runs[-1])}")

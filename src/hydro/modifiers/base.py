@@ -77,6 +77,11 @@ class Modifier(ABC):
         """Environment estimates ``x_e_hat`` [m], ``k_e_hat`` [N/m] where the scheme has them, else empty."""
         return {}
 
+    @classmethod
+    def regulation_start(cls, parameters: Mapping[str, object]) -> float:
+        """Return when the scheme with ``parameters`` starts regulating f_r [s from its start]: at once."""
+        return 0.0
+
 
 def reports_estimates(modifier: Modifier) -> bool:
     """Whether ``modifier``'s scheme has environment estimates (it overrides :meth:`Modifier.estimates`)."""

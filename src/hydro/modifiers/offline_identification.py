@@ -93,6 +93,11 @@ class OfflineIdentification(Modifier):
     name = "offline_identification"
     code = OFFLINE_IDENTIFICATION
 
+    @classmethod
+    def regulation_start(cls, parameters: Mapping[str, object]) -> float:
+        """Return 2 × ``phase_duration``: it regulates only after its two steps (thesis 5.3.2)."""
+        return 2.0 * float(parameters["phase_duration"])  # type: ignore[arg-type]
+
     def __init__(
         self,
         *,

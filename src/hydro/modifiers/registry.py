@@ -87,6 +87,11 @@ def relocated(name: str, values: Mapping[str, Any], offset: float) -> dict[str, 
     return moved
 
 
+def regulation_start(name: str, parameters: Mapping[str, Any] | None = None) -> float:
+    """Return when modifier ``name`` with ``parameters`` (defaults when None) starts regulating f_r [s]."""
+    return MODIFIERS[name].regulation_start({**default_parameters(name), **(parameters or {})})
+
+
 def make_modifier(
     name: str,
     overrides: dict[str, Any] | None = None,

@@ -29,7 +29,7 @@ import numpy as np
 from hydro.control.gains import Gains, load_gains
 from hydro.impedance.target import TargetImpedance
 from hydro.modifiers.base import Modifier
-from hydro.modifiers.registry import make_modifier
+from hydro.modifiers.registry import make_modifier, regulation_start
 from hydro.plant.kinematics import forward_kinematics, inverse_kinematics
 from hydro.plant.params import PlantParams, load_params
 from hydro.scenario.events import PlateEvent, on_samples
@@ -118,17 +118,6 @@ class Wiring:
 
 class ShortRunWarning(UserWarning):
     """A run that ends before its modifier can regulate the force."""
-
-
-def regulation_start(modifier: str, parameters: Mapping[str, ParameterValue] | None) -> float:
-    """Return when modifier ``modifier`` with ``parameters`` starts regulating f_r [s from the start].
-
-    The off-line identification (5.16–5.22) regulates only after its two steps of ``phase_duration``
-    (thesis 5.3.2); every other scheme regulates from the first tick (0).
-    """
-    if modifier == "offline_identification" and parameters is not None:
-        return 2.0 * float(parameters["phase_duration"])  # type: ignore[arg-type]
-    return 0.0
 
 
 def short_run(scenario: Scenario) -> str | None:
