@@ -198,6 +198,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, TimeoutError) as exc:  # as the hydro command reports them
         print(f"hydro: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # the running case's graph has been stopped on the way out
+        print("hydro: interrupted: no figures (the cases' folders are kept)", file=sys.stderr)
+        return 130
     print(json.dumps(result, indent=2))
     return 0 if result["all_handled"] else 1
 

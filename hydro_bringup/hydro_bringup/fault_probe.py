@@ -32,6 +32,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 from hydro import topics
@@ -67,7 +68,9 @@ class Probe:
 
     def __init__(self) -> None:
         self._context = Context()
-        rclpy.init(context=self._context)
+        # no rclpy signal handler: Ctrl-C is Python's KeyboardInterrupt, which ends the bench with its graph
+        # stopped (rclpy's would shut the context down and the bench would go on to its next case)
+        rclpy.init(context=self._context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = node = Node("fault_bench", context=self._context)
         self.lock = threading.Lock()
 
