@@ -374,7 +374,10 @@ def force_limit_case(scenario: Path, folder: Path, limit: float = 800.0) -> dict
             "largest_rise_per_period_n": round(rise, 1),
             "peak_over_limit_n": round(peak - limit, 1),
             "reset_while_above": {"accepted": accepted, "reason": reason},
-            "handled": bool(peak <= limit + rise and not accepted and "still above" in reason),
+            # latched on the first sample over, the valves closed from the next: the force may rise one
+            # more period at most (bounded by the limit + a rise it was when the first sample over could be
+            # a whole rise above the limit: 933.0 N after a first 885.9 N against 800 + 125.6 N)
+            "handled": bool(peak <= float(f[k]) + rise and not accepted and "still above" in reason),
         }
 
 

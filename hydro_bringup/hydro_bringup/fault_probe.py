@@ -28,6 +28,7 @@ from hydro_msgs.msg import (
 from rcl_interfaces.srv import SetParameters
 from rclpy.context import Context
 from rclpy.experimental.events_executor import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -56,6 +57,10 @@ def _stamped(msg: Any) -> tuple[int, Any]:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg
 
 
+#: what rclpy raises for an endpoint used after its destruction (a RuntimeError)
+InvalidHandle = _rclpy.InvalidHandle
+
+
 class Probe:
     """An rclpy node in this process, spun by a thread of its own, that records and injects.
 
@@ -73,6 +78,7 @@ class Probe:
         rclpy.init(context=self._context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = node = Node("fault_bench", context=self._context)
         self.lock = threading.Lock()
+        self.dropped_events = 0  #: events of destroyed endpoints the executor handed over (see _spin)
 
         def force(data: bytes) -> tuple[int, float] | None:
             return force_from(node, data)
@@ -143,7 +149,14 @@ class Probe:
     def _spin(self) -> None:
         while not self._stop.is_set():
             with self.lock:
-                self._executor.spin_once(timeout_sec=0.02)
+                try:
+                    self._executor.spin_once(timeout_sec=0.02)
+                except InvalidHandle:
+                    # an event queued for an endpoint destroyed meanwhile (a QoS-incompatibility event of a
+                    # publisher a case is done with): rclpy's EventsExecutor still hands it over, and the
+                    # exception killed this thread — the probe then heard nothing more (a whole run's cases
+                    # failed on it). Only that event is lost.
+                    self.dropped_events += 1
 
     def close(self) -> None:
         """Stop the spinning thread, destroy the node and shut its context down."""
@@ -183,7 +196,18 @@ class Probe:
             if predicate():
                 return time.monotonic() - start
             time.sleep(0.005)
-        raise TimeoutError(f"no {what} within {timeout:g} s")
+        raise TimeoutError(f"no {what} within {timeout:g} s ({self.heard()})")
+
+    def heard(self) -> str:
+        """Say what the probe has heard so far: messages per topic, matched publishers, its thread alive."""
+        with self.lock:
+            matched = {sub.topic_name: sub.get_publisher_count() for sub in self.node.subscriptions}
+        counts = ", ".join(
+            f"{topic} {len(store)} (publishers {matched.get('/' + topic, '?')})"
+            for topic, store in self.received.items()
+        )
+        alive = "spinning" if self._thread.is_alive() else "its thread DEAD"
+        return f"the probe heard {counts}; {alive}, {self.dropped_events} events of destroyed endpoints"
 
     def newest_stamp(self) -> int:
         """Return the stamp of the newest wrench sample heard [ns] (-1: none yet)."""

@@ -292,12 +292,18 @@ class Spinner:
         self._executor.add_node(node)
         self._stopping = threading.Event()
         self._lock = threading.Lock()
+        self.dropped_events = 0  #: events of destroyed endpoints the executor handed over (see _run)
         self._thread = threading.Thread(target=self._run, name=f"spin {node.get_name()}", daemon=True)
 
     def _run(self) -> None:
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
         while not self._stopping.is_set():
             with self._lock:
-                self._executor.spin_once(timeout_sec=0.05)
+                try:
+                    self._executor.spin_once(timeout_sec=0.05)
+                except _rclpy.InvalidHandle:  # an event queued for an endpoint destroyed meanwhile: that one
+                    self.dropped_events += 1  # event is lost, not the thread (hydro_bringup.fault_probe)
 
     def paused(self) -> threading.Lock:
         """``with spinner.paused():`` — the node is not spun meanwhile (waits for at most one 50 ms spin)."""
