@@ -21,10 +21,11 @@ safety state):
   ``watchdog`` case runs too, the healthy realtime graph's over its whole run (:func:`reset_within_band`) —
   contact lost, how far the modifier's reference and the NPI's integrals moved during the hold; the force
   around it in ``estop/force.csv``;
-- ``force_limit``: the force limit below the set-point: peak force against the limit plus the largest rise in
-  one period before the trip; the reset refused while the force stays above;
+- ``force_limit``: the force limit below the set-point: peak force against the first sample over the limit
+  plus the largest rise in one period before the trip; the reset refused while the force stays above;
 - ``stale_and_future_commands``: commands stamped 1 h old, 1 h ahead and at the latest time a ROS stamp can
-  hold (2038; the year 2100 does not fit an int32 and wraps into the past): refused and counted, none applied;
+  hold (2038; the year 2100 does not fit an int32 and wraps into the past), from the probe beside the NPI:
+  refused and counted (as foreign: one commander), none applied;
 - ``loosened_limits``: the driver's limits (read-only) and an absurd gain (k_p = 1e12) refused at run time, a
   gain retuned within the factor accepted;
 - ``estop_heartbeat``: heartbeat mode: a button node that goes silent latches a stop; the reset is refused
