@@ -288,8 +288,8 @@ def _stale_and_future(g: FaultGraph, valve_command: type[Any]) -> dict[str, Any]
     stamps = {"old": now_ns - hour, "ahead": now_ns + hour, "far_future": (2**31 - 1) * 1_000_000_000}
     sent = 50
     # the probe is not the commander (the NPI is): its commands are refused as foreign before their stamps
-    # are looked at (hydro.safety.commander); the age rules on the commander's own commands are checked by
-    # `hydro conformance` (refused_old, refused_future), where the probe is the only commander
+    # are looked at (hydro.safety.valves.Commander); the age rules on the commander's own commands are
+    # checked by `hydro conformance` (refused_old, refused_future), where the probe is the only commander
     kinds = ("old", "future", "foreign")
     refused_all = 3 * sent
     first_seen = time.monotonic_ns()
