@@ -24,6 +24,7 @@ from hydro.base.paths import SCENARIOS
 from hydro.modifiers.direct_adaptive import P_RATE_STIFFNESS, DirectAdaptive
 from hydro.scenario.spec import load_scenario
 from hydro.studies import claims as thesis
+from hydro.studies import series
 from hydro.studies.cases import Case, load_result, run_cases
 from hydro.studies.force import thesis_scenario
 
@@ -67,11 +68,11 @@ def upward_velocity() -> None:
 
 def contact_figures(result: Any) -> dict[str, float]:
     """Samples at 0 N after the first touch, contact losses, peak force [N], largest x_r lead [m]."""
-    touched = np.flatnonzero(result.f > thesis.TOUCH_N + result.sensor_noise)
-    zero = int(np.count_nonzero(result.f[touched[0] :] <= thesis.CONTACT_N)) if touched.size else -1
+    touched = np.flatnonzero(result.f > series.TOUCH_N + result.sensor_noise)
+    zero = int(np.count_nonzero(result.f[touched[0] :] <= series.CONTACT_N)) if touched.size else -1
     return {
         "zero_samples": zero,
-        "losses": thesis.contact_losses(result),
+        "losses": series.contact_losses(result),
         "peak_n": float(np.max(result.f)),
         "lead_m": float(np.max(result.x_r - result.x)),
     }

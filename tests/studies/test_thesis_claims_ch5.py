@@ -15,6 +15,7 @@ import pytest
 
 from hydro.base.clock import CONTROL_PERIOD
 from hydro.studies import claims as thesis
+from hydro.studies import series
 from hydro.studies.force import measure_thesis_cases, thesis_cases
 
 CLAIMS = thesis.load_claims("5")
@@ -81,23 +82,23 @@ class Series:
 
 def test_contact_is_lost_when_the_force_returns_to_zero_after_touching() -> None:
     bounce = np.concatenate((np.zeros(10), np.full(10, 500.0), np.zeros(5), np.full(10, 900.0)))
-    assert thesis.loses_contact(Series(bounce)) is True  # type: ignore[arg-type]
-    assert thesis.contact_losses(Series(bounce)) == 1  # type: ignore[arg-type]
-    assert thesis.loses_contact(Series(np.concatenate((np.zeros(10), np.full(20, 800.0))))) is False  # type: ignore[arg-type]
-    assert thesis.loses_contact(Series(np.zeros(30))) is None  # type: ignore[arg-type]
+    assert series.loses_contact(Series(bounce)) is True  # type: ignore[arg-type]
+    assert series.contact_losses(Series(bounce)) == 1  # type: ignore[arg-type]
+    assert series.loses_contact(Series(np.concatenate((np.zeros(10), np.full(20, 800.0))))) is False  # type: ignore[arg-type]
+    assert series.loses_contact(Series(np.zeros(30))) is None  # type: ignore[arg-type]
 
 
 def test_rise_time_is_the_first_sample_at_90_percent() -> None:
     f = np.linspace(0.0, 1000.0, 1001)
-    assert thesis.rise_time(Series(f)) == pytest.approx(900 * CONTROL_PERIOD)  # type: ignore[arg-type]
-    assert thesis.rise_time(Series(np.full(10, 100.0))) is None  # type: ignore[arg-type]
+    assert series.rise_time(Series(f)) == pytest.approx(900 * CONTROL_PERIOD)  # type: ignore[arg-type]
+    assert series.rise_time(Series(np.full(10, 100.0))) is None  # type: ignore[arg-type]
 
 
 def test_oscillation_finds_a_burst_the_final_window_misses() -> None:
     t = np.arange(10_000) * CONTROL_PERIOD  # 20 s
     f = 1000.0 + np.where((t > 11.0) & (t < 13.0), 50.0 * np.sin(2 * np.pi * 3.0 * t), 0.0)
-    assert thesis.oscillation_n(Series(f)) == pytest.approx(50.0, rel=0.01)  # type: ignore[arg-type]
-    assert thesis.oscillation_hz(Series(1000.0 + 10.0 * np.sin(2 * np.pi * 3.0 * t + 0.1))) == pytest.approx(
+    assert series.oscillation_n(Series(f)) == pytest.approx(50.0, rel=0.01)  # type: ignore[arg-type]
+    assert series.oscillation_hz(Series(1000.0 + 10.0 * np.sin(2 * np.pi * 3.0 * t + 0.1))) == pytest.approx(
         3.0, rel=0.02
     )  # type: ignore[arg-type]
 
